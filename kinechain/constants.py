@@ -1,0 +1,25 @@
+"""Named tolerances and unit scales. Every tolerance states its unit."""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+
+#: Largest accepted ``||R^T R - I||_F`` of a rotation block [dimensionless].
+ORTHOGONALITY_TOLERANCE = 1e-6
+
+#: Largest accepted round-trip error ``||T^-1 (T p) - p||_2`` of a resolved point [m].
+ROUND_TRIP_TOLERANCE_M = 1e-6
+
+#: Largest accepted ``||T T^-1 - I_4||_F`` [dimensionless].
+IDENTITY_TOLERANCE = 1e-6
+
+#: Cross-check tolerance between Pinocchio and the oracle, translation [m].
+CHECK_TRANSLATION_TOLERANCE_M = 1e-9
+
+#: Cross-check tolerance between Pinocchio and the oracle, rotation angle [rad].
+CHECK_ROTATION_TOLERANCE_RAD = 1e-9
+
+#: Metres per unit, for every length unit kinechain accepts.
+UNIT_SCALE_M: MappingProxyType[str, float] = MappingProxyType(
+    {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
+)

@@ -1,0 +1,146 @@
+"""The one exception hierarchy of kinechain.
+
+Every error kinechain raises on bad input is a :class:`KinechainError`. The
+subclasses say *what* was wrong; their messages say *where* (file, element,
+joint, frame) and *what would have been valid*.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+__all__ = [
+    "KinechainError",
+    "FrameMismatchError",
+    "UnitMismatchError",
+    "NotRigidError",
+    "ShapeError",
+    "URDFError",
+    "RobotNotFoundError",
+    "RobotLoadError",
+    "JointNotFoundError",
+    "ConfigurationError",
+    "JointLimitError",
+    "FrameNotFoundError",
+    "SensorError",
+    "UntrustedTransformError",
+    "ExtrapolationError",
+    "TimestampError",
+    "MeshNotFoundError",
+    "MissingDependencyError",
+    "suggest",
+    "unknown_name_message",
+]
+
+#: How many valid choices an error message lists before it abbreviates.
+MAX_LISTED_CHOICES = 30
+
+
+class KinechainError(Exception):
+    """Base class of every error kinechain raises on purpose."""
+
+
+class FrameMismatchError(KinechainError, ValueError):
+    """Two transforms or a transform and points whose frames do not cancel."""
+
+
+class UnitMismatchError(KinechainError, ValueError):
+    """Lengths in different units met without an explicit conversion."""
+
+
+class NotRigidError(KinechainError, ValueError):
+    """A matrix that is not a rigid transform (off SO(3), det <= 0, NaN/inf).
+
+    ``error`` carries the measured ``||R^T R - I||_F`` (``nan`` when the input
+    held non-finite numbers).
+    """
+
+    def __init__(self, message: str, error: float = float("nan")) -> None:
+        super().__init__(message)
+        self.error = float(error)
+
+
+class ShapeError(KinechainError, ValueError):
+    """An array of the wrong shape, dtype, or with non-finite entries."""
+
+
+class URDFError(KinechainError, ValueError):
+    """A URDF that cannot be read, or that violates the URDF format."""
+
+
+class RobotNotFoundError(KinechainError, LookupError):
+    """A robot name that is neither a registry entry nor a URDF file."""
+
+
+class RobotLoadError(KinechainError, RuntimeError):
+    """A registry entry whose files exist but cannot be loaded."""
+
+
+class JointNotFoundError(KinechainError, LookupError):
+    """A joint name the robot does not have."""
+
+
+class ConfigurationError(KinechainError, ValueError):
+    """A configuration of the wrong length, with NaN/inf, or setting a mimic joint."""
+
+
+class JointLimitError(ConfigurationError):
+    """A joint value outside the URDF limits (opt out with ``check_limits=False``)."""
+
+
+class FrameNotFoundError(KinechainError, LookupError):
+    """A frame name the robot does not have."""
+
+
+class SensorError(KinechainError, ValueError):
+    """A sensor attached to a missing link, or whose name collides with a frame."""
+
+
+class UntrustedTransformError(KinechainError, ArithmeticError):
+    """A round-trip error above tolerance; ``epsilon`` carries it [m]."""
+
+    def __init__(self, message: str, epsilon: float) -> None:
+        super().__init__(message)
+        self.epsilon = float(epsilon)
+
+
+class ExtrapolationError(KinechainError, LookupError):
+    """A stamp outside the time buffer (in the past or in the future)."""
+
+
+class TimestampError(KinechainError, ValueError):
+    """A NaN, out-of-order or repeated timestamp."""
+
+
+class MeshNotFoundError(KinechainError, FileNotFoundError):
+    """A mesh file named by a URDF that does not exist on disk."""
+
+
+class MissingDependencyError(KinechainError, ImportError):
+    """An optional dependency (an extra) that is not installed."""
+
+
+def suggest(name: str, choices: Iterable[str], n: int = 3) -> list[str]:
+    """Return up to ``n`` names of ``choices`` closest to ``name``."""
+    choices = list(choices)
+    close = difflib.get_close_matches(name, choices, n=n, cutoff=0.6)
+    if not close:
+        lowered = name.lower()
+        close = [c for c in choices if lowered in c.lower() or c.lower() in lowered][:n]
+    return close
+
+
+def unknown_name_message(kind: str, name: str, owner: str, choices: Iterable[str]) -> str:
+    """``Frame "panda_hnd" is not a frame of panda; did you mean "panda_hand"? Frames: [...]``."""
+    choices = list(choices)
+    close = suggest(name, choices)
+    msg = f'{kind.capitalize()} "{name}" is not a {kind} of {owner}'
+    if close:
+        msg += "; did you mean " + " or ".join(f'"{c}"' for c in close) + "?"
+    else:
+        msg += "."
+    listed = choices[:MAX_LISTED_CHOICES]
+    more = f", ... ({len(choices) - len(listed)} more)" if len(choices) > len(listed) else ""
+    msg += f" {kind.capitalize()}s: [" + ", ".join(listed) + more + "]"
+    return msg
