@@ -23,3 +23,11 @@ CHECK_ROTATION_TOLERANCE_RAD = 1e-9
 UNIT_SCALE_M: MappingProxyType[str, float] = MappingProxyType(
     {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 )
+
+#: Where kinechain composes long chains itself (the oracle, the batch path), a
+#: composed rotation block whose ``||R^T R - I||_F`` exceeds this is re-projected
+#: onto SO(3) by SVD [dimensionless]. Far below ORTHOGONALITY_TOLERANCE on purpose.
+REPROJECT_THRESHOLD = 1e-12
+
+#: Largest URDF kinechain reads [bytes]; the largest example-robot-data URDF is far smaller.
+MAX_URDF_BYTES = 16 * 1024 * 1024
