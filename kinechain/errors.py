@@ -69,7 +69,15 @@ class URDFError(KinechainError, ValueError):
     """A URDF that cannot be read, or that violates the URDF format."""
 
 
-class RobotNotFoundError(KinechainError, LookupError):
+class _NotFound(KinechainError, KeyError):
+    """A failed name lookup: a ``KeyError`` (so ``Mapping.get`` and ``in`` work) whose
+    message prints without ``KeyError``'s quotes."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class RobotNotFoundError(_NotFound):
     """A robot name that is neither a registry entry nor a URDF file."""
 
 
@@ -77,7 +85,7 @@ class RobotLoadError(KinechainError, RuntimeError):
     """A registry entry whose files exist but cannot be loaded."""
 
 
-class JointNotFoundError(KinechainError, LookupError):
+class JointNotFoundError(_NotFound):
     """A joint name the robot does not have."""
 
 
@@ -89,7 +97,7 @@ class JointLimitError(ConfigurationError):
     """A joint value outside the URDF limits (opt out with ``check_limits=False``)."""
 
 
-class FrameNotFoundError(KinechainError, LookupError):
+class FrameNotFoundError(_NotFound):
     """A frame name the robot does not have."""
 
 

@@ -1,0 +1,484 @@
+"""Frame-labelled rigid transforms.
+
+Convention (the source document's, Lynch & Park's, Murray's): ``T_A_B`` is
+``A_from_B``. It maps a point given in frame B into frame A::
+
+    p_A = T_A_B @ p_B = R_A_B p_B + t_A_B
+
+``t_A_B`` is the origin of B expressed in A. Composition is legal only when the
+inner frames cancel: ``T_A_C = T_A_B @ T_B_C``. Anything else raises
+:class:`~kinechain.errors.FrameMismatchError`, never a number. Every transform
+also carries the length unit of its translation; mixing units raises
+:class:`~kinechain.errors.UnitMismatchError` and conversion is explicit
+(:meth:`Transform.to_unit`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .constants import IDENTITY_TOLERANCE, ORTHOGONALITY_TOLERANCE, UNIT_SCALE_M
+from .errors import FrameMismatchError, NotRigidError, ShapeError, UnitMismatchError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pinocchio
+    from scipy.spatial.transform import Rotation
+
+__all__ = ["Transform", "compose", "reproject_rotation"]
+
+_EYE3 = np.eye(3)
+_EYE4 = np.eye(4)
+_BOTTOM = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def _check_unit(unit: str) -> str:
+    if unit not in UNIT_SCALE_M:
+        raise UnitMismatchError(
+            f'Unknown length unit "{unit}"; valid units: {sorted(UNIT_SCALE_M)}'
+        )
+    return unit
+
+
+def _check_label(label: object, what: str) -> str:
+    if not isinstance(label, str) or not label:
+        raise FrameMismatchError(f"{what} must be a non-empty frame name, got {label!r}")
+    return label
+
+
+def reproject_rotation(R: np.ndarray) -> np.ndarray:
+    """Nearest proper rotation to ``R`` in the Frobenius norm (SVD), same dtype.
+
+    ``R`` shape (3, 3) or (..., 3, 3). Returns ``U diag(1, 1, det(U V^T)) V^T``.
+    """
+    U, _, Vt = np.linalg.svd(R)
+    U[..., :, 2] *= np.sign(np.linalg.det(U @ Vt))[..., None]
+    return (U @ Vt).astype(np.asarray(R).dtype, copy=False)
+
+
+def _orthogonality_error(R: np.ndarray) -> float:
+    return float(np.linalg.norm(R.T @ R - _EYE3))
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _as_points(points: Any, what: str = "points") -> np.ndarray:
+    p = np.asarray(points)
+    if p.dtype == object or not np.issubdtype(p.dtype, np.number) or np.iscomplexobj(p):
+        raise ShapeError(f"{what} must be real numbers, got dtype {p.dtype}")
+    if p.shape[-1:] != (3,) or p.ndim not in (1, 2):
+        raise ShapeError(f"{what} must have shape (3,) or (N, 3), got {p.shape}")
+    if not np.isfinite(p).all():
+        bad = np.argwhere(~np.isfinite(np.atleast_2d(p)).all(axis=1)).ravel()
+        raise ShapeError(
+            f"{what} contain NaN or inf (row(s) {bad[:10].tolist()}"
+            + (" ..." if len(bad) > 10 else "")
+            + ")"
+        )
+    return p
+
+
+class Transform:
+    """An immutable rigid transform ``T_to_from`` with frame labels and a length unit.
+
+    Attributes:
+        rotation: ``R_to_from``, shape (3, 3), read-only, in SO(3).
+        translation: ``t_to_from``, shape (3,), read-only, in ``unit``.
+        to_frame: the frame points are mapped into (A of ``T_A_B``).
+        from_frame: the frame points are given in (B of ``T_A_B``).
+        unit: length unit of ``translation``: "m", "cm" or "mm".
+        matrix: the homogeneous 4x4, read-only.
+
+    Construction checks rigidity: any NaN/inf, ``||R^T R - I||_F >
+    ORTHOGONALITY_TOLERANCE`` or ``det R <= 0`` raises
+    :class:`~kinechain.errors.NotRigidError` carrying the measured error, unless
+    ``allow_drift=True`` (then only finiteness and ``det R > 0`` are required, so a
+    drifted block can be measured with :meth:`orthogonality_error` and repaired
+    with :meth:`reprojected`).
+    """
+
+    __slots__ = ("_m", "to_frame", "from_frame", "unit")
+
+    _m: np.ndarray
+    to_frame: str
+    from_frame: str
+    unit: str
+
+    def __init__(
+        self,
+        rotation: Any,
+        translation: Any,
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+        allow_drift: bool = False,
+    ) -> None:
+        R = np.asarray(rotation, dtype=float)
+        t = np.asarray(translation, dtype=float)
+        if R.shape != (3, 3):
+            raise ShapeError(f"rotation must have shape (3, 3), got {R.shape}")
+        if t.shape != (3,):
+            raise ShapeError(f"translation must have shape (3,), got {t.shape}")
+        m = np.empty((4, 4))
+        m[:3, :3] = R
+        m[:3, 3] = t
+        m[3] = _BOTTOM
+        self._init(m, to_frame, from_frame, unit, allow_drift)
+
+    def _init(
+        self, m: np.ndarray, to_frame: str, from_frame: str, unit: str, allow_drift: bool
+    ) -> None:
+        _check_label(to_frame, "to_frame")
+        _check_label(from_frame, "from_frame")
+        _check_unit(unit)
+        name = f"T_{to_frame}_{from_frame}"
+        if not np.isfinite(m).all():
+            raise NotRigidError(f"{name} contains NaN or inf: {m.tolist()}")
+        R = m[:3, :3]
+        err = _orthogonality_error(R)
+        det = float(np.linalg.det(R))
+        if det <= 0.0:
+            raise NotRigidError(
+                f"{name} is not a rotation: det R = {det:.3g} (a reflection or singular)", err
+            )
+        if err > ORTHOGONALITY_TOLERANCE and not allow_drift:
+            raise NotRigidError(
+                f"{name} is not rigid: ||R^T R - I||_F = {err:.3e} > "
+                f"{ORTHOGONALITY_TOLERANCE:g}; pass allow_drift=True to measure it and "
+                "reprojected() to repair it",
+                err,
+            )
+        set_ = object.__setattr__
+        set_(self, "_m", _readonly(m))
+        set_(self, "to_frame", to_frame)
+        set_(self, "from_frame", from_frame)
+        set_(self, "unit", unit)
+
+    @classmethod
+    def _trusted(cls, m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
+        """Wrap a matrix already known rigid (a product or inverse of checked transforms)."""
+        self = object.__new__(cls)
+        set_ = object.__setattr__
+        m.flags.writeable = False
+        set_(self, "_m", m)
+        set_(self, "to_frame", to_frame)
+        set_(self, "from_frame", from_frame)
+        set_(self, "unit", unit)
+        return self
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError(f"Transform is immutable; cannot set {key!r}")
+
+    def __delattr__(self, key: str) -> None:
+        raise AttributeError(f"Transform is immutable; cannot delete {key!r}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (
+            _rebuild,
+            (self._m.copy(), self.to_frame, self.from_frame, self.unit),
+        )
+
+    # ----------------------------------------------------------------- builders
+    @classmethod
+    def from_matrix(
+        cls,
+        matrix: Any,
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+        allow_drift: bool = False,
+    ) -> Transform:
+        """From a homogeneous 4x4 ``T_to_from`` (bottom row must be ``[0, 0, 0, 1]``)."""
+        m = np.array(matrix, dtype=float)
+        if m.shape != (4, 4):
+            raise ShapeError(f"matrix must have shape (4, 4), got {m.shape}")
+        if np.isfinite(m).all() and not np.array_equal(m[3], _BOTTOM):
+            raise NotRigidError(
+                f"T_{to_frame}_{from_frame}: bottom row must be [0, 0, 0, 1], got {m[3].tolist()}"
+            )
+        self = object.__new__(cls)
+        self._init(m, to_frame, from_frame, unit, allow_drift)
+        return self
+
+    @classmethod
+    def from_xyz_rpy(
+        cls,
+        xyz: Sequence[float],
+        rpy: Sequence[float],
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+    ) -> Transform:
+        """URDF ``<origin xyz rpy>``: fixed-axis roll, pitch, yaw, ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+
+        ``xyz`` in ``unit``, ``rpy`` [rad].
+        """
+        r = np.asarray(rpy, dtype=float)
+        if r.shape != (3,):
+            raise ShapeError(f"rpy must have shape (3,), got {r.shape}")
+        cr, cp, cy = np.cos(r)
+        sr, sp, sy = np.sin(r)
+        R = np.array(
+            [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ]
+        )
+        return cls(R, xyz, to_frame=to_frame, from_frame=from_frame, unit=unit)
+
+    @classmethod
+    def from_xyz_quat(
+        cls,
+        xyz: Sequence[float],
+        quat_xyzw: Sequence[float],
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+    ) -> Transform:
+        """From a translation and a quaternion ``(x, y, z, w)`` (normalised; must be nonzero)."""
+        q = np.asarray(quat_xyzw, dtype=float)
+        if q.shape != (4,):
+            raise ShapeError(f"quat_xyzw must have shape (4,), got {q.shape}")
+        n = float(np.linalg.norm(q))
+        if not np.isfinite(n) or n < 1e-12:
+            raise NotRigidError(f"T_{to_frame}_{from_frame}: quaternion {q.tolist()} has no rotation")
+        x, y, z, w = q / n
+        R = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        return cls(R, xyz, to_frame=to_frame, from_frame=from_frame, unit=unit)
+
+    @classmethod
+    def identity(cls, frame: str, unit: str = "m") -> Transform:
+        """``T_frame_frame``: the identity on one frame."""
+        _check_label(frame, "frame")
+        _check_unit(unit)
+        return cls._trusted(_EYE4.copy(), frame, frame, unit)
+
+    @classmethod
+    def from_se3(
+        cls, se3: pinocchio.SE3, *, to_frame: str, from_frame: str, unit: str = "m"
+    ) -> Transform:
+        """From a ``pinocchio.SE3`` (copied: Pinocchio's objects are mutable references)."""
+        return cls.from_matrix(
+            np.array(se3.homogeneous), to_frame=to_frame, from_frame=from_frame, unit=unit
+        )
+
+    @classmethod
+    def from_rotation(
+        cls,
+        rotation: Rotation,
+        translation: Sequence[float] = (0.0, 0.0, 0.0),
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+    ) -> Transform:
+        """From a single ``scipy.spatial.transform.Rotation`` and a translation."""
+        return cls(
+            rotation.as_matrix(), translation, to_frame=to_frame, from_frame=from_frame, unit=unit
+        )
+
+    # -------------------------------------------------------------- conversions
+    def to_se3(self) -> pinocchio.SE3:
+        """A new ``pinocchio.SE3`` in metres (converted from ``unit`` if needed)."""
+        import pinocchio
+
+        m = self.to_unit("m")._m
+        return pinocchio.SE3(m[:3, :3].copy(), m[:3, 3].copy())
+
+    def to_rotation(self) -> Rotation:
+        """The rotation block as a ``scipy.spatial.transform.Rotation``."""
+        from scipy.spatial.transform import Rotation
+
+        return Rotation.from_matrix(self.rotation)
+
+    def to_unit(self, unit: str) -> Transform:
+        """The same transform with its translation expressed in ``unit``."""
+        _check_unit(unit)
+        if unit == self.unit:
+            return self
+        m = self._m.copy()
+        m[:3, 3] *= UNIT_SCALE_M[self.unit] / UNIT_SCALE_M[unit]
+        return Transform._trusted(m, self.to_frame, self.from_frame, unit)
+
+    def quaternion_xyzw(self) -> np.ndarray:
+        """Unit quaternion ``(x, y, z, w)`` of the rotation, ``w >= 0``; shape (4,)."""
+        q = self.to_rotation().as_quat()
+        return -q if q[3] < 0 else q
+
+    # ---------------------------------------------------------------- accessors
+    @property
+    def matrix(self) -> np.ndarray:
+        """Homogeneous 4x4 ``T_to_from`` (read-only)."""
+        return self._m
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """``R_to_from``, shape (3, 3), read-only."""
+        return self._m[:3, :3]
+
+    @property
+    def translation(self) -> np.ndarray:
+        """``t_to_from`` in ``unit``, shape (3,), read-only."""
+        return self._m[:3, 3]
+
+    @property
+    def name(self) -> str:
+        """``"T_<to_frame>_<from_frame>"``."""
+        return f"T_{self.to_frame}_{self.from_frame}"
+
+    # --------------------------------------------------------------- the group
+    def inverse(self) -> Transform:
+        """``T_from_to``: the labels swap, ``R^T`` and ``-R^T t``."""
+        m = np.empty((4, 4))
+        Rt = self._m[:3, :3].T
+        m[:3, :3] = Rt
+        m[:3, 3] = -(Rt @ self._m[:3, 3])
+        m[3] = _BOTTOM
+        return Transform._trusted(m, self.from_frame, self.to_frame, self.unit)
+
+    def __matmul__(self, other: Any) -> Any:
+        """``T_A_B @ T_B_C -> T_A_C``; ``T_A_B @ p_B -> p_A`` for points (3,) or (N, 3)."""
+        if isinstance(other, Transform):
+            if self.from_frame != other.to_frame:
+                raise FrameMismatchError(_mismatch_message(self, other))
+            if self.unit != other.unit:
+                raise UnitMismatchError(
+                    f"Cannot compose {self.name} [{self.unit}] @ {other.name} [{other.unit}]: "
+                    f'units differ; convert one explicitly, e.g. .to_unit("{self.unit}")'
+                )
+            return Transform._trusted(self._m @ other._m, self.to_frame, other.from_frame, self.unit)
+        if isinstance(other, (np.ndarray, list, tuple)):
+            return self.apply(other)
+        return NotImplemented
+
+    def apply(
+        self, points: Any, *, frame: str | None = None, unit: str | None = None
+    ) -> np.ndarray:
+        """Map points given in ``from_frame`` into ``to_frame``: ``p @ R.T + t``.
+
+        Args:
+            points: shape (3,) or (N, 3), in ``unit`` (vectorised; no Python loop).
+            frame: if given, the frame the points are declared in; it must be
+                ``from_frame`` or :class:`FrameMismatchError` is raised.
+            unit: if given, the unit the points are declared in; it must be this
+                transform's unit or :class:`UnitMismatchError` is raised.
+
+        Returns:
+            A new array of the same shape, in ``to_frame``, in ``unit``.
+        """
+        if frame is not None and frame != self.from_frame:
+            raise FrameMismatchError(
+                f'Points are given in frame "{frame}" but {self.name} maps points from '
+                f'"{self.from_frame}"; use T_{self.to_frame}_{frame} instead'
+            )
+        if unit is not None and unit != self.unit:
+            raise UnitMismatchError(
+                f"Points are in [{unit}] but {self.name} is in [{self.unit}]; convert one "
+                f'explicitly, e.g. .to_unit("{unit}")'
+            )
+        p = _as_points(points)
+        out = np.matmul(p, self._m[:3, :3].T)
+        out += self._m[:3, 3]
+        return out
+
+    # --------------------------------------------- the source document's checks
+    def orthogonality_error(self) -> float:
+        """``||R^T R - I||_F`` of the rotation block [dimensionless]."""
+        return _orthogonality_error(self._m[:3, :3])
+
+    def reprojected(self) -> Transform:
+        """The nearest proper rigid transform (rotation re-projected by SVD), same labels."""
+        m = self._m.copy()
+        m[:3, :3] = reproject_rotation(m[:3, :3])
+        return Transform._trusted(m, self.to_frame, self.from_frame, self.unit)
+
+    def identity_error(self) -> float:
+        """``||T T^-1 - I_4||_F`` with ``T^-1`` from a general matrix inverse [dimensionless]."""
+        return float(np.linalg.norm(self._m @ np.linalg.inv(self._m) - _EYE4))
+
+    def round_trip_error(self, points: Any) -> float:
+        """``max_i ||T^-1 (T p_i) - p_i||_2`` [``unit``]; the source document's epsilon."""
+        p = _as_points(points)
+        forward = self.apply(p)
+        back = self.inverse().apply(forward)
+        return float(np.max(np.linalg.norm(np.atleast_2d(back - p), axis=1)))
+
+    def is_trusted(self, tolerance: float = IDENTITY_TOLERANCE) -> bool:
+        """True when ``identity_error() <= tolerance``."""
+        return self.identity_error() <= tolerance
+
+    # ------------------------------------------------------------- comparisons
+    def allclose(self, other: Transform, atol: float = 1e-9) -> bool:
+        """Same labels and unit, matrices equal to ``atol`` (in ``unit`` / dimensionless)."""
+        return (
+            self.to_frame == other.to_frame
+            and self.from_frame == other.from_frame
+            and self.unit == other.unit
+            and bool(np.allclose(self._m, other._m, atol=atol, rtol=0.0))
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Transform):
+            return NotImplemented
+        return (
+            self.to_frame == other.to_frame
+            and self.from_frame == other.from_frame
+            and self.unit == other.unit
+            and bool(np.array_equal(self._m, other._m))
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        t = np.array2string(self.translation, precision=6, separator=", ", suppress_small=True)
+        q = np.array2string(self.quaternion_xyzw(), precision=6, separator=", ", suppress_small=True)
+        return f"Transform({self.name}, translation={t} {self.unit}, quat_xyzw={q})"
+
+
+def _rebuild(m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
+    return Transform.from_matrix(m, to_frame=to_frame, from_frame=from_frame, unit=unit)
+
+
+def _mismatch_message(left: Transform, right: Transform) -> str:
+    msg = (
+        f"Cannot compose {left.name} @ {right.name}: the inner frames do not cancel "
+        f'("{left.from_frame}" != "{right.to_frame}"); {left.name} maps points from '
+        f'"{left.from_frame}" but {right.name} maps them into "{right.to_frame}".'
+    )
+    if right.from_frame == left.from_frame:
+        msg += f" Did you mean {left.name} @ {right.name}.inverse()?"
+    elif right.from_frame == left.to_frame:
+        msg += f" Did you mean {right.name} @ {left.name}?"
+    elif left.to_frame == right.to_frame:
+        msg += f" Did you mean {left.name}.inverse() @ {right.name}?"
+    return msg
+
+
+def compose(*transforms: Transform) -> Transform:
+    """Fold ``T_1 @ T_2 @ ... @ T_n`` left to right with the frame and unit checks of ``@``."""
+    if not transforms:
+        raise ShapeError("compose() needs at least one transform")
+    out = transforms[0]
+    if not isinstance(out, Transform):
+        raise ShapeError(f"compose() takes Transform objects, got {type(out).__name__}")
+    for t in transforms[1:]:
+        if not isinstance(t, Transform):
+            raise ShapeError(f"compose() takes Transform objects, got {type(t).__name__}")
+        out = out @ t
+    return out
