@@ -1,0 +1,406 @@
+"""The numerical-drift lab: how fast does a transform leave SE(3) when it is
+multiplied by itself and by its inverse over and over?
+
+The lab builds one rigid 4x4 transform (a rotation of ``angle_deg`` about a
+seeded random axis plus a seeded random translation) and iterates::
+
+    T = T @ T @ np.linalg.inv(T)
+
+which is the identity map in exact arithmetic. After each iteration it logs the
+orthogonality error ``||R^T R - I_3||_F`` of the rotation block and the
+round-trip error ``||T T^-1 - I_4||_F``. Every product, inverse and
+re-projection runs in the chosen dtype (``float32`` or ``float64``); only the
+two error *measurements* are made in float64 on the exactly up-cast values, so
+that the logged error is the error of the float32 state and not the rounding of
+the measurement itself.
+
+Re-projection (``reproject_every=k``) replaces the rotation block, after every
+``k``-th iteration, by the nearest proper rotation (SVD, :func:`reproject`),
+cast back to the loop dtype; the errors of that iteration are logged after the
+re-projection. ``reproject_every=None`` never re-projects.
+
+Measured results and how they compare with the source document's claims are in
+``docs/drift.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import pathlib
+from dataclasses import dataclass, field
+from os import PathLike
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from kinechain.constants import ORTHOGONALITY_TOLERANCE
+from kinechain.errors import (
+    ConfigurationError,
+    MissingDependencyError,
+    NotRigidError,
+    ShapeError,
+)
+
+__all__ = [
+    "DriftRun",
+    "DriftReport",
+    "initial_transform",
+    "run_drift",
+    "run_lab",
+    "plot",
+    "reproject",
+]
+
+#: The loop dtypes the lab accepts, by name.
+_DTYPES = {"float32": np.dtype(np.float32), "float64": np.dtype(np.float64)}
+
+_BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def _readonly(values: np.ndarray) -> np.ndarray:
+    array = np.array(values, dtype=np.float64)
+    array.setflags(write=False)
+    return array
+
+
+def _cadence_label(reproject_every: int | None) -> str:
+    return "never" if reproject_every is None else f"every {reproject_every}"
+
+
+@dataclass(frozen=True, eq=False)
+class DriftRun:
+    """One run of the lab: one dtype, one re-projection cadence, one length.
+
+    ``orthogonality_error[i]`` and ``identity_error[i]`` are the errors after
+    iteration ``i + 1`` (read-only float64 arrays of shape ``(iterations,)``).
+    ``crossed_at`` is the first iteration (1-based) whose orthogonality error
+    exceeds :data:`~kinechain.constants.ORTHOGONALITY_TOLERANCE`, or ``None``.
+    """
+
+    dtype: str
+    reproject_every: int | None
+    iterations: int
+    orthogonality_error: np.ndarray = field(repr=False)
+    identity_error: np.ndarray = field(repr=False)
+    crossed_at: int | None
+    final_orthogonality_error: float
+    final_identity_error: float
+
+    @classmethod
+    def _from_errors(
+        cls,
+        dtype: str,
+        reproject_every: int | None,
+        orthogonality_error: np.ndarray,
+        identity_error: np.ndarray,
+    ) -> DriftRun:
+        ortho = _readonly(orthogonality_error)
+        ident = _readonly(identity_error)
+        above = np.flatnonzero(ortho > ORTHOGONALITY_TOLERANCE)
+        return cls(
+            dtype=dtype,
+            reproject_every=reproject_every,
+            iterations=int(ortho.shape[0]),
+            orthogonality_error=ortho,
+            identity_error=ident,
+            crossed_at=int(above[0]) + 1 if above.size else None,
+            final_orthogonality_error=float(ortho[-1]),
+            final_identity_error=float(ident[-1]),
+        )
+
+    def _prefix(self, iterations: int) -> DriftRun:
+        """The run this run would have been with ``iterations`` iterations."""
+        return DriftRun._from_errors(
+            self.dtype,
+            self.reproject_every,
+            self.orthogonality_error[:iterations],
+            self.identity_error[:iterations],
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            "dtype": self.dtype,
+            "reproject_every": self.reproject_every,
+            "iterations": self.iterations,
+            "crossed_at": self.crossed_at,
+            "final_orthogonality_error": self.final_orthogonality_error,
+            "final_identity_error": self.final_identity_error,
+        }
+
+
+@dataclass(frozen=True)
+class DriftReport:
+    """Every run of :func:`run_lab`, with the seed and angle that made them."""
+
+    seed: int
+    angle_deg: float
+    runs: tuple[DriftRun, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "runs": [run.to_dict() for run in self.runs],
+            "seed": self.seed,
+            "angle_deg": self.angle_deg,
+        }
+
+    def table(self) -> str:
+        """An aligned text table, one row per run."""
+        header = (
+            "dtype",
+            "cadence",
+            "iterations",
+            f"crossed {ORTHOGONALITY_TOLERANCE:.0e} at",
+            "final ||R^T R - I||",
+            "final ||T T^-1 - I||",
+        )
+        rows = [
+            (
+                run.dtype,
+                _cadence_label(run.reproject_every),
+                str(run.iterations),
+                "-" if run.crossed_at is None else str(run.crossed_at),
+                f"{run.final_orthogonality_error:.2e}",
+                f"{run.final_identity_error:.2e}",
+            )
+            for run in self.runs
+        ]
+        widths = [max(len(row[i]) for row in (header, *rows)) for i in range(len(header))]
+        left = (True, True, False, False, False, False)
+
+        def fmt(row: tuple[str, ...]) -> str:
+            cells = [
+                cell.ljust(width) if is_left else cell.rjust(width)
+                for cell, width, is_left in zip(row, widths, left, strict=True)
+            ]
+            return "  ".join(cells).rstrip()
+
+        rule = "  ".join("-" * width for width in widths)
+        return "\n".join([fmt(header), rule, *(fmt(row) for row in rows)])
+
+
+# --------------------------------------------------------------------------- #
+# argument checks
+
+
+def _check_dtype(dtype) -> tuple[str, np.dtype]:
+    if dtype is None:  # np.dtype(None) would silently mean float64
+        raise ShapeError(f"dtype must be given; valid: {sorted(_DTYPES)}")
+    try:
+        resolved = np.dtype(dtype)
+    except TypeError as exc:
+        raise ShapeError(f"dtype {dtype!r} is not a dtype; valid: {sorted(_DTYPES)}") from exc
+    if resolved not in _DTYPES.values():
+        raise ShapeError(f"dtype {resolved.name} is not supported; valid: {sorted(_DTYPES)}")
+    return resolved.name, resolved
+
+
+def _check_positive_int(value, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ConfigurationError(f"{name} must be a positive integer, got {value!r}")
+    value = operator.index(value)
+    if value < 1:
+        raise ConfigurationError(f"{name} must be a positive integer, got {value}")
+    return value
+
+
+def _check_cadence(reproject_every) -> int | None:
+    if reproject_every is None:
+        return None
+    return _check_positive_int(reproject_every, "reproject_every (or None for never)")
+
+
+def _check_finite_float(value, name: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ConfigurationError(f"{name} must be a finite number, got {value!r}") from exc
+    if not math.isfinite(number):
+        raise ConfigurationError(f"{name} must be a finite number, got {value!r}")
+    return number
+
+
+def _check_transform(T0) -> np.ndarray:
+    T = np.asarray(T0)
+    if T.shape != (4, 4):
+        raise ShapeError(f"T0 must have shape (4, 4), got {T.shape}")
+    if not (np.issubdtype(T.dtype, np.floating) or np.issubdtype(T.dtype, np.integer)):
+        raise ShapeError(f"T0 must be a real array, got dtype {T.dtype}")
+    T = T.astype(np.float64)
+    if not np.all(np.isfinite(T)):
+        raise ShapeError("T0 holds NaN or inf")
+    R = T[:3, :3]
+    error = float(np.linalg.norm(R.T @ R - np.eye(3)))
+    if error > ORTHOGONALITY_TOLERANCE or np.linalg.det(R) <= 0:
+        raise NotRigidError(
+            f"T0's rotation block is not a proper rotation: ||R^T R - I||_F = {error:.3e} "
+            f"(tolerance {ORTHOGONALITY_TOLERANCE:.0e}), det = {np.linalg.det(R):.6g}",
+            error,
+        )
+    if not np.array_equal(T[3], _BOTTOM_ROW):
+        raise NotRigidError(f"T0's bottom row must be [0, 0, 0, 1], got {T[3].tolist()}", error)
+    return T
+
+
+def _check_choices(values, name: str, check) -> tuple:
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        raise ConfigurationError(f"{name} must be a sequence, got {values!r}")
+    checked = tuple(check(v) for v in values)
+    if not checked:
+        raise ConfigurationError(f"{name} must not be empty")
+    return tuple(dict.fromkeys(checked))  # drop repeats, keep order
+
+
+# --------------------------------------------------------------------------- #
+# the lab
+
+
+def reproject(R) -> np.ndarray:
+    """The proper rotation nearest to ``R`` in the Frobenius norm, by SVD.
+
+    ``R = U S V^T`` gives ``U diag(1, 1, det(U V^T)) V^T``. The result has
+    ``R``'s dtype (float32 or float64; integer input gives float64).
+    """
+    M = np.asarray(R)
+    if M.shape != (3, 3):
+        raise ShapeError(f"R must have shape (3, 3), got {M.shape}")
+    if np.issubdtype(M.dtype, np.integer) or M.dtype == np.bool_:
+        M = M.astype(np.float64)
+    if M.dtype not in _DTYPES.values():
+        raise ShapeError(f"R must be float32 or float64, got dtype {M.dtype}")
+    if not np.all(np.isfinite(M)):
+        raise ShapeError("R holds NaN or inf")
+    U, _, Vt = np.linalg.svd(M)
+    sign = 1.0 if np.linalg.det(U.astype(np.float64) @ Vt.astype(np.float64)) > 0 else -1.0
+    U = U.copy()
+    U[:, 2] *= M.dtype.type(sign)
+    out = U @ Vt
+    return out.astype(M.dtype, copy=False)
+
+
+def initial_transform(
+    seed: int = 0, angle_deg: float = 30.0, translation_scale_m: float = 1.0
+) -> np.ndarray:
+    """A rigid 4x4 float64 transform: a rotation of ``angle_deg`` about a seeded
+    random unit axis, and a translation drawn uniformly from
+    ``[-translation_scale_m, translation_scale_m]^3`` [m]."""
+    seed = operator.index(seed)
+    angle_deg = _check_finite_float(angle_deg, "angle_deg")
+    scale = _check_finite_float(translation_scale_m, "translation_scale_m")
+    if scale < 0:
+        raise ConfigurationError(f"translation_scale_m must be >= 0, got {scale}")
+    rng = np.random.default_rng(seed)
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(np.deg2rad(angle_deg) * axis).as_matrix()
+    T[:3, 3] = rng.uniform(-scale, scale, size=3)
+    return T
+
+
+def run_drift(T0, *, iterations: int, dtype, reproject_every: int | None) -> DriftRun:
+    """Iterate ``T = T @ T @ inv(T)`` ``iterations`` times in ``dtype``.
+
+    ``reproject_every=k`` re-projects the rotation block onto SO(3) after every
+    ``k``-th iteration (``None``: never). Returns the errors after every
+    iteration; see the module docstring for what is measured and how.
+    """
+    T_start = _check_transform(T0)
+    iterations = _check_positive_int(iterations, "iterations")
+    dtype_name, dt = _check_dtype(dtype)
+    cadence = _check_cadence(reproject_every)
+
+    T = T_start.astype(dt)
+    eye3 = np.eye(3)
+    eye4 = np.eye(4)
+    ortho = np.empty(iterations)
+    ident = np.empty(iterations)
+    for i in range(1, iterations + 1):
+        T = T @ T @ np.linalg.inv(T)
+        if cadence is not None and i % cadence == 0:
+            T[:3, :3] = reproject(T[:3, :3])
+        R = T[:3, :3].astype(np.float64)
+        ortho[i - 1] = np.linalg.norm(R.T @ R - eye3)
+        ident[i - 1] = np.linalg.norm((T @ np.linalg.inv(T)).astype(np.float64) - eye4)
+    if T.dtype != dt:  # pragma: no cover - a guard on numpy's dtype rules
+        raise AssertionError(f"the loop left {dt.name}: {T.dtype}")
+    return DriftRun._from_errors(dtype_name, cadence, ortho, ident)
+
+
+def run_lab(
+    *,
+    iterations=(10, 100, 1000),
+    dtypes=("float64", "float32"),
+    cadences=(1, 10, None),
+    seed: int = 0,
+    angle_deg: float = 30.0,
+) -> DriftReport:
+    """Every combination of ``dtypes`` x ``cadences`` x ``iterations``, from
+    :func:`initial_transform` ``(seed, angle_deg)``.
+
+    The loop is deterministic and does not depend on its length, so each
+    (dtype, cadence) runs once for the longest length and the shorter runs are
+    its prefixes: exactly what separate runs would give.
+    """
+    seed = operator.index(seed)
+    angle_deg = _check_finite_float(angle_deg, "angle_deg")
+    lengths = _check_choices(
+        iterations, "iterations", lambda n: _check_positive_int(n, "iterations")
+    )
+    dtype_names = _check_choices(dtypes, "dtypes", lambda d: _check_dtype(d)[0])
+    cadence_values = _check_choices(cadences, "cadences", _check_cadence)
+
+    T0 = initial_transform(seed, angle_deg)
+    longest = max(lengths)
+    runs = []
+    for dtype_name in dtype_names:
+        for cadence in cadence_values:
+            full = run_drift(T0, iterations=longest, dtype=dtype_name, reproject_every=cadence)
+            runs.extend(full if n == longest else full._prefix(n) for n in lengths)
+    return DriftReport(seed=seed, angle_deg=angle_deg, runs=tuple(runs))
+
+
+def plot(report: DriftReport, path: str | PathLike) -> pathlib.Path:
+    """Write a PNG of orthogonality error vs iteration (log scale), one curve per
+    (dtype, cadence) at the longest iteration count, with the tolerance line."""
+    try:
+        import matplotlib  # noqa: F401  (fails fast when matplotlib is absent)
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as exc:
+        raise MissingDependencyError(
+            "matplotlib is not installed; pip install 'kinechain[plot]'"
+        ) from exc
+    if not isinstance(report, DriftReport) or not report.runs:
+        raise ConfigurationError("plot needs a DriftReport with at least one run")
+
+    longest: dict[tuple[str, int | None], DriftRun] = {}
+    for run in report.runs:
+        key = (run.dtype, run.reproject_every)
+        if key not in longest or run.iterations > longest[key].iterations:
+            longest[key] = run
+
+    fig = Figure(figsize=(8, 5), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    for (dtype_name, cadence), run in longest.items():
+        steps = np.arange(1, run.iterations + 1)
+        errors = np.where(run.orthogonality_error > 0, run.orthogonality_error, np.nan)
+        ax.plot(steps, errors, label=f"{dtype_name}, {_cadence_label(cadence)}", linewidth=1)
+    ax.axhline(
+        ORTHOGONALITY_TOLERANCE,
+        color="black",
+        linestyle="--",
+        linewidth=1,
+        label=f"tolerance {ORTHOGONALITY_TOLERANCE:.0e}",
+    )
+    ax.set_yscale("log")
+    ax.set_xlabel("iteration of T = T @ T @ inv(T)")
+    ax.set_ylabel("orthogonality error ||R^T R - I||_F")
+    ax.set_title(f"Drift lab (seed {report.seed}, {report.angle_deg:g} deg rotation)")
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+
+    out = pathlib.Path(path)
+    fig.savefig(out, format="png")
+    return out
