@@ -1,0 +1,94 @@
+"""Forward kinematics: every frame's pose as a labelled SE(3) chain.
+
+Pinocchio computes the joint placements ``oMi`` (``T_base_joint``); each frame
+``f`` is rigidly attached to a joint ``j`` with a fixed placement
+``T_joint_frame``, so ``T_base_frame = T_base_joint @ T_joint_frame``. Every
+pose leaving this module is a copy (Pinocchio's ``SE3`` objects are references
+into mutable data).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import FrameNotFoundError, unknown_name_message
+from .transform import Transform
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .model import Robot
+
+__all__ = ["Poses", "forward_kinematics", "relative_transform", "joint_placements"]
+
+
+class Poses(Mapping[str, Transform]):
+    """Immutable mapping ``frame name -> T_base_frame`` for one configuration.
+
+    Attributes:
+        base_frame: the frame every pose is expressed in.
+        names: frame names, in :attr:`Robot.frame_names` order.
+        matrices: read-only array, shape (len(names), 4, 4), same order [m].
+    """
+
+    __slots__ = ("base_frame", "names", "matrices", "_index", "_owner")
+
+    def __init__(self, owner: str, base_frame: str, index: dict[str, int], matrices: np.ndarray) -> None:
+        matrices.flags.writeable = False
+        self._owner = owner
+        self.base_frame = base_frame
+        self._index = index
+        self.names = tuple(index)
+        self.matrices = matrices
+
+    def __getitem__(self, frame: str) -> Transform:
+        try:
+            k = self._index[frame]
+        except (KeyError, TypeError):
+            raise FrameNotFoundError(
+                unknown_name_message("frame", str(frame), self._owner, self.names)
+            ) from None
+        return Transform._trusted(self.matrices[k], self.base_frame, frame, "m")
+
+    def __contains__(self, frame: object) -> bool:
+        return frame in self._index
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __repr__(self) -> str:
+        return f"Poses({self._owner}, base_frame={self.base_frame!r}, frames={len(self)})"
+
+
+def joint_placements(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """``T_base_joint`` of every Pinocchio joint (universe first), shape (njoints, 4, 4) [m]."""
+    pin.forwardKinematics(robot.model, robot._data, q)
+    return np.array([M.homogeneous for M in robot._data.oMi])
+
+
+def forward_kinematics(robot: Robot, q: np.ndarray) -> Poses:
+    """Poses of every frame of ``robot`` at Pinocchio configuration ``q``."""
+    oMi = joint_placements(robot, q)
+    mats = np.matmul(oMi[robot._frame_parent], robot._frame_placement)
+    return Poses(robot.name, robot.base_frame, robot._frame_index, mats)
+
+
+def relative_transform(robot: Robot, target: str, source: str, q: np.ndarray) -> Transform:
+    """``T_target_source = T_base_target^-1 @ T_base_source`` at configuration ``q``."""
+    kt = robot.frame_index(target)
+    ks = robot.frame_index(source)
+    data = robot._data
+    pin.forwardKinematics(robot.model, data, q)
+    T_b_t = data.oMi[int(robot._frame_parent[kt])].homogeneous @ robot._frame_placement[kt]
+    T_b_s = data.oMi[int(robot._frame_parent[ks])].homogeneous @ robot._frame_placement[ks]
+    Rt = T_b_t[:3, :3].T
+    m = np.empty((4, 4))
+    m[:3, :3] = Rt @ T_b_s[:3, :3]
+    m[:3, 3] = Rt @ (T_b_s[:3, 3] - T_b_t[:3, 3])
+    m[3] = (0.0, 0.0, 0.0, 1.0)
+    return Transform._trusted(m, target, source, "m")
