@@ -1,0 +1,149 @@
+"""``kinechain tour``: the README's main job, one printed step after another.
+
+Each step is a function ``(ctx) -> None`` in :data:`STEPS`; later features add
+steps. ``ctx`` is a plain dict the steps share (the robot, the joints, ...).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .transform import Transform
+
+__all__ = ["run_tour", "STEPS", "worked_example", "three_link_exercise"]
+
+#: The source document's worked example [m].
+CAMERA_POINT_M = (0.30, 0.10, 0.20)
+WRIST_FROM_CAMERA_M = (0.5, 0.0, 0.25)
+BASE_FROM_WRIST_M = (0.0, 0.0, 1.0)
+
+#: The tour's configuration of its default arm [rad].
+TOUR_JOINTS = {
+    "shoulder_pan_joint": 0.4,
+    "shoulder_lift_joint": -1.2,
+    "elbow_joint": 1.5,
+    "wrist_1_joint": -1.9,
+    "wrist_2_joint": -1.57,
+    "wrist_3_joint": 0.3,
+}
+
+#: The tour's wrist-camera detection: the mug of the source document [m], optical frame.
+TOUR_DETECTION_M = (0.12, -0.05, 0.31)
+
+
+def _fmt(v: Any) -> str:
+    return "(" + ", ".join(f"{x:.3f}" for x in np.asarray(v, float).ravel()) + ")"
+
+
+def worked_example() -> dict[str, Any]:
+    """The worked example with labelled transforms: returns every intermediate value."""
+    T_base_wrist = Transform(np.eye(3), BASE_FROM_WRIST_M, to_frame="base", from_frame="wrist")
+    T_wrist_camera = Transform(np.eye(3), WRIST_FROM_CAMERA_M, to_frame="wrist", from_frame="camera")
+    T_base_camera = T_base_wrist @ T_wrist_camera
+    p_camera = np.array(CAMERA_POINT_M)
+    p_wrist = T_wrist_camera.apply(p_camera, frame="camera")
+    p_base = T_base_camera.apply(p_camera, frame="camera")
+    p_round = T_base_camera.inverse().apply(p_base, frame="base")
+    return {
+        "T_base_wrist": T_base_wrist,
+        "T_wrist_camera": T_wrist_camera,
+        "T_base_camera": T_base_camera,
+        "p_camera": p_camera,
+        "p_wrist": p_wrist,
+        "p_base": p_base,
+        "p_round_trip": p_round,
+        "round_trip_error": T_base_camera.round_trip_error(p_camera),
+        "identity_error": T_base_camera.identity_error(),
+    }
+
+
+def three_link_exercise() -> dict[str, Any]:
+    """The source document's exercise: world -> shoulder -> elbow -> gripper."""
+    T_world_shoulder = Transform(np.eye(3), (0, 0, 1), to_frame="world", from_frame="shoulder")
+    T_shoulder_elbow = Transform.from_xyz_rpy(
+        (0.4, 0, 0), (0, 0, np.pi / 4), to_frame="shoulder", from_frame="elbow"
+    )
+    T_elbow_gripper = Transform(np.eye(3), (0.3, 0, 0), to_frame="elbow", from_frame="gripper")
+    T_world_gripper = T_world_shoulder @ T_shoulder_elbow @ T_elbow_gripper
+    return {
+        "T_world_gripper": T_world_gripper,
+        "gripper_position": np.array(T_world_gripper.translation),
+        "identity_error": T_world_gripper.identity_error(),
+    }
+
+
+# ------------------------------------------------------------------------ steps
+def _step_worked_example(ctx: dict[str, Any]) -> None:
+    r = worked_example()
+    print("1. The source document's worked example (labelled transforms, metres)")
+    print(f"   p_camera                      = {_fmt(r['p_camera'])}")
+    print(f"   T_wrist_camera  translation   = {_fmt(r['T_wrist_camera'].translation)}")
+    print(f"   T_base_wrist    translation   = {_fmt(r['T_base_wrist'].translation)}")
+    print(f"   p_wrist = T_wrist_camera @ p_camera            = {_fmt(r['p_wrist'])}")
+    print(f"   T_base_camera = T_base_wrist @ T_wrist_camera  -> p_base = {_fmt(r['p_base'])}")
+    print(f"   round trip T_base_camera^-1 @ p_base            = {_fmt(r['p_round_trip'])}")
+    print(f"   round-trip error {r['round_trip_error']:.1e} m, ||T T^-1 - I||_F = {r['identity_error']:.1e}")
+    try:
+        r["T_wrist_camera"] @ r["T_base_wrist"]
+    except Exception as exc:  # FrameMismatchError, shown on purpose
+        print(f"   the wrong order is refused: {type(exc).__name__}: {exc}")
+    x = three_link_exercise()
+    print(f"   exercise: gripper in world = {_fmt(x['gripper_position'])}, "
+          f"||T T^-1 - I||_F = {x['identity_error']:.1e}")
+
+
+def _step_robot_fk(ctx: dict[str, Any]) -> None:
+    from .model import load
+
+    robot = load(ctx["robot_name"])
+    joints = TOUR_JOINTS if ctx["robot_name"] == "ur5_camera" else robot.neutral()
+    ctx["robot"], ctx["joints"] = robot, joints
+    poses = robot.fk(joints)
+    print()
+    print(f"2. {robot.name}: {robot.dof} joints, {len(robot.link_names)} links; poses in "
+          f"{robot.base_frame} [m]")
+    shown = [n for n in ("shoulder_link", "forearm_link", "wrist_3_link", "tool0", "camera_link")
+             if n in poses] or list(robot.link_names[-4:])
+    for name in shown + list(robot.sensors):
+        T = poses[name]
+        print(f"   T_{robot.base_frame}_{name:<14} xyz {_fmt(T.translation)}  "
+              f"quat_xyzw {_fmt(T.quaternion_xyzw())}")
+
+
+def _step_oracle(ctx: dict[str, Any]) -> None:
+    from .check import check
+
+    report = check(ctx["robot"], samples=20, seed=0)
+    print()
+    print(f"3. Independent oracle (URDF parsed by hand, plain 4x4 products) vs Pinocchio, "
+          f"{report.samples} configurations")
+    print(f"   max translation error {report.max_translation_error:.1e} m, max rotation error "
+          f"{report.max_rotation_error:.1e} rad -> {'PASS' if report.passed else 'FAIL'} "
+          f"(tolerance 1e-9)")
+    if not report.passed:
+        ctx["failed"] = True
+
+
+STEPS: list[Callable[[dict[str, Any]], None]] = [
+    _step_worked_example,
+    _step_robot_fk,
+    _step_oracle,
+]
+
+
+def run_tour(out_dir: str | Path = ".", robot_name: str | None = None) -> int:
+    """Run every step of the tour; returns the CLI exit code (0 when every check passed)."""
+    from .robots import DEFAULT_ROBOT
+
+    ctx: dict[str, Any] = {
+        "robot_name": robot_name or DEFAULT_ROBOT,
+        "out_dir": Path(out_dir),
+        "failed": False,
+    }
+    for step in STEPS:
+        step(ctx)
+    return 1 if ctx["failed"] else 0
