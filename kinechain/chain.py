@@ -35,7 +35,9 @@ class Poses(Mapping[str, Transform]):
 
     __slots__ = ("base_frame", "names", "matrices", "_index", "_owner")
 
-    def __init__(self, owner: str, base_frame: str, index: dict[str, int], matrices: np.ndarray) -> None:
+    def __init__(
+        self, owner: str, base_frame: str, index: dict[str, int], matrices: np.ndarray
+    ) -> None:
         matrices.flags.writeable = False
         self._owner = owner
         self.base_frame = base_frame

@@ -116,10 +116,14 @@ def _random_base_pose(rng: np.random.Generator) -> np.ndarray:
 
 
 def _pinocchio_chain(robot: Robot) -> Chain:
-    def chain(joints: Mapping[str, float], base_pose: np.ndarray | None) -> Mapping[str, np.ndarray]:
+    def chain(
+        joints: Mapping[str, float], base_pose: np.ndarray | None
+    ) -> Mapping[str, np.ndarray]:
         bp = None
         if base_pose is not None:
-            bp = Transform.from_matrix(base_pose, to_frame=robot.base_frame, from_frame=robot.urdf.root)
+            bp = Transform.from_matrix(
+                base_pose, to_frame=robot.base_frame, from_frame=robot.urdf.root
+            )
         poses = robot.fk(joints, base_pose=bp, check_limits=False)
         return {n: poses.matrices[poses._index[n]] for n in robot.link_names}
 

@@ -34,7 +34,9 @@ def _floats(text: str, n: int, what: str) -> list[float]:
     try:
         vals = [float(p) for p in parts]
     except ValueError:
-        raise ConfigurationError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
+        raise ConfigurationError(
+            f"{what} must be {n} comma-separated numbers, got {text!r}"
+        ) from None
     if len(vals) != n or not all(math.isfinite(v) for v in vals):
         raise ConfigurationError(f"{what} must be {n} finite comma-separated numbers, got {text!r}")
     return vals
@@ -160,7 +162,9 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     for n, T in frames.items():
         x, y, z = T.translation
         qx, qy, qz, qw = T.quaternion_xyzw()
-        print(f"  {n:<{w}}  xyz ({x:+.6f}, {y:+.6f}, {z:+.6f})  quat_xyzw ({qx:+.6f}, {qy:+.6f}, {qz:+.6f}, {qw:+.6f})")
+        print(
+            f"  {n:<{w}}  xyz ({x:+.6f}, {y:+.6f}, {z:+.6f})  quat_xyzw ({qx:+.6f}, {qy:+.6f}, {qz:+.6f}, {qw:+.6f})"
+        )
     return EXIT_OK
 
 
@@ -208,25 +212,30 @@ def _cmd_check(args: argparse.Namespace) -> int:
         rows.append(check(robot, samples=args.samples, seed=args.seed))
     passed = all(r.passed for r in rows)
     if args.json:
-        _print_json(
-            {"robots": [r.to_dict() for r in rows], "skipped": skipped, "passed": passed}
-        )
+        _print_json({"robots": [r.to_dict() for r in rows], "skipped": skipped, "passed": passed})
     else:
         w = max([len(r.robot) for r in rows] + [5])
-        print(f"{'robot':<{w}}  {'dof':>3}  {'links':>5}  {'samples':>7}  "
-              f"{'max |dt| [m]':>12}  {'max |dR| [rad]':>14}  verdict")
+        print(
+            f"{'robot':<{w}}  {'dof':>3}  {'links':>5}  {'samples':>7}  "
+            f"{'max |dt| [m]':>12}  {'max |dR| [rad]':>14}  verdict"
+        )
         for r in rows:
-            print(f"{r.robot:<{w}}  {r.dof:>3}  {r.links:>5}  {r.samples:>7}  "
-                  f"{r.max_translation_error:>12.2e}  {r.max_rotation_error:>14.2e}  "
-                  f"{'pass' if r.passed else 'FAIL'}")
+            print(
+                f"{r.robot:<{w}}  {r.dof:>3}  {r.links:>5}  {r.samples:>7}  "
+                f"{r.max_translation_error:>12.2e}  {r.max_rotation_error:>14.2e}  "
+                f"{'pass' if r.passed else 'FAIL'}"
+            )
         for s in skipped:
             print(f"{s['robot']}: not checked, cannot be loaded: {s['reason']}")
         for r in rows:
             if not r.passed:
-                print(f"{r.robot}: FAILED at link {r.worst_link} (first failing link "
-                      f"{r.first_failing_link}) with joints {dict(r.worst_configuration)}")
-        print(f"{sum(r.passed for r in rows)}/{len(rows)} robots pass "
-              f"(tolerances 1e-9 m, 1e-9 rad)")
+                print(
+                    f"{r.robot}: FAILED at link {r.worst_link} (first failing link "
+                    f"{r.first_failing_link}) with joints {dict(r.worst_configuration)}"
+                )
+        print(
+            f"{sum(r.passed for r in rows)}/{len(rows)} robots pass (tolerances 1e-9 m, 1e-9 rad)"
+        )
     return EXIT_OK if passed else EXIT_FAILED
 
 

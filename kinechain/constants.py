@@ -20,9 +20,7 @@ CHECK_TRANSLATION_TOLERANCE_M = 1e-9
 CHECK_ROTATION_TOLERANCE_RAD = 1e-9
 
 #: Metres per unit, for every length unit kinechain accepts.
-UNIT_SCALE_M: MappingProxyType[str, float] = MappingProxyType(
-    {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
-)
+UNIT_SCALE_M: MappingProxyType[str, float] = MappingProxyType({"m": 1.0, "cm": 1e-2, "mm": 1e-3})
 
 #: Where kinechain composes long chains itself (the oracle, the batch path), a
 #: composed rotation block whose ``||R^T R - I||_F`` exceeds this is re-projected

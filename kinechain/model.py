@@ -147,7 +147,11 @@ class Robot:
                 continue
             lower = -math.inf if j.lower is None or j.type == "continuous" else float(j.lower)
             upper = math.inf if j.upper is None or j.type == "continuous" else float(j.upper)
-            mimic = (j.mimic.joint, float(j.mimic.multiplier), float(j.mimic.offset)) if j.mimic else None
+            mimic = (
+                (j.mimic.joint, float(j.mimic.multiplier), float(j.mimic.offset))
+                if j.mimic
+                else None
+            )
             infos[j.name] = JointInfo(j.name, j.type, lower, upper, mimic)
         self.joints: Mapping[str, JointInfo] = MappingProxyType(infos)
         self.joint_names: tuple[str, ...] = tuple(n for n, i in infos.items() if i.mimic is None)
@@ -224,7 +228,9 @@ class Robot:
         self.link_names: tuple[str, ...] = tuple(self.urdf.tree_order())
         self._set_frames(names, parents, placements)
 
-    def _set_frames(self, names: list[str], parents: list[int], placements: list[np.ndarray]) -> None:
+    def _set_frames(
+        self, names: list[str], parents: list[int], placements: list[np.ndarray]
+    ) -> None:
         self.frame_names: tuple[str, ...] = tuple(names)
         self._frame_index = {n: k for k, n in enumerate(names)}
         self._frame_parent = np.array(parents, int)
@@ -258,14 +264,19 @@ class Robot:
     def limits(self) -> Mapping[str, tuple[float, float]]:
         """``joint -> (lower, upper)`` [rad] or [m]; ``(-inf, inf)`` where unlimited."""
         return MappingProxyType(
-            {n: (float(lo), float(hi)) for n, lo, hi in zip(self.joint_names, self._lower, self._upper)}
+            {
+                n: (float(lo), float(hi))
+                for n, lo, hi in zip(self.joint_names, self._lower, self._upper)
+            }
         )
 
     def neutral(self) -> dict[str, float]:
         """Joint values at 0, or at mid-range where the limits exclude 0."""
         return {n: float(v) for n, v in zip(self.joint_names, self._neutral)}
 
-    def random_configuration(self, seed: int | np.random.Generator | None = None) -> dict[str, float]:
+    def random_configuration(
+        self, seed: int | np.random.Generator | None = None
+    ) -> dict[str, float]:
         """Uniform joint values within limits (unlimited: +-pi rad or +-1 m); a dict by name."""
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         return dict(zip(self.joint_names, self.random_values(rng).tolist()))
@@ -279,7 +290,10 @@ class Robot:
     def sampling_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``(lower, upper)`` arrays used for sampling: limits, finite stand-ins where unlimited."""
         span = np.array(
-            [_UNBOUNDED_LENGTH_M if self.joints[n].type == "prismatic" else _UNBOUNDED_ANGLE for n in self.joint_names],
+            [
+                _UNBOUNDED_LENGTH_M if self.joints[n].type == "prismatic" else _UNBOUNDED_ANGLE
+                for n in self.joint_names
+            ],
             float,
         ).reshape(-1)
         lo = np.where(np.isfinite(self._lower), self._lower, -span)
@@ -342,7 +356,7 @@ class Robot:
             leader, mul, off = self.joints[name].mimic  # type: ignore[misc]
             return ConfigurationError(
                 f'{self.name}: joint "{name}" is a mimic joint: it follows "{leader}" '
-                f"(value = {mul:g} x {leader} + {off:g}); set \"{leader}\" instead"
+                f'(value = {mul:g} x {leader} + {off:g}); set "{leader}" instead'
             )
         if any(j.name == name for j in self.urdf.joints):
             return ConfigurationError(f'{self.name}: joint "{name}" is fixed and takes no value')
@@ -363,10 +377,14 @@ class Robot:
             value = float(arr)
         x = float(value)
         if not math.isfinite(x):
-            raise ConfigurationError(f'{self.name}: joint "{name}" has value {x}; values must be finite')
+            raise ConfigurationError(
+                f'{self.name}: joint "{name}" has value {x}; values must be finite'
+            )
         return x
 
-    def q(self, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True) -> np.ndarray:
+    def q(
+        self, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True
+    ) -> np.ndarray:
         """Pinocchio's configuration vector (shape ``(model.nq,)``) for these joint values."""
         return self.q_from_values(self.values(joints, check_limits=check_limits), base_pose)
 
@@ -420,10 +438,18 @@ class Robot:
         """
         from .chain import forward_kinematics
 
-        return forward_kinematics(self, self.q(joints, base_pose=base_pose, check_limits=check_limits))
+        return forward_kinematics(
+            self, self.q(joints, base_pose=base_pose, check_limits=check_limits)
+        )
 
     def transform(
-        self, target: str, source: str, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True
+        self,
+        target: str,
+        source: str,
+        joints: Any = None,
+        *,
+        base_pose: Any = None,
+        check_limits: bool = True,
     ) -> Transform:
         """``T_target_source``: maps points given in ``source`` into ``target`` (tf2's lookup)."""
         from .chain import relative_transform
@@ -433,7 +459,9 @@ class Robot:
         )
 
     # ----------------------------------------------------------------- sensors
-    def attach_sensor(self, name: str, parent: str, T_parent_sensor: Transform, **kwargs: Any) -> Any:
+    def attach_sensor(
+        self, name: str, parent: str, T_parent_sensor: Transform, **kwargs: Any
+    ) -> Any:
         """Attach a sensor frame; see :func:`kinechain.sensors.attach_sensor`."""
         from .sensors import attach_sensor
 
@@ -518,7 +546,9 @@ def load(name_or_path: str | os.PathLike[str], *, floating_base: bool | None = N
     urdf = read_urdf(source)
     if entry is not None:
         ff = entry.floating_base if floating_base is None else floating_base
-        robot = Robot(urdf, name=entry.name, floating_base=ff, entry=entry, package_dirs=entry.package_dirs)
+        robot = Robot(
+            urdf, name=entry.name, floating_base=ff, entry=entry, package_dirs=entry.package_dirs
+        )
         from .sensors import attach_declared_sensors
 
         attach_declared_sensors(robot, entry)

@@ -63,62 +63,162 @@ class RobotEntry:
 # name -> (path under example-robot-data/robots, floating base, description)
 _LOADER_NAMES: dict[str, tuple[str, bool, str]] = {
     "a1": ("a1_description/urdf/a1.urdf", True, "Unitree A1 quadruped"),
-    "alex_nub_hands": ("alex_description/urdf/alex_nub_hands.urdf", False, "Alex humanoid upper body, nub hands"),
-    "alex_psyonic_hands": ("alex_description/urdf/alex_psyonic_hands.urdf", False, "Alex humanoid upper body, Psyonic hands"),
-    "alex_sake_hands": ("alex_description/urdf/alex_sake_hands.urdf", False, "Alex humanoid upper body, Sake hands"),
-    "allegro_left_hand": ("allegro_hand_description/urdf/allegro_left_hand.urdf", False, "Allegro left hand, 16 DOF"),
-    "allegro_right_hand": ("allegro_hand_description/urdf/allegro_right_hand.urdf", False, "Allegro right hand, 16 DOF"),
-    "anymal": ("anymal_b_simple_description/robots/anymal.urdf", True, "ANYbotics ANYmal B quadruped"),
-    "anymal_c": ("anymal_c_simple_description/urdf/anymal.urdf", True, "ANYbotics ANYmal C quadruped"),
-    "anymal_kinova": ("anymal_b_simple_description/robots/anymal-kinova.urdf", True, "ANYmal B with a Kinova arm"),
+    "alex_nub_hands": (
+        "alex_description/urdf/alex_nub_hands.urdf",
+        False,
+        "Alex humanoid upper body, nub hands",
+    ),
+    "alex_psyonic_hands": (
+        "alex_description/urdf/alex_psyonic_hands.urdf",
+        False,
+        "Alex humanoid upper body, Psyonic hands",
+    ),
+    "alex_sake_hands": (
+        "alex_description/urdf/alex_sake_hands.urdf",
+        False,
+        "Alex humanoid upper body, Sake hands",
+    ),
+    "allegro_left_hand": (
+        "allegro_hand_description/urdf/allegro_left_hand.urdf",
+        False,
+        "Allegro left hand, 16 DOF",
+    ),
+    "allegro_right_hand": (
+        "allegro_hand_description/urdf/allegro_right_hand.urdf",
+        False,
+        "Allegro right hand, 16 DOF",
+    ),
+    "anymal": (
+        "anymal_b_simple_description/robots/anymal.urdf",
+        True,
+        "ANYbotics ANYmal B quadruped",
+    ),
+    "anymal_c": (
+        "anymal_c_simple_description/urdf/anymal.urdf",
+        True,
+        "ANYbotics ANYmal C quadruped",
+    ),
+    "anymal_kinova": (
+        "anymal_b_simple_description/robots/anymal-kinova.urdf",
+        True,
+        "ANYmal B with a Kinova arm",
+    ),
     "asr_twodof": ("asr_twodof_description/urdf/TwoDofs.urdf", False, "ASR two-DOF arm"),
     "b1": ("b1_description/urdf/b1.urdf", True, "Unitree B1 quadruped"),
     "b1_z1": ("b1_description/urdf/b1-z1.urdf", True, "Unitree B1 quadruped with a Z1 arm"),
     "baxter": ("baxter_description/urdf/baxter.urdf", False, "Rethink Baxter dual-arm robot"),
     "bolt": ("bolt_description/robots/bolt.urdf", True, "ODRI Bolt biped"),
-    "borinot": ("borinot_description/urdf/borinot_flying_arm_2.urdf", True, "Borinot aerial manipulator"),
-    "double_pendulum": ("double_pendulum_description/urdf/double_pendulum.urdf", False, "Double pendulum, revolute joints"),
-    "double_pendulum_continuous": ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", False, "Double pendulum, continuous joints"),
-    "double_pendulum_simple": ("double_pendulum_description/urdf/double_pendulum_simple.urdf", False, "Double pendulum, simple geometry"),
+    "borinot": (
+        "borinot_description/urdf/borinot_flying_arm_2.urdf",
+        True,
+        "Borinot aerial manipulator",
+    ),
+    "double_pendulum": (
+        "double_pendulum_description/urdf/double_pendulum.urdf",
+        False,
+        "Double pendulum, revolute joints",
+    ),
+    "double_pendulum_continuous": (
+        "double_pendulum_description/urdf/double_pendulum_continuous.urdf",
+        False,
+        "Double pendulum, continuous joints",
+    ),
+    "double_pendulum_simple": (
+        "double_pendulum_description/urdf/double_pendulum_simple.urdf",
+        False,
+        "Double pendulum, simple geometry",
+    ),
     "finger_edu": ("finger_edu_description/robots/finger_edu.urdf", False, "ODRI finger, 3 DOF"),
     "g1": ("g1_description/urdf/g1_29dof_rev_1_0.urdf", True, "Unitree G1 humanoid, 29 DOF"),
     "go1": ("go1_description/urdf/go1.urdf", True, "Unitree Go1 quadruped"),
     "go2": ("go2_description/urdf/go2.urdf", True, "Unitree Go2 quadruped"),
     "hector": ("hector_description/robots/quadrotor_base.urdf", True, "Hector quadrotor"),
-    "hextilt": ("hextilt_description/urdf/hextilt_flying_arm_5.urdf", True, "Hextilt aerial manipulator"),
+    "hextilt": (
+        "hextilt_description/urdf/hextilt_flying_arm_5.urdf",
+        True,
+        "Hextilt aerial manipulator",
+    ),
     "human": ("human_description/robots/human.urdf", True, "Human body model"),
     "hyq": ("hyq_description/robots/hyq_no_sensors.urdf", True, "IIT HyQ quadruped"),
     "icub": ("icub_description/robots/icub.urdf", True, "IIT iCub humanoid"),
-    "icub_reduced": ("icub_description/robots/icub_reduced.urdf", True, "IIT iCub humanoid, reduced"),
+    "icub_reduced": (
+        "icub_description/robots/icub_reduced.urdf",
+        True,
+        "IIT iCub humanoid, reduced",
+    ),
     "iris": ("iris_description/robots/iris_simple.urdf", True, "3DR Iris quadrotor"),
     "kinova": ("kinova_description/robots/kinova.urdf", False, "Kinova Jaco arm"),
     "laikago": ("laikago_description/urdf/laikago.urdf", True, "Unitree Laikago quadruped"),
     "panda": ("panda_description/urdf/panda.urdf", False, "Franka Emika Panda arm with gripper"),
-    "panda_collision": ("panda_description/urdf/panda_collision.urdf", False, "Franka Panda, collision-geometry URDF"),
+    "panda_collision": (
+        "panda_description/urdf/panda_collision.urdf",
+        False,
+        "Franka Panda, collision-geometry URDF",
+    ),
     "pr2": ("pr2_description/urdf/pr2.urdf", True, "Willow Garage PR2"),
     "quadruped": ("quadruped_description/urdf/quadruped.urdf", True, "Generic quadruped"),
     "romeo": ("romeo_description/urdf/romeo.urdf", True, "Aldebaran Romeo humanoid"),
-    "simple_humanoid": ("simple_humanoid_description/urdf/simple_humanoid.urdf", True, "Simple humanoid"),
-    "simple_humanoid_classical": ("simple_humanoid_description/urdf/simple_humanoid_classical.urdf", True, "Simple humanoid, classical"),
+    "simple_humanoid": (
+        "simple_humanoid_description/urdf/simple_humanoid.urdf",
+        True,
+        "Simple humanoid",
+    ),
+    "simple_humanoid_classical": (
+        "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
+        True,
+        "Simple humanoid, classical",
+    ),
     "solo8": ("solo_description/robots/solo.urdf", True, "ODRI Solo 8 quadruped"),
     "solo12": ("solo_description/robots/solo12.urdf", True, "ODRI Solo 12 quadruped"),
     "talos": ("talos_data/robots/talos_reduced.urdf", True, "PAL Talos humanoid, reduced"),
     "talos_arm": ("talos_data/robots/talos_left_arm.urdf", False, "PAL Talos left arm"),
-    "talos_box": ("talos_data/robots/talos_reduced_box.urdf", True, "PAL Talos humanoid, reduced, box geometry"),
+    "talos_box": (
+        "talos_data/robots/talos_reduced_box.urdf",
+        True,
+        "PAL Talos humanoid, reduced, box geometry",
+    ),
     "talos_full": ("talos_data/robots/talos_full_v2.urdf", True, "PAL Talos humanoid, full"),
-    "talos_full_box": ("talos_data/robots/talos_full_v2_box.urdf", True, "PAL Talos humanoid, full, box geometry"),
+    "talos_full_box": (
+        "talos_data/robots/talos_full_v2_box.urdf",
+        True,
+        "PAL Talos humanoid, full, box geometry",
+    ),
     "tiago": ("tiago_description/robots/tiago.urdf", False, "PAL TIAGo mobile manipulator"),
     "tiago_dual": ("tiago_description/robots/tiago_dual.urdf", False, "PAL TIAGo dual-arm"),
-    "tiago_no_hand": ("tiago_description/robots/tiago_no_hand.urdf", False, "PAL TIAGo without hand"),
+    "tiago_no_hand": (
+        "tiago_description/robots/tiago_no_hand.urdf",
+        False,
+        "PAL TIAGo without hand",
+    ),
     "tiago_pro": ("tiago_pro_description/robots/tiago_pro.urdf", False, "PAL TIAGo Pro"),
     "ur3": ("ur_description/urdf/ur3_robot.urdf", False, "Universal Robots UR3"),
-    "ur3_gripper": ("ur_description/urdf/ur3_gripper.urdf", False, "Universal Robots UR3 with gripper"),
-    "ur3_limited": ("ur_description/urdf/ur3_joint_limited_robot.urdf", False, "Universal Robots UR3, joint-limited"),
+    "ur3_gripper": (
+        "ur_description/urdf/ur3_gripper.urdf",
+        False,
+        "Universal Robots UR3 with gripper",
+    ),
+    "ur3_limited": (
+        "ur_description/urdf/ur3_joint_limited_robot.urdf",
+        False,
+        "Universal Robots UR3, joint-limited",
+    ),
     "ur5": ("ur_description/urdf/ur5_robot.urdf", False, "Universal Robots UR5"),
-    "ur5_gripper": ("ur_description/urdf/ur5_gripper.urdf", False, "Universal Robots UR5 with gripper"),
-    "ur5_limited": ("ur_description/urdf/ur5_joint_limited_robot.urdf", False, "Universal Robots UR5, joint-limited"),
+    "ur5_gripper": (
+        "ur_description/urdf/ur5_gripper.urdf",
+        False,
+        "Universal Robots UR5 with gripper",
+    ),
+    "ur5_limited": (
+        "ur_description/urdf/ur5_joint_limited_robot.urdf",
+        False,
+        "Universal Robots UR5, joint-limited",
+    ),
     "ur10": ("ur_description/urdf/ur10_robot.urdf", False, "Universal Robots UR10"),
-    "ur10_limited": ("ur_description/urdf/ur10_joint_limited_robot.urdf", False, "Universal Robots UR10, joint-limited"),
+    "ur10_limited": (
+        "ur_description/urdf/ur10_joint_limited_robot.urdf",
+        False,
+        "Universal Robots UR10, joint-limited",
+    ),
     "z1": ("z1_description/urdf/z1.urdf", False, "Unitree Z1 arm"),
 }
 
@@ -150,9 +250,7 @@ def erd_robots_dir() -> Path:
     try:
         dist = importlib.metadata.distribution(ERD)
     except importlib.metadata.PackageNotFoundError as exc:  # pragma: no cover
-        raise RobotNotFoundError(
-            f"{ERD} is not installed; pip install {ERD}"
-        ) from exc
+        raise RobotNotFoundError(f"{ERD} is not installed; pip install {ERD}") from exc
     for f in dist.files or ():
         parts = Path(str(f)).parts
         if "example-robot-data" in parts and "robots" in parts:

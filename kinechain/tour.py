@@ -42,7 +42,9 @@ def _fmt(v: Any) -> str:
 def worked_example() -> dict[str, Any]:
     """The worked example with labelled transforms: returns every intermediate value."""
     T_base_wrist = Transform(np.eye(3), BASE_FROM_WRIST_M, to_frame="base", from_frame="wrist")
-    T_wrist_camera = Transform(np.eye(3), WRIST_FROM_CAMERA_M, to_frame="wrist", from_frame="camera")
+    T_wrist_camera = Transform(
+        np.eye(3), WRIST_FROM_CAMERA_M, to_frame="wrist", from_frame="camera"
+    )
     T_base_camera = T_base_wrist @ T_wrist_camera
     p_camera = np.array(CAMERA_POINT_M)
     p_wrist = T_wrist_camera.apply(p_camera, frame="camera")
@@ -86,14 +88,18 @@ def _step_worked_example(ctx: dict[str, Any]) -> None:
     print(f"   p_wrist = T_wrist_camera @ p_camera            = {_fmt(r['p_wrist'])}")
     print(f"   T_base_camera = T_base_wrist @ T_wrist_camera  -> p_base = {_fmt(r['p_base'])}")
     print(f"   round trip T_base_camera^-1 @ p_base            = {_fmt(r['p_round_trip'])}")
-    print(f"   round-trip error {r['round_trip_error']:.1e} m, ||T T^-1 - I||_F = {r['identity_error']:.1e}")
+    print(
+        f"   round-trip error {r['round_trip_error']:.1e} m, ||T T^-1 - I||_F = {r['identity_error']:.1e}"
+    )
     try:
         r["T_wrist_camera"] @ r["T_base_wrist"]
     except Exception as exc:  # FrameMismatchError, shown on purpose
         print(f"   the wrong order is refused: {type(exc).__name__}: {exc}")
     x = three_link_exercise()
-    print(f"   exercise: gripper in world = {_fmt(x['gripper_position'])}, "
-          f"||T T^-1 - I||_F = {x['identity_error']:.1e}")
+    print(
+        f"   exercise: gripper in world = {_fmt(x['gripper_position'])}, "
+        f"||T T^-1 - I||_F = {x['identity_error']:.1e}"
+    )
 
 
 def _step_robot_fk(ctx: dict[str, Any]) -> None:
@@ -104,14 +110,21 @@ def _step_robot_fk(ctx: dict[str, Any]) -> None:
     ctx["robot"], ctx["joints"] = robot, joints
     poses = robot.fk(joints)
     print()
-    print(f"2. {robot.name}: {robot.dof} joints, {len(robot.link_names)} links; poses in "
-          f"{robot.base_frame} [m]")
-    shown = [n for n in ("shoulder_link", "forearm_link", "wrist_3_link", "tool0", "camera_link")
-             if n in poses] or list(robot.link_names[-4:])
+    print(
+        f"2. {robot.name}: {robot.dof} joints, {len(robot.link_names)} links; poses in "
+        f"{robot.base_frame} [m]"
+    )
+    shown = [
+        n
+        for n in ("shoulder_link", "forearm_link", "wrist_3_link", "tool0", "camera_link")
+        if n in poses
+    ] or list(robot.link_names[-4:])
     for name in shown + list(robot.sensors):
         T = poses[name]
-        print(f"   T_{robot.base_frame}_{name:<14} xyz {_fmt(T.translation)}  "
-              f"quat_xyzw {_fmt(T.quaternion_xyzw())}")
+        print(
+            f"   T_{robot.base_frame}_{name:<14} xyz {_fmt(T.translation)}  "
+            f"quat_xyzw {_fmt(T.quaternion_xyzw())}"
+        )
 
 
 def _step_oracle(ctx: dict[str, Any]) -> None:
@@ -119,11 +132,15 @@ def _step_oracle(ctx: dict[str, Any]) -> None:
 
     report = check(ctx["robot"], samples=20, seed=0)
     print()
-    print(f"3. Independent oracle (URDF parsed by hand, plain 4x4 products) vs Pinocchio, "
-          f"{report.samples} configurations")
-    print(f"   max translation error {report.max_translation_error:.1e} m, max rotation error "
-          f"{report.max_rotation_error:.1e} rad -> {'PASS' if report.passed else 'FAIL'} "
-          f"(tolerance 1e-9)")
+    print(
+        f"3. Independent oracle (URDF parsed by hand, plain 4x4 products) vs Pinocchio, "
+        f"{report.samples} configurations"
+    )
+    print(
+        f"   max translation error {report.max_translation_error:.1e} m, max rotation error "
+        f"{report.max_rotation_error:.1e} rad -> {'PASS' if report.passed else 'FAIL'} "
+        f"(tolerance 1e-9)"
+    )
     if not report.passed:
         ctx["failed"] = True
 

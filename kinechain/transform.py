@@ -251,7 +251,9 @@ class Transform:
             raise ShapeError(f"quat_xyzw must have shape (4,), got {q.shape}")
         n = float(np.linalg.norm(q))
         if not np.isfinite(n) or n < 1e-12:
-            raise NotRigidError(f"T_{to_frame}_{from_frame}: quaternion {q.tolist()} has no rotation")
+            raise NotRigidError(
+                f"T_{to_frame}_{from_frame}: quaternion {q.tolist()} has no rotation"
+            )
         x, y, z, w = q / n
         R = np.array(
             [
@@ -362,7 +364,9 @@ class Transform:
                     f"Cannot compose {self.name} [{self.unit}] @ {other.name} [{other.unit}]: "
                     f'units differ; convert one explicitly, e.g. .to_unit("{self.unit}")'
                 )
-            return Transform._trusted(self._m @ other._m, self.to_frame, other.from_frame, self.unit)
+            return Transform._trusted(
+                self._m @ other._m, self.to_frame, other.from_frame, self.unit
+            )
         if isinstance(other, (np.ndarray, list, tuple)):
             return self.apply(other)
         return NotImplemented
@@ -447,7 +451,9 @@ class Transform:
 
     def __repr__(self) -> str:
         t = np.array2string(self.translation, precision=6, separator=", ", suppress_small=True)
-        q = np.array2string(self.quaternion_xyzw(), precision=6, separator=", ", suppress_small=True)
+        q = np.array2string(
+            self.quaternion_xyzw(), precision=6, separator=", ", suppress_small=True
+        )
         return f"Transform({self.name}, translation={t} {self.unit}, quat_xyzw={q})"
 
 
