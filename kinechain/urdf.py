@@ -1,0 +1,1058 @@
+"""Strict reading of URDF files, before Pinocchio ever sees them.
+
+Pinocchio's C++ URDF parser (urdfdom) prints to stderr, may crash, and accepts
+some things the URDF format forbids. :func:`read_urdf` parses and validates a
+URDF in pure Python, so every bad file becomes one clear
+:class:`~kinechain.errors.URDFError` whose message names the file (its path, or
+``<string>``), the line, the element and what would have been valid::
+
+    robot.urdf:12: joint "j2": parent link "lnk1" does not exist; did you mean "link1"? Links: [...]
+
+The result, a :class:`UrdfRobot`, gives joint order, limits, mimic relations and
+mesh references, and keeps the XML text so the same text can be handed to
+Pinocchio. :func:`resolve_mesh` turns a mesh reference into a file on disk.
+
+Conventions (see also ``docs/errors.md``):
+
+* lengths in metres [m], angles in radians [rad], velocities in [m/s] or
+  [rad/s], efforts in [N] or [N m], exactly as the URDF states them;
+* a joint axis that is not of unit length is **normalised** (``"0 0 2"`` reads
+  as ``(0, 0, 1)``); an axis of (near) zero length is an error;
+* ``fixed`` and ``floating`` joints have no axis (URDF ignores it): their
+  ``axis`` is the URDF default ``(1, 0, 0)``;
+* ``lower``/``upper`` are reported for ``revolute`` and ``prismatic`` joints
+  only (``None`` otherwise); a ``<limit>`` without ``lower`` or ``upper``
+  means ``0`` as the URDF standard (and Pinocchio) say;
+* ``revolute`` and ``prismatic`` joints must have a ``<limit>`` with
+  ``effort`` and ``velocity`` (the URDF standard, and urdfdom, require them);
+* a ``<mimic>`` on a ``fixed`` joint is ignored (``mimic`` is ``None``): a
+  fixed joint has no coordinate, and reduced models such as example-robot-data's
+  ``talos_reduced.urdf`` keep such leftovers; mimics that cannot work (missing
+  or fixed leader, floating/planar follower, chains, cycles) are errors.
+
+This module depends on the standard library only (no Pinocchio).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import re
+import stat
+import urllib.parse
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from xml.parsers import expat
+
+from kinechain.constants import MAX_URDF_BYTES
+from kinechain.errors import (
+    MAX_LISTED_CHOICES,
+    FrameNotFoundError,
+    JointNotFoundError,
+    MeshNotFoundError,
+    URDFError,
+    suggest,
+    unknown_name_message,
+)
+
+__all__ = [
+    "JOINT_TYPES",
+    "GEOMETRY_KINDS",
+    "UrdfMimic",
+    "UrdfJoint",
+    "UrdfGeometry",
+    "UrdfLink",
+    "UrdfRobot",
+    "read_urdf",
+    "resolve_mesh",
+]
+
+#: The joint types the URDF format defines.
+JOINT_TYPES: tuple[str, ...] = (
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+)
+
+#: The geometry shapes the URDF format defines.
+GEOMETRY_KINDS: tuple[str, ...] = ("mesh", "box", "cylinder", "sphere")
+
+#: Joint types with one degree of freedom (the only ones a mimic may relate).
+_ONE_DOF = frozenset({"revolute", "continuous", "prismatic"})
+
+#: Joint types whose position limits are meaningful (and required by URDF).
+_LIMITED = frozenset({"revolute", "prismatic"})
+
+#: Joint types for which URDF ignores ``<axis>``.
+_NO_AXIS = frozenset({"fixed", "floating"})
+
+#: An axis shorter than this cannot be normalised [dimensionless, axis units].
+_MIN_AXIS_NORM = 1e-9
+
+#: A decimal number as urdfdom's ``strToDouble`` accepts it (no ``nan``, ``inf``, ``1_0``).
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
+
+#: What a message shows for a source given as XML text.
+_STRING_SOURCE = "<string>"
+
+
+# --------------------------------------------------------------------------- #
+# Public data                                                                  #
+# --------------------------------------------------------------------------- #
+
+
+@dataclass(frozen=True)
+class UrdfMimic:
+    """``<mimic>``: this joint's value is ``multiplier * q[joint] + offset``.
+
+    ``offset`` is in the follower's unit ([rad] or [m]); ``multiplier`` is
+    follower unit per leader unit.
+    """
+
+    joint: str
+    multiplier: float
+    offset: float
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One top-level ``<joint>`` of a URDF.
+
+    ``xyz`` [m] and ``rpy`` [rad] are the ``<origin>`` of the joint frame in the
+    parent link frame. ``axis`` is a unit vector in the joint frame (the URDF
+    default ``(1, 0, 0)`` when absent, and always for fixed/floating joints).
+    ``lower``/``upper`` are the position limits [rad] or [m] of revolute and
+    prismatic joints (``None`` for every other type); ``velocity`` [rad/s or
+    m/s] and ``effort`` [N m or N] come from ``<limit>`` when present.
+    ``line`` is the line of the ``<joint`` start tag.
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    lower: float | None
+    upper: float | None
+    velocity: float | None
+    effort: float | None
+    mimic: UrdfMimic | None
+    line: int
+
+
+@dataclass(frozen=True)
+class UrdfGeometry:
+    """The shape of a ``<visual>`` or ``<collision>``.
+
+    ``kind`` is one of :data:`GEOMETRY_KINDS`; ``filename`` is the mesh
+    reference exactly as written (``package://...``, ``file://...`` or a path)
+    for meshes and ``None`` otherwise; ``line`` is the line of the shape
+    element (``<mesh``, ``<box``, ...).
+    """
+
+    kind: str
+    filename: str | None
+    line: int
+
+
+@dataclass(frozen=True)
+class UrdfLink:
+    """One top-level ``<link>`` of a URDF; ``line`` is that of its start tag."""
+
+    name: str
+    line: int
+    visuals: tuple[UrdfGeometry, ...]
+    collisions: tuple[UrdfGeometry, ...]
+
+
+@dataclass(frozen=True)
+class UrdfRobot:
+    """A validated URDF: a tree of links joined by joints.
+
+    ``source`` is the file path as given, or ``"<string>"``; ``links`` and
+    ``joints`` are in document order (only top-level ``<joint>`` elements are
+    kinematic joints; those inside ``<transmission>`` or ``<gazebo>`` are not);
+    ``root`` is the one link that is the child of no joint; ``text`` is the XML
+    text that was read.
+    """
+
+    name: str
+    source: str
+    links: tuple[UrdfLink, ...]
+    joints: tuple[UrdfJoint, ...]
+    root: str
+    text: str = field(repr=False)
+    _joint_index: dict[str, UrdfJoint] = field(init=False, repr=False, compare=False)
+    _link_index: dict[str, UrdfLink] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_joint_index", {j.name: j for j in self.joints})
+        object.__setattr__(self, "_link_index", {lk.name: lk for lk in self.links})
+
+    @property
+    def link_names(self) -> tuple[str, ...]:
+        """Link names in document order."""
+        return tuple(lk.name for lk in self.links)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Joint names in document order."""
+        return tuple(j.name for j in self.joints)
+
+    def joint(self, name: str) -> UrdfJoint:
+        """The joint called ``name``; :class:`JointNotFoundError` (with suggestions) if none."""
+        try:
+            return self._joint_index[name]
+        except (KeyError, TypeError):
+            raise JointNotFoundError(
+                unknown_name_message("joint", str(name), self.name, self.joint_names)
+            ) from None
+
+    def link(self, name: str) -> UrdfLink:
+        """The link called ``name``; :class:`FrameNotFoundError` (with suggestions) if none."""
+        try:
+            return self._link_index[name]
+        except (KeyError, TypeError):
+            raise FrameNotFoundError(
+                unknown_name_message("link", str(name), self.name, self.link_names)
+            ) from None
+
+    def tree_order(self, *, siblings: str = "document") -> tuple[str, ...]:
+        """Link names root first, every parent before its children.
+
+        Depth-first pre-order. ``siblings="document"`` (default) visits the
+        children of a link in the document order of their joints;
+        ``siblings="name"`` visits them sorted by joint name, which is the order
+        urdfdom, and so Pinocchio, builds its joints in.
+        """
+        if siblings not in ("document", "name"):
+            raise ValueError(f'siblings must be "document" or "name", not {siblings!r}')
+        children: dict[str, list[tuple[str, str]]] = {}
+        for j in self.joints:
+            children.setdefault(j.parent, []).append((j.name, j.child))
+        if siblings == "name":
+            for kids in children.values():
+                kids.sort()
+        order: list[str] = []
+        stack = [self.root]
+        while stack:
+            name = stack.pop()
+            order.append(name)
+            stack.extend(child for _, child in reversed(children.get(name, ())))
+        return tuple(order)
+
+
+# --------------------------------------------------------------------------- #
+# XML with line numbers                                                        #
+# --------------------------------------------------------------------------- #
+
+
+@dataclass
+class _Node:
+    """A bare XML element: tag, attributes, start-tag line, child elements."""
+
+    tag: str
+    attrib: dict[str, str]
+    line: int
+    children: list[_Node] = field(default_factory=list)
+
+    def first(self, tag: str) -> _Node | None:
+        for child in self.children:
+            if child.tag == tag:
+                return child
+        return None
+
+    def all(self, tag: str) -> list[_Node]:
+        return [child for child in self.children if child.tag == tag]
+
+
+def _parse_xml(data: bytes | str, src: str) -> _Node:
+    """Parse ``data`` with expat into :class:`_Node` s; malformed XML -> :class:`URDFError`."""
+    parser = expat.ParserCreate()
+    stack: list[_Node] = []
+    roots: list[_Node] = []
+
+    def start(tag: str, attrib: dict[str, str]) -> None:
+        node = _Node(tag, attrib, parser.CurrentLineNumber)
+        (stack[-1].children if stack else roots).append(node)
+        stack.append(node)
+
+    def end(tag: str) -> None:
+        stack.pop()
+
+    def entity_decl(name: str, *args: object) -> None:
+        raise URDFError(
+            f'{src}:{parser.CurrentLineNumber}: the document declares the XML entity "{name}"; '
+            "URDF does not use DTD entities and kinechain refuses them "
+            "(entity expansion can exhaust memory)"
+        )
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.EntityDeclHandler = entity_decl
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as exc:
+        reason = expat.errors.messages.get(exc.code, str(exc))
+        where = f"{src}:{exc.lineno}"
+        if not data.strip():
+            raise URDFError(f"{src}: the file is empty; expected a URDF (<robot ...>)") from None
+        if stack and reason in (
+            expat.errors.XML_ERROR_NO_ELEMENTS,
+            expat.errors.XML_ERROR_UNCLOSED_TOKEN,
+            expat.errors.XML_ERROR_UNCLOSED_CDATA_SECTION,
+        ):
+            top = stack[-1]
+            raise URDFError(
+                f"{where}: the XML ends inside <{top.tag}> opened on line {top.line} "
+                f"({reason}); is the file truncated?"
+            ) from None
+        if not roots and reason == expat.errors.XML_ERROR_NO_ELEMENTS:
+            raise URDFError(
+                f"{where}: no XML element found; expected a URDF (<robot ...>)"
+            ) from None
+        if not roots and reason == expat.errors.XML_ERROR_SYNTAX and exc.lineno == 1:
+            raise URDFError(
+                f"{where}: not XML ({reason} at column {exc.offset + 1}); "
+                "expected a URDF (<robot ...>)"
+            ) from None
+        raise URDFError(
+            f"{where}: not well-formed XML: {reason} (column {exc.offset + 1})"
+        ) from None
+    return roots[0]
+
+
+# --------------------------------------------------------------------------- #
+# Reading the source                                                           #
+# --------------------------------------------------------------------------- #
+
+
+def _listing(names: Sequence[str]) -> str:
+    listed = list(names[:MAX_LISTED_CHOICES])
+    more = f", ... ({len(names) - len(listed)} more)" if len(names) > len(listed) else ""
+    return "[" + ", ".join(listed) + more + "]"
+
+
+def _quoted_choices(names: Iterable[str]) -> str:
+    return " or ".join(f'"{n}"' for n in names)
+
+
+def _missing_file_message(path: str, looks_like_text: bool) -> str:
+    p = pathlib.Path(path)
+    msg = f"{path}: file does not exist"
+    parent = p.parent
+    try:
+        names = sorted(entry.name for entry in parent.iterdir())
+    except OSError:
+        names = None
+    if names is None:
+        msg += f" (nor does its directory {parent})"
+    else:
+        close = suggest(p.name, names)
+        if close:
+            msg += "; did you mean " + _quoted_choices(str(parent / c) for c in close) + "?"
+        else:
+            msg += "."
+        urdfs = [n for n in names if n.lower().endswith(".urdf")]
+        if urdfs:
+            msg += f" URDF files in {parent}: {_listing(urdfs)}"
+    if looks_like_text:
+        msg += ' (a str is read as XML text only when it starts with "<")'
+    return msg
+
+
+def _too_big(src: str, size: int, max_bytes: int) -> URDFError:
+    return URDFError(
+        f"{src}: {size} bytes is larger than the limit of {max_bytes} bytes "
+        f"(pass max_bytes=... to read_urdf to raise it)"
+    )
+
+
+def _load(source: str | os.PathLike[str], max_bytes: int) -> tuple[str, bytes | str]:
+    """Return ``(name for messages, data)``: data is bytes from a file or the str itself."""
+    if isinstance(source, str) and source.lstrip(" \t\r\n\ufeff").startswith("<"):
+        size = len(source.encode("utf-8", errors="surrogatepass"))
+        if size > max_bytes:
+            raise _too_big(_STRING_SOURCE, size, max_bytes)
+        return _STRING_SOURCE, source
+    if not isinstance(source, (str, os.PathLike)):
+        raise TypeError(
+            f"read_urdf expects a path or URDF XML text (str), not {type(source).__name__}"
+        )
+    path = os.fsdecode(os.fspath(source))
+    if not path.strip():
+        raise URDFError("read_urdf: the source is an empty string, neither XML text nor a file")
+    looks_like_text = isinstance(source, str) and any(c in path for c in "<>=\n")
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise URDFError(_missing_file_message(path, looks_like_text)) from None
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        msg = f"{path[:200]}: cannot read the file: {reason}"
+        if looks_like_text:
+            msg += ' (a str is read as XML text only when it starts with "<")'
+        raise URDFError(msg) from None
+    if stat.S_ISDIR(st.st_mode):
+        try:
+            urdfs = sorted(n for n in os.listdir(path) if n.lower().endswith(".urdf"))
+        except OSError:
+            urdfs = []
+        hint = f" URDF files in it: {_listing(urdfs)}" if urdfs else ""
+        raise URDFError(f"{path}: is a directory, not a URDF file.{hint}")
+    if st.st_size > max_bytes:
+        raise _too_big(path, st.st_size, max_bytes)
+    try:
+        with open(path, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise URDFError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:  # a special file, or one that grew since stat
+        raise _too_big(path, len(data), max_bytes)
+    return path, data
+
+
+def _decode(data: bytes | str, src: str) -> str:
+    if isinstance(data, str):
+        return data
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        pass
+    m = re.match(rb"""\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""", data)
+    if m:
+        try:
+            return data.decode(m.group(1).decode("ascii"))
+        except (LookupError, UnicodeDecodeError):
+            pass
+    raise URDFError(f"{src}: the file is not valid UTF-8 text")
+
+
+# --------------------------------------------------------------------------- #
+# Validation                                                                   #
+# --------------------------------------------------------------------------- #
+
+
+class _Ctx:
+    """The source name, for ``file:line: element: message`` messages."""
+
+    def __init__(self, src: str) -> None:
+        self.src = src
+
+    def error(self, line: int, what: str | None, message: str) -> URDFError:
+        head = f"{self.src}:{line}: "
+        return URDFError(head + (f"{what}: " if what else "") + message)
+
+    def floats(
+        self,
+        node: _Node,
+        attr: str,
+        n: int,
+        what: str,
+        default: tuple[float, ...] | None = None,
+    ) -> tuple[float, ...]:
+        """``n`` finite numbers from ``node.attrib[attr]``; ``default`` when absent."""
+        raw = node.attrib.get(attr)
+        shown = f'<{node.tag} {attr}="{raw}">'
+        if raw is None:
+            if default is None:
+                raise self.error(
+                    node.line,
+                    what,
+                    f'<{node.tag}> has no {attr} attribute; expected {attr}="{_example(n)}"',
+                )
+            return default
+        parts = raw.split()
+        if len(parts) != n:
+            count = "a number" if n == 1 else f"{n} numbers"
+            raise self.error(
+                node.line,
+                what,
+                f'{shown}: expected {count}, got {len(parts)} (for example {attr}="{_example(n)}")',
+            )
+        values = []
+        for part in parts:
+            if not _NUMBER.match(part):
+                try:
+                    special = not math.isfinite(float(part))  # "nan", "inf", "-Infinity"
+                except ValueError:
+                    special = False
+                reason = "is not a finite number" if special else "is not a number"
+                raise self.error(node.line, what, f'{shown}: "{part}" {reason}')
+            value = float(part)
+            if not math.isfinite(value):  # overflow, e.g. "1e999"
+                raise self.error(node.line, what, f'{shown}: "{part}" is not a finite number')
+            values.append(value)
+        return tuple(values)
+
+    def number(
+        self, node: _Node, attr: str, what: str, default: float | None = None
+    ) -> float | None:
+        """One finite number from ``node.attrib[attr]``; ``default`` when absent."""
+        if attr not in node.attrib:
+            if default is None:
+                return None
+            return default
+        return self.floats(node, attr, 1, what)[0]
+
+    def required_number(self, node: _Node, attr: str, what: str) -> float:
+        return self.floats(node, attr, 1, what)[0]
+
+
+def _example(n: int) -> str:
+    return " ".join(["0"] * n)
+
+
+def _name(ctx: _Ctx, node: _Node) -> str:
+    name = node.attrib.get("name")
+    if name is None or not name.strip():
+        state = "has no name attribute" if name is None else "has an empty name"
+        raise ctx.error(
+            node.line,
+            None,
+            f'<{node.tag}> {state}; every {node.tag} needs a unique name="..."',
+        )
+    return name
+
+
+def _origin(
+    ctx: _Ctx, node: _Node, what: str
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    origin = node.first("origin")
+    if origin is None:
+        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    xyz = ctx.floats(origin, "xyz", 3, what, (0.0, 0.0, 0.0))
+    rpy = ctx.floats(origin, "rpy", 3, what, (0.0, 0.0, 0.0))
+    return xyz, rpy  # type: ignore[return-value]
+
+
+def _geometry(ctx: _Ctx, element: _Node, what: str) -> UrdfGeometry:
+    """The shape of a ``<visual>``/``<collision>`` element."""
+    where = f"{what} <{element.tag}>"
+    _origin(ctx, element, where)
+    geometry = element.first("geometry")
+    if geometry is None:
+        raise ctx.error(
+            element.line,
+            what,
+            f"<{element.tag}> has no <geometry>; expected one of "
+            + ", ".join(f"<{k}>" for k in GEOMETRY_KINDS),
+        )
+    if not geometry.children:
+        raise ctx.error(
+            geometry.line,
+            what,
+            f"<geometry> of <{element.tag}> is empty; expected one of "
+            + ", ".join(f"<{k}>" for k in GEOMETRY_KINDS),
+        )
+    shape = geometry.children[0]
+    if shape.tag not in GEOMETRY_KINDS:
+        close = suggest(shape.tag, GEOMETRY_KINDS)
+        hint = f"; did you mean <{close[0]}>?" if close else "."
+        raise ctx.error(
+            shape.line,
+            what,
+            f"<{shape.tag}> is not a URDF geometry{hint} Valid shapes: "
+            + ", ".join(f"<{k}>" for k in GEOMETRY_KINDS),
+        )
+    filename = None
+    if shape.tag == "mesh":
+        filename = shape.attrib.get("filename")
+        if filename is None or not filename.strip():
+            raise ctx.error(
+                shape.line,
+                what,
+                '<mesh> has no filename; expected filename="package://pkg/meshes/part.stl"',
+            )
+        if "scale" in shape.attrib:
+            ctx.floats(shape, "scale", 3, where)
+    elif shape.tag == "box":
+        ctx.floats(shape, "size", 3, where)
+    elif shape.tag == "sphere":
+        ctx.required_number(shape, "radius", where)
+    else:  # cylinder
+        ctx.required_number(shape, "radius", where)
+        ctx.required_number(shape, "length", where)
+    return UrdfGeometry(kind=shape.tag, filename=filename, line=shape.line)
+
+
+def _inertial(ctx: _Ctx, link: _Node, what: str) -> None:
+    """Validate ``<inertial>`` as urdfdom reads it (mass and all six inertias required)."""
+    inertial = link.first("inertial")
+    if inertial is None:
+        return
+    _origin(ctx, inertial, f"{what} <inertial>")
+    mass = inertial.first("mass")
+    if mass is None:
+        raise ctx.error(inertial.line, what, '<inertial> has no <mass value="..."/> [kg]')
+    ctx.required_number(mass, "value", what)
+    inertia = inertial.first("inertia")
+    if inertia is None:
+        raise ctx.error(
+            inertial.line,
+            what,
+            '<inertial> has no <inertia ixx="..." ixy="..." ixz="..." iyy="..." iyz="..." '
+            'izz="..."/> [kg m^2]',
+        )
+    for attr in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+        ctx.required_number(inertia, attr, what)
+
+
+def _link(ctx: _Ctx, node: _Node) -> UrdfLink:
+    name = _name(ctx, node)
+    what = f'link "{name}"'
+    _inertial(ctx, node, what)
+    visuals = tuple(_geometry(ctx, v, what) for v in node.all("visual"))
+    collisions = tuple(_geometry(ctx, c, what) for c in node.all("collision"))
+    return UrdfLink(name=name, line=node.line, visuals=visuals, collisions=collisions)
+
+
+def _link_ref(ctx: _Ctx, node: _Node, which: str, what: str) -> str:
+    element = node.first(which)
+    if element is None:
+        raise ctx.error(node.line, what, f'has no <{which} link="..."/>')
+    link = element.attrib.get("link")
+    if link is None or not link.strip():
+        raise ctx.error(element.line, what, f'<{which}> has no link attribute; expected link="..."')
+    return link
+
+
+def _joint(ctx: _Ctx, node: _Node) -> UrdfJoint:
+    name = _name(ctx, node)
+    what = f'joint "{name}"'
+    jtype = node.attrib.get("type")
+    valid = ", ".join(JOINT_TYPES)
+    if jtype is None:
+        raise ctx.error(node.line, what, f"has no type attribute; valid types: {valid}")
+    if jtype not in JOINT_TYPES:
+        close = suggest(jtype, JOINT_TYPES)
+        hint = f"; did you mean {_quoted_choices(close)}?" if close else "."
+        if jtype.lower() in ("spherical", "ball"):
+            hint = (
+                "; pybullet and SDF have ball joints, URDF has none: model one as three "
+                "revolute joints with links between them."
+            )
+        raise ctx.error(
+            node.line, what, f'type "{jtype}" is not a URDF joint type{hint} Valid types: {valid}'
+        )
+    parent = _link_ref(ctx, node, "parent", what)
+    child = _link_ref(ctx, node, "child", what)
+    xyz, rpy = _origin(ctx, node, what)
+
+    axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    axis_node = node.first("axis")
+    if jtype not in _NO_AXIS and axis_node is not None:
+        raw = ctx.floats(axis_node, "xyz", 3, what, (1.0, 0.0, 0.0))
+        norm = math.sqrt(sum(v * v for v in raw))
+        if norm < _MIN_AXIS_NORM:
+            raise ctx.error(
+                axis_node.line,
+                what,
+                f'<axis xyz="{axis_node.attrib.get("xyz")}">: the axis has zero length; '
+                'give a direction, e.g. xyz="0 0 1"',
+            )
+        axis = (raw[0] / norm, raw[1] / norm, raw[2] / norm)
+
+    lower = upper = velocity = effort = None
+    limit = node.first("limit")
+    if limit is None:
+        if jtype in _LIMITED:
+            raise ctx.error(
+                node.line,
+                what,
+                f'a {jtype} joint must have <limit lower="..." upper="..." effort="..." '
+                f'velocity="..."/> (URDF requires it; use type="continuous" for an unlimited '
+                "revolute joint)",
+            )
+    else:
+        lo = ctx.number(limit, "lower", what, 0.0)
+        hi = ctx.number(limit, "upper", what, 0.0)
+        for attr in ("effort", "velocity"):
+            if attr not in limit.attrib:
+                raise ctx.error(
+                    limit.line,
+                    what,
+                    f'<limit> has no {attr} attribute; URDF requires {attr}="..." '
+                    + ("[N m or N]" if attr == "effort" else "[rad/s or m/s]"),
+                )
+        effort = ctx.number(limit, "effort", what)
+        velocity = ctx.number(limit, "velocity", what)
+        if jtype in _LIMITED:
+            assert lo is not None and hi is not None
+            if lo > hi:
+                raise ctx.error(
+                    limit.line,
+                    what,
+                    f'<limit lower="{limit.attrib.get("lower", "0")}" '
+                    f'upper="{limit.attrib.get("upper", "0")}">: lower is above upper'
+                    + (
+                        ""
+                        if "lower" in limit.attrib and "upper" in limit.attrib
+                        else " (a missing lower or upper means 0)"
+                    ),
+                )
+            lower, upper = lo, hi
+
+    for tag, attrs in (
+        ("dynamics", ("damping", "friction")),
+        ("calibration", ("rising", "falling", "reference_position")),
+        ("safety_controller", ("soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity")),
+    ):
+        element = node.first(tag)
+        if element is not None:
+            for attr in attrs:
+                ctx.number(element, attr, what)
+
+    mimic = None
+    mimic_node = node.first("mimic")
+    if mimic_node is not None:
+        leader = mimic_node.attrib.get("joint")
+        if leader is None or not leader.strip():
+            raise ctx.error(
+                mimic_node.line, what, '<mimic> has no joint attribute; expected joint="..."'
+            )
+        multiplier = ctx.number(mimic_node, "multiplier", what, 1.0)
+        offset = ctx.number(mimic_node, "offset", what, 0.0)
+        assert multiplier is not None and offset is not None
+        # A fixed joint has no coordinate to couple: its <mimic> is ignored, as
+        # urdfdom and Pinocchio do (talos_reduced.urdf keeps such leftovers).
+        if jtype != "fixed":
+            mimic = UrdfMimic(joint=leader, multiplier=multiplier, offset=offset)
+
+    return UrdfJoint(
+        name=name,
+        type=jtype,
+        parent=parent,
+        child=child,
+        xyz=xyz,
+        rpy=rpy,
+        axis=axis,
+        lower=lower,
+        upper=upper,
+        velocity=velocity,
+        effort=effort,
+        mimic=mimic,
+        line=node.line,
+    )
+
+
+def _unknown(kind: str, name: str, choices: Sequence[str]) -> str:
+    """``does not exist; did you mean "x"? Links: [...]``."""
+    close = suggest(name, choices)
+    msg = "does not exist"
+    msg += f"; did you mean {_quoted_choices(close)}?" if close else "."
+    return msg + f" {kind.capitalize()}s: {_listing(choices)}"
+
+
+def _check_tree(ctx: _Ctx, links: Sequence[UrdfLink], joints: Sequence[UrdfJoint]) -> str:
+    """Check that links and joints form one tree; return the root link."""
+    names = [lk.name for lk in links]
+    known = set(names)
+    parent_joint: dict[str, UrdfJoint] = {}
+    for j in joints:
+        what = f'joint "{j.name}"'
+        for role, link in (("parent", j.parent), ("child", j.child)):
+            if link not in known:
+                raise ctx.error(
+                    j.line, what, f'{role} link "{link}" ' + _unknown("link", link, names)
+                )
+        if j.parent == j.child:
+            raise ctx.error(
+                j.line, what, f'parent and child are the same link "{j.child}" (a cycle)'
+            )
+        other = parent_joint.get(j.child)
+        if other is not None:
+            raise ctx.error(
+                j.line,
+                what,
+                f'link "{j.child}" is already the child of joint "{other.name}" (line '
+                f"{other.line}); a link can be the child of only one joint (URDF is a tree; "
+                "close loops outside the URDF)",
+            )
+        parent_joint[j.child] = j
+
+    # Cycles: follow parents from every link; each link is walked once.
+    state: dict[str, int] = {}  # 1: on the current walk, 2: known to reach a root
+    for start in names:
+        walk: list[str] = []
+        link = start
+        while state.get(link) is None and link in parent_joint:
+            state[link] = 1
+            walk.append(link)
+            link = parent_joint[link].parent
+        if state.get(link) == 1:  # came back onto the current walk
+            loop = walk[walk.index(link) :]
+            loop_joints = [parent_joint[lk] for lk in loop]
+            first = min(loop_joints, key=lambda j: j.line)
+            chain = " <- ".join([f'"{lk}"' for lk in loop] + [f'"{loop[0]}"'])
+            raise ctx.error(
+                first.line,
+                f'joint "{first.name}"',
+                "the joints "
+                + ", ".join(f'"{j.name}"' for j in sorted(loop_joints, key=lambda j: j.line))
+                + f" form a cycle (child <- parent: {chain}); a URDF must be a tree",
+            )
+        for lk in walk:
+            state[lk] = 2
+
+    roots = [lk for lk in links if lk.name not in parent_joint]
+    if len(roots) > 1:
+        listed = ", ".join(f'"{lk.name}" (line {lk.line})' for lk in roots[:MAX_LISTED_CHOICES])
+        if len(roots) > MAX_LISTED_CHOICES:
+            listed += f", ... ({len(roots) - MAX_LISTED_CHOICES} more)"
+        raise ctx.error(
+            roots[1].line,
+            None,
+            f"{len(roots)} root links (links that are the child of no joint): {listed}; "
+            "a URDF has exactly one root; connect the others with joints",
+        )
+    return roots[0].name
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.12g}"
+
+
+def _mimic_path(path: Sequence[UrdfJoint]) -> str:
+    """``j3 mimics j2 which mimics j1``."""
+    return f"{path[0].name} mimics " + " which mimics ".join(p.name for p in path[1:])
+
+
+def _check_mimics(ctx: _Ctx, joints: Sequence[UrdfJoint]) -> None:
+    """Leaders exist and are 1-DoF, followers are 1-DoF, no chains and no cycles."""
+    by_name = {j.name: j for j in joints}
+    names = [j.name for j in joints]
+    for j in joints:
+        if j.mimic is None:
+            continue
+        what = f'joint "{j.name}"'
+        if j.type not in _ONE_DOF:
+            raise ctx.error(
+                j.line,
+                what,
+                f"a {j.type} joint cannot mimic another joint; only revolute, continuous and "
+                "prismatic joints can",
+            )
+        leader = by_name.get(j.mimic.joint)
+        if leader is None:
+            raise ctx.error(
+                j.line,
+                what,
+                f'mimics joint "{j.mimic.joint}", which ' + _unknown("joint", j.mimic.joint, names),
+            )
+        if leader is j:
+            raise ctx.error(j.line, what, "mimics itself (a mimic cycle)")
+        if leader.type not in _ONE_DOF:
+            raise ctx.error(
+                j.line,
+                what,
+                f'mimics joint "{leader.name}", which is {leader.type} (line {leader.line}); '
+                "a mimic leader must be revolute, continuous or prismatic",
+            )
+    for j in joints:
+        if j.mimic is None or by_name[j.mimic.joint].mimic is None:
+            continue
+        what = f'joint "{j.name}"'
+        path = [j]
+        seen = {j.name}
+        while path[-1].mimic is not None:
+            nxt = by_name[path[-1].mimic.joint]
+            if nxt.name in seen:
+                loop = path[[p.name for p in path].index(nxt.name) :]
+                raise ctx.error(j.line, what, f"mimic cycle: {_mimic_path(loop + [nxt])}")
+            path.append(nxt)
+            seen.add(nxt.name)
+        multiplier, offset = 1.0, 0.0
+        for p in path[:-1]:
+            assert p.mimic is not None
+            offset += multiplier * p.mimic.offset
+            multiplier *= p.mimic.multiplier
+        raise ctx.error(
+            j.line,
+            what,
+            f"mimic chains are not supported: {_mimic_path(path)}; "
+            f"make {j.name} mimic {path[-1].name} with multiplier {_fmt(multiplier)} "
+            f"and offset {_fmt(offset)}",
+        )
+
+
+def _robot(ctx: _Ctx, root: _Node, text: str) -> UrdfRobot:
+    if root.tag != "robot":
+        hint = " (this looks like an SDF file; convert it to URDF)" if root.tag == "sdf" else ""
+        raise ctx.error(
+            root.line,
+            None,
+            f'the root element is <{root.tag}>; a URDF\'s root element is <robot name="...">'
+            + hint,
+        )
+    name = root.attrib.get("name")
+    if name is None or not name.strip():
+        state = "has no name attribute" if name is None else "has an empty name"
+        raise ctx.error(root.line, None, f'<robot> {state}; URDF requires <robot name="...">')
+
+    links: list[UrdfLink] = []
+    joints: list[UrdfJoint] = []
+    link_lines: dict[str, int] = {}
+    joint_lines: dict[str, int] = {}
+    for node in root.children:
+        if node.tag == "link":
+            link = _link(ctx, node)
+            if link.name in link_lines:
+                raise ctx.error(
+                    link.line,
+                    f'link "{link.name}"',
+                    f"duplicate link name (first defined on line {link_lines[link.name]})",
+                )
+            link_lines[link.name] = link.line
+            links.append(link)
+        elif node.tag == "joint":
+            joint = _joint(ctx, node)
+            if joint.name in joint_lines:
+                raise ctx.error(
+                    joint.line,
+                    f'joint "{joint.name}"',
+                    f"duplicate joint name (first defined on line {joint_lines[joint.name]})",
+                )
+            joint_lines[joint.name] = joint.line
+            joints.append(joint)
+    if not links:
+        hint = ""
+        if _has_xacro(root):
+            hint = " (it contains xacro: elements; run xacro to expand it first)"
+        raise ctx.error(
+            root.line, None, f'robot "{name}" has no <link>; a URDF needs at least one link{hint}'
+        )
+    root_link = _check_tree(ctx, links, joints)
+    _check_mimics(ctx, joints)
+    return UrdfRobot(
+        name=name,
+        source=ctx.src,
+        links=tuple(links),
+        joints=tuple(joints),
+        root=root_link,
+        text=text,
+    )
+
+
+def _has_xacro(node: _Node) -> bool:
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if n.tag.startswith("xacro:"):
+            return True
+        stack.extend(n.children)
+    return False
+
+
+# --------------------------------------------------------------------------- #
+# Public functions                                                             #
+# --------------------------------------------------------------------------- #
+
+
+def read_urdf(source: str | os.PathLike[str], *, max_bytes: int = MAX_URDF_BYTES) -> UrdfRobot:
+    """Read and validate a URDF; every problem is a :class:`URDFError`.
+
+    ``source`` is a path to a URDF file, or the XML text itself (a ``str`` that
+    starts with ``<`` after leading whitespace). A ``str`` that is neither XML
+    nor an existing file is an error that suggests near file names.
+    ``max_bytes`` [bytes] bounds the size read; a larger file is refused
+    before it is read.
+
+    Checked: well-formed XML; ``<robot name>``; at least one link; unique, named
+    links and joints; URDF joint types; ``parent``/``child`` links that exist;
+    a single tree (no link with two parent joints, no cycle, one root); finite
+    numbers of the right count in origins, axes, limits, dynamics, inertials
+    and geometries; a non-zero axis (normalised to unit length); ``lower <=
+    upper``; ``<limit>`` (with ``effort`` and ``velocity``) on revolute and
+    prismatic joints; mimics whose leader exists, whose follower and leader
+    are revolute/continuous/prismatic, and that neither chain nor cycle (a
+    mimic on a fixed joint is ignored). Mesh files are not checked here; see
+    :func:`resolve_mesh`.
+    """
+    if not isinstance(max_bytes, int) or isinstance(max_bytes, bool) or max_bytes <= 0:
+        raise ValueError(f"max_bytes must be a positive int [bytes], not {max_bytes!r}")
+    src, data = _load(source, max_bytes)
+    root = _parse_xml(data, src)
+    text = _decode(data, src)
+    return _robot(_Ctx(src), root, text)
+
+
+def resolve_mesh(
+    filename: str,
+    *,
+    urdf_dir: str | os.PathLike[str] | None,
+    package_dirs: Sequence[str | os.PathLike[str]],
+    link: str | None = None,
+) -> pathlib.Path:
+    """The file a URDF mesh reference names, as an absolute path.
+
+    * ``package://pkg/rest``: for each directory ``d`` of ``package_dirs`` in
+      order, ``d/pkg/rest`` and then ``d/rest``; the first that is a file wins.
+    * ``file:///abs/path`` is absolute; ``file://rel/path`` and plain relative
+      paths are relative to ``urdf_dir`` (the current directory when
+      ``urdf_dir`` is ``None``); absolute paths are used as they are.
+
+    A mesh that is not found raises :class:`~kinechain.errors.MeshNotFoundError`
+    naming the mesh, ``link`` (when given), every path tried, and near file
+    names in the directory where the mesh was expected.
+    """
+    if isinstance(package_dirs, (str, os.PathLike)):
+        package_dirs = [package_dirs]
+    of_link = f' of link "{link}"' if link else ""
+    base = pathlib.Path(urdf_dir) if urdf_dir is not None else pathlib.Path.cwd()
+    base_note = "" if urdf_dir is not None else " (urdf_dir is None: the current directory)"
+    candidates: list[pathlib.Path] = []
+    note = ""
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://") :].partition("/")
+        if not package or not rest.strip("/"):
+            raise MeshNotFoundError(
+                f'mesh "{filename}"{of_link}: malformed package URI; expected '
+                '"package://<package>/<path inside the package>"'
+            )
+        for d in package_dirs:
+            candidates += [pathlib.Path(d) / package / rest, pathlib.Path(d) / rest]
+        if package_dirs:
+            note = " (package directories: " + ", ".join(str(d) for d in package_dirs) + ")"
+        else:
+            note = (
+                f" (no package directories were given: pass package_dirs=[...] with a directory "
+                f'that contains the "{package}" folder)'
+            )
+    elif filename.startswith("file://"):
+        path = pathlib.Path(urllib.parse.unquote(filename[len("file://") :]))
+        candidates.append(path if path.is_absolute() else base / path)
+        note = base_note if not path.is_absolute() else ""
+    elif re.match(r"[A-Za-z][A-Za-z0-9+.-]*://", filename):
+        scheme = filename.split("://", 1)[0]
+        raise MeshNotFoundError(
+            f'mesh "{filename}"{of_link}: the "{scheme}://" scheme is not supported; '
+            "use package://, file:// or a path"
+        )
+    else:
+        path = pathlib.Path(filename)
+        candidates.append(path if path.is_absolute() else base / path)
+        note = base_note if not path.is_absolute() else ""
+    for cand in candidates:
+        if cand.is_file():
+            return cand.absolute()
+    msg = f'mesh "{filename}"{of_link} not found; searched: ' + ", ".join(
+        str(c) for c in candidates
+    )
+    msg += note
+    for cand in candidates:
+        try:
+            names = sorted(entry.name for entry in cand.parent.iterdir())
+        except OSError:
+            continue
+        close = suggest(cand.name, names)
+        if close:
+            msg += "; did you mean " + _quoted_choices(str(cand.parent / c) for c in close) + "?"
+            break
+    raise MeshNotFoundError(msg)
