@@ -14,6 +14,15 @@ __version__ = "0.1.0"
 # public name -> module that defines it
 _EXPORTS: dict[str, str] = {
     "Transform": "transform",
+    "load": "model",
+    "Robot": "model",
+    "Poses": "chain",
+    "check": "check",
+    "CheckReport": "check",
+    "RobotEntry": "robots",
+    "registry": "robots",
+    "Sensor": "sensors",
+    "CameraIntrinsics": "sensors",
     "compose": "transform",
     "KinechainError": "errors",
     "FrameMismatchError": "errors",
@@ -38,6 +47,8 @@ _EXPORTS: dict[str, str] = {
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .chain import Poses  # noqa: F401
+    from .check import CheckReport, check  # noqa: F401
     from .errors import (  # noqa: F401
         ConfigurationError,
         ExtrapolationError,
@@ -58,6 +69,9 @@ if TYPE_CHECKING:  # pragma: no cover
         UntrustedTransformError,
         URDFError,
     )
+    from .model import Robot, load  # noqa: F401
+    from .robots import RobotEntry, registry  # noqa: F401
+    from .sensors import CameraIntrinsics, Sensor  # noqa: F401
     from .transform import Transform, compose  # noqa: F401
 
 

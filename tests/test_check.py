@@ -75,7 +75,9 @@ def buggy_chain(robot, *, swap=(), mm_joint=None, rpy_xyz_order=False, ignore_mi
             origin[:3, :3] = R0
             origin[:3, 3] = np.array(j.xyz) * (1000.0 if j.name == mm_joint else 1.0)
             if j.mimic:
-                q = j.mimic.multiplier * v[j.mimic.joint] + (0 if ignore_mimic_offset else j.mimic.offset)
+                q = j.mimic.multiplier * v[j.mimic.joint] + (
+                    0 if ignore_mimic_offset else j.mimic.offset
+                )
             else:
                 q = v.get(j.name, 0.0)
             motion = np.eye(4)
@@ -112,7 +114,9 @@ def test_the_hand_written_chain_itself_passes():
 
 def test_negative_control_two_joints_swapped():
     robot = load("panda")
-    report = check(robot, samples=5, chain=buggy_chain(robot, swap=("panda_joint2", "panda_joint3")))
+    report = check(
+        robot, samples=5, chain=buggy_chain(robot, swap=("panda_joint2", "panda_joint3"))
+    )
     assert not report.passed
     assert report.first_failing_link == "panda_link2"  # joint2's child is the first to move wrongly
 
@@ -144,6 +148,14 @@ def test_negative_control_mimic_offset_ignored():
 
 def test_report_json_shape():
     d = check(load("ur5"), samples=2).to_dict()
-    assert set(d) >= {"robot", "dof", "links", "samples", "max_translation_error",
-                      "max_rotation_error", "worst_link", "passed"}
+    assert set(d) >= {
+        "robot",
+        "dof",
+        "links",
+        "samples",
+        "max_translation_error",
+        "max_rotation_error",
+        "worst_link",
+        "passed",
+    }
     assert d["robot"] == "ur5" and d["dof"] == 6 and d["passed"] is True

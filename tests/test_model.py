@@ -87,7 +87,9 @@ def test_configuration_errors_name_the_joint():
         robot.fk({"panda_finger_joint2": 0.01})
     with pytest.raises(ConfigurationError, match="fixed"):
         robot.fk({"panda_hand_joint": 0.0})
-    with pytest.raises(JointLimitError, match=r'"panda_joint4" = 0.5 is outside its limits \[-3.0718'):
+    with pytest.raises(
+        JointLimitError, match=r'"panda_joint4" = 0.5 is outside its limits \[-3.0718'
+    ):
         robot.fk({"panda_joint4": 0.5})
     robot.fk({"panda_joint4": 0.5}, check_limits=False)  # the explicit opt-out
 
