@@ -82,15 +82,10 @@ def forward_kinematics(robot: Robot, q: np.ndarray) -> Poses:
 
 def relative_transform(robot: Robot, target: str, source: str, q: np.ndarray) -> Transform:
     """``T_target_source = T_base_target^-1 @ T_base_source`` at configuration ``q``."""
-    kt = robot.frame_index(target)
-    ks = robot.frame_index(source)
-    data = robot._data
-    pin.forwardKinematics(robot.model, data, q)
-    T_b_t = data.oMi[int(robot._frame_parent[kt])].homogeneous @ robot._frame_placement[kt]
-    T_b_s = data.oMi[int(robot._frame_parent[ks])].homogeneous @ robot._frame_placement[ks]
-    Rt = T_b_t[:3, :3].T
-    m = np.empty((4, 4))
-    m[:3, :3] = Rt @ T_b_s[:3, :3]
-    m[:3, 3] = Rt @ (T_b_s[:3, 3] - T_b_t[:3, 3])
-    m[3] = (0.0, 0.0, 0.0, 1.0)
-    return Transform._trusted(m, target, source, "m")
+    ft = robot._frame_pin_id[robot.frame_index(target)]
+    fs = robot._frame_pin_id[robot.frame_index(source)]
+    model, data = robot.model, robot._data
+    pin.forwardKinematics(model, data, q)
+    T_b_t = pin.updateFramePlacement(model, data, ft)
+    T_b_s = pin.updateFramePlacement(model, data, fs)
+    return Transform._trusted(T_b_t.actInv(T_b_s).homogeneous, target, source, "m")

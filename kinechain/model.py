@@ -27,11 +27,12 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from .chain import Poses, forward_kinematics, relative_transform
 from .errors import (
     ConfigurationError,
     FrameMismatchError,
@@ -48,9 +49,6 @@ from .errors import (
 from .robots import RobotEntry, get_entry, registry
 from .transform import Transform
 from .urdf import UrdfRobot, read_urdf
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .chain import Poses
 
 __all__ = ["Robot", "load", "JointInfo", "LIMIT_SLACK"]
 
@@ -201,10 +199,41 @@ class Robot:
         self._mm_ct = np.array(mct, bool)
         self._lower = np.array([infos[n].lower for n in self.joint_names], float)
         self._upper = np.array([infos[n].upper for n in self.joint_names], float)
+        # bounds for the one-pass check: NaN fails every comparison, +-inf fails these
+        big = np.finfo(float).max
+        self._lo_check = np.where(np.isfinite(self._lower), self._lower - LIMIT_SLACK, -big)
+        self._hi_check = np.where(np.isfinite(self._upper), self._upper + LIMIT_SLACK, big)
+        self._lo_finite = np.full(len(self.joint_names), -big)
+        self._hi_finite = np.full(len(self.joint_names), big)
         self._q0 = pin.neutral(model)
         with np.errstate(invalid="ignore"):  # inf + -inf where unlimited; masked below
             mid = 0.5 * (self._lower + self._upper)
         self._neutral = np.where((self._lower <= 0.0) & (self._upper >= 0.0), 0.0, mid)
+        # q = A v + b for every entry that is linear in v (revolute, prismatic, their
+        # mimics, and the constant rest of pin.neutral); angles of continuous joints
+        # (and their mimics) are C v + c, stored as (cos, sin) at idx_q, idx_q + 1.
+        nq, nv = model.nq, len(self.joint_names)
+        A, b = np.zeros((nq, nv)), self._q0.copy()
+        C, c, cq = [], [], []
+        for k, qi in zip(self._sc_k, self._sc_q):
+            A[qi, k], b[qi] = 1.0, 0.0
+        for k, qi in zip(self._ct_k, self._ct_q):
+            row = np.zeros(nv)
+            row[k] = 1.0
+            C.append(row), c.append(0.0), cq.append(qi)
+        for k, qi, mul, off, cont in zip(
+            self._mm_k, self._mm_q, self._mm_mul, self._mm_off, self._mm_ct
+        ):
+            if cont:
+                row = np.zeros(nv)
+                row[k] = mul
+                C.append(row), c.append(off), cq.append(qi)
+            else:
+                A[qi, k], b[qi] = mul, off
+        self._A, self._b = A, b
+        self._C = np.array(C, float) if C else np.zeros((0, nv))
+        self._c = np.array(c, float)
+        self._cq = np.array(cq, int)
 
     def _layout_frames(self) -> None:
         model = self.model
@@ -212,11 +241,13 @@ class Robot:
         names: list[str] = []
         parents: list[int] = []
         placements: list[np.ndarray] = []
+        pin_ids: list[int] = []
         if self.floating_base:
             self.base_frame = "universe" if "world" in self.urdf.link_names else "world"
             names.append(self.base_frame)
             parents.append(0)
             placements.append(np.eye(4))
+            pin_ids.append(0)  # Pinocchio's universe frame
         for link in self.urdf.tree_order():
             fid = model.getFrameId(link, pin.BODY)
             if fid >= model.nframes:  # pragma: no cover - Pinocchio dropped a link
@@ -225,7 +256,9 @@ class Robot:
             names.append(link)
             parents.append(int(frame.parentJoint))
             placements.append(np.array(frame.placement.homogeneous))
+            pin_ids.append(fid)
         self.link_names: tuple[str, ...] = tuple(self.urdf.tree_order())
+        self._frame_pin_id = pin_ids
         self._set_frames(names, parents, placements)
 
     def _set_frames(
@@ -240,6 +273,14 @@ class Robot:
     def _add_frame(self, name: str, parent_frame: str, T_parent_frame: np.ndarray) -> None:
         """Append a frame rigidly attached to ``parent_frame`` (used by sensors)."""
         k = self.frame_index(parent_frame)
+        parent_id = self._frame_pin_id[k]
+        parent = self.model.frames[parent_id]
+        placement = pin.SE3(parent.placement.homogeneous @ T_parent_frame)
+        fid = self.model.addFrame(
+            pin.Frame(name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME)
+        )
+        self._data = self.model.createData()
+        self._frame_pin_id = self._frame_pin_id + [int(fid)]
         names = list(self.frame_names) + [name]
         parents = list(self._frame_parent) + [int(self._frame_parent[k])]
         placements = list(self._frame_placement) + [self._frame_placement[k] @ T_parent_frame]
@@ -310,7 +351,7 @@ class Robot:
         """
         if joints is None:
             return self._neutral.copy()
-        if isinstance(joints, Mapping):
+        if not isinstance(joints, np.ndarray) and isinstance(joints, Mapping):
             v = self._neutral.copy()
             for name, value in joints.items():
                 k = self._index.get(name)
@@ -322,34 +363,42 @@ class Robot:
                 raise ConfigurationError(
                     f"{self.name} has floating or planar joints; give joint values as a dict by name"
                 )
-            try:
-                v = np.array(joints, dtype=float)
-            except (TypeError, ValueError) as exc:
-                raise ConfigurationError(
-                    f"{self.name}: joint values must be numbers in joint_names order: {exc}"
-                ) from None
-            if v.ndim != 1 or v.shape[0] != len(self.joint_names):
+            if isinstance(joints, np.ndarray) and joints.dtype == np.float64:
+                v = joints
+            else:
+                try:
+                    v = np.array(joints, dtype=float)
+                except (TypeError, ValueError) as exc:
+                    raise ConfigurationError(
+                        f"{self.name}: joint values must be numbers in joint_names order: {exc}"
+                    ) from None
+            if v.shape != self._neutral.shape:
                 raise ConfigurationError(
                     f"{self.name} takes {len(self.joint_names)} joint values "
                     f"{list(self.joint_names)}, got shape {v.shape}"
                 )
-            if not np.isfinite(v).all():
-                k = int(np.flatnonzero(~np.isfinite(v))[0])
-                raise ConfigurationError(
-                    f'{self.name}: joint "{self.joint_names[k]}" has value {v[k]}; values must be finite'
-                )
-        if check_limits:
-            bad = (v < self._lower - LIMIT_SLACK) | (v > self._upper + LIMIT_SLACK)
-            if bad.any():
-                k = int(np.flatnonzero(bad)[0])
-                n = self.joint_names[k]
-                raise JointLimitError(
-                    f'{self.name}: joint "{n}" = {v[k]:.6g} is outside its limits '
-                    f"[{self._lower[k]:.6g}, {self._upper[k]:.6g}] "
-                    f"({'rad' if self.joints[n].type != 'prismatic' else 'm'}); "
-                    "pass check_limits=False to accept it"
-                )
+        lo, hi = (
+            (self._lo_check, self._hi_check) if check_limits else (self._lo_finite, self._hi_finite)
+        )
+        if not ((v >= lo) & (v <= hi)).all():
+            self._raise_bad_values(v)
         return v
+
+    def _raise_bad_values(self, v: np.ndarray) -> None:
+        finite = np.isfinite(v)
+        if not finite.all():
+            k = int(np.flatnonzero(~finite)[0])
+            raise ConfigurationError(
+                f'{self.name}: joint "{self.joint_names[k]}" has value {v[k]}; values must be finite'
+            )
+        k = int(np.flatnonzero((v < self._lo_check) | (v > self._hi_check))[0])
+        n = self.joint_names[k]
+        raise JointLimitError(
+            f'{self.name}: joint "{n}" = {v[k]:.6g} is outside its limits '
+            f"[{self._lower[k]:.6g}, {self._upper[k]:.6g}] "
+            f"({'rad' if self.joints[n].type != 'prismatic' else 'm'}); "
+            "pass check_limits=False to accept it"
+        )
 
     def _bad_joint_name(self, name: Any) -> Exception:
         if name in self.joints and self.joints[name].mimic:
@@ -390,18 +439,12 @@ class Robot:
 
     def q_from_values(self, v: np.ndarray, base_pose: Any = None) -> np.ndarray:
         """Pinocchio ``q`` from a validated value vector (``joint_names`` order)."""
-        q = self._q0.copy()
-        q[self._sc_q] = v[self._sc_k]
-        if len(self._ct_k):
-            a = v[self._ct_k]
-            q[self._ct_q] = np.cos(a)
-            q[self._ct_q + 1] = np.sin(a)
-        if len(self._mm_k):
-            m = self._mm_mul * v[self._mm_k] + self._mm_off
-            lin = ~self._mm_ct
-            q[self._mm_q[lin]] = m[lin]
-            q[self._mm_q[self._mm_ct]] = np.cos(m[self._mm_ct])
-            q[self._mm_q[self._mm_ct] + 1] = np.sin(m[self._mm_ct])
+        q = self._A @ v
+        q += self._b
+        if len(self._cq):
+            a = self._C @ v + self._c
+            q[self._cq] = np.cos(a)
+            q[self._cq + 1] = np.sin(a)
         if self.floating_base:
             q[:7] = self._base_xyzquat(base_pose)
         elif base_pose is not None:
@@ -436,8 +479,6 @@ class Robot:
         Returns an immutable mapping ``frame name -> Transform`` over
         :attr:`frame_names` (links, sensors, and the base).
         """
-        from .chain import forward_kinematics
-
         return forward_kinematics(
             self, self.q(joints, base_pose=base_pose, check_limits=check_limits)
         )
@@ -452,8 +493,6 @@ class Robot:
         check_limits: bool = True,
     ) -> Transform:
         """``T_target_source``: maps points given in ``source`` into ``target`` (tf2's lookup)."""
-        from .chain import relative_transform
-
         return relative_transform(
             self, target, source, self.q(joints, base_pose=base_pose, check_limits=check_limits)
         )

@@ -164,12 +164,11 @@ class Transform:
     def _trusted(cls, m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
         """Wrap a matrix already known rigid (a product or inverse of checked transforms)."""
         self = object.__new__(cls)
-        set_ = object.__setattr__
         m.flags.writeable = False
-        set_(self, "_m", m)
-        set_(self, "to_frame", to_frame)
-        set_(self, "from_frame", from_frame)
-        set_(self, "unit", unit)
+        _SET_M(self, m)
+        _SET_TO(self, to_frame)
+        _SET_FROM(self, from_frame)
+        _SET_UNIT(self, unit)
         return self
 
     def __setattr__(self, key: str, value: object) -> None:
@@ -455,6 +454,13 @@ class Transform:
             self.quaternion_xyzw(), precision=6, separator=", ", suppress_small=True
         )
         return f"Transform({self.name}, translation={t} {self.unit}, quat_xyzw={q})"
+
+
+# slot setters, bypassing the immutability guard of __setattr__ (fast path of _trusted)
+_SET_M = Transform._m.__set__  # type: ignore[attr-defined]
+_SET_TO = Transform.to_frame.__set__  # type: ignore[attr-defined]
+_SET_FROM = Transform.from_frame.__set__  # type: ignore[attr-defined]
+_SET_UNIT = Transform.unit.__set__  # type: ignore[attr-defined]
 
 
 def _rebuild(m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
