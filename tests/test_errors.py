@@ -1,0 +1,208 @@
+"""The error catalogue (docs/errors.md): configuration, transform, frame and CLI rows,
+and a check that every row of the catalogue names a test that exists."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kinechain import (
+    ConfigurationError,
+    FrameMismatchError,
+    FrameNotFoundError,
+    JointLimitError,
+    JointNotFoundError,
+    KinechainError,
+    NotRigidError,
+    RobotNotFoundError,
+    SensorError,
+    ShapeError,
+    Transform,
+    UnitMismatchError,
+    load,
+)
+from kinechain.cli import main
+
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "errors.md"
+TESTS = Path(__file__).resolve().parent
+
+PANDA = load("panda")
+
+
+# ------------------------------------------------------------------ configurations
+def test_unknown_joint_name_suggests():
+    with pytest.raises(JointNotFoundError, match='did you mean "panda_joint7"'):
+        PANDA.fk({"panda_joint_7": 0.1})
+
+
+def test_setting_a_mimic_joint_directly():
+    with pytest.raises(ConfigurationError, match='set "panda_finger_joint1" instead'):
+        PANDA.fk({"panda_finger_joint2": 0.01})
+
+
+def test_wrong_length():
+    with pytest.raises(ConfigurationError, match=r"takes 8 joint values .* got shape \(9,\)"):
+        PANDA.fk(np.zeros(9))
+
+
+def test_nan_and_inf_values():
+    for bad in (math.nan, math.inf, -math.inf):
+        with pytest.raises(ConfigurationError, match="values must be finite"):
+            PANDA.fk({"panda_joint1": bad})
+        with pytest.raises(ConfigurationError, match='"panda_joint1" has value'):
+            PANDA.fk([bad, 0, 0, -1, 0, 1, 0, 0], check_limits=False)
+
+
+def test_out_of_limits():
+    with pytest.raises(JointLimitError, match=r"outside its limits \[-2.8973, 2.8973\] \(rad\)"):
+        PANDA.fk({"panda_joint1": 3.0})
+
+
+def test_wrong_dtype_or_shape():
+    with pytest.raises(ConfigurationError, match="must be numbers"):
+        PANDA.fk(["a"] * 8)
+    with pytest.raises(ConfigurationError, match=r"got shape \(2, 8\)"):
+        PANDA.fk(np.zeros((2, 8)))
+    with pytest.raises(ConfigurationError, match="takes one number"):
+        PANDA.fk({"panda_joint1": "fast"})
+
+
+def test_floating_base_pose_not_rigid():
+    talos = load("talos")
+    bad = np.eye(4)
+    bad[0, 1] = 0.1
+    with pytest.raises(NotRigidError, match="not rigid"):
+        talos.fk(base_pose=bad)
+    with pytest.raises(FrameMismatchError, match="T_world_base_link"):
+        talos.fk(base_pose=Transform.identity("base_link"))
+
+
+# -------------------------------------------------------------- transforms & points
+def test_non_rigid_or_nan_matrices():
+    with pytest.raises(NotRigidError, match=r"\|\|R\^T R - I\|\|_F = "):
+        Transform.from_matrix(np.diag([1.1, 1, 1, 1]), to_frame="a", from_frame="b")
+    with pytest.raises(NotRigidError, match="NaN or inf"):
+        Transform.from_matrix(np.full((4, 4), np.nan), to_frame="a", from_frame="b")
+
+
+def test_wrong_shapes():
+    with pytest.raises(ShapeError, match=r"shape \(4, 4\)"):
+        Transform.from_matrix(np.eye(3), to_frame="a", from_frame="b")
+    with pytest.raises(ShapeError, match=r"\(3,\) or \(N, 3\)"):
+        Transform.identity("a").apply(np.zeros((5, 2)))
+
+
+def test_points_with_nan():
+    with pytest.raises(ShapeError, match=r"NaN or inf \(row\(s\) \[2\]"):
+        Transform.identity("a").apply([[0, 0, 0], [1, 1, 1], [0, np.nan, 0]])
+
+
+def test_points_declared_in_one_frame_applied_in_another():
+    T = PANDA.transform("panda_link0", "panda_hand")
+    with pytest.raises(FrameMismatchError, match='given in frame "hand_camera"'):
+        T.apply([0.1, 0, 0], frame="hand_camera")
+
+
+def test_unit_mismatches():
+    a = Transform.identity("a", unit="mm")
+    with pytest.raises(UnitMismatchError, match=r"\[mm\] @ .*\[m\]"):
+        a @ Transform.identity("a")
+    with pytest.raises(UnitMismatchError, match="valid units"):
+        a.to_unit("furlong")
+
+
+def test_composition_in_the_wrong_order():
+    T_ab = Transform.identity("a")
+    T_cd = Transform(np.eye(3), [1, 0, 0], to_frame="c", from_frame="d")
+    with pytest.raises(FrameMismatchError, match="inner frames do not cancel"):
+        T_ab @ T_cd
+
+
+# --------------------------------------------------------------------------- frames
+def test_unknown_frame():
+    with pytest.raises(FrameNotFoundError, match='Frame "panda_hnd" is not a frame of panda'):
+        PANDA.transform("panda_link0", "panda_hnd")
+
+
+def test_sensor_attached_to_a_missing_link():
+    robot = load("ur5")
+    T = Transform.identity("cam")
+    with pytest.raises(FrameNotFoundError, match='did you mean "tool0"'):
+        robot.attach_sensor(
+            "cam", "tool", Transform(T.rotation, T.translation, to_frame="tool", from_frame="cam")
+        )
+
+
+def test_sensor_name_collides_with_a_link():
+    robot = load("ur5")
+    T = Transform(np.eye(3), [0, 0, 0], to_frame="tool0", from_frame="ee_link")
+    with pytest.raises(SensorError, match='"ee_link" collides with an existing frame'):
+        robot.attach_sensor("ee_link", "tool0", T)
+
+
+def test_unknown_robot():
+    with pytest.raises(RobotNotFoundError, match='did you mean "kinova"'):
+        load("kinnova")
+
+
+# ------------------------------------------------------------------------------ CLI
+BAD_URDFS = {
+    "not_xml": "this is not xml",
+    "truncated": '<robot name="r"><link name="a"/><joint name="j" type="fixed">',
+    "no_name": "<robot><link name='a'/></robot>",
+    "cycle": (
+        '<robot name="r"><link name="a"/><link name="b"/>'
+        '<joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>'
+        '<joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint></robot>'
+    ),
+    "spherical": (
+        '<robot name="r"><link name="a"/><link name="b"/>'
+        '<joint name="j" type="spherical"><parent link="a"/><child link="b"/></joint></robot>'
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_URDFS))
+def test_cli_bad_urdf_is_one_line_and_exit_2(tmp_path, capsys, case):
+    path = tmp_path / f"{case}.urdf"
+    path.write_text(BAD_URDFS[case])
+    assert main(["fk", str(path), "--json"]) == 2
+    out = capsys.readouterr()
+    assert out.out == ""
+    assert len(out.err.strip().splitlines()) == 1 and str(path) in out.err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["fk", "panda", "--joint", "panda_finger_joint2=0.01"],
+        ["fk", "panda", "--joint", "panda_joint1=inf"],
+        ["lookup", "panda", "panda_link0", "panda_hnd"],
+        ["fk", "kinnova"],
+    ],
+)
+def test_cli_configuration_and_frame_errors_exit_2(capsys, argv):
+    assert main(argv) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and len(out.err.strip().splitlines()) == 1
+
+
+def test_cli_debug_shows_the_traceback():
+    with pytest.raises(KinechainError):
+        main(["--debug", "lookup", "panda", "panda_link0", "panda_hnd"])
+
+
+# --------------------------------------------------------------- the catalogue itself
+def test_every_catalogue_row_names_an_existing_test():
+    rows = [line for line in DOCS.read_text().splitlines() if line.startswith("| ")]
+    refs = set()
+    for row in rows:
+        refs.update(re.findall(r"`(test_\w+\.py)::(test_\w+)`", row))
+    assert len(refs) >= 40
+    for filename, test in sorted(refs):
+        source = (TESTS / filename).read_text()
+        assert re.search(rf"^(async )?def {test}\b", source, re.M), f"{filename}::{test}"
