@@ -287,3 +287,23 @@ def test_apply_million_points_vectorised():
     idx = rng.integers(0, len(p), 50)
     for i in idx:
         np.testing.assert_allclose(out[i], T.rotation @ p[i] + T.translation, atol=1e-12)
+
+
+def test_long_compose_chains_do_not_drift():
+    rng = np.random.default_rng(4)
+    frames = [f"f{i}" for i in range(2001)]
+    chain = [
+        Transform.from_xyz_rpy(rng.normal(size=3), rng.uniform(-3, 3, 3), to_frame=a, from_frame=b)
+        for a, b in zip(frames[:-1], frames[1:])
+    ]
+    T = compose(*chain)
+    assert (T.to_frame, T.from_frame) == ("f0", "f2000")
+    assert T.orthogonality_error() < 1e-12
+    # a drifted link (accepted explicitly) is repaired by the chain's guard
+    R = np.eye(3)
+    R[0, 1] = 1e-8
+    drifted = Transform(R, [0, 0, 0], to_frame="f2000", from_frame="g", allow_drift=True)
+    assert drifted.orthogonality_error() > 1e-9
+    assert compose(T, drifted).orthogonality_error() < 1e-12
+    # and a plain @ keeps what it was given: the guard lives in compose
+    assert (T @ drifted).orthogonality_error() > 1e-9
