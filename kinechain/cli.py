@@ -255,6 +255,108 @@ def _cmd_drift(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_snapshot(args: argparse.Namespace) -> int:
+    from .snapshot import snapshot, wrong_order_ghost
+
+    robot = _load(args.robot)
+    joints = _joint_values(robot, args)
+    frames = [f for f in (args.frames or "").split(",") if f]
+    given = np.array([_floats(p, 3, "--point") for p in args.point or ()]).reshape(-1, 3)
+    if args.ghost and not args.sensor:
+        raise ConfigurationError("--ghost needs --sensor: the ghost composes the sensor's chain")
+    if args.sensor and not len(given):
+        raise ConfigurationError("--sensor needs at least one --point X,Y,Z (in the sensor frame)")
+    points = ghost = None
+    if args.sensor and args.sensor in robot.sensors and hasattr(robot, "resolve"):
+        points = robot.resolve(given, sensor=args.sensor, joints=joints).points
+    elif args.sensor:
+        points = robot.transform(robot.base_frame, args.sensor, joints).apply(given)
+    elif len(given):
+        points = given
+    if args.ghost:
+        ghost = wrong_order_ghost(robot, joints, args.sensor, given)
+    snap = snapshot(
+        robot,
+        joints,
+        args.output,
+        frames=frames,
+        points=points,
+        ghost=ghost,
+        title=args.title,
+        meshes=args.meshes,
+    )
+    if args.json:
+        _print_json(
+            {
+                "path": str(snap.path),
+                "size_bytes": snap.size_bytes,
+                "meshes": snap.meshes,
+                "objects": snap.objects,
+                "seconds": snap.seconds,
+            }
+        )
+    else:
+        print(f"{snap.path} ({snap.size_bytes} bytes)")
+    return EXIT_OK
+
+
+def _cmd_resolve(args: argparse.Namespace) -> int:
+    from .constants import ROUND_TRIP_TOLERANCE_M
+
+    robot = _load(args.robot)
+    joints = _joint_values(robot, args)
+    if bool(args.point) == bool(args.pixel):
+        raise ConfigurationError(
+            "resolve takes detections as --point X,Y,Z or as --pixel U,V with --depth D "
+            "(each repeatable), not both and not neither"
+        )
+    kwargs: dict[str, Any] = {
+        "sensor": args.sensor,
+        "joints": joints,
+        "target": args.target,
+        "unit": args.unit,
+        "allow_untrusted": args.allow_untrusted,
+    }
+    if args.point:
+        if args.depth:
+            raise ConfigurationError("--depth goes with --pixel; a --point carries its own z")
+        points = np.array([_floats(p, 3, "--point") for p in args.point])
+        res = robot.resolve(points, **kwargs)
+    else:
+        uv = np.array([_floats(p, 2, "--pixel") for p in args.pixel])
+        depths = list(args.depth or ())
+        if len(depths) not in (1, len(uv)):
+            raise ConfigurationError(
+                f"give one --depth for every --pixel, or one for all: got {len(uv)} "
+                f"pixel(s) and {len(depths)} depth(s)"
+            )
+        depth = np.array(depths) if len(depths) == len(uv) else depths[0]
+        res = robot.resolve_pixels(uv, depth, **kwargs)
+    rows = np.atleast_2d(res.points).tolist()
+    eps = res.round_trip_error
+    if args.json:
+        _print_json(
+            {
+                "robot": robot.name,
+                "sensor": res.sensor,
+                "target": res.frame,
+                "unit": "m",
+                "input_unit": args.unit,
+                "joints": _used_joints(robot, joints),
+                "points": rows,
+                "round_trip_error": eps if math.isfinite(eps) else None,
+                "trusted": res.trusted,
+            }
+        )
+    else:
+        print(f"{robot.name}: {len(rows)} detection(s) from {res.sensor} in {res.frame} [m]")
+        for i, (x, y, z) in enumerate(rows):
+            print(f"  [{i}] ({x:+.6f}, {y:+.6f}, {z:+.6f})")
+        verdict = "trusted" if res.trusted else "NOT trusted"
+        print(f"round-trip error {eps:.3e} m: {verdict} (tolerance {ROUND_TRIP_TOLERANCE_M:g} m)")
+    return EXIT_OK if res.trusted else EXIT_FAILED
+
+
 # ---------------------------------------------------------------------- parser
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -302,6 +404,61 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="draw the curves (needs kinechain[plot])")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_drift)
+
+    p = sub.add_parser("snapshot", help="a self-contained HTML page of the robot (opens offline)")
+    p.add_argument("robot", metavar="ROBOT|URDF_PATH")
+    _add_joint_args(p)
+    p.add_argument("--frames", help="comma-separated frames drawn as labelled triads")
+    p.add_argument(
+        "--point",
+        action="append",
+        metavar="X,Y,Z",
+        help="a detection [m], in --sensor's frame (else in the base frame); repeatable",
+    )
+    p.add_argument("--sensor", help="the frame the --point detections are given in")
+    p.add_argument(
+        "--ghost", action="store_true", help="also draw the detections composed in the wrong order"
+    )
+    p.add_argument("--meshes", choices=("visual", "collision", "shapes"), default="visual")
+    p.add_argument("--title", help="page title")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.html")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_snapshot)
+
+    p = sub.add_parser(
+        "resolve", help="sensor detections (points or pixels with depth) in a target frame"
+    )
+    p.add_argument("robot", metavar="ROBOT|URDF_PATH")
+    p.add_argument("--sensor", required=True, help="the sensor the detections come from")
+    p.add_argument(
+        "--point",
+        action="append",
+        metavar="X,Y,Z",
+        help="a detection in the sensor frame, in --unit; repeatable",
+    )
+    p.add_argument(
+        "--pixel",
+        action="append",
+        metavar="U,V",
+        help="a pixel detection [px] of a camera sensor (needs --depth); repeatable",
+    )
+    p.add_argument(
+        "--depth",
+        action="append",
+        type=float,
+        metavar="D",
+        help="depth along the optical axis, in --unit: one per --pixel, or one for all",
+    )
+    p.add_argument("--unit", default="m", help="unit of --point / --depth: m, cm or mm (default m)")
+    p.add_argument("--target", help="frame to resolve into (default: the base frame)")
+    _add_joint_args(p)
+    p.add_argument(
+        "--allow-untrusted",
+        action="store_true",
+        help="print an untrusted result (exit 1) instead of failing",
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_resolve)
 
     return parser
 
