@@ -317,7 +317,11 @@ def _cmd_resolve(args: argparse.Namespace) -> int:
         "unit": args.unit,
         "allow_untrusted": args.allow_untrusted,
     }
+    if args.joint_sigma is not None:
+        kwargs["joint_sigma"] = args.joint_sigma
     if args.point:
+        if args.depth_sigma is not None or args.pixel_sigma is not None:
+            raise ConfigurationError("--depth-sigma and --pixel-sigma go with --pixel detections")
         if args.depth:
             raise ConfigurationError("--depth goes with --pixel; a --point carries its own z")
         points = np.array([_floats(p, 3, "--point") for p in args.point])
@@ -331,6 +335,9 @@ def _cmd_resolve(args: argparse.Namespace) -> int:
                 f"pixel(s) and {len(depths)} depth(s)"
             )
         depth = np.array(depths) if len(depths) == len(uv) else depths[0]
+        if args.depth_sigma is not None or args.pixel_sigma is not None:
+            kwargs["depth_sigma"] = args.depth_sigma or 0.0
+            kwargs["pixel_sigma"] = args.pixel_sigma or 0.0
         res = robot.resolve_pixels(uv, depth, **kwargs)
     rows = np.atleast_2d(res.points).tolist()
     eps = res.round_trip_error
@@ -346,12 +353,21 @@ def _cmd_resolve(args: argparse.Namespace) -> int:
                 "points": rows,
                 "round_trip_error": eps if math.isfinite(eps) else None,
                 "trusted": res.trusted,
+                **(
+                    {"covariance": np.reshape(res.covariance, (-1, 3, 3)).tolist()}
+                    if res.covariance is not None
+                    else {}
+                ),
             }
         )
     else:
         print(f"{robot.name}: {len(rows)} detection(s) from {res.sensor} in {res.frame} [m]")
         for i, (x, y, z) in enumerate(rows):
             print(f"  [{i}] ({x:+.6f}, {y:+.6f}, {z:+.6f})")
+        if res.covariance is not None:
+            sig = np.sqrt(np.diagonal(np.reshape(res.covariance, (-1, 3, 3)), axis1=1, axis2=2))
+            for i, (sx, sy, sz) in enumerate(sig):
+                print(f"  [{i}] 1-sigma ({sx:.6f}, {sy:.6f}, {sz:.6f}) m")
         verdict = "trusted" if res.trusted else "NOT trusted"
         print(f"round-trip error {eps:.3e} m: {verdict} (tolerance {ROUND_TRIP_TOLERANCE_M:g} m)")
     return EXIT_OK if res.trusted else EXIT_FAILED
@@ -457,7 +473,16 @@ def _build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="print an untrusted result (exit 1) instead of failing",
     )
-    p.add_argument("--json", action="store_true")
+    p.add_argument(
+        "--joint-sigma", type=float, metavar="S", help="joint noise, one sigma [rad or m]"
+    )
+    p.add_argument(
+        "--depth-sigma", type=float, metavar="S", help="depth noise, one sigma, in --unit"
+    )
+    p.add_argument("--pixel-sigma", type=float, metavar="S", help="pixel noise, one sigma [px]")
+    p.add_argument(
+        "--json", action="store_true", help="JSON, with the covariance when noise is given"
+    )
     p.set_defaults(func=_cmd_resolve)
 
     return parser

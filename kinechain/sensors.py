@@ -258,6 +258,9 @@ class Resolution:
             (scalars, or read-only arrays of shape (N,) for per-point stamps).
         transforms: for per-point stamps, ``T_frame_sensor`` per distinct stamp,
             read-only, shape (M, 4, 4) [m]; ``transform_index`` (N,) maps rows to it.
+        covariance: first-order covariance of each point in ``frame`` [m^2], read-only,
+            shape (3, 3) for one point or (N, 3, 3), when noise was given (see
+            :mod:`kinechain.covariance`), else ``None``.
     """
 
     points: np.ndarray
@@ -273,6 +276,7 @@ class Resolution:
     gap_after: float | np.ndarray | None = None
     transforms: np.ndarray | None = field(default=None, repr=False)
     transform_index: np.ndarray | None = field(default=None, repr=False)
+    covariance: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def gap(self) -> float | np.ndarray | None:
@@ -560,6 +564,9 @@ def resolve(
     allow_untrusted: bool = False,
     check_limits: bool = True,
     base_pose: Transform | None = None,
+    joint_sigma: Any = None,
+    extrinsic_covariance: Any = None,
+    point_covariance: Any = None,
 ) -> Resolution:
     """Map detections given in a sensor frame into ``target``, with the round-trip error.
 
@@ -587,6 +594,14 @@ def resolve(
         base_pose: a :class:`Transform` ``T_<outer>_<base_frame>`` placing the
             robot in an outer frame (or, for a floating base, ``T_<base_frame>_<root>``);
             not with ``buffer`` (the buffer holds base poses).
+        joint_sigma: joint noise: one standard deviation for every joint [rad] or
+            [m], a dict by joint name, or a full covariance over ``joint_names``.
+        extrinsic_covariance: 6x6 covariance of the sensor's calibration on se(3):
+            a *local* perturbation ``T_parent_sensor @ Exp(xi)``, ``xi`` translation
+            first [m^2, rad^2].
+        point_covariance: detection noise in the sensor frame, (3, 3) or (N, 3, 3),
+            in ``unit`` squared. Any of the three makes ``Resolution.covariance`` the
+            first-order covariance of each resolved point (the base pose is exact).
 
     Returns:
         A :class:`Resolution` (points in metres).
@@ -678,7 +693,88 @@ def resolve(
         p, single, out, eps2, row, nonfinite, target, s.name, allow_untrusted
     )
     T = None if M is None else Transform._trusted(M, target, s.name, "m")
+    if joint_sigma is not None or extrinsic_covariance is not None or point_covariance is not None:
+        extra["covariance"] = _covariance(
+            robot,
+            s.name,
+            target,
+            p * scale,
+            single,
+            scale,
+            joint_sigma,
+            extrinsic_covariance,
+            point_covariance,
+            buffer,
+            stamp,
+            joints,
+            base_pose,
+            check_limits,
+            extra.get("transform_index"),
+        )
     return Resolution(pts, target, s.name, eps, trusted, T, row, **extra)
+
+
+def _covariance(
+    robot: Robot,
+    sensor: str,
+    target: str,
+    p_m: np.ndarray,
+    single: bool,
+    scale: float,
+    joint_sigma: Any,
+    extrinsic_cov: Any,
+    point_cov: Any,
+    buffer: StateBuffer | None,
+    stamp: Any,
+    joints: Any,
+    base_pose: Any,
+    check_limits: bool,
+    index: np.ndarray | None,
+) -> np.ndarray:
+    """First-order covariance [m^2] of resolved points; one Jacobian per distinct configuration."""
+    from .covariance import joint_covariance
+    from .covariance import point_covariance as propagate
+
+    S_q = None if joint_sigma is None else joint_covariance(robot, joint_sigma)
+    S_p = None if point_cov is None else np.asarray(point_cov, float) * scale**2
+    if S_p is not None and S_p.ndim == 2 and single:
+        S_p = S_p.reshape(3, 3)
+    if buffer is None:
+        kind, B = (None, None) if base_pose is None else _classify_base_pose(robot, base_pose)
+        configs = [(robot.values(joints, check_limits=check_limits), kind, B)]
+        groups = [np.arange(len(p_m))]
+    else:
+        stamps = [stamp] if np.ndim(stamp) == 0 else list(np.unique(np.asarray(stamp, float)))
+        configs = []
+        for st in stamps:
+            state = buffer.configuration_at(st)
+            configs.append((state.values, buffer.base_pose_kind, state.base_pose))
+        groups = (
+            [np.arange(len(p_m))]
+            if index is None
+            else [np.flatnonzero(index == k) for k in range(len(stamps))]
+        )
+    out = np.empty((len(p_m), 3, 3))
+    for (values, kind, B), rows in zip(configs, groups):
+        q = robot.q_from_values(values, B if kind == "floating" else None)
+        outer = kind == "outer" and target == B.to_frame
+        frame = robot.base_frame if outer else target
+        S_rows = S_p[rows] if S_p is not None and S_p.ndim == 3 else S_p
+        C = propagate(
+            robot,
+            q,
+            sensor,
+            frame,
+            p_m[rows],
+            joint_cov=S_q,
+            extrinsic_cov=extrinsic_cov,
+            point_cov=S_rows,
+        )
+        if outer:  # the outer base pose is exact: rotate into the outer frame
+            R = np.asarray(B.rotation)
+            C = R @ C @ R.T
+        out[rows] = C
+    return _readonly(out[0] if single else out)
 
 
 def resolve_pixels(
@@ -689,6 +785,8 @@ def resolve_pixels(
     sensor: str,
     unit: str = "m",
     frame: str | None = None,
+    pixel_sigma: float | None = None,
+    depth_sigma: float | None = None,
     **kwargs: Any,
 ) -> Resolution:
     """Pixel detections with depth, back-projected and resolved into ``target``.
@@ -700,6 +798,9 @@ def resolve_pixels(
         sensor: a sensor with :class:`CameraIntrinsics`.
         unit: the unit of ``depth``.
         frame: optionally, the frame the pixels are declared in (the sensor's).
+        pixel_sigma: pixel noise [px] on u and v; depth_sigma: depth noise in ``unit``.
+            Either gives ``Resolution.covariance`` (through the intrinsics, plus any
+            ``joint_sigma`` / ``extrinsic_covariance`` in ``kwargs``).
         **kwargs: as :func:`resolve` (``joints``, ``target``, ``stamp``, ``buffer``, ...).
 
     Raises:
@@ -715,4 +816,19 @@ def resolve_pixels(
         )
     _unit_scale(unit)
     pts = s.intrinsics.back_project(uv, depth)
+    if pixel_sigma is not None or depth_sigma is not None:
+        from .covariance import pixel_covariance
+
+        k = s.intrinsics
+        C = pixel_covariance(
+            np.atleast_2d(uv),
+            np.atleast_1d(np.asarray(depth, float)) * np.ones(len(np.atleast_2d(uv))),
+            k.fx,
+            k.fy,
+            k.cx,
+            k.cy,
+            pixel_sigma=float(pixel_sigma or 0.0),
+            depth_sigma=float(depth_sigma or 0.0),
+        )
+        kwargs["point_covariance"] = C[0] if np.ndim(pts) == 1 else C
     return resolve(robot, pts, sensor=s.name, unit=unit, frame=s.name, **kwargs)

@@ -177,3 +177,99 @@ def test_bad_covariances_are_refused():
         joint_covariance(WORKED, {"wrist_jont": 0.1})
     with pytest.raises(ShapeError, match=">= 0"):
         joint_covariance(WORKED, -1.0)
+
+
+# ----------------------------------------------------------- through resolve and the CLI
+def test_resolve_returns_the_propagated_covariance():
+    robot = load("ur5_camera")
+    p = np.array([[0.12, -0.05, 0.31], [0.0, 0.1, 0.5]])
+    S_xi = np.diag([1e-3] * 3 + [2e-3] * 3) ** 2
+    res = robot.resolve(
+        p, sensor="wrist_camera", joints=TOUR_JOINTS, joint_sigma=0.002, extrinsic_covariance=S_xi
+    )
+    expected = point_covariance(
+        robot,
+        robot.q(TOUR_JOINTS),
+        "wrist_camera",
+        robot.base_frame,
+        p,
+        joint_cov=joint_covariance(robot, 0.002),
+        extrinsic_cov=S_xi,
+    )
+    np.testing.assert_allclose(res.covariance, expected, atol=1e-18)
+    assert res.covariance.shape == (2, 3, 3) and not res.covariance.flags.writeable
+    single = robot.resolve(p[0], sensor="wrist_camera", joints=TOUR_JOINTS, joint_sigma=0.002)
+    assert single.covariance.shape == (3, 3)
+    assert robot.resolve(p, sensor="wrist_camera", joints=TOUR_JOINTS).covariance is None
+
+
+def test_point_covariance_in_mm_is_converted():
+    res_m = WORKED.resolve(
+        [0.3, 0.1, 0.2], sensor="wrist_camera", point_covariance=np.eye(3) * 1e-6
+    )
+    res_mm = WORKED.resolve(
+        [300, 100, 200], sensor="wrist_camera", unit="mm", point_covariance=np.eye(3)
+    )  # 1 mm^2
+    np.testing.assert_allclose(res_mm.covariance, res_m.covariance, atol=1e-18)
+    np.testing.assert_allclose(res_m.covariance, np.eye(3) * 1e-6, atol=1e-18)  # R = I
+
+
+def test_resolve_pixels_propagates_pixel_and_depth_noise():
+    robot = load("ur5_camera")
+    k = robot.sensors["wrist_camera"].intrinsics
+    res = robot.resolve_pixels(
+        [330.0, 240.0],
+        0.5,
+        sensor="wrist_camera",
+        joints=TOUR_JOINTS,
+        pixel_sigma=1.0,
+        depth_sigma=0.004,
+    )
+    S_p = pixel_covariance(
+        np.array([[330.0, 240.0]]),
+        np.array([0.5]),
+        k.fx,
+        k.fy,
+        k.cx,
+        k.cy,
+        pixel_sigma=1.0,
+        depth_sigma=0.004,
+    )[0]
+    R = robot.transform(robot.base_frame, "wrist_camera", TOUR_JOINTS).rotation
+    np.testing.assert_allclose(res.covariance, R @ S_p @ R.T, atol=1e-18)
+
+
+def test_cli_resolve_json_carries_the_covariance(capsys):
+    import json
+
+    from kinechain.cli import main
+
+    argv = [
+        "resolve",
+        "ur5_camera",
+        "--sensor",
+        "wrist_camera",
+        "--pixel",
+        "330,240",
+        "--depth",
+        "0.5",
+        "--depth-sigma",
+        "0.004",
+        "--pixel-sigma",
+        "1",
+        "--joint-sigma",
+        "0.002",
+        "--json",
+    ]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    robot = load("ur5_camera")
+    res = robot.resolve_pixels(
+        [330.0, 240.0],
+        0.5,
+        sensor="wrist_camera",
+        pixel_sigma=1.0,
+        depth_sigma=0.004,
+        joint_sigma=0.002,
+    )
+    np.testing.assert_allclose(out["covariance"][0], res.covariance, atol=1e-18)
