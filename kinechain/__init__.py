@@ -23,6 +23,9 @@ _EXPORTS: dict[str, str] = {
     "registry": "robots",
     "Sensor": "sensors",
     "CameraIntrinsics": "sensors",
+    "Resolution": "sensors",
+    "R_BODY_OPTICAL": "sensors",
+    "StateBuffer": "timebuffer",
     "compose": "transform",
     "KinechainError": "errors",
     "FrameMismatchError": "errors",
@@ -71,7 +74,8 @@ if TYPE_CHECKING:  # pragma: no cover
     )
     from .model import Robot, load  # noqa: F401
     from .robots import RobotEntry, registry  # noqa: F401
-    from .sensors import CameraIntrinsics, Sensor  # noqa: F401
+    from .sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor  # noqa: F401
+    from .timebuffer import StateBuffer  # noqa: F401
     from .transform import Transform, compose  # noqa: F401
 
 

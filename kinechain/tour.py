@@ -22,13 +22,13 @@ WRIST_FROM_CAMERA_M = (0.5, 0.0, 0.25)
 BASE_FROM_WRIST_M = (0.0, 0.0, 1.0)
 
 #: The tour's configuration of its default arm [rad].
-TOUR_JOINTS = {
-    "shoulder_pan_joint": 0.4,
-    "shoulder_lift_joint": -1.2,
-    "elbow_joint": 1.5,
-    "wrist_1_joint": -1.9,
-    "wrist_2_joint": -1.57,
-    "wrist_3_joint": 0.3,
+TOUR_JOINTS = {  # the wrist camera looks down at a table in front of the arm
+    "shoulder_pan_joint": 0.81,
+    "shoulder_lift_joint": -1.29,
+    "elbow_joint": 1.31,
+    "wrist_1_joint": -1.17,
+    "wrist_2_joint": -1.33,
+    "wrist_3_joint": 0.28,
 }
 
 #: The tour's wrist-camera detection: the mug of the source document [m], optical frame.
@@ -145,10 +145,32 @@ def _step_oracle(ctx: dict[str, Any]) -> None:
         ctx["failed"] = True
 
 
+def _step_resolve(ctx: dict[str, Any]) -> None:
+    robot = ctx["robot"]
+    print()
+    if not robot.sensors:
+        print(f"4. {robot.name} declares no sensor; skipping the detection step")
+        return
+    sensor = next(iter(robot.sensors))
+    res = robot.resolve(TOUR_DETECTION_M, sensor=sensor, joints=ctx["joints"], joint_sigma=0.002)
+    ctx["detection_sensor"], ctx["detection_base"] = sensor, res.points
+    sigma = np.sqrt(np.diag(res.covariance))
+    print(f"4. The mug seen by {sensor} at {_fmt(TOUR_DETECTION_M)} m (optical frame: z forward,")
+    print(f"   x right, y down) is at {_fmt(res.points)} m in {res.frame}")
+    print(
+        f"   round-trip error epsilon = {res.round_trip_error:.1e} m -> "
+        f"{'trusted' if res.trusted else 'NOT trusted'} (tolerance 1e-6 m)"
+    )
+    print(f"   with 2 mrad of joint noise its 1-sigma is {_fmt(sigma * 1000)} mm")
+    if not res.trusted:
+        ctx["failed"] = True
+
+
 STEPS: list[Callable[[dict[str, Any]], None]] = [
     _step_worked_example,
     _step_robot_fk,
     _step_oracle,
+    _step_resolve,
 ]
 
 
