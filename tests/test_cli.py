@@ -156,3 +156,12 @@ def test_tour_runs_and_prints_the_worked_example(capsys, tmp_path):
     out = capsys.readouterr().out
     assert "p_base = (0.800, 0.100, 1.450)" in out
     assert "FrameMismatchError" in out and "PASS" in out
+
+
+def test_drift_table_and_plot(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    png = tmp_path / "drift.png"
+    assert main(["drift", "--iterations", "10,50", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "float32" in out and "float64" in out and f"plot: {png}" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
