@@ -26,6 +26,9 @@ _EXPORTS: dict[str, str] = {
     "Resolution": "sensors",
     "R_BODY_OPTICAL": "sensors",
     "StateBuffer": "timebuffer",
+    "snapshot": "snapshots",
+    "Snapshot": "snapshots",
+    "wrong_order_ghost": "snapshots",
     "compose": "transform",
     "KinechainError": "errors",
     "FrameMismatchError": "errors",
@@ -75,6 +78,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .model import Robot, load  # noqa: F401
     from .robots import RobotEntry, registry  # noqa: F401
     from .sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor  # noqa: F401
+    from .snapshots import Snapshot, snapshot, wrong_order_ghost  # noqa: F401
     from .timebuffer import StateBuffer  # noqa: F401
     from .transform import Transform, compose  # noqa: F401
 

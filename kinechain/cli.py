@@ -256,7 +256,7 @@ def _cmd_drift(args: argparse.Namespace) -> int:
 
 
 def _cmd_snapshot(args: argparse.Namespace) -> int:
-    from .snapshot import snapshot, wrong_order_ghost
+    from .snapshots import snapshot, wrong_order_ghost
 
     robot = _load(args.robot)
     joints = _joint_values(robot, args)
