@@ -627,6 +627,35 @@ def _add_points(rec: _Recorder, path: str, P: np.ndarray, color: int, radius: fl
         )
 
 
+#: Ellipsoids drawn around detections enclose this many standard deviations.
+ELLIPSOID_SIGMAS = 3.0
+ELLIPSOIDS_PATH = "/meshcat/points/ellipsoids"
+_ELLIPSOID_COLOR = 0x00BFFF
+
+
+def ellipsoid_matrix(p: np.ndarray, C: np.ndarray, sigmas: float = ELLIPSOID_SIGMAS) -> np.ndarray:
+    """4x4 placing a unit sphere as the ``sigmas``-sigma ellipsoid of covariance ``C`` at ``p``.
+
+    ``C = V diag(lambda) V^T``: the columns of ``V`` scaled by ``sigmas sqrt(lambda)`` [m].
+    """
+    lam, V = np.linalg.eigh(np.asarray(C, float))
+    if np.linalg.det(V) < 0:
+        V[:, 0] = -V[:, 0]
+    M = np.eye(4)
+    M[:3, :3] = V * (sigmas * np.sqrt(np.clip(lam, 0.0, None)))
+    M[:3, 3] = p
+    return M
+
+
+def _add_ellipsoids(rec: _Recorder, P: np.ndarray, C: np.ndarray) -> None:
+    mg = _meshcat().mg
+    material = mg.MeshLambertMaterial(color=_ELLIPSOID_COLOR, opacity=0.35, transparent=True)
+    for i, (p, c) in enumerate(zip(P, C)):
+        _send(
+            rec, f"{ELLIPSOIDS_PATH}/{i}", mg.Mesh(mg.Sphere(1.0), material), ellipsoid_matrix(p, c)
+        )
+
+
 def _add_ghost_links(rec: _Recorder, path: str, P: np.ndarray, G: np.ndarray) -> None:
     mg = _meshcat().mg
     segs = np.empty((2 * len(P), 3), dtype=np.float32)
@@ -907,6 +936,7 @@ def snapshot(
     ghost: Any = None,
     title: str | None = None,
     meshes: str = "visual",
+    covariance: Any = None,
 ) -> Snapshot:
     """Write a self-contained HTML page of ``robot`` at ``joints``; return its path and size.
 
@@ -923,6 +953,8 @@ def snapshot(
             :func:`wrong_order_ghost`).
         title: the page title and caption (default: robot name and configuration).
         meshes: ``"visual"``, ``"collision"`` or ``"shapes"`` (see the module docstring).
+        covariance: covariance of each detection in the base frame [m^2], shape (3, 3)
+            or (N, 3, 3) (``Resolution.covariance``): each drawn as its 3-sigma ellipsoid.
 
     Raises:
         MeshNotFoundError: a mesh file of the chosen kind is missing (it is named).
@@ -944,6 +976,14 @@ def snapshot(
     sensor_names = _sensor_names(robot, sensors)
     P = _as_points(points, "points") if points is not None else np.empty((0, 3))
     G = _as_points(ghost, "ghost") if ghost is not None else np.empty((0, 3))
+    C = None
+    if covariance is not None:
+        C = np.asarray(covariance, dtype=float).reshape(-1, 3, 3)
+        if len(C) != len(P) or not np.isfinite(C).all():
+            raise ShapeError(
+                f"snapshot: covariance must be finite with shape (N, 3, 3) for the {len(P)} "
+                f"point(s), got {np.shape(covariance)}"
+            )
     out = Path(os.fspath(path)).absolute()
     if not out.parent.is_dir():
         raise KinechainError(f'snapshot: directory "{out.parent}" does not exist')
@@ -981,6 +1021,8 @@ def snapshot(
         sensor_facts[s] = facts_s
     if len(P):
         _add_points(rec, DETECTIONS_PATH, P, DETECTION_COLOR, dot)
+    if C is not None:
+        _add_ellipsoids(rec, P, C)
     if len(G):
         _add_points(rec, GHOST_PATH, G, GHOST_COLOR, dot)
         if len(G) == len(P):
@@ -1020,7 +1062,9 @@ def snapshot(
             "sensors": {s: f"{SENSORS_PATH}/{_node(s)}" for s in sensor_names},
             "detections": DETECTIONS_PATH,
             "ghost": GHOST_PATH,
+            "ellipsoids": ELLIPSOIDS_PATH,
         },
+        "covariance": None if C is None else C.tolist(),
     }
     page_title = title if title is not None else f"{robot.name} - kinechain snapshot"
     size = _write_atomically(

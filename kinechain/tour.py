@@ -153,7 +153,7 @@ def _step_resolve(ctx: dict[str, Any]) -> None:
         return
     sensor = next(iter(robot.sensors))
     res = robot.resolve(TOUR_DETECTION_M, sensor=sensor, joints=ctx["joints"], joint_sigma=0.002)
-    ctx["detection_sensor"], ctx["detection_base"] = sensor, res.points
+    ctx["detection_sensor"], ctx["detection"] = sensor, res
     sigma = np.sqrt(np.diag(res.covariance))
     print(f"4. The mug seen by {sensor} at {_fmt(TOUR_DETECTION_M)} m (optical frame: z forward,")
     print(f"   x right, y down) is at {_fmt(res.points)} m in {res.frame}")
@@ -166,11 +166,40 @@ def _step_resolve(ctx: dict[str, Any]) -> None:
         ctx["failed"] = True
 
 
+def _step_snapshot(ctx: dict[str, Any]) -> None:
+    from .snapshots import snapshot, wrong_order_ghost
+
+    robot, joints = ctx["robot"], ctx["joints"]
+    path = Path(ctx["out_dir"]) / "kinechain-tour.html"
+    kwargs: dict[str, Any] = {}
+    if "detection" in ctx:
+        res, sensor = ctx["detection"], ctx["detection_sensor"]
+        kwargs = {
+            "points": res.points,
+            "covariance": res.covariance,
+            "ghost": wrong_order_ghost(robot, joints, sensor, np.array(TOUR_DETECTION_M)),
+        }
+    frames = [f for f in ("tool0", "camera_link") if f in robot.frame_names]
+    # collision meshes: meshcat 0.3.2 drops parts of the UR5's visual .dae meshes
+    snap = snapshot(robot, joints, path, frames=frames, meshes="collision", **kwargs)
+    print()
+    print(
+        f"5. Snapshot (open it in any browser, no server): {snap.path} "
+        f"({snap.size_bytes / 1e6:.1f} MB, {snap.meshes} meshes, {snap.seconds:.2f} s)"
+    )
+    if "ghost" in kwargs:
+        miss = float(np.linalg.norm(kwargs["ghost"] - res.points))
+        print(
+            f"   red: the same mug composed in the wrong order, {miss:.3f} m away from the cyan one"
+        )
+
+
 STEPS: list[Callable[[dict[str, Any]], None]] = [
     _step_worked_example,
     _step_robot_fk,
     _step_oracle,
     _step_resolve,
+    _step_snapshot,
 ]
 
 

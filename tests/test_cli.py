@@ -156,6 +156,9 @@ def test_tour_runs_and_prints_the_worked_example(capsys, tmp_path):
     out = capsys.readouterr().out
     assert "p_base = (0.800, 0.100, 1.450)" in out
     assert "FrameMismatchError" in out and "PASS" in out
+    assert "trusted (tolerance 1e-6 m)" in out
+    page = tmp_path / "kinechain-tour.html"
+    assert f"{page} (" in out and page.stat().st_size > 100_000
 
 
 def test_drift_table_and_plot(capsys, tmp_path):

@@ -576,3 +576,29 @@ def test_many_points_become_one_cloud(panda, tmp_path):
     assert objects(cmds, "/meshcat/points/ghost/") == ["/meshcat/points/ghost/cloud"]
     assert "/meshcat/points/ghost_links" in objects(cmds, "/meshcat/points/")
     np.testing.assert_allclose(facts(page)["points"], P, atol=1e-12)
+
+
+def test_covariance_draws_3_sigma_ellipsoids(ur5, tmp_path):
+    res = ur5.resolve(
+        [P_CAMERA, P_CAMERA + 0.1], sensor="wrist_camera", joints=UR5_JOINTS, joint_sigma=0.003
+    )
+    page = snapshot(
+        ur5,
+        UR5_JOINTS,
+        tmp_path / "e.html",
+        points=res.points,
+        covariance=res.covariance,
+        meshes="shapes",
+    ).path
+    tf = transforms(commands(page))
+    for i in range(2):
+        M = tf[f"/meshcat/points/ellipsoids/{i}"]
+        np.testing.assert_allclose(M[:3, 3], res.points[i], atol=1e-12)
+        # a unit sphere mapped by A = V diag(3 sigma): A A^T = 9 C
+        A = M[:3, :3]
+        np.testing.assert_allclose(A @ A.T, 9.0 * res.covariance[i], atol=1e-15)
+    np.testing.assert_allclose(facts(page)["covariance"], res.covariance, atol=1e-18)
+    with pytest.raises(ShapeError, match="covariance"):
+        snapshot(
+            ur5, UR5_JOINTS, tmp_path / "bad.html", points=res.points, covariance=res.covariance[:1]
+        )
