@@ -255,6 +255,25 @@ def _cmd_drift(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .batch import bench
+
+    result = bench(args.robot, args.n)
+    if args.json:
+        _print_json(result)
+        return EXIT_OK
+    numba = "numba" if result["numba"] else "numba not installed"
+    print(
+        f"{result['robot']}: {result['links']} links, {result['dof']} dof, "
+        f"N = {result['n']}, {numba}, {result['threads']} thread(s); µs per configuration"
+    )
+    for name, us in result["us_per_config"].items():
+        print(f"  {name:28s} " + ("n/a (not installed)" if us is None else f"{us:10.3f}"))
+    for name, ratio in result["ratios"].items():
+        print(f"  {name:40s} {ratio:8.1f}x")
+    return EXIT_OK
+
+
 def _cmd_snapshot(args: argparse.Namespace) -> int:
     from .snapshots import snapshot, wrong_order_ghost
 
@@ -420,6 +439,12 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="draw the curves (needs kinechain[plot])")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_drift)
+
+    p = sub.add_parser("bench", help="time batched FK (fk_batch) against Pinocchio's loop")
+    p.add_argument("robot", nargs="?", default="panda", metavar="ROBOT")
+    p.add_argument("--n", type=int, default=10_000, help="configurations (default 10000)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("snapshot", help="a self-contained HTML page of the robot (opens offline)")
     p.add_argument("robot", metavar="ROBOT|URDF_PATH")

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .batch import batch_plan, fk_batch
 from .errors import (
     ConfigurationError,
     ExtrapolationError,
@@ -403,23 +404,23 @@ class StateBuffer:
         outer = kind == "outer" and target == self.outer_frame
         ff = poses if kind == "floating" else None
         frames = [sensor] if outer else [target, sensor]
-        try:
-            mats = _chain_batch(robot, frames, vals, ff)
-        except _Unsupported:
+        plan = batch_plan(robot, frames)
+        if plan.unsupported:  # joints the batch path cannot drive: one lookup per stamp
             Ms = np.empty((len(stamps), 4, 4))
             lbl = self._labels
-            for i in range(len(stamps)):  # joints the vectorised chain does not model
+            for i in range(len(stamps)):
                 B = None
                 if poses is not None:
                     assert lbl is not None
                     B = Transform._trusted(np.array(poses[i]), lbl[0], lbl[1], "m")
                 Ms[i] = _lookup(robot, target, sensor, vals[i], kind, B)
             return Ms, gb, ga
-        T_bs = mats[sensor]
+        mats = fk_batch(robot, vals, frames=frames, base_poses=ff, check_limits=False)
+        T_bs = mats[:, -1]
         if outer:
             assert poses is not None
             return np.matmul(poses, T_bs), gb, ga
-        return np.matmul(_rigid_inverse(mats[target]), T_bs), gb, ga
+        return np.matmul(_rigid_inverse(mats[:, 0]), T_bs), gb, ga
 
 
 def _interpolate_poses(B0: np.ndarray, B1: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -445,110 +446,3 @@ def _rigid_inverse(T: np.ndarray) -> np.ndarray:
     out[:, :3, 3] = -np.einsum("mij,mj->mi", Rt, T[:, :3, 3])
     out[:, 3] = (0.0, 0.0, 0.0, 1.0)
     return out
-
-
-class _Unsupported(Exception):
-    """A joint type the vectorised chain does not model (planar, spherical, ...)."""
-
-
-def _skew(a: np.ndarray) -> np.ndarray:
-    x, y, z = a
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def _chain_batch(
-    robot: Robot, frames: list[str], vals: np.ndarray, ff: np.ndarray | None
-) -> dict[str, np.ndarray]:
-    """``T_base_frame`` (M, 4, 4) [m] of ``frames`` for M value vectors, vectorised.
-
-    Walks the same Pinocchio model as :func:`kinechain.chain.forward_kinematics`
-    (``oMi[j] = oMi[parent] @ jointPlacement[j] @ motion(q_j)``, then the frame
-    placement) with the joint motion of each URDF joint type written in numpy:
-    revolute / continuous rotate about the URDF axis (Rodrigues), prismatic
-    translate along it, the free flyer is the base pose. Mimic joints follow
-    their leader as in :meth:`Robot.q_from_values`.
-    """
-    model = robot.model
-    urdf_joints = {j.name: j for j in robot.urdf.joints}
-    mimic = {
-        n: (int(k), float(mul), float(off))
-        for n, k, mul, off in zip(
-            robot.mimic_joint_names, robot._mm_k, robot._mm_mul, robot._mm_off
-        )
-    }
-    ks = {f: robot.frame_index(f) for f in frames}
-    needed: set[int] = set()
-    for k in ks.values():
-        j = int(robot._frame_parent[k])
-        while j > 0:
-            needed.add(j)
-            j = int(model.parents[j])
-    specs = []
-    for j in sorted(needed):
-        name = model.names[j]
-        P = np.array(model.jointPlacements[j].homogeneous)
-        if model.joints[j].shortname() == "JointModelFreeFlyer":
-            specs.append((j, int(model.parents[j]), P, "ff", None, None))
-            continue
-        uj = urdf_joints.get(name)
-        if uj is None or uj.type not in ("revolute", "continuous", "prismatic"):
-            raise _Unsupported(name)
-        if name in robot._index:
-            col = (robot._index[name], 1.0, 0.0)
-        elif name in mimic:
-            col = mimic[name]
-        else:  # pragma: no cover - every moving joint is independent or a mimic
-            raise _Unsupported(name)
-        kind = "lin" if uj.type == "prismatic" else "rot"
-        specs.append((j, int(model.parents[j]), P, kind, np.array(uj.axis, float), col))
-
-    n = len(vals)
-    out = {f: np.empty((n, 4, 4)) for f in frames}
-    eye = np.eye(4)
-    for s in range(0, n, _CONFIG_BLOCK):
-        e = min(s + _CONFIG_BLOCK, n)
-        m = e - s
-        oMi: dict[int, np.ndarray] = {0: np.broadcast_to(eye, (m, 4, 4))}
-        for j, parent, P, kind, axis, col in specs:
-            # oMi[parent] @ P for a constant P is one (4m, 4) @ (4, 4) product
-            A = np.ascontiguousarray(oMi[parent]).reshape(-1, 4) @ P
-            A = A.reshape(m, 4, 4)
-            if kind == "ff":
-                oMi[j] = np.matmul(A, ff[s:e]) if ff is not None else A
-                continue
-            k, mul, off = col
-            x = mul * vals[s:e, k] + off if (mul, off) != (1.0, 0.0) else vals[s:e, k]
-            if kind == "lin":
-                A[:, :3, 3] += np.matmul(A[:, :3, :3], axis) * x[:, None]
-            else:
-                _rotate_columns(A, axis, x)
-            oMi[j] = A
-        for f, kf in ks.items():
-            j = int(robot._frame_parent[kf])
-            Tj = np.ascontiguousarray(oMi[j]).reshape(-1, 4)
-            out[f][s:e] = (Tj @ robot._frame_placement[kf]).reshape(m, 4, 4)
-    return out
-
-
-def _rotate_columns(A: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> None:
-    """``A[:, :3, :3] <- A[:, :3, :3] @ Rot(axis, angle)`` in place, vectorised over rows.
-
-    For an axis along +-x, +-y or +-z only two columns mix (``c a_i + s a_j``,
-    ``-s a_i + c a_j``); any other axis goes through Rodrigues'
-    ``I + sin K + (1 - cos) K^2`` and a batched product.
-    """
-    nz = np.flatnonzero(axis)
-    if len(nz) == 1 and abs(axis[nz[0]]) == 1.0:
-        k = int(nz[0])
-        i, j = (k + 1) % 3, (k + 2) % 3
-        c = np.cos(angle)[:, None]
-        s = np.sin(angle)[:, None] * axis[k]
-        ai = A[:, :3, i].copy()
-        aj = A[:, :3, j]
-        A[:, :3, i] = c * ai + s * aj
-        A[:, :3, j] = c * aj - s * ai
-        return
-    K = _skew(axis)
-    c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
-    Rm = np.eye(3) + s * K + (1.0 - c) * (K @ K)
-    A[:, :3, :3] = np.matmul(A[:, :3, :3], Rm)

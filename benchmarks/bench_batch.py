@@ -1,0 +1,120 @@
+"""Batched forward kinematics, side by side: kinechain's backends, Pinocchio, pytorch-kinematics.
+
+For each robot and batch size N it times (µs per configuration, best of repeats, every
+link's 4x4 pose unless "ee only"):
+
+* kinechain ``fk_batch`` with the compiled backend (numba, when installed) and the
+  pure-numpy fallback: into a fresh array, into ``out=``, end effector only;
+* Pinocchio's per-configuration loop: ``framesForwardKinematics`` alone, and with every
+  link frame extracted by ``np.asarray(data.oMf[k])`` (on at most 2,000 configurations);
+* pytorch-kinematics on the CPU in float64, when installed (this script never installs it);
+* ``robot.fk`` per call (the N = 1 reference).
+
+Usage::
+
+    python benchmarks/bench_batch.py [--robots panda ur5 talos] [--n 1 100 10000 100000]
+                                     [--budget 0.25] [--json PATH]
+
+Runs in well under two minutes on two cores with the defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+
+from kinechain import batch  # noqa: E402
+
+COLUMNS = [
+    ("kinechain[numba]", "numba"),
+    ("kinechain[numba] out=", "numba out="),
+    ("kinechain[numba] ee only", "numba ee"),
+    ("kinechain[numpy]", "numpy"),
+    ("kinechain[numpy] out=", "numpy out="),
+    ("kinechain[numpy] ee only", "numpy ee"),
+    ("pinocchio loop compute", "pin comp"),
+    ("pinocchio loop + extract", "pin+extr"),
+    ("pytorch-kinematics", "pytorch-k"),
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", nargs="+", default=["panda", "ur5", "talos"])
+    parser.add_argument("--n", nargs="+", type=int, default=[1, 100, 10_000, 100_000])
+    parser.add_argument("--budget", type=float, default=0.25, help="seconds per timing")
+    parser.add_argument("--json", type=Path, help="write the results here")
+    args = parser.parse_args(argv)
+
+    try:
+        import pytorch_kinematics  # noqa: F401
+
+        have_pk = True
+    except ImportError:
+        have_pk = False
+    t0 = time.perf_counter()
+    if batch.numba_available():  # compile (or load the cache) outside any timing
+        from kinechain.model import load
+
+        r = load(args.robots[0])
+        batch.fk_batch(r, r.random_values(np.random.default_rng(0), 4096))
+    print(
+        f"kinechain batch FK, µs per configuration (best of repeats); "
+        f"numba: {'yes' if batch.numba_available() else 'NOT INSTALLED'}; "
+        f"pytorch-kinematics: {'yes' if have_pk else 'not installed (column n/a)'}; "
+        f"{os.cpu_count()} CPUs, {platform.processor() or platform.machine()}"
+    )
+    header = f"{'robot':8s} {'N':>7s} " + " ".join(f"{c[1]:>10s}" for c in COLUMNS)
+    header += f" {'fk/call':>8s} {'extr/best':>9s} {'pk/best':>8s}"
+    print(header)
+    print("-" * len(header))
+    results = []
+    for name in args.robots:
+        for n in args.n:
+            res = batch.bench(name, n, budget_s=args.budget)
+            results.append(res)
+            us = res["us_per_config"]
+            row = f"{name:8s} {n:7d} "
+            row += " ".join(_cell(us.get(key)) for key, _ in COLUMNS)
+            ratios = res["ratios"]
+            row += f" {us['robot.fk (per call)']:8.2f}"
+            row += f" {ratios.get('pinocchio loop + extract / kinechain', float('nan')):8.1f}x"
+            pk = ratios.get("pytorch-kinematics / kinechain")
+            row += f" {pk:7.1f}x" if pk is not None else f" {'n/a':>8s}"
+            print(row, flush=True)
+    elapsed = time.perf_counter() - t0
+    print(
+        f"\n'best' = the fastest kinechain path for all links (fresh or out=). "
+        f"pin+extr and pin comp are timed on min(N, {batch.BENCH_LOOP_MAX}) configurations. "
+        f"Total {elapsed:.0f} s."
+    )
+    if args.json:
+        payload = {
+            "cpus": os.cpu_count(),
+            "machine": platform.machine(),
+            "python": platform.python_version(),
+            "numba": batch.numba_available(),
+            "pytorch_kinematics": have_pk,
+            "elapsed_s": elapsed,
+            "results": results,
+        }
+        args.json.write_text(json.dumps(payload, indent=2))
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _cell(v: float | None) -> str:
+    return f"{v:10.3f}" if v is not None else f"{'n/a':>10s}"
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
