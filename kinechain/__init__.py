@@ -26,6 +26,7 @@ _EXPORTS: dict[str, str] = {
     "Resolution": "sensors",
     "R_BODY_OPTICAL": "sensors",
     "StateBuffer": "timebuffer",
+    "fk_batch": "batch",
     "snapshot": "snapshots",
     "Snapshot": "snapshots",
     "wrong_order_ghost": "snapshots",
@@ -53,6 +54,7 @@ _EXPORTS: dict[str, str] = {
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .batch import fk_batch  # noqa: F401
     from .chain import Poses  # noqa: F401
     from .check import CheckReport, check  # noqa: F401
     from .errors import (  # noqa: F401
