@@ -204,6 +204,8 @@ class Robot:
         self._lo_check = np.where(np.isfinite(self._lower), self._lower - LIMIT_SLACK, -big)
         self._hi_check = np.where(np.isfinite(self._upper), self._upper + LIMIT_SLACK, big)
         self._lo_finite = np.full(len(self.joint_names), -big)
+        self._bounds_list = (self._lo_check.tolist(), self._hi_check.tolist())
+        self._finite_list = ([-big] * len(self.joint_names), [big] * len(self.joint_names))
         self._hi_finite = np.full(len(self.joint_names), big)
         self._q0 = pin.neutral(model)
         with np.errstate(invalid="ignore"):  # inf + -inf where unlimited; masked below
@@ -377,11 +379,12 @@ class Robot:
                     f"{self.name} takes {len(self.joint_names)} joint values "
                     f"{list(self.joint_names)}, got shape {v.shape}"
                 )
-        lo, hi = (
-            (self._lo_check, self._hi_check) if check_limits else (self._lo_finite, self._hi_finite)
-        )
-        if not ((v >= lo) & (v <= hi)).all():
-            self._raise_bad_values(v)
+        lo, hi = self._bounds_list if check_limits else self._finite_list
+        # a plain loop beats three numpy calls for a robot's handful of joints; NaN
+        # fails both comparisons and +-inf fails the finite stand-in bounds
+        for x, lo_k, hi_k in zip(v.tolist(), lo, hi):
+            if not lo_k <= x <= hi_k:
+                self._raise_bad_values(v)
         return v
 
     def _raise_bad_values(self, v: np.ndarray) -> None:
@@ -439,7 +442,7 @@ class Robot:
 
     def q_from_values(self, v: np.ndarray, base_pose: Any = None) -> np.ndarray:
         """Pinocchio ``q`` from a validated value vector (``joint_names`` order)."""
-        q = self._A @ v
+        q = np.dot(self._A, v)
         q += self._b
         if len(self._cq):
             a = self._C @ v + self._c
@@ -493,9 +496,8 @@ class Robot:
         check_limits: bool = True,
     ) -> Transform:
         """``T_target_source``: maps points given in ``source`` into ``target`` (tf2's lookup)."""
-        return relative_transform(
-            self, target, source, self.q(joints, base_pose=base_pose, check_limits=check_limits)
-        )
+        v = self.values(joints, check_limits=check_limits)
+        return relative_transform(self, target, source, self.q_from_values(v, base_pose))
 
     # ----------------------------------------------------------------- sensors
     def attach_sensor(
