@@ -70,7 +70,11 @@ class Poses(Mapping[str, Transform]):
 def joint_placements(robot: Robot, q: np.ndarray) -> np.ndarray:
     """``T_base_joint`` of every Pinocchio joint (universe first), shape (njoints, 4, 4) [m]."""
     pin.forwardKinematics(robot.model, robot._data, q)
-    return np.array([M.homogeneous for M in robot._data.oMi])
+    oMi = robot._data.oMi
+    out = np.empty((len(oMi), 4, 4))
+    for i in range(len(out)):  # indexing beats iterating Pinocchio's vector
+        out[i] = oMi[i].homogeneous
+    return out
 
 
 def forward_kinematics(robot: Robot, q: np.ndarray) -> Poses:
