@@ -17,7 +17,8 @@ Conventions (see also ``docs/errors.md``):
 * lengths in metres [m], angles in radians [rad], velocities in [m/s] or
   [rad/s], efforts in [N] or [N m], exactly as the URDF states them;
 * a joint axis that is not of unit length is **normalised** (``"0 0 2"`` reads
-  as ``(0, 0, 1)``); an axis of (near) zero length is an error;
+  as ``(0, 0, 1)``); an axis of (near) zero length, or an ``<axis>`` without
+  ``xyz`` (urdfdom reads that as a zero axis), is an error;
 * ``fixed`` and ``floating`` joints have no axis (URDF ignores it): their
   ``axis`` is the URDF default ``(1, 0, 0)``;
 * ``lower``/``upper`` are reported for ``revolute`` and ``prismatic`` joints
@@ -59,6 +60,9 @@ from kinechain.errors import (
 __all__ = [
     "JOINT_TYPES",
     "GEOMETRY_KINDS",
+    "MAX_DOF",
+    "MAX_TREE_DEPTH",
+    "MAX_XML_DEPTH",
     "UrdfMimic",
     "UrdfJoint",
     "UrdfGeometry",
@@ -93,11 +97,46 @@ _NO_AXIS = frozenset({"fixed", "floating"})
 #: An axis shorter than this cannot be normalised [dimensionless, axis units].
 _MIN_AXIS_NORM = 1e-9
 
+#: An axis whose squared length exceeds this cannot be normalised: Pinocchio (Eigen)
+#: sums the squares, which overflow to inf near 1.3e154 per component, and then uses a
+#: zero axis [dimensionless, axis units squared].
+_MAX_AXIS_NORM_SQUARED = 1e300
+
 #: A decimal number as urdfdom's ``strToDouble`` accepts it (no ``nan``, ``inf``, ``1_0``).
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z", re.ASCII)
+
+#: What C's ``isspace`` (and so urdfdom's number parsing) counts as whitespace.
+_C_SPACE = " \t\n\v\f\r"
+
+#: A start tag and its attributes, in the raw bytes (to see attribute values as TinyXML2
+#: does: expat turns literal tabs and line breaks inside them into spaces, TinyXML2 not).
+_RAW_TAG = re.compile(rb"""<[^\s/>!?]+((?:\s+[^\s=/>]+\s*=\s*(?:"[^"]*"|'[^']*'))*)\s*/?>""")
+_RAW_ATTR = re.compile(rb"""([^\s=/>]+)\s*=\s*(?:"([^"]*)"|'([^']*)')""")
+_XML_REF = re.compile(r"&(?:#x([0-9a-fA-F]+)|#([0-9]+)|(lt|gt|amp|quot|apos));")
+_XML_NAMED = {"lt": "<", "gt": ">", "amp": "&", "quot": '"', "apos": "'"}
 
 #: What a message shows for a source given as XML text.
 _STRING_SOURCE = "<string>"
+
+#: The deepest kinematic tree accepted [joints from the root to the deepest link].
+#: Pinocchio's URDF parser recurses once per joint (about 2 KiB of C stack each) and
+#: crashes the process (SIGSEGV) near 3,600 joints with an 8 MiB stack, ~950 with 2 MiB.
+MAX_TREE_DEPTH = 1000
+
+#: The most degrees of freedom accepted [joint coordinates: revolute, continuous and
+#: prismatic 1, planar 3, floating 6]. Pinocchio's ``Data`` holds nv x nv x nv derivative
+#: tensors, about 64 nv^3 bytes: 1.1 GB at 256, 64 GB (the process is killed) at 1000.
+MAX_DOF = 256
+
+#: Degrees of freedom of each joint type.
+_DOF = {"revolute": 1, "continuous": 1, "prismatic": 1, "planar": 3, "floating": 6, "fixed": 0}
+
+#: The deepest XML element nesting accepted [elements, ``<robot>`` is 1]. TinyXML2, which
+#: urdfdom uses, refuses documents nested deeper than about 500 elements.
+MAX_XML_DEPTH = 256
+
+#: URDF format versions urdfdom (and so Pinocchio) reads: ``version="1.0"`` to ``"1.2"``.
+_VERSIONS = ((1, 0), (1, 1), (1, 2))
 
 
 # --------------------------------------------------------------------------- #
@@ -261,6 +300,9 @@ class _Node:
     attrib: dict[str, str]
     line: int
     children: list[_Node] = field(default_factory=list)
+    #: Attribute values as TinyXML2 reads them, where they differ from ``attrib``
+    #: (literal tabs or line breaks inside the value, which expat turns into spaces).
+    raw: dict[str, str] = field(default_factory=dict)
 
     def first(self, tag: str) -> _Node | None:
         for child in self.children:
@@ -277,11 +319,30 @@ def _parse_xml(data: bytes | str, src: str) -> _Node:
     parser = expat.ParserCreate()
     stack: list[_Node] = []
     roots: list[_Node] = []
+    if isinstance(data, bytes):
+        raw = data
+    else:
+        try:
+            raw = data.encode("utf-8")
+        except UnicodeEncodeError as exc:  # a lone surrogate: expat would raise this
+            line = data.count("\n", 0, exc.start) + 1
+            column = exc.start - data.rfind("\n", 0, exc.start)
+            raise URDFError(
+                f"{src}:{line}: character U+{ord(data[exc.start]):04X} (column {column}) is a "
+                "lone surrogate, not a character; XML text must be valid Unicode"
+            ) from None
 
     def start(tag: str, attrib: dict[str, str]) -> None:
         node = _Node(tag, attrib, parser.CurrentLineNumber)
+        if attrib:
+            node.raw = _raw_attributes(raw, parser.CurrentByteIndex)
         (stack[-1].children if stack else roots).append(node)
         stack.append(node)
+        if len(stack) > MAX_XML_DEPTH:
+            raise URDFError(
+                f"{src}:{node.line}: <{tag}> is nested {len(stack)} elements deep; kinechain "
+                f"accepts at most {MAX_XML_DEPTH} (Pinocchio's XML parser refuses deep nesting)"
+            )
 
     def end(tag: str) -> None:
         stack.pop()
@@ -326,6 +387,30 @@ def _parse_xml(data: bytes | str, src: str) -> _Node:
             f"{where}: not well-formed XML: {reason} (column {exc.offset + 1})"
         ) from None
     return roots[0]
+
+
+def _raw_attributes(raw: bytes, index: int) -> dict[str, str]:
+    """Attribute values of the start tag at ``raw[index:]`` that hold literal tabs or line
+    breaks, as TinyXML2 (urdfdom's parser) reads them: references decoded, whitespace kept."""
+    m = _RAW_TAG.match(raw, index)
+    if m is None or not any(c in m.group(1) for c in (b"\t", b"\n", b"\r")):
+        return {}
+    out = {}
+    for a in _RAW_ATTR.finditer(m.group(1)):
+        value = a.group(2) if a.group(2) is not None else a.group(3)
+        if any(c in value for c in (b"\t", b"\n", b"\r")):
+            text = value.decode("utf-8", errors="replace").replace("\r\n", "\n")
+            out[a.group(1).decode("utf-8", errors="replace")] = _XML_REF.sub(
+                _xml_char, text.replace("\r", "\n")
+            )
+    return out
+
+
+def _xml_char(m: re.Match[str]) -> str:
+    if m.group(3):
+        return _XML_NAMED[m.group(3)]
+    code = int(m.group(1), 16) if m.group(1) else int(m.group(2))
+    return chr(code) if code <= 0x10FFFF else "\ufffd"
 
 
 # --------------------------------------------------------------------------- #
@@ -425,6 +510,11 @@ def _decode(data: bytes | str, src: str) -> str:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError:
         pass
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):  # a UTF-16 byte order mark (expat read it)
+        try:
+            return data.decode("utf-16")
+        except UnicodeDecodeError:
+            pass
     m = re.match(rb"""\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""", data)
     if m:
         try:
@@ -444,6 +534,7 @@ class _Ctx:
 
     def __init__(self, src: str) -> None:
         self.src = src
+        self.version: tuple[int, int] = (1, 0)  # <robot version="...">, set by _robot
 
     def error(self, line: int, what: str | None, message: str) -> URDFError:
         head = f"{self.src}:{line}: "
@@ -489,6 +580,23 @@ class _Ctx:
             if not math.isfinite(value):  # overflow, e.g. "1e999"
                 raise self.error(node.line, what, f'{shown}: "{part}" is not a finite number')
             values.append(value)
+        # urdfdom splits vectors at spaces only and refuses whitespace after a number.
+        seen = node.raw.get(attr, raw)
+        pieces = [seen] if n == 1 else [p for p in seen.split(" ") if p]
+        if len(pieces) != n or not all(_NUMBER.match(p.lstrip(_C_SPACE)) for p in pieces):
+            visible = seen.encode("unicode_escape").decode("ascii")
+            raise self.error(
+                node.line,
+                what,
+                f'<{node.tag} {attr}="{visible}">: '
+                + (
+                    "whitespace after the number"
+                    if n == 1
+                    else "numbers must be separated by plain spaces"
+                )
+                + "; Pinocchio's URDF parser (urdfdom) refuses tabs, line breaks and other "
+                "whitespace there",
+            )
         return tuple(values)
 
     def number(
@@ -527,6 +635,15 @@ def _origin(
     origin = node.first("origin")
     if origin is None:
         return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    if "quat_xyzw" in origin.attrib and ctx.version >= (1, 1):
+        # urdfdom uses quat_xyzw from URDF 1.1 on (and ignores it in 1.0): a rotation
+        # kinechain's reader and oracle would not see.
+        raise ctx.error(
+            origin.line,
+            what,
+            f'<origin quat_xyzw="{origin.attrib["quat_xyzw"]}">: kinechain reads orientations '
+            'as rpy only; write the rotation as rpy="roll pitch yaw" [rad]',
+        )
     xyz = ctx.floats(origin, "xyz", 3, what, (0.0, 0.0, 0.0))
     rpy = ctx.floats(origin, "rpy", 3, what, (0.0, 0.0, 0.0))
     return xyz, rpy  # type: ignore[return-value]
@@ -648,7 +765,16 @@ def _joint(ctx: _Ctx, node: _Node) -> UrdfJoint:
     axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
     axis_node = node.first("axis")
     if jtype not in _NO_AXIS and axis_node is not None:
-        raw = ctx.floats(axis_node, "xyz", 3, what, (1.0, 0.0, 0.0))
+        if "xyz" not in axis_node.attrib:
+            # urdfdom then leaves the axis at (0, 0, 0): Pinocchio's joint would not move
+            # (prismatic) or scale instead of rotate (revolute); not the URDF default (1, 0, 0)
+            raise ctx.error(
+                axis_node.line,
+                what,
+                "<axis> has no xyz attribute (Pinocchio would take a zero axis); "
+                'give a direction, e.g. xyz="0 0 1", or remove <axis> for the default "1 0 0"',
+            )
+        raw = ctx.floats(axis_node, "xyz", 3, what)
         norm = math.sqrt(sum(v * v for v in raw))
         if norm < _MIN_AXIS_NORM:
             raise ctx.error(
@@ -656,6 +782,14 @@ def _joint(ctx: _Ctx, node: _Node) -> UrdfJoint:
                 what,
                 f'<axis xyz="{axis_node.attrib.get("xyz")}">: the axis has zero length; '
                 'give a direction, e.g. xyz="0 0 1"',
+            )
+        if not norm**2 <= _MAX_AXIS_NORM_SQUARED:
+            raise ctx.error(
+                axis_node.line,
+                what,
+                f'<axis xyz="{axis_node.attrib.get("xyz")}">: the axis is too long to normalise '
+                "(its squared length overflows in Pinocchio); give a direction of moderate "
+                'length, e.g. xyz="0 0 1"',
             )
         axis = (raw[0] / norm, raw[1] / norm, raw[2] / norm)
 
@@ -683,8 +817,36 @@ def _joint(ctx: _Ctx, node: _Node) -> UrdfJoint:
                 )
         effort = ctx.number(limit, "effort", what)
         velocity = ctx.number(limit, "velocity", what)
-        if jtype in _LIMITED:
+        magnitudes = ["effort", "velocity"]
+        if ctx.version >= (1, 2):  # urdfdom reads and checks these from URDF 1.2 on
+            for attr in ("acceleration", "deceleration", "jerk"):
+                if attr in limit.attrib:
+                    ctx.number(limit, attr, what)
+                    magnitudes.append(attr)
+        # Pinocchio takes [-effort, effort] and [-velocity, velocity] on 1-DoF joints;
+        # URDF 1.2 (urdfdom) refuses negative values on every joint.
+        if jtype in _ONE_DOF or ctx.version >= (1, 2):
+            for attr in magnitudes:
+                value = ctx.number(limit, attr, what)
+                assert value is not None
+                if value < 0.0:
+                    raise ctx.error(
+                        limit.line,
+                        what,
+                        f'<limit {attr}="{limit.attrib[attr]}">: {attr} is negative; it is a '
+                        "magnitude (Pinocchio refuses a negative one)",
+                    )
+        if jtype in _LIMITED or ctx.version >= (1, 2):
             assert lo is not None and hi is not None
+            if ctx.version >= (1, 2) and jtype in _LIMITED:
+                for attr in ("lower", "upper"):
+                    if attr not in limit.attrib:
+                        raise ctx.error(
+                            limit.line,
+                            what,
+                            f"<limit> has no {attr} attribute; from URDF 1.2 on, revolute and "
+                            "prismatic joints need both lower and upper",
+                        )
             if lo > hi:
                 raise ctx.error(
                     limit.line,
@@ -697,7 +859,8 @@ def _joint(ctx: _Ctx, node: _Node) -> UrdfJoint:
                         else " (a missing lower or upper means 0)"
                     ),
                 )
-            lower, upper = lo, hi
+            if jtype in _LIMITED:
+                lower, upper = lo, hi
 
     for tag, attrs in (
         ("dynamics", ("damping", "friction")),
@@ -708,6 +871,28 @@ def _joint(ctx: _Ctx, node: _Node) -> UrdfJoint:
         if element is not None:
             for attr in attrs:
                 ctx.number(element, attr, what)
+            # urdfdom refuses these (and so Pinocchio cannot build the model)
+            if tag == "dynamics" and not ({"damping", "friction"} & element.attrib.keys()):
+                raise ctx.error(
+                    element.line,
+                    what,
+                    '<dynamics> has neither damping nor friction; give damping="..." '
+                    '[N m s/rad or N s/m] and/or friction="..." [N m or N], or remove it',
+                )
+            friction = ctx.number(element, "friction", what) if tag == "dynamics" else None
+            if friction is not None and friction < 0.0 and jtype in _ONE_DOF:
+                raise ctx.error(
+                    element.line,
+                    what,
+                    f'<dynamics friction="{element.attrib["friction"]}">: friction is negative; '
+                    "it is a magnitude (Pinocchio refuses a negative one)",
+                )
+            if tag == "safety_controller" and "k_velocity" not in element.attrib:
+                raise ctx.error(
+                    element.line,
+                    what,
+                    '<safety_controller> has no k_velocity attribute; URDF requires k_velocity="..."',
+                )
 
     mimic = None
     mimic_node = node.first("mimic")
@@ -812,7 +997,39 @@ def _check_tree(ctx: _Ctx, links: Sequence[UrdfLink], joints: Sequence[UrdfJoint
             f"{len(roots)} root links (links that are the child of no joint): {listed}; "
             "a URDF has exactly one root; connect the others with joints",
         )
+    _check_depth(ctx, roots[0].name, names, parent_joint)
     return roots[0].name
+
+
+def _check_depth(
+    ctx: _Ctx, root: str, names: Sequence[str], parent_joint: dict[str, UrdfJoint]
+) -> None:
+    """Refuse trees deeper than :data:`MAX_TREE_DEPTH` (they crash Pinocchio's parser)."""
+    depth: dict[str, int] = {root: 0}
+    for start in names:
+        walk: list[str] = []
+        link = start
+        while link not in depth:
+            walk.append(link)
+            link = parent_joint[link].parent
+        d = depth[link]
+        for lk in reversed(walk):
+            d += 1
+            depth[lk] = d
+    deepest = max(names, key=depth.__getitem__)
+    if depth[deepest] <= MAX_TREE_DEPTH:
+        return
+    link = deepest
+    while depth[link] > MAX_TREE_DEPTH + 1:
+        link = parent_joint[link].parent
+    j = parent_joint[link]
+    raise ctx.error(
+        j.line,
+        f'joint "{j.name}"',
+        f'the tree is {depth[deepest]} joints deep (root "{root}" to link "{deepest}"); '
+        f"kinechain accepts at most {MAX_TREE_DEPTH} joints from the root to any link "
+        "(deeper trees overflow the stack of Pinocchio's recursive URDF parser)",
+    )
 
 
 def _fmt(x: float) -> str:
@@ -895,6 +1112,17 @@ def _robot(ctx: _Ctx, root: _Node, text: str) -> UrdfRobot:
     if name is None or not name.strip():
         state = "has no name attribute" if name is None else "has an empty name"
         raise ctx.error(root.line, None, f'<robot> {state}; URDF requires <robot name="...">')
+    version = root.attrib.get("version")
+    if version is not None:
+        m = re.fullmatch(r"(\d+)\.(\d+)", version)
+        if m is None or (int(m.group(1)), int(m.group(2))) not in _VERSIONS:
+            raise ctx.error(
+                root.line,
+                None,
+                f'<robot version="{version}">: unsupported URDF version; '
+                'Pinocchio (urdfdom) reads version="1.0", "1.1" or "1.2"',
+            )
+        ctx.version = (int(m.group(1)), int(m.group(2)))
 
     links: list[UrdfLink] = []
     joints: list[UrdfJoint] = []
@@ -929,6 +1157,15 @@ def _robot(ctx: _Ctx, root: _Node, text: str) -> UrdfRobot:
             root.line, None, f'robot "{name}" has no <link>; a URDF needs at least one link{hint}'
         )
     root_link = _check_tree(ctx, links, joints)
+    dof = sum(_DOF[j.type] for j in joints)
+    if dof > MAX_DOF:
+        raise ctx.error(
+            root.line,
+            None,
+            f'robot "{name}" has {dof} degrees of freedom; kinechain accepts at most {MAX_DOF} '
+            f"(Pinocchio's data for n degrees of freedom takes about 64 n^3 bytes: "
+            f"{64 * dof**3 / 1e9:.3g} GB here)",
+        )
     _check_mimics(ctx, joints)
     return UrdfRobot(
         name=name,
@@ -972,12 +1209,28 @@ def read_urdf(source: str | os.PathLike[str], *, max_bytes: int = MAX_URDF_BYTES
     upper``; ``<limit>`` (with ``effort`` and ``velocity``) on revolute and
     prismatic joints; mimics whose leader exists, whose follower and leader
     are revolute/continuous/prismatic, and that neither chain nor cycle (a
-    mimic on a fixed joint is ignored). Mesh files are not checked here; see
+    mimic on a fixed joint is ignored); numbers spelt as urdfdom reads them
+    (ASCII digits, vectors separated by plain spaces, no whitespace after a
+    number); an ``<axis>`` with ``xyz`` whose squared length neither vanishes
+    nor overflows; non-negative ``effort``, ``velocity`` and ``friction`` of
+    1-DoF joints (Pinocchio refuses negative ones); a ``<dynamics>`` with
+    damping or friction and a ``<safety_controller>`` with ``k_velocity`` (as
+    urdfdom requires); a ``version`` of 1.0 to 1.2; from 1.1 on, no
+    ``quat_xyzw`` orientation (urdfdom would use it, kinechain reads ``rpy``
+    only); from 1.2 on, urdfdom's checks of every ``<limit>`` (lower <= upper,
+    no negative effort, velocity, acceleration, deceleration or jerk; lower and
+    upper given on revolute and prismatic joints). Limits that keep Pinocchio's
+    parser and data (C++) within the process's stack and memory: at most
+    :data:`MAX_TREE_DEPTH` joints between the root and any link, at most
+    :data:`MAX_DOF` degrees of freedom, XML nested at most
+    :data:`MAX_XML_DEPTH` elements deep. Mesh files are not checked here; see
     :func:`resolve_mesh`.
     """
     if not isinstance(max_bytes, int) or isinstance(max_bytes, bool) or max_bytes <= 0:
         raise ValueError(f"max_bytes must be a positive int [bytes], not {max_bytes!r}")
     src, data = _load(source, max_bytes)
+    if isinstance(data, bytes) and data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        data = _decode(data, src)  # UTF-16: parse the text (raw attribute scans need ASCII)
     root = _parse_xml(data, src)
     text = _decode(data, src)
     return _robot(_Ctx(src), root, text)
