@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from .errors import FrameNotFoundError, unknown_name_message
+from .errors import FrameNotFoundError, NotRigidError, unknown_name_message
 from .transform import Transform
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -81,6 +81,8 @@ def forward_kinematics(robot: Robot, q: np.ndarray) -> Poses:
     """Poses of every frame of ``robot`` at Pinocchio configuration ``q``."""
     oMi = joint_placements(robot, q)
     mats = np.matmul(oMi[robot._frame_parent], robot._frame_placement)
+    if not np.isfinite(mats).all():  # an overflow (numpy warns too): refuse, never return NaN
+        _non_finite(robot, mats)
     return Poses(robot.name, robot.base_frame, robot._frame_index, mats)
 
 
@@ -92,4 +94,17 @@ def relative_transform(robot: Robot, target: str, source: str, q: np.ndarray) ->
     pin.forwardKinematics(model, data, q)
     T_b_t = pin.updateFramePlacement(model, data, ft)
     T_b_s = pin.updateFramePlacement(model, data, fs)
-    return Transform._trusted(T_b_t.actInv(T_b_s).homogeneous, target, source, "m")
+    m = T_b_t.actInv(T_b_s).homogeneous
+    if not np.isfinite(m).all():
+        _non_finite(robot, m[None])
+    return Transform._trusted(m, target, source, "m")
+
+
+def _non_finite(robot: Robot, mats: np.ndarray) -> None:
+    bad = ~np.isfinite(mats.reshape(len(mats), -1)).all(axis=1)
+    names = [n for n, b in zip(robot.frame_names, bad) if b] if len(mats) > 1 else []
+    raise NotRigidError(
+        f"{robot.name}: forward kinematics overflowed to a non-finite pose"
+        + (f" at {', '.join(names[:5])}" if names else "")
+        + "; the URDF's origins or the joint values are beyond float64's range"
+    )

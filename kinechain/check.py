@@ -148,7 +148,9 @@ def check(
             broken chains here to prove the check can fail.
     """
     rng = np.random.default_rng(seed)
-    tree = oracle.parse(robot.urdf.text)
+    # the oracle reads the file itself (its own decoding of the declared encoding)
+    source = robot.urdf.source
+    tree = oracle.parse(source if source != "<string>" else robot.urdf.text)
     under_test = chain or _pinocchio_chain(robot)
     links = robot.link_names
     t_err = np.zeros(len(links))

@@ -533,11 +533,50 @@ class Robot:
         )
 
 
+#: Joint types a :class:`Robot` drives from joint values (floating bases come from
+#: ``floating_base=True``, whose pose is ``base_pose``).
+SUPPORTED_JOINT_TYPES = ("fixed", "revolute", "continuous", "prismatic")
+
+#: Names Pinocchio reserves for its own root joint and frame.
+_RESERVED_NAMES = ("universe",)
+
+
+def _check_for_pinocchio(urdf: UrdfRobot) -> None:
+    """Refuse what Pinocchio would model differently from the URDF (a clear error, not a wrong pose)."""
+    for j in urdf.joints:
+        where = f'{urdf.source}:{j.line}: joint "{j.name}"'
+        if j.type not in SUPPORTED_JOINT_TYPES:
+            hint = (
+                "; for a free-flying root, remove the joint and load with floating_base=True"
+                if j.type == "floating"
+                else ""
+            )
+            raise URDFError(
+                f"{where}: kinechain's Robot does not support {j.type} joints (Pinocchio's planar "
+                "joint ignores the URDF axis, and neither takes a single joint value); supported: "
+                f"{', '.join(SUPPORTED_JOINT_TYPES)}{hint}"
+            )
+        if j.name in _RESERVED_NAMES:
+            raise URDFError(
+                f"{where}: the name is reserved by Pinocchio for its root; rename the joint"
+            )
+    for link in urdf.links:
+        if link.name in _RESERVED_NAMES:
+            raise URDFError(
+                f'{urdf.source}:{link.line}: link "{link.name}": the name is reserved by Pinocchio '
+                "for its root frame; rename the link"
+            )
+
+
 def _build_model(urdf: UrdfRobot, floating_base: bool) -> pin.Model:
+    _check_for_pinocchio(urdf)
     with _captured_stderr() as err:
         try:
             if floating_base:
-                model = pin.buildModelFromXML(urdf.text, pin.JointModelFreeFlyer())
+                taken = set(urdf.joint_names)
+                root = next(n for n in ("root_joint", "kinechain_root_joint") if n not in taken)
+                root = root if root not in taken else "kinechain_root_joint_" + str(len(taken))
+                model = pin.buildModelFromXML(urdf.text, pin.JointModelFreeFlyer(), root)
             else:
                 model = pin.buildModelFromXML(urdf.text)
         except (RuntimeError, ValueError) as exc:
@@ -548,6 +587,13 @@ def _build_model(urdf: UrdfRobot, floating_base: bool) -> pin.Model:
         detail = (err[0].strip() + " ") if err and err[0].strip() else ""
         raise RobotLoadError(f"{urdf.source}: Pinocchio cannot build this URDF: {detail}{failure}")
     return model
+
+
+def _is_file(text: str) -> bool:
+    try:
+        return Path(text).is_file()
+    except (OSError, ValueError):  # a name too long for the file system, a NUL byte
+        return False
 
 
 def load(name_or_path: str | os.PathLike[str], *, floating_base: bool | None = None) -> Robot:
@@ -567,12 +613,12 @@ def load(name_or_path: str | os.PathLike[str], *, floating_base: bool | None = N
     """
     text = os.fspath(name_or_path)
     entry: RobotEntry | None = None
-    if text.lstrip().startswith("<"):
+    if text.lstrip("\ufeff \t\r\n").startswith("<"):
         source: str | os.PathLike[str] = text
     elif text in registry():
         entry = get_entry(text)
         source = entry.urdf
-    elif Path(text).is_file():
+    elif _is_file(text):
         source = Path(text)
     else:
         looks_like_path = os.sep in text or text.endswith((".urdf", ".xml"))

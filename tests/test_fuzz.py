@@ -73,7 +73,7 @@ from kinechain import oracle
 from kinechain.chain import forward_kinematics
 from kinechain.check import check, rotation_angle
 from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
-from kinechain.errors import ConfigurationError, KinechainError, URDFError
+from kinechain.errors import KinechainError, URDFError
 from kinechain.model import load
 from kinechain.robots import registry
 from kinechain.urdf import MAX_DOF, MAX_TREE_DEPTH, MAX_XML_DEPTH, read_urdf
@@ -1374,7 +1374,11 @@ def test_generators_cover_both_outcomes_and_every_joint_type() -> None:
             types |= {j.type for j in load(text).urdf.joints}
     assert outcomes.get("loaded", 0) >= 30, outcomes
     assert outcomes.get("URDFError", 0) >= 30, outcomes
-    assert types >= {"fixed", "revolute", "continuous", "prismatic", "floating", "planar"}, types
+    assert types >= {"fixed", "revolute", "continuous", "prismatic"}, types
+    # planar and floating joints are generated, and refused by Robot with a clear URDFError
+    planar = _two_links('<axis xyz="0 0 1"/>', jtype="planar")
+    with pytest.raises(URDFError, match="does not support planar joints"):
+        load(planar)
 
 
 def test_compare_fk_detects_a_wrong_model() -> None:
@@ -1456,50 +1460,52 @@ def test_pinocchio_output_never_reaches_the_cli(tmp_path: Path) -> None:
     assert "rror" not in table.stdout and "urdfdom" not in table.stdout
 
 
-# --------------------------------------------------------------------------- known bugs
+# ------------------------------------------------------- bugs fuzzing found outside urdf.py
+# Each was a strict xfail while open; fixed in model.py / check.py / chain.py.
 
-KNOWN_BUG = "known bug outside urdf.py (model.py, oracle.py); reported, see the module docstring"
 
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=KNOWN_BUG)
-def test_known_bug_joint_named_universe() -> None:
+def test_joint_or_link_named_universe_is_refused() -> None:
     text = _chain(2, "revolute").replace('name="j0"', 'name="universe"')
-    compare_fk(load(text), text)
+    with pytest.raises(URDFError, match="reserved by Pinocchio"):
+        load(text)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=KNOWN_BUG)
-def test_known_bug_joint_named_root_joint_with_floating_base() -> None:
+def test_joint_named_root_joint_with_floating_base() -> None:
     text = _chain(2, "revolute").replace('name="j0"', 'name="root_joint"')
     compare_fk(load(text, floating_base=True), text)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=KNOWN_BUG)
-def test_known_bug_planar_axis_is_ignored_by_pinocchio() -> None:
-    text = _two_links('<axis xyz="1 0 0"/>', jtype="planar")
-    compare_fk(load(text), text)  # loads, but Pinocchio moves in the xy plane
+def test_planar_and_floating_joints_are_refused() -> None:
+    # Pinocchio's planar joint ignores the URDF axis, and neither takes one joint value
+    for jtype, axis in (
+        ("planar", '<axis xyz="1 0 0"/>'),
+        ("planar", '<axis xyz="0 0 1"/>'),
+        ("floating", ""),
+    ):
+        with pytest.raises(URDFError, match=f"does not support {jtype} joints"):
+            load(_two_links(axis, jtype=jtype))
 
 
-@pytest.mark.xfail(strict=True, raises=(AssertionError, ConfigurationError), reason=KNOWN_BUG)
-def test_known_bug_planar_and_floating_values_cannot_be_set() -> None:
-    robot = load(_two_links('<axis xyz="0 0 1"/>', jtype="planar"))
-    check(robot, samples=1)  # ConfigurationError from the oracle: a number for a planar joint
-    moved = robot.fk({"j": 0.5})["b"].matrix  # silently ignored: identity
-    assert not np.allclose(moved, np.eye(4))
-
-
-@pytest.mark.xfail(strict=True, raises=OSError, reason=KNOWN_BUG)
-def test_known_bug_long_non_xml_string_raises_oserror() -> None:
+def test_long_non_xml_string_is_a_kinechain_error() -> None:
     with pytest.raises(KinechainError):
         load("x" * 300)
+    assert load("\ufeff" + _chain(2, "revolute")).dof == 2  # XML text with a BOM
 
 
-@pytest.mark.xfail(strict=True, raises=(KeyError, URDFError), reason=KNOWN_BUG)
-def test_known_bug_check_of_a_latin1_or_utf16_file(tmp_path: Path) -> None:
-    """check() hands the oracle robot.urdf.text (a str whose declaration still names the
-    file's encoding); the oracle encodes it as UTF-8: mojibake names (KeyError) or an
-    encoding error (URDFError)."""
+def test_check_of_a_latin1_or_utf16_file(tmp_path: Path) -> None:
     text = _two_links(_LIM).replace('"b"', '"b\u00e9"')
     for encoding in ("latin-1", "utf-16"):
         path = tmp_path / f"{encoding}.urdf"
         path.write_bytes(encode_urdf(text, encoding) or b"")
         assert check(load(path), samples=1).passed
+
+
+def test_overflowing_origins_raise_instead_of_nan() -> None:
+    # two origins of 1e308 m each: their sum overflows to inf
+    text = _chain(2, "revolute").replace('xyz="0 0 0.01"', 'xyz="1e308 1e308 1e308"')
+    try:
+        robot = load(text)
+    except KinechainError:
+        return  # refused at load: fine too
+    with pytest.raises(KinechainError, match="non-finite"):
+        robot.fk(robot.random_configuration(0))
