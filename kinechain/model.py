@@ -514,6 +514,12 @@ class Robot:
 
         return resolve(self, points, sensor=sensor, **kwargs)
 
+    def resolve_batch(self, points: Any, Q: Any, *, sensor: str, **kwargs: Any) -> Any:
+        """N detections with N configurations; see :func:`kinechain.sensors.resolve_batch`."""
+        from .sensors import resolve_batch
+
+        return resolve_batch(self, points, Q, sensor=sensor, **kwargs)
+
     def resolve_pixels(self, uv: Any, depth: Any, *, sensor: str, **kwargs: Any) -> Any:
         """Pixel detections with depth, in ``target``; see :func:`kinechain.sensors.resolve_pixels`."""
         from .sensors import resolve_pixels

@@ -777,6 +777,79 @@ def _covariance(
     return _readonly(out[0] if single else out)
 
 
+def resolve_batch(
+    robot: Robot,
+    points: Any,
+    Q: Any,
+    *,
+    sensor: str,
+    target: str | None = None,
+    unit: str = "m",
+    frame: str | None = None,
+    allow_untrusted: bool = False,
+    check_limits: bool = True,
+    base_poses: Any = None,
+) -> Resolution:
+    """N detections, each with its own configuration, in one vectorised call.
+
+    Args:
+        points: detections in the sensor frame, shape (N, 3), in ``unit``.
+        Q: joint values, shape (N, dof) in :attr:`Robot.joint_names` order (as
+            :func:`kinechain.batch.fk_batch`): row ``i`` is the configuration at which
+            detection ``i`` was taken.
+        target: a robot frame (default :attr:`Robot.base_frame`).
+        base_poses: floating base only, as :func:`~kinechain.batch.fk_batch`.
+        Others as :func:`resolve`.
+
+    Returns:
+        A :class:`Resolution` whose ``transforms`` (N, 4, 4) hold each row's
+        ``T_target_sensor`` (``transform_index`` is ``arange(N)``) and whose
+        ``round_trip_error`` is the worst over all rows.
+    """
+    from .batch import fk_batch
+
+    s = _sensor(robot, sensor)
+    _check_declared_frame(frame, s.name)
+    scale = _unit_scale(unit)
+    if np.ndim(points) != 2:
+        raise ShapeError(f"resolve_batch takes points of shape (N, 3), got {np.shape(points)}")
+    p = _as_detections(points)
+    target = robot.base_frame if target is None else target
+    _check_target(robot, target, None)
+    A = np.asarray(Q) if isinstance(Q, np.ndarray) else np.array(Q, dtype=float)
+    if A.ndim != 2 or A.shape[0] != len(p):
+        raise ShapeError(
+            f"resolve_batch needs one configuration per point: Q of shape ({len(p)}, {robot.dof}), "
+            f"got {A.shape}"
+        )
+    mats = fk_batch(
+        robot, A, frames=[target, s.name], base_poses=base_poses, check_limits=check_limits
+    )
+    T_bt, T_bs = mats[:, 0], mats[:, 1]
+    Rt = np.swapaxes(T_bt[:, :3, :3], 1, 2)
+    Ms = np.empty_like(T_bs)
+    Ms[:, :3, :3] = np.matmul(Rt, T_bs[:, :3, :3])
+    Ms[:, :3, 3] = np.einsum("nij,nj->ni", Rt, T_bs[:, :3, 3] - T_bt[:, :3, 3])
+    Ms[:, 3] = (0.0, 0.0, 0.0, 1.0)
+    index = np.arange(len(p))
+    with _quiet():
+        out, eps2, row, nonfinite = _apply_many(Ms, index, p, scale)
+    pts, eps, row, trusted = _finish(
+        p, False, out, eps2, row, nonfinite, target, s.name, allow_untrusted
+    )
+    return Resolution(
+        pts,
+        target,
+        s.name,
+        eps,
+        trusted,
+        None,
+        row,
+        transforms=_readonly(Ms),
+        transform_index=_readonly(index),
+    )
+
+
 def resolve_pixels(
     robot: Robot,
     uv: Any,

@@ -18,6 +18,7 @@ from kinechain.constants import ROUND_TRIP_TOLERANCE_M
 from kinechain.errors import (
     FrameMismatchError,
     FrameNotFoundError,
+    KinechainError,
     SensorError,
     ShapeError,
     TimestampError,
@@ -375,3 +376,41 @@ def test_optical_frame_convention(ur5):
         res = ur5.resolve([0.0, 0.0, 1.0], sensor="wrist_camera", joints=joints)
         T = links["camera_link"]
         np.testing.assert_allclose(res.points, T[:3, 3] + T[:3, 0], atol=1e-12)
+
+
+# --------------------------------------------------------------------- resolve_batch
+def test_resolve_batch_each_detection_with_its_own_configuration():
+    robot = load("ur5_camera")
+    rng = np.random.default_rng(5)
+    n = 500
+    Q = robot.random_values(rng, n)
+    p = rng.uniform(-0.3, 0.3, (n, 3)) + [0, 0, 0.6]
+    res = robot.resolve_batch(p, Q, sensor="wrist_camera")
+    assert res.points.shape == (n, 3) and res.trusted and res.round_trip_error < 1e-12
+    for i in rng.integers(0, n, 25):  # each row equals a per-configuration resolve
+        one = robot.resolve(p[i], sensor="wrist_camera", joints=Q[i])
+        np.testing.assert_allclose(res.points[i], one.points, atol=1e-12)
+        np.testing.assert_allclose(
+            res.transform_for(int(i)).matrix, one.transform.matrix, atol=1e-12
+        )
+    # into another robot frame, in mm
+    res_mm = robot.resolve_batch(
+        p * 1000, Q, sensor="wrist_camera", unit="mm", target="forearm_link"
+    )
+    i = 7
+    expected = robot.transform("forearm_link", "wrist_camera", Q[i]).apply(p[i])
+    np.testing.assert_allclose(res_mm.points[i], expected, atol=1e-12)
+
+
+def test_resolve_batch_errors():
+    robot = load("ur5_camera")
+    Q = np.zeros((3, robot.dof))
+    with pytest.raises(ShapeError, match="one configuration per point"):
+        robot.resolve_batch(np.zeros((2, 3)), Q, sensor="wrist_camera")
+    with pytest.raises(ShapeError, match=r"\(N, 3\)"):
+        robot.resolve_batch(np.zeros(3), Q[:1], sensor="wrist_camera")
+    with pytest.raises(SensorError):
+        robot.resolve_batch(np.zeros((3, 3)), Q, sensor="wrist_cam")
+    Q[1, 2] = np.nan
+    with pytest.raises(KinechainError, match="row 1"):
+        robot.resolve_batch(np.zeros((3, 3)), Q, sensor="wrist_camera")
