@@ -602,3 +602,23 @@ def test_covariance_draws_3_sigma_ellipsoids(ur5, tmp_path):
         snapshot(
             ur5, UR5_JOINTS, tmp_path / "bad.html", points=res.points, covariance=res.covariance[:1]
         )
+
+
+@needs_chromium
+def test_browser_draws_the_tours_snapshot(tmp_path, capsys):
+    from kinechain.cli import main
+    from kinechain.tour import TOUR_DETECTION_M, TOUR_JOINTS
+
+    assert main(["tour", "--out-dir", str(tmp_path)]) == 0
+    capsys.readouterr()
+    page = tmp_path / "kinechain-tour.html"
+    robot = load("ur5_camera")
+    p_base = robot.resolve(TOUR_DETECTION_M, sensor="wrist_camera", joints=TOUR_JOINTS).points
+    paths = ["/meshcat/frames/tool0", "/meshcat/points/detections/0"]
+    result = browser.probe(page, paths=paths, colors={"detection": DETECTION_COLOR})
+    browser.assert_robot_drawn(result, meshes=robot_objects(page))
+    np.testing.assert_allclose(
+        result.world(paths[0]), robot.fk(TOUR_JOINTS)["tool0"].matrix, atol=1e-9
+    )
+    np.testing.assert_allclose(result.world(paths[1])[:3, 3], p_base, atol=1e-9)
+    assert result.color("detection")["count"] > 20
