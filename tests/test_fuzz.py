@@ -1507,5 +1507,7 @@ def test_overflowing_origins_raise_instead_of_nan() -> None:
         robot = load(text)
     except KinechainError:
         return  # refused at load: fine too
-    with pytest.raises(KinechainError, match="non-finite"):
-        robot.fk(robot.random_configuration(0))
+    with warnings.catch_warnings():  # numpy reports the overflow too; the error is ours
+        warnings.simplefilter("ignore", RuntimeWarning)
+        with pytest.raises(KinechainError, match="non-finite"):
+            robot.fk(robot.random_configuration(0))
