@@ -64,6 +64,7 @@ from .errors import (
     NotRigidError,
     ShapeError,
 )
+from .transform import reproject_rotation
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import Robot
@@ -186,18 +187,11 @@ def _drift(R: np.ndarray) -> float:
     return float(np.linalg.norm(R.T @ R - np.eye(3)))
 
 
-def _reproject(R: np.ndarray) -> np.ndarray:
-    """Nearest rotation(s) to ``R`` (..., 3, 3) by SVD: ``U diag(1, 1, det(U V^T)) V^T``."""
-    U, _, Vt = np.linalg.svd(R)
-    U[..., :, 2] *= np.sign(np.linalg.det(U @ Vt))[..., None]
-    return U @ Vt
-
-
 def _clean_placement(T: np.ndarray) -> np.ndarray:
     """The 3x4 rows of a placement (4, 4), its rotation re-projected past the threshold."""
     T = np.array(T, dtype=float)
     if _drift(T[:3, :3]) > constants.REPROJECT_THRESHOLD:
-        T[:3, :3] = _reproject(T[:3, :3])
+        T[:3, :3] = reproject_rotation(T[:3, :3])
     return T[:3, :].reshape(12)
 
 
@@ -452,7 +446,7 @@ def _check_base(robot: Robot, base_poses: Any, n: int) -> np.ndarray | None:
     drifted = np.flatnonzero(err > constants.REPROJECT_THRESHOLD)
     if len(drifted):
         R = out.reshape(n, 3, 4)[drifted, :, :3]
-        out.reshape(n, 3, 4)[drifted, :, :3] = _reproject(R)
+        out.reshape(n, 3, 4)[drifted, :, :3] = reproject_rotation(R)
     return out
 
 
@@ -805,7 +799,7 @@ def _guard(P: np.ndarray, thr: float) -> None:
     err = np.linalg.norm(np.swapaxes(R, 1, 2) @ R - np.eye(3), axis=(1, 2))
     bad = np.flatnonzero(err > thr)
     if len(bad):
-        fixed = _reproject(R[bad])
+        fixed = reproject_rotation(R[bad])
         P[:3, :, bad] = fixed.transpose(2, 1, 0)
 
 

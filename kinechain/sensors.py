@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .chain import relative_transform
 from .constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from .errors import (
     ConfigurationError,
@@ -410,8 +411,6 @@ def _lookup(
     robot: Robot, target: str, sensor: str, values: np.ndarray, kind: str | None, B: Any
 ) -> np.ndarray:
     """``T_target_sensor`` (4, 4) [m] for validated joint values and a classified base pose."""
-    from .chain import relative_transform
-
     q = robot.q_from_values(values, B if kind == "floating" else None)
     if kind == "outer" and target == B.to_frame:
         T_bs = relative_transform(robot, robot.base_frame, sensor, q)
