@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from .errors import FrameNotFoundError, NotRigidError, unknown_name_message
+from .errors import FrameNotFoundError, unknown_name_message
 from .transform import Transform
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -70,19 +70,17 @@ class Poses(Mapping[str, Transform]):
 def joint_placements(robot: Robot, q: np.ndarray) -> np.ndarray:
     """``T_base_joint`` of every Pinocchio joint (universe first), shape (njoints, 4, 4) [m]."""
     pin.forwardKinematics(robot.model, robot._data, q)
-    oMi = robot._data.oMi
-    out = np.empty((len(oMi), 4, 4))
-    for i in range(len(out)):  # indexing beats iterating Pinocchio's vector
-        out[i] = oMi[i].homogeneous
-    return out
+    # tolist() hands over every SE3 in one call (indexing costs ~0.7 us per element);
+    # .homogeneous copies each one out of Pinocchio's data
+    return np.array([M.homogeneous for M in robot._data.oMi.tolist()])
 
 
 def forward_kinematics(robot: Robot, q: np.ndarray) -> Poses:
     """Poses of every frame of ``robot`` at Pinocchio configuration ``q``."""
     oMi = joint_placements(robot, q)
+    # no overflow check: URDF origins, joint values and base poses are bounded by
+    # MAX_MAGNITUDE when they come in, so no pose can leave float64's range
     mats = np.matmul(oMi[robot._frame_parent], robot._frame_placement)
-    if not np.isfinite(mats).all():  # an overflow (numpy warns too): refuse, never return NaN
-        _non_finite(robot, mats)
     return Poses(robot.name, robot.base_frame, robot._frame_index, mats)
 
 
@@ -94,17 +92,4 @@ def relative_transform(robot: Robot, target: str, source: str, q: np.ndarray) ->
     pin.forwardKinematics(model, data, q)
     T_b_t = pin.updateFramePlacement(model, data, ft)
     T_b_s = pin.updateFramePlacement(model, data, fs)
-    m = T_b_t.actInv(T_b_s).homogeneous
-    if not np.isfinite(m).all():
-        _non_finite(robot, m[None])
-    return Transform._trusted(m, target, source, "m")
-
-
-def _non_finite(robot: Robot, mats: np.ndarray) -> None:
-    bad = ~np.isfinite(mats.reshape(len(mats), -1)).all(axis=1)
-    names = [n for n, b in zip(robot.frame_names, bad) if b] if len(mats) > 1 else []
-    raise NotRigidError(
-        f"{robot.name}: forward kinematics overflowed to a non-finite pose"
-        + (f" at {', '.join(names[:5])}" if names else "")
-        + "; the URDF's origins or the joint values are beyond float64's range"
-    )
+    return Transform._trusted(T_b_t.actInv(T_b_s).homogeneous, target, source, "m")

@@ -29,3 +29,9 @@ REPROJECT_THRESHOLD = 1e-12
 
 #: Largest URDF kinechain reads [bytes]; the largest example-robot-data URDF is far smaller.
 MAX_URDF_BYTES = 16 * 1024 * 1024
+
+#: Largest magnitude accepted for a URDF origin coordinate [m], a base-pose translation
+#: [m], or a joint value when limits are not checked [rad or m]. Far beyond any robot,
+#: and far enough below float64's 1.8e308 that no chain of at most MAX_TREE_DEPTH
+#: joints can overflow: forward kinematics never returns NaN or inf.
+MAX_MAGNITUDE = 1e100

@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from .chain import Poses, forward_kinematics, relative_transform
+from .constants import MAX_MAGNITUDE
 from .errors import (
     ConfigurationError,
     FrameMismatchError,
@@ -200,7 +201,7 @@ class Robot:
         self._lower = np.array([infos[n].lower for n in self.joint_names], float)
         self._upper = np.array([infos[n].upper for n in self.joint_names], float)
         # bounds for the one-pass check: NaN fails every comparison, +-inf fails these
-        big = np.finfo(float).max
+        big = MAX_MAGNITUDE
         self._lo_check = np.where(np.isfinite(self._lower), self._lower - LIMIT_SLACK, -big)
         self._hi_check = np.where(np.isfinite(self._upper), self._upper + LIMIT_SLACK, big)
         self._lo_finite = np.full(len(self.joint_names), -big)
@@ -394,6 +395,13 @@ class Robot:
             raise ConfigurationError(
                 f'{self.name}: joint "{self.joint_names[k]}" has value {v[k]}; values must be finite'
             )
+        huge = np.abs(v) > MAX_MAGNITUDE
+        if huge.any():
+            k = int(np.flatnonzero(huge)[0])
+            raise ConfigurationError(
+                f'{self.name}: joint "{self.joint_names[k]}" = {v[k]:.6g} is beyond '
+                f"MAX_MAGNITUDE = {MAX_MAGNITUDE:g}; forward kinematics would overflow"
+            )
         k = int(np.flatnonzero((v < self._lo_check) | (v > self._hi_check))[0])
         n = self.joint_names[k]
         raise JointLimitError(
@@ -473,6 +481,11 @@ class Robot:
                 T = Transform.from_matrix(base_pose, to_frame=self.base_frame, from_frame=root)
             except ShapeError as exc:
                 raise ConfigurationError(f"{self.name}: base_pose: {exc}") from None
+        if np.abs(T.translation).max() > MAX_MAGNITUDE:
+            raise ConfigurationError(
+                f"{self.name}: base_pose translation {T.translation.tolist()} is beyond "
+                f"MAX_MAGNITUDE = {MAX_MAGNITUDE:g} m"
+            )
         return np.concatenate([T.translation, T.quaternion_xyzw()])
 
     # -------------------------------------------------------------- kinematics
@@ -482,9 +495,8 @@ class Robot:
         Returns an immutable mapping ``frame name -> Transform`` over
         :attr:`frame_names` (links, sensors, and the base).
         """
-        return forward_kinematics(
-            self, self.q(joints, base_pose=base_pose, check_limits=check_limits)
-        )
+        v = self.values(joints, check_limits=check_limits)
+        return forward_kinematics(self, self.q_from_values(v, base_pose))
 
     def transform(
         self,
@@ -565,6 +577,11 @@ def _check_for_pinocchio(urdf: UrdfRobot) -> None:
         if j.name in _RESERVED_NAMES:
             raise URDFError(
                 f"{where}: the name is reserved by Pinocchio for its root; rename the joint"
+            )
+        if max(map(abs, j.xyz)) > MAX_MAGNITUDE:
+            raise URDFError(
+                f"{where}: origin xyz {list(j.xyz)} is beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g} m "
+                "(forward kinematics would overflow float64)"
             )
     for link in urdf.links:
         if link.name in _RESERVED_NAMES:

@@ -73,7 +73,7 @@ from kinechain import oracle
 from kinechain.chain import forward_kinematics
 from kinechain.check import check, rotation_angle
 from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
-from kinechain.errors import KinechainError, URDFError
+from kinechain.errors import ConfigurationError, KinechainError, URDFError
 from kinechain.model import load
 from kinechain.robots import registry
 from kinechain.urdf import MAX_DOF, MAX_TREE_DEPTH, MAX_XML_DEPTH, read_urdf
@@ -1501,13 +1501,13 @@ def test_check_of_a_latin1_or_utf16_file(tmp_path: Path) -> None:
 
 
 def test_overflowing_origins_raise_instead_of_nan() -> None:
-    # two origins of 1e308 m each: their sum overflows to inf
+    # two origins of 1e308 m each would sum to inf: refused at load (MAX_MAGNITUDE)
     text = _chain(2, "revolute").replace('xyz="0 0 0.01"', 'xyz="1e308 1e308 1e308"')
-    try:
-        robot = load(text)
-    except KinechainError:
-        return  # refused at load: fine too
-    with warnings.catch_warnings():  # numpy reports the overflow too; the error is ours
-        warnings.simplefilter("ignore", RuntimeWarning)
-        with pytest.raises(KinechainError, match="non-finite"):
-            robot.fk(robot.random_configuration(0))
+    with pytest.raises(URDFError, match="MAX_MAGNITUDE"):
+        load(text)
+    # and joint values, with limits unchecked, cannot overflow either
+    robot = load(_chain(2, "prismatic"))
+    with pytest.raises(ConfigurationError, match="MAX_MAGNITUDE"):
+        robot.fk([1e200, 1e200], check_limits=False)
+    poses = robot.fk([1e99, 1e99], check_limits=False)  # large but finite
+    assert np.isfinite(poses.matrices).all()
