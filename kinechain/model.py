@@ -204,10 +204,8 @@ class Robot:
         big = MAX_MAGNITUDE
         self._lo_check = np.where(np.isfinite(self._lower), self._lower - LIMIT_SLACK, -big)
         self._hi_check = np.where(np.isfinite(self._upper), self._upper + LIMIT_SLACK, big)
-        self._lo_finite = np.full(len(self.joint_names), -big)
         self._bounds_list = (self._lo_check.tolist(), self._hi_check.tolist())
         self._finite_list = ([-big] * len(self.joint_names), [big] * len(self.joint_names))
-        self._hi_finite = np.full(len(self.joint_names), big)
         self._q0 = pin.neutral(model)
         with np.errstate(invalid="ignore"):  # inf + -inf where unlimited; masked below
             mid = 0.5 * (self._lower + self._upper)
