@@ -49,6 +49,8 @@ _EXPORTS: dict[str, str] = {
     "TimestampError": "errors",
     "MeshNotFoundError": "errors",
     "MissingDependencyError": "errors",
+    "OutputPathError": "errors",
+    "UnsafeMeshError": "errors",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
@@ -68,12 +70,14 @@ if TYPE_CHECKING:  # pragma: no cover
         MeshNotFoundError,
         MissingDependencyError,
         NotRigidError,
+        OutputPathError,
         RobotLoadError,
         RobotNotFoundError,
         SensorError,
         ShapeError,
         TimestampError,
         UnitMismatchError,
+        UnsafeMeshError,
         UntrustedTransformError,
         URDFError,
     )

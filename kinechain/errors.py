@@ -29,6 +29,8 @@ __all__ = [
     "TimestampError",
     "MeshNotFoundError",
     "MissingDependencyError",
+    "OutputPathError",
+    "UnsafeMeshError",
     "suggest",
     "unknown_name_message",
 ]
@@ -127,6 +129,16 @@ class MeshNotFoundError(KinechainError, FileNotFoundError):
 
 class MissingDependencyError(KinechainError, ImportError):
     """An optional dependency (an extra) that is not installed."""
+
+
+class OutputPathError(KinechainError, OSError):
+    """An output path that is not a regular file or a new path (a device node, FIFO,
+    socket or directory), or that cannot be written."""
+
+
+class UnsafeMeshError(MeshNotFoundError):
+    """A mesh or texture a snapshot refuses to embed: outside the robot's roots, not a
+    mesh/texture format, or not what its suffix claims (``strict=True``)."""
 
 
 def suggest(name: str, choices: Iterable[str], n: int = 3) -> list[str]:
