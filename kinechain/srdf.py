@@ -498,10 +498,10 @@ def named_configurations(
             if note:
                 warnings.append(note)
         warnings += _dropped_warnings(srdf, state, unknown, ignored_fixed, owner, names)
-        if values and not kept and len(unknown) == len(values):
+        if values and not kept:
             warnings.append(
-                f'{srdf.source}:{srdf.lines[state]}: state "{state}" sets none of the joints of '
-                f"{owner}, so it is left out (is the SRDF for another robot?)"
+                f'{srdf.source}:{srdf.lines[state]}: state "{state}" sets none of the independent '
+                f"joints of {owner}, so it is left out (is the SRDF for another robot?)"
             )
             continue
         out[state] = kept
