@@ -30,6 +30,10 @@ Joint values (the ``joints`` mapping, by joint name)
 
 Parsing decisions
 -----------------
+* Only regular files are read: a directory, FIFO, device or socket is refused from
+  ``os.stat`` before anything is opened. A ``<!DOCTYPE>`` that carries a DTD (an internal
+  subset or an external DTD) is refused: ElementTree would apply its attribute defaults and
+  entities, Pinocchio would not. Whitespace before ``<?xml`` is skipped, as TinyXML2 does.
 * Only top-level ``<link>``/``<joint>`` children of ``<robot>`` count (``<joint>`` inside
   ``<transmission>`` is not kinematic). A missing ``<robot name>`` is a :class:`URDFError`.
 * A ``<mimic>`` on a fixed joint is ignored (nothing to derive; talos_reduced.urdf has
@@ -47,6 +51,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -460,17 +465,102 @@ def _read_xml(urdf: str | os.PathLike[str]) -> tuple[ET.Element, str]:
                 f"expected a URDF path or XML text, not {type(urdf).__name__}"
             ) from None
         where = str(path)
-        try:
-            with open(path, "rb") as handle:
-                data = handle.read(MAX_URDF_BYTES + 1)
-        except OSError as exc:
-            raise URDFError(f"{where}: cannot read URDF file: {exc.strerror or exc}") from None
+        data = _read_file(path, where)
     if len(data) > MAX_URDF_BYTES:
         raise URDFError(f"{where}: larger than {MAX_URDF_BYTES} bytes")
+    data = _skip_space_before_declaration(data)
+    _refuse_doctype_with_dtd(data, where)
     try:
         return ET.fromstring(data), where
     except ET.ParseError as exc:
         raise URDFError(f"{where}: not well-formed XML: {exc}") from None
+
+
+#: What a file that is not a regular file is, by the ``stat`` test that recognises it.
+_SPECIAL_FILES = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _read_file(path: str | bytes, where: str) -> bytes:
+    """The bytes of a regular file; anything else (directory, FIFO, device) is refused
+    from ``os.stat`` alone, before it is opened (opening a FIFO blocks)."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or exc
+        raise URDFError(f"{where}: cannot read URDF file: {reason}") from None
+    if not stat.S_ISREG(mode):
+        kind = next((k for test, k in _SPECIAL_FILES if test(mode)), "a special file")
+        raise URDFError(f"{where}: is {kind}, not a regular file; give the path of a URDF file")
+    try:
+        with open(path, "rb") as handle:
+            return handle.read(MAX_URDF_BYTES + 1)
+    except OSError as exc:
+        raise URDFError(f"{where}: cannot read URDF file: {exc.strerror or exc}") from None
+
+
+def _skip_space_before_declaration(data: bytes) -> bytes:
+    """Drop whitespace before a leading ``<?xml`` declaration (TinyXML2, and so Pinocchio,
+    PyBullet and yourdfpy accept it; expat does not)."""
+    stripped = data.lstrip(b" \t\r\n")
+    return stripped if stripped.startswith(b"<?xml") else data
+
+
+def _refuse_doctype_with_dtd(data: bytes, where: str) -> None:
+    """Refuse a ``<!DOCTYPE>`` that carries a DTD (an internal subset ``[...]`` or an
+    external ``SYSTEM``/``PUBLIC`` one); a bare ``<!DOCTYPE robot>`` passes.
+
+    A DTD can add attributes (``<!ATTLIST>`` defaults) and entities that ElementTree
+    applies and Pinocchio's parser ignores. Scans the prolog only (declaration, comments,
+    processing instructions), by hand, in the text's own 8-bit or UTF-16 form.
+    """
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        text = data.decode("utf-16", errors="replace")
+    else:
+        text = data.decode("latin-1")  # the prolog's markup is ASCII in every 8-bit encoding
+    i = 3 if text.startswith("\xef\xbb\xbf") else 0  # a UTF-8 byte order mark
+    while True:
+        while i < len(text) and text[i] in " \t\r\n":
+            i += 1
+        if text.startswith("<?", i) or text.startswith("<!--", i):
+            end = text.find("?>" if text[i + 1] == "?" else "-->", i + 2)
+            if end < 0:
+                return  # unterminated: ElementTree reports it
+            i = end + 2
+            continue
+        if not text.startswith("<!DOCTYPE", i):
+            return
+        line = text.count("\n", 0, i) + 1
+        quote, j = "", i + len("<!DOCTYPE")
+        words = []
+        while j < len(text):
+            c = text[j]
+            if quote:
+                quote = "" if c == quote else quote
+            elif c in "\"'":
+                quote = c
+            elif c == "[":
+                raise URDFError(
+                    f"{where}:{line}: the <!DOCTYPE> has an internal DTD subset ([...]: "
+                    "<!ENTITY>, <!ATTLIST> or <!ELEMENT> declarations); "
+                    "URDF needs no DTD; remove the DOCTYPE"
+                )
+            elif c == ">":
+                break
+            words.append(c)
+            j += 1
+        tokens = "".join(words).split()
+        if "SYSTEM" in tokens or "PUBLIC" in tokens:
+            raise URDFError(
+                f"{where}:{line}: the <!DOCTYPE> names an external DTD; "
+                "URDF needs no DTD; remove the DOCTYPE"
+            )
+        i = j + 1
 
 
 def _parse_number(text: str, where: str, joint: str, attribute: str) -> float:

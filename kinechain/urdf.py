@@ -347,16 +347,9 @@ def _parse_xml(data: bytes | str, src: str) -> _Node:
     def end(tag: str) -> None:
         stack.pop()
 
-    def entity_decl(name: str, *args: object) -> None:
-        raise URDFError(
-            f'{src}:{parser.CurrentLineNumber}: the document declares the XML entity "{name}"; '
-            "URDF does not use DTD entities and kinechain refuses them "
-            "(entity expansion can exhaust memory)"
-        )
-
     parser.StartElementHandler = start
     parser.EndElementHandler = end
-    parser.EntityDeclHandler = entity_decl
+    _refuse_dtd(parser, src)
     try:
         parser.Parse(data, True)
     except expat.ExpatError as exc:
@@ -387,6 +380,63 @@ def _parse_xml(data: bytes | str, src: str) -> _Node:
             f"{where}: not well-formed XML: {reason} (column {exc.offset + 1})"
         ) from None
     return roots[0]
+
+
+#: The end of every DTD refusal: what to do about it.
+_NO_DTD = "URDF needs no DTD; remove the DOCTYPE"
+
+
+def _refuse_dtd(parser: expat.XMLParserType, src: str) -> None:
+    """Make ``parser`` refuse any DTD: declarations, an internal subset, an external DTD.
+
+    A DTD changes what the document says without being visible in it (attribute
+    defaults, entities), and Pinocchio's parser (TinyXML2) ignores DTDs: the two would
+    read different robots. A bare ``<!DOCTYPE robot>`` is harmless and accepted.
+    """
+
+    def refuse(found: str) -> URDFError:
+        return URDFError(f"{src}:{parser.CurrentLineNumber}: {found}; {_NO_DTD}")
+
+    def doctype(name: str, system_id: str | None, public_id: str | None, internal: int) -> None:
+        if system_id is not None or public_id is not None:
+            dtd = system_id if system_id is not None else public_id
+            raise refuse(f'<!DOCTYPE {name}> names an external DTD "{dtd}"')
+        if internal:
+            state["internal"] = f"<!DOCTYPE {name} [...]>"
+
+    def doctype_end() -> None:
+        if state.get("internal"):  # an internal subset without declarations, e.g. "[]"
+            raise refuse(f"{state['internal']} has an internal DTD subset")
+
+    def entity(name: str, is_parameter: int, *args: object) -> None:
+        kind = "parameter entity" if is_parameter else "XML entity"
+        raise refuse(
+            f'the DOCTYPE declares the {kind} "{name}" (<!ENTITY>; kinechain refuses DTD '
+            "entities: Pinocchio does not expand them, and expansion can exhaust memory)"
+        )
+
+    def attlist(
+        element: str, attribute: str, kind: str, default: str | None, required: int
+    ) -> None:
+        value = f' with the default "{default}"' if default is not None else ""
+        raise refuse(
+            f'the DOCTYPE declares attribute "{attribute}" of <{element}>{value} (<!ATTLIST>; '
+            "kinechain's reader would apply DTD defaults, Pinocchio's parser would not)"
+        )
+
+    def element_decl(name: str, model: object) -> None:
+        raise refuse(f"the DOCTYPE declares the element <{name}> (<!ELEMENT>)")
+
+    def notation(name: str, *args: object) -> None:
+        raise refuse(f'the DOCTYPE declares the notation "{name}" (<!NOTATION>)')
+
+    state: dict[str, str] = {}
+    parser.StartDoctypeDeclHandler = doctype
+    parser.EndDoctypeDeclHandler = doctype_end
+    parser.EntityDeclHandler = entity
+    parser.AttlistDeclHandler = attlist
+    parser.ElementDeclHandler = element_decl
+    parser.NotationDeclHandler = notation
 
 
 def _raw_attributes(raw: bytes, index: int) -> dict[str, str]:
@@ -452,6 +502,20 @@ def _missing_file_message(path: str, looks_like_text: bool) -> str:
     return msg
 
 
+def _file_kind(mode: int) -> str:
+    """What a file that is not a regular file is, for messages (``"a FIFO (named pipe)"``)."""
+    for test, kind in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return kind
+    return f"a special file (mode {stat.filemode(mode)})"
+
+
 def _too_big(src: str, size: int, max_bytes: int) -> URDFError:
     return URDFError(
         f"{src}: {size} bytes is larger than the limit of {max_bytes} bytes "
@@ -491,16 +555,34 @@ def _load(source: str | os.PathLike[str], max_bytes: int) -> tuple[str, bytes | 
             urdfs = []
         hint = f" URDF files in it: {_listing(urdfs)}" if urdfs else ""
         raise URDFError(f"{path}: is a directory, not a URDF file.{hint}")
+    if not stat.S_ISREG(st.st_mode):  # never open it: a FIFO would block, a device stream
+        raise URDFError(
+            f"{path}: is {_file_kind(st.st_mode)}, not a regular file; "
+            "read_urdf reads URDF files (or XML text) only"
+        )
     if st.st_size > max_bytes:
         raise _too_big(path, st.st_size, max_bytes)
     try:
-        with open(path, "rb") as f:
-            data = f.read(max_bytes + 1)
+        data = _read_regular(path, max_bytes + 1)
     except OSError as exc:
         raise URDFError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
-    if len(data) > max_bytes:  # a special file, or one that grew since stat
+    if len(data) > max_bytes:  # a file that grew since stat
         raise _too_big(path, len(data), max_bytes)
     return path, data
+
+
+def _read_regular(path: str, limit: int) -> bytes:
+    """At most ``limit`` bytes of the regular file ``path``.
+
+    Opened without blocking, and checked again once open: a file swapped for a FIFO or
+    a device after :func:`os.stat` raises :class:`URDFError` instead of hanging.
+    """
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as f:
+        mode = os.fstat(f.fileno()).st_mode
+        if not stat.S_ISREG(mode):
+            raise URDFError(f"{path}: is {_file_kind(mode)}, not a regular file")
+        return f.read(limit)
 
 
 def _decode(data: bytes | str, src: str) -> str:
@@ -1200,6 +1282,13 @@ def read_urdf(source: str | os.PathLike[str], *, max_bytes: int = MAX_URDF_BYTES
     nor an existing file is an error that suggests near file names.
     ``max_bytes`` [bytes] bounds the size read; a larger file is refused
     before it is read.
+
+    Only regular files are read: a directory, FIFO, device or socket is refused
+    from :func:`os.stat`, before it is opened (a FIFO would block). A
+    ``<!DOCTYPE>`` carrying a DTD (``<!ENTITY>``, ``<!ATTLIST>``, ``<!ELEMENT>``, an
+    internal subset ``[...]`` or an external DTD) is refused: URDF needs none, and
+    Pinocchio's parser would ignore what it declares. A bare ``<!DOCTYPE robot>``
+    is accepted.
 
     Checked: well-formed XML; ``<robot name>``; at least one link; unique, named
     links and joints; URDF joint types; ``parent``/``child`` links that exist;

@@ -547,7 +547,7 @@ def test_oracle_imports_nothing_but_stdlib_numpy_errors_constants() -> None:
         if top == "kinechain":
             assert module in {"kinechain.errors", "kinechain.constants"}, module
     assert modules <= {
-        "__future__", "math", "os", "xml.etree.ElementTree", "collections.abc",
+        "__future__", "math", "os", "stat", "xml.etree.ElementTree", "collections.abc",
         "dataclasses", "typing", "numpy", "kinechain.errors", "kinechain.constants",
     }  # fmt: skip
 

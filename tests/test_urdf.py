@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import math
+import os
 import pathlib
 import re
 import textwrap
@@ -410,7 +411,9 @@ def test_enormous_file_is_refused_before_reading(
         f.truncate(20 * 1024 * 1024)
     opened = []
     real_open = open
+    real_os_open = os.open
     monkeypatch.setattr("builtins.open", lambda *a, **k: opened.append(a) or real_open(*a, **k))
+    monkeypatch.setattr("os.open", lambda *a, **k: opened.append(a) or real_os_open(*a, **k))
     message = str(pytest.raises(URDFError, read_urdf, path).value)
     monkeypatch.undo()
     assert message == (
