@@ -1,0 +1,275 @@
+"""kinechain.logs on real MCAP files written with mcap-ros2-support's writer.
+
+The logs hold a UR5 with a wrist camera on a base driving at 0.3 m/s along odom x while
+turning at 0.5 rad/s, joints moving at constant rates (so the buffer's linear
+interpolation and SLERP are exact), and detections, one stamped 65 ms before the latest
+state: the source document's stale-lookup case. Expected points are computed here from
+the closed-form trajectory with ``robot.transform`` at the exact joint values.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mcap_ros2.writer")
+pytest.importorskip("pyarrow")
+
+import kinechain as kc  # noqa: E402
+from kinechain.cli_data import main  # noqa: E402
+from kinechain.logs import read_joint_states, resolve_log  # noqa: E402
+
+SEP = "=" * 80 + "\n"
+TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+HEADER = "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+XYZ = "float64 x\nfloat64 y\nfloat64 z\n"
+QUAT = "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+
+
+def _msgdef(main_text: str, *deps: str) -> str:
+    """A ROS 2 concatenated .msg definition, as rosbag2 stores it in MCAP schemas."""
+    return main_text + "".join(SEP + d for d in deps)
+
+
+JOINT_STATE = _msgdef(
+    "std_msgs/Header header\n\nstring[] name\nfloat64[] position\nfloat64[] velocity\n"
+    "float64[] effort\n",
+    HEADER,
+    TIME,
+)
+POINT_STAMPED = _msgdef(
+    "std_msgs/Header header\nPoint point\n", HEADER, TIME, "MSG: geometry_msgs/Point\n" + XYZ
+)
+TF_MESSAGE = _msgdef(
+    "geometry_msgs/TransformStamped[] transforms\n",
+    "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\n"
+    "Transform transform\n",
+    HEADER,
+    TIME,
+    "MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n",
+    QUAT,
+    "MSG: geometry_msgs/Vector3\n" + XYZ,
+)
+ODOMETRY = _msgdef(
+    "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n"
+    "geometry_msgs/TwistWithCovariance twist\n",
+    HEADER,
+    TIME,
+    "MSG: geometry_msgs/PoseWithCovariance\nPose pose\nfloat64[36] covariance\n",
+    "MSG: geometry_msgs/Pose\nPoint position\nQuaternion orientation\n",
+    "MSG: geometry_msgs/Point\n" + XYZ,
+    QUAT,
+    "MSG: geometry_msgs/TwistWithCovariance\nTwist twist\nfloat64[36] covariance\n",
+    "MSG: geometry_msgs/Twist\nVector3 linear\nVector3 angular\n",
+    "MSG: geometry_msgs/Vector3\n" + XYZ,
+)
+
+T0 = 1_700_000_000  # a Unix-time epoch [s], as real logs have
+RATE_HZ = 100
+N_STATES = 101  # 0 .. 1.0 s
+SPEED = 0.3  # base speed along odom x [m/s]
+YAW_RATE = 0.5  # [rad/s]
+Q0 = np.array([0.1, -1.2, 1.4, -0.6, 1.1, 0.2])
+W = np.array([0.4, 0.2, -0.3, 0.25, -0.2, 0.5])  # joint rates [rad/s]
+# detection offsets [s] from T0: one at the latest state - 65 ms, one before the log,
+# one after it, one in another frame
+DETECTIONS = [(0.935, (0.1, -0.05, 0.8), "wrist_camera"), (0.5, (0.0, 0.0, 0.5), "wrist_camera")]
+OUTSIDE = [(-0.2, (0.0, 0.0, 1.0), "wrist_camera"), (1.3, (0.0, 0.0, 1.0), "wrist_camera")]
+OTHER = [(0.4, (0.0, 0.0, 1.0), "camera_link")]
+
+
+def _stamp(t: float) -> dict:
+    ns = round(t * 1e9)
+    return {"sec": T0 + ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+
+
+def _header(t: float, frame: str) -> dict:
+    return {"stamp": _stamp(t), "frame_id": frame}
+
+
+def _base_xyz_quat(t: float) -> tuple[list[float], list[float]]:
+    yaw = YAW_RATE * t
+    return [SPEED * t, 0.0, 0.0], [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
+
+
+def _write_log(path, base: str = "odom", extra_names: bool = True) -> None:
+    from mcap_ros2.writer import Writer
+
+    robot = kc.load("ur5_camera")
+    with open(path, "wb") as f:
+        w = Writer(f)
+        js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE)
+        ps = w.register_msgdef("geometry_msgs/msg/PointStamped", POINT_STAMPED)
+        tf = w.register_msgdef("tf2_msgs/msg/TFMessage", TF_MESSAGE)
+        od = w.register_msgdef("nav_msgs/msg/Odometry", ODOMETRY)
+        for k in range(N_STATES):
+            t = k / RATE_HZ
+            log_ns = (T0 * 10**9) + round(t * 1e9)
+            q = Q0 + W * t
+            names = list(robot.joint_names) + (["finger_joint"] if extra_names else [])
+            msg = {"header": _header(t, ""), "name": names, "position": [*q.tolist(), 0.0][: len(names)],
+                   "velocity": [], "effort": []}  # fmt: skip
+            w.write_message("/joint_states", js, msg, log_time=log_ns, publish_time=log_ns)
+            xyz, quat = _base_xyz_quat(t)
+            pose = {"position": dict(zip("xyz", xyz)), "orientation": dict(zip("xyzw", quat))}
+            if base == "odom":
+                odom = {"header": _header(t, "odom"), "child_frame_id": "world",
+                        "pose": {"pose": pose, "covariance": [0.0] * 36},
+                        "twist": {"twist": {"linear": {"x": SPEED, "y": 0.0, "z": 0.0},
+                                            "angular": {"x": 0.0, "y": 0.0, "z": YAW_RATE}},
+                                  "covariance": [0.0] * 36}}  # fmt: skip
+                w.write_message("/odom", od, odom, log_time=log_ns, publish_time=log_ns)
+            else:
+                tr = {"header": _header(t, "odom"), "child_frame_id": "world",
+                      "transform": {"translation": dict(zip("xyz", xyz)),
+                                    "rotation": dict(zip("xyzw", quat))}}  # fmt: skip
+                w.write_message(
+                    "/tf", tf, {"transforms": [tr]}, log_time=log_ns, publish_time=log_ns
+                )
+        for i, (t, p, frame) in enumerate(DETECTIONS + OUTSIDE + OTHER):
+            log_ns = (T0 + 2) * 10**9 + i  # logged after the states, in list order
+            msg = {"header": _header(t, frame), "point": dict(zip("xyz", p))}
+            w.write_message("/detections", ps, msg, log_time=log_ns, publish_time=log_ns)
+        w.finish()
+
+
+def _expected(robot, t: float, p, target: str) -> np.ndarray:
+    """The point in ``target`` from the closed-form state at offset ``t``."""
+    q = Q0 + W * t
+    T_bs = np.asarray(robot.transform(robot.base_frame, "wrist_camera", q).matrix)
+    x = T_bs[:3, :3] @ np.asarray(p) + T_bs[:3, 3]
+    if target == robot.base_frame:
+        return x
+    xyz, quat = _base_xyz_quat(t)
+    B = kc.Transform.from_xyz_quat(xyz, quat, to_frame="odom", from_frame="world").matrix
+    return B[:3, :3] @ x + B[:3, 3]
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return kc.load("ur5_camera")
+
+
+@pytest.fixture(scope="module")
+def log_odom(tmp_path_factory):
+    path = tmp_path_factory.mktemp("logs") / "run.mcap"
+    _write_log(path, base="odom")
+    return path
+
+
+@pytest.fixture(scope="module")
+def log_tf(tmp_path_factory):
+    path = tmp_path_factory.mktemp("logs") / "run_tf.mcap"
+    _write_log(path, base="tf")
+    return path
+
+
+def test_read_joint_states_fills_the_buffer_and_reports_names(robot, log_odom):
+    log = read_joint_states(log_odom, robot, base_topic="/odom")
+    buf = log.buffer
+    assert log.messages == N_STATES and len(buf) == N_STATES and log.base_samples == N_STATES
+    assert log.extra_names == ("finger_joint",) and log.missing_joints == ()
+    assert buf.oldest == pytest.approx(T0, abs=1e-6)
+    assert buf.latest - buf.oldest == pytest.approx(1.0, abs=1e-6)
+    # a stamp between samples: the joint values and base pose of the closed-form trajectory
+    st = buf.configuration_at(T0 + 0.935)
+    np.testing.assert_allclose(st.values, Q0 + W * 0.935, atol=1e-6)
+    xyz, quat = _base_xyz_quat(0.935)
+    np.testing.assert_allclose(st.base_pose.translation, xyz, atol=1e-7)
+    np.testing.assert_allclose(st.base_pose.quaternion_xyzw(), quat, atol=1e-7)
+
+
+def test_missing_joints_are_reported(robot, tmp_path):
+    from mcap_ros2.writer import Writer
+
+    path = tmp_path / "partial.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE)
+        for k in range(3):
+            msg = {"header": _header(k * 0.1, ""), "name": ["elbow_joint"], "position": [0.1 * k],
+                   "velocity": [], "effort": []}  # fmt: skip
+            w.write_message("/joint_states", js, msg, log_time=k + 1, publish_time=k + 1)
+        w.finish()
+    log = read_joint_states(path, robot)
+    assert set(log.missing_joints) == set(robot.joint_names) - {"elbow_joint"}
+    assert log.buffer.configuration_at(T0 + 0.2).joints["elbow_joint"] == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize("which", ["odom", "tf"])
+def test_resolve_log_at_each_stamp_with_moving_base(robot, log_odom, log_tf, which):
+    path, topic = (log_odom, "/odom") if which == "odom" else (log_tf, "/tf")
+    res = resolve_log(
+        path, robot, sensor="wrist_camera", detections="/detections", base_topic=topic,
+        target="odom",
+    )  # fmt: skip
+    c = res.columns
+    assert len(res) == len(DETECTIONS + OUTSIDE + OTHER) and res.frame == "odom"
+    for i, (t, p, _) in enumerate(DETECTIONS):
+        got = np.array([c["x"][i], c["y"][i], c["z"][i]])
+        np.testing.assert_allclose(got, _expected(robot, t, p, "odom"), atol=1e-6)
+        assert c["trusted"][i] and c["error"][i] is None and c["round_trip_error"][i] < 1e-12
+        assert c["stamp"][i] == pytest.approx(T0 + t, abs=1e-6)
+    # the detection 65 ms before the latest state: 5 ms from its bracketing samples,
+    # and resolving it with the latest state instead misplaces it by centimetres
+    assert c["gap"][0] == pytest.approx(0.005, abs=1e-6)
+    stale = _expected(robot, 1.0, DETECTIONS[0][1], "odom")
+    assert np.linalg.norm(stale - [c["x"][0], c["y"][0], c["z"][0]]) > 0.015
+
+
+def test_detections_outside_the_buffer_are_reported_per_message(robot, log_odom):
+    res = resolve_log(
+        log_odom, robot, sensor="wrist_camera", detections="/detections", base_topic="/odom"
+    )
+    c = res.columns
+    k = len(DETECTIONS)
+    past, future, other = k, k + 1, k + 2
+    assert "into the past" in c["error"][past] and "200.000 ms" in c["error"][past]
+    assert "into the future" in c["error"][future] and "300.000 ms" in c["error"][future]
+    assert 'frame_id "camera_link"' in c["error"][other]
+    for i in (past, future, other):
+        assert math.isnan(c["x"][i]) and not c["trusted"][i]
+    assert c["gap"][past] == pytest.approx(0.2, abs=1e-6)
+    assert len(res.problems) == 3
+    # base frame by default: the base pose does not enter
+    for i, (t, p, _) in enumerate(DETECTIONS):
+        got = [c["x"][i], c["y"][i], c["z"][i]]
+        np.testing.assert_allclose(got, _expected(robot, t, p, "world"), atol=1e-6)
+
+
+def test_cli_log_resolve_writes_parquet(robot, log_odom, tmp_path, capsys):
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "det.parquet"
+    rc = main(["log", "resolve", str(log_odom), "--robot", "ur5_camera", "--sensor",
+               "wrist_camera", "--detections", "/detections", "--base-topic", "/odom",
+               "-o", str(out)])  # fmt: skip
+    cap = capsys.readouterr()
+    assert rc == 0
+    table = pq.read_table(out)
+    assert table.column_names[:7] == ["stamp", "x", "y", "z", "round_trip_error", "gap", "trusted"]
+    assert table.num_rows == len(DETECTIONS + OUTSIDE + OTHER)
+    assert table.schema.metadata[b"kinechain.frame"] == b"world"
+    assert cap.err.count("not resolved") == 3 and "rows/s" in cap.out
+
+
+def test_cli_log_resolve_user_errors(log_odom, tmp_path, capsys):
+    rc = main(["log", "resolve", str(log_odom), "--robot", "ur5_camera", "--sensor", "wrist_cam",
+               "--detections", "/detections", "-o", str(tmp_path / "x.parquet")])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "SensorError" not in err[0] and "wrist_camera" in err[0]
+    rc = main(["log", "resolve", str(tmp_path / "none.mcap"), "--robot", "ur5_camera", "--sensor",
+               "wrist_camera", "--detections", "/d", "-o", str(tmp_path / "y.parquet")])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "does not exist" in err[0]
+
+
+def test_wrong_topic_types_are_refused(robot, log_odom):
+    with pytest.raises(kc.ConfigurationError, match="no sensor_msgs/msg/JointState"):
+        read_joint_states(log_odom, robot, topic="/odom")
+    with pytest.raises(kc.ConfigurationError, match="must carry geometry_msgs/msg/PointStamped"):
+        resolve_log(log_odom, robot, sensor="wrist_camera", detections="/joint_states")
+    with pytest.raises(kc.ConfigurationError, match="no pose of"):
+        read_joint_states(log_odom, robot, base_topic="/odom", odom_frame="map")
