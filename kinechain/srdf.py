@@ -56,6 +56,7 @@ __all__ = [
     "read_srdf",
     "find_srdf",
     "named_configurations",
+    "robot_named_configurations",
     "get_named_configuration",
     "base_pose",
     "SRDF_LIMIT_SLACK",
@@ -591,3 +592,19 @@ def base_pose(srdf: Srdf, state: str, joint: str = "root_joint") -> np.ndarray |
     T[:3, 3] = (x, y, z)
     T.flags.writeable = False
     return T
+
+
+def robot_named_configurations(
+    robot: Any, srdf: Srdf
+) -> tuple[dict[str, dict[str, float]], tuple[str, ...]]:
+    """:func:`named_configurations` for a :class:`kinechain.Robot` (read by duck typing:
+    ``joint_names``, ``joints[n].mimic``, ``mimic_joint_names``, ``limits``,
+    ``urdf.joints`` and ``name``)."""
+    return named_configurations(
+        srdf,
+        robot.joint_names,
+        {n: robot.joints[n].mimic for n in robot.mimic_joint_names},
+        limits=robot.limits,
+        fixed_joints=[j.name for j in robot.urdf.joints if j.type == "fixed"],
+        robot_name=robot.name,
+    )

@@ -25,6 +25,7 @@ from kinechain.srdf import (
     get_named_configuration,
     named_configurations,
     read_srdf,
+    robot_named_configurations,
 )
 
 ERD = erd_robots_dir()
@@ -99,15 +100,7 @@ def test_every_registry_state_validates_or_warns():
         robot = _load(name)
         if robot is None:
             continue
-        srdf = read_srdf(path)
-        confs, warnings = named_configurations(
-            srdf,
-            robot.joint_names,
-            {n: robot.joints[n].mimic for n in robot.mimic_joint_names},
-            limits=robot.limits,
-            fixed_joints=[j.name for j in robot.urdf.joints if j.type == "fixed"],
-            robot_name=name,
-        )
+        confs, warnings = robot_named_configurations(robot, read_srdf(path))
         for state, values in confs.items():
             assert set(values) <= set(robot.joint_names)
             limit_warned = any(f'state "{state}": joint' in w and "limits" in w for w in warnings)
@@ -172,7 +165,7 @@ def test_talos_half_sitting_matches_the_srdf_text():
     assert expected["leg_left_4_joint"] == 0.859395  # spot-check the regex itself
     robot = kc.load("talos")
     srdf = read_srdf(find_srdf(robot.entry.urdf))
-    confs, warnings = named_configurations(srdf, robot.joint_names, limits=robot.limits)
+    confs, warnings = robot_named_configurations(robot, srdf)
     assert warnings == ()
     assert confs["half_sitting"] == expected
     assert srdf.state_groups["half_sitting"] == ("all",)
@@ -305,35 +298,47 @@ def test_srdf_pickles_and_is_frozen():
 # --------------------------------------------------------------------------- errors
 
 
+_P = pytest.param
+_R = '<robot name="r">'
+
+
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
-        ('<robot name="r"><group_state name="s"><joint name="j" value="abc"/>', "not well-formed"),
-        (
-            '<robot name="r">\n<group_state name="s"><joint name="j" value="abc"/></group_state></robot>',
+        _P(_R + '<group_state name="s"><joint name="j" value="1"/>', "not well-formed", id="xml"),
+        _P(
+            _R + '\n<group_state name="s"><joint name="j" value="abc"/></group_state></robot>',
             '<string>:2: state "s", joint "j": value="abc" is not a list of numbers',
+            id="not-a-number",
         ),
-        (
-            '<robot name="r"><group_state name="s"><joint name="j" value="nan"/></group_state></robot>',
+        _P(
+            _R + '<group_state name="s"><joint name="j" value="nan"/></group_state></robot>',
             "is not a list of numbers",
+            id="nan",
         ),
-        (
-            '<robot name="r"><group_state name="s"><joint name="j" value="1e400"/></group_state></robot>',
+        _P(
+            _R + '<group_state name="s"><joint name="j" value="1e400"/></group_state></robot>',
             "values must be finite",
+            id="overflow",
         ),
-        (
-            '<robot name="r"><group_state name="s"><joint name="j"/></group_state></robot>',
+        _P(
+            _R + '<group_state name="s"><joint name="j"/></group_state></robot>',
             '<joint> has no value; expected value="0.5"',
+            id="no-value",
         ),
-        (
-            '<robot name="r"><group_state name="s"><joint value="1"/></group_state></robot>',
+        _P(
+            _R + '<group_state name="s"><joint value="1"/></group_state></robot>',
             '<string>:1: state "s": <joint> has no name',
+            id="joint-no-name",
         ),
-        ('<robot name="r"><group_state group="g"/></robot>', "<group_state> has no name"),
-        ("<srdf/>", "the root element is <srdf>, not <robot>"),
-        (
+        _P(
+            _R + '<group_state group="g"/></robot>', "<group_state> has no name", id="state-no-name"
+        ),
+        _P("<srdf/>", "the root element is <srdf>, not <robot>", id="not-robot"),
+        _P(
             '<!DOCTYPE r [<!ENTITY a "aaaa">]><robot name="r"/>',
             'declares the XML entity "a"',
+            id="entity",
         ),
     ],
 )
@@ -349,6 +354,18 @@ def test_missing_srdf_file(tmp_path):
         read_srdf(tmp_path / "nope.srdf")
     with pytest.raises(URDFError, match="is a directory, not an SRDF file"):
         read_srdf(tmp_path)
+
+
+def test_srdf_too_large_or_not_utf8(tmp_path, monkeypatch):
+    import kinechain.srdf as srdf_module
+
+    path = tmp_path / "latin1.srdf"
+    path.write_bytes('<robot name="caf\xe9"/>'.encode("latin-1"))
+    with pytest.raises(URDFError, match=rf"^{path}: the SRDF is not valid UTF-8 text"):
+        read_srdf(path)
+    monkeypatch.setattr(srdf_module, "MAX_URDF_BYTES", 100)
+    with pytest.raises(URDFError, match=r"talos.srdf: \d+ bytes is larger than the limit of 100"):
+        read_srdf(TALOS_SRDF)
 
 
 def test_srdf_error_names_the_file_and_line(tmp_path):

@@ -283,6 +283,22 @@ def test_missing_file_and_bad_arguments(tmp_path):
         expand_xacro(DEMO, {"a b": "1"}, PKGS)
 
 
+def test_input_and_output_size_limits(tmp_path, monkeypatch):
+    import kinechain.xacro_support as xs
+
+    monkeypatch.setattr(xs, "MAX_URDF_BYTES", 2000)
+    big = _write(tmp_path, "<!-- " + "x" * 3000 + " -->")
+    with pytest.raises(URDFError, match=rf"^{big}: larger than MAX_URDF_BYTES = 2000 bytes"):
+        expand_xacro(big)
+    body = '<xacro:macro name="m" params="i"><link name="l${i}"/></xacro:macro>' + "".join(
+        f'<xacro:m i="{i}"/>' for i in range(80)
+    )
+    grows = _write(tmp_path, body, "grows.xacro")
+    assert grows.stat().st_size < 2000
+    with pytest.raises(URDFError, match="the expanded URDF is larger than MAX_URDF_BYTES = 2000"):
+        expand_xacro(grows)
+
+
 def test_xacro_text_expands_too():
     text = '<robot name="t" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:property name="n" value="b"/><link name="${n}"/></robot>'
     assert read_urdf(expand_xacro(text)).link_names == ("b",)
