@@ -4,13 +4,15 @@ Pinocchio computes the joint placements ``oMi`` (``T_base_joint``); each frame
 ``f`` is rigidly attached to a joint ``j`` with a fixed placement
 ``T_joint_frame``, so ``T_base_frame = T_base_joint @ T_joint_frame``. Every
 pose leaving this module is a copy (Pinocchio's ``SE3`` objects are references
-into mutable data).
+into mutable data). Each call reads the robot's frame table once and computes
+in the calling thread's own Pinocchio ``Data``, so any number of threads may
+share one robot.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -19,7 +21,7 @@ from .errors import FrameNotFoundError, unknown_name_message
 from .transform import Transform
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .model import Robot
+    from .model import Robot, _FrameTable
 
 __all__ = ["Poses", "forward_kinematics", "relative_transform", "joint_placements"]
 
@@ -63,32 +65,52 @@ class Poses(Mapping[str, Transform]):
     def __len__(self) -> int:
         return len(self.names)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle and copy as names and matrices; the copy's matrices are read-only too."""
+        return (Poses, (self._owner, self.base_frame, dict(self._index), np.array(self.matrices)))
+
     def __repr__(self) -> str:
         return f"Poses({self._owner}, base_frame={self.base_frame!r}, frames={len(self)})"
 
 
 def joint_placements(robot: Robot, q: np.ndarray) -> np.ndarray:
     """``T_base_joint`` of every Pinocchio joint (universe first), shape (njoints, 4, 4) [m]."""
-    pin.forwardKinematics(robot.model, robot._data, q)
+    return _joint_placements(robot._frames, q)
+
+
+def _joint_placements(table: _FrameTable, q: np.ndarray) -> np.ndarray:
+    data = table.data()  # this thread's own: Pinocchio writes into it
+    pin.forwardKinematics(table.model, data, q)
     # tolist() hands over every SE3 in one call (indexing costs ~0.7 us per element);
     # .homogeneous copies each one out of Pinocchio's data
-    return np.array([M.homogeneous for M in robot._data.oMi.tolist()])
+    return np.array([M.homogeneous for M in data.oMi.tolist()])
 
 
 def forward_kinematics(robot: Robot, q: np.ndarray) -> Poses:
     """Poses of every frame of ``robot`` at Pinocchio configuration ``q``."""
-    oMi = joint_placements(robot, q)
+    table = robot._frames  # read once: names, parents and placements that belong together
+    oMi = _joint_placements(table, q)
     # no overflow check: URDF origins, joint values and base poses are bounded by
     # MAX_MAGNITUDE when they come in, so no pose can leave float64's range
-    mats = np.matmul(oMi[robot._frame_parent], robot._frame_placement)
-    return Poses(robot.name, robot.base_frame, robot._frame_index, mats)
+    mats = np.matmul(oMi[table.parent], table.placement)
+    return Poses(robot.name, robot.base_frame, table.index, mats)
 
 
 def relative_transform(robot: Robot, target: str, source: str, q: np.ndarray) -> Transform:
     """``T_target_source = T_base_target^-1 @ T_base_source`` at configuration ``q``."""
-    ft = robot._frame_pin_id[robot.frame_index(target)]
-    fs = robot._frame_pin_id[robot.frame_index(source)]
-    model, data = robot.model, robot._data
+    table = robot._frames
+    index = table.index
+    try:
+        ft, fs = table.pin_id[index[target]], table.pin_id[index[source]]
+    except (KeyError, TypeError):
+        table.find(target, robot.name)
+        table.find(source, robot.name)
+        raise  # pragma: no cover - find raised
+    model = table.model
+    try:
+        data = table.local.data
+    except AttributeError:
+        data = table.data()
     pin.forwardKinematics(model, data, q)
     T_b_t = pin.updateFramePlacement(model, data, ft)
     T_b_s = pin.updateFramePlacement(model, data, fs)

@@ -81,6 +81,19 @@ class CheckReport:
             and self.max_rotation_error <= self.rotation_tolerance
         )
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle and deep-copy the read-only mappings as plain dicts."""
+        state = dict(self.__dict__)
+        state["per_link"] = dict(self.per_link)
+        state["worst_configuration"] = dict(self.worst_configuration)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            if key in ("per_link", "worst_configuration"):
+                value = MappingProxyType(dict(value))
+            object.__setattr__(self, key, value)
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON row of ``kinechain check --json``."""
         return {

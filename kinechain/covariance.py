@@ -96,11 +96,11 @@ def joint_covariance(robot: Robot, joint_sigma: Any) -> np.ndarray:
     return _check_cov(a, n, "joint_sigma (a covariance over joint_names)")
 
 
-def _velocity_map(robot: Robot) -> np.ndarray:
-    """(nv, dof): Pinocchio velocity of each joint per unit rate of each user joint."""
-    cached = getattr(robot, "_velocity_map", None)
-    if cached is not None:
-        return cached
+def velocity_map(robot: Robot) -> np.ndarray:
+    """(nv, dof): Pinocchio velocity of each joint per unit rate of each user joint.
+
+    Built once per robot when it is loaded (``robot._velocity_map``, read-only).
+    """
     model = robot.model
     M = np.zeros((model.nv, robot.dof))
     for k, name in enumerate(robot.joint_names):
@@ -111,7 +111,6 @@ def _velocity_map(robot: Robot) -> np.ndarray:
             leader, m2, _ = robot.joints[leader].mimic  # type: ignore[misc]
             mul *= m2
         M[model.joints[model.getJointId(name)].idx_v, robot.joint_names.index(leader)] += mul
-    robot._velocity_map = M  # type: ignore[attr-defined]
     return M
 
 
@@ -120,9 +119,10 @@ def relative_jacobian(
 ) -> tuple[np.ndarray, pin.SE3]:
     """``(J, T_target_sensor)``: J (6, dof) maps user joint rates to the sensor's body twist
     relative to ``target``, in the sensor frame (linear first)."""
-    model, data = robot.model, robot._data
-    fs = robot._frame_pin_id[robot.frame_index(sensor)]
-    ft = robot._frame_pin_id[robot.frame_index(target)]
+    table = robot._frames  # one consistent frame table; this thread's Pinocchio data
+    model, data = table.model, table.data()
+    fs = table.pin_id[table.find(sensor, robot.name)]
+    ft = table.pin_id[table.find(target, robot.name)]
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     # reshape: Pinocchio returns a (6,) vector, not (6, 1), when nv == 1
@@ -130,7 +130,7 @@ def relative_jacobian(
     J_t = np.asarray(pin.getFrameJacobian(model, data, ft, pin.LOCAL)).reshape(6, model.nv)
     T_t_s = data.oMf[ft].actInv(data.oMf[fs])
     J_rel = J_s - T_t_s.inverse().action @ J_t
-    return J_rel @ _velocity_map(robot), T_t_s
+    return J_rel @ robot._velocity_map, T_t_s
 
 
 def point_covariance(

@@ -109,6 +109,13 @@ class DriftRun:
             final_identity_error=float(ident[-1]),
         )
 
+    def __setstate__(self, state: dict) -> None:
+        """Unpickle (and deep-copy) with the error arrays read-only again, as they were."""
+        for key, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, key, value)
+
     def _prefix(self, iterations: int) -> DriftRun:
         """The run this run would have been with ``iterations`` iterations."""
         return DriftRun._from_errors(

@@ -20,9 +20,13 @@ without mimic support).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
+import numbers
 import os
 import tempfile
+import threading
+import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +38,7 @@ import pinocchio as pin
 
 from .chain import Poses, forward_kinematics, relative_transform
 from .constants import MAX_MAGNITUDE
+from .covariance import velocity_map
 from .errors import (
     ConfigurationError,
     FrameMismatchError,
@@ -42,6 +47,7 @@ from .errors import (
     JointNotFoundError,
     RobotLoadError,
     RobotNotFoundError,
+    SensorError,
     ShapeError,
     URDFError,
     suggest,
@@ -61,6 +67,27 @@ _UNBOUNDED_ANGLE = math.pi
 _UNBOUNDED_LENGTH_M = 1.0
 
 _SCALAR_TYPES = ("revolute", "continuous", "prismatic")
+
+#: Types taken as joint values without a closer look (bool is not among them).
+_PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
+
+
+def _not_real(value: Any) -> str:
+    """Why ``value`` is not one real number ("" when it is one): bools, complex numbers,
+    strings, arrays of more than one element and objects that are not numbers are not."""
+    if isinstance(value, (bool, np.bool_)):
+        return "a bool, not an angle or a length"
+    if isinstance(value, (str, bytes)):
+        return "a string; convert it with float() where that is meant"
+    if isinstance(value, np.ndarray):
+        if value.shape != ():
+            return f"an array of shape {value.shape}"
+        return "" if value.dtype.kind in "fiu" else f"a 0-d array of dtype {value.dtype}"
+    if isinstance(value, numbers.Real):
+        return ""
+    if isinstance(value, numbers.Complex):
+        return "a complex number"
+    return f"a {type(value).__name__}, not a real number"
 
 
 @dataclass(frozen=True)
@@ -101,8 +128,78 @@ def _captured_stderr() -> Iterator[list[str]]:
             out.append(tmp.read().decode("utf-8", "replace"))
 
 
+class _FrameTable:
+    """One immutable version of a robot's frames, and the Pinocchio model that has them.
+
+    A :class:`Robot` holds one table and replaces it whole (one assignment, under
+    the robot's lock) when a sensor is attached, so a caller that reads
+    ``robot._frames`` once sees names, parents, placements, Pinocchio frame ids,
+    sensors and model that belong together. Frames are only ever appended: an
+    index valid in one table is valid, for the same frame, in every later one.
+
+    Pinocchio's ``Data`` is scratch memory that every algorithm writes; each thread
+    gets its own, created on first use (:meth:`data`), so threads never share one.
+
+    Attributes:
+        model: the ``pinocchio.Model`` with every frame (never mutated once shared).
+        names: frame names; ``index``: name -> position in ``names``.
+        parent: Pinocchio joint id each frame is attached to, shape (F,), read-only.
+        placement: ``T_joint_frame`` of each frame, shape (F, 4, 4) [m], read-only.
+        pin_id: Pinocchio frame id of each frame.
+        sensors: sensor name -> :class:`~kinechain.sensors.Sensor`, in attach order.
+    """
+
+    __slots__ = ("model", "names", "index", "parent", "placement", "pin_id", "sensors", "local")
+
+    def __init__(
+        self,
+        model: pin.Model,
+        names: Sequence[str],
+        parents: Sequence[int],
+        placements: Sequence[np.ndarray],
+        pin_id: Sequence[int],
+        sensors: Mapping[str, Any],
+    ) -> None:
+        self.model = model
+        self.names: tuple[str, ...] = tuple(names)
+        self.index: dict[str, int] = {n: k for k, n in enumerate(self.names)}
+        self.parent = _frozen(np.array(parents, int))
+        self.placement = _frozen(np.array(placements, float).reshape(-1, 4, 4))
+        self.pin_id: tuple[int, ...] = tuple(int(i) for i in pin_id)
+        self.sensors: dict[str, Any] = dict(sensors)
+        self.local = threading.local()
+
+    def data(self) -> pin.Data:
+        """This thread's Pinocchio ``Data`` for :attr:`model` (created on first use)."""
+        try:
+            return self.local.data
+        except AttributeError:
+            data = self.local.data = self.model.createData()
+            return data
+
+    def find(self, frame: Any, owner: str) -> int:
+        """Position of ``frame`` in :attr:`names`; :class:`FrameNotFoundError` suggests."""
+        try:
+            return self.index[frame]
+        except (KeyError, TypeError):
+            raise FrameNotFoundError(
+                unknown_name_message("frame", str(frame), owner, self.names)
+            ) from None
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
 class Robot:
     """A robot model: Pinocchio underneath, URDF names on top.
+
+    Every method may be called from any number of threads at once: each thread
+    computes in its own Pinocchio ``Data``, and :meth:`attach_sensor` publishes a
+    new frame table in one assignment (readers see the old or the new one, never
+    a mix). A Robot pickles and deep-copies as its URDF text, options and sensors;
+    Pinocchio is rebuilt on the other side.
 
     Attributes:
         name: registry name, or the URDF robot name.
@@ -131,11 +228,44 @@ class Robot:
         self.entry = entry
         self.floating_base = bool(floating_base)
         self.package_dirs = tuple(Path(p) for p in package_dirs)
-        self.model = _build_model(urdf, self.floating_base)
-        self._data = self.model.createData()
+        self._attach_lock = threading.Lock()  # serialises attach_sensor only
+        self._frames = _FrameTable(_build_model(urdf, self.floating_base), (), (), (), (), {})
         self._layout_joints()
         self._layout_frames()
-        self.sensors: dict[str, Any] = {}
+        #: (nv, dof): Pinocchio velocity of each joint per unit rate of each user joint.
+        self._velocity_map = _frozen(velocity_map(self))
+
+    # ----------------------------------------------------------- frame table
+    @property
+    def model(self) -> pin.Model:
+        """The ``pinocchio.Model`` (read-only; replaced, not changed, by :meth:`attach_sensor`)."""
+        return self._frames.model
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Links, then sensors (and the base frame first for a floating base)."""
+        return self._frames.names
+
+    @property
+    def sensors(self) -> Mapping[str, Any]:
+        """Attached sensors by name (read-only; :meth:`attach_sensor` adds one)."""
+        return MappingProxyType(self._frames.sensors)
+
+    @property
+    def _frame_index(self) -> dict[str, int]:
+        return self._frames.index
+
+    @property
+    def _frame_parent(self) -> np.ndarray:
+        return self._frames.parent
+
+    @property
+    def _frame_placement(self) -> np.ndarray:
+        return self._frames.placement
+
+    @property
+    def _frame_pin_id(self) -> tuple[int, ...]:
+        return self._frames.pin_id
 
     # ------------------------------------------------------------------ layout
     def _layout_joints(self) -> None:
@@ -235,6 +365,13 @@ class Robot:
         self._C = np.array(C, float) if C else np.zeros((0, nv))
         self._c = np.array(c, float)
         self._cq = np.array(cq, int)
+        # shared by every thread: read-only, so no caller can change them
+        for key in (
+            "_sc_k", "_sc_q", "_ct_k", "_ct_q", "_mm_k", "_mm_q", "_mm_mul", "_mm_off",
+            "_mm_ct", "_lower", "_upper", "_lo_check", "_hi_check", "_neutral", "_A", "_b",
+            "_C", "_c", "_cq",
+        ):  # fmt: skip
+            _frozen(getattr(self, key))
 
     def _layout_frames(self) -> None:
         model = self.model
@@ -259,42 +396,47 @@ class Robot:
             placements.append(np.array(frame.placement.homogeneous))
             pin_ids.append(fid)
         self.link_names: tuple[str, ...] = tuple(self.urdf.tree_order())
-        self._frame_pin_id = pin_ids
-        self._set_frames(names, parents, placements)
+        self._frames = _FrameTable(model, names, parents, placements, pin_ids, {})
 
-    def _set_frames(
-        self, names: list[str], parents: list[int], placements: list[np.ndarray]
-    ) -> None:
-        self.frame_names: tuple[str, ...] = tuple(names)
-        self._frame_index = {n: k for k, n in enumerate(names)}
-        self._frame_parent = np.array(parents, int)
-        self._frame_placement = np.array(placements, float).reshape(-1, 4, 4)
-        self._frame_placement.flags.writeable = False
+    def _add_sensor_frame(self, sensor: Any) -> None:
+        """Append the frame of ``sensor`` (a validated :class:`~kinechain.sensors.Sensor`),
+        rigidly attached to ``sensor.parent`` by ``sensor.T_parent_sensor`` [m].
 
-    def _add_frame(self, name: str, parent_frame: str, T_parent_frame: np.ndarray) -> None:
-        """Append a frame rigidly attached to ``parent_frame`` (used by sensors)."""
-        k = self.frame_index(parent_frame)
-        parent_id = self._frame_pin_id[k]
-        parent = self.model.frames[parent_id]
-        placement = pin.SE3(parent.placement.homogeneous @ T_parent_frame)
-        fid = self.model.addFrame(
-            pin.Frame(name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME)
-        )
-        self._data = self.model.createData()
-        self._frame_pin_id = self._frame_pin_id + [int(fid)]
-        names = list(self.frame_names) + [name]
-        parents = list(self._frame_parent) + [int(self._frame_parent[k])]
-        placements = list(self._frame_placement) + [self._frame_placement[k] @ T_parent_frame]
-        self._set_frames(names, parents, placements)
+        The frame goes into a copy of the Pinocchio model and a new frame table,
+        published in one assignment under the robot's lock: callers computing
+        meanwhile keep the table they started with, and see every existing frame
+        unchanged in both. Raises :class:`SensorError` when the name is taken.
+        """
+        name = sensor.name
+        T = np.array(sensor.T_parent_sensor.matrix)
+        with self._attach_lock:
+            old = self._frames
+            if name in old.index:
+                kind = "sensor" if name in old.sensors else "frame"
+                raise SensorError(
+                    f'sensor "{name}" collides with an existing {kind} of {self.name}; '
+                    "choose another name"
+                )
+            k = old.find(sensor.parent, self.name)
+            model = pin.Model(old.model)  # a copy: the shared model is never changed
+            parent_id = old.pin_id[k]
+            parent = model.frames[parent_id]
+            placement = pin.SE3(parent.placement.homogeneous @ T)
+            fid = model.addFrame(
+                pin.Frame(name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME)
+            )
+            self._frames = _FrameTable(
+                model,
+                old.names + (name,),
+                [*old.parent.tolist(), int(old.parent[k])],
+                [*old.placement, old.placement[k] @ T],
+                old.pin_id + (int(fid),),
+                {**old.sensors, name: sensor},
+            )
 
     def frame_index(self, frame: str) -> int:
         """Index of ``frame`` in :attr:`frame_names`; :class:`FrameNotFoundError` suggests."""
-        try:
-            return self._frame_index[frame]
-        except (KeyError, TypeError):
-            raise FrameNotFoundError(
-                unknown_name_message("frame", str(frame), self.name, self.frame_names)
-            ) from None
+        return self._frames.find(frame, self.name)
 
     # ------------------------------------------------------------ joint values
     @property
@@ -367,12 +509,7 @@ class Robot:
             if isinstance(joints, np.ndarray) and joints.dtype == np.float64:
                 v = joints
             else:
-                try:
-                    v = np.array(joints, dtype=float)
-                except (TypeError, ValueError) as exc:
-                    raise ConfigurationError(
-                        f"{self.name}: joint values must be numbers in joint_names order: {exc}"
-                    ) from None
+                v = self._sequence_values(joints)
             if v.shape != self._neutral.shape:
                 raise ConfigurationError(
                     f"{self.name} takes {len(self.joint_names)} joint values "
@@ -422,17 +559,52 @@ class Robot:
             unknown_name_message("joint", str(name), self.name, self.joint_names)
         )
 
-    def _scalar_value(self, name: str, value: Any) -> float:
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+    def _sequence_values(self, joints: Any) -> np.ndarray:
+        """A float64 vector from a sequence or array of real numbers (not yet shape-checked).
+
+        Integer and float arrays (and array-likes) convert directly; a list or tuple
+        whose items are all plain ints or floats too. Anything else (bools, complex,
+        strings, objects) goes item by item through :meth:`_scalar_value`, which
+        names the offending joint.
+        """
+        if isinstance(joints, (list, tuple)):
+            if set(map(type, joints)) <= _PLAIN_REALS:
+                return np.array(joints, dtype=np.float64)
+            items: Any = joints
+        else:
             try:
-                arr = np.asarray(value, dtype=float)
+                a = np.asarray(joints)
             except (TypeError, ValueError):
-                arr = None
-            if arr is None or arr.shape != ():
+                a = None
+            if a is not None and a.dtype.kind in "fiu":
+                return a.astype(np.float64)
+            items = a.tolist() if a is not None and a.ndim == 1 else None
+        if items is None or len(items) != len(self.joint_names):
+            try:
+                got = f"shape {np.shape(joints)}"
+            except ValueError:  # a ragged nest of sequences
+                got = "a ragged sequence"
+            if isinstance(joints, (str, bytes)):
+                got = f"the string {joints!r}"
+            raise ConfigurationError(
+                f"{self.name} takes {len(self.joint_names)} joint values "
+                f"{list(self.joint_names)}, a sequence of numbers; got {got}"
+            )
+        return np.array(
+            [self._scalar_value(n, x, in_sequence=True) for n, x in zip(self.joint_names, items)],
+            np.float64,
+        )
+
+    def _scalar_value(self, name: str, value: Any, *, in_sequence: bool = False) -> float:
+        """One joint value [rad or m] as a float: a real number, never a bool, complex or string."""
+        if type(value) not in _PLAIN_REALS:
+            bad = _not_real(value)
+            if bad:
+                where = "joint values must be numbers in joint_names order; " if in_sequence else ""
                 raise ConfigurationError(
-                    f'{self.name}: joint "{name}" takes one number, got {value!r}'
+                    f'{self.name}: {where}joint "{name}" takes one number [rad or m], got '
+                    f"{value!r} ({bad}); pass a float"
                 )
-            value = float(arr)
         x = float(value)
         if not math.isfinite(x):
             raise ConfigurationError(
@@ -542,11 +714,57 @@ class Robot:
 
         return fk_batch(self, Q, frames=frames, out=out, **kwargs)
 
+    # ------------------------------------------------------ pickle and copy
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle (and deep-copy) as the URDF text, the options and the sensors.
+
+        The URDF text travels zlib-compressed; the Pinocchio model, its data and
+        every derived table are rebuilt by :func:`_unpickle_robot`, which validates
+        the text again. The copy computes exactly what the original does.
+        """
+        state = {
+            "version": _PICKLE_VERSION,
+            "urdf": zlib.compress(self.urdf.text.encode("utf-8")),
+            "source": self.urdf.source,
+            "name": self.name,
+            "floating_base": self.floating_base,
+            "package_dirs": tuple(str(p) for p in self.package_dirs),
+            "entry": self.entry,
+            "sensors": tuple(self._frames.sensors.values()),
+        }
+        return (_unpickle_robot, (state,))
+
     def __repr__(self) -> str:
         return (
             f"Robot({self.name!r}, dof={self.dof}, links={len(self.link_names)}, "
             f"base_frame={self.base_frame!r}, floating_base={self.floating_base})"
         )
+
+
+#: Layout of a pickled :class:`Robot` (see :meth:`Robot.__reduce__`).
+_PICKLE_VERSION = 1
+
+
+def _unpickle_robot(state: Mapping[str, Any]) -> Robot:
+    """Rebuild a pickled :class:`Robot`: validate its URDF text, build Pinocchio, re-attach sensors."""
+    if state.get("version") != _PICKLE_VERSION:
+        raise RobotLoadError(
+            f"cannot unpickle a Robot of pickle layout {state.get('version')!r}; this kinechain "
+            f"reads layout {_PICKLE_VERSION} (pickle and unpickle with the same kinechain)"
+        )
+    urdf = read_urdf(zlib.decompress(state["urdf"]).decode("utf-8"))
+    if state["source"] != urdf.source:  # keep the file name in messages
+        urdf = dataclasses.replace(urdf, source=state["source"])
+    robot = Robot(
+        urdf,
+        name=state["name"],
+        floating_base=state["floating_base"],
+        entry=state["entry"],
+        package_dirs=[Path(p) for p in state["package_dirs"]],
+    )
+    for sensor in state["sensors"]:
+        robot._add_sensor_frame(sensor)
+    return robot
 
 
 #: Joint types a :class:`Robot` drives from joint values (floating bases come from

@@ -59,6 +59,18 @@ class RobotEntry:
     source: str
     sensors: tuple[MappingProxyType, ...] = field(default=(), compare=False)
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle and deep-copy the read-only sensor declarations as plain dicts."""
+        state = dict(self.__dict__)
+        state["sensors"] = tuple(dict(s) for s in self.sensors)
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        for key, value in state.items():
+            if key == "sensors":
+                value = tuple(MappingProxyType(dict(s)) for s in value)  # type: ignore[attr-defined]
+            object.__setattr__(self, key, value)
+
 
 # name -> (path under example-robot-data/robots, floating base, description)
 _LOADER_NAMES: dict[str, tuple[str, bool, str]] = {

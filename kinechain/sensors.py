@@ -192,6 +192,9 @@ def attach_sensor(
     :class:`FrameNotFoundError` when ``parent`` does not exist, and
     :class:`FrameMismatchError` when ``T_parent_sensor`` is not labelled
     ``to_frame=parent, from_frame=name``.
+
+    Safe while other threads use ``robot``: they see the robot without the sensor
+    or with it, and every existing frame unchanged either way.
     """
     if not isinstance(T_parent_sensor, Transform):
         raise SensorError(f'sensor "{name}": T_parent_sensor must be a Transform')
@@ -215,8 +218,9 @@ def attach_sensor(
     if intrinsics is not None and not isinstance(intrinsics, CameraIntrinsics):
         raise SensorError(f'sensor "{name}": intrinsics must be CameraIntrinsics or None')
     sensor = Sensor(name, parent, T_parent_sensor, intrinsics)
-    robot._add_frame(name, parent, np.array(T_parent_sensor.matrix))
-    robot.sensors[name] = sensor
+    # checks the name again under the robot's lock, and publishes the frame and the
+    # sensor together: threads computing meanwhile never see half of it
+    robot._add_sensor_frame(sensor)
     return sensor
 
 
@@ -297,6 +301,13 @@ class Resolution:
 
     def __len__(self) -> int:
         return 1 if self.points.ndim == 1 else len(self.points)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickle (and deep-copy) with every array read-only again, as it was."""
+        for key, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
+            object.__setattr__(self, key, value)
 
     def __repr__(self) -> str:
         stamp = ""

@@ -183,9 +183,12 @@ class Transform:
         raise AttributeError(f"Transform is immutable; cannot delete {key!r}")
 
     def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle and copy as the matrix and labels; a drifted transform (made with
+        ``allow_drift=True``) comes back drifted, exactly as it was."""
+        drifted = _orthogonality_error(self._m[:3, :3]) > ORTHOGONALITY_TOLERANCE
         return (
             _rebuild,
-            (self._m.copy(), self.to_frame, self.from_frame, self.unit),
+            (self._m.copy(), self.to_frame, self.from_frame, self.unit, drifted),
         )
 
     # ----------------------------------------------------------------- builders
@@ -468,8 +471,13 @@ _SET_FROM = Transform.from_frame.__set__  # type: ignore[attr-defined]
 _SET_UNIT = Transform.unit.__set__  # type: ignore[attr-defined]
 
 
-def _rebuild(m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
-    return Transform.from_matrix(m, to_frame=to_frame, from_frame=from_frame, unit=unit)
+def _rebuild(
+    m: np.ndarray, to_frame: str, from_frame: str, unit: str, allow_drift: bool = False
+) -> Transform:
+    """Unpickle a :class:`Transform` (labels, unit and rigidity checked again)."""
+    return Transform.from_matrix(
+        m, to_frame=to_frame, from_frame=from_frame, unit=unit, allow_drift=allow_drift
+    )
 
 
 def _mismatch_message(left: Transform, right: Transform) -> str:
