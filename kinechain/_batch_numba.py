@@ -21,6 +21,17 @@ three-part Cody-Waite reduction by pi/2, branch-free so it vectorizes; error <= 
 against libm for ``|x| < 1.6e6`` (tested below :data:`SINCOS_FAST_LIMIT`); a batch
 reaching past that limit uses ``math.sin``/``math.cos``.
 
+Threads and processes (see ``docs/threads.md``): unless the user chose a numba threading
+layer (``NUMBA_THREADING_LAYER`` or ``NUMBA_THREADING_LAYER_PRIORITY`` in the environment,
+or ``numba.config.THREADING_LAYER`` set before importing kinechain), this module selects
+:data:`THREADING_LAYER` (``workqueue``: built into numba, fork-safe, needs no library)
+before any parallel compilation. No layer is entered by two threads at once: the
+parallel kernel runs under a non-blocking lock, and a thread that finds it busy runs the
+serial kernel on its own thread instead of waiting (concurrent callers never wait on
+each other; the kernels release the GIL). In a child forked from a process whose
+parallel layer was started and is not fork-safe (``omp``: GNU OpenMP; ``tbb`` when forked
+off another thread), every batch runs the serial kernel: same results, no hang.
+
 Importing this module raises ``ImportError`` when numba is missing; ``fk_batch`` then
 uses the numpy backend.
 """
@@ -28,16 +39,28 @@ uses the numpy backend.
 from __future__ import annotations
 
 import math
+import os
+import threading
 from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
 from numba import njit, prange
+from numba.np.ufunc import parallel as _numba_parallel
 
 if TYPE_CHECKING:  # pragma: no cover
     from .batch import BatchPlan
 
-__all__ = ["fk_numba", "sincos", "PARALLEL_MIN", "CHUNK"]
+__all__ = [
+    "CHUNK",
+    "FORK_SAFE_LAYERS",
+    "PARALLEL_MIN",
+    "THREADING_LAYER",
+    "fk_numba",
+    "parallel_allowed",
+    "sincos",
+    "threading_layer",
+]
 
 #: Configurations per parallel chunk.
 CHUNK = 128
@@ -66,6 +89,67 @@ _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
 
 _FLAGS = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+# ------------------------------------------------------------ threading layer, fork
+
+#: The numba threading layer kinechain selects when the user has chosen none: built
+#: into every numba, fork-safe (it re-creates its pool in a forked child), not
+#: thread-safe (the lock below keeps it to one thread at a time).
+THREADING_LAYER = "workqueue"
+#: Layers whose pool survives ``fork``: a forked child may run the parallel kernel.
+FORK_SAFE_LAYERS = frozenset({"workqueue"})
+#: Environment variables by which the user chooses numba's threading layer.
+_LAYER_ENV = ("NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY")
+
+#: Held by the one thread inside the parallel kernel; taken without blocking.
+_PARALLEL_LOCK = threading.Lock()
+#: False in a child forked after a fork-unsafe layer started (serial kernel only).
+_FORK_STATE = {"parallel": True}
+
+
+def _user_chose_layer() -> bool:
+    if any(name in os.environ for name in _LAYER_ENV):
+        return True
+    return str(numba.config.THREADING_LAYER).lower() != "default"
+
+
+def _select_layer() -> None:
+    """Select :data:`THREADING_LAYER` unless the user chose a layer or one already runs.
+
+    Called on import and again before the first parallel call (numba re-reads its
+    configuration from the environment when a ``NUMBA_*`` variable changes).
+    """
+    if _numba_parallel._is_initialized or _user_chose_layer():
+        return
+    numba.config.THREADING_LAYER = THREADING_LAYER
+
+
+def threading_layer() -> str | None:
+    """The numba threading layer in use, or ``None`` before any parallel batch."""
+    if not _numba_parallel._is_initialized:
+        return None
+    return str(_numba_parallel._threading_layer)
+
+
+def _after_fork_in_child() -> None:
+    """In a forked child: a fresh lock (a thread of the parent may have held it) and,
+    when the parent had started a fork-unsafe layer, the serial kernel from now on."""
+    global _PARALLEL_LOCK
+    _PARALLEL_LOCK = threading.Lock()
+    layer = threading_layer()
+    if layer is not None and layer not in FORK_SAFE_LAYERS:
+        _FORK_STATE["parallel"] = False
+
+
+def parallel_allowed() -> bool:
+    """Whether this process may run the parallel kernel (``False`` in a child forked
+    after a fork-unsafe threading layer started, see :data:`FORK_SAFE_LAYERS`)."""
+    return _FORK_STATE["parallel"]
+
+
+_select_layer()
+if hasattr(os, "register_at_fork"):  # pragma: no branch - POSIX
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 @njit(inline="always", **_FLAGS)
@@ -426,16 +510,14 @@ def _parallel(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, c
 
 
 @njit(**_FLAGS)
-def first_bad_value(Q, lo, hi, check_limits):  # fmt: skip
-    """Flat index of the first non-finite value of Q (N, dof), or (with ``check_limits``)
-    the first outside [lo, hi] per column; -1 when every value is good."""
+def first_bad_value(Q, lo, hi):  # fmt: skip
+    """Flat index of the first value of Q (N, dof) outside [lo, hi] per column (NaN is
+    outside every interval), or -1 when every value is good."""
     N, dof = Q.shape
     for i in range(N):
         for k in range(dof):
             v = Q[i, k]
-            if not math.isfinite(v):
-                return i * dof + k
-            if check_limits and (v < lo[k] or v > hi[k]):
+            if not (lo[k] <= v <= hi[k]):
                 return i * dof + k
     return -1
 
@@ -458,10 +540,20 @@ def fk_numba(
         reach = float(np.abs(Qf).max()) * float(np.abs(plan.multiplier).max(initial=1.0))
         reach += float(np.abs(plan.offset).max(initial=0.0))
     slow_trig = not reach < SINCOS_FAST_LIMIT
-    fn = _parallel if N >= PARALLEL_MIN and numba.get_num_threads() > 1 else _serial
-    fn(
+    args = (
         N, Qf, dof, b, has_base, plan.kind, plan.parent, plan.placement.reshape(-1),
         plan.axis.reshape(-1), plan.column, plan.multiplier, plan.offset, plan.check,
         plan.frame_slot, plan.frame_placement.reshape(-1), plan.frame_identity,
         plan.frame_check, float(thr), slow_trig, out.reshape(-1),
     )  # fmt: skip
+    if N >= PARALLEL_MIN and _FORK_STATE["parallel"]:
+        lock = _PARALLEL_LOCK
+        if lock.acquire(blocking=False):  # busy: this thread runs the serial kernel
+            try:
+                _select_layer()
+                if numba.get_num_threads() > 1:
+                    _parallel(*args)
+                    return
+            finally:
+                lock.release()
+    _serial(*args)

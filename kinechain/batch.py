@@ -29,6 +29,14 @@ Memory: besides the output (and a float64 copy of ``Q`` when it is not one
 already), each backend holds only a per-chunk scratch whose size does not grow
 with N: numba ``(joints + 1) x 12 x 128`` doubles per thread, numpy at most
 ``(joints + 3) x 12 x chunk`` doubles, the chunk sized to stay below the output.
+``Q`` overlapping ``out`` is copied first.
+
+Threads and processes (``docs/threads.md``): :func:`fk_batch` may be called from any
+number of threads at once, and a process may fork, spawn or forkserver after any call.
+Plans and limit bounds are cached in this module per robot (identity-keyed, dropped
+with the robot), built under a lock and published whole; every call has its own
+scratch. The numba backend's threading layer and its parallel-region guard are
+described in :mod:`kinechain._batch_numba`.
 
 Drift: composing a rotation rounds by at most ~4e-15 in ``||R^T R - I||_F``
 per joint in float64 (two 3x3 products, each ``<= 3 * 3u`` with ``u = 2^-53``,
@@ -48,7 +56,9 @@ once on the store, so its error is float32 rounding of each entry
 
 from __future__ import annotations
 
+import threading
 import time
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -195,31 +205,77 @@ def _clean_placement(T: np.ndarray) -> np.ndarray:
     return T[:3, :].reshape(12)
 
 
+class _RobotCache:
+    """Per-robot values, keyed by identity, dropped with the robot; thread-safe.
+
+    Readers take one reference (a lock-free ``dict.get``); a value is built by
+    ``build`` under the lock and published with one assignment, so no thread ever
+    sees a half-built value. Nothing is stored on the robot itself.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.RLock()  # a weakref callback may run while it is held
+        self._entries: dict[int, tuple[weakref.ref[Any], Any]] = {}
+
+    def get(self, robot: Robot) -> Any:
+        entry = self._entries.get(id(robot))
+        if entry is None or entry[0]() is not robot:
+            return None
+        return entry[1]
+
+    def put(self, robot: Robot, value: Any) -> None:
+        key = id(robot)
+        entries = self._entries
+
+        def drop(ref: weakref.ref[Any], key: int = key) -> None:
+            if entries.get(key, (None,))[0] is ref:
+                entries.pop(key, None)
+
+        with self._lock:
+            entries[key] = (weakref.ref(robot, drop), value)
+
+    def get_or_build(self, robot: Robot, valid: Any, build: Any) -> Any:
+        """The cached value if ``valid(value)``, else ``build()`` stored (under the lock)."""
+        value = self.get(robot)
+        if value is not None and valid(value):
+            return value
+        with self._lock:
+            value = self.get(robot)
+            if value is None or not valid(value):
+                value = build()
+                self.put(robot, value)
+            return value
+
+
+#: robot -> (its frame placements array, drift settings, {frame key: BatchPlan}).
+_PLANS = _RobotCache()
+#: robot -> (its lower limits array, lower bound, upper bound) of Q values (see _bounds).
+_LIMITS = _RobotCache()
+
+
 def batch_plan(robot: Robot, frames: Sequence[str] | None = None) -> BatchPlan:
     """The (cached) :class:`BatchPlan` of ``robot`` for ``frames`` (default: its links).
 
     Raises :class:`FrameNotFoundError` for an unknown frame (via ``robot.frame_index``).
-    The cache lives on the robot (``robot._batch_plan``) and is dropped when its
-    frames change (a sensor attached later).
+    The cache is thread-safe, lives in this module (keyed by the robot, dropped with
+    it) and is rebuilt when the robot's frames change (a sensor attached later).
     """
     key = None if frames is None else tuple(frames)
     for f in key or ():
         if not isinstance(f, str):
             robot.frame_index(f)  # FrameNotFoundError (before hashing an odd key)
-    cache = getattr(robot, "_batch_plan", None)
     settings = (DRIFT_CHECK_DEPTH, constants.REPROJECT_THRESHOLD)
-    if (
-        cache is None
-        or cache[0] is not robot._frame_placement  # replaced when a frame is added
-        or cache[1] != settings
-        or len(cache[2]) >= _MAX_CACHED_PLANS
-    ):
-        cache = (robot._frame_placement, settings, {})
-        robot._batch_plan = cache  # type: ignore[attr-defined]
+    placements = robot._frame_placement  # replaced when a frame is added
+
+    def valid(c: tuple[Any, ...]) -> bool:
+        return c[0] is placements and c[1] == settings and len(c[2]) < _MAX_CACHED_PLANS
+
+    cache = _PLANS.get_or_build(robot, valid, lambda: (placements, settings, {}))
     plan = cache[2].get(key)
     if plan is None:
-        plan = _build_plan(robot, robot.link_names if key is None else key)
-        cache[2][key] = plan
+        built = _build_plan(robot, robot.link_names if key is None else key)
+        with _PLANS._lock:  # the first plan built for a key wins; every caller gets it
+            plan = cache[2].setdefault(key, built)
     return plan
 
 
@@ -318,67 +374,118 @@ def _build_plan(robot: Robot, frames: tuple[str, ...]) -> BatchPlan:
 
 
 def _check_q(robot: Robot, Q: Any, check_limits: bool, compiled: bool = False) -> np.ndarray:
-    """``Q`` as a C-contiguous float64 (N, dof) array, every value finite and (with
-    ``check_limits``) within limits; ``compiled`` scans it with the numba kernel."""
+    """``Q`` as a C-contiguous float64 (N, dof) array, every value real, finite, within
+    ``MAX_MAGNITUDE`` and (with ``check_limits``) within limits; ``compiled`` scans it
+    with the numba kernel. The result may be ``Q`` itself: never write to it."""
     dof = robot.dof
-    try:
-        A = np.asarray(Q, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(
-            f"{robot.name}: Q must be numbers, shape (N, {dof}) in joint_names order: {exc}"
-        ) from None
+    A = real_array(Q, f"{robot.name}: Q", f"shape (N, {dof}) in joint_names order")
     if A.ndim != 2 or A.shape[1] != dof:
         hint = " (one configuration: pass Q[None, :])" if A.shape == (dof,) else ""
         raise ConfigurationError(
             f"{robot.name}: Q must have shape (N, {dof}), joint values in joint_names order "
             f"{list(robot.joint_names)}; got shape {A.shape}{hint}"
         )
-    A = np.ascontiguousarray(A)
+    _refuse_bool_items(robot, Q, A)
+    A = np.ascontiguousarray(A, dtype=np.float64)
     if not A.flags.writeable:  # one array type for the compiled kernel (no recompilation)
         A = A.copy()
     if A.size == 0:
         return A
-    lo, hi = _slack_limits(robot)
+    lo, hi = _bounds(robot, check_limits)
     if compiled:
         from ._batch_numba import first_bad_value
 
-        bad = first_bad_value(A, lo, hi, check_limits) >= 0
+        bad = first_bad_value(A, lo, hi) >= 0
     else:
-        bad = not np.isfinite(A).all() or (check_limits and bool((A < lo).any() or (A > hi).any()))
+        bad = not ((A >= lo) & (A <= hi)).all()  # NaN fails both comparisons
     if bad:
-        _raise_bad_q(robot, A, check_limits, lo, hi)
+        _raise_bad_q(robot, A, check_limits)
     return A
 
 
-def _slack_limits(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    lim = getattr(robot, "_batch_limits", None)
-    if lim is None or lim[0] is not robot._lower:
+#: numpy dtype kinds accepted as joint values: signed and unsigned integers, floats.
+_REAL_KINDS = "iuf"
+_KIND_NAMES = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
+
+
+def real_array(values: Any, what: str, want: str) -> np.ndarray:
+    """``values`` as an array of real numbers (int or float dtype), not yet converted.
+
+    Refuses (:class:`ConfigurationError`, naming ``what``) booleans, complex numbers,
+    strings, objects and ragged sequences: none is silently converted (complex would
+    lose its imaginary part, ``True`` would be 1.0, ``"0.5"`` parsed).
+    """
+    try:
+        A = np.asarray(values)
+    except (TypeError, ValueError) as exc:
+        raise ConfigurationError(f"{what} must be numbers, {want}: {exc}") from None
+    if A.dtype.kind not in _REAL_KINDS:
+        kind = _KIND_NAMES.get(A.dtype.kind, f"{A.dtype} values")
+        fix = "; pass values.real if the imaginary parts are zero" if A.dtype.kind == "c" else ""
+        raise ConfigurationError(
+            f"{what} must be real numbers (int or float), {want}; got {kind} (dtype {A.dtype}){fix}"
+        )
+    return A
+
+
+def _refuse_bool_items(robot: Robot, Q: Any, A: np.ndarray) -> None:
+    """A nested sequence mixing booleans with numbers converts them silently: refuse."""
+    if isinstance(Q, np.ndarray) or A.size == 0:
+        return
+    items = np.asarray(Q, dtype=object).reshape(A.shape)
+    flat = items.reshape(-1).tolist()
+    for k, x in enumerate(flat):
+        if isinstance(x, (bool, np.bool_)):
+            i, j = divmod(k, A.shape[1])
+            raise ConfigurationError(
+                f'{robot.name}: Q row {i}: joint "{robot.joint_names[j]}" is the boolean {x}; '
+                "joint values must be numbers [rad or m], not True/False"
+            )
+
+
+def _bounds(robot: Robot, check_limits: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Per-joint bounds of Q values: the URDF limits (with ``LIMIT_SLACK``) when
+    ``check_limits``, and always ``+-MAX_MAGNITUDE`` (as :meth:`Robot.values`)."""
+    lower = robot._lower  # replaced, never written, when limits change
+
+    def build() -> tuple[np.ndarray, ...]:
         from .model import LIMIT_SLACK
 
-        lim = (robot._lower, robot._lower - LIMIT_SLACK, robot._upper + LIMIT_SLACK)
-        robot._batch_limits = lim  # type: ignore[attr-defined]
-    return lim[1], lim[2]
+        big = constants.MAX_MAGNITUDE
+        lo = np.maximum(robot._lower - LIMIT_SLACK, -big)
+        hi = np.minimum(robot._upper + LIMIT_SLACK, big)
+        full = (np.full(robot.dof, -big), np.full(robot.dof, big))
+        for a in (lo, hi) + full:
+            a.flags.writeable = False
+        return (lower, lo, hi) + full
+
+    lim = _LIMITS.get_or_build(robot, lambda c: c[0] is lower, build)
+    return (lim[1], lim[2]) if check_limits else (lim[3], lim[4])
 
 
-def _raise_bad_q(
-    robot: Robot, A: np.ndarray, check_limits: bool, lo: np.ndarray, hi: np.ndarray
-) -> None:
-    """Raise for the first bad row: non-finite values first, then limits."""
+def _raise_bad_q(robot: Robot, A: np.ndarray, check_limits: bool) -> None:
+    """Raise for the first bad row: non-finite values first, then magnitude, then limits."""
     bad = ~np.isfinite(A)
     if bad.any():
-        rows = np.flatnonzero(bad.any(axis=1))
-        i = int(rows[0])
-        k = int(np.flatnonzero(bad[i])[0])
+        i, k, rows = _first_bad(bad)
         raise ConfigurationError(
             f'{robot.name}: Q row {i}: joint "{robot.joint_names[k]}" has value {A[i, k]}; '
             f"values must be finite{_more_rows(rows)}"
         )
+    big = constants.MAX_MAGNITUDE
+    bad = np.abs(A) > big
+    if bad.any():
+        i, k, rows = _first_bad(bad)
+        raise ConfigurationError(
+            f'{robot.name}: Q row {i}: joint "{robot.joint_names[k]}" = {A[i, k]:.6g} is '
+            f"beyond MAX_MAGNITUDE = {big:g}; forward kinematics would overflow"
+            f"{_more_rows(rows)}"
+        )
     if check_limits:
+        lo, hi = _bounds(robot, True)
         bad = (A < lo) | (A > hi)
-        rows = np.flatnonzero(bad.any(axis=1))
-        if len(rows):
-            i = int(rows[0])
-            k = int(np.flatnonzero(bad[i])[0])
+        if bad.any():
+            i, k, rows = _first_bad(bad)
             n = robot.joint_names[k]
             unit = "m" if robot.joints[n].type == "prismatic" else "rad"
             raise JointLimitError(
@@ -386,6 +493,13 @@ def _raise_bad_q(
                 f"[{robot._lower[k]:.6g}, {robot._upper[k]:.6g}] ({unit}){_more_rows(rows)}; "
                 "pass check_limits=False to accept it"
             )
+
+
+def _first_bad(bad: np.ndarray) -> tuple[int, int, np.ndarray]:
+    """(row, column) of the first True of ``bad`` (N, dof), and every row with one."""
+    rows = np.flatnonzero(bad.any(axis=1))
+    i = int(rows[0])
+    return i, int(np.flatnonzero(bad[i])[0]), rows
 
 
 def _more_rows(rows: np.ndarray) -> str:
@@ -558,7 +672,8 @@ def fk_batch(
         frames: frame names (links, sensors, the base), in the order wanted;
             ``None`` means :attr:`Robot.link_names`.
         out: where to write: a writeable C-contiguous array of exactly the result's
-            shape and ``dtype``; returned.
+            shape and ``dtype``; returned. ``Q`` may be a view into it (it is copied
+            first).
         dtype: ``np.float64`` or ``np.float32`` (computed in float64, rounded on store).
         base_poses: floating base only: ``T_base_root`` per row, shape (N, 4, 4), or
             (N, 7) ``(x, y, z, qx, qy, qz, qw)`` [m]; ``None`` is the identity.
@@ -566,8 +681,9 @@ def fk_batch(
         backend: ``"auto"`` (numba when installed, else numpy), ``"numpy"`` or ``"numba"``.
 
     Raises:
-        ConfigurationError: Q of the wrong shape or non-numeric, a NaN/inf (the first
-            bad row and joint named), base_poses of the wrong shape or on a fixed base,
+        ConfigurationError: Q of the wrong shape, not real numbers (complex, boolean,
+            string, object), a NaN/inf or a value beyond ``MAX_MAGNITUDE`` even with
+            ``check_limits=False`` (the first bad row and joint named), base_poses of the wrong shape or on a fixed base,
             an unknown backend, or a robot with floating/planar URDF joints.
         JointLimitError: a value outside its limits (the first bad row and joint named).
         NotRigidError: a base pose that is not a rigid transform (its row named).
@@ -595,6 +711,8 @@ def fk_batch(
     result = np.empty(shape, dt) if out is None else _check_out(out, shape, dt)
     if n == 0 or not plan.frames:
         return result
+    if out is not None and np.may_share_memory(A, result):
+        A = A.copy()  # Q is (a view into) out: writing poses would change Q under the kernel
     if which == "numba":
         from ._batch_numba import fk_numba
 
@@ -686,8 +804,8 @@ class _NumpyProgram:
 
 def _numpy_program(plan: BatchPlan) -> _NumpyProgram:
     prog = plan.cache.get("numpy")
-    if prog is None:
-        prog = plan.cache["numpy"] = _NumpyProgram(plan)
+    if prog is None:  # built whole, then published; concurrent builders keep the first
+        prog = plan.cache.setdefault("numpy", _NumpyProgram(plan))
     return prog
 
 

@@ -255,6 +255,67 @@ def test_limit_row_named(backend: str) -> None:
     np.testing.assert_allclose(Y[4], [P[link].matrix for link in robot.link_names], atol=ATOL)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("check_limits", [False, True])
+def test_magnitude_bound_without_limits(backend: str, check_limits: bool) -> None:
+    """A value beyond MAX_MAGNITUDE is refused as Robot.fk refuses it (no inf poses),
+    with limits checked or not, on a revolute arm and on continuous joints (no limits)."""
+    robot = robot_or_skip("panda")
+    Q = robot.random_values(np.random.default_rng(7), 3)
+    Q[1, 2] = 1e308
+    with pytest.raises(
+        ConfigurationError, match=r'row 1: joint "panda_joint3" = 1e\+308 is beyond'
+    ):
+        fk_batch(robot, Q, check_limits=False, backend=backend)
+    with pytest.raises(ConfigurationError):  # Robot.fk refuses the same row
+        robot.fk(Q[1], check_limits=False)
+    pend = robot_or_skip("double_pendulum_continuous")
+    Qc = np.array([[0.5, 1.0], [0.2, -2e200]])
+    with pytest.raises(ConfigurationError, match=r"row 1: joint .* = -2e\+200 is beyond MAX_MAG"):
+        fk_batch(pend, Qc, check_limits=check_limits, backend=backend)
+    big = constants.MAX_MAGNITUDE
+    Y = fk_batch(pend, [[big, -big]], check_limits=check_limits, backend=backend)
+    assert np.isfinite(Y).all()  # the bound itself is accepted and finite
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_non_real_q_refused(backend: str) -> None:
+    """Complex, boolean, string and object Q are refused, never converted."""
+    robot = robot_or_skip("panda")
+    Q = robot.random_values(np.random.default_rng(8), 2)
+    cases = [
+        (Q.astype(complex), "complex numbers"),
+        (Q + 1e-3j, "values.real"),
+        (np.zeros((2, 8), bool), "booleans"),
+        (Q.astype(str), "strings"),
+        (Q.astype(object), "object values"),
+    ]
+    for bad, fragment in cases:
+        with pytest.raises(ConfigurationError, match=fragment):
+            fk_batch(robot, bad, backend=backend)
+    rows = Q.tolist()
+    rows[1][3] = True
+    with pytest.raises(ConfigurationError, match=r'row 1: joint "panda_joint4" is the boolean'):
+        fk_batch(robot, rows, backend=backend)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_q_aliasing_out(backend: str) -> None:
+    """Q a view into out: the poses are those of Q as passed (Q is copied first)."""
+    robot = robot_or_skip("panda")
+    n, F = 300, len(robot.link_names)
+    Q = robot.random_values(np.random.default_rng(9), n)
+    expected = [robot.fk(Q[i]) for i in (0, 150, 299)]
+    out = np.zeros((n, F, 4, 4))
+    view = out.reshape(-1)[: n * robot.dof].reshape(n, robot.dof)  # Q inside out's first rows
+    view[...] = Q
+    assert np.shares_memory(view, out)
+    assert fk_batch(robot, view, out=out, backend=backend) is out
+    for i, P in zip((0, 150, 299), expected):
+        np.testing.assert_allclose(out[i], [P[link].matrix for link in robot.link_names], atol=ATOL)
+    np.testing.assert_array_equal(fk_batch(robot, Q, backend=backend), out)
+
+
 def test_shape_and_type_errors() -> None:
     robot = robot_or_skip("panda")
     Q = robot.random_values(np.random.default_rng(8), 4)
