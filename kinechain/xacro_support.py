@@ -233,10 +233,10 @@ def _error(source: str, exc: BaseException, xacro: Any, resolver: _Resolver) -> 
     if isinstance(cause, _UnknownPackage):
         pkg = cause.package
         close = suggest(pkg, resolver.known())
-        hint = ("; did you mean " + " or ".join(f'"{c}"' for c in close) + "?") if close else ""
+        hint = (" (did you mean " + " or ".join(f'"{c}"' for c in close) + "?)") if close else ""
         return URDFError(
             f'{source}: xacro: package "{pkg}" ($(find {pkg}) or package://{pkg}) is not in '
-            f'package_dirs{hint}; pass package_dirs={{"{pkg}": "/path/to/{pkg}"}}{where}'
+            f'package_dirs; pass package_dirs={{"{pkg}": "/path/to/{pkg}"}}{hint}{where}'
         )
     arg_exc = getattr(exc, "exc", None)
     if type(arg_exc).__name__ == "ArgException":

@@ -221,7 +221,9 @@ def test_unknown_package_names_the_fix():
     msg = str(info.value)
     assert msg.startswith(f'{DEMO.absolute()}: xacro: package "demo_description"')
     assert 'is not in package_dirs; pass package_dirs={"demo_description": "/path/to/' in msg
-    with pytest.raises(URDFError, match='did you mean "demo_descripton"'):
+    with pytest.raises(
+        URDFError, match=r'"/path/to/demo_description"} \(did you mean "demo_descripton"\?\)$'
+    ):
         expand_xacro(DEMO, package_dirs={"demo_descripton": DEMO_PKG})
 
 
