@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import glob
+import logging
 import os
 import sys
 import time
@@ -124,12 +125,12 @@ def _client(args: argparse.Namespace) -> Any:
             raise ConfigurationError(f"--workers must be at least 1, got {args.workers}")
         cluster = distributed.LocalCluster(
             n_workers=args.workers, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs="error",
+            dashboard_address=":0", silence_logs=logging.ERROR,
         )  # fmt: skip
     else:
         cluster = distributed.LocalCluster(
             n_workers=1, threads_per_worker=os.cpu_count() or 1, processes=False,
-            dashboard_address=None, silence_logs="error",
+            dashboard_address=":0", silence_logs=logging.ERROR,
         )  # fmt: skip
     return distributed.Client(cluster)
 

@@ -345,6 +345,14 @@ def _list_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
             ) from None
         return V.reshape(n, spec.width)
     seq = list(values)
+    if (seq and isinstance(seq[0], str)) or "str" in str(getattr(values, "dtype", "")):
+        first = repr(str(seq[0])[:40]) if seq else "''"
+        raise ConfigurationError(
+            f"state column {col!r} holds strings such as {first}, not lists of "
+            "numbers: dask.dataframe.from_pandas converts object columns to strings; build the "
+            "frame under dask.config.set({'dataframe.convert-string': False}), or read the "
+            "Parquet files with dask.dataframe.read_parquet"
+        )
     lengths = np.fromiter((np.size(v) for v in seq), np.int64, len(seq))
     _check_lengths(lengths, spec)
     try:
