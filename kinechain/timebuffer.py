@@ -19,12 +19,20 @@ Interpolation between the samples bracketing a stamp, with ``alpha`` in [0, 1]:
   translation.
 
 A stamp equal to a sample returns that sample exactly.
+
+Threads: one writer (or several, serialised by a lock) may :meth:`~StateBuffer.add`
+while any number of threads read (:meth:`~StateBuffer.configuration_at`, stamped
+``resolve``). The samples live in an immutable snapshot (stamps, values, base
+poses: read-only arrays) that ``add`` replaces with one assignment; every read
+takes one reference to it, so it interpolates between samples that were in the
+buffer together, exactly as a single-threaded read would.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
+import numbers
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -32,7 +40,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .batch import batch_plan, fk_batch
+from .batch import batch_plan, fk_batch, real_array
 from .errors import (
     ConfigurationError,
     ExtrapolationError,
@@ -46,10 +54,15 @@ from .transform import Transform
 if TYPE_CHECKING:  # pragma: no cover
     from .model import Robot
 
-__all__ = ["StateBuffer", "State", "DEFAULT_WINDOW_S"]
+__all__ = ["StateBuffer", "State", "DEFAULT_WINDOW_S", "MAX_STAMP_S"]
 
 #: Default buffer length [s], as tf2's default cache time.
 DEFAULT_WINDOW_S = 10.0
+
+#: Largest stamp magnitude accepted [s]: 1e10 s is 317 years of Unix time, and float64
+#: stamps there are still spaced 1.9 µs apart; beyond it interpolation loses the
+#: sub-millisecond resolution a stamped lookup needs.
+MAX_STAMP_S = 1e10
 
 #: Configurations per block of the vectorised chain (bounds its memory).
 _CONFIG_BLOCK = 65536
@@ -80,33 +93,92 @@ class State:
         """Seconds to the nearest buffer sample."""
         return min(self.gap_before, self.gap_after)
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        args = (self.stamp, np.array(self.values), dict(self.joints), self.base_pose)
+        return _make_state, args + (self.gap_before, self.gap_after)
+
+
+def _make_state(
+    stamp: float,
+    values: np.ndarray,
+    joints: dict[str, float],
+    base_pose: Transform | None,
+    gap_before: float,
+    gap_after: float,
+) -> State:
+    """A :class:`State` rebuilt by pickle: read-only values, a read-only joints mapping."""
+    v = np.array(values, dtype=float)
+    v.flags.writeable = False
+    return State(stamp, v, MappingProxyType(dict(joints)), base_pose, gap_before, gap_after)
+
+
+@dataclass(frozen=True, eq=False)
+class _Samples:
+    """An immutable snapshot of a buffer's samples, ascending in time.
+
+    Attributes:
+        t: stamps [s], shape (n,), read-only.
+        V: joint values [rad or m], shape (n, dof), read-only.
+        B: base poses [m], shape (n, 4, 4), read-only, or ``None``.
+        kind: the base poses' kind (``"outer"``, ``"floating"``) or ``None``.
+        labels: the base poses' (to_frame, from_frame), or ``None``.
+    """
+
+    t: np.ndarray
+    V: np.ndarray
+    B: np.ndarray | None
+    kind: str | None
+    labels: tuple[str, str] | None
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _empty_samples(dof: int) -> _Samples:
+    return _Samples(_readonly(np.empty(0)), _readonly(np.empty((0, dof))), None, None, None)
+
 
 def _stamp_scalar(stamp: Any) -> float:
-    if isinstance(stamp, (bool, np.bool_)):
-        raise TimestampError(f"a stamp must be a number of seconds, got {stamp!r}")
+    """A stamp [s] as a float: a real number (not bool, str, complex), finite, within
+    :data:`MAX_STAMP_S`; else :class:`TimestampError` naming it."""
+    x = stamp[()] if isinstance(stamp, np.ndarray) and stamp.ndim == 0 else stamp
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+        raise TimestampError(
+            f"a stamp must be a real number of seconds (int or float), got {stamp!r} "
+            f"({type(stamp).__name__}); pass float(...) of the sensor time"
+        )
     try:
-        t = float(stamp)
-    except (TypeError, ValueError):
+        t = float(x)
+    except OverflowError:  # an int beyond float64
+        t = MAX_STAMP_S * 2.0
+    except (TypeError, ValueError):  # pragma: no cover - a numbers.Real that float() refuses
         raise TimestampError(f"a stamp must be a number of seconds, got {stamp!r}") from None
     if not math.isfinite(t):
         raise TimestampError(f"stamp {t} is not finite; stamps must be finite seconds")
+    if not abs(t) <= MAX_STAMP_S:
+        raise TimestampError(
+            f"stamp {stamp!r} s is beyond MAX_STAMP_S = {MAX_STAMP_S:g} s; stamps must be "
+            "finite seconds (e.g. ROS time sec + nanosec * 1e-9)"
+        )
     return t
 
 
 def _stamps_array(stamps: Any) -> np.ndarray:
-    """Validated float64 stamps, shape (N,); NaN/inf -> :class:`TimestampError` naming rows."""
+    """Validated float64 stamps, shape (N,); NaN/inf or beyond ``MAX_STAMP_S``, booleans,
+    strings, complex -> :class:`TimestampError` naming rows."""
     a = np.asarray(stamps)
     if a.dtype == object or not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
         raise TimestampError(f"stamps must be real numbers of seconds, got dtype {a.dtype}")
-    if np.issubdtype(a.dtype, np.bool_):  # pragma: no cover - bool is not np.number
-        raise TimestampError("stamps must be numbers of seconds, got booleans")
     a = a.astype(np.float64, copy=False).reshape(-1)
-    bad = ~np.isfinite(a)
+    bad = ~(np.abs(a) <= MAX_STAMP_S)  # NaN fails the comparison
     if bad.any():
         rows = np.flatnonzero(bad)
         more = " ..." if len(rows) > 10 else ""
         raise TimestampError(
-            f"stamps must be finite seconds; row(s) {rows[:10].tolist()}{more} are {a[rows[0]]}"
+            f"stamps must be finite seconds within MAX_STAMP_S = {MAX_STAMP_S:g} s; "
+            f"row(s) {rows[:10].tolist()}{more} are {a[rows[0]]}"
         )
     return a
 
@@ -137,7 +209,11 @@ class StateBuffer:
       base pose, bit for bit) is ignored: ``add`` returns ``False`` (a
       republished message). A repeated stamp with a *different* state raises
       :class:`TimestampError`: two states at one instant contradict each other.
-    * NaN, infinite or non-numeric stamps raise :class:`TimestampError`.
+    * NaN, infinite, non-real (bool, str, complex) stamps and stamps beyond
+      :data:`MAX_STAMP_S` raise :class:`TimestampError`.
+
+    Threads: :meth:`add` may run in any thread while others read; reads are exact
+    (see the module docstring). The buffer pickles and deep-copies (with its robot).
 
     Base poses: either every sample carries one or none does; all carry the same
     labels. A base pose is a :class:`Transform` ``T_<outer>_<base_frame>`` (e.g.
@@ -159,66 +235,81 @@ class StateBuffer:
         self.robot = robot
         self.window = w
         self.check_limits = bool(check_limits)
-        self.base_pose_kind: str | None = None
-        self._labels: tuple[str, str] | None = None
-        self._t: list[float] = []
-        self._v: list[np.ndarray] = []
-        self._b: list[np.ndarray] = []
-        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
-        self._continuous = np.array(
-            [robot.joints[n].type == "continuous" for n in robot.joint_names], bool
+        self._lock = threading.Lock()  # serialises writers; readers never take it
+        self._samples = _empty_samples(robot.dof)
+        self._continuous = _readonly(
+            np.array([robot.joints[n].type == "continuous" for n in robot.joint_names], bool)
         )
+
+    # ----------------------------------------------------------- pickling
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        del state["_lock"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+        snap = self._samples  # unpickled and deep-copied arrays come back writeable
+        for a in (snap.t, snap.V, snap.B, self._continuous):
+            if a is not None:
+                a.flags.writeable = False
 
     # ------------------------------------------------------------------ state
     def __len__(self) -> int:
-        return len(self._t)
+        return len(self._samples.t)
 
     def __repr__(self) -> str:
-        span = f", {self.oldest:.6f} .. {self.latest:.6f} s" if self._t else ""
-        return (
-            f"StateBuffer({self.robot.name}, window={self.window:g} s, {len(self)} samples{span})"
-        )
+        t = self._samples.t
+        span = f", {t[0]:.6f} .. {t[-1]:.6f} s" if len(t) else ""
+        return f"StateBuffer({self.robot.name}, window={self.window:g} s, {len(t)} samples{span})"
 
     @property
     def stamps(self) -> np.ndarray:
         """Stored stamps [s], ascending (a read-only copy)."""
-        a = np.array(self._t, float)
-        a.flags.writeable = False
-        return a
+        return _readonly(self._samples.t.copy())
 
     @property
     def oldest(self) -> float:
         """The oldest stored stamp [s]; :class:`ExtrapolationError` when empty."""
-        self._nonempty()
-        return self._t[0]
+        return float(self._nonempty(self._samples).t[0])
 
     @property
     def latest(self) -> float:
         """The latest stored stamp [s]; :class:`ExtrapolationError` when empty."""
-        self._nonempty()
-        return self._t[-1]
+        return float(self._nonempty(self._samples).t[-1])
+
+    @property
+    def base_pose_kind(self) -> str | None:
+        """``"outer"`` or ``"floating"`` when the samples carry base poses, else ``None``."""
+        return self._samples.kind
 
     @property
     def outer_frame(self) -> str | None:
         """The ``to_frame`` of the stored outer base poses (e.g. ``"odom"``), else ``None``."""
-        if self.base_pose_kind == "outer" and self._labels is not None:
-            return self._labels[0]
+        snap = self._samples
+        if snap.kind == "outer" and snap.labels is not None:
+            return snap.labels[0]
         return None
 
-    def _nonempty(self) -> None:
-        if not self._t:
+    def _nonempty(self, snap: _Samples) -> _Samples:
+        if not len(snap.t):
             err = ExtrapolationError(
                 f"the state buffer of {self.robot.name} is empty; add() states first"
             )
             err.direction, err.offset_ms, err.stamp = None, math.nan, math.nan  # type: ignore[attr-defined]
             raise err
+        return snap
 
     # -------------------------------------------------------------------- add
     def add(self, stamp: Any, joints: Any = None, base_pose: Transform | None = None) -> bool:
         """Store the robot's state at ``stamp`` [s]; see the class docstring for the rules.
 
+        Safe to call from several threads (writers are serialised) while others read.
+        The joint values are copied: the caller's array is neither kept nor changed.
+
         Args:
-            stamp: seconds.
+            stamp: seconds, a real number within :data:`MAX_STAMP_S`.
             joints: joint values as :meth:`Robot.values` takes them (a mapping by
                 name, missing joints at neutral, or a sequence in ``joint_names`` order).
             base_pose: the base pose at ``stamp`` (see the class docstring).
@@ -227,84 +318,113 @@ class StateBuffer:
             ``True`` when stored, ``False`` for an identical repeat (ignored).
         """
         t = _stamp_scalar(stamp)
-        v = self.robot.values(joints, check_limits=self.check_limits)
-        v.flags.writeable = False
-        b = self._check_base_pose(base_pose)
-        if self._t and t < self._t[-1] - self.window:
+        v = self._joint_values(joints)
+        b = None if base_pose is None else _classify_base_pose(self.robot, base_pose)
+        with self._lock:
+            snap = self._samples
+            m = self._check_base_pose(snap, b)
+            new = self._inserted(snap, t, v, b, m)
+            if new is None:
+                return False
+            self._samples = new  # one assignment: readers see the old or the new samples
+        return True
+
+    def _joint_values(self, joints: Any) -> np.ndarray:
+        """A read-only float64 copy of validated joint values (never the caller's array)."""
+        robot = self.robot
+        if joints is not None and not isinstance(joints, Mapping):
+            A = real_array(joints, f"{robot.name}: joint values", "in joint_names order")
+            if not isinstance(joints, np.ndarray) and A.size:
+                for k, x in enumerate(np.asarray(joints, dtype=object).reshape(-1).tolist()):
+                    if isinstance(x, (bool, np.bool_)):
+                        name = robot.joint_names[k] if k < robot.dof else f"#{k}"
+                        raise ConfigurationError(
+                            f'{robot.name}: joint "{name}" is the boolean {x}; joint values '
+                            "must be numbers [rad or m], not True/False"
+                        )
+        v = np.array(robot.values(joints, check_limits=self.check_limits), dtype=np.float64)
+        return _readonly(v)
+
+    def _inserted(
+        self,
+        snap: _Samples,
+        t: float,
+        v: np.ndarray,
+        b: tuple[str, Transform] | None,
+        m: np.ndarray | None,
+    ) -> _Samples | None:
+        """``snap`` with the sample added and the window trimmed; ``None`` for a repeat."""
+        ts = snap.t
+        if len(ts) and t < ts[-1] - self.window:
             raise TimestampError(
-                f"stamp {t:.6f} s is {1e3 * (self._t[-1] - t):.3f} ms older than the latest "
-                f"sample ({self._t[-1]:.6f} s), beyond the buffer window of {self.window:g} s; "
+                f"stamp {t:.6f} s is {1e3 * (ts[-1] - t):.3f} ms older than the latest "
+                f"sample ({ts[-1]:.6f} s), beyond the buffer window of {self.window:g} s; "
                 "it would be dropped at once (tf2 drops such data as TF_OLD_DATA)"
             )
-        i = bisect.bisect_left(self._t, t)
-        if i < len(self._t) and self._t[i] == t:
-            same_b = b is None or np.array_equal(b[2], self._b[i])
-            if np.array_equal(v, self._v[i]) and same_b:
-                return False
+        i = int(np.searchsorted(ts, t, side="left"))
+        if i < len(ts) and ts[i] == t:
+            same_b = m is None or snap.B is None or np.array_equal(m, snap.B[i])
+            if np.array_equal(v, snap.V[i]) and same_b:
+                return None
             raise TimestampError(
                 f"stamp {t:.9f} s is already in the buffer with a different state; two "
                 "states at one instant contradict each other (an identical repeat is ignored)"
             )
-        if not self._t and b is not None:
-            self.base_pose_kind, self._labels = b[0], b[1]
-        self._t.insert(i, t)
-        self._v.insert(i, v)
-        if b is not None:
-            self._b.insert(i, b[2])
-        k = bisect.bisect_left(self._t, self._t[-1] - self.window)
+        t2 = np.insert(ts, i, t)
+        V2 = np.insert(snap.V, i, v, axis=0)
+        B2 = None
+        if m is not None:
+            B2 = m[None].copy() if snap.B is None else np.insert(snap.B, i, m, axis=0)
+        k = int(np.searchsorted(t2, t2[-1] - self.window, side="left"))
         if k:
-            del self._t[:k], self._v[:k]
-            if self._b:
-                del self._b[:k]
-        self._cache = None
-        return True
+            t2, V2 = t2[k:].copy(), V2[k:].copy()
+            B2 = None if B2 is None else B2[k:].copy()
+        kind, labels = snap.kind, snap.labels
+        if not len(ts) and b is not None:
+            kind, labels = b[0], (b[1].to_frame, b[1].from_frame)
+        return _Samples(
+            _readonly(t2), _readonly(V2), None if B2 is None else _readonly(B2), kind, labels
+        )
 
-    def _check_base_pose(self, base_pose: Any) -> tuple[str, tuple[str, str], np.ndarray] | None:
-        """``(kind, labels, matrix [m])`` of a base pose consistent with the stored ones."""
-        has = bool(self._t)
-        if base_pose is None:
-            if has and self._labels is not None:
+    def _check_base_pose(
+        self, snap: _Samples, b: tuple[str, Transform] | None
+    ) -> np.ndarray | None:
+        """The matrix [m] of a classified base pose consistent with the stored ones."""
+        has = bool(len(snap.t))
+        if b is None:
+            if has and snap.labels is not None:
                 raise ConfigurationError(
-                    f"this buffer's samples carry base poses (T_{self._labels[0]}_"
-                    f"{self._labels[1]}); every sample needs one"
+                    f"this buffer's samples carry base poses (T_{snap.labels[0]}_"
+                    f"{snap.labels[1]}); every sample needs one"
                 )
             return None
-        kind, T = _classify_base_pose(self.robot, base_pose)
+        T = b[1]
         labels = (T.to_frame, T.from_frame)
         if has:
-            if self._labels is None:
+            if snap.labels is None:
                 raise ConfigurationError(
                     "this buffer's samples carry no base pose; add every sample with one or none"
                 )
-            if labels != self._labels:
+            if labels != snap.labels:
                 raise FrameMismatchError(
-                    f"this buffer holds base poses T_{self._labels[0]}_{self._labels[1]}, "
+                    f"this buffer holds base poses T_{snap.labels[0]}_{snap.labels[1]}, "
                     f"got {T.name}"
                 )
-        m = np.array(T.matrix)
-        m.flags.writeable = False
-        return kind, labels, m
+        return _readonly(np.array(T.matrix, dtype=np.float64))
 
     # ------------------------------------------------------------ interpolate
-    def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        if self._cache is None:
-            t = np.array(self._t, float)
-            V = np.array(self._v, float).reshape(len(t), -1)
-            B = np.array(self._b, float) if self._b else None
-            self._cache = (t, V, B)
-        return self._cache
-
-    def _check_range(self, s: np.ndarray) -> None:
-        """:class:`ExtrapolationError` unless every stamp lies in [oldest, latest]."""
-        self._nonempty()
-        lo, hi = self._t[0], self._t[-1]
+    def _check_range(self, s: np.ndarray, snap: _Samples | None = None) -> _Samples:
+        """:class:`ExtrapolationError` unless every stamp lies in [oldest, latest] of
+        ``snap`` (default: the current samples); returns the samples checked."""
+        snap = self._nonempty(self._samples if snap is None else snap)
+        lo, hi = float(snap.t[0]), float(snap.t[-1])
         if len(s) and (s.min() < lo or s.max() > hi):
             self._extrapolation(s, s < lo, s > hi, lo, hi)
+        return snap
 
-    def _bracket(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Indices ``(k0, k1)`` of the samples bracketing each stamp, and ``alpha``."""
-        self._check_range(s)
-        t, _, _ = self._arrays()
+    @staticmethod
+    def _bracket(t: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Indices ``(k0, k1)`` into stamps ``t`` bracketing each stamp of ``s``, and ``alpha``."""
         k0 = np.searchsorted(t, s, side="right") - 1
         k0 = np.clip(k0, 0, len(t) - 1)
         k1 = np.minimum(k0 + 1, len(t) - 1)
@@ -343,11 +463,13 @@ class StateBuffer:
         raise err
 
     def _interpolate(
-        self, s: np.ndarray
+        self, s: np.ndarray, snap: _Samples
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
-        """Values (M, dof), base poses (M, 4, 4) or None, gap_before, gap_after at stamps ``s``."""
-        k0, k1, a = self._bracket(s)
-        t, V, B = self._arrays()
+        """Values (M, dof), base poses (M, 4, 4) or None, gap_before, gap_after at stamps
+        ``s``, all from the one snapshot ``snap``."""
+        self._check_range(s, snap)
+        t, V, B = snap.t, snap.V, snap.B
+        k0, k1, a = self._bracket(t, s)
         v0, v1 = V[k0], V[k1]
         ac = a[:, None]
         vals = (1.0 - ac) * v0 + ac * v1
@@ -368,8 +490,12 @@ class StateBuffer:
     def configuration_at(self, stamp: Any) -> State:
         """The interpolated state at ``stamp`` [s] (a scalar).
 
+        Safe while other threads :meth:`add`: the state is interpolated from the
+        samples of one snapshot.
+
         Raises:
-            TimestampError: a NaN, infinite or non-numeric stamp.
+            TimestampError: a NaN, infinite, non-real (bool, str, complex) stamp or one
+                beyond :data:`MAX_STAMP_S`.
             ExtrapolationError: a stamp before the oldest or after the latest
                 sample (message: past or future, and by how many milliseconds);
                 attributes ``direction`` ("past"/"future"), ``offset_ms``, ``stamp``.
@@ -380,12 +506,12 @@ class StateBuffer:
                 "stamp per point"
             )
         t = _stamp_scalar(stamp)
-        vals, poses, gb, ga = self._interpolate(np.array([t]))
-        v = vals[0]
-        v.flags.writeable = False
+        snap = self._samples
+        vals, poses, gb, ga = self._interpolate(np.array([t]), snap)
+        v = _readonly(vals[0].copy())
         pose = None
         if poses is not None:
-            lbl = self._labels
+            lbl = snap.labels
             assert lbl is not None
             pose = Transform._trusted(np.array(poses[0]), lbl[0], lbl[1], "m")
         joints = MappingProxyType(dict(zip(self.robot.joint_names, v.tolist())))
@@ -399,15 +525,16 @@ class StateBuffer:
         robot = self.robot
         if len(stamps) == 0:
             return np.empty((0, 4, 4)), np.empty(0), np.empty(0)
-        vals, poses, gb, ga = self._interpolate(stamps)
-        kind = self.base_pose_kind
-        outer = kind == "outer" and target == self.outer_frame
+        snap = self._samples  # one snapshot for the whole lookup
+        vals, poses, gb, ga = self._interpolate(stamps, snap)
+        kind = snap.kind
+        outer = kind == "outer" and snap.labels is not None and target == snap.labels[0]
         ff = poses if kind == "floating" else None
         frames = [sensor] if outer else [target, sensor]
         plan = batch_plan(robot, frames)
         if plan.unsupported:  # joints the batch path cannot drive: one lookup per stamp
             Ms = np.empty((len(stamps), 4, 4))
-            lbl = self._labels
+            lbl = snap.labels
             for i in range(len(stamps)):
                 B = None
                 if poses is not None:

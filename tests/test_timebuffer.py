@@ -472,3 +472,175 @@ def test_example_script_prints_both_errors(capsys):
     stale = float(re.search(r"error with the latest state\s*:\s*(\S+) m", out).group(1))
     fixed = float(re.search(r"error at the detection stamp\s*:\s*(\S+) m", out).group(1))
     assert abs(stale - 0.0195) < 1e-6 and fixed < 1e-9
+
+
+# ------------------------------------------------------- threads, copies, stamps
+def test_one_writer_many_readers_are_exact():
+    """A writer adds states at increasing stamps while readers query stamps already
+    added; every answer equals the interpolation of the known trajectory, bit for bit.
+
+    Stamps t_k = k / 4 s (exact in binary); a query on a sample must return it, a query
+    halfway (alpha = 0.5 exactly) must return 0.5 v_k + 0.5 v_(k+1). A query may find
+    its sample already dropped by the window only if the writer has moved past it.
+    """
+    import sys
+    import threading
+
+    robot = load("panda")
+    K, window, readers, queries = 20_000, 4.0, 4, 400
+    V = robot.random_values(np.random.default_rng(21), K)
+    buf = StateBuffer(robot, window=window)
+    added = [0]
+    for k in range(12):
+        buf.add(k / 4, V[k])
+        added[0] = k + 1
+    stop = threading.Event()
+    bad: list[str] = []
+    counts = [0] * readers
+
+    def writer() -> None:
+        for k in range(12, K):
+            if stop.is_set():
+                return
+            buf.add(k / 4, V[k])
+            added[0] = k + 1
+
+    def reader(r: int) -> None:
+        rng = np.random.default_rng(100 + r)
+        while counts[r] < queries and not bad:
+            n = added[0]
+            k = int(rng.integers(max(0, n - 12), n - 1))
+            half = bool(rng.integers(2))
+            s = k / 4 + (0.125 if half else 0.0)
+            want = 0.5 * V[k] + 0.5 * V[k + 1] if half else V[k]
+            try:
+                st = buf.configuration_at(s)
+            except ExtrapolationError as exc:
+                if not (exc.direction == "past" and s < (added[0] - 1) / 4 - window):
+                    bad.append(f"{s}: {exc}")
+                continue
+            except Exception as exc:  # noqa: BLE001 - a bare ValueError is a failure
+                bad.append(f"{s}: {type(exc).__name__}: {exc}")
+                continue
+            gaps = (0.125, 0.125) if half else (0.0, 0.0)
+            if not np.array_equal(st.values, want) or (st.gap_before, st.gap_after) != gaps:
+                bad.append(f"{s}: got {st.values[:3]}, want {want[:3]}")
+            counts[r] += 1
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=reader, args=(r,)) for r in range(readers)]
+        w = threading.Thread(target=writer)
+        w.start()
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        stop.set()
+        w.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert not bad, bad[:5]
+    assert counts == [queries] * readers
+    assert len(buf) == int(window * 4) + 1  # the window trimmed as the writer went
+
+
+def test_add_copies_the_callers_array(arm):
+    robot = load("panda")
+    buf = StateBuffer(robot)
+    q = robot.random_values(np.random.default_rng(3))
+    kept = q.copy()
+    buf.add(1.0, q)
+    assert q.flags.writeable  # the caller's array and its flags are untouched
+    q[:] = 0.0  # a later write by the caller does not reach the stored sample
+    np.testing.assert_array_equal(buf.configuration_at(1.0).values, kept)
+    assert not buf.configuration_at(1.0).values.flags.writeable
+
+
+@pytest.mark.parametrize(
+    "stamp, fragment",
+    [
+        ("9.5", r"real number of seconds .*'9.5' \(str\)"),
+        (True, r"got True \(bool\)"),
+        (np.bool_(False), r"bool"),
+        (1e300, r"1e\+300 s is beyond MAX_STAMP_S"),
+        (-2e10, r"beyond MAX_STAMP_S"),
+        (10**400, r"beyond MAX_STAMP_S"),
+        (1 + 0j, r"\(complex\)"),
+        (np.complex128(2.0), r"complex128"),
+        (b"1.0", r"bytes"),
+    ],
+    ids=["str", "bool", "np_bool", "1e300", "-2e10", "huge_int", "complex", "np_complex", "bytes"],
+)
+def test_stamp_validation(arm, stamp, fragment):
+    buf = StateBuffer(arm)
+    with pytest.raises(TimestampError, match=fragment):
+        buf.add(stamp, {"wrist_joint": 0.0})
+    assert len(buf) == 0
+    buf.add(0.0)
+    buf.add(1.0)
+    with pytest.raises(TimestampError, match=fragment):
+        buf.configuration_at(stamp)
+
+
+def test_stamp_arrays_validated(arm):
+    buf = StateBuffer(arm)
+    buf.add(0.0)
+    buf.add(1.0)
+    with pytest.raises(TimestampError, match=r"MAX_STAMP_S.*row\(s\) \[1\]"):
+        arm.resolve(np.zeros((2, 3)), sensor="wrist_camera", stamp=[0.5, 1e300], buffer=buf)
+    for bad in (["0.5", "0.6"], [True, False], [0.5 + 0j, 0.6]):
+        with pytest.raises(TimestampError, match="real numbers of seconds"):
+            arm.resolve(np.zeros((2, 3)), sensor="wrist_camera", stamp=bad, buffer=buf)
+    # real stamps of other types are accepted: numpy scalars, 0-d arrays, ints
+    for ok in (np.float32(0.5), np.array(0.5), np.int64(1), 0):
+        assert buf.configuration_at(ok).stamp == float(ok)
+
+
+def test_joint_values_must_be_real(arm):
+    robot = load("panda")
+    buf = StateBuffer(robot)
+    q = robot.random_values(np.random.default_rng(4))
+    with pytest.raises(ConfigurationError, match="complex"):
+        buf.add(0.0, q + 0.5j)
+    with pytest.raises(ConfigurationError, match="booleans"):
+        buf.add(0.0, np.ones(robot.dof, bool))
+    with pytest.raises(ConfigurationError, match="strings"):
+        buf.add(0.0, q.astype(str))
+    with pytest.raises(ConfigurationError, match=r'joint "panda_joint2" is the boolean True'):
+        buf.add(0.0, [0.0, True] + [0.0] * (robot.dof - 2))
+    assert len(buf) == 0
+
+
+def test_state_buffer_pickles_and_deep_copies():
+    """A pickled or deep-copied buffer (with its robot) answers exactly as the original."""
+    import copy
+    import pickle
+
+    buf = StateBuffer(_tb_arm(), window=5.0)
+    rng = np.random.default_rng(6)
+    for k in range(8):
+        pose = _pose(_rz(0.1 * k), [0.2 * k, 0.0, 0.0], frm=buf.robot.base_frame)
+        buf.add(0.5 * k, buf.robot.random_values(rng), base_pose=pose)
+    stamps = [0.0, 0.3, 1.75, 3.5]
+    want = [buf.configuration_at(s) for s in stamps]
+    p = np.array([[0.1, 0.2, 0.3]] * len(stamps))
+    res = buf.robot.resolve(p, sensor="cam", stamp=stamps, buffer=buf, target="odom")
+    for other in (pickle.loads(pickle.dumps(buf)), copy.deepcopy(buf)):
+        assert len(other) == len(buf) and other.window == 5.0
+        assert other.outer_frame == "odom" and other.base_pose_kind == buf.base_pose_kind
+        for s, st in zip(stamps, want):
+            got = other.configuration_at(s)
+            np.testing.assert_array_equal(got.values, st.values)
+            np.testing.assert_array_equal(got.base_pose.matrix, st.base_pose.matrix)
+            assert not got.values.flags.writeable
+        r2 = other.robot.resolve(p, sensor="cam", stamp=stamps, buffer=other, target="odom")
+        np.testing.assert_array_equal(r2.points, res.points)
+        other.add(4.0, other.robot.random_values(rng), base_pose=_pose(np.eye(3), [0, 0, 0]))
+        assert len(buf) == 8  # the copy is independent
+    st = want[1]
+    for back in (pickle.loads(pickle.dumps(st)), copy.deepcopy(st)):
+        np.testing.assert_array_equal(back.values, st.values)
+        assert dict(back.joints) == dict(st.joints) and back.gap_after == st.gap_after
+        assert not back.values.flags.writeable
