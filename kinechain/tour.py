@@ -103,11 +103,9 @@ def _step_worked_example(ctx: dict[str, Any]) -> None:
 
 
 def _step_robot_fk(ctx: dict[str, Any]) -> None:
-    from .model import load
-
-    robot = load(ctx["robot_name"])
+    robot = ctx["robot"]
     joints = TOUR_JOINTS if ctx["robot_name"] == "ur5_camera" else robot.neutral()
-    ctx["robot"], ctx["joints"] = robot, joints
+    ctx["joints"] = joints
     poses = robot.fk(joints)
     print()
     print(
@@ -205,10 +203,13 @@ STEPS: list[Callable[[dict[str, Any]], None]] = [
 
 def run_tour(out_dir: str | Path = ".", robot_name: str | None = None) -> int:
     """Run every step of the tour; returns the CLI exit code (0 when every check passed)."""
+    from .model import load
     from .robots import DEFAULT_ROBOT
 
+    name = DEFAULT_ROBOT if robot_name is None else robot_name
     ctx: dict[str, Any] = {
-        "robot_name": robot_name or DEFAULT_ROBOT,
+        "robot_name": name,
+        "robot": load(name),  # a bad name fails before the tour prints anything
         "out_dir": Path(out_dir),
         "failed": False,
     }

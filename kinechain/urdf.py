@@ -22,8 +22,22 @@ Conventions (see also ``docs/errors.md``):
 * ``fixed`` and ``floating`` joints have no axis (URDF ignores it): their
   ``axis`` is the URDF default ``(1, 0, 0)``;
 * ``lower``/``upper`` are reported for ``revolute`` and ``prismatic`` joints
-  only (``None`` otherwise); a ``<limit>`` without ``lower`` or ``upper``
-  means ``0`` as the URDF standard (and Pinocchio) say;
+  only (``None`` otherwise). ``None`` on such a joint means *no position limit*
+  (joint values are not checked), in two cases, each with a warning: a
+  ``<limit>`` with neither ``lower`` nor ``upper`` (PyBullet reads them as 0 and
+  -1, i.e. free; yourdfpy as ``None``; the URDF default 0, 0, which urdfdom
+  stores in Pinocchio's model, would lock the joint), and ``lower > upper``
+  (PyBullet's documented "no limit"). One bound left out keeps the URDF default
+  ``0`` for that side (as urdfdom, and PyBullet for ``lower``). From URDF 1.2 on
+  urdfdom refuses both, and so does kinechain;
+* strict on kinematics, lenient elsewhere: what moves a frame (joints, their
+  origins, axes, types, mimics, the tree) is validated strictly; a malformed
+  ``<inertial>``, ``<visual>`` or ``<collision>`` is dropped with a warning
+  (:attr:`UrdfRobot.warnings`; Pinocchio drops it too), and whitespace before
+  ``<?xml`` is accepted with a warning. ``<material>``, ``<transmission>`` and
+  ``<gazebo>`` are not read. A file that looks like unexpanded xacro (``${``,
+  ``$(`` in an attribute, ``<xacro:...>`` elements) gets a warning, or a hint
+  in its error, to expand it first (``kc.load(..., xacro_args=...)``);
 * ``revolute`` and ``prismatic`` joints must have a ``<limit>`` with
   ``effort`` and ``velocity`` (the URDF standard, and urdfdom, require them);
 * a ``<mimic>`` on a ``fixed`` joint is ignored (``mimic`` is ``None``): a
@@ -115,6 +129,9 @@ _RAW_ATTR = re.compile(rb"""([^\s=/>]+)\s*=\s*(?:"([^"]*)"|'([^']*)')""")
 _XML_REF = re.compile(r"&(?:#x([0-9a-fA-F]+)|#([0-9]+)|(lt|gt|amp|quot|apos));")
 _XML_NAMED = {"lt": "<", "gt": ">", "amp": "&", "quot": '"', "apos": "'"}
 
+#: What to do with a file that still holds xacro (``${...}``, ``$(...)``, ``<xacro:...>``).
+_XACRO_HINT = 'expand it first: kc.load("robot.urdf.xacro", xacro_args={...}), or run xacro on it'
+
 #: What a message shows for a source given as XML text.
 _STRING_SOURCE = "<string>"
 
@@ -165,7 +182,8 @@ class UrdfJoint:
     parent link frame. ``axis`` is a unit vector in the joint frame (the URDF
     default ``(1, 0, 0)`` when absent, and always for fixed/floating joints).
     ``lower``/``upper`` are the position limits [rad] or [m] of revolute and
-    prismatic joints (``None`` for every other type); ``velocity`` [rad/s or
+    prismatic joints (``None`` for every other type, and ``None`` on a revolute or
+    prismatic joint read as unlimited: see the module notes); ``velocity`` [rad/s or
     m/s] and ``effort`` [N m or N] come from ``<limit>`` when present.
     ``line`` is the line of the ``<joint`` start tag.
     """
@@ -202,12 +220,20 @@ class UrdfGeometry:
 
 @dataclass(frozen=True)
 class UrdfLink:
-    """One top-level ``<link>`` of a URDF; ``line`` is that of its start tag."""
+    """One top-level ``<link>`` of a URDF; ``line`` is that of its start tag.
+
+    ``visuals`` and ``collisions`` hold the well-formed shapes; a malformed
+    ``<visual>``/``<collision>`` (e.g. ``<mesh scale="1 1 1 1">``) is left out of them,
+    its start-tag line recorded in ``dropped_visuals``/``dropped_collisions`` and a
+    warning in :attr:`UrdfRobot.warnings` (Pinocchio drops such an element too).
+    """
 
     name: str
     line: int
     visuals: tuple[UrdfGeometry, ...]
     collisions: tuple[UrdfGeometry, ...]
+    dropped_visuals: tuple[int, ...] = ()
+    dropped_collisions: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -218,7 +244,9 @@ class UrdfRobot:
     ``joints`` are in document order (only top-level ``<joint>`` elements are
     kinematic joints; those inside ``<transmission>`` or ``<gazebo>`` are not);
     ``root`` is the one link that is the child of no joint; ``text`` is the XML
-    text that was read.
+    text that was read. ``warnings`` are one-line messages
+    (``file:line: element: what was wrong; what kinechain did``) about what was read
+    leniently because it does not touch kinematics (see :func:`read_urdf`).
     """
 
     name: str
@@ -227,6 +255,7 @@ class UrdfRobot:
     joints: tuple[UrdfJoint, ...]
     root: str
     text: str = field(repr=False)
+    warnings: tuple[str, ...] = ()
     _joint_index: dict[str, UrdfJoint] = field(init=False, repr=False, compare=False)
     _link_index: dict[str, UrdfLink] = field(init=False, repr=False, compare=False)
 
@@ -614,13 +643,27 @@ def _decode(data: bytes | str, src: str) -> str:
 class _Ctx:
     """The source name, for ``file:line: element: message`` messages."""
 
-    def __init__(self, src: str) -> None:
+    def __init__(self, src: str, warnings: list[str] | None = None) -> None:
         self.src = src
         self.version: tuple[int, int] = (1, 0)  # <robot version="...">, set by _robot
+        #: One-line warnings (``file:line: element: message``), in document order.
+        self.warnings: list[str] = [] if warnings is None else warnings
+        #: Where the document looks like unexpanded xacro (``(line, what)``), or None.
+        self.xacro: tuple[int, str] | None = None
+
+    def message(self, line: int, what: str | None, message: str) -> str:
+        text = f"{self.src}:{line}: " + (f"{what}: " if what else "") + message
+        if self.xacro is not None and "xacro" not in message:
+            text += f" (the file looks like unexpanded xacro: {self.xacro[1]} on line " + (
+                f"{self.xacro[0]}; {_XACRO_HINT})"
+            )
+        return text
 
     def error(self, line: int, what: str | None, message: str) -> URDFError:
-        head = f"{self.src}:{line}: "
-        return URDFError(head + (f"{what}: " if what else "") + message)
+        return URDFError(self.message(line, what, message))
+
+    def warn(self, line: int, what: str | None, message: str) -> None:
+        self.warnings.append(self.message(line, what, message))
 
     def floats(
         self,
@@ -648,6 +691,10 @@ class _Ctx:
                 node.line,
                 what,
                 f'{shown}: expected {count}, got {len(parts)} (for example {attr}="{_example(n)}")',
+            )
+        if "${" in raw or "$(" in raw:
+            raise self.error(
+                node.line, what, f"{shown}: unexpanded xacro expression; {_XACRO_HINT}"
             )
         values = []
         for part in parts:
@@ -804,12 +851,35 @@ def _inertial(ctx: _Ctx, link: _Node, what: str) -> None:
 
 
 def _link(ctx: _Ctx, node: _Node) -> UrdfLink:
+    """A ``<link>``: its name is strict; a malformed ``<inertial>``, ``<visual>`` or
+    ``<collision>`` is dropped with a warning (none of them moves a frame)."""
     name = _name(ctx, node)
     what = f'link "{name}"'
-    _inertial(ctx, node, what)
-    visuals = tuple(_geometry(ctx, v, what) for v in node.all("visual"))
-    collisions = tuple(_geometry(ctx, c, what) for c in node.all("collision"))
-    return UrdfLink(name=name, line=node.line, visuals=visuals, collisions=collisions)
+    try:
+        _inertial(ctx, node, what)
+    except URDFError as exc:
+        ctx.warnings.append(f"{exc}; the <inertial> is ignored (kinematics are unaffected)")
+    shapes: dict[str, list[UrdfGeometry]] = {"visual": [], "collision": []}
+    dropped: dict[str, list[int]] = {"visual": [], "collision": []}
+    for element in node.children:
+        if element.tag not in shapes:
+            continue
+        try:
+            shapes[element.tag].append(_geometry(ctx, element, what))
+        except URDFError as exc:
+            dropped[element.tag].append(element.line)
+            ctx.warnings.append(
+                f"{exc}; this <{element.tag}> (line {element.line}) is dropped "
+                "(kinematics are unaffected)"
+            )
+    return UrdfLink(
+        name=name,
+        line=node.line,
+        visuals=tuple(shapes["visual"]),
+        collisions=tuple(shapes["collision"]),
+        dropped_visuals=tuple(dropped["visual"]),
+        dropped_collisions=tuple(dropped["collision"]),
+    )
 
 
 def _link_ref(ctx: _Ctx, node: _Node, which: str, what: str) -> str:
@@ -929,19 +999,35 @@ def _joint(ctx: _Ctx, node: _Node) -> UrdfJoint:
                             f"<limit> has no {attr} attribute; from URDF 1.2 on, revolute and "
                             "prismatic joints need both lower and upper",
                         )
-            if lo > hi:
-                raise ctx.error(
+            given = "lower" in limit.attrib or "upper" in limit.attrib
+            shown = (
+                f'<limit lower="{limit.attrib.get("lower", "0")}" '
+                f'upper="{limit.attrib.get("upper", "0")}">'
+            )
+            missing = (
+                ""
+                if "lower" in limit.attrib and "upper" in limit.attrib
+                else (" (a missing lower or upper means 0)")
+            )
+            if lo > hi and ctx.version >= (1, 2):  # urdfdom 1.2 refuses it: Pinocchio would
+                raise ctx.error(limit.line, what, f"{shown}: lower is above upper{missing}")
+            if jtype in _LIMITED and not given:
+                ctx.warn(
                     limit.line,
                     what,
-                    f'<limit lower="{limit.attrib.get("lower", "0")}" '
-                    f'upper="{limit.attrib.get("upper", "0")}">: lower is above upper'
-                    + (
-                        ""
-                        if "lower" in limit.attrib and "upper" in limit.attrib
-                        else " (a missing lower or upper means 0)"
-                    ),
+                    "<limit> has neither lower nor upper; read as no position limit (as "
+                    "PyBullet and yourdfpy do; the URDF default 0, 0 would lock the joint), so "
+                    'joint values are not checked; give lower="..." upper="..." to limit it',
                 )
-            if jtype in _LIMITED:
+            elif jtype in _LIMITED and lo > hi:
+                ctx.warn(
+                    limit.line,
+                    what,
+                    f"{shown}: lower is above upper{missing}; read as no position limit "
+                    "(PyBullet's convention), so joint values are not checked; give "
+                    "lower <= upper to limit it",
+                )
+            elif jtype in _LIMITED:
                 lower, upper = lo, hi
 
     for tag, attrs in (
@@ -1182,6 +1268,7 @@ def _check_mimics(ctx: _Ctx, joints: Sequence[UrdfJoint]) -> None:
 
 
 def _robot(ctx: _Ctx, root: _Node, text: str) -> UrdfRobot:
+    ctx.xacro = _find_xacro(root)
     if root.tag != "robot":
         hint = " (this looks like an SDF file; convert it to URDF)" if root.tag == "sdf" else ""
         raise ctx.error(
@@ -1232,11 +1319,8 @@ def _robot(ctx: _Ctx, root: _Node, text: str) -> UrdfRobot:
             joint_lines[joint.name] = joint.line
             joints.append(joint)
     if not links:
-        hint = ""
-        if _has_xacro(root):
-            hint = " (it contains xacro: elements; run xacro to expand it first)"
         raise ctx.error(
-            root.line, None, f'robot "{name}" has no <link>; a URDF needs at least one link{hint}'
+            root.line, None, f'robot "{name}" has no <link>; a URDF needs at least one link'
         )
     root_link = _check_tree(ctx, links, joints)
     dof = sum(_DOF[j.type] for j in joints)
@@ -1249,6 +1333,12 @@ def _robot(ctx: _Ctx, root: _Node, text: str) -> UrdfRobot:
             f"{64 * dof**3 / 1e9:.3g} GB here)",
         )
     _check_mimics(ctx, joints)
+    if ctx.xacro is not None:
+        line, found = ctx.xacro
+        ctx.warnings.insert(
+            0,
+            f"{ctx.src}:{line}: the file looks like unexpanded xacro ({found}); " + _XACRO_HINT,
+        )
     return UrdfRobot(
         name=name,
         source=ctx.src,
@@ -1256,17 +1346,24 @@ def _robot(ctx: _Ctx, root: _Node, text: str) -> UrdfRobot:
         joints=tuple(joints),
         root=root_link,
         text=text,
+        warnings=tuple(ctx.warnings),
     )
 
 
-def _has_xacro(node: _Node) -> bool:
+def _find_xacro(node: _Node) -> tuple[int, str] | None:
+    """The first sign, in document order, that ``node`` holds unexpanded xacro:
+    an ``<xacro:...>`` element, or ``${...}`` / ``$(...)`` in an attribute."""
     stack = [node]
     while stack:
         n = stack.pop()
         if n.tag.startswith("xacro:"):
-            return True
-        stack.extend(n.children)
-    return False
+            return n.line, f"<{n.tag}>"
+        for attr, value in n.attrib.items():
+            if "${" in value or "$(" in value:
+                shown = value if len(value) <= 40 else value[:37] + "..."
+                return n.line, f'<{n.tag} {attr}="{shown}">'
+        stack.extend(reversed(n.children))
+    return None
 
 
 # --------------------------------------------------------------------------- #
@@ -1293,9 +1390,9 @@ def read_urdf(source: str | os.PathLike[str], *, max_bytes: int = MAX_URDF_BYTES
     Checked: well-formed XML; ``<robot name>``; at least one link; unique, named
     links and joints; URDF joint types; ``parent``/``child`` links that exist;
     a single tree (no link with two parent joints, no cycle, one root); finite
-    numbers of the right count in origins, axes, limits, dynamics, inertials
-    and geometries; a non-zero axis (normalised to unit length); ``lower <=
-    upper``; ``<limit>`` (with ``effort`` and ``velocity``) on revolute and
+    numbers of the right count in origins, axes, limits and dynamics; a
+    non-zero axis (normalised to unit length); ``<limit>`` (with ``effort`` and
+    ``velocity``) on revolute and
     prismatic joints; mimics whose leader exists, whose follower and leader
     are revolute/continuous/prismatic, and that neither chain nor cycle (a
     mimic on a fixed joint is ignored); numbers spelt as urdfdom reads them
@@ -1314,15 +1411,52 @@ def read_urdf(source: str | os.PathLike[str], *, max_bytes: int = MAX_URDF_BYTES
     :data:`MAX_DOF` degrees of freedom, XML nested at most
     :data:`MAX_XML_DEPTH` elements deep. Mesh files are not checked here; see
     :func:`resolve_mesh`.
+
+    Read leniently, each with a one-line ``file:line`` entry in
+    :attr:`UrdfRobot.warnings`, because none of it moves a frame: a malformed
+    ``<inertial>`` (ignored), ``<visual>`` or ``<collision>`` (dropped; see
+    :attr:`UrdfLink.dropped_visuals`), e.g. ``<mesh scale="1 1 1 1">``; a revolute or
+    prismatic ``<limit>`` with ``lower > upper`` or with neither bound (no position
+    limit: ``lower = upper = None``); whitespace before ``<?xml``; and the signs of
+    unexpanded xacro.
     """
     if not isinstance(max_bytes, int) or isinstance(max_bytes, bool) or max_bytes <= 0:
         raise ValueError(f"max_bytes must be a positive int [bytes], not {max_bytes!r}")
     src, data = _load(source, max_bytes)
     if isinstance(data, bytes) and data.startswith((b"\xff\xfe", b"\xfe\xff")):
         data = _decode(data, src)  # UTF-16: parse the text (raw attribute scans need ASCII)
-    root = _parse_xml(data, src)
+    ctx = _Ctx(src)
+    parsed, line = _space_after_declaration(data)
+    if line:
+        ctx.warn(
+            line,
+            None,
+            "whitespace before the <?xml ...?> declaration (not well-formed XML, which "
+            "TinyXML2, and so Pinocchio, accepts); read as if the declaration came first",
+        )
+    root = _parse_xml(parsed, src)
     text = _decode(data, src)
-    return _robot(_Ctx(src), root, text)
+    return _robot(ctx, root, text)
+
+
+def _space_after_declaration(data: bytes | str) -> tuple[bytes | str, int]:
+    """Move whitespace before a leading ``<?xml ...?>`` to just after it.
+
+    Expat refuses a declaration that is not at the very start; moving the whitespace
+    behind it keeps every later line and byte offset where it was. Returns the data and
+    the declaration's line (0 when nothing was moved).
+    """
+    if not data[:1].isspace():
+        return data, 0
+    # latin-1 maps bytes one to one onto characters and back: one code path for both
+    text = data.decode("latin-1") if isinstance(data, bytes) else data
+    stripped = text.lstrip(" \t\r\n")
+    end = stripped.find("?>") + 2
+    if not stripped.startswith("<?xml") or end < 2:
+        return data, 0  # no declaration, or an unterminated one that expat reports
+    prefix = text[: len(text) - len(stripped)]
+    moved = stripped[:end] + prefix + stripped[end:]
+    return (moved.encode("latin-1") if isinstance(data, bytes) else moved), prefix.count("\n") + 1
 
 
 def resolve_mesh(

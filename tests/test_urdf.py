@@ -610,16 +610,25 @@ def test_bad_numbers_in_limits(limit: str, fragment: str) -> None:
 
 
 def test_lower_limit_above_upper() -> None:
-    expect(
-        chain('<limit lower="1.5" upper="-1.5" effort="1" velocity="1"/>'),
-        'joint "j1": <limit lower="1.5" upper="-1.5">: lower is above upper',
-        needle='"j1"',
+    """URDF 1.0/1.1: PyBullet's "no limit" (a warning); URDF 1.2: urdfdom refuses it."""
+    text = chain('<limit lower="1.5" upper="-1.5" effort="1" velocity="1"/>')
+    r = read_urdf(text)
+    assert (r.joint("j1").lower, r.joint("j1").upper) == (None, None)
+    assert r.warnings == (
+        f'<string>:{line_of(text, "j1")}: joint "j1": <limit lower="1.5" upper="-1.5">: lower '
+        "is above upper; read as no position limit (PyBullet's convention), so joint values "
+        "are not checked; give lower <= upper to limit it",
     )
-    expect(
-        chain('<limit lower="0.5" effort="1" velocity="1"/>'), "(a missing lower or upper means 0)"
+    r = read_urdf(chain('<limit lower="0.5" effort="1" velocity="1"/>'))  # upper 0 < lower
+    assert r.joint("j1").lower is None
+    assert "(a missing lower or upper means 0); read as no position limit" in r.warnings[0]
+    v12 = chain('<limit lower="1.5" upper="-1.5" effort="1" velocity="1"/>').replace(
+        '<robot name="r">', '<robot name="r" version="1.2">'
     )
+    expect(v12, 'joint "j1": <limit lower="1.5" upper="-1.5">: lower is above upper')
     # continuous joints have no position limits to order
-    assert read_urdf(chain('<limit lower="1" upper="-1" effort="1" velocity="1"/>', "continuous"))
+    r = read_urdf(chain('<limit lower="1" upper="-1" effort="1" velocity="1"/>', "continuous"))
+    assert r.warnings == ()
 
 
 @pytest.mark.parametrize("jtype", ["revolute", "prismatic"])
@@ -762,8 +771,24 @@ def test_joint_without_parent_or_child() -> None:
     ],
 )
 def test_bad_link_contents(link: str, fragment: str) -> None:
-    text = robot(f'<link name="a">{link}</link>')
-    expect(text, fragment, needle="<link")
+    """A malformed inertial/visual/collision does not move a frame: it is dropped, with a
+    warning that names the file, the line and the element (issue 17)."""
+    text = robot(f'<link name="a">{link}</link>', *links("b"), joint("j", "a", "b"))
+    r = read_urdf(text)
+    (warning,) = r.warnings
+    assert warning.startswith(f"<string>:{line_of(text, '<link')}: "), warning
+    assert fragment in warning, warning
+    assert "\n" not in warning
+    element = "inertial" if "inertial" in link else "visual" if "visual" in link else "collision"
+    if element == "inertial":
+        assert warning.endswith("; the <inertial> is ignored (kinematics are unaffected)")
+    else:
+        assert warning.endswith(f"this <{element}> (line 2) is dropped (kinematics are unaffected)")
+    a = r.link("a")
+    assert a.visuals == a.collisions == ()
+    assert a.dropped_visuals == ((2,) if element == "visual" else ())
+    assert a.dropped_collisions == ((2,) if element == "collision" else ())
+    assert r.joint_names == ("j",)
 
 
 def test_bad_dynamics_numbers() -> None:
@@ -900,7 +925,10 @@ def test_example_robot_data_reads_or_raises_urdf_error(path: pathlib.Path) -> No
     assert sorted(r.tree_order()) == sorted(r.link_names)
     for j in r.joints:
         assert math.isclose(sum(a * a for a in j.axis), 1.0, rel_tol=1e-12)
-        if j.type in ("revolute", "prismatic"):
+        if j.type in ("revolute", "prismatic") and j.lower is None:  # read as unlimited
+            assert j.upper is None
+            assert any(f'joint "{j.name}": <limit> has neither' in w for w in r.warnings)
+        elif j.type in ("revolute", "prismatic"):
             assert j.lower is not None and j.upper is not None and j.lower <= j.upper
 
 
@@ -924,8 +952,10 @@ def test_example_robot_data_agrees_with_pinocchio() -> None:
         for j in r.joints:
             if j.type in ("revolute", "prismatic"):
                 iq = model.joints[model.getJointId(j.name)].idx_q
-                assert model.lowerPositionLimit[iq] == pytest.approx(j.lower), (path, j.name)
-                assert model.upperPositionLimit[iq] == pytest.approx(j.upper), (path, j.name)
+                # no lower/upper: kinechain reads no limit, urdfdom the default 0, 0
+                lower, upper = (0.0, 0.0) if j.lower is None else (j.lower, j.upper)
+                assert model.lowerPositionLimit[iq] == pytest.approx(lower), (path, j.name)
+                assert model.upperPositionLimit[iq] == pytest.approx(upper), (path, j.name)
 
 
 def test_no_pinocchio_import() -> None:

@@ -65,7 +65,8 @@ def test_doctype_with_a_dtd_is_refused(reader: str, dtd: str, tmp_path: pathlib.
         assert message.startswith(f"{path if source is path else where}:"), message
     if reader == "read_urdf":  # the reader says what it found, on the line it is on
         found = {
-            "attlist": ':3: the DOCTYPE declares attribute "xyz" of <axis> with the default "0 0 1"',
+            "attlist": ':3: the DOCTYPE declares attribute "xyz" of <axis> with the default '
+            '"0 0 1"',
             "entity": ':3: the DOCTYPE declares the XML entity "z"',
             "element": ":3: the DOCTYPE declares the element <robot>",
             "empty_subset": ":2: <!DOCTYPE robot [...]> has an internal DTD subset",
