@@ -49,9 +49,11 @@ from __future__ import annotations
 import base64
 import functools
 import html
+import itertools
 import json
 import math
 import os
+import stat as stat_module
 import tempfile
 import threading
 import time
@@ -66,15 +68,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from . import meshfiles as mf
 from .errors import (
     FrameNotFoundError,
     KinechainError,
-    MeshNotFoundError,
     MissingDependencyError,
+    OutputPathError,
     RobotLoadError,
     ShapeError,
 )
-from .urdf import resolve_mesh
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import Robot
@@ -93,6 +95,8 @@ __all__ = [
     "CAMERA_FOV_DEG",
     "DETECTION_COLOR",
     "GHOST_COLOR",
+    "STAND_INS_PATH",
+    "STAND_IN_COLOR",
 ]
 
 #: What ``meshes=`` accepts.
@@ -144,6 +148,11 @@ class Snapshot:
         meshes: what was drawn for the robot: ``"visual"``, ``"collision"`` or ``"shapes"``.
         objects: number of scene objects in the page (meshes, markers, labels).
         seconds: wall time the generation took [s].
+        warnings: one line per mesh, texture or material library that was not embedded
+            (refused, missing, outside the robot's roots, unreadable), naming the URDF
+            line, the link, the file and the reason; each refused mesh is drawn as a
+            labelled stand-in box and listed on the page's legend. Empty when every
+            mesh was embedded.
     """
 
     path: Path
@@ -151,6 +160,7 @@ class Snapshot:
     meshes: str
     objects: int
     seconds: float
+    warnings: tuple[str, ...] = ()
 
     def __str__(self) -> str:
         return f"{self.path} ({self.size_bytes} bytes)"
@@ -287,6 +297,35 @@ def _copy_tree(src: Any, dst: Any) -> None:
 # --------------------------------------------------------------------------- #
 
 
+@dataclass(frozen=True)
+class _Problem:
+    """A mesh, texture or material library that a link's geometry does not embed."""
+
+    link: str
+    prefix: str  # 'robot.urdf:12: link "base": ' (the URDF line of the <mesh>)
+    refusal: mf.Refusal
+    stand_in: bool  # the whole mesh is replaced by a box (else: drawn without a texture)
+
+    def warning(self) -> str:
+        what = "drawn as a stand-in box" if self.stand_in else "drawn without it"
+        return f"{self.prefix}{self.refusal.describe()}; {what}; {self.refusal.hint}"
+
+    def legend(self) -> str:
+        what = "stand-in box" if self.stand_in else "drawn without"
+        return f'{what}: link "{self.link}": {self.refusal.short()}'
+
+
+@dataclass(frozen=True)
+class _StandIn:
+    """A box drawn where a refused mesh would be: its link, joint and placement."""
+
+    link: str
+    reference: str
+    label: str
+    joint: int  # parent joint index in the Pinocchio model
+    placement: np.ndarray  # 4x4, the mesh origin in the joint frame [m]
+
+
 @dataclass
 class _RobotGeometry:
     """The robot's geometry loaded once: the objects recorded, and the visualizer."""
@@ -294,6 +333,9 @@ class _RobotGeometry:
     visualizer: Any  # pinocchio.visualize.MeshcatVisualizer
     objects: Any  # a SceneTree holding the set_object / set_property commands
     count: int
+    problems: tuple[_Problem, ...] = ()
+    stand_ins: tuple[_StandIn, ...] = ()
+    signatures: tuple[tuple[str, int, int, int, int], ...] = ()
 
 
 _GEOMETRY_CACHE: OrderedDict[tuple[Any, ...], _RobotGeometry] = OrderedDict()
@@ -302,7 +344,7 @@ _GEOMETRY_LOCK = threading.Lock()
 
 
 #: A one-triangle mesh that Pinocchio loads in place of each real mesh file: the
-#: page embeds the real file, so Pinocchio (assimp) need not parse it.
+#: page embeds the checked bytes of the real file, so Pinocchio (assimp) never opens it.
 _PLACEHOLDER_STL = (
     "solid kinechain_placeholder\nfacet normal 0 0 1\nouter loop\n"
     "vertex 0 0 0\nvertex 0.001 0 0\nvertex 0 0.001 0\nendloop\nendfacet\n"
@@ -336,24 +378,14 @@ def _geometries(robot: Robot, mode: str) -> list[tuple[str, Any]]:
     return out
 
 
-def _resolve_meshes(robot: Robot, mode: str) -> dict[str, Path]:
-    """Every mesh reference of ``mode`` -> its file; MeshNotFoundError names a missing one."""
-    src = robot.urdf.source
-    urdf_dir = Path(src).resolve().parent if src != "<string>" else None
-    resolved: dict[str, Path] = {}
-    for link, g in _geometries(robot, mode):
-        if g.kind != "mesh" or g.filename is None or g.filename in resolved:
-            continue
-        try:
-            resolved[g.filename] = resolve_mesh(
-                g.filename, urdf_dir=urdf_dir, package_dirs=robot.package_dirs, link=link
-            )
-        except MeshNotFoundError as exc:
-            raise MeshNotFoundError(
-                f'{src}:{g.line}: {mode} {exc}; pass meshes="shapes" to draw the robot '
-                "without mesh files"
-            ) from None
-    return resolved
+def _locate_meshes(robot: Robot, mode: str, roots: mf.MeshRoots) -> dict[str, Any]:
+    """Every mesh reference of ``mode`` -> its :class:`~kinechain.meshfiles.Located` file,
+    or the :class:`~kinechain.meshfiles.Refusal` saying why it is not read."""
+    located: dict[str, Any] = {}
+    for _link, g in _geometries(robot, mode):
+        if g.kind == "mesh" and g.filename is not None and g.filename not in located:
+            located[g.filename] = mf.locate(g.filename, roots)
+    return located
 
 
 def _urdf_with_placeholders(text: str, meshes: dict[str, Path]) -> str:
@@ -371,36 +403,60 @@ def _urdf_with_placeholders(text: str, meshes: dict[str, Path]) -> str:
     return pattern.sub(sub, text)
 
 
-def _geometry_key(robot: Robot, mode: str, resolved: dict[str, Path]) -> tuple[Any, ...]:
-    stats = []
-    for ref, path in sorted(resolved.items()):
-        try:
-            st = path.stat()
-        except OSError:  # pragma: no cover - removed since resolution
-            raise MeshNotFoundError(f'mesh "{ref}" ({path}) disappeared') from None
-        stats.append((str(path), st.st_mtime_ns, st.st_size))
+def _geometry_key(
+    robot: Robot, mode: str, roots: mf.MeshRoots, located: dict[str, Any]
+) -> tuple[Any, ...]:
+    files = tuple(
+        (ref, loc.real, loc.signature) if isinstance(loc, mf.Located) else (ref, loc.describe())
+        for ref, loc in sorted(located.items())
+    )
     return (
         robot.urdf.text,
+        str(robot.urdf.source),
         tuple(str(p) for p in robot.package_dirs),
+        roots.extra,
         robot.model.nq,
         tuple(robot.model.names),
         mode,
-        tuple(stats),
+        files,
     )
 
 
-def _load_geometry(robot: Robot, mode: str) -> _RobotGeometry | None:
+def _problems(robot: Robot, mode: str, loaded: dict[str, Any]) -> tuple[_Problem, ...]:
+    """What each link's geometry does not embed, in URDF order."""
+    src = robot.urdf.source
+    out: list[_Problem] = []
+    for link, g in _geometries(robot, mode):
+        m = loaded.get(g.filename) if g.kind == "mesh" else None
+        if m is None:
+            continue
+        prefix = f'{src}:{g.line}: link "{link}": {mode} '
+        if isinstance(m, mf.Refusal):
+            out.append(_Problem(link, prefix, m, True))
+        else:
+            out += [_Problem(link, prefix, r, False) for r in m.refusals]
+    return tuple(out)
+
+
+def _load_geometry(robot: Robot, mode: str, roots: mf.MeshRoots) -> _RobotGeometry | None:
     """The robot's geometry of ``mode``; ``None`` when the URDF has none of that kind."""
     if not _geometries(robot, mode):
         return None
-    resolved = _resolve_meshes(robot, mode)
-    key = _geometry_key(robot, mode, resolved)
+    located = _locate_meshes(robot, mode, roots)
+    key = _geometry_key(robot, mode, roots, located)
     with _GEOMETRY_LOCK:
         hit = _GEOMETRY_CACHE.get(key)
-        if hit is not None:
+        if hit is not None and mf.unchanged(hit.signatures):
             _GEOMETRY_CACHE.move_to_end(key)
             return hit
-    geometry = _build_geometry(robot, mode, resolved)
+    loaded = {
+        ref: mf.load(loc) if isinstance(loc, mf.Located) else loc for ref, loc in located.items()
+    }
+    geometry = _build_geometry(robot, mode, loaded)
+    geometry.problems = _problems(robot, mode, loaded)
+    geometry.signatures = tuple(
+        s for m in loaded.values() if isinstance(m, mf.LoadedMesh) for s in m.signatures
+    )
     with _GEOMETRY_LOCK:
         _GEOMETRY_CACHE[key] = geometry
         while len(_GEOMETRY_CACHE) > _GEOMETRY_CACHE_SIZE:
@@ -408,22 +464,60 @@ def _load_geometry(robot: Robot, mode: str) -> _RobotGeometry | None:
     return geometry
 
 
-def _build_geometry(robot: Robot, mode: str, resolved: dict[str, Path]) -> _RobotGeometry:
-    from .model import _captured_stderr
+def _decode_text(data: bytes) -> str:
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
 
+
+def _meshcat_mesh(mesh: mf.LoadedMesh) -> Any:
+    """meshcat's object for a checked mesh: its bytes, never a path to read again."""
     mc = _meshcat()
+    if mesh.fmt == "stl":
+        _, extcode = mc.mg.threejs_type(np.uint8)
+        return mc.mg.MeshGeometry(mc.umsgpack.Ext(extcode, mesh.data), "stl")
+    if mesh.fmt == "obj":
+        return mc.mg.MeshGeometry(_decode_text(mesh.data), "obj")
+    from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
+
+    obj = DaeMeshGeometry.__new__(DaeMeshGeometry)  # its __init__ would read files itself
+    mc.mg.ReferenceSceneElement.__init__(obj)
+    obj.path = None
+    obj.material = None
+    obj.intrinsic_transform = mc.tf.identity_matrix()
+    obj.dae_raw = _decode_text(mesh.data)
+    obj.img_resources = dict(mesh.resources)
+    return obj
+
+
+@functools.cache
+def _visualizer_class() -> type:
+    """Pinocchio's MeshcatVisualizer, drawing only the meshes kinechain checked."""
     try:
         from pinocchio.visualize import MeshcatVisualizer
     except ImportError as exc:  # pragma: no cover - meshcat is a dependency
         raise MissingDependencyError(f"pinocchio.visualize.MeshcatVisualizer: {exc}") from None
+
+    class CheckedMeshVisualizer(MeshcatVisualizer):  # type: ignore[misc, valid-type]
+        checked: dict[str, mf.LoadedMesh] = {}
+
+        def loadMeshFromFile(self, geometry_object: Any) -> Any:  # noqa: N802 (Pinocchio's)
+            mesh = self.checked.get(geometry_object.meshPath)
+            if mesh is None:  # pragma: no cover - every mesh is a checked placeholder
+                warnings.warn(
+                    f"mesh {geometry_object.name} was not checked", UserWarning, stacklevel=2
+                )
+                return None
+            return _meshcat_mesh(mesh)
+
+    return CheckedMeshVisualizer
+
+
+def _pinocchio_geometry(robot: Robot, mode: str, text: str) -> Any:
+    from .model import _captured_stderr
+
     gtype = pin.GeometryType.VISUAL if mode == "visual" else pin.GeometryType.COLLISION
-    # Pinocchio reads the placements, scales and colours; the mesh files stand in as
-    # one-triangle placeholders (assimp would spend ~0.7 s parsing the Panda's
-    # meshes, which the page embeds as they are), then point back at the real files.
-    refs = sorted(resolved)
-    stand_ins = dict(zip(refs, _placeholders(len(refs))))
-    real = {str(stand_ins[r]): str(resolved[r]) for r in refs}
-    text = _urdf_with_placeholders(robot.urdf.text, stand_ins)
     dirs = [str(p) for p in robot.package_dirs]
     failure: Exception | None = None
     with _captured_stderr() as err:
@@ -437,12 +531,44 @@ def _build_geometry(robot: Robot, mode: str, resolved: dict[str, Path]) -> _Robo
         raise RobotLoadError(
             f"{robot.urdf.source}: Pinocchio cannot build the {mode} geometry: {detail}{failure}"
         ) from None
+    return model
+
+
+def _stand_ins(robot: Robot, model: Any, refused: dict[str, mf.Refusal]) -> list[_StandIn]:
+    """Take the geometry objects of refused meshes out of ``model``; their stand-ins."""
+    out, names = [], []
     for g in model.geometryObjects:
-        if g.meshPath in real:
-            g.meshPath = real[g.meshPath]
+        refusal = refused.get(g.meshPath)
+        if refusal is None:
+            continue
+        link = robot.model.frames[g.parentFrame].name
+        name = os.path.basename(refusal.reference.rstrip("/")) or refusal.reference
+        label = f"{link}: {name} {refusal.reason}"
+        placement = np.array(g.placement.homogeneous)
+        out.append(_StandIn(link, refusal.reference, label, int(g.parentJoint), placement))
+        names.append(str(g.name))
+    for name in names:  # after the loop: removing invalidates Pinocchio's element references
+        model.removeGeometryObject(name)
+    return out
+
+
+def _build_geometry(robot: Robot, mode: str, loaded: dict[str, Any]) -> _RobotGeometry:
+    from .model import _captured_stderr
+
+    mc = _meshcat()
+    # Pinocchio reads the placements, scales and colours; every mesh file stands in as a
+    # one-triangle placeholder (assimp never opens a URDF's file), and the visualizer
+    # draws each placeholder from the checked bytes of its real file.
+    refs = sorted(loaded)
+    stand_ins = dict(zip(refs, _placeholders(len(refs))))
+    text = _urdf_with_placeholders(robot.urdf.text, stand_ins)
+    model = _pinocchio_geometry(robot, mode, text)
+    refused = {str(stand_ins[r]): m for r, m in loaded.items() if isinstance(m, mf.Refusal)}
+    boxes = _stand_ins(robot, model, refused)
 
     recorder = _Recorder()
-    viz = MeshcatVisualizer(robot.model, None, model)
+    viz = _visualizer_class()(robot.model, None, model)
+    viz.checked = {str(stand_ins[r]): m for r, m in loaded.items() if isinstance(m, mf.LoadedMesh)}
     with warnings.catch_warnings(record=True) as caught, _captured_stderr():
         warnings.simplefilter("always")
         try:
@@ -452,6 +578,8 @@ def _build_geometry(robot: Robot, mode: str, resolved: dict[str, Path]) -> _Robo
             raise KinechainError(
                 f"{robot.urdf.source}: cannot load the {mode} geometry for the snapshot: {exc}"
             ) from None
+        finally:
+            viz.checked = {}  # the bytes live on in the recorded commands only
     problems = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
     problems = [p for p in problems if "geometry object" in p or "mesh" in p.lower()]
     if problems:
@@ -461,14 +589,16 @@ def _build_geometry(robot: Robot, mode: str, resolved: dict[str, Path]) -> _Robo
     # keep only the objects and their properties: transforms are per configuration
     for node in mc.walk(recorder.tree):
         node.transform = None
-    return _RobotGeometry(viz, recorder.tree, recorder.count_objects())
+    return _RobotGeometry(viz, recorder.tree, recorder.count_objects(), stand_ins=tuple(boxes))
 
 
-def _add_robot(robot: Robot, q: np.ndarray, mode: str, rec: _Recorder) -> bool:
-    """Record the robot's meshes at ``q``; ``False`` when it has no geometry of ``mode``."""
-    geometry = _load_geometry(robot, mode)
+def _add_robot(
+    robot: Robot, q: np.ndarray, mode: str, rec: _Recorder, roots: mf.MeshRoots
+) -> _RobotGeometry | None:
+    """Record the robot's meshes at ``q``; ``None`` when it has no geometry of ``mode``."""
+    geometry = _load_geometry(robot, mode, roots)
     if geometry is None:
-        return False
+        return None
     mc = _meshcat()
     _copy_tree(geometry.objects, rec.tree)
     with _GEOMETRY_LOCK:  # the cached visualizer is shared: swap its window under the lock
@@ -478,7 +608,35 @@ def _add_robot(robot: Robot, q: np.ndarray, mode: str, rec: _Recorder) -> bool:
             viz.display(q)
         finally:
             viz.viewer = None
-    return True
+    return geometry
+
+
+#: meshcat node path of the stand-ins drawn for meshes that were not embedded.
+STAND_INS_PATH = "/meshcat/stand_ins"
+#: Colour (0xRRGGBB) of a stand-in box.
+STAND_IN_COLOR = 0xFF6D00
+
+
+def _add_stand_ins(
+    robot: Robot, q: np.ndarray, boxes: Sequence[_StandIn], rec: _Recorder, radius: float
+) -> list[str]:
+    """A labelled box per refused mesh, at its mesh origin at ``q``; their scene paths."""
+    if not boxes:
+        return []
+    mg = _meshcat().mg
+    data = pin.Data(robot.model)  # a private Data: the robot's is never shared
+    pin.forwardKinematics(robot.model, data, q)
+    side = float(np.clip(0.08 * radius, 0.03, 0.12))
+    material = mg.MeshLambertMaterial(color=STAND_IN_COLOR, opacity=0.8, transparent=True)
+    paths = []
+    for k, box in enumerate(boxes):
+        T = data.oMi[box.joint].homogeneous @ box.placement
+        path = f"{STAND_INS_PATH}/{k}_{_node(box.link)}"
+        _send(rec, f"{path}/box", mg.Mesh(mg.Box([side, side, side]), material))
+        _add_label(rec, f"{path}/label", box.label, (0.0, 0.0, side * 1.2), side * 3.0)
+        _meshcat().meshcat.Visualizer(window=rec)[path].set_transform(T)
+        paths.append(path)
+    return paths
 
 
 # --------------------------------------------------------------------------- #
@@ -865,25 +1023,126 @@ def _file_mode() -> int:
 def _write_atomically(path: Path, chunks: Iterable[str]) -> int:
     """Write ``chunks`` to a temporary file beside ``path``, then ``os.replace`` it.
 
-    A failure anywhere (while the chunks are generated, too) removes the
-    temporary file and leaves ``path`` as it was.
+    ``path`` must be a regular file or a new path (:func:`_output_target`). The
+    temporary file, ``.NAME.kinechain-tmp-PID-N``, is removed on every error path
+    (an exception while the chunks are generated, ``KeyboardInterrupt`` too); one
+    left by a killed run (its PID no longer running) is removed by the next write
+    beside it. An existing file keeps its permission bits. Returns the size [bytes].
     """
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    target, mode = _output_target(path)
+    _remove_stale_temporaries(target)
+    tmp = target.parent / f"{_TMP_PREFIX.format(name=target.name)}{os.getpid()}-{next(_TMP_SERIAL)}"
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(tmp, flags, 0o600)
+    except OSError as exc:
+        raise OutputPathError(
+            f'snapshot: cannot write in "{target.parent}": {exc.strerror}; '
+            "choose a directory you can write to"
+        ) from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
             for chunk in chunks:
                 f.write(chunk)
             f.flush()
             os.fsync(f.fileno())
-        os.chmod(tmp, _file_mode())
-        os.replace(tmp, path)
-    except BaseException:
+            os.fchmod(f.fileno(), mode)
+            size = os.fstat(f.fileno()).st_size
+        _output_target(target)  # still a regular file or absent (nothing replaced a FIFO)
+        os.replace(tmp, target)
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except OSError:  # pragma: no cover - already gone
             pass
+        if isinstance(exc, OSError) and not isinstance(exc, KinechainError):
+            raise OutputPathError(f'snapshot: cannot write "{target}": {exc}') from None
         raise
-    return path.stat().st_size
+    return size
+
+
+#: Name of a temporary file beside the page ``NAME`` (the PID and a counter follow).
+_TMP_PREFIX = ".{name}.kinechain-tmp-"
+_TMP_SERIAL = itertools.count()
+
+
+def _output_target(path: Path) -> tuple[Path, int]:
+    """The file to write for ``path`` (a symlink is followed) and the mode it gets.
+
+    Raises OutputPathError (before anything is written) for a directory, device node,
+    FIFO or socket, a missing or non-directory parent, or an existing file this process
+    may not write.
+    """
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
+    if not target.parent.is_dir():
+        raise OutputPathError(
+            f'snapshot: directory "{target.parent}" does not exist; create it or choose '
+            "another path"
+        )
+    try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        return target, _file_mode()
+    except OSError as exc:
+        raise OutputPathError(f'snapshot: cannot use "{target}": {exc.strerror}') from None
+    if not stat_module.S_ISREG(st.st_mode):
+        kind = _file_kind(st.st_mode)
+        fix = f"{target}/snapshot.html" if kind == "a directory" else "a regular file or a new path"
+        raise OutputPathError(
+            f'snapshot: "{target}" is {kind}; a snapshot is written only to a regular file '
+            f"or a new path (pass e.g. {fix})"
+        )
+    if not os.access(target, os.W_OK):
+        raise OutputPathError(
+            f'snapshot: "{target}" is not writable; change its permissions or choose another path'
+        )
+    return target, stat_module.S_IMODE(st.st_mode)
+
+
+def _file_kind(mode: int) -> str:
+    s = stat_module
+    for test, name in (
+        (s.S_ISDIR, "a directory"),
+        (s.S_ISCHR, "a character device"),
+        (s.S_ISBLK, "a block device"),
+        (s.S_ISFIFO, "a FIFO (named pipe)"),
+        (s.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"  # pragma: no cover - doors, whiteouts
+
+
+def _pid_running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # EPERM: it runs, as someone else
+        return True
+    return True
+
+
+def _remove_stale_temporaries(target: Path) -> list[Path]:
+    """Remove ``.NAME.kinechain-tmp-PID-N`` files beside ``target`` whose PID is not running."""
+    prefix = _TMP_PREFIX.format(name=target.name)
+    removed = []
+    try:
+        names = [n for n in os.listdir(target.parent) if n.startswith(prefix)]
+    except OSError:
+        return removed
+    for name in names:
+        pid_text = name[len(prefix) :].split("-", 1)[0]
+        if not pid_text.isdigit() or _pid_running(int(pid_text)):
+            continue
+        p = target.parent / name
+        try:
+            if stat_module.S_ISREG(os.lstat(p).st_mode):
+                os.unlink(p)
+                removed.append(p)
+        except OSError:  # pragma: no cover - removed meanwhile
+            pass
+    return removed
 
 
 # --------------------------------------------------------------------------- #
@@ -937,6 +1196,8 @@ def snapshot(
     title: str | None = None,
     meshes: str = "visual",
     covariance: Any = None,
+    mesh_roots: Iterable[str | os.PathLike[str]] = (),
+    strict: bool = False,
 ) -> Snapshot:
     """Write a self-contained HTML page of ``robot`` at ``joints``; return its path and size.
 
@@ -955,9 +1216,21 @@ def snapshot(
         meshes: ``"visual"``, ``"collision"`` or ``"shapes"`` (see the module docstring).
         covariance: covariance of each detection in the base frame [m^2], shape (3, 3)
             or (N, 3, 3) (``Resolution.covariance``): each drawn as its 3-sigma ellipsoid.
+        mesh_roots: directories besides the robot's own roots that mesh files, textures
+            and material libraries may be read from (see :mod:`kinechain.meshfiles`).
+        strict: refuse (raise) instead of drawing a stand-in for a mesh, texture or
+            material library that is not embedded.
+
+    Returns:
+        The :class:`Snapshot`; its ``warnings`` name every file that was not embedded.
 
     Raises:
-        MeshNotFoundError: a mesh file of the chosen kind is missing (it is named).
+        UnsafeMeshError: with ``strict=True``, a mesh/texture outside the robot's roots or
+            not of an embedded format (the file and the option that allows it are named).
+        MeshNotFoundError: with ``strict=True``, a mesh or texture that is missing or
+            unreadable.
+        OutputPathError: ``path`` is a directory, device node, FIFO or socket, its
+            directory does not exist, or it cannot be written.
         FrameNotFoundError: an unknown frame or sensor (with suggestions).
         ShapeError: points or ghost of the wrong shape or not finite.
         KinechainError: a bad ``meshes`` value, or geometry Pinocchio cannot load.
@@ -985,8 +1258,8 @@ def snapshot(
                 f"point(s), got {np.shape(covariance)}"
             )
     out = Path(os.fspath(path)).absolute()
-    if not out.parent.is_dir():
-        raise KinechainError(f'snapshot: directory "{out.parent}" does not exist')
+    _output_target(out)  # a directory, device, FIFO or socket is refused before any work
+    roots = mf.robot_roots(robot.urdf.source, robot.package_dirs, mesh_roots)
 
     values = robot.values(joints)
     q = robot.q_from_values(values)
@@ -999,9 +1272,16 @@ def snapshot(
 
     rec = _Recorder()
     drawn = meshes
-    if meshes == "shapes" or not _add_robot(robot, q, meshes, rec):
+    geometry = None if meshes == "shapes" else _add_robot(robot, q, meshes, rec, roots)
+    if geometry is None:
         drawn = "shapes"
         _add_shapes(robot, poses, rec, radius)
+    problems = geometry.problems if geometry is not None else ()
+    if strict and problems:
+        p = problems[0]
+        err = p.refusal.error(p.prefix)
+        raise type(err)(f"snapshot: {err}, or strict=False to draw a stand-in") from None
+    stand_in_paths = _add_stand_ins(robot, q, geometry.stand_ins if geometry else (), rec, radius)
     for f in frames:
         _add_triad(rec, f"{FRAMES_PATH}/{_node(f)}", poses[f].matrix, triad, f)
     sensor_facts = {}
@@ -1041,6 +1321,11 @@ def snapshot(
         lines.append(
             f'<span style="color:#{GHOST_COLOR:06x}">&#9679;</span> ghost: the same detections, wrong composition order'
         )
+    for p in problems:
+        lines.append(
+            f'<span class="stand-in" style="color:#{STAND_IN_COLOR:06x}">&#9632;</span> '
+            + html.escape(p.legend())
+        )
     facts = {
         "robot": robot.name,
         "base_frame": robot.base_frame,
@@ -1065,12 +1350,31 @@ def snapshot(
             "ellipsoids": ELLIPSOIDS_PATH,
         },
         "covariance": None if C is None else C.tolist(),
+        "not_embedded": [
+            {
+                "link": p.link,
+                "kind": p.refusal.kind,
+                "reference": p.refusal.reference,
+                "mesh": p.refusal.parent,
+                "reason": p.refusal.reason,
+                "stand_in": p.stand_in,
+            }
+            for p in problems
+        ],
     }
+    facts["paths"]["stand_ins"] = stand_in_paths
     page_title = title if title is not None else f"{robot.name} - kinechain snapshot"
     size = _write_atomically(
         out, _page_chunks(rec, title=page_title, caption="\n".join(lines), facts=facts)
     )
-    return Snapshot(out, size, drawn, rec.count_objects(), time.perf_counter() - t0)
+    return Snapshot(
+        out,
+        size,
+        drawn,
+        rec.count_objects(),
+        time.perf_counter() - t0,
+        tuple(dict.fromkeys(p.warning() for p in problems)),
+    )
 
 
 def _chain_to(robot: Robot, frame: str, poses: Any) -> list[np.ndarray]:

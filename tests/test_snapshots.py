@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 import dataclasses
+import html
 import json
 import re
 import sys
@@ -225,16 +226,50 @@ def test_generation_prints_nothing(panda, tmp_path, capfd):
     assert out == "" and err == ""
 
 
-def test_missing_mesh_is_an_error_naming_it_and_leaves_nothing(tmp_path):
+def test_missing_mesh_strict_is_an_error_naming_it_and_leaves_nothing(tmp_path):
     robot = load(str(write_arm(tmp_path, "meshes/gone.stl", with_file=False)))
     out_dir = tmp_path / "out"
     out_dir.mkdir()
     with pytest.raises(MeshNotFoundError) as info:
-        snapshot(robot, None, out_dir / "arm.html")
+        snapshot(robot, None, out_dir / "arm.html", strict=True)
     msg = str(info.value)
     assert "meshes/gone.stl" in msg and 'link "base"' in msg and "arm.urdf:4" in msg
-    assert 'meshes="shapes"' in msg
+    assert 'meshes="shapes"' in msg and "strict=False" in msg and "\n" not in msg
     assert list(out_dir.iterdir()) == []  # no page, no temporary file
+
+
+def test_missing_mesh_is_a_labelled_stand_in_and_a_warning(tmp_path):
+    robot = load(str(write_arm(tmp_path, "meshes/gone.stl", with_file=False)))
+    snap = snapshot(robot, None, tmp_path / "arm.html")
+    assert snap.meshes == "visual"
+    assert len(snap.warnings) == 1
+    w = snap.warnings[0]
+    assert w.startswith(f'{tmp_path / "arm.urdf"}:4: link "base": visual mesh "meshes/gone.stl"')
+    assert "was not found" in w and "stand-in box" in w and "\n" not in w
+    cmds = commands(snap.path)
+    assert objects(cmds, "/meshcat/stand_ins/0_base") == [
+        "/meshcat/stand_ins/0_base/box",
+        "/meshcat/stand_ins/0_base/label",
+    ]
+    label = [c for c in cmds if c["path"] == "/meshcat/stand_ins/0_base/label"][0]
+    assert label["object"]["textures"][0]["text"] == "base: gone.stl was not found"
+    # the box sits at the link (the mesh origin: identity here) at the neutral configuration
+    assert np.allclose(transforms(cmds)["/meshcat/stand_ins/0_base"], np.eye(4))
+    f = facts(snap.path)
+    assert f["not_embedded"] == [
+        {
+            "link": "base",
+            "kind": "mesh",
+            "reference": "meshes/gone.stl",
+            "mesh": None,
+            "reason": "was not found",
+            "stand_in": True,
+        }
+    ]
+    page = snap.path.read_text(encoding="utf-8")
+    legend = 'stand-in box: link "base": mesh "meshes/gone.stl" was not found'
+    assert html.escape(legend) in page  # the caption (the legend) lists it
+    assert str(tmp_path) not in page  # the page names no local path
 
 
 def test_shapes_need_no_mesh_file(tmp_path):
