@@ -27,18 +27,21 @@ So ``Sigma_t = G (J Sigma_q J^T + Sigma_xi) G^T + R Sigma_p R^T`` with
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
+from .constants import MAX_MAGNITUDE
 from .errors import ShapeError, unknown_name_message
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import Robot
 
 __all__ = [
+    "check_sigma",
     "joint_covariance",
     "relative_jacobian",
     "point_covariance",
@@ -58,7 +61,10 @@ def skew(p: np.ndarray) -> np.ndarray:
 
 
 def _check_cov(C: Any, n: int, what: str) -> np.ndarray:
-    C = np.asarray(C, float)
+    C = np.asarray(C)
+    if C.dtype.kind not in "fiu":
+        raise ShapeError(f"{what} must hold real numbers, got dtype {C.dtype}")
+    C = C.astype(float)
     if C.shape != (n, n):
         raise ShapeError(f"{what} must have shape ({n}, {n}), got {C.shape}")
     if not np.isfinite(C).all():
@@ -70,13 +76,36 @@ def _check_cov(C: Any, n: int, what: str) -> np.ndarray:
     return C
 
 
+def check_sigma(value: Any, what: str, unit: str) -> float:
+    """One standard deviation as a float: a real number in ``[0, MAX_MAGNITUDE]``.
+
+    Bools, complex numbers, strings, NaN, negatives and values whose square would
+    overflow float64 raise :class:`ShapeError` naming ``what`` (the caller's keyword).
+    """
+    ok = isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+    if isinstance(value, np.ndarray):
+        ok = value.shape == () and value.dtype.kind in "fiu"
+    if not ok:
+        raise ShapeError(f"{what} must be a real number [{unit}], got {value!r}")
+    x = float(value)
+    if not 0.0 <= x <= MAX_MAGNITUDE:  # NaN fails both
+        raise ShapeError(
+            f"{what} = {x!r} must be finite, >= 0 and at most MAX_MAGNITUDE = "
+            f"{MAX_MAGNITUDE:g} [{unit}] (a standard deviation, not a variance)"
+        )
+    return x
+
+
 def joint_covariance(robot: Robot, joint_sigma: Any) -> np.ndarray:
     """``Sigma_q`` over ``robot.joint_names`` from ``joint_sigma``.
 
     ``joint_sigma``: one standard deviation for every joint (float, [rad] or [m]),
-    a dict ``joint -> sigma`` (others 0), or a full (dof, dof) covariance.
+    a dict ``joint -> sigma`` (others 0), or a full (dof, dof) covariance. Each
+    standard deviation must be finite, >= 0 and at most ``MAX_MAGNITUDE``
+    (:class:`ShapeError` otherwise, naming ``joint_sigma``).
     """
     n = robot.dof
+    unit = "rad or m"
     if isinstance(joint_sigma, Mapping):
         s = np.zeros(n)
         for name, sigma in joint_sigma.items():
@@ -84,15 +113,13 @@ def joint_covariance(robot: Robot, joint_sigma: Any) -> np.ndarray:
                 raise ShapeError(
                     unknown_name_message("joint", str(name), robot.name, robot.joint_names)
                 )
-            s[robot.joint_names.index(name)] = float(sigma)
-        if not np.isfinite(s).all() or (s < 0).any():
-            raise ShapeError(f"joint_sigma must be finite and >= 0, got {dict(joint_sigma)}")
+            s[robot.joint_names.index(name)] = check_sigma(sigma, f"joint_sigma[{name!r}]", unit)
         return np.diag(s**2)
-    a = np.asarray(joint_sigma, float)
-    if a.ndim == 0:
-        if not np.isfinite(a) or a < 0:
-            raise ShapeError(f"joint_sigma must be finite and >= 0, got {float(a)}")
-        return np.eye(n) * float(a) ** 2
+    if np.ndim(joint_sigma) == 0:
+        return np.eye(n) * check_sigma(joint_sigma, "joint_sigma", unit) ** 2
+    a = np.asarray(joint_sigma)
+    if a.dtype.kind not in "fiu":
+        raise ShapeError(f"joint_sigma must hold real numbers, got dtype {a.dtype}")
     return _check_cov(a, n, "joint_sigma (a covariance over joint_names)")
 
 
@@ -156,25 +183,34 @@ def point_covariance(
     p = np.asarray(p_sensor, float).reshape(-1, 3)
     J, T_t_s = relative_jacobian(robot, q, sensor, target)
     S_xi = np.zeros((6, 6))
-    if joint_cov is not None:
-        S_xi += J @ _check_cov(joint_cov, robot.dof, "joint covariance") @ J.T
-    if extrinsic_cov is not None:
-        S_xi += _check_cov(extrinsic_cov, 6, "extrinsic_covariance (6x6 on se(3))")
-    R = np.asarray(T_t_s.rotation)
-    G = np.empty((len(p), 3, 6))
-    G[:, :, :3] = R
-    G[:, :, 3:] = -R @ skew(p)
-    out = np.einsum("nij,jk,nlk->nil", G, S_xi, G)
-    if point_cov is not None:
-        C = np.asarray(point_cov, float)
-        if C.shape == (3, 3):
+    C = None if point_cov is None else np.asarray(point_cov)
+    if C is not None and (C.dtype.kind not in "fiu" or C.shape not in ((3, 3), (len(p), 3, 3))):
+        raise ShapeError(
+            f"point_covariance must be real numbers of shape (3, 3) or ({len(p)}, 3, 3) "
+            f"[m^2, sensor frame], got dtype {C.dtype} and shape {C.shape}"
+        )
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is detected below
+        if joint_cov is not None:
+            S_xi += J @ _check_cov(joint_cov, robot.dof, "joint covariance") @ J.T
+        if extrinsic_cov is not None:
+            S_xi += _check_cov(extrinsic_cov, 6, "extrinsic_covariance (6x6 on se(3))")
+        R = np.asarray(T_t_s.rotation)
+        G = np.empty((len(p), 3, 6))
+        G[:, :, :3] = R
+        G[:, :, 3:] = -R @ skew(p)
+        out = np.einsum("nij,jk,nlk->nil", G, S_xi, G)
+        if C is not None and C.shape == (3, 3):
             out += R @ _check_cov(C, 3, "point_covariance") @ R.T
-        elif C.shape == (len(p), 3, 3) and np.isfinite(C).all():
-            out += np.einsum("ij,njk,lk->nil", R, C, R)
-        else:
-            raise ShapeError(
-                f"point_covariance must have shape (3, 3) or ({len(p)}, 3, 3), got {C.shape}"
-            )
+        elif C is not None:
+            if not np.isfinite(C).all():
+                raise ShapeError("point_covariance contains NaN or inf")
+            out += np.einsum("ij,njk,lk->nil", R, C.astype(float), R)
+    if not np.isfinite(out).all():
+        raise ShapeError(
+            "the covariance of the resolved points overflows float64: joint_sigma, "
+            "extrinsic_covariance or point_covariance is too large for these points "
+            "(standard deviations in [rad] or [m], covariances in their squares)"
+        )
     return out
 
 

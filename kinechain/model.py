@@ -24,6 +24,7 @@ import dataclasses
 import math
 import numbers
 import os
+import stat
 import tempfile
 import threading
 import zlib
@@ -828,11 +829,27 @@ def _build_model(urdf: UrdfRobot, floating_base: bool) -> pin.Model:
     return model
 
 
-def _is_file(text: str) -> bool:
+#: What a path that exists but is not a regular file is, by ``stat`` file type.
+_NOT_REGULAR = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+)
+
+
+def _path_kind(text: str) -> str | None:
+    """``"file"`` for a regular file (symlinks followed), what else it is for another
+    existing path (``"a directory"``, ``"a FIFO (named pipe)"`` ...), ``None`` when
+    nothing is there. Only ``stat``: nothing is opened, so a FIFO cannot block."""
     try:
-        return Path(text).is_file()
-    except (OSError, ValueError):  # a name too long for the file system, a NUL byte
-        return False
+        mode = os.stat(text).st_mode
+    except (OSError, ValueError):  # missing, a name too long for the file system, a NUL byte
+        return None
+    if stat.S_ISREG(mode):
+        return "file"
+    return next((what for test, what in _NOT_REGULAR if test(mode)), "not a regular file")
 
 
 def load(name_or_path: str | os.PathLike[str], *, floating_base: bool | None = None) -> Robot:
@@ -846,7 +863,8 @@ def load(name_or_path: str | os.PathLike[str], *, floating_base: bool | None = N
 
     Raises:
         RobotNotFoundError: neither a registry name nor an existing file (with the
-            nearest names).
+            nearest names), or a path that is a directory, FIFO, socket or device
+            (refused without opening it).
         URDFError: the URDF is malformed (file, line and element named).
         RobotLoadError: Pinocchio cannot build a URDF that passed validation.
     """
@@ -857,8 +875,15 @@ def load(name_or_path: str | os.PathLike[str], *, floating_base: bool | None = N
     elif text in registry():
         entry = get_entry(text)
         source = entry.urdf
-    elif _is_file(text):
+    elif (kind := _path_kind(text)) == "file":
         source = Path(text)
+    elif kind is not None:
+        hint = (
+            "; pass the path of the .urdf file inside it"
+            if kind == "a directory"
+            else "; kinechain reads a URDF only from a regular file (or pass the XML text)"
+        )
+        raise RobotNotFoundError(f'"{text}" is {kind}, not a URDF file{hint}')
     else:
         looks_like_path = os.sep in text or text.endswith((".urdf", ".xml"))
         if looks_like_path:

@@ -746,9 +746,7 @@ def _covariance(
     from .covariance import point_covariance as propagate
 
     S_q = None if joint_sigma is None else joint_covariance(robot, joint_sigma)
-    S_p = None if point_cov is None else np.asarray(point_cov, float) * scale**2
-    if S_p is not None and S_p.ndim == 2 and single:
-        S_p = S_p.reshape(3, 3)
+    S_p = None if point_cov is None else _point_covariance(point_cov, len(p_m), scale)
     if buffer is None:
         kind, B = (None, None) if base_pose is None else _classify_base_pose(robot, base_pose)
         configs = [(robot.values(joints, check_limits=check_limits), kind, B)]
@@ -785,6 +783,20 @@ def _covariance(
             C = R @ C @ R.T
         out[rows] = C
     return _readonly(out[0] if single else out)
+
+
+def _point_covariance(C: Any, n: int, scale: float) -> np.ndarray:
+    """``point_covariance`` validated (real, (3, 3) or (n, 3, 3), finite) and converted to m^2."""
+    a = np.asarray(C)
+    _check_real(a, "point_covariance")
+    if a.shape not in ((3, 3), (n, 3, 3)):
+        raise ShapeError(
+            f"point_covariance must have shape (3, 3) or ({n}, 3, 3) (the detection noise "
+            f"in the sensor frame, in unit squared), got {a.shape}"
+        )
+    if not np.isfinite(a).all():
+        raise ShapeError("point_covariance contains NaN or inf")
+    return a.astype(np.float64) * scale**2
 
 
 def resolve_batch(
@@ -900,7 +912,10 @@ def resolve_pixels(
     _unit_scale(unit)
     pts = s.intrinsics.back_project(uv, depth)
     if pixel_sigma is not None or depth_sigma is not None:
-        from .covariance import pixel_covariance
+        from .covariance import check_sigma, pixel_covariance
+
+        pixel_sigma = check_sigma(pixel_sigma or 0.0, "pixel_sigma", "px")
+        depth_sigma = check_sigma(depth_sigma or 0.0, "depth_sigma", unit)
 
         k = s.intrinsics
         C = pixel_covariance(

@@ -273,3 +273,39 @@ def test_cli_resolve_json_carries_the_covariance(capsys):
         joint_sigma=0.002,
     )
     np.testing.assert_allclose(out["covariance"][0], res.covariance, atol=1e-18)
+
+
+def test_huge_noise_and_misshapen_point_covariance_are_kinechain_errors():
+    robot = load("ur5_camera")
+    p = [0.1, 0.2, 1.0]
+    # 1e200 squared overflows float64 (OverflowError from Python's float power before)
+    with pytest.raises(ShapeError, match=r"joint_sigma = 1e\+200 must be finite, >= 0"):
+        robot.resolve(p, sensor="wrist_camera", joint_sigma=1e200)
+    with pytest.raises(ShapeError, match=r"joint_sigma\['elbow_joint'\] = 1e\+200"):
+        robot.resolve(p, sensor="wrist_camera", joint_sigma={"elbow_joint": 1e200})
+    with pytest.raises(ShapeError, match="joint_sigma must be a real number"):
+        robot.resolve(p, sensor="wrist_camera", joint_sigma=True)
+    # a (2, 2) covariance was reshaped to (3, 3) and failed with numpy's ValueError
+    with pytest.raises(
+        ShapeError, match=r"point_covariance must have shape \(3, 3\) or \(1, 3, 3\)"
+    ):
+        robot.resolve(p, sensor="wrist_camera", point_covariance=np.eye(2))
+    with pytest.raises(
+        ShapeError, match=r"point_covariance must have shape \(3, 3\) or \(2, 3, 3\)"
+    ):
+        robot.resolve([p, p], sensor="wrist_camera", point_covariance=np.zeros((3, 3, 3)))
+    with pytest.raises(ShapeError, match="point_covariance must be real numbers"):
+        robot.resolve(p, sensor="wrist_camera", point_covariance=np.eye(3) * (1 + 1j))
+    with pytest.raises(ShapeError, match=r"pixel_sigma = 1e\+200"):
+        robot.resolve_pixels([320, 240], 1.0, sensor="wrist_camera", pixel_sigma=1e200)
+    with pytest.raises(ShapeError, match=r"depth_sigma = -0.1 must be finite, >= 0"):
+        robot.resolve_pixels([320, 240], 1.0, sensor="wrist_camera", depth_sigma=-0.1)
+
+
+def test_a_covariance_that_overflows_is_refused_not_returned_as_inf():
+    # each entry finite, the propagated 3x3 not: 1e300 m^2 of extrinsic noise at a lever arm
+    robot = load("ur5_camera")
+    with pytest.raises(ShapeError, match="overflows float64"):
+        robot.resolve(
+            [1e5, 0.0, 1.0], sensor="wrist_camera", extrinsic_covariance=np.eye(6) * 1e300
+        )

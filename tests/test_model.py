@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -161,3 +162,83 @@ def test_floating_base_talos_with_a_base_pose():
         robot.fk(base_pose=Transform.identity("odom"))
     with pytest.raises(ConfigurationError, match="fixed base"):
         load("panda").fk(base_pose=np.eye(4))
+
+
+# ------------------------------------------------ hostile joint values and load paths
+NOT_REAL = [
+    pytest.param(0.5 + 0j, "complex", id="complex"),
+    pytest.param(np.complex128(0.5), "complex", id="np-complex"),
+    pytest.param(True, "bool", id="True"),
+    pytest.param(False, "bool", id="False"),
+    pytest.param(np.bool_(True), "bool", id="np-bool"),
+    pytest.param("0.5", "string", id="str"),
+    pytest.param(b"0.5", "string", id="bytes"),
+    pytest.param(None, "NoneType", id="None"),
+    pytest.param(np.array([0.5]), "shape", id="array"),
+    pytest.param(np.array(0.5 + 0j), "dtype complex", id="0d-complex"),
+]
+
+
+@pytest.mark.parametrize("value, why", NOT_REAL)
+def test_non_real_joint_values_are_refused_by_name(value, why):
+    robot = load("panda")
+    with pytest.raises(ConfigurationError, match=f'joint "panda_joint4" takes one number.*{why}'):
+        robot.fk({"panda_joint4": value})
+    seq = [0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0]
+    seq[3] = value
+    with pytest.raises(ConfigurationError, match=f'must be numbers.*"panda_joint4".*{why}'):
+        robot.transform("panda_hand", "panda_link0", seq)
+
+
+@pytest.mark.parametrize(
+    "dtype, why", [(bool, "bool"), (complex, "complex"), (str, "string"), ("U3", "string")]
+)
+def test_joint_arrays_of_non_real_dtype_are_refused(dtype, why):
+    robot = load("panda")
+    q = np.zeros(8, dtype=dtype)
+    with pytest.raises(ConfigurationError, match=f'"panda_joint1" takes one number.*{why}'):
+        robot.transform("panda_hand", "panda_link0", q)
+    obj = np.array([0.0, 0.0, 0.0, -1.0, 0.0, 1.0, "0.5", 0.0], dtype=object)
+    with pytest.raises(ConfigurationError, match='"panda_joint7".*string'):
+        robot.fk(obj)
+
+
+def test_real_joint_values_of_every_numeric_type_give_the_float_pose():
+    robot = load("panda")
+    floats = [0.25, -0.5, 0.0, -1.0, 0.0, 1.0, 0.5, 0.01]
+    want = robot.fk(floats).matrices
+    as_types = [
+        np.array(floats, dtype=object),
+        tuple(floats),
+        [np.float64(x) for x in floats],
+        dict(zip(robot.joint_names, [np.float32(x) for x in floats])),
+    ]
+    for joints in as_types:
+        got = robot.fk(joints).matrices
+        # float32 rounds the values themselves: compare with the rounded floats' pose
+        ref = (
+            want
+            if not isinstance(joints, dict)
+            else robot.fk([float(np.float32(x)) for x in floats]).matrices
+        )
+        assert np.array_equal(got, ref)
+    ints = [0, 0, 0, -1, 0, 1, 0, 0]
+    assert np.array_equal(robot.fk(ints).matrices, robot.fk(np.array(ints, float)).matrices)
+    assert np.array_equal(
+        robot.fk(np.array(ints)).matrices, robot.fk(np.array(ints, float)).matrices
+    )
+
+
+def test_load_says_a_directory_is_a_directory(tmp_path):
+    with pytest.raises(RobotNotFoundError, match=f'"{tmp_path}" is a directory, not a URDF file'):
+        load(tmp_path)
+    with pytest.raises(RobotNotFoundError, match="is a directory"):
+        load(str(tmp_path) + "/")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+def test_load_refuses_a_fifo_without_opening_it(tmp_path):
+    fifo = tmp_path / "robot.urdf"
+    os.mkfifo(fifo)  # opening it for reading would block: nobody writes to it
+    with pytest.raises(RobotNotFoundError, match=r'"[^"]*robot.urdf" is a FIFO \(named pipe\)'):
+        load(fifo)
