@@ -95,7 +95,8 @@ def _poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: A
         Q = state_matrix(table, spec)
         with _kernel_threads(1):
             M = robot.fk_batch(Q, frames=frames, check_limits=check_limits)
-        for name, values in pose_columns(M, frames).items():
+        new = pose_columns(M, frames)
+        for name, values in new.items():
             if name in table.column_names:
                 raise ConfigurationError(f"column {name!r} already exists")
             table = table.append_column(name, pa.array(values))
@@ -107,7 +108,8 @@ def _poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: A
         raise wrapped from None
     Path(dst).parent.mkdir(parents=True, exist_ok=True)
     tmp = f"{dst}.tmp-{os.getpid()}"
-    pq.write_table(table, tmp)
+    # dictionary-encode the original columns only: for float poses it is wasted work
+    pq.write_table(table, tmp, use_dictionary=[c for c in table.column_names if c not in new])
     os.replace(tmp, dst)
     return table.num_rows
 

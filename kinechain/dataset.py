@@ -418,11 +418,8 @@ def pose_columns(M: np.ndarray, frames: Sequence[str]) -> dict[str, np.ndarray]:
         T = M[:, k]
         for i, axis in enumerate("xyz"):
             out[f"{f}.{axis}"] = np.ascontiguousarray(T[:, i, 3], dtype=np.float64)
-        if len(T):
-            q = Rotation.from_matrix(T[:, :3, :3]).as_quat()
-            q[q[:, 3] < 0] *= -1.0
-        else:
-            q = np.empty((0, 4))
+        q = Rotation.from_matrix(T[:, :3, :3]).as_quat() if len(T) else np.empty((0, 4))
+        q[q[:, 3] < 0] *= -1.0
         for i, c in enumerate(("qx", "qy", "qz", "qw")):
             out[f"{f}.{c}"] = np.ascontiguousarray(q[:, i])
     return out
