@@ -373,6 +373,11 @@ _TRANSLATIONS: tuple[tuple[re.Pattern[str], str, frozenset[str] | None], ...] = 
     (
         re.compile(r"Pass allow_untrusted=True to get the result with trusted=False"),
         "Pass --allow-untrusted to print it anyway (exit 1)",
+        frozenset({"resolve"}),
+    ),
+    (
+        re.compile(r"Pass allow_untrusted=True to get the result with trusted=False"),
+        "kinechain snapshot draws trusted detections only",
         None,
     ),
     (re.compile(r"allow_untrusted=True"), "--allow-untrusted", None),
@@ -1035,10 +1040,13 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 # ------------------------------------------------------------------------ main
-def _debug_requested(argv: Sequence[str]) -> bool:
-    """``--debug`` anywhere before a ``--`` (known before argparse has run)."""
+def _split_debug(argv: Sequence[str]) -> tuple[list[str], bool]:
+    """``argv`` without ``--debug``, and whether it was there: ``--debug`` is taken anywhere
+    before a ``--``, before or after the subcommand (the subcommands list it in ``--help``)."""
     argv = list(argv)
-    return "--debug" in (argv[: argv.index("--")] if "--" in argv else argv)
+    end = argv.index("--") if "--" in argv else len(argv)
+    kept = [a for a in argv[:end] if a != "--debug"] + argv[end:]
+    return kept, len(kept) != len(argv)
 
 
 def _run(argv: list[str], state: dict[str, Any]) -> int:
@@ -1051,15 +1059,15 @@ def _run(argv: list[str], state: dict[str, Any]) -> int:
     if extra:
         shown = " ".join(_printable(a) for a in extra)
         raise _UsageError(f"kinechain {args.command}: error: unrecognized arguments: {shown}")
-    state["args"], state["debug"] = args, args.debug
+    state["args"] = args
     return int(args.func(args))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 1 a check failed, 2 a user error,
     141 standard output closed by its reader). See the module docstring."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    state: dict[str, Any] = {"args": None, "debug": _debug_requested(argv)}
+    argv, debug = _split_debug(sys.argv[1:] if argv is None else argv)
+    state: dict[str, Any] = {"args": None, "debug": debug}
     real_stdout = sys.stdout
     if real_stdout is not None:
         sys.stdout = _GuardedStdout(real_stdout)  # type: ignore[assignment]

@@ -309,6 +309,18 @@ def test_unit_untrusted_and_intrinsics_messages_name_flags(capsys):
     assert "intrinsics=" not in line and "--point X,Y,Z" in line
 
 
+def test_snapshot_messages_name_no_flag_it_lacks(capsys, tmp_path):
+    argv = ["snapshot", "ur5_camera", "--meshes", "shapes", "-o", str(tmp_path / "x.html")]
+    far = [*argv, "--sensor", "wrist_camera", "--point", "1e100,0,0"]
+    line = one_error_line(capsys, far, "kinechain snapshot draws trusted detections only")
+    assert "allow_untrusted" not in line and "--allow-untrusted" not in line
+    line = one_error_line(
+        capsys, [*argv, "--joint", "elbow_joint=100"], "draws configurations within the limits"
+    )
+    assert "check_limits" not in line and "--no-check-limits" not in line
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_debug_works_before_and_after_the_subcommand(capsys):
     with pytest.raises(RobotNotFoundError):
         main(["fk", "pandaa", "--debug"])
