@@ -418,6 +418,8 @@ _OUTPUT_FLAGS = {
     "snapshot": ("-o", "output"),
     "drift": ("--plot", "plot"),
     "tour": ("--out-dir", "out_dir"),
+    "dataset": ("-o", "output"),
+    "log": ("-o", "output"),
 }
 
 
@@ -1036,6 +1038,9 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_simple_commands(sub, common)
     _add_snapshot(sub, common)
     _add_resolve(sub, common)
+    from .cli_data import add_data_commands  # dataset poses, log resolve
+
+    add_data_commands(sub)
     return parser
 
 

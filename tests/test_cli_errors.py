@@ -31,15 +31,18 @@ CAMERA = ["resolve", "worked_example_arm", "--sensor", "wrist_camera"]
 PIXELS = ["resolve", "ur5_camera", "--sensor", "wrist_camera", "--pixel", "443,117"]
 
 
-def one_error_line(capsys: pytest.CaptureFixture[str], argv: list[str], fragment: str) -> str:
-    """Run ``main(argv)``: exit 2, nothing on stdout, one line on stderr holding ``fragment``."""
+def one_error_line(
+    capsys: pytest.CaptureFixture[str], argv: list[str], fragment: str, command: str = ""
+) -> str:
+    """Run ``main(argv)``: exit 2, nothing on stdout, one line on stderr holding ``fragment``
+    that starts ``kinechain COMMAND: error: `` (``command`` defaults to ``argv[0]``)."""
     assert main(argv) == 2
     out = capsys.readouterr()
     assert out.out == ""
     assert "Traceback" not in out.err
     lines = out.err.splitlines()
     assert len(lines) == 1, out.err
-    assert lines[0].startswith(f"kinechain {argv[0]}: error: "), lines[0]
+    assert lines[0].startswith(f"kinechain {command or argv[0]}: error: "), lines[0]
     assert fragment in lines[0], lines[0]
     return lines[0]
 
@@ -457,3 +460,13 @@ def test_snapshot_strict_refuses_in_one_line_naming_the_flags(capsys, tmp_path):
         ["snapshot", str(urdf), "-o", str(page), "--mesh-root", str(tmp_path / "nodir")],
         f'argument --mesh-root: directory "{tmp_path / "nodir"}" does not exist',
     )
+
+
+def test_data_commands_are_wired_with_the_same_promise(capsys, tmp_path):
+    argv = ["dataset", "poses", str(tmp_path), "--robot", "so100", "--frames", "gripper"]
+    one_error_line(capsys, [*argv, "-o", str(tmp_path / "out")], "no Parquet files in")
+    bad = [*argv, "--workers", "x", "-o", "o"]
+    one_error_line(capsys, bad, "argument --workers", command="dataset poses")
+    log = ["log", "resolve", str(tmp_path / "no.mcap"), "--robot", "ur5_camera"]
+    log += ["--sensor", "wrist_camera", "--detections", "/d", "-o", str(tmp_path / "x.parquet")]
+    one_error_line(capsys, log, "does not exist")
