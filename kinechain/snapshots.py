@@ -37,6 +37,13 @@ cylinder per joint offset, a few kB; needs no mesh file at all). A robot whose
 URDF has no geometry of the requested kind is drawn as shapes
 (:attr:`Snapshot.meshes` says what was drawn).
 
+What a page may carry (docs/snapshots.md): only mesh files, textures and material
+libraries under the robot's own roots (plus ``mesh_roots``), checked to be STL, OBJ,
+COLLADA, PNG or JPEG (:mod:`kinechain.meshfiles`). A mesh that is refused, missing or
+unreadable is drawn as a labelled stand-in box at its link (under ``/meshcat/stand_ins``),
+listed on the page's legend and in :attr:`Snapshot.warnings`; ``strict=True`` raises
+instead. The page is written only to a regular file or a new path.
+
 The ghost (:func:`wrong_order_ghost`) is the source document's "wrong order"
 bug: the chain ``T_base_sensor = T_base_l1 T_l1_l2 ... T_ln_sensor`` multiplied
 in reversed order (``bug="reversed"``, the default), or, with
@@ -391,12 +398,12 @@ def _locate_meshes(robot: Robot, mode: str, roots: mf.MeshRoots) -> dict[str, An
 def _urdf_with_placeholders(text: str, meshes: dict[str, Path]) -> str:
     """The URDF text with each mesh reference in ``meshes`` replaced by ``meshes[ref]``."""
     import re
-    from xml.sax.saxutils import quoteattr, unescape
+    from xml.sax.saxutils import quoteattr
 
     pattern = re.compile(r"(<mesh\b[^>]*?\bfilename\s*=\s*)(\"[^\"]*\"|'[^']*')", re.S)
 
     def sub(m: re.Match[str]) -> str:
-        value = unescape(m.group(2)[1:-1], {"&quot;": '"', "&apos;": "'"})
+        value = html.unescape(m.group(2)[1:-1])  # XML's entities and character references
         path = meshes.get(value)
         return m.group(0) if path is None else m.group(1) + quoteattr(str(path))
 
@@ -545,11 +552,27 @@ def _stand_ins(robot: Robot, model: Any, refused: dict[str, mf.Refusal]) -> list
         name = os.path.basename(refusal.reference.rstrip("/")) or refusal.reference
         label = f"{link}: {name} {refusal.reason}"
         placement = np.array(g.placement.homogeneous)
+        placement.setflags(write=False)
         out.append(_StandIn(link, refusal.reference, label, int(g.parentJoint), placement))
         names.append(str(g.name))
     for name in names:  # after the loop: removing invalidates Pinocchio's element references
         model.removeGeometryObject(name)
     return out
+
+
+#: ``meshPath`` Pinocchio gives the URDF's primitive shapes (no file).
+_PRIMITIVE_PATHS = frozenset({"", "BOX", "SPHERE", "CYLINDER", "CAPSULE", "CONE"})
+
+
+def _check_only_placeholders(robot: Robot, model: Any, placeholders: set[str]) -> None:
+    """Refuse a geometry model holding a file that was not replaced by a placeholder
+    (Pinocchio would have read it itself, unchecked)."""
+    for g in model.geometryObjects:
+        if g.meshPath not in placeholders and g.meshPath not in _PRIMITIVE_PATHS:
+            raise KinechainError(
+                f'{robot.urdf.source}: geometry "{g.name}" names a mesh file kinechain did '
+                'not check; pass meshes="shapes" to draw the robot without mesh files'
+            )
 
 
 def _build_geometry(robot: Robot, mode: str, loaded: dict[str, Any]) -> _RobotGeometry:
@@ -563,6 +586,7 @@ def _build_geometry(robot: Robot, mode: str, loaded: dict[str, Any]) -> _RobotGe
     stand_ins = dict(zip(refs, _placeholders(len(refs))))
     text = _urdf_with_placeholders(robot.urdf.text, stand_ins)
     model = _pinocchio_geometry(robot, mode, text)
+    _check_only_placeholders(robot, model, {str(p) for p in stand_ins.values()})
     refused = {str(stand_ins[r]): m for r, m in loaded.items() if isinstance(m, mf.Refusal)}
     boxes = _stand_ins(robot, model, refused)
 
@@ -1087,10 +1111,14 @@ def _output_target(path: Path) -> tuple[Path, int]:
         raise OutputPathError(f'snapshot: cannot use "{target}": {exc.strerror}') from None
     if not stat_module.S_ISREG(st.st_mode):
         kind = _file_kind(st.st_mode)
-        fix = f"{target}/snapshot.html" if kind == "a directory" else "a regular file or a new path"
+        fix = (
+            f'pass a file path such as "{target}/snapshot.html"'
+            if kind == "a directory"
+            else "choose another path"
+        )
         raise OutputPathError(
             f'snapshot: "{target}" is {kind}; a snapshot is written only to a regular file '
-            f"or a new path (pass e.g. {fix})"
+            f"or a new path: {fix}"
         )
     if not os.access(target, os.W_OK):
         raise OutputPathError(

@@ -367,6 +367,14 @@ def test_all_hostile_references_in_one_page(hostile, tmp_path):
     assert "robot&#x27;s roots (" not in head and "searched" not in head
 
 
+def test_character_references_in_the_urdf_are_resolved_before_the_check(hostile, tmp_path):
+    robot = hostile.robot({"escaped": "&#46;&#46;/secret/file&#x2e;obj"})
+    snap = snapshot(robot, None, tmp_path / "page.html")
+    assert canary_found(snap.path, hostile.token) == []
+    assert len(snap.warnings) == 1
+    assert '"../secret/file.obj"' in snap.warnings[0] and "outside" in snap.warnings[0]
+
+
 def test_widened_roots_embed_the_file_and_the_scanner_sees_it(hostile, tmp_path):
     """Positive control: with ``mesh_roots`` naming the secret directory the file is
     embedded, and the canary search finds it (so the search above can fail)."""
@@ -560,7 +568,7 @@ def test_directory_output_is_refused(arm, tmp_path):
     d.mkdir()
     with pytest.raises(OutputPathError, match="is a directory") as info:
         snapshot(arm, None, d)
-    assert f"{d}/snapshot.html" in str(info.value)
+    assert f'pass a file path such as "{d}/snapshot.html"' in str(info.value)
     assert list(d.iterdir()) == [] and sorted(p.name for p in tmp_path.iterdir()) == ["pages"]
 
 
