@@ -79,7 +79,10 @@ def joint_placements(robot: Robot, q: np.ndarray) -> np.ndarray:
 
 
 def _joint_placements(table: _FrameTable, q: np.ndarray) -> np.ndarray:
-    data = table.data()  # this thread's own: Pinocchio writes into it
+    try:  # this thread's own data: Pinocchio writes into it
+        data = table.local.data
+    except AttributeError:
+        data = table.data()
     pin.forwardKinematics(table.model, data, q)
     # tolist() hands over every SE3 in one call (indexing costs ~0.7 us per element);
     # .homogeneous copies each one out of Pinocchio's data

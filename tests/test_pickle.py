@@ -20,6 +20,7 @@ import pytest
 from kinechain.check import CheckReport, check
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.drift import DriftReport, run_lab
+from kinechain.errors import RobotLoadError
 from kinechain.model import Robot, load
 from kinechain.robots import RobotEntry, get_entry
 from kinechain.sensors import Resolution
@@ -191,7 +192,7 @@ def _worker_fk(robot: Robot, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return poses, points
 
 
-@pytest.mark.parametrize("method", ["spawn", "fork"])
+@pytest.mark.parametrize("method", ["spawn", "fork", "forkserver"])
 def test_robots_travel_to_worker_processes(ur5, method):
     if method not in multiprocessing.get_all_start_methods():
         pytest.skip(f"no {method} start method on this platform")
@@ -199,7 +200,13 @@ def test_robots_travel_to_worker_processes(ur5, method):
     Q = ur5.random_values(rng, 4)
     want = _worker_fk(ur5, Q)  # also leaves this process's thread data in use before a fork
     ctx = multiprocessing.get_context(method)
-    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
         results = list(pool.map(_worker_fk, [ur5, ur5], [Q, Q[::-1]]))
     assert np.array_equal(results[0][0], want[0]) and np.array_equal(results[0][1], want[1])
     assert np.array_equal(results[1][0], want[0][::-1])
+
+
+def test_a_robot_pickled_in_another_layout_is_refused_by_name():
+    rebuild, (state,) = load("ur5").__reduce__()
+    with pytest.raises(RobotLoadError, match="cannot unpickle a Robot of pickle layout 99"):
+        rebuild({**state, "version": 99})

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from kinechain.errors import SensorError
 from kinechain.model import Robot, load
 from kinechain.transform import Transform
 
@@ -170,3 +171,32 @@ def test_attach_sensor_while_other_threads_compute():
     assert min(calls) >= 200
     assert robot.frame_names == before + tuple(mounts)
     assert list(robot.sensors)[-n_sensors:] == list(mounts)
+
+
+def test_racing_attachers_of_one_name_get_one_sensor_and_sensor_errors():
+    robot = load("ur5")
+    names = [f"cam{k}" for k in range(100)]
+    wins = {n: 0 for n in names}
+    other: list[str] = []
+    start = threading.Barrier(THREADS)
+
+    def worker(k: int) -> None:
+        start.wait()  # all at once, so that attachers of one name overlap
+        for n in names:
+            T = Transform(np.eye(3), (0.0, 0.0, 0.01 * k), to_frame="tool0", from_frame=n)
+            try:
+                robot.attach_sensor(n, "tool0", T)
+                wins[n] += 1
+            except SensorError as exc:
+                if "collides with an existing sensor" not in str(exc):
+                    other.append(str(exc))
+            except Exception as exc:
+                other.append(repr(exc))
+
+    _run_threads(worker, THREADS)
+    assert other == []
+    assert all(w == 1 for w in wins.values()), wins
+    assert robot.frame_names[-len(names) :] == tuple(names)
+    assert len(set(robot.frame_names)) == len(robot.frame_names)
+    pin_names = [f.name for f in robot.model.frames]
+    assert all(pin_names.count(n) == 1 for n in names)
