@@ -143,7 +143,7 @@ def _check_columns(columns: Sequence[str], wanted: Sequence[str], what: str) -> 
             from .errors import suggest
 
             close = suggest(str(c), [str(h) for h in have])
-            hint = (" ; did you mean " + " or ".join(repr(x) for x in close) + "?") if close else ""
+            hint = ("; did you mean " + " or ".join(repr(x) for x in close) + "?") if close else ""
             raise ConfigurationError(
                 f"{what} {c!r} is not a column of the table{hint}; columns: {have[:30]}"
             )

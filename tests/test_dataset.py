@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -340,3 +341,29 @@ def test_fk_dask_takes_a_numpy_array(so100):
     with dask.config.set(scheduler="threads"):
         got = fk_dask(so100, Q, frames=["gripper"]).compute()
     assert np.array_equal(got, kc.fk_batch(so100, Q, frames=["gripper"]))
+
+
+def test_lerobot_example_adds_the_poses_fk_gives(so100, tmp_path):
+    import importlib.util
+    import re
+    import subprocess
+
+    import pyarrow.parquet as pq
+
+    path = Path(__file__).resolve().parent.parent / "examples" / "lerobot_poses.py"
+    out = subprocess.run(
+        [sys.executable, str(path), "--episodes", "2", "--frames-per-episode", "40"],
+        capture_output=True, text=True, check=True, timeout=120,
+    ).stdout  # fmt: skip
+    assert "80 rows in 2 file(s)" in out and "rows/s" in out
+    # the same dataset built here: episode 1's first state through fk, in degrees
+    spec = importlib.util.spec_from_file_location("lerobot_poses", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.build_dataset(tmp_path, 2, 40)
+    state = pq.read_table(tmp_path / "data/chunk-000/episode_000001.parquet")["observation.state"]
+    q = np.radians(np.asarray(state[0].as_py(), dtype=np.float64))
+    T = so100.fk(q)["gripper"]
+    line = next(l for l in out.splitlines() if l.startswith("chunk-000/episode_000001"))
+    xyz = [float(v) for v in re.search(r"at \(([^)]*)\)", line).group(1).split(",")]
+    np.testing.assert_allclose(xyz, T.translation, atol=6e-5)
