@@ -318,7 +318,7 @@ class _Problem:
         return f"{self.prefix}{self.refusal.describe()}; {what}; {self.refusal.hint}"
 
     def legend(self) -> str:
-        what = "stand-in box" if self.stand_in else "drawn without"
+        what = "stand-in box" if self.stand_in else f"drawn without its {self.refusal.kind}"
         return f'{what}: link "{self.link}": {self.refusal.short()}'
 
 
@@ -657,7 +657,7 @@ def _add_stand_ins(
         T = data.oMi[box.joint].homogeneous @ box.placement
         path = f"{STAND_INS_PATH}/{k}_{_node(box.link)}"
         _send(rec, f"{path}/box", mg.Mesh(mg.Box([side, side, side]), material))
-        _add_label(rec, f"{path}/label", box.label, (0.0, 0.0, side * 1.2), side * 3.0)
+        _add_label(rec, f"{path}/label", box.label, (0.0, 0.0, side * 1.3), side * 6.0)
         _meshcat().meshcat.Visualizer(window=rec)[path].set_transform(T)
         paths.append(path)
     return paths
