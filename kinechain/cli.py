@@ -90,22 +90,30 @@ _INT_RE = re.compile(r"[+-]?\d+")
 _FLOAT_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 
 
+def _short(text: str, n: int = 40) -> str:
+    """``text``, or its first ``n`` characters and its length when longer."""
+    return text if len(text) <= n else f"{text[:n]}... ({len(text)} characters)"
+
+
 def _quote(text: str) -> str:
     """``text`` in quotes for a message, bytes that are not UTF-8 shown as ``\\xNN``."""
+    text = _short(text)
     return repr(text) if text == _printable(text) else f"'{_printable(text)}'"
 
 
 def _whole(text: str) -> int:
     """A whole number written in decimal digits (no ``1e3``, no ``1_000``)."""
     s = text.strip()
-    if not _INT_RE.fullmatch(s) or len(s) > 40:
-        hint = ""
-        if _FLOAT_RE.fullmatch(s) and len(s) <= 40:
-            v = float(s)
-            if math.isfinite(v) and v == int(v):
-                hint = f" (write {int(v)})"
-        raise argparse.ArgumentTypeError(f"{_quote(text)} is not a whole number{hint}")
-    return int(s)
+    if _INT_RE.fullmatch(s):
+        if len(s) > 100:  # beyond every bound (and int()'s digit limit)
+            raise argparse.ArgumentTypeError(f"{_short(s)} is out of range")
+        return int(s)
+    hint = ""
+    if _FLOAT_RE.fullmatch(s) and len(s) <= 40:
+        v = float(s)
+        if math.isfinite(v) and v == int(v):
+            hint = f" (write {int(v)})"
+    raise argparse.ArgumentTypeError(f"{_quote(text)} is not a whole number{hint}")
 
 
 def _int_in(lo: int, hi: int) -> Callable[[str], int]:
@@ -152,7 +160,7 @@ def _number(text: str, bound: float = MAX_MAGNITUDE) -> float:
         raise argparse.ArgumentTypeError(f"{_quote(text)} is not a number")
     v = float(s)
     if not abs(v) <= bound:
-        raise argparse.ArgumentTypeError(f"{s} is out of range (|value| <= {bound:g})")
+        raise argparse.ArgumentTypeError(f"{_short(s)} is out of range (|value| <= {bound:g})")
     return v
 
 

@@ -72,6 +72,7 @@ def kinechain(*args: str, **kwargs) -> subprocess.CompletedProcess:
         (["drift", "--iterations", "100000000000"], f"from 1 to {MAX_DRIFT_ITERATIONS}"),
         (["bench", "--n", "1000000000000"], f"argument --n: 1000000000000 is out of range: give a whole number from 1 to {MAX_BENCH_N}"),
         (["bench", "--n", "1e3"], "argument --n: '1e3' is not a whole number (write 1000)"),
+        (["bench", "--n", "9" * 5000], "argument --n: 9999999999999999999999999999999999999999... (5000 characters) is out of range"),
     ],
 )  # fmt: skip
 def test_whole_number_arguments(capsys, argv, fragment):
