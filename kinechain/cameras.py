@@ -211,11 +211,15 @@ class Equidistant(LensModel):
     kernel_id = 1
     n_coefficients = 4
 
-    def _fold_radius(self) -> float:
+    @cached_property
+    def theta_max(self) -> float:
+        """Largest angle off the optical axis [rad] of the field: the fold or pi/2."""
         k1, k2, k3, k4 = self.c
         t = _smallest_positive_root(np.array([1.0, 3 * k1, 5 * k2, 7 * k3, 9 * k4]))
-        theta = math.sqrt(t)
-        return math.tan(theta) if theta < math.pi / 2 else math.inf
+        return min(math.sqrt(t), math.pi / 2)
+
+    def _fold_radius(self) -> float:
+        return math.tan(self.theta_max) if self.theta_max < math.pi / 2 else math.inf
 
 
 _LENS_CLASSES: dict[str, type[LensModel]] = {
@@ -723,13 +727,16 @@ def _solve(lens: LensModel, u: np.ndarray, v: np.ndarray, lin: np.ndarray):
     ``(fx, skew, fy, cx, cy)``."""
     kernel = _numba_kernel()
     n = len(u)
+    theta_max = getattr(lens, "theta_max", 0.0)
     if kernel is None:
-        x, y, its = _solve_numpy(lens, u, v, lin)
+        solve = _theta_numpy if lens.kernel_id == 1 else _solve_numpy
+        x, y, its = solve(lens, u, v, lin)
         E = _state_np(lens, x, y, u, v, lin)
         return x, y, its, np.hypot(E[_EU], E[_EV]), E[_RES] <= UNDISTORT_TOLERANCE_PX
     x, y, res = np.empty(n), np.empty(n), np.empty(n)
     its, conv = np.empty(n, np.int64), np.empty(n, np.bool_)
-    kernel(lens.kernel_id, lens.c, lens.field_radius**2, u, v, lin, _SOLVER, x, y, its, res, conv)
+    r2max = lens.field_radius**2
+    kernel(lens.kernel_id, lens.c, r2max, theta_max, u, v, lin, _SOLVER, x, y, its, res, conv)
     return x, y, its, res, conv
 
 
@@ -740,26 +747,31 @@ _NUMBA: dict[str, Any] = {}
 # Set by _numba_kernel: the compiled formulas and solver state the kernel calls.
 _distort_nb: Any = None
 _step_nb: Any = None
+_newton_nb: Any = None
+_theta_nb: Any = None
 
 
 def _numba_kernel() -> Any:
     """The compiled solver (numba, cached on disk), or None when numba is unavailable."""
-    global _distort_nb, _step_nb
+    global _distort_nb, _step_nb, _newton_nb, _theta_nb
     if "kernel" not in _NUMBA:
         try:
             import numba
         except ImportError:  # pragma: no cover - numba is a dependency
             _NUMBA["kernel"] = None
         else:
-            brown = numba.njit(cache=True)(_brown)
-            fisheye = numba.njit(cache=True)(_equidistant)
+            jit = numba.njit(cache=True, error_model="numpy")  # x / 0 is inf, as in numpy
+            brown = jit(_brown)
+            fisheye = jit(_equidistant)
 
             def dispatch(kind, x, y, c):
                 return brown(x, y, c) if kind == 0 else fisheye(x, y, c)
 
-            _distort_nb = numba.njit(cache=True)(dispatch)
-            _step_nb = numba.njit(cache=True)(_state)
-            _NUMBA["kernel"] = numba.njit(cache=True)(_solve_kernel)
+            _distort_nb = jit(dispatch)
+            _step_nb = jit(_state)
+            _newton_nb = jit(_newton_pixel)
+            _theta_nb = jit(_theta_pixel)
+            _NUMBA["kernel"] = jit(_solve_kernel)
     return _NUMBA["kernel"]
 
 
@@ -775,37 +787,82 @@ def _state(kind, c, r2max, x, y, u, v, lin):
     return res, eu, ev, m00, m01, m10, m11, det
 
 
-def _solve_kernel(kind, c, r2max, u, v, lin, solver, X, Y, its, R, conv):  # pragma: no cover
-    tol, max_steps, max_halvings = solver[0], int(solver[1]), int(solver[2])
+def _solve_kernel(
+    kind, c, r2max, theta_max, u, v, lin, solver, X, Y, its, R, conv
+):  # pragma: no cover
+    tol, max_steps = solver[0], int(solver[1])
     fx, s, fy, cx, cy = lin[0], lin[1], lin[2], lin[3], lin[4]
     for i in range(len(u)):
         y = (v[i] - cy) / fy
         x = (u[i] - cx - s * y) / fx
-        st = _step_nb(kind, c, r2max, x, y, u[i], v[i], lin)
-        if st[0] == math.inf:
-            f = min(1.0, 0.5 * math.sqrt(r2max) / max(math.hypot(x, y), 1e-300))
-            x, y = x * f, y * f
+        if kind == 1:
+            x, y, n = _theta_nb(c, theta_max, x, y, lin, tol, max_steps)
             st = _step_nb(kind, c, r2max, x, y, u[i], v[i], lin)
-            if st[0] == math.inf:
-                x, y = 0.0, 0.0
-                st = _step_nb(kind, c, r2max, x, y, u[i], v[i], lin)
-        n = 0
-        while st[0] > tol and n < max_steps:
-            res, eu, ev, m00, m01, m10, m11, det = st
-            sx, sy = (m11 * eu - m01 * ev) / det, (m00 * ev - m10 * eu) / det
-            n += 1
-            ok = False
-            for _ in range(max_halvings + 1):
-                cand = _step_nb(kind, c, r2max, x - sx, y - sy, u[i], v[i], lin)
-                if cand[0] < res:
-                    ok = True
-                    break
-                sx, sy = 0.5 * sx, 0.5 * sy
-            if not ok:
-                break
-            x, y, st = x - sx, y - sy, cand
+        else:
+            x, y, n, st = _newton_nb(kind, c, r2max, x, y, u[i], v[i], lin, solver)
         X[i], Y[i], its[i] = x, y, n
         R[i], conv[i] = math.hypot(st[1], st[2]), st[0] <= tol
+
+
+def _newton_pixel(kind, c, r2max, x, y, u, v, lin, solver):  # pragma: no cover - numba
+    """Damped Newton for one pixel from ``(x, y)``: ``(x, y, steps, state)``."""
+    tol, max_steps, max_halvings = solver[0], int(solver[1]), int(solver[2])
+    st = _step_nb(kind, c, r2max, x, y, u, v, lin)
+    if st[0] == math.inf:
+        f = min(1.0, 0.5 * math.sqrt(r2max) / max(math.hypot(x, y), 1e-300))
+        x, y = x * f, y * f
+        st = _step_nb(kind, c, r2max, x, y, u, v, lin)
+        if st[0] == math.inf:
+            x, y = 0.0, 0.0
+            st = _step_nb(kind, c, r2max, x, y, u, v, lin)
+    n = 0
+    while st[0] > tol and n < max_steps:
+        res, eu, ev, m00, m01, m10, m11, det = st
+        sx, sy = (m11 * eu - m01 * ev) / det, (m00 * ev - m10 * eu) / det
+        n += 1
+        ok = False
+        for _ in range(max_halvings + 1):
+            cand = _step_nb(kind, c, r2max, x - sx, y - sy, u, v, lin)
+            if cand[0] < res:
+                ok = True
+                break
+            sx, sy = 0.5 * sx, 0.5 * sy
+        if not ok:
+            break
+        x, y, st = x - sx, y - sy, cand
+    return x, y, n, st
+
+
+def _theta_pixel(c, theta_max, xt, yt, lin, tol, max_steps):  # pragma: no cover - numba
+    """equidistant, one pixel: bracketed Newton on ``theta_d(theta) = |(xt, yt)|`` in
+    ``[0, theta_max]`` until the pixel error is within ``tol``, then one more step;
+    ``(x, y, steps)``."""
+    k1, k2, k3, k4 = c[0], c[1], c[2], c[3]
+    rd = math.hypot(xt, yt)
+    if rd == 0.0:
+        return 0.0, 0.0, 0
+    g = math.hypot(lin[0] * xt + lin[1] * yt, lin[2] * yt) / rd  # px per unit of theta_d
+    lo, hi = 0.0, theta_max
+    th = rd if rd < theta_max else 0.5 * theta_max
+    n = 0
+    for _ in range(max_steps + 1):
+        t = th * th
+        f = th * (1.0 + t * (k1 + t * (k2 + t * (k3 + t * k4)))) - rd
+        d = 1.0 + t * (3.0 * k1 + t * (5.0 * k2 + t * (7.0 * k3 + t * 9.0 * k4)))
+        done = abs(f) * g <= tol
+        if f < 0.0:
+            lo = th
+        else:
+            hi = th
+        nxt = th - f / d if d > 0.0 else -1.0  # d = 0 at the fold: bisect
+        if done or n == max_steps:
+            if done and lo <= nxt <= hi:
+                th = nxt  # a last, polishing step
+            break
+        th = nxt if lo < nxt < hi else 0.5 * (lo + hi)
+        n += 1
+    r = math.tan(th)
+    return xt * (r / rd), yt * (r / rd), n
 
 
 # numpy fallback: the same algorithm on arrays, with converged pixels dropped as it goes.
@@ -847,6 +904,37 @@ def _solve_numpy(lens, u, v, lin):
         live = ~stuck & (E[_RES] > UNDISTORT_TOLERANCE_PX)
         idx, x, y, u, v, E = idx[live], x[live], y[live], u[live], v[live], E[:, live]
     return X, Y, its
+
+
+def _theta_numpy(lens, u, v, lin):
+    """The bracketed Newton of _theta_pixel on arrays."""
+    fx, s, fy, cx, cy = lin
+    k1, k2, k3, k4 = lens.c
+    yt = (v - cy) / fy
+    xt = (u - cx - s * yt) / fx
+    rd = np.hypot(xt, yt)
+    g = np.hypot(fx * xt + s * yt, fy * yt) / np.where(rd > 0, rd, 1.0)
+    lo, hi = np.zeros_like(rd), np.full_like(rd, lens.theta_max)
+    th = np.where(rd < lens.theta_max, rd, 0.5 * lens.theta_max)
+    its = np.zeros(len(u), np.int64)
+    live = rd > 0.0
+    for step in range(UNDISTORT_MAX_ITERATIONS + 1):
+        t = th * th
+        f = th * (1.0 + t * (k1 + t * (k2 + t * (k3 + t * k4)))) - rd
+        d = 1.0 + t * (3.0 * k1 + t * (5.0 * k2 + t * (7.0 * k3 + t * 9.0 * k4)))
+        done = live & (np.abs(f) * g <= UNDISTORT_TOLERANCE_PX)
+        lo, hi = np.where(live & (f < 0), th, lo), np.where(live & (f >= 0), th, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nxt = np.where(d > 0.0, th - f / d, -1.0)
+        polish = done & (lo <= nxt) & (nxt <= hi)
+        th = np.where(polish, nxt, th)
+        live &= ~done
+        if step == UNDISTORT_MAX_ITERATIONS or not live.any():
+            break
+        th = np.where(live, np.where((lo < nxt) & (nxt < hi), nxt, 0.5 * (lo + hi)), th)
+        its[live] += 1
+    scale = np.tan(th) / np.where(rd > 0, rd, 1.0)
+    return xt * scale, yt * scale, its
 
 
 def _damped_step_np(lens, x, y, u, v, E, lin):

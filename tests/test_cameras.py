@@ -260,14 +260,28 @@ def test_pixels_beyond_the_fold_are_flagged():
     assert np.isnan(cam.frustum_corners(1.0)).all()
 
 
+def test_fisheye_pixels_beyond_the_fold_are_flagged():
+    # k1 = -0.5: theta_d = theta - 0.5 theta^3 peaks at theta = sqrt(2/3), theta_d = 0.5443,
+    # i.e. 163.3 px from the principal point at f = 300
+    cam = CameraIntrinsics(300.0, 300.0, 320.0, 240.0, 640, 480, "equidistant", (-0.5, 0, 0, 0))
+    und = cam.undistort([[320.0 + 250.0, 240.0], [320.0, 240.0 - 90.0], [320.0, 240.0]])
+    assert und.converged.tolist() == [False, True, True]
+    # theta - 0.5 theta^3 = 90 / 300 by hand, then y = -tan(theta)
+    th = min(z.real for z in np.roots([-0.5, 0, 1, -0.3]) if abs(z.imag) < 1e-12 and z.real > 0)
+    np.testing.assert_allclose(und.xy[1], [0.0, -math.tan(th)], rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(und.xy[2], [0.0, 0.0])
+    assert und.iterations[2] == 0
+
+
 def test_newton_numpy_fallback_takes_the_same_steps(monkeypatch):
     # the numba kernel and the numpy fallback run the same algorithm
     strong = CameraIntrinsics(600.0, 610.0, 321.0, 243.0, 640, 480, "plumb_bob", (-0.4, 0, 0, 0, 0))
+    fold = CameraIntrinsics(300.0, 310.0, 321.0, 243.0, 640, 480, "equidistant", (-0.5, 0, 0, 0))
     results = []
     for kernel in ("numba", None):
         if kernel is None:
             monkeypatch.setitem(cameras._NUMBA, "kernel", None)
-        for cam in (*(camera(m, 1.0) for m in MODELS), strong):
+        for cam in (*(camera(m, 1.0) for m in MODELS), fold, strong):
             results.append(cam.undistort(image_grid(cam, 33, 25)))
     half = len(results) // 2
     for a, b in zip(results[:half], results[half:]):
