@@ -42,6 +42,9 @@ Parsing decisions
   planar); fixed/floating joints ignore it, as urdfdom does (many real URDFs give fixed
   joints ``<axis xyz="0 0 0"/>``). A missing ``<axis>`` is (1, 0, 0); an ``<axis>`` without
   ``xyz`` or with a zero vector is an error. Joint limits are not read or checked.
+* Jacobians (:meth:`OracleTree.jacobian`) are assembled column by column from each
+  joint's own axis and frame (the geometric formula), never by differentiating FK, so that
+  finite differences of the FK are an independent check of them.
 * Drift guard: after each link pose is composed, ``||R^T R - I||_F`` is measured; the
   largest value is kept in :attr:`OracleTree.max_drift`, and a rotation whose drift exceeds
   ``REPROJECT_THRESHOLD`` is re-projected onto SO(3) by :func:`reproject_rotation`.
@@ -62,6 +65,7 @@ import numpy as np
 from kinechain.constants import MAX_URDF_BYTES, ORTHOGONALITY_TOLERANCE, REPROJECT_THRESHOLD
 from kinechain.errors import (
     ConfigurationError,
+    FrameNotFoundError,
     JointNotFoundError,
     URDFError,
     unknown_name_message,
@@ -246,10 +250,16 @@ class OracleTree:
     joints: tuple[OracleJoint, ...]
     #: Largest ``||R^T R - I||_F`` measured by the last :meth:`forward_kinematics` call.
     max_drift: float = 0.0
+    #: Joint names in URDF document order (empty: the tree order of ``joints``).
+    joint_order: tuple[str, ...] = field(default=(), repr=False)
     _by_name: dict[str, OracleJoint] = field(init=False, repr=False)
+    _parent_joint: dict[str, OracleJoint] = field(init=False, repr=False)
+    _link_set: frozenset[str] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._by_name = {joint.name: joint for joint in self.joints}
+        self._parent_joint = {joint.child: joint for joint in self.joints}
+        self._link_set = frozenset(self.links)
 
     def forward_kinematics(
         self, joints: Mapping[str, object] | None = None, *, root_pose: np.ndarray | None = None
@@ -261,21 +271,135 @@ class OracleTree:
         ``T_world_link``. Updates :attr:`max_drift`.
         """
         values = self._joint_values(joints)
+        poses, _ = self._compose(values, root_pose, "root_pose")
+        return {link: poses[link].copy() for link in self.links}
+
+    def _compose(
+        self, values: Mapping[str, JointValue], root_pose: object, what: str
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """``({link: T_root_link}, {joint: T_root_joint})``: every link pose, and every joint
+        frame (the parent's pose times the ``<origin>``, before the joint's motion).
+        Updates :attr:`max_drift`."""
         # "root" below is the frame poses are expressed in: the root link, or the world
         # frame of root_pose when one is given.
-        T_root_root = np.eye(4) if root_pose is None else _as_pose(root_pose, "root_pose")
+        T_root_root = np.eye(4) if root_pose is None else _as_pose(root_pose, what)
         T_root_root, max_drift = _drift_guard(T_root_root)
         poses: dict[str, np.ndarray] = {self.root: T_root_root}
+        joint_frames: dict[str, np.ndarray] = {}
         for joint in self.joints:  # tree order: the parent's pose is already known
             T_root_parent = poses[joint.parent]
-            T_parent_joint = origin_matrix(joint.xyz, joint.rpy)
+            T_root_joint = T_root_parent @ origin_matrix(joint.xyz, joint.rpy)
             T_joint_child = motion_matrix(joint.type, joint.axis, values.get(joint.name))
-            T_root_child = T_root_parent @ T_parent_joint @ T_joint_child
-            T_root_child, drift = _drift_guard(T_root_child)
+            T_root_child, drift = _drift_guard(T_root_joint @ T_joint_child)
             max_drift = max(max_drift, drift)
+            joint_frames[joint.name] = T_root_joint
             poses[joint.child] = T_root_child
         self.max_drift = max_drift
-        return {link: poses[link].copy() for link in self.links}
+        return poses, joint_frames
+
+    # ------------------------------------------------------------------ Jacobians
+
+    @property
+    def independent_joint_names(self) -> tuple[str, ...]:
+        """The joints that take a value of their own, in URDF document order: every joint but
+        fixed ones and mimic followers. The Jacobian's columns come in this order."""
+        order = self.joint_order or tuple(joint.name for joint in self.joints)
+        return tuple(
+            name
+            for name in order
+            if self._by_name[name].type != "fixed" and self._by_name[name].mimic is None
+        )
+
+    def jacobian_columns(self, *, include_base: bool = False) -> tuple[str, ...]:
+        """A label for each column of :meth:`jacobian`, in order.
+
+        A revolute, continuous or prismatic joint is its name; a planar joint gives
+        ``name:x``, ``name:y``, ``name:yaw``; a floating joint ``name:vx`` ... ``name:wz``;
+        ``include_base=True`` puts ``base:vx, base:vy, base:vz, base:wx, base:wy, base:wz``
+        first.
+        """
+        labels = [f"base:{c}" for c in _TWIST_LABELS] if include_base else []
+        for name in self.independent_joint_names:
+            kind = self._by_name[name].type
+            if kind == "planar":
+                labels += [f"{name}:{c}" for c in ("x", "y", "yaw")]
+            elif kind == "floating":
+                labels += [f"{name}:{c}" for c in _TWIST_LABELS]
+            else:
+                labels.append(name)
+        return tuple(labels)
+
+    def jacobian(
+        self,
+        frame: str,
+        joints: Mapping[str, object] | None = None,
+        *,
+        expressed_in: str | None = None,
+        base_pose: np.ndarray | None = None,
+        include_base: bool = False,
+    ) -> np.ndarray:
+        """The geometric Jacobian of link ``frame``, shape (6, n), a fresh float64 array.
+
+        Rows ``(vx, vy, vz, wx, wy, wz)``: the velocity [m/s] of the *origin of* ``frame``
+        and the angular velocity [rad/s] of ``frame``, per unit joint rate ([rad/s] or
+        [m/s]). Columns: :meth:`jacobian_columns` (the :attr:`independent_joint_names`,
+        document order). Each column is built from the joint's own axis and frame, never
+        by differentiating: revolute/continuous (angle rate) ``(w x (p - p_j), w)`` with
+        ``w`` the axis and ``p_j`` the joint origin; prismatic ``(w, 0)``; planar
+        ``(u, 0), (v, 0), (n x (p - p_c), n)`` (``p_c`` the child origin); floating, the
+        child's twist in the child frame, linear then angular. A mimic follower adds
+        ``multiplier`` times its own column to its (ultimate) leader's column; joints not
+        between the root and ``frame`` give zero columns.
+
+        ``expressed_in=None`` expresses both halves in the base frame: the root link, or
+        the world frame of ``base_pose`` (``T_world_root``, (4, 4)) when one is given, i.e.
+        Pinocchio's ``LOCAL_WORLD_ALIGNED``. ``expressed_in=link`` rotates both halves by
+        ``R_link_base`` (the point stays the origin of ``frame``); ``expressed_in=frame``
+        is the body Jacobian, Pinocchio's ``LOCAL``.
+
+        ``include_base=True`` (a floating base) adds six columns first for the base twist
+        ``(v_b, w_b)``: the linear velocity of the root link's origin and its angular
+        velocity, both expressed in the root link's frame, i.e. Pinocchio's free-flyer
+        velocity ``v[:6]`` (LOCAL to the root link).
+        """
+        for what, link in (("frame", frame), ("expressed_in", expressed_in)):
+            if link is not None and (not isinstance(link, str) or link not in self._link_set):
+                raise FrameNotFoundError(
+                    f"jacobian {what}: "
+                    + unknown_name_message("link", str(link), self.name, list(self.links))
+                )
+        values = self._joint_values(joints)
+        poses, joint_frames = self._compose(values, base_pose, "base_pose")
+        point = poses[frame][:3, 3]
+        blocks = {
+            name: np.zeros((6, _JACOBIAN_WIDTH.get(self._by_name[name].type, 1)))
+            for name in self.independent_joint_names
+        }
+        link = frame
+        while link != self.root:  # walk up from frame: only these joints move it
+            joint = self._parent_joint[link]
+            if joint.type != "fixed":
+                leader, multiplier = self._leader(joint)
+                own = _joint_columns(joint, joint_frames[joint.name], poses[joint.child], point)
+                blocks[leader] += multiplier * own
+            link = joint.parent
+        parts = [blocks[name] for name in self.independent_joint_names]
+        if include_base:
+            T_base = poses[self.root]
+            parts.insert(0, _twist_columns(T_base[:3, :3], T_base[:3, 3], point))
+        J = np.hstack(parts) if parts else np.zeros((6, 0))
+        if expressed_in is not None:
+            R_link_base = poses[expressed_in][:3, :3].T
+            J = np.vstack((R_link_base @ J[:3], R_link_base @ J[3:]))
+        return J
+
+    def _leader(self, joint: OracleJoint) -> tuple[str, float]:
+        """The independent joint that drives ``joint`` and d(joint) / d(leader)."""
+        multiplier = 1.0
+        while joint.mimic is not None:
+            multiplier *= joint.mimic.multiplier
+            joint = self._by_name[joint.mimic.leader]
+        return joint.name, multiplier
 
     def _joint_values(self, joints: Mapping[str, object] | None) -> dict[str, JointValue]:
         """Checked values of every joint that has one, mimic joints derived."""
@@ -331,6 +455,47 @@ class OracleTree:
             value = mimic.multiplier * value + mimic.offset
             values[follower.name] = value
         return value
+
+
+#: Row labels of a twist: linear velocity, then angular velocity.
+_TWIST_LABELS = ("vx", "vy", "vz", "wx", "wy", "wz")
+#: Jacobian columns of the joint types that have more than one.
+_JACOBIAN_WIDTH = {"planar": 3, "floating": 6}
+
+
+def _revolute_column(axis: np.ndarray, on_axis: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """``(w x (p - p_j), w)``, shape (6,): rotation about the unit ``axis`` through
+    ``on_axis``, seen at ``point`` (all in the base frame)."""
+    return np.concatenate((np.cross(axis, point - on_axis), axis))
+
+
+def _twist_columns(R: np.ndarray, origin: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Six columns (6, 6) for a body twist of a frame (rotation ``R``, ``origin``) given in
+    that frame, linear then angular, as it moves ``point``."""
+    linear = [np.concatenate((R[:, k], np.zeros(3))) for k in range(3)]
+    angular = [_revolute_column(R[:, k], origin, point) for k in range(3)]
+    return np.column_stack(linear + angular)
+
+
+def _joint_columns(
+    joint: OracleJoint, T_base_joint: np.ndarray, T_base_child: np.ndarray, point: np.ndarray
+) -> np.ndarray:
+    """The joint's own columns (6, k) at ``point``, from its axis and frames (base frame)."""
+    R_base_joint = T_base_joint[:3, :3]
+    axis = R_base_joint @ np.asarray(joint.axis, dtype=float)
+    if joint.type in ("revolute", "continuous"):
+        return _revolute_column(axis, T_base_joint[:3, 3], point)[:, None]
+    if joint.type == "prismatic":
+        return np.concatenate((axis, np.zeros(3)))[:, None]
+    if joint.type == "planar":
+        u, v = (R_base_joint @ b for b in planar_basis(joint.axis))
+        yaw = _revolute_column(axis, T_base_child[:3, 3], point)
+        return np.column_stack(
+            (np.concatenate((u, np.zeros(3))), np.concatenate((v, np.zeros(3))), yaw)
+        )
+    if joint.type == "floating":
+        return _twist_columns(T_base_child[:3, :3], T_base_child[:3, 3], point)
+    raise ValueError(f'joint "{joint.name}" of type {joint.type} has no Jacobian column')
 
 
 def _drift_guard(T: np.ndarray) -> tuple[np.ndarray, float]:
@@ -440,7 +605,8 @@ def parse(urdf: str | os.PathLike[str]) -> OracleTree:
             f'"{root}": the joints form a cycle'
         )
     _check_mimics(by_name, where)
-    return OracleTree(name, root, tuple(tree_links), tuple(tree_joints))
+    order = tuple(joint.name for joint in joints)
+    return OracleTree(name, root, tuple(tree_links), tuple(tree_joints), joint_order=order)
 
 
 def forward_kinematics(
