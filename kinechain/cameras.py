@@ -30,6 +30,7 @@ from __future__ import annotations
 import abc
 import math
 import os
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -417,10 +418,15 @@ class CameraIntrinsics:
 
     # ------------------------------------------------------------ undistortion
     def undistort(self, uv: Any) -> Undistortion:
-        """Distorted pixels [px] (2,) or (N, 2) to normalised coordinates, by damped Newton
-        iterated until the pixel round trip is within ``UNDISTORT_TOLERANCE_PX`` (at most
-        ``UNDISTORT_MAX_ITERATIONS`` steps); pixels beyond the lens's field are flagged
-        ``converged = False``. Arrays are (N, ...) even for one pixel, read-only.
+        """Distorted pixels [px] (2,) or (N, 2) to normalised coordinates ``(X/Z, Y/Z)``.
+
+        Newton's method, iterated per pixel until the pixel round trip (distort, back to
+        pixels, compare) is within ``UNDISTORT_TOLERANCE_PX``, at most
+        ``UNDISTORT_MAX_ITERATIONS`` steps: damped Newton in ``(x, y)`` for plumb_bob and
+        rational_polynomial, bracketed Newton in the angle off axis for equidistant (as
+        ``cv2.fisheye``). Pixels beyond the lens's field (past the fold of a strong
+        distortion) do not converge and are flagged ``converged = False``; the pinhole
+        takes no step. Arrays are (N, ...) even for one pixel, read-only.
 
         Raises:
             ShapeError: as :meth:`back_project` (shape, NaN, a pixel outside the image).
@@ -691,13 +697,13 @@ class CameraIntrinsics:
             k = int(np.flatnonzero(bad)[0])
             along = "the optical z axis" if depth_kind == "z" else "the ray (range)"
             raise ShapeError(
-                f"depth must be finite and > 0 along {along} ({_rows(bad)}; first: {z[k]!r})"
+                f"depth must be finite and > 0 along {along} ({_rows(bad)}; first: {float(z[k])!r})"
             )
         self._check_in_image(a2)
         return a2, single, z
 
     def _undistort_rows(self, a2: np.ndarray) -> Undistortion:
-        u, v = np.ascontiguousarray(a2[:, 0]), np.ascontiguousarray(a2[:, 1])
+        u, v = a2[:, 0].copy(), a2[:, 1].copy()  # contiguous, writable: one kernel signature
         lin = np.array([self.fx, self.skew, self.fy, self.cx, self.cy])
         if self.lens.is_identity:
             y = (v - self.cy) / self.fy
@@ -744,6 +750,7 @@ def _solve(lens: LensModel, u: np.ndarray, v: np.ndarray, lin: np.ndarray):
 _SOLVER = np.array([UNDISTORT_TOLERANCE_PX, UNDISTORT_MAX_ITERATIONS, UNDISTORT_MAX_HALVINGS])
 
 _NUMBA: dict[str, Any] = {}
+_NUMBA_LOCK = threading.Lock()
 # Set by _numba_kernel: the compiled formulas and solver state the kernel calls.
 _distort_nb: Any = None
 _step_nb: Any = None
@@ -754,13 +761,18 @@ _theta_nb: Any = None
 def _numba_kernel() -> Any:
     """The compiled solver (numba, cached on disk), or None when numba is unavailable."""
     global _distort_nb, _step_nb, _newton_nb, _theta_nb
-    if "kernel" not in _NUMBA:
+    if "kernel" in _NUMBA:
+        return _NUMBA["kernel"]
+    with _NUMBA_LOCK:
+        if "kernel" in _NUMBA:
+            return _NUMBA["kernel"]
         try:
             import numba
         except ImportError:  # pragma: no cover - numba is a dependency
             _NUMBA["kernel"] = None
         else:
-            jit = numba.njit(cache=True, error_model="numpy")  # x / 0 is inf, as in numpy
+            # x / 0 is inf as in numpy; the GIL is released, so threads run side by side
+            jit = numba.njit(cache=True, error_model="numpy", nogil=True)
             brown = jit(_brown)
             fisheye = jit(_equidistant)
 
@@ -1130,8 +1142,9 @@ def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        line = f" (line {mark.line + 1})" if mark is not None else ""
-        raise SensorError(f"camera_info file {p} is not valid YAML{line}: {exc}") from None
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SensorError(f"camera_info file {p} is not valid YAML{where}: {problem}") from None
     if not isinstance(data, dict):
         raise SensorError(f"camera_info file {p} must hold a mapping, got {type(data).__name__}")
     return data

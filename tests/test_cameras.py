@@ -553,7 +553,7 @@ def test_camera_info_file_errors(tmp_path, monkeypatch):
         CameraIntrinsics.from_camera_info(tmp_path / "nope.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("image_width: 640\ncamera_matrix: [1, 2\n")
-    with pytest.raises(SensorError, match=r"not valid YAML \(line \d+\)"):
+    with pytest.raises(SensorError, match=r"not valid YAML \(line \d+, column \d+\): expected"):
         CameraIntrinsics.from_camera_info(bad)
     cvfs = tmp_path / "opencv.yaml"
     cvfs.write_text("%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n  rows: 3\n")
