@@ -116,7 +116,9 @@ def test_every_image_pixel_round_trips_through_opencv(model):
     rep = cam.back_project_report(uv, 2.5)
     assert rep.converged.all()
     assert rep.residual_px.max() <= UNDISTORT_TOLERANCE_PX
-    np.testing.assert_allclose(cv2_project(cam, np.array(rep.points)), uv, rtol=0, atol=1e-9)
+    # within the tolerance, plus the rounding by which OpenCV's arithmetic differs (1e-13 px)
+    tol = UNDISTORT_TOLERANCE_PX + 1e-12
+    np.testing.assert_allclose(cv2_project(cam, np.array(rep.points)), uv, rtol=0, atol=tol)
     # Newton converges quadratically: a handful of steps, far below the cap
     assert 1 <= rep.iterations.max() <= 8 < UNDISTORT_MAX_ITERATIONS
 
