@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from kinechain import batch  # noqa: E402
+from kinechain.batch import fk as batch  # noqa: E402
 
 COLUMNS = [
     ("kinechain[numba]", "numba"),
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         have_pk = False
     t0 = time.perf_counter()
     if batch.numba_available():  # compile (or load the cache) outside any timing
-        from kinechain.model import load
+        from kinechain.robot.model import load
 
         r = load(args.robots[0])
         batch.fk_batch(r, r.random_values(np.random.default_rng(0), 4096))

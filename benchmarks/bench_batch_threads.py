@@ -21,8 +21,8 @@ import time
 
 import numpy as np
 
-from kinechain.batch import fk_batch, numba_available
-from kinechain.model import load
+from kinechain.batch.fk import fk_batch, numba_available
+from kinechain.robot.model import load
 
 N = 10_000
 

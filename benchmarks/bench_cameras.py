@@ -30,7 +30,7 @@ import time
 import cv2
 import numpy as np
 
-from kinechain.cameras import UNDISTORT_TOLERANCE_PX, CameraIntrinsics
+from kinechain.sensing.cameras import UNDISTORT_TOLERANCE_PX, CameraIntrinsics
 
 CAMERAS = {
     "plumb_bob": CameraIntrinsics(

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from kinechain.model import load
+from kinechain.robot.model import load
 
 
 def main() -> None:

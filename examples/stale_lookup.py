@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinechain.model import load
-from kinechain.timebuffer import StateBuffer
+from kinechain.robot.model import load
+from kinechain.sensing.timebuffer import StateBuffer
 from kinechain.transform import Transform
 
 SPEED = 0.3  # m/s, along odom x

@@ -1,6 +1,6 @@
 """kinechain: frame-labelled SE(3) transform chains and forward kinematics on Pinocchio.
 
-The public names load lazily, so ``import kinechain.oracle`` (the independent
+The public names load lazily, so ``import kinechain.verify.oracle`` (the independent
 oracle) never pulls in Pinocchio.
 """
 
@@ -14,22 +14,22 @@ __version__ = "0.1.0"
 # public name -> module that defines it
 _EXPORTS: dict[str, str] = {
     "Transform": "transform",
-    "load": "model",
-    "Robot": "model",
-    "Poses": "chain",
-    "check": "check",
-    "CheckReport": "check",
-    "RobotEntry": "robots",
-    "registry": "robots",
-    "Sensor": "sensors",
-    "CameraIntrinsics": "sensors",
-    "Resolution": "sensors",
-    "R_BODY_OPTICAL": "sensors",
-    "StateBuffer": "timebuffer",
-    "fk_batch": "batch",
-    "snapshot": "snapshots",
-    "Snapshot": "snapshots",
-    "wrong_order_ghost": "snapshots",
+    "load": "robot.model",
+    "Robot": "robot.model",
+    "Poses": "robot.chain",
+    "check": "verify.check",
+    "CheckReport": "verify.check",
+    "RobotEntry": "robot.registry",
+    "registry": "robot.registry",
+    "Sensor": "sensing.sensors",
+    "CameraIntrinsics": "sensing.sensors",
+    "Resolution": "sensing.sensors",
+    "R_BODY_OPTICAL": "sensing.sensors",
+    "StateBuffer": "sensing.timebuffer",
+    "fk_batch": "batch.fk",
+    "snapshot": "snapshots.page",
+    "Snapshot": "snapshots.page",
+    "wrong_order_ghost": "snapshots.page",
     "compose": "transform",
     "KinechainError": "errors",
     "FrameMismatchError": "errors",
@@ -56,10 +56,8 @@ _EXPORTS: dict[str, str] = {
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .batch import fk_batch  # noqa: F401
-    from .chain import Poses  # noqa: F401
-    from .check import CheckReport, check  # noqa: F401
-    from .errors import (  # noqa: F401
+    from kinechain.batch.fk import fk_batch  # noqa: F401
+    from kinechain.errors import (  # noqa: F401
         ConfigurationError,
         ExtrapolationError,
         FrameMismatchError,
@@ -81,12 +79,14 @@ if TYPE_CHECKING:  # pragma: no cover
         UntrustedTransformError,
         URDFError,
     )
-    from .model import Robot, load  # noqa: F401
-    from .robots import RobotEntry, registry  # noqa: F401
-    from .sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor  # noqa: F401
-    from .snapshots import Snapshot, snapshot, wrong_order_ghost  # noqa: F401
-    from .timebuffer import StateBuffer  # noqa: F401
-    from .transform import Transform, compose  # noqa: F401
+    from kinechain.robot.chain import Poses  # noqa: F401
+    from kinechain.robot.model import Robot, load  # noqa: F401
+    from kinechain.robot.registry import RobotEntry, registry  # noqa: F401
+    from kinechain.sensing.sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor  # noqa: F401
+    from kinechain.sensing.timebuffer import StateBuffer  # noqa: F401
+    from kinechain.snapshots.page import Snapshot, snapshot, wrong_order_ghost  # noqa: F401
+    from kinechain.transform import Transform, compose  # noqa: F401
+    from kinechain.verify.check import CheckReport, check  # noqa: F401
 
 
 def __getattr__(name: str) -> Any:

@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from .constants import MAX_MAGNITUDE, MAX_URDF_BYTES, UNIT_SCALE_M
-from .errors import ConfigurationError, KinechainError, OutputPathError
+from kinechain.constants import MAX_MAGNITUDE, MAX_URDF_BYTES, UNIT_SCALE_M
+from kinechain.errors import ConfigurationError, KinechainError, OutputPathError
 
 __all__ = ["main"]
 
@@ -525,7 +525,7 @@ def _add_joint_args(p: argparse.ArgumentParser, limits_flag: bool = True) -> Non
 
 
 def _load(name: str) -> Any:
-    from .model import load
+    from kinechain.robot.model import load
 
     return load(name)
 
@@ -538,8 +538,8 @@ def _cmd_tour(args: argparse.Namespace) -> int:
 
 
 def _cmd_robots(args: argparse.Namespace) -> int:
-    from .model import load
-    from .robots import registry
+    from kinechain.robot.model import load
+    from kinechain.robot.registry import registry
 
     rows, failed = [], []
     for name, entry in registry().items():
@@ -636,9 +636,9 @@ def _progress(line: str) -> None:
 def _check_rows(args: argparse.Namespace) -> tuple[list[Any], list[dict[str, str]]]:
     """Load the robots to check (every named one first: a bad name fails before any
     work), then check each; returns the reports and the registry robots skipped."""
-    from .check import check
-    from .model import load
-    from .robots import registry
+    from kinechain.robot.model import load
+    from kinechain.robot.registry import registry
+    from kinechain.verify.check import check
 
     if args.all and args.robot:
         raise ConfigurationError("name robots to check or pass --all, not both")
@@ -692,7 +692,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_drift(args: argparse.Namespace) -> int:
-    from .drift import plot, run_lab
+    from kinechain.verify.drift import plot, run_lab
 
     report = run_lab(iterations=args.iterations, seed=args.seed)
     if args.plot:
@@ -707,7 +707,7 @@ def _cmd_drift(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .batch import bench
+    from kinechain.batch.fk import bench
 
     result = bench(args.robot, args.n)
     if args.json:
@@ -727,7 +727,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def _snapshot_points(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> Any:
     """The detections in the base frame [m] (``None`` without ``--point``) and the ghost."""
-    from .snapshots import wrong_order_ghost
+    from kinechain.snapshots.page import wrong_order_ghost
 
     given = np.array(args.point or (), dtype=float).reshape(-1, 3)
     if args.ghost and not args.sensor:
@@ -747,7 +747,7 @@ def _snapshot_points(robot: Any, joints: dict[str, float], args: argparse.Namesp
 
 
 def _cmd_snapshot(args: argparse.Namespace) -> int:
-    from .snapshots import snapshot
+    from kinechain.snapshots.page import snapshot
 
     robot = _load(args.robot)
     joints = _joint_values(robot, args)
@@ -824,7 +824,7 @@ def _resolve(robot: Any, args: argparse.Namespace, joints: dict[str, float]) -> 
 
 
 def _cmd_resolve(args: argparse.Namespace) -> int:
-    from .constants import ROUND_TRIP_TOLERANCE_M
+    from kinechain.constants import ROUND_TRIP_TOLERANCE_M
 
     robot = _load(args.robot)
     joints = _joint_values(robot, args)

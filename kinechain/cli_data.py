@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigurationError, KinechainError, OutputPathError
+from kinechain.errors import ConfigurationError, KinechainError, OutputPathError
 
 __all__ = ["add_data_commands", "main"]
 
@@ -140,8 +140,9 @@ def _client(args: argparse.Namespace) -> Any:
 def _cmd_dataset_poses(args: argparse.Namespace) -> int:
     import pyarrow.parquet as pq
 
+    from kinechain.robot.model import load
+
     from .dataset import StateSpec, _frames, warm_workers
-    from .model import load
 
     robot = load(args.robot)
     frames = _frames(robot, [f for f in args.frames.split(",") if f])
@@ -196,8 +197,9 @@ def _cmd_dataset_poses(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------- log resolve
 def _cmd_log_resolve(args: argparse.Namespace) -> int:
+    from kinechain.robot.model import load
+
     from .logs import resolve_log
-    from .model import load
 
     out = Path(args.output)
     if out.is_dir() or (out.exists() and not out.is_file()):

@@ -6,7 +6,7 @@ this module needs none of them.
 
 * :func:`fk_dask`: a dask array of joint values ``Q`` (N, dof), chunked along N, to a
   dask array (N, len(frames), 4, 4) of poses ``T_base_frame`` [m], one
-  :func:`~kinechain.batch.fk_batch` call per chunk (``map_blocks`` with an explicit
+  :func:`~kinechain.batch.fk.fk_batch` call per chunk (``map_blocks`` with an explicit
   ``meta``: nothing is ever called on dummy inputs).
 * :func:`add_poses`: a pandas or dask DataFrame whose rows hold a joint state (one list
   column such as LeRobot's ``observation.state``, or one column per joint) gets seven
@@ -14,7 +14,7 @@ this module needs none of them.
   ``{frame}.qx/.qy/.qz/.qw`` (unit quaternion, ``qw >= 0``), computed per partition.
 * :func:`resolve_table`: detections (points in a sensor frame, with stamps) resolved into
   the base frame at their own stamps, the joint states coming from another table; one
-  :class:`~kinechain.timebuffer.StateBuffer` per episode, so no stamp is ever
+  :class:`~kinechain.sensing.timebuffer.StateBuffer` per episode, so no stamp is ever
   interpolated across an episode boundary.
 * :func:`resolve_rows`: the per-row resolution both :func:`resolve_table` and
   :mod:`kinechain.logs` use: rows outside the buffer are reported per row, not fatal.
@@ -40,8 +40,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .constants import ROUND_TRIP_TOLERANCE_M
-from .errors import (
+from kinechain.constants import ROUND_TRIP_TOLERANCE_M
+from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,
     MissingDependencyError,
@@ -50,8 +50,8 @@ from .errors import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .model import Robot
-    from .timebuffer import StateBuffer
+    from kinechain.robot.model import Robot
+    from kinechain.sensing.timebuffer import StateBuffer
 
 __all__ = [
     "POSE_FIELDS",
@@ -140,7 +140,7 @@ def _check_columns(columns: Sequence[str], wanted: Sequence[str], what: str) -> 
     have = list(columns)
     for c in wanted:
         if c not in have:
-            from .errors import suggest
+            from kinechain.errors import suggest
 
             close = suggest(str(c), [str(h) for h in have])
             hint = ("; did you mean " + " or ".join(repr(x) for x in close) + "?") if close else ""
@@ -176,7 +176,7 @@ def fk_dask(
     """Poses ``T_base_frame`` of ``frames`` for a dask array of configurations.
 
     Args:
-        robot: a loaded :class:`~kinechain.model.Robot` (pickled to the workers).
+        robot: a loaded :class:`~kinechain.robot.model.Robot` (pickled to the workers).
         Q: joint values, a dask (or numpy) array of shape (N, dof) in
             :attr:`Robot.joint_names` order [rad or m], chunked along N; the dof axis
             is rechunked to one chunk.
@@ -547,10 +547,10 @@ def resolve_rows(
 
     Args:
         robot: the robot ``buffer`` holds states of.
-        buffer: a :class:`~kinechain.timebuffer.StateBuffer`.
+        buffer: a :class:`~kinechain.sensing.timebuffer.StateBuffer`.
         points: detections in the sensor frame, (N, 3), in ``unit``.
         stamps: one stamp per detection, (N,) [s].
-        sensor, target, unit: as :func:`kinechain.sensors.resolve`.
+        sensor, target, unit: as :func:`kinechain.sensing.sensors.resolve`.
 
     Returns:
         Columns as arrays of length N: ``x, y, z`` [m, in ``target``; NaN where not
@@ -558,7 +558,7 @@ def resolve_rows(
         buffer sample; outside the buffer, how far outside), ``trusted`` (bool) and
         ``error`` (``None``, or kinechain's message for that row: extrapolation, a NaN
         stamp or detection). Points and stamps inside are resolved in one
-        :func:`~kinechain.sensors.resolve` call; its checks (sensor, target, unit)
+        :func:`~kinechain.sensing.sensors.resolve` call; its checks (sensor, target, unit)
         raise as usual.
     """
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
@@ -586,7 +586,7 @@ def resolve_rows(
             p[ok], sensor=sensor, stamp=s[ok], buffer=buffer, target=target, unit=unit,
             allow_untrusted=True,
         )  # fmt: skip
-        from .constants import UNIT_SCALE_M
+        from kinechain.constants import UNIT_SCALE_M
 
         pts = np.asarray(res.points)
         xyz[ok] = pts
@@ -618,7 +618,7 @@ class _ResolveSpec:
 
 def _episode_buffer(robot: Robot, st: Any, spec: _ResolveSpec) -> StateBuffer:
     """A buffer of one episode's states (sorted by stamp), covering the whole episode."""
-    from .timebuffer import StateBuffer
+    from kinechain.sensing.timebuffer import StateBuffer
 
     t = np.asarray(st[spec.state_stamp_column].to_numpy(), dtype=np.float64)
     Q = state_matrix(st, spec.state)
@@ -694,7 +694,7 @@ def resolve_table(
             (default: ``stamp_column``) [s], ``episode_column`` and the state
             (``state_column`` or ``joint_columns``, as :func:`add_poses`).
         episode_column: the column naming episodes; each episode gets its own
-            :class:`~kinechain.timebuffer.StateBuffer`, so no detection is interpolated
+            :class:`~kinechain.sensing.timebuffer.StateBuffer`, so no detection is interpolated
             across an episode boundary. ``None``: the whole state table is one episode.
         target: the frame to resolve into (default the base frame).
 
@@ -707,7 +707,7 @@ def resolve_table(
 
     Raises:
         ConfigurationError: a missing column, an invalid state choice. SensorError,
-        FrameNotFoundError, UnitMismatchError: as :func:`~kinechain.sensors.resolve`.
+        FrameNotFoundError, UnitMismatchError: as :func:`~kinechain.sensing.sensors.resolve`.
         TimestampError: two different states at one stamp of one episode.
     """
     if sensor not in robot.sensors:

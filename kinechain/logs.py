@@ -3,7 +3,7 @@
 Optional extra ``kinechain[logs]`` (``mcap``, ``mcap-ros2-support``, ``pyarrow``),
 imported inside the functions.
 
-* :func:`read_joint_states` fills a :class:`~kinechain.timebuffer.StateBuffer` from the
+* :func:`read_joint_states` fills a :class:`~kinechain.sensing.timebuffer.StateBuffer` from the
   ``sensor_msgs/msg/JointState`` messages of a topic, mapping their ``name`` entries
   onto the robot's joints (names the robot lacks, and joints no message sets, are
   reported), and optionally a moving base from ``tf2_msgs/msg/TFMessage`` (``/tf``) or
@@ -28,12 +28,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kinechain.errors import ConfigurationError, KinechainError
+
 from .dataset import _need, resolve_rows
-from .errors import ConfigurationError, KinechainError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .model import Robot
-    from .timebuffer import StateBuffer
+    from kinechain.robot.model import Robot
+    from kinechain.sensing.timebuffer import StateBuffer
 
 __all__ = ["JointStateLog", "LogResolution", "read_joint_states", "resolve_log", "LOG_COLUMNS"]
 
@@ -54,7 +55,7 @@ class JointStateLog:
     """The states read from a log.
 
     Attributes:
-        buffer: the filled :class:`~kinechain.timebuffer.StateBuffer` (window: the log's span).
+        buffer: the filled :class:`~kinechain.sensing.timebuffer.StateBuffer` (window: the log's span).
         messages: JointState messages read.
         missing_joints: robot joints no message named (held at neutral).
         extra_names: names in the messages that are not joints of the robot (ignored).
@@ -164,8 +165,8 @@ def _read_base(
 
 def _base_buffer(robot: Robot, samples: list[Any], odom_frame: str, window: float) -> StateBuffer:
     """A buffer of base poses only (joints at neutral), used to interpolate the base."""
-    from .timebuffer import StateBuffer
-    from .transform import Transform
+    from kinechain.sensing.timebuffer import StateBuffer
+    from kinechain.transform import Transform
 
     bb = StateBuffer(robot, window=window, check_limits=False)
     neutral = robot.values()
@@ -220,7 +221,7 @@ def read_joint_states(
     base_child_frame: str | None = None,
     check_limits: bool = True,
 ) -> JointStateLog:
-    """Fill a :class:`~kinechain.timebuffer.StateBuffer` from a ROS 2 MCAP log.
+    """Fill a :class:`~kinechain.sensing.timebuffer.StateBuffer` from a ROS 2 MCAP log.
 
     Args:
         path: the ``.mcap`` file.
@@ -242,7 +243,7 @@ def read_joint_states(
         a base topic of another message type, no base pose for the base frame.
         MissingDependencyError: ``mcap-ros2-support`` is not installed.
     """
-    from .timebuffer import StateBuffer
+    from kinechain.sensing.timebuffer import StateBuffer
 
     samples, count, seen, extra, dropped = _joint_samples(path, robot, topic)
     if not samples:

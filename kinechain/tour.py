@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .transform import Transform
+from kinechain.transform import Transform
 
 __all__ = ["run_tour", "STEPS", "worked_example", "three_link_exercise"]
 
@@ -126,7 +126,7 @@ def _step_robot_fk(ctx: dict[str, Any]) -> None:
 
 
 def _step_oracle(ctx: dict[str, Any]) -> None:
-    from .check import check
+    from kinechain.verify.check import check
 
     report = check(ctx["robot"], samples=20, seed=0)
     print()
@@ -165,7 +165,7 @@ def _step_resolve(ctx: dict[str, Any]) -> None:
 
 
 def _step_snapshot(ctx: dict[str, Any]) -> None:
-    from .snapshots import snapshot, wrong_order_ghost
+    from kinechain.snapshots.page import snapshot, wrong_order_ghost
 
     robot, joints = ctx["robot"], ctx["joints"]
     path = Path(ctx["out_dir"]) / "kinechain-tour.html"
@@ -203,8 +203,8 @@ STEPS: list[Callable[[dict[str, Any]], None]] = [
 
 def run_tour(out_dir: str | Path = ".", robot_name: str | None = None) -> int:
     """Run every step of the tour; returns the CLI exit code (0 when every check passed)."""
-    from .model import load
-    from .robots import DEFAULT_ROBOT
+    from kinechain.robot.model import load
+    from kinechain.robot.registry import DEFAULT_ROBOT
 
     name = DEFAULT_ROBOT if robot_name is None else robot_name
     ctx: dict[str, Any] = {

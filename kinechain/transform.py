@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .constants import (
+from kinechain.constants import (
     IDENTITY_TOLERANCE,
     ORTHOGONALITY_TOLERANCE,
     REPROJECT_THRESHOLD,
     UNIT_SCALE_M,
 )
-from .errors import FrameMismatchError, NotRigidError, ShapeError, UnitMismatchError
+from kinechain.errors import FrameMismatchError, NotRigidError, ShapeError, UnitMismatchError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio
@@ -166,7 +166,7 @@ class Transform:
         set_(self, "unit", unit)
 
     @classmethod
-    def _trusted(cls, m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
+    def from_rigid(cls, m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
         """Wrap a matrix already known rigid (a product or inverse of checked transforms)."""
         self = object.__new__(cls)
         m.flags.writeable = False
@@ -276,7 +276,7 @@ class Transform:
         """``T_frame_frame``: the identity on one frame."""
         _check_label(frame, "frame")
         _check_unit(unit)
-        return cls._trusted(_EYE4.copy(), frame, frame, unit)
+        return cls.from_rigid(_EYE4.copy(), frame, frame, unit)
 
     @classmethod
     def from_se3(
@@ -323,7 +323,7 @@ class Transform:
             return self
         m = self._m.copy()
         m[:3, 3] *= UNIT_SCALE_M[self.unit] / UNIT_SCALE_M[unit]
-        return Transform._trusted(m, self.to_frame, self.from_frame, unit)
+        return Transform.from_rigid(m, self.to_frame, self.from_frame, unit)
 
     def quaternion_xyzw(self) -> np.ndarray:
         """Unit quaternion ``(x, y, z, w)`` of the rotation, ``w >= 0``; shape (4,)."""
@@ -359,7 +359,7 @@ class Transform:
         m[:3, :3] = Rt
         m[:3, 3] = -(Rt @ self._m[:3, 3])
         m[3] = _BOTTOM
-        return Transform._trusted(m, self.from_frame, self.to_frame, self.unit)
+        return Transform.from_rigid(m, self.from_frame, self.to_frame, self.unit)
 
     def __matmul__(self, other: Any) -> Any:
         """``T_A_B @ T_B_C -> T_A_C``; ``T_A_B @ p_B -> p_A`` for points (3,) or (N, 3)."""
@@ -371,7 +371,7 @@ class Transform:
                     f"Cannot compose {self.name} [{self.unit}] @ {other.name} [{other.unit}]: "
                     f'units differ; convert one explicitly, e.g. .to_unit("{self.unit}")'
                 )
-            return Transform._trusted(
+            return Transform.from_rigid(
                 self._m @ other._m, self.to_frame, other.from_frame, self.unit
             )
         if isinstance(other, (np.ndarray, list, tuple)):
@@ -417,7 +417,7 @@ class Transform:
         """The nearest proper rigid transform (rotation re-projected by SVD), same labels."""
         m = self._m.copy()
         m[:3, :3] = reproject_rotation(m[:3, :3])
-        return Transform._trusted(m, self.to_frame, self.from_frame, self.unit)
+        return Transform.from_rigid(m, self.to_frame, self.from_frame, self.unit)
 
     def identity_error(self) -> float:
         """``||T T^-1 - I_4||_F`` with ``T^-1`` from a general matrix inverse [dimensionless]."""
@@ -464,7 +464,7 @@ class Transform:
         return f"Transform({self.name}, translation={t} {self.unit}, quat_xyzw={q})"
 
 
-# slot setters, bypassing the immutability guard of __setattr__ (fast path of _trusted)
+# slot setters, bypassing the immutability guard of __setattr__ (fast path of from_rigid)
 _SET_M = Transform._m.__set__  # type: ignore[attr-defined]
 _SET_TO = Transform.to_frame.__set__  # type: ignore[attr-defined]
 _SET_FROM = Transform.from_frame.__set__  # type: ignore[attr-defined]

@@ -204,5 +204,6 @@ def test_every_catalogue_row_names_an_existing_test():
         refs.update(re.findall(r"`(test_\w+\.py)::(test_\w+)`", row))
     assert len(refs) >= 40
     for filename, test in sorted(refs):
-        source = (TESTS / filename).read_text()
+        (path,) = TESTS.rglob(filename)  # tests live in folders mirroring the packages
+        source = path.read_text()
         assert re.search(rf"^(async )?def {test}\b", source, re.M), f"{filename}::{test}"

@@ -1,0 +1,242 @@
+"""First-order covariance of resolved detections.
+
+A detection ``p_s`` (sensor frame) resolved into ``target`` is
+``p_t = T_target_sensor(q, xi) (p_s + dp)``. Three independent sources of
+noise are propagated to first order into the 3x3 covariance of ``p_t``:
+
+* **joint noise** ``dq`` with covariance ``Sigma_q`` over :attr:`Robot.joint_names`
+  ([rad^2] / [m^2]; mimic joints follow their leader's noise);
+* **extrinsic calibration** ``xi`` with covariance ``Sigma_xi`` (6x6 on se(3));
+* **detection noise** ``dp`` with covariance ``Sigma_p`` (3x3, sensor frame, [m^2]).
+
+Perturbation conventions:
+
+* The extrinsic perturbation is **local** (right-multiplied, in the sensor
+  frame): ``T_parent_sensor' = T_parent_sensor @ Exp(xi)``, with
+  ``xi = (rho, phi)`` **translation first** [m, rad], the order of Pinocchio's
+  ``Motion`` and ``pin.exp6``.
+* Joint noise enters through Pinocchio's frame Jacobians in the LOCAL frame:
+  the sensor's body twist relative to the target, in the sensor frame, is
+  ``V_rel = (J_sensor - Ad(T_sensor_target) J_target) dq`` (``Ad`` the SE(3)
+  adjoint, Pinocchio's ``SE3.action``).
+* Both act on a point as ``dp_t = R_target_sensor [I, -[p_s]x] xi``.
+
+So ``Sigma_t = G (J Sigma_q J^T + Sigma_xi) G^T + R Sigma_p R^T`` with
+``G = R_target_sensor [I, -[p_s]x]`` per point, vectorised over points.
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from kinechain.constants import MAX_MAGNITUDE
+from kinechain.errors import ShapeError, unknown_name_message
+
+if TYPE_CHECKING:  # pragma: no cover
+    from kinechain.robot.model import Robot
+
+__all__ = [
+    "check_sigma",
+    "joint_covariance",
+    "relative_jacobian",
+    "point_covariance",
+    "pixel_covariance",
+    "skew",
+]
+
+
+def skew(p: np.ndarray) -> np.ndarray:
+    """``[p]x`` for points of shape (N, 3): shape (N, 3, 3), ``[p]x v = p x v``."""
+    p = np.asarray(p, float).reshape(-1, 3)
+    S = np.zeros((len(p), 3, 3))
+    S[:, 0, 1], S[:, 0, 2] = -p[:, 2], p[:, 1]
+    S[:, 1, 0], S[:, 1, 2] = p[:, 2], -p[:, 0]
+    S[:, 2, 0], S[:, 2, 1] = -p[:, 1], p[:, 0]
+    return S
+
+
+def _check_cov(C: Any, n: int, what: str) -> np.ndarray:
+    C = np.asarray(C)
+    if C.dtype.kind not in "fiu":
+        raise ShapeError(f"{what} must hold real numbers, got dtype {C.dtype}")
+    C = C.astype(float)
+    if C.shape != (n, n):
+        raise ShapeError(f"{what} must have shape ({n}, {n}), got {C.shape}")
+    if not np.isfinite(C).all():
+        raise ShapeError(f"{what} contains NaN or inf")
+    if not np.allclose(C, C.T, atol=1e-12 * max(1.0, float(np.abs(C).max()))):
+        raise ShapeError(f"{what} must be symmetric")
+    if np.linalg.eigvalsh(C).min() < -1e-12 * max(1.0, float(np.abs(C).max())):
+        raise ShapeError(f"{what} must be positive semi-definite")
+    return C
+
+
+def check_sigma(value: Any, what: str, unit: str) -> float:
+    """One standard deviation as a float: a real number in ``[0, MAX_MAGNITUDE]``.
+
+    Bools, complex numbers, strings, NaN, negatives and values whose square would
+    overflow float64 raise :class:`ShapeError` naming ``what`` (the caller's keyword).
+    """
+    ok = isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+    if isinstance(value, np.ndarray):
+        ok = value.shape == () and value.dtype.kind in "fiu"
+    if not ok:
+        raise ShapeError(f"{what} must be a real number [{unit}], got {value!r}")
+    x = float(value)
+    if not 0.0 <= x <= MAX_MAGNITUDE:  # NaN fails both
+        raise ShapeError(
+            f"{what} = {x!r} must be finite, >= 0 and at most MAX_MAGNITUDE = "
+            f"{MAX_MAGNITUDE:g} [{unit}] (a standard deviation, not a variance)"
+        )
+    return x
+
+
+def joint_covariance(robot: Robot, joint_sigma: Any) -> np.ndarray:
+    """``Sigma_q`` over ``robot.joint_names`` from ``joint_sigma``.
+
+    ``joint_sigma``: one standard deviation for every joint (float, [rad] or [m]),
+    a dict ``joint -> sigma`` (others 0), or a full (dof, dof) covariance. Each
+    standard deviation must be finite, >= 0 and at most ``MAX_MAGNITUDE``
+    (:class:`ShapeError` otherwise, naming ``joint_sigma``).
+    """
+    n = robot.dof
+    unit = "rad or m"
+    if isinstance(joint_sigma, Mapping):
+        s = np.zeros(n)
+        for name, sigma in joint_sigma.items():
+            if name not in robot.joint_names:
+                raise ShapeError(
+                    unknown_name_message("joint", str(name), robot.name, robot.joint_names)
+                )
+            s[robot.joint_names.index(name)] = check_sigma(sigma, f"joint_sigma[{name!r}]", unit)
+        return np.diag(s**2)
+    if np.ndim(joint_sigma) == 0:
+        return np.eye(n) * check_sigma(joint_sigma, "joint_sigma", unit) ** 2
+    a = np.asarray(joint_sigma)
+    if a.dtype.kind not in "fiu":
+        raise ShapeError(f"joint_sigma must hold real numbers, got dtype {a.dtype}")
+    return _check_cov(a, n, "joint_sigma (a covariance over joint_names)")
+
+
+def velocity_map(robot: Robot) -> np.ndarray:
+    """(nv, dof): Pinocchio velocity of each joint per unit rate of each user joint.
+
+    Built once per robot when it is loaded (``robot._velocity_map``, read-only).
+    """
+    model = robot.model
+    M = np.zeros((model.nv, robot.dof))
+    for k, name in enumerate(robot.joint_names):
+        M[model.joints[model.getJointId(name)].idx_v, k] = 1.0
+    for name in robot.mimic_joint_names:
+        leader, mul, _ = robot.joints[name].mimic  # type: ignore[misc]
+        while robot.joints[leader].mimic is not None:  # chains resolve to the first leader
+            leader, m2, _ = robot.joints[leader].mimic  # type: ignore[misc]
+            mul *= m2
+        M[model.joints[model.getJointId(name)].idx_v, robot.joint_names.index(leader)] += mul
+    return M
+
+
+def relative_jacobian(
+    robot: Robot, q: np.ndarray, sensor: str, target: str
+) -> tuple[np.ndarray, pin.SE3]:
+    """``(J, T_target_sensor)``: J (6, dof) maps user joint rates to the sensor's body twist
+    relative to ``target``, in the sensor frame (linear first)."""
+    table = robot._frames  # one consistent frame table; this thread's Pinocchio data
+    model, data = table.model, table.data()
+    fs = table.pin_id[table.find(sensor, robot.name)]
+    ft = table.pin_id[table.find(target, robot.name)]
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    # reshape: Pinocchio returns a (6,) vector, not (6, 1), when nv == 1
+    J_s = np.asarray(pin.getFrameJacobian(model, data, fs, pin.LOCAL)).reshape(6, model.nv)
+    J_t = np.asarray(pin.getFrameJacobian(model, data, ft, pin.LOCAL)).reshape(6, model.nv)
+    T_t_s = data.oMf[ft].actInv(data.oMf[fs])
+    J_rel = J_s - T_t_s.inverse().action @ J_t
+    return J_rel @ robot._velocity_map, T_t_s
+
+
+def point_covariance(
+    robot: Robot,
+    q: np.ndarray,
+    sensor: str,
+    target: str,
+    p_sensor: np.ndarray,
+    *,
+    joint_cov: np.ndarray | None = None,
+    extrinsic_cov: np.ndarray | None = None,
+    point_cov: np.ndarray | None = None,
+) -> np.ndarray:
+    """Covariance [m^2] of each resolved point in ``target``, shape (N, 3, 3).
+
+    Args:
+        q: Pinocchio configuration (:meth:`Robot.q`).
+        p_sensor: detections in the sensor frame [m], shape (N, 3).
+        joint_cov: ``Sigma_q`` (dof, dof) over ``joint_names``, or None.
+        extrinsic_cov: ``Sigma_xi`` (6, 6), local, translation first, or None.
+        point_cov: ``Sigma_p`` in the sensor frame [m^2], (3, 3) or (N, 3, 3), or None.
+    """
+    p = np.asarray(p_sensor, float).reshape(-1, 3)
+    J, T_t_s = relative_jacobian(robot, q, sensor, target)
+    S_xi = np.zeros((6, 6))
+    C = None if point_cov is None else np.asarray(point_cov)
+    if C is not None and (C.dtype.kind not in "fiu" or C.shape not in ((3, 3), (len(p), 3, 3))):
+        raise ShapeError(
+            f"point_covariance must be real numbers of shape (3, 3) or ({len(p)}, 3, 3) "
+            f"[m^2, sensor frame], got dtype {C.dtype} and shape {C.shape}"
+        )
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is detected below
+        if joint_cov is not None:
+            S_xi += J @ _check_cov(joint_cov, robot.dof, "joint covariance") @ J.T
+        if extrinsic_cov is not None:
+            S_xi += _check_cov(extrinsic_cov, 6, "extrinsic_covariance (6x6 on se(3))")
+        R = np.asarray(T_t_s.rotation)
+        G = np.empty((len(p), 3, 6))
+        G[:, :, :3] = R
+        G[:, :, 3:] = -R @ skew(p)
+        out = np.einsum("nij,jk,nlk->nil", G, S_xi, G)
+        if C is not None and C.shape == (3, 3):
+            out += R @ _check_cov(C, 3, "point_covariance") @ R.T
+        elif C is not None:
+            if not np.isfinite(C).all():
+                raise ShapeError("point_covariance contains NaN or inf")
+            out += np.einsum("ij,njk,lk->nil", R, C.astype(float), R)
+    if not np.isfinite(out).all():
+        raise ShapeError(
+            "the covariance of the resolved points overflows float64: joint_sigma, "
+            "extrinsic_covariance or point_covariance is too large for these points "
+            "(standard deviations in [rad] or [m], covariances in their squares)"
+        )
+    return out
+
+
+def pixel_covariance(
+    uv: np.ndarray,
+    depth: np.ndarray,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    *,
+    pixel_sigma: float = 0.0,
+    depth_sigma: float = 0.0,
+) -> np.ndarray:
+    """Sensor-frame covariance [m^2] of back-projected pixels, shape (N, 3, 3).
+
+    ``p = ((u - cx) z / fx, (v - cy) z / fy, z)``; pixel noise ``pixel_sigma`` [px] on u
+    and v, depth noise ``depth_sigma`` [m] on z, independent.
+    """
+    uv = np.asarray(uv, float).reshape(-1, 2)
+    z = np.broadcast_to(np.asarray(depth, float), (len(uv),))
+    Jp = np.zeros((len(uv), 3, 3))
+    Jp[:, 0, 0] = z / fx
+    Jp[:, 0, 2] = (uv[:, 0] - cx) / fx
+    Jp[:, 1, 1] = z / fy
+    Jp[:, 1, 2] = (uv[:, 1] - cy) / fy
+    Jp[:, 2, 2] = 1.0
+    D = np.diag([pixel_sigma**2, pixel_sigma**2, depth_sigma**2])
+    return np.einsum("nij,jk,nlk->nil", Jp, D, Jp)

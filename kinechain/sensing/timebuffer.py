@@ -1,0 +1,575 @@
+"""A time buffer of robot states, so detections are resolved at their own stamp.
+
+The source document's stale-lookup case: a wrist camera on a mobile base moving
+at 0.3 m/s; the detection is stamped 65 ms before the latest state, so resolving
+it with the latest state misplaces it by 0.3 m/s x 0.065 s = 1.95 cm. tf2 keeps
+a time-buffered frame tree and answers lookups *at the sensor stamp*;
+:class:`StateBuffer` does the same for a kinechain robot: it stores time-stamped
+joint states (and optionally base poses) and interpolates them at any stamp
+inside the buffer, and ``robot.resolve(..., stamp=t, buffer=buf)`` uses them.
+
+Stamps are seconds (float, any epoch, e.g. ROS time as ``sec + nanosec * 1e-9``).
+
+Interpolation between the samples bracketing a stamp, with ``alpha`` in [0, 1]:
+
+* revolute and prismatic joints: linear, ``(1 - alpha) v0 + alpha v1``;
+* continuous joints: along the shorter arc, ``v0 + alpha wrap(v1 - v0)`` with
+  ``wrap`` into [-pi, pi) (so 3.0 -> -3.0 rad passes through pi, not 0);
+* base pose: SLERP of the rotation, ``R0 exp(alpha log(R0^T R1))``, and linear
+  translation.
+
+A stamp equal to a sample returns that sample exactly.
+
+Threads: one writer (or several, serialised by a lock) may :meth:`~StateBuffer.add`
+while any number of threads read (:meth:`~StateBuffer.configuration_at`, stamped
+``resolve``). The samples live in an immutable snapshot (stamps, values, base
+poses: read-only arrays) that ``add`` replaces with one assignment; every read
+takes one reference to it, so it interpolates between samples that were in the
+buffer together, exactly as a single-threaded read would.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import threading
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from kinechain.batch.fk import batch_plan, fk_batch, real_array
+from kinechain.errors import (
+    ConfigurationError,
+    ExtrapolationError,
+    FrameMismatchError,
+    ShapeError,
+    TimestampError,
+)
+from kinechain.sensing.sensors import _classify_base_pose, _lookup
+from kinechain.transform import Transform
+
+if TYPE_CHECKING:  # pragma: no cover
+    from kinechain.robot.model import Robot
+
+__all__ = ["StateBuffer", "State", "DEFAULT_WINDOW_S", "MAX_STAMP_S"]
+
+#: Default buffer length [s], as tf2's default cache time.
+DEFAULT_WINDOW_S = 10.0
+
+#: Largest stamp magnitude accepted [s]: 1e10 s is 317 years of Unix time, and float64
+#: stamps there are still spaced 1.9 µs apart; beyond it interpolation loses the
+#: sub-millisecond resolution a stamped lookup needs.
+MAX_STAMP_S = 1e10
+
+#: Configurations per block of the vectorised chain (bounds its memory).
+_CONFIG_BLOCK = 65536
+
+
+@dataclass(frozen=True, eq=False)
+class State:
+    """The robot's state at one stamp, interpolated from a :class:`StateBuffer`.
+
+    Attributes:
+        stamp: the requested stamp [s].
+        values: joint values in :attr:`Robot.joint_names` order [rad or m], read-only.
+        joints: the same by joint name.
+        base_pose: the interpolated base pose [m], or ``None`` if the buffer holds none.
+        gap_before: ``stamp - t_before`` [s], from the sample at or before the stamp.
+        gap_after: ``t_after - stamp`` [s], to the sample at or after the stamp.
+    """
+
+    stamp: float
+    values: np.ndarray
+    joints: Mapping[str, float]
+    base_pose: Transform | None
+    gap_before: float
+    gap_after: float
+
+    @property
+    def gap(self) -> float:
+        """Seconds to the nearest buffer sample."""
+        return min(self.gap_before, self.gap_after)
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        args = (self.stamp, np.array(self.values), dict(self.joints), self.base_pose)
+        return _make_state, args + (self.gap_before, self.gap_after)
+
+
+def _make_state(
+    stamp: float,
+    values: np.ndarray,
+    joints: dict[str, float],
+    base_pose: Transform | None,
+    gap_before: float,
+    gap_after: float,
+) -> State:
+    """A :class:`State` rebuilt by pickle: read-only values, a read-only joints mapping."""
+    v = np.array(values, dtype=float)
+    v.flags.writeable = False
+    return State(stamp, v, MappingProxyType(dict(joints)), base_pose, gap_before, gap_after)
+
+
+@dataclass(frozen=True, eq=False)
+class _Samples:
+    """An immutable snapshot of a buffer's samples, ascending in time.
+
+    Attributes:
+        t: stamps [s], shape (n,), read-only.
+        V: joint values [rad or m], shape (n, dof), read-only.
+        B: base poses [m], shape (n, 4, 4), read-only, or ``None``.
+        kind: the base poses' kind (``"outer"``, ``"floating"``) or ``None``.
+        labels: the base poses' (to_frame, from_frame), or ``None``.
+    """
+
+    t: np.ndarray
+    V: np.ndarray
+    B: np.ndarray | None
+    kind: str | None
+    labels: tuple[str, str] | None
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _empty_samples(dof: int) -> _Samples:
+    return _Samples(_readonly(np.empty(0)), _readonly(np.empty((0, dof))), None, None, None)
+
+
+def _stamp_scalar(stamp: Any) -> float:
+    """A stamp [s] as a float: a real number (not bool, str, complex), finite, within
+    :data:`MAX_STAMP_S`; else :class:`TimestampError` naming it."""
+    x = stamp[()] if isinstance(stamp, np.ndarray) and stamp.ndim == 0 else stamp
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+        raise TimestampError(
+            f"a stamp must be a real number of seconds (int or float), got {stamp!r} "
+            f"({type(stamp).__name__}); pass float(...) of the sensor time"
+        )
+    try:
+        t = float(x)
+    except OverflowError:  # an int beyond float64
+        t = MAX_STAMP_S * 2.0
+    except (TypeError, ValueError):  # pragma: no cover - a numbers.Real that float() refuses
+        raise TimestampError(f"a stamp must be a number of seconds, got {stamp!r}") from None
+    if not math.isfinite(t):
+        raise TimestampError(f"stamp {t} is not finite; stamps must be finite seconds")
+    if not abs(t) <= MAX_STAMP_S:
+        raise TimestampError(
+            f"stamp {stamp!r} s is beyond MAX_STAMP_S = {MAX_STAMP_S:g} s; stamps must be "
+            "finite seconds (e.g. ROS time sec + nanosec * 1e-9)"
+        )
+    return t
+
+
+def _stamps_array(stamps: Any) -> np.ndarray:
+    """Validated float64 stamps, shape (N,); NaN/inf or beyond ``MAX_STAMP_S``, booleans,
+    strings, complex -> :class:`TimestampError` naming rows."""
+    a = np.asarray(stamps)
+    if a.dtype == object or not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
+        raise TimestampError(f"stamps must be real numbers of seconds, got dtype {a.dtype}")
+    a = a.astype(np.float64, copy=False).reshape(-1)
+    bad = ~(np.abs(a) <= MAX_STAMP_S)  # NaN fails the comparison
+    if bad.any():
+        rows = np.flatnonzero(bad)
+        more = " ..." if len(rows) > 10 else ""
+        raise TimestampError(
+            f"stamps must be finite seconds within MAX_STAMP_S = {MAX_STAMP_S:g} s; "
+            f"row(s) {rows[:10].tolist()}{more} are {a[rows[0]]}"
+        )
+    return a
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    """Angles into [-pi, pi)."""
+    return np.mod(a + math.pi, 2.0 * math.pi) - math.pi
+
+
+class StateBuffer:
+    """Time-stamped joint states (and base poses) of one robot, like tf2's cache.
+
+    Args:
+        robot: the :class:`~kinechain.robot.model.Robot` whose states are stored.
+        window: how long samples are kept [s], measured back from the latest
+            sample (default 10 s, tf2's default cache time); older samples are
+            dropped on every :meth:`add`. The latest sample is always kept.
+        check_limits: check added joint values against the URDF limits.
+
+    Timestamp behaviour of :meth:`add` (documented and tested):
+
+    * **Out-of-order** stamps (older than the latest sample) are accepted and
+      inserted in time order, as tf2 accepts them, provided they are inside the
+      window: a stamp older than ``latest - window`` raises
+      :class:`TimestampError` (tf2 drops such data with a warning; kinechain
+      does not drop silently).
+    * A **repeated** stamp with an *identical* state (the same joint values and
+      base pose, bit for bit) is ignored: ``add`` returns ``False`` (a
+      republished message). A repeated stamp with a *different* state raises
+      :class:`TimestampError`: two states at one instant contradict each other.
+    * NaN, infinite, non-real (bool, str, complex) stamps and stamps beyond
+      :data:`MAX_STAMP_S` raise :class:`TimestampError`.
+
+    Threads: :meth:`add` may run in any thread while others read; reads are exact
+    (see the module docstring). The buffer pickles and deep-copies (with its robot).
+
+    Base poses: either every sample carries one or none does; all carry the same
+    labels. A base pose is a :class:`Transform` ``T_<outer>_<base_frame>`` (e.g.
+    ``odom_from_base``: ``to_frame="odom"``, ``from_frame=robot.base_frame``),
+    which lets :func:`~kinechain.sensing.sensors.resolve` target ``"odom"``; for a robot
+    loaded with ``floating_base=True`` it may instead be the free-flyer pose
+    ``T_<base_frame>_<root link>``.
+    """
+
+    def __init__(
+        self, robot: Robot, window: float = DEFAULT_WINDOW_S, *, check_limits: bool = True
+    ) -> None:
+        try:
+            w = math.nan if isinstance(window, (bool, np.bool_)) else float(window)
+        except (TypeError, ValueError):
+            w = math.nan
+        if not (w > 0.0 and math.isfinite(w)):
+            raise TimestampError(f"window must be a positive number of seconds, got {window!r}")
+        self.robot = robot
+        self.window = w
+        self.check_limits = bool(check_limits)
+        self._lock = threading.Lock()  # serialises writers; readers never take it
+        self._samples = _empty_samples(robot.dof)
+        self._continuous = _readonly(
+            np.array([robot.joints[n].type == "continuous" for n in robot.joint_names], bool)
+        )
+
+    # ----------------------------------------------------------- pickling
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        del state["_lock"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+        snap = self._samples  # unpickled and deep-copied arrays come back writeable
+        for a in (snap.t, snap.V, snap.B, self._continuous):
+            if a is not None:
+                a.flags.writeable = False
+
+    # ------------------------------------------------------------------ state
+    def __len__(self) -> int:
+        return len(self._samples.t)
+
+    def __repr__(self) -> str:
+        t = self._samples.t
+        span = f", {t[0]:.6f} .. {t[-1]:.6f} s" if len(t) else ""
+        return f"StateBuffer({self.robot.name}, window={self.window:g} s, {len(t)} samples{span})"
+
+    @property
+    def stamps(self) -> np.ndarray:
+        """Stored stamps [s], ascending (a read-only copy)."""
+        return _readonly(self._samples.t.copy())
+
+    @property
+    def oldest(self) -> float:
+        """The oldest stored stamp [s]; :class:`ExtrapolationError` when empty."""
+        return float(self._nonempty(self._samples).t[0])
+
+    @property
+    def latest(self) -> float:
+        """The latest stored stamp [s]; :class:`ExtrapolationError` when empty."""
+        return float(self._nonempty(self._samples).t[-1])
+
+    @property
+    def base_pose_kind(self) -> str | None:
+        """``"outer"`` or ``"floating"`` when the samples carry base poses, else ``None``."""
+        return self._samples.kind
+
+    @property
+    def outer_frame(self) -> str | None:
+        """The ``to_frame`` of the stored outer base poses (e.g. ``"odom"``), else ``None``."""
+        snap = self._samples
+        if snap.kind == "outer" and snap.labels is not None:
+            return snap.labels[0]
+        return None
+
+    def _nonempty(self, snap: _Samples) -> _Samples:
+        if not len(snap.t):
+            err = ExtrapolationError(
+                f"the state buffer of {self.robot.name} is empty; add() states first"
+            )
+            err.direction, err.offset_ms, err.stamp = None, math.nan, math.nan  # type: ignore[attr-defined]
+            raise err
+        return snap
+
+    # -------------------------------------------------------------------- add
+    def add(self, stamp: Any, joints: Any = None, base_pose: Transform | None = None) -> bool:
+        """Store the robot's state at ``stamp`` [s]; see the class docstring for the rules.
+
+        Safe to call from several threads (writers are serialised) while others read.
+        The joint values are copied: the caller's array is neither kept nor changed.
+
+        Args:
+            stamp: seconds, a real number within :data:`MAX_STAMP_S`.
+            joints: joint values as :meth:`Robot.values` takes them (a mapping by
+                name, missing joints at neutral, or a sequence in ``joint_names`` order).
+            base_pose: the base pose at ``stamp`` (see the class docstring).
+
+        Returns:
+            ``True`` when stored, ``False`` for an identical repeat (ignored).
+        """
+        t = _stamp_scalar(stamp)
+        v = self._joint_values(joints)
+        b = None if base_pose is None else _classify_base_pose(self.robot, base_pose)
+        with self._lock:
+            snap = self._samples
+            m = self._check_base_pose(snap, b)
+            new = self._inserted(snap, t, v, b, m)
+            if new is None:
+                return False
+            self._samples = new  # one assignment: readers see the old or the new samples
+        return True
+
+    def _joint_values(self, joints: Any) -> np.ndarray:
+        """A read-only float64 copy of validated joint values (never the caller's array)."""
+        robot = self.robot
+        if joints is not None and not isinstance(joints, Mapping):
+            A = real_array(joints, f"{robot.name}: joint values", "in joint_names order")
+            if not isinstance(joints, np.ndarray) and A.size:
+                for k, x in enumerate(np.asarray(joints, dtype=object).reshape(-1).tolist()):
+                    if isinstance(x, (bool, np.bool_)):
+                        name = robot.joint_names[k] if k < robot.dof else f"#{k}"
+                        raise ConfigurationError(
+                            f'{robot.name}: joint "{name}" is the boolean {x}; joint values '
+                            "must be numbers [rad or m], not True/False"
+                        )
+        v = np.array(robot.values(joints, check_limits=self.check_limits), dtype=np.float64)
+        return _readonly(v)
+
+    def _inserted(
+        self,
+        snap: _Samples,
+        t: float,
+        v: np.ndarray,
+        b: tuple[str, Transform] | None,
+        m: np.ndarray | None,
+    ) -> _Samples | None:
+        """``snap`` with the sample added and the window trimmed; ``None`` for a repeat."""
+        ts = snap.t
+        if len(ts) and t < ts[-1] - self.window:
+            raise TimestampError(
+                f"stamp {t:.6f} s is {1e3 * (ts[-1] - t):.3f} ms older than the latest "
+                f"sample ({ts[-1]:.6f} s), beyond the buffer window of {self.window:g} s; "
+                "it would be dropped at once (tf2 drops such data as TF_OLD_DATA)"
+            )
+        i = int(np.searchsorted(ts, t, side="left"))
+        if i < len(ts) and ts[i] == t:
+            same_b = m is None or snap.B is None or np.array_equal(m, snap.B[i])
+            if np.array_equal(v, snap.V[i]) and same_b:
+                return None
+            raise TimestampError(
+                f"stamp {t:.9f} s is already in the buffer with a different state; two "
+                "states at one instant contradict each other (an identical repeat is ignored)"
+            )
+        t2 = np.insert(ts, i, t)
+        V2 = np.insert(snap.V, i, v, axis=0)
+        B2 = None
+        if m is not None:
+            B2 = m[None].copy() if snap.B is None else np.insert(snap.B, i, m, axis=0)
+        k = int(np.searchsorted(t2, t2[-1] - self.window, side="left"))
+        if k:
+            t2, V2 = t2[k:].copy(), V2[k:].copy()
+            B2 = None if B2 is None else B2[k:].copy()
+        kind, labels = snap.kind, snap.labels
+        if not len(ts) and b is not None:
+            kind, labels = b[0], (b[1].to_frame, b[1].from_frame)
+        return _Samples(
+            _readonly(t2), _readonly(V2), None if B2 is None else _readonly(B2), kind, labels
+        )
+
+    def _check_base_pose(
+        self, snap: _Samples, b: tuple[str, Transform] | None
+    ) -> np.ndarray | None:
+        """The matrix [m] of a classified base pose consistent with the stored ones."""
+        has = bool(len(snap.t))
+        if b is None:
+            if has and snap.labels is not None:
+                raise ConfigurationError(
+                    f"this buffer's samples carry base poses (T_{snap.labels[0]}_"
+                    f"{snap.labels[1]}); every sample needs one"
+                )
+            return None
+        T = b[1]
+        labels = (T.to_frame, T.from_frame)
+        if has:
+            if snap.labels is None:
+                raise ConfigurationError(
+                    "this buffer's samples carry no base pose; add every sample with one or none"
+                )
+            if labels != snap.labels:
+                raise FrameMismatchError(
+                    f"this buffer holds base poses T_{snap.labels[0]}_{snap.labels[1]}, "
+                    f"got {T.name}"
+                )
+        return _readonly(np.array(T.matrix, dtype=np.float64))
+
+    # ------------------------------------------------------------ interpolate
+    def _check_range(self, s: np.ndarray, snap: _Samples | None = None) -> _Samples:
+        """:class:`ExtrapolationError` unless every stamp lies in [oldest, latest] of
+        ``snap`` (default: the current samples); returns the samples checked."""
+        snap = self._nonempty(self._samples if snap is None else snap)
+        lo, hi = float(snap.t[0]), float(snap.t[-1])
+        if len(s) and (s.min() < lo or s.max() > hi):
+            self._extrapolation(s, s < lo, s > hi, lo, hi)
+        return snap
+
+    @staticmethod
+    def _bracket(t: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Indices ``(k0, k1)`` into stamps ``t`` bracketing each stamp of ``s``, and ``alpha``."""
+        k0 = np.searchsorted(t, s, side="right") - 1
+        k0 = np.clip(k0, 0, len(t) - 1)
+        k1 = np.minimum(k0 + 1, len(t) - 1)
+        k0 = np.where((k0 == k1) & (k0 > 0), k0 - 1, k0)  # s == the latest: alpha = 1
+        dt = t[k1] - t[k0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            alpha = np.where(dt > 0.0, (s - t[k0]) / np.where(dt > 0.0, dt, 1.0), 0.0)
+        return k0, k1, np.clip(alpha, 0.0, 1.0)
+
+    def _extrapolation(
+        self, s: np.ndarray, past: np.ndarray, future: np.ndarray, lo: float, hi: float
+    ) -> None:
+        n = len(s)
+        if past.any():
+            k = int(np.argmin(np.where(past, s, np.inf)))
+            off = lo - float(s[k])
+            direction, edge, which = "past", lo, "before the oldest"
+            count = int(past.sum())
+        else:
+            k = int(np.argmax(np.where(future, s, -np.inf)))
+            off = float(s[k]) - hi
+            direction, edge, which = "future", hi, "after the latest"
+            count = int(future.sum())
+        rows = f" ({count} of {n} stamps; worst row {k})" if n > 1 else ""
+        hint = (
+            f"the buffer keeps {self.window:g} s; resolve detections sooner"
+            if direction == "past"
+            else "wait for the robot state at the detection's stamp"
+        )
+        err = ExtrapolationError(
+            f"lookup would require extrapolation {1e3 * off:.3f} ms into the {direction}: "
+            f"stamp {float(s[k]):.6f} s is {1e3 * off:.3f} ms {which} sample "
+            f"({edge:.6f} s) of the {self.robot.name} state buffer{rows}; {hint}"
+        )
+        err.direction, err.offset_ms, err.stamp = direction, 1e3 * off, float(s[k])  # type: ignore[attr-defined]
+        raise err
+
+    def _interpolate(
+        self, s: np.ndarray, snap: _Samples
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+        """Values (M, dof), base poses (M, 4, 4) or None, gap_before, gap_after at stamps
+        ``s``, all from the one snapshot ``snap``."""
+        self._check_range(s, snap)
+        t, V, B = snap.t, snap.V, snap.B
+        k0, k1, a = self._bracket(t, s)
+        v0, v1 = V[k0], V[k1]
+        ac = a[:, None]
+        vals = (1.0 - ac) * v0 + ac * v1
+        ct = self._continuous
+        if ct.any():
+            vals[:, ct] = v0[:, ct] + ac * _wrap(v1[:, ct] - v0[:, ct])
+        vals[a == 0.0] = v0[a == 0.0]  # a stamp on a sample returns that sample exactly
+        vals[a == 1.0] = v1[a == 1.0]
+        gap_before = np.where(s >= t[k1], s - t[k1], s - t[k0])
+        gap_before = np.maximum(gap_before, 0.0)
+        gap_after = np.where(s <= t[k0], t[k0] - s, t[k1] - s)
+        gap_after = np.maximum(gap_after, 0.0)
+        poses = None
+        if B is not None:
+            poses = _interpolate_poses(B[k0], B[k1], a)
+        return vals, poses, gap_before, gap_after
+
+    def configuration_at(self, stamp: Any) -> State:
+        """The interpolated state at ``stamp`` [s] (a scalar).
+
+        Safe while other threads :meth:`add`: the state is interpolated from the
+        samples of one snapshot.
+
+        Raises:
+            TimestampError: a NaN, infinite, non-real (bool, str, complex) stamp or one
+                beyond :data:`MAX_STAMP_S`.
+            ExtrapolationError: a stamp before the oldest or after the latest
+                sample (message: past or future, and by how many milliseconds);
+                attributes ``direction`` ("past"/"future"), ``offset_ms``, ``stamp``.
+        """
+        if np.ndim(stamp) != 0:
+            raise ShapeError(
+                "configuration_at takes one stamp; resolve(..., stamp=array) handles one "
+                "stamp per point"
+            )
+        t = _stamp_scalar(stamp)
+        snap = self._samples
+        vals, poses, gb, ga = self._interpolate(np.array([t]), snap)
+        v = _readonly(vals[0].copy())
+        pose = None
+        if poses is not None:
+            lbl = snap.labels
+            assert lbl is not None
+            pose = Transform.from_rigid(np.array(poses[0]), lbl[0], lbl[1], "m")
+        joints = MappingProxyType(dict(zip(self.robot.joint_names, v.tolist())))
+        return State(t, v, joints, pose, float(gb[0]), float(ga[0]))
+
+    # ----------------------------------------------------------------- chains
+    def _lookup_many(
+        self, target: str, sensor: str, stamps: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``T_target_sensor`` (M, 4, 4) at each stamp, with the gaps; vectorised over stamps."""
+        robot = self.robot
+        if len(stamps) == 0:
+            return np.empty((0, 4, 4)), np.empty(0), np.empty(0)
+        snap = self._samples  # one snapshot for the whole lookup
+        vals, poses, gb, ga = self._interpolate(stamps, snap)
+        kind = snap.kind
+        outer = kind == "outer" and snap.labels is not None and target == snap.labels[0]
+        ff = poses if kind == "floating" else None
+        frames = [sensor] if outer else [target, sensor]
+        plan = batch_plan(robot, frames)
+        if plan.unsupported:  # joints the batch path cannot drive: one lookup per stamp
+            Ms = np.empty((len(stamps), 4, 4))
+            lbl = snap.labels
+            for i in range(len(stamps)):
+                B = None
+                if poses is not None:
+                    assert lbl is not None
+                    B = Transform.from_rigid(np.array(poses[i]), lbl[0], lbl[1], "m")
+                Ms[i] = _lookup(robot, target, sensor, vals[i], kind, B)
+            return Ms, gb, ga
+        mats = fk_batch(robot, vals, frames=frames, base_poses=ff, check_limits=False)
+        T_bs = mats[:, -1]
+        if outer:
+            assert poses is not None
+            return np.matmul(poses, T_bs), gb, ga
+        return np.matmul(_rigid_inverse(mats[:, 0]), T_bs), gb, ga
+
+
+def _interpolate_poses(B0: np.ndarray, B1: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """SLERP of the rotations and linear translations, vectorised; exact at alpha 0 and 1."""
+    from scipy.spatial.transform import Rotation
+
+    R0, R1 = B0[:, :3, :3], B1[:, :3, :3]
+    rel = Rotation.from_matrix(np.matmul(np.swapaxes(R0, 1, 2), R1)).as_rotvec()
+    step = Rotation.from_rotvec(a[:, None] * rel).as_matrix().reshape(-1, 3, 3)
+    out = np.empty_like(B0)
+    out[:, :3, :3] = np.matmul(R0, step)
+    out[:, :3, 3] = (1.0 - a[:, None]) * B0[:, :3, 3] + a[:, None] * B1[:, :3, 3]
+    out[:, 3] = (0.0, 0.0, 0.0, 1.0)
+    out[a == 0.0] = B0[a == 0.0]
+    out[a == 1.0] = B1[a == 1.0]
+    return out
+
+
+def _rigid_inverse(T: np.ndarray) -> np.ndarray:
+    out = np.empty_like(T)
+    Rt = np.swapaxes(T[:, :3, :3], 1, 2)
+    out[:, :3, :3] = Rt
+    out[:, :3, 3] = -np.einsum("mij,mj->mi", Rt, T[:, :3, 3])
+    out[:, 3] = (0.0, 0.0, 0.0, 1.0)
+    return out

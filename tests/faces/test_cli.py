@@ -1,0 +1,170 @@
+"""Every CLI subcommand through main(argv), --json parsed back; user errors exit 2."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from kinechain.cli import main
+from kinechain.robot.model import load
+
+
+def run_json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_robots_json_lists_the_registry(capsys):
+    from kinechain.robot.registry import registry
+
+    out = run_json(capsys, ["robots", "--json"])
+    names = {r["name"] for r in out["robots"]} | {f["name"] for f in out["failed"]}
+    assert names == set(registry())
+    panda = next(r for r in out["robots"] if r["name"] == "panda")
+    assert panda == {
+        "name": "panda",
+        "dof": 8,
+        "links": 13,
+        "floating_base": False,
+        "source": "example-robot-data",
+        "description": "Franka Emika Panda arm with gripper",
+    }
+    assert {f["name"] for f in out["failed"]} == {"ur_ur3", "alex_psyonic_hands"}
+    assert all(f["reason"] for f in out["failed"])
+
+
+def test_robots_table(capsys):
+    assert main(["robots"]) == 0
+    out = capsys.readouterr().out
+    assert "ur5_camera" in out and "robots load, 2 cannot" in out
+
+
+def test_fk_json_matches_the_library(capsys):
+    out = run_json(
+        capsys, ["fk", "worked_example_arm", "--joint", "wrist_joint=90", "--degrees", "--json"]
+    )
+    assert out["robot"] == "worked_example_arm" and out["base_frame"] == "base"
+    assert out["unit"] == "m" and out["joints"] == {"wrist_joint": pytest.approx(math.pi / 2)}
+    # camera offset (0.5, 0, 0.25) swung by 90 deg about z
+    np.testing.assert_allclose(out["frames"]["camera"]["translation"], [0, 0.5, 1.25], atol=1e-12)
+    q = out["frames"]["camera"]["quaternion_xyzw"]
+    np.testing.assert_allclose(q, [0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)], atol=1e-12)
+    assert set(out["frames"]) == {"base", "wrist", "camera"}
+
+
+def test_fk_continuous_joint_takes_plain_angles(capsys):
+    a = run_json(capsys, ["fk", "double_pendulum_continuous", "--joint", "joint1=0.5", "--json"])
+    b = run_json(
+        capsys,
+        ["fk", "double_pendulum_continuous", "--joint", f"joint1={0.5 + 2 * math.pi}", "--json"],
+    )
+    assert a["joints"]["joint1"] == 0.5
+    for link in a["frames"]:
+        np.testing.assert_allclose(
+            a["frames"][link]["matrix"], b["frames"][link]["matrix"], atol=1e-12
+        )
+
+
+def test_fk_frames_option_and_urdf_path(capsys):
+    robot = load("three_link_arm")
+    out = run_json(capsys, ["fk", str(robot.entry.urdf), "--frames", "gripper", "--json"])
+    assert list(out["frames"]) == ["gripper"] and out["robot"] == "three_link_arm"
+
+
+def test_lookup_json(capsys):
+    j = load("panda").random_configuration(2)
+    argv = ["lookup", "panda", "panda_hand", "panda_link0", "--json"]
+    argv += [a for n, v in j.items() for a in ("--joint", f"{n}={v!r}")]
+    out = run_json(capsys, argv)
+    expected = load("panda").transform("panda_hand", "panda_link0", j)
+    np.testing.assert_allclose(out["matrix"], expected.matrix, atol=1e-12)
+    assert (out["target"], out["source"], out["unit"]) == ("panda_hand", "panda_link0", "m")
+
+
+def test_check_json_and_exit_code(capsys):
+    out = run_json(capsys, ["check", "ur5", "panda", "--samples", "3", "--json"])
+    assert out["passed"] is True
+    assert [r["robot"] for r in out["robots"]] == ["ur5", "panda"]
+    row = out["robots"][0]
+    assert row["dof"] == 6 and row["samples"] == 8 and row["max_translation_error"] < 1e-9
+
+
+def test_drift_json(capsys):
+    out = run_json(capsys, ["drift", "--iterations", "10", "--json"])
+    assert {(r["dtype"], r["reproject_every"]) for r in out["runs"]} == {
+        (d, c) for d in ("float64", "float32") for c in (1, 10, None)
+    }
+    assert all(r["iterations"] == 10 for r in out["runs"])
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["fk", "pandaa"], 'did you mean "panda"'),
+        (["fk", "panda", "--joint", "panda_joint9=0"], 'Joint "panda_joint9" is not a joint'),
+        (["fk", "panda", "--joint", "panda_joint1"], "NAME=VALUE"),
+        (["fk", "panda", "--joint", "panda_joint1=abc"], "is not a number"),
+        (["fk", "panda", "--joint", "panda_joint1=nan"], "finite"),
+        (["fk", "panda", "--joint", "panda_joint4=1"], "outside its limits"),
+        (["fk", "panda", "--frames", "panda_hnd"], 'did you mean "panda_hand"'),
+        (["lookup", "panda", "panda_hand", "nowhere"], 'Frame "nowhere"'),
+        (["check"], "--all"),
+    ],
+)
+def test_user_errors_are_one_line_on_stderr_and_exit_2(capsys, argv, fragment):
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], captured.err
+
+
+def test_debug_shows_the_traceback():
+    from kinechain import RobotNotFoundError
+
+    with pytest.raises(RobotNotFoundError):
+        main(["--debug", "fk", "pandaa"])
+
+
+def test_python_dash_m_runs_the_same_cli():
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "kinechain",
+            "lookup",
+            "worked_example_arm",
+            "base",
+            "camera",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
+    np.testing.assert_allclose(json.loads(out.stdout)["translation"], [0.5, 0, 1.25], atol=1e-15)
+
+
+def test_tour_runs_and_prints_the_worked_example(capsys, tmp_path):
+    assert main(["tour", "--out-dir", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "p_base = (0.800, 0.100, 1.450)" in out
+    assert "FrameMismatchError" in out and "PASS" in out
+    assert "trusted (tolerance 1e-6 m)" in out
+    page = tmp_path / "kinechain-tour.html"
+    assert f"{page} (" in out and page.stat().st_size > 100_000
+
+
+def test_drift_table_and_plot(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    png = tmp_path / "drift.png"
+    assert main(["drift", "--iterations", "10,50", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "float32" in out and "float64" in out and f"plot: {png}" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

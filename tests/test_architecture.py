@@ -1,0 +1,234 @@
+"""The architecture holds: layers import only downwards, no import cycle (function-level and
+TYPE_CHECKING imports included), no module reads another module's underscored names, and the
+size limits of docs/architecture.md.
+
+The import graph is read from the source with :mod:`ast`, never by importing the package, so
+an import that only runs in a rarely used branch is seen too."""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "kinechain"
+
+#: Layers, bottom first. A module may import its own layer or any layer below it.
+LAYERS = ("ground", "urdf", "robot", "batch", "sensing", "snapshots", "records", "faces")
+#: The packages (or flat modules) of each layer above the ground.
+LAYER_OF = {
+    "urdf": "urdf",
+    "robot": "robot",
+    "batch": "batch",
+    "sensing": "sensing",
+    "snapshots": "snapshots",
+    "dataset": "records",
+    "logs": "records",
+}
+GROUND = ("errors", "constants", "transform", "rotation")
+#: verify stands beside the stack: it imports only the ground; any layer above may use it.
+BESIDE = "verify"
+#: Largest module [lines] and function [lines]; the one exception is the unrolled kernel.
+MAX_MODULE_LINES = 400
+MAX_FUNCTION_LINES = 60
+LONG_FUNCTIONS_ALLOWED = {("kinechain.batch.kernels", "_chunk")}
+#: Underscored attributes of the standard library that are its public API.
+STDLIB_UNDERSCORE_API = {"_replace", "_asdict", "_fields", "_make", "_exit", "_getframe"}
+#: Underscored names of third-party packages read where they offer no public accessor.
+THIRD_PARTY_UNDERSCORE = {
+    "_meta": "dask collections: the empty frame describing a collection's columns",
+    "_is_initialized": "numba.np.ufunc.parallel: whether a threading layer has started",
+    "_threading_layer": "numba.np.ufunc.parallel: the layer that started",
+    "_eval_dict": "xacro: the substitution table its $(find) hook must extend",
+}
+
+
+def module_name(path: Path) -> str:
+    rel = path.relative_to(PACKAGE.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+MODULES = {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+TREES = {name: ast.parse(path.read_text(), str(path)) for name, path in MODULES.items()}
+
+
+def layer(module: str) -> str:
+    parts = module.split(".")
+    if len(parts) == 1:
+        return "faces"  # kinechain/__init__.py
+    if parts[1] in GROUND:
+        return "ground"
+    if parts[1] == BESIDE:
+        return BESIDE
+    return LAYER_OF.get(parts[1], "faces")
+
+
+def rank(layer_name: str) -> float:
+    return 0.5 if layer_name == BESIDE else LAYERS.index(layer_name)
+
+
+def resolve(module: str, node: ast.ImportFrom | ast.Import) -> Iterator[str]:
+    """The kinechain modules an import statement loads (a name that is a submodule counts)."""
+    if isinstance(node, ast.Import):
+        for alias in node.names:
+            if alias.name.split(".")[0] == "kinechain":
+                yield from _existing(alias.name)
+        return
+    base = node.module or ""
+    if node.level:
+        pkg = module.split(".")
+        if not MODULES[module].name == "__init__.py":
+            pkg = pkg[:-1]
+        pkg = pkg[: len(pkg) - (node.level - 1)]
+        base = ".".join(pkg + ([base] if base else []))
+    if base.split(".")[0] != "kinechain":
+        return
+    for alias in node.names:
+        full = f"{base}.{alias.name}"
+        if full in MODULES:
+            yield full
+        else:
+            yield from _existing(base)
+
+
+def _existing(name: str) -> Iterator[str]:
+    while name and name not in MODULES:
+        name = name.rpartition(".")[0]
+    if name:
+        yield name
+
+
+def imports(module: str) -> Iterator[tuple[str, ast.AST, ast.FunctionDef | None]]:
+    """(imported module, the import node, the function it sits in, if any)."""
+
+    def walk(node: ast.AST, func: ast.FunctionDef | None) -> Iterator:
+        for child in ast.iter_child_nodes(node):
+            f = child if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef) else func
+            if isinstance(child, ast.Import | ast.ImportFrom):
+                for target in resolve(module, child):
+                    if target != module:
+                        yield target, child, func
+            yield from walk(child, f)
+
+    yield from walk(TREES[module], None)
+
+
+def is_facade(module: str, func: ast.FunctionDef | None) -> bool:
+    """A method of ``Robot`` whose body is a docstring, one import and one return."""
+    if func is None or module != ROBOT_MODULE:
+        return False
+    body = [
+        s for s in func.body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant))
+    ]
+    return (
+        len(body) == 2
+        and isinstance(body[0], ast.ImportFrom)
+        and isinstance(body[1], ast.Return)
+        and func in ROBOT_METHODS
+    )
+
+
+def _robot_class() -> tuple[str, set]:
+    for name, tree in TREES.items():
+        for node in tree.body:
+            if isinstance(node, ast.ClassDef) and node.name == "Robot":
+                return name, {n for n in node.body if isinstance(n, ast.FunctionDef)}
+    raise AssertionError("no class Robot")
+
+
+ROBOT_MODULE, ROBOT_METHODS = _robot_class()
+
+
+def test_every_import_points_down_or_is_a_sanctioned_facade():
+    bad = []
+    for module in MODULES:
+        for target, node, func in imports(module):
+            a, b = layer(module), layer(target)
+            if a == BESIDE and b not in ("ground", BESIDE):
+                bad.append(f"{module}:{node.lineno} (verify) imports {target}")
+            elif a == "ground" and b != "ground":
+                bad.append(f"{module}:{node.lineno} (ground) imports {target}")
+            elif rank(b) > rank(a) and not is_facade(module, func):
+                bad.append(f"{module}:{node.lineno} ({a}) imports {target} ({b}) upwards")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_import_cycle():
+    graph = {m: sorted({t for t, _, _ in imports(m)}) for m in MODULES}
+    cycles, state = [], {}
+
+    def visit(m: str, stack: list[str]) -> None:
+        state[m] = "open"
+        stack.append(m)
+        for t in graph[m]:
+            if state.get(t) == "open":
+                cycles.append(" -> ".join(stack[stack.index(t) :] + [t]))
+            elif t not in state:
+                visit(t, stack)
+        stack.pop()
+        state[m] = "done"
+
+    for m in graph:
+        if m not in state:
+            visit(m, [])
+    assert not cycles, "\n".join(cycles)
+
+
+def _own_underscored(tree: ast.Module) -> set[str]:
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            names.add(node.name)
+        elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+            names.add(node.attr)
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            names.add(node.id)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.add(node.target.id)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            names.add(node.value)  # __slots__ entries, setattr names
+    return {n for n in names if n.startswith("_")}
+
+
+def test_no_module_reads_another_modules_underscored_names():
+    bad = []
+    for module, tree in TREES.items():
+        own = _own_underscored(tree) | STDLIB_UNDERSCORE_API | set(THIRD_PARTY_UNDERSCORE)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module and "kinechain" in node.module:
+                bad += [
+                    f"{module}:{node.lineno} imports {node.module}.{a.name}"
+                    for a in node.names
+                    if a.name.startswith("_") and not a.name.startswith("__")
+                ]
+            elif isinstance(node, ast.Attribute) and node.attr.startswith("_"):
+                if node.attr.startswith("__") or node.attr in own:
+                    continue
+                bad.append(f"{module}:{node.lineno} reads .{node.attr}")
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_module_and_function_sizes(module):
+    lines = MODULES[module].read_text().count("\n")
+    assert lines <= MAX_MODULE_LINES, f"{module}: {lines} lines"
+    for node in ast.walk(TREES[module]):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            n = node.end_lineno - node.lineno + 1
+            if (module, node.name) not in LONG_FUNCTIONS_ALLOWED:
+                assert n <= MAX_FUNCTION_LINES, f"{module}.{node.name}: {n} lines"
+
+
+def test_the_unrolled_kernel_says_why_it_is_long():
+    for module, name in LONG_FUNCTIONS_ALLOWED:
+        if module not in TREES:
+            continue
+        for node in ast.walk(TREES[module]):
+            if isinstance(node, ast.FunctionDef) and node.name == name:
+                doc = ast.get_docstring(node) or ""
+                assert "unrolled" in doc.lower(), f"{module}.{name} does not say why it is long"

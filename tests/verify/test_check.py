@@ -1,0 +1,161 @@
+"""The cross-check: every registry robot passes, and deliberately broken chains fail
+with the right link named (negative controls prove the check can fail)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from kinechain import URDFError
+from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
+from kinechain.robot.model import load
+from kinechain.robot.registry import registry
+from kinechain.verify.check import check, rotation_angle
+
+UNLOADABLE = {"ur_ur3", "alex_psyonic_hands"}  # see test_model: broken example-robot-data files
+
+
+@pytest.mark.parametrize("name", sorted(set(registry()) - UNLOADABLE))
+def test_every_registry_robot_passes_the_cross_check(name):
+    report = check(load(name), samples=6, seed=11)
+    assert report.passed, (report.worst_link, report.max_translation_error)
+    assert report.max_translation_error <= CHECK_TRANSLATION_TOLERANCE_M
+    assert report.max_rotation_error <= CHECK_ROTATION_TOLERANCE_RAD
+    assert report.samples == 6 + 5  # random + neutral + 4 limit corners
+    assert set(report.per_link) == set(load(name).link_names)
+
+
+def test_unloadable_entries_are_really_broken():
+    for name in UNLOADABLE:
+        with pytest.raises(URDFError):
+            load(name)
+
+
+def test_rotation_angle_is_accurate_for_tiny_angles():
+    a = 1e-12
+    R = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+    assert rotation_angle(np.eye(3), R) == pytest.approx(a, rel=1e-6)
+    Rz = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]])  # 90 degrees
+    assert rotation_angle(np.eye(3), Rz) == pytest.approx(math.pi / 2, rel=1e-12)
+
+
+# ------------------------------------------------------------------ negative controls
+def _R(axis, angle):
+    x, y, z = np.asarray(axis, float) / np.linalg.norm(axis)
+    c, s, C = math.cos(angle), math.sin(angle), 1 - math.cos(angle)
+    return np.array(
+        [
+            [c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+            [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+            [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
+        ]
+    )
+
+
+def buggy_chain(robot, *, swap=(), mm_joint=None, rpy_xyz_order=False, ignore_mimic_offset=False):
+    """A small hand-written FK from the URDF with one deliberate bug switched on."""
+    joints = {j.child: j for j in robot.urdf.joints}
+
+    def chain(values, base_pose):
+        v = dict(values)
+        if swap:
+            a, b = swap
+            v[a], v[b] = v[b], v[a]
+        out = {robot.urdf.root: np.eye(4) if base_pose is None else base_pose}
+        for link in robot.link_names[1:]:
+            j = joints[link]
+            roll, pitch, yaw = j.rpy
+            if rpy_xyz_order:  # the bug: Rx Ry Rz instead of Rz Ry Rx
+                R0 = _R((1, 0, 0), roll) @ _R((0, 1, 0), pitch) @ _R((0, 0, 1), yaw)
+            else:
+                R0 = _R((0, 0, 1), yaw) @ _R((0, 1, 0), pitch) @ _R((1, 0, 0), roll)
+            origin = np.eye(4)
+            origin[:3, :3] = R0
+            origin[:3, 3] = np.array(j.xyz) * (1000.0 if j.name == mm_joint else 1.0)
+            if j.mimic:
+                q = j.mimic.multiplier * v[j.mimic.joint] + (
+                    0 if ignore_mimic_offset else j.mimic.offset
+                )
+            else:
+                q = v.get(j.name, 0.0)
+            motion = np.eye(4)
+            if j.type in ("revolute", "continuous"):
+                motion[:3, :3] = _R(j.axis, q)
+            elif j.type == "prismatic":
+                motion[:3, 3] = np.array(j.axis) * q
+            out[link] = out[j.parent] @ origin @ motion
+        return out
+
+    return chain
+
+
+INLINE = """<robot name="controls">
+  <link name="l0"/><link name="l1"/><link name="l2"/><link name="l3"/>
+  <joint name="j1" type="revolute"><parent link="l0"/><child link="l1"/>
+    <origin xyz="0.1 0.2 0.3" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0 0" rpy="0.3 0.4 0.5"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.2 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/>
+    <mimic joint="j1" multiplier="2" offset="0.2"/></joint>
+</robot>"""
+
+
+def test_the_hand_written_chain_itself_passes():
+    # without a bug the control chain agrees: the failures below are the bugs
+    assert check(load("panda"), samples=5, chain=buggy_chain(load("panda"))).passed
+    assert check(load(INLINE), samples=5, chain=buggy_chain(load(INLINE))).passed
+
+
+def test_negative_control_two_joints_swapped():
+    robot = load("panda")
+    report = check(
+        robot, samples=5, chain=buggy_chain(robot, swap=("panda_joint2", "panda_joint3"))
+    )
+    assert not report.passed
+    assert report.first_failing_link == "panda_link2"  # joint2's child is the first to move wrongly
+
+
+def test_negative_control_translation_in_mm():
+    robot = load("panda")
+    report = check(robot, samples=5, chain=buggy_chain(robot, mm_joint="panda_joint4"))
+    assert not report.passed
+    assert report.first_failing_link == "panda_link4"
+    assert report.max_translation_error > 10.0  # metres: 1000x the 0.0825 m offset
+
+
+def test_negative_control_rpy_in_the_wrong_order():
+    robot = load(INLINE)
+    report = check(robot, samples=5, chain=buggy_chain(robot, rpy_xyz_order=True))
+    assert not report.passed
+    assert report.first_failing_link == "l2"  # j2 is the only origin with a compound rpy
+
+
+def test_negative_control_mimic_offset_ignored():
+    robot = load(INLINE)
+    report = check(robot, samples=5, chain=buggy_chain(robot, ignore_mimic_offset=True))
+    assert not report.passed
+    assert report.first_failing_link == "l3"
+    assert report.per_link["l2"].rotation <= CHECK_ROTATION_TOLERANCE_RAD
+    # the offset is a 0.2 rad error about j3's axis, wherever the configuration is
+    assert report.per_link["l3"].rotation == pytest.approx(0.2, abs=1e-9)
+
+
+def test_report_json_shape():
+    d = check(load("ur5"), samples=2).to_dict()
+    assert set(d) >= {
+        "robot",
+        "dof",
+        "links",
+        "samples",
+        "max_translation_error",
+        "max_rotation_error",
+        "worst_link",
+        "passed",
+    }
+    assert d["robot"] == "ur5" and d["dof"] == 6 and d["passed"] is True
