@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable
+from typing import ClassVar, TypeVar
+
+_E = TypeVar("_E", bound="KinechainError")
 
 __all__ = [
     "KinechainError",
@@ -40,7 +43,39 @@ MAX_LISTED_CHOICES = 30
 
 
 class KinechainError(Exception):
-    """Base class of every error kinechain raises on purpose."""
+    """Base class of every error kinechain raises on purpose.
+
+    ``Error.for_name(name, owner, choices)`` builds the message of a failed name lookup itself
+    (``Frame "panda_hnd" is not a frame of panda; did you mean "panda_hand"? Frames: [...]``) and
+    keeps its context on the error: ``.name``, ``.owner`` and ``.choices`` (the valid names).
+    """
+
+    #: What a failed lookup of this error names ("frame", "joint", ...).
+    kind: ClassVar[str] = "name"
+    name: str | None = None
+    owner: str | None = None
+    choices: tuple[str, ...] = ()
+
+    @classmethod
+    def for_name(
+        cls: type[_E],
+        name: object,
+        owner: str,
+        choices: Iterable[str],
+        *,
+        kind: str | None = None,
+        hint: str = "",
+    ) -> _E:
+        """The error for ``name`` not being one of ``choices`` of ``owner``.
+
+        ``kind`` overrides the class's noun (a :class:`ConfigurationError` for a "named
+        configuration"); ``hint`` is appended after the list, e.g. how to add such a name.
+        """
+        listed = tuple(str(c) for c in choices)
+        message = unknown_name_message(kind or cls.kind, str(name), owner, listed)
+        err = cls(message + (f"; {hint}" if hint else ""))
+        err.name, err.owner, err.choices = str(name), owner, listed
+        return err
 
 
 class FrameMismatchError(KinechainError, ValueError):
@@ -82,6 +117,8 @@ class _NotFound(KinechainError, KeyError):
 class RobotNotFoundError(_NotFound):
     """A robot name that is neither a registry entry nor a URDF file."""
 
+    kind = "robot"
+
 
 class RobotLoadError(KinechainError, RuntimeError):
     """A registry entry whose files exist but cannot be loaded."""
@@ -89,6 +126,8 @@ class RobotLoadError(KinechainError, RuntimeError):
 
 class JointNotFoundError(_NotFound):
     """A joint name the robot does not have."""
+
+    kind = "joint"
 
 
 class ConfigurationError(KinechainError, ValueError):
@@ -101,6 +140,8 @@ class JointLimitError(ConfigurationError):
 
 class FrameNotFoundError(_NotFound):
     """A frame name the robot does not have."""
+
+    kind = "frame"
 
 
 class SensorError(KinechainError, ValueError):
