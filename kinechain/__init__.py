@@ -30,7 +30,7 @@ _EXPORTS: dict[str, str] = {
     "snapshot": "snapshots.page",
     "Snapshot": "snapshots.page",
     "wrong_order_ghost": "snapshots.page",
-    "compose": "transform",
+    "compose": "composition",
     "KinechainError": "errors",
     "FrameMismatchError": "errors",
     "UnitMismatchError": "errors",
@@ -57,6 +57,7 @@ __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover
     from kinechain.batch.fk import fk_batch  # noqa: F401
+    from kinechain.composition import compose  # noqa: F401
     from kinechain.errors import (  # noqa: F401
         ConfigurationError,
         ExtrapolationError,
@@ -85,7 +86,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from kinechain.sensing.sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor  # noqa: F401
     from kinechain.sensing.timebuffer import StateBuffer  # noqa: F401
     from kinechain.snapshots.page import Snapshot, snapshot, wrong_order_ghost  # noqa: F401
-    from kinechain.transform import Transform, compose  # noqa: F401
+    from kinechain.transform import Transform  # noqa: F401
     from kinechain.verify.check import CheckReport, check  # noqa: F401
 
 

@@ -15,24 +15,30 @@ also carries the length unit of its translation; mixing units raises
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kinechain.arrays import as_points, readonly
 from kinechain.constants import (
     IDENTITY_TOLERANCE,
     ORTHOGONALITY_TOLERANCE,
-    REPROJECT_THRESHOLD,
     UNIT_SCALE_M,
 )
 from kinechain.errors import FrameMismatchError, NotRigidError, ShapeError, UnitMismatchError
+from kinechain.rotation import (
+    orthogonality_error,
+    quaternion_wxyz,
+    quaternion_xyzw,
+    reproject_rotation,
+    rpy_from_rotation,
+)
+from kinechain.transform_interop import TransformInterop
 
 if TYPE_CHECKING:  # pragma: no cover
-    import pinocchio
-    from scipy.spatial.transform import Rotation
+    pass
 
-__all__ = ["Transform", "compose", "reproject_rotation"]
+__all__ = ["Transform"]
 
 _EYE3 = np.eye(3)
 _EYE4 = np.eye(4)
@@ -53,42 +59,7 @@ def _check_label(label: object, what: str) -> str:
     return label
 
 
-def reproject_rotation(R: np.ndarray) -> np.ndarray:
-    """Nearest proper rotation to ``R`` in the Frobenius norm (SVD), same dtype.
-
-    ``R`` shape (3, 3) or (..., 3, 3). Returns ``U diag(1, 1, det(U V^T)) V^T``.
-    """
-    U, _, Vt = np.linalg.svd(R)
-    U[..., :, 2] *= np.sign(np.linalg.det(U @ Vt))[..., None]
-    return (U @ Vt).astype(np.asarray(R).dtype, copy=False)
-
-
-def _orthogonality_error(R: np.ndarray) -> float:
-    return float(np.linalg.norm(R.T @ R - _EYE3))
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
-
-
-def _as_points(points: Any, what: str = "points") -> np.ndarray:
-    p = np.asarray(points)
-    if p.dtype == object or not np.issubdtype(p.dtype, np.number) or np.iscomplexobj(p):
-        raise ShapeError(f"{what} must be real numbers, got dtype {p.dtype}")
-    if p.shape[-1:] != (3,) or p.ndim not in (1, 2):
-        raise ShapeError(f"{what} must have shape (3,) or (N, 3), got {p.shape}")
-    if not np.isfinite(p).all():
-        bad = np.argwhere(~np.isfinite(np.atleast_2d(p)).all(axis=1)).ravel()
-        raise ShapeError(
-            f"{what} contain NaN or inf (row(s) {bad[:10].tolist()}"
-            + (" ..." if len(bad) > 10 else "")
-            + ")"
-        )
-    return p
-
-
-class Transform:
+class Transform(TransformInterop):
     """An immutable rigid transform ``T_to_from`` with frame labels and a length unit.
 
     Attributes:
@@ -146,7 +117,7 @@ class Transform:
         if not np.isfinite(m).all():
             raise NotRigidError(f"{name} contains NaN or inf: {m.tolist()}")
         R = m[:3, :3]
-        err = _orthogonality_error(R)
+        err = orthogonality_error(R)
         det = float(np.linalg.det(R))
         if det <= 0.0:
             raise NotRigidError(
@@ -160,7 +131,7 @@ class Transform:
                 err,
             )
         set_ = object.__setattr__
-        set_(self, "_m", _readonly(m))
+        set_(self, "_m", readonly(m))
         set_(self, "to_frame", to_frame)
         set_(self, "from_frame", from_frame)
         set_(self, "unit", unit)
@@ -185,7 +156,7 @@ class Transform:
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickle and copy as the matrix and labels; a drifted transform (made with
         ``allow_drift=True``) comes back drifted, exactly as it was."""
-        drifted = _orthogonality_error(self._m[:3, :3]) > ORTHOGONALITY_TOLERANCE
+        drifted = orthogonality_error(self._m[:3, :3]) > ORTHOGONALITY_TOLERANCE
         return (
             _rebuild,
             (self._m.copy(), self.to_frame, self.from_frame, self.unit, drifted),
@@ -215,106 +186,11 @@ class Transform:
         return self
 
     @classmethod
-    def from_xyz_rpy(
-        cls,
-        xyz: Sequence[float],
-        rpy: Sequence[float],
-        *,
-        to_frame: str,
-        from_frame: str,
-        unit: str = "m",
-    ) -> Transform:
-        """URDF ``<origin xyz rpy>``: fixed-axis roll, pitch, yaw, ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
-
-        ``xyz`` in ``unit``, ``rpy`` [rad].
-        """
-        r = np.asarray(rpy, dtype=float)
-        if r.shape != (3,):
-            raise ShapeError(f"rpy must have shape (3,), got {r.shape}")
-        cr, cp, cy = np.cos(r)
-        sr, sp, sy = np.sin(r)
-        R = np.array(
-            [
-                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                [-sp, cp * sr, cp * cr],
-            ]
-        )
-        return cls(R, xyz, to_frame=to_frame, from_frame=from_frame, unit=unit)
-
-    @classmethod
-    def from_xyz_quat(
-        cls,
-        xyz: Sequence[float],
-        quat_xyzw: Sequence[float],
-        *,
-        to_frame: str,
-        from_frame: str,
-        unit: str = "m",
-    ) -> Transform:
-        """From a translation and a quaternion ``(x, y, z, w)`` (normalised; must be nonzero)."""
-        q = np.asarray(quat_xyzw, dtype=float)
-        if q.shape != (4,):
-            raise ShapeError(f"quat_xyzw must have shape (4,), got {q.shape}")
-        n = float(np.linalg.norm(q))
-        if not np.isfinite(n) or n < 1e-12:
-            raise NotRigidError(
-                f"T_{to_frame}_{from_frame}: quaternion {q.tolist()} has no rotation"
-            )
-        x, y, z, w = q / n
-        R = np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-            ]
-        )
-        return cls(R, xyz, to_frame=to_frame, from_frame=from_frame, unit=unit)
-
-    @classmethod
     def identity(cls, frame: str, unit: str = "m") -> Transform:
         """``T_frame_frame``: the identity on one frame."""
         _check_label(frame, "frame")
         _check_unit(unit)
         return cls.from_rigid(_EYE4.copy(), frame, frame, unit)
-
-    @classmethod
-    def from_se3(
-        cls, se3: pinocchio.SE3, *, to_frame: str, from_frame: str, unit: str = "m"
-    ) -> Transform:
-        """From a ``pinocchio.SE3`` (copied: Pinocchio's objects are mutable references)."""
-        return cls.from_matrix(
-            np.array(se3.homogeneous), to_frame=to_frame, from_frame=from_frame, unit=unit
-        )
-
-    @classmethod
-    def from_rotation(
-        cls,
-        rotation: Rotation,
-        translation: Sequence[float] = (0.0, 0.0, 0.0),
-        *,
-        to_frame: str,
-        from_frame: str,
-        unit: str = "m",
-    ) -> Transform:
-        """From a single ``scipy.spatial.transform.Rotation`` and a translation."""
-        return cls(
-            rotation.as_matrix(), translation, to_frame=to_frame, from_frame=from_frame, unit=unit
-        )
-
-    # -------------------------------------------------------------- conversions
-    def to_se3(self) -> pinocchio.SE3:
-        """A new ``pinocchio.SE3`` in metres (converted from ``unit`` if needed)."""
-        import pinocchio
-
-        m = self.to_unit("m")._m
-        return pinocchio.SE3(m[:3, :3].copy(), m[:3, 3].copy())
-
-    def to_rotation(self) -> Rotation:
-        """The rotation block as a ``scipy.spatial.transform.Rotation``."""
-        from scipy.spatial.transform import Rotation
-
-        return Rotation.from_matrix(self.rotation)
 
     def to_unit(self, unit: str) -> Transform:
         """The same transform with its translation expressed in ``unit``."""
@@ -326,9 +202,31 @@ class Transform:
         return Transform.from_rigid(m, self.to_frame, self.from_frame, unit)
 
     def quaternion_xyzw(self) -> np.ndarray:
-        """Unit quaternion ``(x, y, z, w)`` of the rotation, ``w >= 0``; shape (4,)."""
-        q = self.to_rotation().as_quat()
-        return -q if q[3] < 0 else q
+        """Unit quaternion ``(x, y, z, w)`` of the rotation (scipy's, Pinocchio's, ROS's order),
+        ``w >= 0``; shape (4,)."""
+        return quaternion_xyzw(self.rotation)
+
+    def quaternion_wxyz(self) -> np.ndarray:
+        """Unit quaternion ``(w, x, y, z)`` (pytransform3d's, MuJoCo's order), ``w >= 0``."""
+        return quaternion_wxyz(self.rotation)
+
+    def rpy(self) -> tuple[float, float, float]:
+        """``(roll, pitch, yaw)`` [rad], URDF's convention: the inverse of :meth:`from_xyz_rpy`."""
+        return rpy_from_rotation(self.rotation)
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        """``np.asarray(T)``: the homogeneous 4x4 as a read-only copy (labels are lost)."""
+        return readonly(np.array(self._m, dtype=dtype))
+
+    #: numpy defers ``ndarray @ T`` (and other operators) to :meth:`__rmatmul__`
+    __array_ufunc__ = None
+
+    def __rmatmul__(self, other: Any) -> Any:
+        raise ShapeError(
+            f"{type(other).__name__} @ {self.name} is not defined: an unlabelled matrix cannot "
+            f"compose with a labelled transform; use {self.name} @ points (points (N, 3) in "
+            f'"{self.from_frame}"), or np.asarray(T) / T.matrix for the plain 4x4'
+        )
 
     # ---------------------------------------------------------------- accessors
     @property
@@ -403,7 +301,7 @@ class Transform:
                 f"Points are in [{unit}] but {self.name} is in [{self.unit}]; convert one "
                 f'explicitly, e.g. .to_unit("{unit}")'
             )
-        p = _as_points(points)
+        p = as_points(points)
         out = np.matmul(p, self._m[:3, :3].T)
         out += self._m[:3, 3]
         return out
@@ -411,7 +309,7 @@ class Transform:
     # --------------------------------------------- the source document's checks
     def orthogonality_error(self) -> float:
         """``||R^T R - I||_F`` of the rotation block [dimensionless]."""
-        return _orthogonality_error(self._m[:3, :3])
+        return orthogonality_error(self._m[:3, :3])
 
     def reprojected(self) -> Transform:
         """The nearest proper rigid transform (rotation re-projected by SVD), same labels."""
@@ -425,7 +323,7 @@ class Transform:
 
     def round_trip_error(self, points: Any) -> float:
         """``max_i ||T^-1 (T p_i) - p_i||_2`` [``unit``]; the source document's epsilon."""
-        p = _as_points(points)
+        p = as_points(points)
         forward = self.apply(p)
         back = self.inverse().apply(forward)
         return float(np.max(np.linalg.norm(np.atleast_2d(back - p), axis=1)))
@@ -493,33 +391,3 @@ def _mismatch_message(left: Transform, right: Transform) -> str:
     elif left.to_frame == right.to_frame:
         msg += f" Did you mean {left.name}.inverse() @ {right.name}?"
     return msg
-
-
-#: ``compose`` measures the accumulated rotation every this many products.
-COMPOSE_CHECK_EVERY = 16
-
-
-def compose(*transforms: Transform) -> Transform:
-    """Fold ``T_1 @ T_2 @ ... @ T_n`` left to right with the frame and unit checks of ``@``.
-
-    Long chains do not drift: every :data:`COMPOSE_CHECK_EVERY` products and at the
-    end, ``||R^T R - I||_F`` of the running product is measured and, past
-    :data:`~kinechain.constants.REPROJECT_THRESHOLD`, the rotation is re-projected
-    onto SO(3) (SVD).
-    """
-    if not transforms:
-        raise ShapeError("compose() needs at least one transform")
-    out = transforms[0]
-    if not isinstance(out, Transform):
-        raise ShapeError(f"compose() takes Transform objects, got {type(out).__name__}")
-    for k, t in enumerate(transforms[1:], 1):
-        if not isinstance(t, Transform):
-            raise ShapeError(f"compose() takes Transform objects, got {type(t).__name__}")
-        out = out @ t
-        if k % COMPOSE_CHECK_EVERY == 0:
-            out = _guard_drift(out)
-    return _guard_drift(out)
-
-
-def _guard_drift(T: Transform) -> Transform:
-    return T.reprojected() if T.orthogonality_error() > REPROJECT_THRESHOLD else T

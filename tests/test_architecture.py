@@ -27,7 +27,15 @@ LAYER_OF = {
     "dataset": "records",
     "logs": "records",
 }
-GROUND = ("errors", "constants", "transform", "rotation")
+GROUND = (
+    "errors",
+    "constants",
+    "arrays",
+    "rotation",
+    "transform",
+    "transform_interop",
+    "composition",
+)
 #: verify stands beside the stack: it imports only the ground; any layer above may use it.
 BESIDE = "verify"
 #: Largest module [lines] and function [lines]; the one exception is the unrolled kernel.

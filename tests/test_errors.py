@@ -196,6 +196,30 @@ def test_cli_debug_shows_the_traceback():
         main(["--debug", "lookup", "panda", "panda_link0", "panda_hnd"])
 
 
+# ------------------------------------------------------- errors build their own messages
+def test_for_name_builds_the_message_and_keeps_the_context():
+    err = FrameNotFoundError.for_name("panda_hnd", "panda", ["panda_hand", "panda_link0"])
+    assert str(err) == (
+        'Frame "panda_hnd" is not a frame of panda; did you mean "panda_hand" or "panda_link0"? '
+        "Frames: [panda_hand, panda_link0]"
+    )
+    assert (err.name, err.owner, err.choices) == (
+        "panda_hnd",
+        "panda",
+        ("panda_hand", "panda_link0"),
+    )
+    assert isinstance(err, KeyError)  # Mapping.get and ``in`` keep working
+    err = ConfigurationError.for_name(
+        "x", "talos", ["half_sitting"], kind="named configuration", hint="see the SRDF"
+    )
+    assert str(err) == (
+        'Named configuration "x" is not a named configuration of talos. '
+        "Named configurations: [half_sitting]; see the SRDF"
+    )
+    many = [f"j{k}" for k in range(40)]
+    assert str(JointNotFoundError.for_name("q", "r", many)).endswith("j29, ... (10 more)]")
+
+
 # --------------------------------------------------------------- the catalogue itself
 def test_every_catalogue_row_names_an_existing_test():
     rows = [line for line in DOCS.read_text().splitlines() if line.startswith("| ")]

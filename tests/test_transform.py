@@ -307,3 +307,75 @@ def test_long_compose_chains_do_not_drift():
     assert compose(T, drifted).orthogonality_error() < 1e-12
     # and a plain @ keeps what it was given: the guard lives in compose
     assert (T @ drifted).orthogonality_error() > 1e-9
+
+
+# ------------------------------------------------ conventions a newcomer reaches for (issue 20)
+@given(
+    st.floats(-math.pi + 1e-6, math.pi - 1e-6),
+    st.floats(-math.pi / 2 + 1e-6, math.pi / 2 - 1e-6),
+    st.floats(-math.pi + 1e-6, math.pi - 1e-6),
+)
+def test_rpy_inverts_from_xyz_rpy(roll, pitch, yaw):
+    T = Transform.from_xyz_rpy([0, 0, 0], [roll, pitch, yaw], to_frame="a", from_frame="b")
+    assert T.rpy() == pytest.approx((roll, pitch, yaw), abs=1e-9)
+    # and agrees with scipy's extrinsic xyz Euler angles, an outside peer
+    assert T.rpy() == pytest.approx(
+        tuple(Rotation.from_matrix(T.rotation).as_euler("xyz")), abs=1e-9
+    )
+
+
+def test_rpy_at_gimbal_lock_rebuilds_the_same_rotation():
+    T = Transform.from_xyz_rpy([0, 0, 0], [0.3, math.pi / 2, -0.2], to_frame="a", from_frame="b")
+    roll, pitch, yaw = T.rpy()
+    assert pitch == pytest.approx(math.pi / 2) and roll == 0.0
+    again = Transform.from_xyz_rpy([0, 0, 0], [roll, pitch, yaw], to_frame="a", from_frame="b")
+    assert np.allclose(again.rotation, T.rotation, atol=1e-12)
+
+
+def test_quaternion_orders():
+    # 90 degrees about z by hand: (x, y, z, w) = (0, 0, sin 45, cos 45)
+    T = Transform.from_xyz_rpy([0, 0, 0], [0, 0, math.pi / 2], to_frame="a", from_frame="b")
+    h = math.sqrt(0.5)
+    assert T.quaternion_xyzw() == pytest.approx([0, 0, h, h])
+    assert T.quaternion_wxyz() == pytest.approx([h, 0, 0, h])
+
+
+def test_asarray_is_a_read_only_copy_of_the_matrix():
+    T = Transform(np.eye(3), [1.0, 2.0, 3.0], to_frame="a", from_frame="b")
+    A = np.asarray(T)
+    assert A.shape == (4, 4) and A.dtype == np.float64
+    assert A.tolist() == [[1, 0, 0, 1], [0, 1, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]]
+    assert not A.flags.writeable and not np.shares_memory(A, T.matrix)
+    assert np.asarray(T, dtype=np.float32).dtype == np.float32
+
+
+def test_an_unlabelled_matrix_cannot_compose_with_a_transform():
+    T = Transform(np.eye(3), [1.0, 2.0, 3.0], to_frame="a", from_frame="b")
+    with pytest.raises(ShapeError, match=r"ndarray @ T_a_b is not defined.*points \(N, 3\)"):
+        np.eye(4) @ T
+
+
+def test_points_as_columns_are_refused_with_the_transpose_hint():
+    T = Transform(np.eye(3), [1.0, 2.0, 3.0], to_frame="a", from_frame="b")
+    pts = np.zeros((5, 3))
+    with pytest.raises(
+        ShapeError, match=r"got \(3, 5\); points are rows: pass the transpose, shape \(5, 3\)"
+    ):
+        T @ pts.T
+
+
+def test_is_trusted_is_the_source_documents_identity_check():
+    """``is_trusted`` is ``||T inv(T) - I||_F <= tolerance`` (the source document's
+    ``np.allclose(T @ np.linalg.inv(T), np.eye(4))``), computed here independently."""
+    T = Transform.from_xyz_rpy([0.1, 0.2, 0.3], [0.1, 0.2, 0.3], to_frame="a", from_frame="b")
+    assert T.identity_error() < 1e-15 and T.is_trusted()
+    # an ill-conditioned drifted block: the general inverse no longer undoes it exactly
+    R = np.diag([1e9, 1.0, 1e-9]) @ T.rotation
+    D = Transform(R, [1.0, 2.0, 3.0], to_frame="a", from_frame="b", allow_drift=True)
+    M = np.eye(4)
+    M[:3, :3], M[:3, 3] = R, [1.0, 2.0, 3.0]
+    expected = float(np.linalg.norm(M @ np.linalg.inv(M) - np.eye(4)))
+    assert expected > 1e-9  # the case really is untrusted at the default tolerance
+    assert D.identity_error() == expected
+    assert not D.is_trusted()
+    assert D.is_trusted(tolerance=expected) and not D.is_trusted(tolerance=expected / 2)
