@@ -3,6 +3,7 @@ and a check that every row of the catalogue names a test that exists."""
 
 from __future__ import annotations
 
+import ast
 import math
 import re
 from pathlib import Path
@@ -10,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import kinechain.errors
 from kinechain import (
     ConfigurationError,
     FrameMismatchError,
@@ -221,13 +223,115 @@ def test_for_name_builds_the_message_and_keeps_the_context():
 
 
 # --------------------------------------------------------------- the catalogue itself
-def test_every_catalogue_row_names_an_existing_test():
-    rows = [line for line in DOCS.read_text().splitlines() if line.startswith("| ")]
-    refs = set()
-    for row in rows:
-        refs.update(re.findall(r"`(test_\w+\.py)::(test_\w+)`", row))
-    assert len(refs) >= 40
-    for filename, test in sorted(refs):
-        (path,) = TESTS.rglob(filename)  # tests live in folders mirroring the packages
-        source = path.read_text()
-        assert re.search(rf"^(async )?def {test}\b", source, re.M), f"{filename}::{test}"
+#: A test reference in a catalogue row: `test_file.py::test_name`, optionally with its folder.
+_REF = re.compile(r"(?:tests/)?(?:[\w/]+/)?(test_\w+\.py)::(test_\w+)")
+_ERROR_TABLE = "| input | error class | example message | test |"
+
+
+def _catalogue_rows() -> list[tuple[str, str]]:
+    """``(section heading, row)`` of every error table (header ``| input | error class | example
+    message | test |``)."""
+    rows, inside, section = [], False, ""
+    for line in DOCS.read_text().splitlines():
+        if line.startswith("## "):
+            section = line
+        if line.startswith("| input |"):
+            inside = line.strip() == _ERROR_TABLE
+            continue
+        if not line.startswith("|"):
+            inside = False
+        elif inside and set(line) - set("|- "):
+            rows.append((section, line))
+    return rows
+
+
+def _test_functions() -> dict[str, dict[str, ast.AST]]:
+    """Per test file: its module-level functions and assignments (case tables) by name."""
+    out: dict[str, dict[str, ast.AST]] = {}
+    for path in TESTS.rglob("test_*.py"):
+        defs: dict[str, ast.AST] = {}
+        for n in ast.parse(path.read_text()).body:
+            if isinstance(n, ast.FunctionDef):
+                defs[n.name] = n
+            elif isinstance(n, ast.Assign | ast.AnnAssign):
+                targets = n.targets if isinstance(n, ast.Assign) else [n.target]
+                defs.update({t.id: n for t in targets if isinstance(t, ast.Name)})
+        out[path.name] = defs
+    return out
+
+
+def _with_helpers(defs: dict[str, ast.AST], test: ast.AST) -> list:
+    """The test with the module-level helpers it calls and the case tables it reads,
+    transitively (``expect(text, ...)``, ``CASES[case]``)."""
+    found, todo = [test], [test]
+    while todo:
+        for node in ast.walk(todo.pop()):
+            if isinstance(node, ast.Name) and not node.id.startswith("test_"):
+                helper = defs.get(node.id)
+                if helper is not None and helper not in found:
+                    found.append(helper)
+                    todo.append(helper)
+    return found
+
+
+def _proves(parts: list, classes: list[str], message: str) -> tuple[bool, bool]:
+    """Whether the code names one of ``classes`` and holds a string (a ``match=`` pattern or a
+    fragment) that the row's example ``message`` satisfies."""
+    names = {n.id for p in parts for n in ast.walk(p) if isinstance(n, ast.Name)}
+    names |= {n.attr for p in parts for n in ast.walk(p) if isinstance(n, ast.Attribute)}
+    strings = [
+        n.value
+        for p in parts
+        for n in ast.walk(p)
+        if isinstance(n, ast.Constant) and isinstance(n.value, str) and len(n.value) >= 6
+    ]
+
+    def matches(s: str) -> bool:
+        if s in message:
+            return True
+        try:
+            return re.search(s, message) is not None
+        except re.error:
+            return False
+
+    # a test that checks a base class of the row's class (MeshNotFoundError for UnsafeMeshError)
+    accepted = {
+        base.__name__
+        for c in classes
+        if isinstance(getattr(kinechain.errors, c, None), type)
+        for base in getattr(kinechain.errors, c).__mro__
+        if issubclass(base, KinechainError)
+    } | set(classes)
+    return (not classes or bool(names & accepted)), any(matches(s) for s in strings)
+
+
+def test_every_catalogue_row_is_proven_by_its_test():
+    """Each row names a test that exists, names the row's error class and asserts a fragment
+    (or ``match=`` pattern) that the row's example message satisfies: the catalogue and the
+    tests cannot drift apart silently."""
+    functions = _test_functions()
+    rows = _catalogue_rows()
+    assert len(rows) >= 150
+    bad = []
+    for section, row in rows:
+        cells = [c.strip() for c in row.strip().strip("|").split(" | ")]
+        refs = _REF.findall(cells[-1])
+        if not refs:
+            bad.append(f"no test named: {row[:100]}")
+            continue
+        classes = re.findall(r"`?(\w+(?:Error|Warning))`?", cells[1])
+        message = " ".join(re.findall(r"`([^`]+)`", " | ".join(cells[2:-1])))
+        proven_class = proven_message = not message
+        for filename, name in refs:
+            test = functions.get(filename, {}).get(name)
+            if not isinstance(test, ast.FunctionDef):
+                bad.append(f"missing test {filename}::{name}")
+                continue
+            c, m = _proves(_with_helpers(functions[filename], test), classes, message)
+            proven_class, proven_message = proven_class or c, proven_message or m
+        # the CLI turns every error into one line and exit 2: its tests check the line
+        if not proven_class and section != "## Command line":
+            bad.append(f"its test never names {classes}: {row[:100]}")
+        if not proven_message:
+            bad.append(f"its test asserts no fragment of the message: {row[:100]}")
+    assert not bad, "\n".join(bad)
