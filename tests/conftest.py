@@ -1,0 +1,29 @@
+"""Fixtures shared by every test folder.
+
+Each fixture loads a fresh robot (function scope): tests attach sensors to them, so no state
+leaks between tests. Loading from the registry takes a few milliseconds.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from kinechain import Robot, load
+
+
+@pytest.fixture
+def arm() -> Robot:
+    """The source document's worked example: base -> wrist -> camera, identity rotations."""
+    return load("worked_example_arm")
+
+
+@pytest.fixture
+def ur5() -> Robot:
+    """The default robot: a UR5 with a wrist camera (``wrist_camera``, optical frame z forward)."""
+    return load("ur5_camera")
+
+
+@pytest.fixture
+def panda() -> Robot:
+    """Franka Panda with its gripper (a mimic finger joint), from example-robot-data."""
+    return load("panda")
