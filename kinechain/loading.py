@@ -1,0 +1,181 @@
+"""``kinechain.load``: a robot from a registry name, a URDF or xacro file, or URDF text.
+
+This face may use every layer: it reads the URDF (:mod:`kinechain.urdf.reader`), expands
+xacro (:mod:`kinechain.urdf.xacro_files`), reads the SRDF (:mod:`kinechain.urdf.srdf`),
+builds the :class:`~kinechain.robot.model.Robot`, and attaches a registry robot's declared
+sensors (:mod:`kinechain.sensing.sensors`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import stat
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from kinechain.errors import RobotNotFoundError, suggest
+from kinechain.robot.model import Robot
+from kinechain.robot.registry import RobotEntry, get_entry, registry
+from kinechain.urdf.reader import UrdfRobot, read_urdf
+from kinechain.urdf.srdf import Srdf, find_srdf, read_srdf
+from kinechain.urdf.xacro_files import PackageDirs, expand_xacro_detailed, is_xacro_path
+
+__all__ = ["load"]
+
+#: What a path that exists but is not a regular file is, by ``stat`` file type.
+_NOT_REGULAR = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+)
+
+
+def _path_kind(text: str) -> str | None:
+    """``"file"`` for a regular file (symlinks followed), what else it is for another
+    existing path (``"a directory"``, ``"a FIFO (named pipe)"`` ...), ``"link"`` for a
+    symlink whose target is missing, ``None`` when nothing is there. Only ``stat``:
+    nothing is opened, so a FIFO cannot block."""
+    try:
+        mode = os.stat(text).st_mode
+    except (OSError, ValueError):  # missing, a name too long for the file system, a NUL byte
+        try:
+            return "link" if os.path.lexists(text) else None
+        except ValueError:  # pragma: no cover - a NUL byte
+            return None
+    if stat.S_ISREG(mode):
+        return "file"
+    return next((what for test, what in _NOT_REGULAR if test(mode)), "not a regular file")
+
+
+def _not_found(text: str) -> RobotNotFoundError:
+    """Neither a registry name nor a file: name the nearest registry robots."""
+    if os.sep in text or text.endswith((".urdf", ".xml", ".xacro")):
+        return RobotNotFoundError(f'URDF file "{text}" does not exist')
+    close = suggest(text, registry())
+    hint = ("; did you mean " + " or ".join(f'"{c}"' for c in close) + "?") if close else ""
+    return RobotNotFoundError(
+        f'Robot "{text}" is neither a registry robot nor a URDF file{hint} '
+        "(`kinechain robots` lists the registry)"
+    )
+
+
+def _source(text: str) -> tuple[str | Path, RobotEntry | None]:
+    """What to read for ``name_or_path``: XML text, a registry entry's file, or a path."""
+    if text.lstrip("\ufeff \t\r\n").startswith("<"):
+        return text, None
+    if text in registry():
+        entry = get_entry(text)
+        return entry.urdf, entry
+    kind = _path_kind(text)
+    if kind in ("file", "link"):  # a dangling link: read_urdf says what it is
+        return Path(text), None
+    if kind is not None:
+        hint = (
+            "; pass the path of the .urdf file inside it"
+            if kind == "a directory"
+            else "; kinechain reads a URDF only from a regular file (or pass the XML text)"
+        )
+        raise RobotNotFoundError(f'"{text}" is {kind}, not a URDF file{hint}')
+    raise _not_found(text)
+
+
+def _read(
+    source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
+) -> tuple[UrdfRobot, tuple[str, ...], tuple[Path, ...]]:
+    """``(urdf, xacro warnings, package dirs from xacro)``: read, expanding xacro first for a
+    ``.xacro`` path or when ``xacro_args`` are given."""
+    if not (isinstance(source, Path) and is_xacro_path(source)) and xacro_args is None:
+        return read_urdf(source), (), ()
+    expansion = expand_xacro_detailed(source, xacro_args, package_dirs)
+    urdf = read_urdf(expansion.text)
+    return (
+        _renamed(urdf, expansion.source) if isinstance(source, Path) else urdf,
+        expansion.warnings,
+        expansion.package_dirs,
+    )
+
+
+def _renamed(urdf: UrdfRobot, source: str) -> UrdfRobot:
+    """``urdf`` with messages naming the xacro file it was expanded from."""
+    label = f"{source} (expanded)"
+    warnings = tuple(w.replace("<string>", label, 1) for w in urdf.warnings)
+    return dataclasses.replace(urdf, source=label, warnings=warnings)
+
+
+def _srdf(
+    srdf: str | os.PathLike[str] | None, source: str | Path
+) -> tuple[Srdf | None, tuple[str, ...]]:
+    """The SRDF: ``srdf`` if given (its errors raise), else the one found beside a URDF file
+    (a parse failure becomes a warning); ``(None, ())`` for text without ``srdf``."""
+    if srdf is not None:
+        return read_srdf(srdf), ()
+    if not isinstance(source, Path):
+        return None, ()
+    found = find_srdf(source)
+    if found is None:
+        return None, ()
+    try:
+        return read_srdf(found), ()
+    except Exception as exc:  # noqa: BLE001 - any failure of an SRDF nobody asked for
+        line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return None, (f"{found}: SRDF not read ({line}); named configurations unavailable",)
+
+
+def load(
+    name_or_path: str | os.PathLike[str],
+    *,
+    floating_base: bool | None = None,
+    srdf: str | os.PathLike[str] | None = None,
+    xacro_args: Mapping[str, Any] | None = None,
+    package_dirs: PackageDirs | None = None,
+) -> Robot:
+    """Load a robot by registry name, URDF or xacro file path, or URDF XML text.
+
+    Args:
+        name_or_path: a registry name (``kinechain robots`` lists them), a path to a
+            ``.urdf`` (or ``.urdf.xacro``, ``.xacro``) file, or the XML text itself.
+        floating_base: add a free-flyer root joint; ``None`` takes the registry
+            entry's default (False for files and text).
+        srdf: an SRDF file whose ``<group_state>`` elements become
+            :attr:`Robot.named_configurations` (errors raise). Default: the SRDF found
+            beside the URDF (:func:`kinechain.urdf.srdf.find_srdf`), whose parse failure
+            is only a warning in :attr:`Robot.warnings`.
+        xacro_args: ``<xacro:arg>`` values by name; given, the file (or text) is expanded
+            with xacro even without a ``.xacro`` suffix.
+        package_dirs: where ``$(find pkg)`` and ``package://pkg`` point while expanding
+            xacro: ``{"pkg": "/path/to/pkg"}`` or directories holding package folders;
+            also searched for meshes.
+
+    Raises:
+        RobotNotFoundError: neither a registry name nor an existing file (with the
+            nearest names), or a path that is a directory, FIFO, socket or device
+            (refused without opening it).
+        URDFError: the URDF (or xacro, or an explicit SRDF) is malformed (file, line and
+            element named).
+        MissingDependencyError: a xacro file without the ``xacro`` package installed.
+        RobotLoadError: Pinocchio cannot build a URDF that passed validation.
+    """
+    source, entry = _source(os.fspath(name_or_path))
+    urdf, xacro_warnings, xacro_dirs = _read(source, xacro_args, package_dirs)
+    found_srdf, srdf_warnings = _srdf(srdf, source)
+    warnings = xacro_warnings + srdf_warnings
+    if entry is not None:
+        ff = entry.floating_base if floating_base is None else floating_base
+        robot = Robot(
+            urdf, name=entry.name, floating_base=ff, entry=entry,
+            package_dirs=entry.package_dirs, srdf=found_srdf, warnings=warnings,
+        )  # fmt: skip
+        if entry.sensors:
+            from kinechain.sensing.sensors import attach_declared_sensors
+
+            attach_declared_sensors(robot, entry)
+        return robot
+    pkgs = xacro_dirs + ((Path(source).resolve().parent,) if isinstance(source, Path) else ())
+    return Robot(
+        urdf, name=urdf.name, floating_base=bool(floating_base), package_dirs=pkgs,
+        srdf=found_srdf, warnings=warnings,
+    )  # fmt: skip

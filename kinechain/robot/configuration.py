@@ -1,0 +1,316 @@
+"""Joint values by name -> validated value vectors -> Pinocchio's configuration ``q``.
+
+A :class:`ConfigurationMap` is built once per robot from its layout. It validates what
+users give as joint values (``None``, a mapping by joint name, a sequence of ``dof``
+numbers, or the name of a configuration the SRDF defines) into a float64 vector in
+``joint_names`` order [rad or m], and maps such a vector to Pinocchio's ``q``:
+
+* revolute and prismatic joints and their mimics are linear in the values:
+  ``q = A v + b`` (``b`` holds the constant rest of ``pin.neutral``);
+* continuous joints (and their mimics) take an angle ``a = C v + c`` stored as
+  ``(cos a, sin a)`` at ``idx_q, idx_q + 1``;
+* a floating base's ``q[:7]`` is ``(x, y, z, qx, qy, qz, qw)`` of ``base_pose``.
+
+Defaults: a joint not given takes its neutral value, 0 where its limits contain 0, else
+the middle of its limits (:attr:`RobotLayout.neutral`).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from kinechain.constants import MAX_MAGNITUDE
+from kinechain.errors import ConfigurationError, FrameMismatchError, JointNotFoundError, ShapeError
+from kinechain.robot.joint_types import JOINT_TYPES
+from kinechain.robot.layout import RobotLayout, frozen
+from kinechain.robot.limits import LimitCheck
+from kinechain.transform import Transform
+from kinechain.urdf.reader import UrdfRobot
+
+__all__ = ["JointInfo", "ConfigurationMap", "not_real"]
+
+#: Types taken as joint values without a closer look (bool is not among them).
+_PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
+
+
+def not_real(value: Any) -> str:
+    """Why ``value`` is not one real number ("" when it is one): bools, complex numbers,
+    strings, arrays of more than one element and objects that are not numbers are not."""
+    if isinstance(value, (bool, np.bool_)):
+        return "a bool, not an angle or a length"
+    if isinstance(value, (str, bytes)):
+        return "a string; convert it with float() where that is meant"
+    if isinstance(value, np.ndarray):
+        if value.shape != ():
+            return f"an array of shape {value.shape}"
+        return "" if value.dtype.kind in "fiu" else f"a 0-d array of dtype {value.dtype}"
+    if isinstance(value, numbers.Real):
+        return ""
+    if isinstance(value, numbers.Complex):
+        return "a complex number"
+    return f"a {type(value).__name__}, not a real number"
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """One URDF joint as kinechain presents it.
+
+    Attributes:
+        name: URDF joint name.
+        type: URDF joint type.
+        lower, upper: limits [rad] or [m]; ``-inf``/``inf`` where the URDF has none.
+        mimic: ``(leader, multiplier, offset)`` for a mimic joint (its direct leader, as
+            the URDF writes it), else ``None``.
+    """
+
+    name: str
+    type: str
+    lower: float
+    upper: float
+    mimic: tuple[str, float, float] | None = None
+
+
+def joint_infos(urdf: UrdfRobot, layout: RobotLayout) -> Mapping[str, JointInfo]:
+    """:class:`JointInfo` of every moving joint, URDF document order (read-only)."""
+    infos: dict[str, JointInfo] = {}
+    for j in urdf.joints:
+        if j.name not in layout.joints:
+            continue
+        s = layout.joints[j.name]
+        mimic = (
+            (j.mimic.joint, float(j.mimic.multiplier), float(j.mimic.offset)) if j.mimic else None
+        )
+        infos[j.name] = JointInfo(j.name, j.type, s.lower, s.upper, mimic)
+    return MappingProxyType(infos)
+
+
+class ConfigurationMap:
+    """Validation of joint values and the map from values to Pinocchio's ``q``, for one robot.
+
+    Read-only once built (every array is frozen): shared by every thread.
+
+    Attributes:
+        layout: the robot's layout (joints do not change when frames are added).
+        joints: :class:`JointInfo` by joint name.
+        named: SRDF named configurations, name -> {joint: value} (read-only).
+    """
+
+    def __init__(
+        self,
+        urdf: UrdfRobot,
+        layout: RobotLayout,
+        named: Mapping[str, Mapping[str, float]] | None = None,
+    ) -> None:
+        self.layout = layout
+        self.name = layout.robot
+        self.root = urdf.root
+        self.fixed = frozenset(j.name for j in urdf.joints if j.name not in layout.joints)
+        self.joints = joint_infos(urdf, layout)
+        self.index = {n: k for k, n in enumerate(layout.joint_names)}
+        self.scalar = all(JOINT_TYPES[self.joints[n].type].nv == 1 for n in layout.joint_names)
+        self.limits = LimitCheck(layout, self.joints)
+        self.named: Mapping[str, Mapping[str, float]] = MappingProxyType(
+            {k: MappingProxyType(dict(v)) for k, v in (named or {}).items()}
+        )
+        self._build_affine(layout)
+
+    def _build_affine(self, layout: RobotLayout) -> None:
+        """``q = A v + b`` for the entries linear in v; angles ``C v + c`` at rows ``cq``."""
+        model = layout.model
+        nv = layout.dof
+        A, b = np.zeros((model.nq, nv)), np.array(pin.neutral(model), float)
+        C, c, cq = [], [], []
+        for s in layout.joints.values():
+            if JOINT_TYPES[s.type].wraps:
+                row = np.zeros(nv)
+                row[s.column] = s.multiplier
+                C.append(row), c.append(s.offset), cq.append(s.idx_q)
+            else:
+                A[s.idx_q, s.column], b[s.idx_q] = s.multiplier, s.offset
+        self.q0 = frozen(np.array(pin.neutral(model), float))
+        self.A, self.b = frozen(A), frozen(b)
+        self.C = frozen(np.array(C, float) if C else np.zeros((0, nv)))
+        self.c = frozen(np.array(c, float))
+        self.cq = frozen(np.array(cq, int))
+
+    # ------------------------------------------------------------------ values
+    def values(
+        self, joints: Any = None, *, check_limits: bool = True, strict: bool = False
+    ) -> np.ndarray:
+        """Joint values as a vector in ``joint_names`` order [rad or m], validated
+        (see :meth:`kinechain.robot.model.Robot.values`)."""
+        layout = self.layout
+        if joints is None:
+            if strict and layout.dof:
+                raise self._missing(layout.joint_names)
+            return layout.neutral.copy()
+        if isinstance(joints, str):
+            joints = self.named_configuration(joints)
+        if not isinstance(joints, np.ndarray) and isinstance(joints, Mapping):
+            v = self._mapping_values(joints, strict)
+        else:
+            if not self.scalar:  # pragma: no cover - no registry robot has these
+                raise ConfigurationError(
+                    f"{self.name} has floating or planar joints; give joint values as a dict by name"
+                )
+            if isinstance(joints, np.ndarray) and joints.dtype == np.float64:
+                v = joints
+            else:
+                v = self._sequence_values(joints)
+            if v.shape != layout.neutral.shape:
+                raise ConfigurationError(
+                    f"{self.name} takes {layout.dof} joint values "
+                    f"{list(layout.joint_names)}, got shape {v.shape}"
+                )
+        self.limits.check(v, check_limits)
+        return v
+
+    def named_configuration(self, name: str) -> Mapping[str, float]:
+        """The SRDF named configuration ``name``; :class:`ConfigurationError` suggests."""
+        try:
+            return self.named[name]
+        except KeyError:
+            hint = (
+                "the robot's SRDF defines none; pass load(..., srdf=PATH) to read one"
+                if not self.named
+                else "named configurations come from the SRDF (robot.named_configurations)"
+            )
+            raise ConfigurationError.for_name(
+                name, self.name, self.named, kind="named configuration", hint=hint
+            ) from None
+
+    def _mapping_values(self, joints: Mapping[Any, Any], strict: bool) -> np.ndarray:
+        v = self.layout.neutral.copy()
+        for name, value in joints.items():
+            k = self.index.get(name)
+            if k is None:
+                raise self.bad_joint_name(name)
+            v[k] = self.scalar_value(name, value)
+        if strict and len(joints) < len(self.index):
+            raise self._missing([n for n in self.layout.joint_names if n not in joints])
+        return v
+
+    def _missing(self, names: Any) -> ConfigurationError:
+        names = list(names)
+        shown = ", ".join(f'"{n}"' for n in names[:10]) + (" ..." if len(names) > 10 else "")
+        return ConfigurationError(
+            f"{self.name}: strict=True needs every joint; missing {len(names)}: {shown} "
+            "(pass them, or strict=False to take their neutral values)"
+        )
+
+    def bad_joint_name(self, name: Any) -> Exception:
+        """The error for setting ``name``: a mimic joint, a fixed joint, or no joint at all."""
+        info = self.joints.get(name) if isinstance(name, str) else None
+        if info is not None and info.mimic:
+            leader, mul, off = info.mimic
+            return ConfigurationError(
+                f'{self.name}: joint "{name}" is a mimic joint: it follows "{leader}" '
+                f'(value = {mul:g} x {leader} + {off:g}); set "{leader}" instead'
+            )
+        if isinstance(name, str) and name in self.fixed:
+            return ConfigurationError(f'{self.name}: joint "{name}" is fixed and takes no value')
+        return JointNotFoundError.for_name(name, self.name, self.layout.joint_names)
+
+    def _sequence_values(self, joints: Any) -> np.ndarray:
+        """A float64 vector from a sequence or array of real numbers (not yet shape-checked).
+
+        Integer and float arrays (and array-likes) convert directly; a list or tuple
+        whose items are all plain ints or floats too. Anything else (bools, complex,
+        strings, objects) goes item by item through :meth:`scalar_value`, which
+        names the offending joint.
+        """
+        if isinstance(joints, (list, tuple)):
+            if set(map(type, joints)) <= _PLAIN_REALS:
+                return np.array(joints, dtype=np.float64)
+            items: Any = joints
+        else:
+            try:
+                a = np.asarray(joints)
+            except (TypeError, ValueError):
+                a = None
+            if a is not None and a.dtype.kind in "fiu":
+                return a.astype(np.float64)
+            items = a.tolist() if a is not None and a.ndim == 1 else None
+        names = self.layout.joint_names
+        if items is None or len(items) != len(names):
+            raise ConfigurationError(
+                f"{self.name} takes {len(names)} joint values "
+                f"{list(names)}, a sequence of numbers; got {_shape_of(joints)}"
+            )
+        return np.array(
+            [self.scalar_value(n, x, in_sequence=True) for n, x in zip(names, items)], np.float64
+        )
+
+    def scalar_value(self, name: str, value: Any, *, in_sequence: bool = False) -> float:
+        """One joint value [rad or m] as a float: a real number, never a bool, complex or string."""
+        if type(value) not in _PLAIN_REALS:
+            bad = not_real(value)
+            if bad:
+                where = "joint values must be numbers in joint_names order; " if in_sequence else ""
+                raise ConfigurationError(
+                    f'{self.name}: {where}joint "{name}" takes one number [rad or m], got '
+                    f"{value!r} ({bad}); pass a float"
+                )
+        x = float(value)
+        if not math.isfinite(x):
+            raise ConfigurationError(
+                f'{self.name}: joint "{name}" has value {x}; values must be finite'
+            )
+        return x
+
+    # ---------------------------------------------------------------------- q
+    def q_from_values(self, v: np.ndarray, base_pose: Any = None) -> np.ndarray:
+        """Pinocchio ``q`` (nq,) from a validated value vector (``joint_names`` order)."""
+        q = np.dot(self.A, v)
+        q += self.b
+        if len(self.cq):
+            a = self.C @ v + self.c
+            q[self.cq] = np.cos(a)
+            q[self.cq + 1] = np.sin(a)
+        if self.layout.floating_base:
+            q[:7] = self.base_xyzquat(base_pose)
+        elif base_pose is not None:
+            raise ConfigurationError(
+                f"{self.name} has a fixed base; load it with floating_base=True to set base_pose"
+            )
+        return q
+
+    def base_xyzquat(self, base_pose: Any) -> np.ndarray:
+        """``(x, y, z, qx, qy, qz, qw)`` of ``base_pose`` (``T_base_root``; None: identity)."""
+        if base_pose is None:
+            return np.array([0, 0, 0, 0, 0, 0, 1.0])
+        base, root = self.layout.base_frame, self.root
+        if isinstance(base_pose, Transform):
+            if base_pose.to_frame != base or base_pose.from_frame != root:
+                raise FrameMismatchError(
+                    f"base_pose of {self.name} must be T_{base}_{root}, got {base_pose.name}"
+                )
+            T = base_pose.to_unit("m") if base_pose.unit != "m" else base_pose
+        else:
+            try:
+                T = Transform.from_matrix(base_pose, to_frame=base, from_frame=root)
+            except ShapeError as exc:
+                raise ConfigurationError(f"{self.name}: base_pose: {exc}") from None
+        if np.abs(T.translation).max() > MAX_MAGNITUDE:
+            raise ConfigurationError(
+                f"{self.name}: base_pose translation {T.translation.tolist()} is beyond "
+                f"MAX_MAGNITUDE = {MAX_MAGNITUDE:g} m"
+            )
+        return np.concatenate([T.translation, T.quaternion_xyzw()])
+
+
+def _shape_of(joints: Any) -> str:
+    if isinstance(joints, (str, bytes)):
+        return f"the string {joints!r}"
+    try:
+        return f"shape {np.shape(joints)}"
+    except ValueError:  # a ragged nest of sequences
+        return "a ragged sequence"
