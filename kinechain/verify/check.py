@@ -7,119 +7,81 @@ no code), at the neutral configuration, four limit corners and ``samples``
 random configurations within limits, and reports the largest translation [m]
 and rotation [rad] disagreement per link against
 ``CHECK_TRANSLATION_TOLERANCE_M`` and ``CHECK_ROTATION_TOLERANCE_RAD``.
+
+With ``jacobians=True`` it also compares, at the same configurations, the robot's
+:meth:`Robot.jacobian` of every link with the oracle's geometric Jacobian
+(:meth:`~kinechain.verify.oracle.OracleTree.jacobian`, built from each joint's own axis),
+expressed in the base frame and in the link itself (the body Jacobian), and reports the
+largest entry of the difference per link, with the column and frame where it occurred,
+against :data:`~kinechain.verify.report.CHECK_JACOBIAN_TOLERANCE`.
+
+The robot is taken duck-typed (this module imports nothing of kinechain above the ground):
+it needs ``name``, ``dof``, ``joint_names``, ``link_names``, ``base_frame``,
+``floating_base``, ``urdf`` (``.source``, ``.text``, ``.root``), ``values(None)`` (the
+neutral values), ``sampling_bounds()``, ``fk(joints, base_pose=, check_limits=)`` returning
+poses with public ``names`` and ``matrices``, and for Jacobians ``jacobian(frame, joints, *,
+expressed_in=, include_base=, base_pose=, check_limits=)`` returning a value with ``.matrix``.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
+from kinechain.errors import ConfigurationError
 from kinechain.transform import Transform
 from kinechain.verify import oracle
+from kinechain.verify.oracle_jacobian import TWIST_LABELS
+from kinechain.verify.report import CheckReport, JacobianError, LinkError
+from kinechain.verify.tally import JacobianTally, PoseTally, rotation_angle
 
-if TYPE_CHECKING:  # pragma: no cover
-    from kinechain.robot.model import Robot
-
-__all__ = ["CheckReport", "LinkError", "check", "rotation_angle"]
+__all__ = [
+    "Chain",
+    "CheckReport",
+    "JacobianError",
+    "JacobianFunction",
+    "LinkError",
+    "check",
+    "configurations",
+    "oracle_tree",
+    "robot_chain",
+    "robot_jacobian",
+    "rotation_angle",
+]
 
 #: A chain under test: joint values by name (and a base pose 4x4 or None) -> link -> T_base_link.
 Chain = Callable[[Mapping[str, float], "np.ndarray | None"], Mapping[str, np.ndarray]]
+#: A Jacobian under test: ``(frame, joints, base_pose, expressed_in) -> J`` (6, n) with
+#: ``n = dof`` (``6 + dof`` for a floating base, base columns first); ``expressed_in=None``
+#: is the base frame; ``base_pose`` is ``T_base_root`` (4, 4) or None.
+JacobianFunction = Callable[
+    [str, Mapping[str, float], "np.ndarray | None", "str | None"], np.ndarray
+]
 
 
-def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle [rad] of ``R_a^T R_b``, accurate for tiny angles: ``2 asin(||R_a - R_b||_F / (2 sqrt 2))``."""
-    d = float(np.linalg.norm(np.asarray(R_a) - np.asarray(R_b)))
-    return 2.0 * math.asin(min(1.0, d / (2.0 * math.sqrt(2.0))))
+def oracle_tree(robot: Any) -> oracle.OracleTree:
+    """The oracle's own reading of the robot's URDF: the file itself where there is one
+    (its own decoding of the declared encoding), else the robot's URDF text."""
+    source = robot.urdf.source
+    return oracle.parse(source if source != "<string>" else robot.urdf.text)
 
 
-@dataclass(frozen=True)
-class LinkError:
-    """Largest disagreement of one link over all configurations: [m] and [rad]."""
-
-    translation: float
-    rotation: float
-
-
-@dataclass(frozen=True)
-class CheckReport:
-    """The verdict of one robot's cross-check.
-
-    Attributes:
-        robot, dof, links: what was checked.
-        samples: number of configurations evaluated (neutral + corners + random).
-        per_link: link -> :class:`LinkError`.
-        max_translation_error [m], max_rotation_error [rad]: over links and configurations.
-        worst_link: the link with the largest error (relative to tolerance).
-        worst_configuration: joint values by name [rad or m] where it occurred.
-        first_failing_link: the first link in tree order over tolerance, or ``None``.
-        passed: both maxima within tolerance.
-    """
-
-    robot: str
-    dof: int
-    links: int
-    samples: int
-    per_link: Mapping[str, LinkError]
-    max_translation_error: float
-    max_rotation_error: float
-    worst_link: str
-    worst_configuration: Mapping[str, float] = field(default_factory=dict)
-    first_failing_link: str | None = None
-    translation_tolerance: float = CHECK_TRANSLATION_TOLERANCE_M
-    rotation_tolerance: float = CHECK_ROTATION_TOLERANCE_RAD
-
-    @property
-    def passed(self) -> bool:
-        return (
-            self.max_translation_error <= self.translation_tolerance
-            and self.max_rotation_error <= self.rotation_tolerance
-        )
-
-    def __getstate__(self) -> dict[str, Any]:
-        """Pickle and deep-copy the read-only mappings as plain dicts."""
-        state = dict(self.__dict__)
-        state["per_link"] = dict(self.per_link)
-        state["worst_configuration"] = dict(self.worst_configuration)
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        for key, value in state.items():
-            if key in ("per_link", "worst_configuration"):
-                value = MappingProxyType(dict(value))
-            object.__setattr__(self, key, value)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON row of ``kinechain check --json``."""
-        return {
-            "robot": self.robot,
-            "dof": self.dof,
-            "links": self.links,
-            "samples": self.samples,
-            "max_translation_error": self.max_translation_error,
-            "max_rotation_error": self.max_rotation_error,
-            "worst_link": self.worst_link,
-            "worst_configuration": dict(self.worst_configuration),
-            "first_failing_link": self.first_failing_link,
-            "passed": self.passed,
-        }
-
-
-def _configurations(robot: Robot, samples: int, rng: np.random.Generator) -> list[np.ndarray]:
+def configurations(robot: Any, samples: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """Neutral, four limit corners (all lower, all upper, alternating both ways), then
+    ``samples`` uniform draws within ``robot.sampling_bounds()``; each (dof,) [rad or m]."""
     lo, hi = robot.sampling_bounds()
     configs = [robot.values(None)]
     alt = np.arange(len(lo)) % 2 == 0
     configs += [lo.copy(), hi.copy(), np.where(alt, lo, hi), np.where(alt, hi, lo)]
-    configs += list(robot.random_values(rng, samples)) if samples else []
+    if samples:
+        configs += list(rng.uniform(lo, hi, size=(samples, len(lo))))
     return configs
 
 
 def _random_base_pose(rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random rotation and a translation in [-2, 2]^3 [m], shape (4, 4)."""
     from scipy.spatial.transform import Rotation
 
     T = np.eye(4)
@@ -128,78 +90,125 @@ def _random_base_pose(rng: np.random.Generator) -> np.ndarray:
     return T
 
 
-def _pinocchio_chain(robot: Robot) -> Chain:
+def _base_transform(robot: Any, base_pose: np.ndarray | None) -> Transform | None:
+    """``T_base_root`` as the labelled transform a robot's ``base_pose=`` takes."""
+    if base_pose is None:
+        return None
+    return Transform.from_matrix(base_pose, to_frame=robot.base_frame, from_frame=robot.urdf.root)
+
+
+def robot_chain(robot: Any) -> Chain:
+    """The robot's own :meth:`fk` as a :data:`Chain` (limits not checked)."""
+
     def chain(
         joints: Mapping[str, float], base_pose: np.ndarray | None
     ) -> Mapping[str, np.ndarray]:
-        bp = None
-        if base_pose is not None:
-            bp = Transform.from_matrix(
-                base_pose, to_frame=robot.base_frame, from_frame=robot.urdf.root
-            )
-        poses = robot.fk(joints, base_pose=bp, check_limits=False)
-        return {n: poses.matrices[poses._index[n]] for n in robot.link_names}
+        poses = robot.fk(joints, base_pose=_base_transform(robot, base_pose), check_limits=False)
+        index = {name: k for k, name in enumerate(poses.names)}
+        return {n: poses.matrices[index[n]] for n in robot.link_names}
 
     return chain
 
 
+def robot_jacobian(robot: Any) -> JacobianFunction:
+    """The robot's own :meth:`jacobian` as a :data:`JacobianFunction` (limits not checked;
+    the six base columns included for a floating base)."""
+
+    def jacobian(
+        frame: str,
+        joints: Mapping[str, float],
+        base_pose: np.ndarray | None,
+        expressed_in: str | None,
+    ) -> np.ndarray:
+        J = robot.jacobian(
+            frame,
+            joints,
+            expressed_in=expressed_in,
+            include_base=bool(robot.floating_base),
+            base_pose=_base_transform(robot, base_pose),
+            check_limits=False,
+        )
+        return np.asarray(J.matrix)
+
+    return jacobian
+
+
+class _JacobianCheck:
+    """Compares a :data:`JacobianFunction` with the oracle's Jacobians, link by link,
+    expressed in the base frame and in each link; columns in the robot's order."""
+
+    def __init__(self, robot: Any, tree: oracle.OracleTree, under_test: JacobianFunction):
+        self.robot, self.tree, self.under_test = robot, tree, under_test
+        self.floating = bool(robot.floating_base)
+        base = tuple(f"base:{c}" for c in TWIST_LABELS) if self.floating else ()
+        columns = base + tuple(robot.joint_names)
+        theirs = tree.jacobian_columns(include_base=self.floating)
+        if sorted(theirs) != sorted(columns):
+            raise ConfigurationError(
+                f"{robot.name}: the oracle's Jacobian columns {list(theirs)} are not the "
+                f"robot's {list(columns)}; check(..., jacobians=True) needs the same joints"
+            )
+        self.order = [theirs.index(c) for c in columns]
+        self.tally = JacobianTally(robot.link_names, columns)
+
+    def add(self, joints: Mapping[str, float], base_pose: np.ndarray | None) -> None:
+        """Every link's Jacobians at one configuration."""
+        kw = {"base_pose": base_pose, "include_base": self.floating}
+        world = self.tree.jacobians(joints, frames=self.robot.link_names, **kw)
+        body = self.tree.jacobians(joints, frames=self.robot.link_names, body=True, **kw)
+        for link in self.robot.link_names:
+            for expressed_in, label, ref in (
+                (None, self.robot.base_frame, world),
+                (link, link, body),
+            ):
+                got = self.under_test(link, joints, base_pose, expressed_in)
+                self.tally.add(joints, link, label, got, ref[link][:, self.order])
+
+
 def check(
-    robot: Robot,
+    robot: Any,
     samples: int = 20,
     seed: int = 0,
     *,
     chain: Chain | None = None,
+    jacobians: bool = False,
+    jacobian: JacobianFunction | None = None,
 ) -> CheckReport:
-    """Cross-check ``robot``'s chain against the oracle.
+    """Cross-check ``robot``'s chain (and with ``jacobians=True`` its Jacobians) against
+    the oracle.
 
     Args:
-        robot: a loaded robot.
+        robot: a loaded robot (duck-typed; see the module docstring).
         samples: random configurations within limits (plus neutral and 4 corners).
         seed: seeds the configurations (and base poses of a floating base).
         chain: the implementation under test, ``(joints, base_pose) -> {link: T_base_link}``;
             default: the Pinocchio-based :meth:`Robot.fk`. Tests feed deliberately
             broken chains here to prove the check can fail.
+        jacobians: also compare every link's Jacobian with the oracle's, in the base frame
+            and in the link itself, at the same configurations.
+        jacobian: the Jacobian under test (a :data:`JacobianFunction`; implies
+            ``jacobians=True``); default: :meth:`Robot.jacobian`.
     """
     rng = np.random.default_rng(seed)
-    # the oracle reads the file itself (its own decoding of the declared encoding)
-    source = robot.urdf.source
-    tree = oracle.parse(source if source != "<string>" else robot.urdf.text)
-    under_test = chain or _pinocchio_chain(robot)
-    links = robot.link_names
-    t_err = np.zeros(len(links))
-    r_err = np.zeros(len(links))
-    worst = (-1.0, 0, None)  # (score, link index, configuration)
-    configs = _configurations(robot, samples, rng)
-    for v in configs:
+    tree = oracle_tree(robot)
+    configs = configurations(robot, samples, rng)
+    bases = [_random_base_pose(rng) if robot.floating_base else None for _ in configs]
+    under_test = chain or robot_chain(robot)
+    poses = PoseTally(robot.link_names)
+    jacobian_check = None
+    if jacobians or jacobian is not None:
+        jacobian_check = _JacobianCheck(robot, tree, jacobian or robot_jacobian(robot))
+    for v, base in zip(configs, bases):
         joints = dict(zip(robot.joint_names, v.tolist()))
-        base = _random_base_pose(rng) if robot.floating_base else None
-        got = under_test(joints, base)
-        ref = tree.forward_kinematics(joints, root_pose=base)
-        for k, name in enumerate(links):
-            A, B = got[name], ref[name]
-            te = float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
-            re = rotation_angle(A[:3, :3], B[:3, :3])
-            t_err[k] = max(t_err[k], te)
-            r_err[k] = max(r_err[k], re)
-            score = max(te / CHECK_TRANSLATION_TOLERANCE_M, re / CHECK_ROTATION_TOLERANCE_RAD)
-            if score > worst[0]:
-                worst = (score, k, joints)
-    failing = [
-        n
-        for k, n in enumerate(links)
-        if t_err[k] > CHECK_TRANSLATION_TOLERANCE_M or r_err[k] > CHECK_ROTATION_TOLERANCE_RAD
-    ]
+        poses.add(joints, under_test(joints, base), tree.forward_kinematics(joints, root_pose=base))
+        if jacobian_check is not None:
+            jacobian_check.add(joints, base)
+    extra = jacobian_check.tally.fields() if jacobian_check is not None else {}
     return CheckReport(
         robot=robot.name,
         dof=robot.dof,
-        links=len(links),
+        links=len(robot.link_names),
         samples=len(configs),
-        per_link=MappingProxyType(
-            {n: LinkError(float(t_err[k]), float(r_err[k])) for k, n in enumerate(links)}
-        ),
-        max_translation_error=float(t_err.max(initial=0.0)),
-        max_rotation_error=float(r_err.max(initial=0.0)),
-        worst_link=links[worst[1]],
-        worst_configuration=MappingProxyType(dict(worst[2] or {})),
-        first_failing_link=failing[0] if failing else None,
+        **poses.fields(),
+        **extra,
     )

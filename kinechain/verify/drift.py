@@ -25,7 +25,6 @@ Measured results and how they compare with the source document's claims are in
 
 from __future__ import annotations
 
-import math
 import operator
 import pathlib
 from dataclasses import dataclass, field
@@ -34,12 +33,18 @@ from os import PathLike
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from kinechain.arrays import readonly
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
-from kinechain.errors import (
-    ConfigurationError,
-    MissingDependencyError,
-    NotRigidError,
-    ShapeError,
+from kinechain.errors import ConfigurationError, MissingDependencyError, ShapeError
+from kinechain.rotation import reproject_rotation
+from kinechain.verify.drift_inputs import (
+    DTYPES,
+    check_cadence,
+    check_choices,
+    check_dtype,
+    check_finite_float,
+    check_positive_int,
+    check_transform,
 )
 
 __all__ = [
@@ -52,16 +57,10 @@ __all__ = [
     "reproject",
 ]
 
-#: The loop dtypes the lab accepts, by name.
-_DTYPES = {"float32": np.dtype(np.float32), "float64": np.dtype(np.float64)}
-
-_BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
-
 
 def _readonly(values: np.ndarray) -> np.ndarray:
-    array = np.array(values, dtype=np.float64)
-    array.setflags(write=False)
-    return array
+    """A read-only float64 copy of ``values``."""
+    return readonly(np.array(values, dtype=np.float64))
 
 
 def _cadence_label(reproject_every: int | None) -> str:
@@ -187,78 +186,6 @@ class DriftReport:
 
 
 # --------------------------------------------------------------------------- #
-# argument checks
-
-
-def _check_dtype(dtype) -> tuple[str, np.dtype]:
-    if dtype is None:  # np.dtype(None) would silently mean float64
-        raise ShapeError(f"dtype must be given; valid: {sorted(_DTYPES)}")
-    try:
-        resolved = np.dtype(dtype)
-    except TypeError as exc:
-        raise ShapeError(f"dtype {dtype!r} is not a dtype; valid: {sorted(_DTYPES)}") from exc
-    if resolved not in _DTYPES.values():
-        raise ShapeError(f"dtype {resolved.name} is not supported; valid: {sorted(_DTYPES)}")
-    return resolved.name, resolved
-
-
-def _check_positive_int(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ConfigurationError(f"{name} must be a positive integer, got {value!r}")
-    value = operator.index(value)
-    if value < 1:
-        raise ConfigurationError(f"{name} must be a positive integer, got {value}")
-    return value
-
-
-def _check_cadence(reproject_every) -> int | None:
-    if reproject_every is None:
-        return None
-    return _check_positive_int(reproject_every, "reproject_every (or None for never)")
-
-
-def _check_finite_float(value, name: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(f"{name} must be a finite number, got {value!r}") from exc
-    if not math.isfinite(number):
-        raise ConfigurationError(f"{name} must be a finite number, got {value!r}")
-    return number
-
-
-def _check_transform(T0) -> np.ndarray:
-    T = np.asarray(T0)
-    if T.shape != (4, 4):
-        raise ShapeError(f"T0 must have shape (4, 4), got {T.shape}")
-    if not (np.issubdtype(T.dtype, np.floating) or np.issubdtype(T.dtype, np.integer)):
-        raise ShapeError(f"T0 must be a real array, got dtype {T.dtype}")
-    T = T.astype(np.float64)
-    if not np.all(np.isfinite(T)):
-        raise ShapeError("T0 holds NaN or inf")
-    R = T[:3, :3]
-    error = float(np.linalg.norm(R.T @ R - np.eye(3)))
-    if error > ORTHOGONALITY_TOLERANCE or np.linalg.det(R) <= 0:
-        raise NotRigidError(
-            f"T0's rotation block is not a proper rotation: ||R^T R - I||_F = {error:.3e} "
-            f"(tolerance {ORTHOGONALITY_TOLERANCE:.0e}), det = {np.linalg.det(R):.6g}",
-            error,
-        )
-    if not np.array_equal(T[3], _BOTTOM_ROW):
-        raise NotRigidError(f"T0's bottom row must be [0, 0, 0, 1], got {T[3].tolist()}", error)
-    return T
-
-
-def _check_choices(values, name: str, check) -> tuple:
-    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
-        raise ConfigurationError(f"{name} must be a sequence, got {values!r}")
-    checked = tuple(check(v) for v in values)
-    if not checked:
-        raise ConfigurationError(f"{name} must not be empty")
-    return tuple(dict.fromkeys(checked))  # drop repeats, keep order
-
-
-# --------------------------------------------------------------------------- #
 # the lab
 
 
@@ -273,16 +200,11 @@ def reproject(R) -> np.ndarray:
         raise ShapeError(f"R must have shape (3, 3), got {M.shape}")
     if np.issubdtype(M.dtype, np.integer) or M.dtype == np.bool_:
         M = M.astype(np.float64)
-    if M.dtype not in _DTYPES.values():
+    if M.dtype not in DTYPES.values():
         raise ShapeError(f"R must be float32 or float64, got dtype {M.dtype}")
     if not np.all(np.isfinite(M)):
         raise ShapeError("R holds NaN or inf")
-    U, _, Vt = np.linalg.svd(M)
-    sign = 1.0 if np.linalg.det(U.astype(np.float64) @ Vt.astype(np.float64)) > 0 else -1.0
-    U = U.copy()
-    U[:, 2] *= M.dtype.type(sign)
-    out = U @ Vt
-    return out.astype(M.dtype, copy=False)
+    return reproject_rotation(M)  # the library's one re-projection, in R's dtype
 
 
 def initial_transform(
@@ -292,8 +214,8 @@ def initial_transform(
     random unit axis, and a translation drawn uniformly from
     ``[-translation_scale_m, translation_scale_m]^3`` [m]."""
     seed = operator.index(seed)
-    angle_deg = _check_finite_float(angle_deg, "angle_deg")
-    scale = _check_finite_float(translation_scale_m, "translation_scale_m")
+    angle_deg = check_finite_float(angle_deg, "angle_deg")
+    scale = check_finite_float(translation_scale_m, "translation_scale_m")
     if scale < 0:
         raise ConfigurationError(f"translation_scale_m must be >= 0, got {scale}")
     rng = np.random.default_rng(seed)
@@ -312,10 +234,10 @@ def run_drift(T0, *, iterations: int, dtype, reproject_every: int | None) -> Dri
     ``k``-th iteration (``None``: never). Returns the errors after every
     iteration; see the module docstring for what is measured and how.
     """
-    T_start = _check_transform(T0)
-    iterations = _check_positive_int(iterations, "iterations")
-    dtype_name, dt = _check_dtype(dtype)
-    cadence = _check_cadence(reproject_every)
+    T_start = check_transform(T0)
+    iterations = check_positive_int(iterations, "iterations")
+    dtype_name, dt = check_dtype(dtype)
+    cadence = check_cadence(reproject_every)
 
     T = T_start.astype(dt)
     eye3 = np.eye(3)
@@ -350,12 +272,10 @@ def run_lab(
     its prefixes: exactly what separate runs would give.
     """
     seed = operator.index(seed)
-    angle_deg = _check_finite_float(angle_deg, "angle_deg")
-    lengths = _check_choices(
-        iterations, "iterations", lambda n: _check_positive_int(n, "iterations")
-    )
-    dtype_names = _check_choices(dtypes, "dtypes", lambda d: _check_dtype(d)[0])
-    cadence_values = _check_choices(cadences, "cadences", _check_cadence)
+    angle_deg = check_finite_float(angle_deg, "angle_deg")
+    lengths = check_choices(iterations, "iterations", lambda n: check_positive_int(n, "iterations"))
+    dtype_names = check_choices(dtypes, "dtypes", lambda d: check_dtype(d)[0])
+    cadence_values = check_choices(cadences, "cadences", check_cadence)
 
     T0 = initial_transform(seed, angle_deg)
     longest = max(lengths)

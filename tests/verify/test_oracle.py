@@ -531,25 +531,44 @@ def test_bad_values_for_other_joint_types() -> None:
 # ------------------------------------------------------------------ independence
 
 
-def test_oracle_imports_nothing_but_stdlib_numpy_errors_constants() -> None:
-    tree = ast.parse(ORACLE_PATH.read_text(encoding="utf-8"))
+#: The oracle's modules: kinechain/verify/oracle.py and its oracle_*.py pieces.
+ORACLE_MODULES = sorted(ORACLE_PATH.parent.glob("oracle*.py"))
+#: Everything an oracle module may import: the standard library modules it uses, numpy,
+#: kinechain's errors and constants, and its own pieces (never kinechain.rotation,
+#: kinechain.transform, kinechain.robot or kinechain.urdf: the oracle keeps its own math).
+ORACLE_ALLOWED_IMPORTS = {
+    "__future__", "math", "os", "stat", "xml.etree.ElementTree", "collections.abc",
+    "dataclasses", "typing", "numpy", "kinechain.errors", "kinechain.constants",
+} | {f"kinechain.verify.{path.stem}" for path in ORACLE_MODULES}  # fmt: skip
+
+
+def _imported_modules(path: Path) -> set[str]:
     modules: set[str] = set()
-    for node in ast.walk(tree):
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
             modules.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
-            assert node.level == 0, "relative imports hide what is imported"
+            assert node.level == 0, f"{path.name}: relative imports hide what is imported"
             modules.add(node.module or "")
-    assert modules, "the ast walk found no imports at all"
-    for module in modules:
-        top = module.split(".")[0]
-        assert top not in {"pinocchio", "pin", "urdfdom", "urdf_parser_py", "hppfcl", "coal"}
-        if top == "kinechain":
-            assert module in {"kinechain.errors", "kinechain.constants"}, module
-    assert modules <= {
-        "__future__", "math", "os", "stat", "xml.etree.ElementTree", "collections.abc",
-        "dataclasses", "typing", "numpy", "kinechain.errors", "kinechain.constants",
-    }  # fmt: skip
+    return modules
+
+
+def test_oracle_imports_nothing_but_stdlib_numpy_errors_constants() -> None:
+    names = {path.stem for path in ORACLE_MODULES}
+    assert {"oracle", "oracle_geometry", "oracle_xml", "oracle_values"} <= names, names
+    for path in ORACLE_MODULES:
+        modules = _imported_modules(path)
+        assert modules, f"{path.name}: the ast walk found no imports at all"
+        for module in modules:
+            top = module.split(".")[0]
+            assert top not in {"pinocchio", "pin", "urdfdom", "urdf_parser_py", "hppfcl", "coal"}
+            if top == "kinechain":
+                allowed = {"kinechain.errors", "kinechain.constants"}
+                assert module in allowed or module.startswith("kinechain.verify.oracle"), module
+        assert modules <= ORACLE_ALLOWED_IMPORTS, (path.name, modules - ORACLE_ALLOWED_IMPORTS)
+    # the entry point pulls in its pieces, and they are the only kinechain.verify it reads
+    entry = {m for m in _imported_modules(ORACLE_PATH) if m.startswith("kinechain.verify")}
+    assert entry == {f"kinechain.verify.{n}" for n in names - {"oracle"}}, entry
 
 
 def test_importing_the_oracle_loads_no_pinocchio() -> None:
