@@ -1,29 +1,75 @@
-"""Forward kinematics: every frame's pose as a labelled SE(3) chain.
+"""Forward kinematics at one configuration: every frame's pose as a labelled SE(3) chain.
 
-Pinocchio computes the joint placements ``oMi`` (``T_base_joint``); each frame
-``f`` is rigidly attached to a joint ``j`` with a fixed placement
-``T_joint_frame``, so ``T_base_frame = T_base_joint @ T_joint_frame``. Every
-pose leaving this module is a copy (Pinocchio's ``SE3`` objects are references
-into mutable data). Each call reads the robot's frame table once and computes
-in the calling thread's own Pinocchio ``Data``, so any number of threads may
-share one robot.
+Pinocchio computes the frame placements ``oMf`` (``T_base_frame``): each frame ``f`` is
+rigidly attached to a joint ``j`` with a fixed placement ``T_joint_frame``, so
+``T_base_frame = T_base_joint @ T_joint_frame``. Every pose leaving this module is a copy
+(Pinocchio's ``SE3`` objects are references into mutable data).
+
+Each call reads the robot's :class:`~kinechain.robot.layout.RobotLayout` once (names,
+Pinocchio frame ids and the model that belong together, even while a sensor is being
+attached) and computes in the calling thread's own Pinocchio ``Data``
+(:meth:`RobotLayout.pinocchio_data`), so any number of threads may share one robot.
+
+The robot is a duck-typed argument (this module does not import the Robot class): it
+needs ``robot.layout`` and, for :func:`fk` and :func:`transform`, ``robot.q(joints,
+base_pose=..., check_limits=...)``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from kinechain.errors import FrameNotFoundError, unknown_name_message
+from kinechain.errors import FrameNotFoundError
 from kinechain.transform import Transform
 
-if TYPE_CHECKING:  # pragma: no cover
-    from kinechain.robot.model import Robot, _FrameTable
+__all__ = [
+    "FrameLookup",
+    "Poses",
+    "fk",
+    "forward_kinematics",
+    "frame_matrices",
+    "joint_placements",
+    "relative_transform",
+    "transform",
+]
 
-__all__ = ["Poses", "forward_kinematics", "relative_transform", "joint_placements"]
+
+class FrameLookup(Protocol):
+    """What a :class:`Poses` needs to find frames: a layout, or :class:`_NameTable`."""
+
+    robot: str
+    frame_names: tuple[str, ...]
+
+    def index(self, frame: str) -> int: ...  # FrameNotFoundError when unknown
+
+    def has_frame(self, frame: object) -> bool: ...
+
+
+class _NameTable:
+    """A :class:`FrameLookup` over names alone (a :class:`Poses` rebuilt from a pickle)."""
+
+    __slots__ = ("robot", "frame_names", "_index")
+
+    def __init__(self, robot: str, frame_names: Sequence[str]) -> None:
+        self.robot = robot
+        self.frame_names = tuple(frame_names)
+        self._index = {n: k for k, n in enumerate(self.frame_names)}
+
+    def index(self, frame: str) -> int:
+        try:
+            return self._index[frame]
+        except (KeyError, TypeError):
+            raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
+
+    def has_frame(self, frame: object) -> bool:
+        try:
+            return frame in self._index
+        except TypeError:  # unhashable
+            return False
 
 
 class Poses(Mapping[str, Transform]):
@@ -35,29 +81,26 @@ class Poses(Mapping[str, Transform]):
         matrices: read-only array, shape (len(names), 4, 4), same order [m].
     """
 
-    __slots__ = ("base_frame", "names", "matrices", "_index", "_owner")
+    __slots__ = ("base_frame", "names", "matrices", "_frames")
 
-    def __init__(
-        self, owner: str, base_frame: str, index: dict[str, int], matrices: np.ndarray
-    ) -> None:
+    def __init__(self, frames: FrameLookup, base_frame: str, matrices: np.ndarray) -> None:
         matrices.flags.writeable = False
-        self._owner = owner
+        self._frames = frames
         self.base_frame = base_frame
-        self._index = index
-        self.names = tuple(index)
+        self.names: tuple[str, ...] = frames.frame_names
         self.matrices = matrices
 
+    def index(self, frame: str) -> int:
+        """Position of ``frame`` in :attr:`names` (and :attr:`matrices`);
+        :class:`FrameNotFoundError` with the nearest names when it is not one."""
+        return self._frames.index(frame)
+
     def __getitem__(self, frame: str) -> Transform:
-        try:
-            k = self._index[frame]
-        except (KeyError, TypeError):
-            raise FrameNotFoundError(
-                unknown_name_message("frame", str(frame), self._owner, self.names)
-            ) from None
+        k = self._frames.index(frame)
         return Transform.from_rigid(self.matrices[k], self.base_frame, frame, "m")
 
     def __contains__(self, frame: object) -> bool:
-        return frame in self._index
+        return self._frames.has_frame(frame)
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names)
@@ -67,54 +110,79 @@ class Poses(Mapping[str, Transform]):
 
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickle and copy as names and matrices; the copy's matrices are read-only too."""
-        return (Poses, (self._owner, self.base_frame, dict(self._index), np.array(self.matrices)))
+        args = (self._frames.robot, self.base_frame, self.names, np.array(self.matrices))
+        return (_poses_from_names, args)
 
     def __repr__(self) -> str:
-        return f"Poses({self._owner}, base_frame={self.base_frame!r}, frames={len(self)})"
+        return f"Poses({self._frames.robot}, base_frame={self.base_frame!r}, frames={len(self)})"
 
 
-def joint_placements(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """``T_base_joint`` of every Pinocchio joint (universe first), shape (njoints, 4, 4) [m]."""
-    return _joint_placements(robot._frames, q)
+def _poses_from_names(
+    robot: str, base_frame: str, names: Sequence[str], matrices: np.ndarray
+) -> Poses:
+    """Rebuild a pickled :class:`Poses`."""
+    return Poses(_NameTable(robot, names), base_frame, matrices)
 
 
-def _joint_placements(table: _FrameTable, q: np.ndarray) -> np.ndarray:
-    try:  # this thread's own data: Pinocchio writes into it
-        data = table.local.data
-    except AttributeError:
-        data = table.data()
-    pin.forwardKinematics(table.model, data, q)
-    # tolist() hands over every SE3 in one call (indexing costs ~0.7 us per element);
+def joint_placements(robot: Any, q: np.ndarray) -> np.ndarray:
+    """``T_base_joint`` of every Pinocchio joint (universe first), shape (njoints, 4, 4) [m],
+    at Pinocchio configuration ``q`` (shape ``(model.nq,)``)."""
+    layout = robot.layout
+    data = layout.pinocchio_data()  # this thread's own data: Pinocchio writes into it
+    pin.forwardKinematics(layout.model, data, q)
+    # tolist() hands over every SE3 in one call (indexing costs ~0.5 us per element);
     # .homogeneous copies each one out of Pinocchio's data
     return np.array([M.homogeneous for M in data.oMi.tolist()])
 
 
-def forward_kinematics(robot: Robot, q: np.ndarray) -> Poses:
-    """Poses of every frame of ``robot`` at Pinocchio configuration ``q``."""
-    table = robot._frames  # read once: names, parents and placements that belong together
-    oMi = _joint_placements(table, q)
+def frame_matrices(layout: Any, q: np.ndarray) -> np.ndarray:
+    """``T_base_frame`` of every frame of ``layout`` (``frame_names`` order), a new
+    array of shape (F, 4, 4) [m], at Pinocchio configuration ``q``."""
+    data = layout.pinocchio_data()
+    pin.framesForwardKinematics(layout.model, data, q)
     # no overflow check: URDF origins, joint values and base poses are bounded by
     # MAX_MAGNITUDE when they come in, so no pose can leave float64's range
-    mats = np.matmul(oMi[table.parent], table.placement)
-    return Poses(robot.name, robot.base_frame, table.index, mats)
+    oMf = data.oMf.tolist()
+    return np.array([oMf[i].homogeneous for i in layout.pin_frame_ids])
 
 
-def relative_transform(robot: Robot, target: str, source: str, q: np.ndarray) -> Transform:
-    """``T_target_source = T_base_target^-1 @ T_base_source`` at configuration ``q``."""
-    table = robot._frames
-    index = table.index
-    try:
-        ft, fs = table.pin_id[index[target]], table.pin_id[index[source]]
-    except (KeyError, TypeError):
-        table.find(target, robot.name)
-        table.find(source, robot.name)
-        raise  # pragma: no cover - find raised
-    model = table.model
-    try:
-        data = table.local.data
-    except AttributeError:
-        data = table.data()
+def forward_kinematics(robot: Any, q: np.ndarray) -> Poses:
+    """Poses of every frame of ``robot`` at Pinocchio configuration ``q`` (nq,)."""
+    layout = robot.layout  # read once: names, ids and model that belong together
+    return Poses(layout, layout.base_frame, frame_matrices(layout, q))
+
+
+def relative_transform(robot: Any, target: str, source: str, q: np.ndarray) -> Transform:
+    """``T_target_source = T_base_target^-1 @ T_base_source`` at Pinocchio configuration ``q``."""
+    layout = robot.layout
+    ids = layout.pin_frame_ids
+    ft = ids[layout.index(target)]
+    fs = ids[layout.index(source)]
+    model = layout.model
+    data = layout.pinocchio_data()
     pin.forwardKinematics(model, data, q)
     T_b_t = pin.updateFramePlacement(model, data, ft)
     T_b_s = pin.updateFramePlacement(model, data, fs)
     return Transform.from_rigid(T_b_t.actInv(T_b_s).homogeneous, target, source, "m")
+
+
+def fk(
+    robot: Any, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True
+) -> Poses:
+    """Every frame's pose ``T_base_frame`` at these joint values (see ``Robot.fk``)."""
+    q = robot.q(joints, base_pose=base_pose, check_limits=check_limits)
+    return forward_kinematics(robot, q)
+
+
+def transform(
+    robot: Any,
+    target: str,
+    source: str,
+    joints: Any = None,
+    *,
+    base_pose: Any = None,
+    check_limits: bool = True,
+) -> Transform:
+    """``T_target_source`` at these joint values (see ``Robot.transform``)."""
+    q = robot.q(joints, base_pose=base_pose, check_limits=check_limits)
+    return relative_transform(robot, target, source, q)
