@@ -27,18 +27,17 @@ So ``Sigma_t = G (J Sigma_q J^T + Sigma_xi) G^T + R Sigma_p R^T`` with
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from kinechain.constants import MAX_MAGNITUDE
-from kinechain.errors import ShapeError, unknown_name_message
-
-if TYPE_CHECKING:  # pragma: no cover
-    from kinechain.robot.model import Robot
+from kinechain.errors import ShapeError
+from kinechain.sensing.cameras import CameraIntrinsics
 
 __all__ = [
     "check_sigma",
@@ -46,6 +45,7 @@ __all__ = [
     "relative_jacobian",
     "point_covariance",
     "pixel_covariance",
+    "pixel_noise_covariance",
     "skew",
 ]
 
@@ -96,7 +96,7 @@ def check_sigma(value: Any, what: str, unit: str) -> float:
     return x
 
 
-def joint_covariance(robot: Robot, joint_sigma: Any) -> np.ndarray:
+def joint_covariance(robot: Any, joint_sigma: Any) -> np.ndarray:
     """``Sigma_q`` over ``robot.joint_names`` from ``joint_sigma``.
 
     ``joint_sigma``: one standard deviation for every joint (float, [rad] or [m]),
@@ -110,9 +110,7 @@ def joint_covariance(robot: Robot, joint_sigma: Any) -> np.ndarray:
         s = np.zeros(n)
         for name, sigma in joint_sigma.items():
             if name not in robot.joint_names:
-                raise ShapeError(
-                    unknown_name_message("joint", str(name), robot.name, robot.joint_names)
-                )
+                raise ShapeError.for_name(name, robot.name, robot.joint_names, kind="joint")
             s[robot.joint_names.index(name)] = check_sigma(sigma, f"joint_sigma[{name!r}]", unit)
         return np.diag(s**2)
     if np.ndim(joint_sigma) == 0:
@@ -123,33 +121,15 @@ def joint_covariance(robot: Robot, joint_sigma: Any) -> np.ndarray:
     return _check_cov(a, n, "joint_sigma (a covariance over joint_names)")
 
 
-def velocity_map(robot: Robot) -> np.ndarray:
-    """(nv, dof): Pinocchio velocity of each joint per unit rate of each user joint.
-
-    Built once per robot when it is loaded (``robot._velocity_map``, read-only).
-    """
-    model = robot.model
-    M = np.zeros((model.nv, robot.dof))
-    for k, name in enumerate(robot.joint_names):
-        M[model.joints[model.getJointId(name)].idx_v, k] = 1.0
-    for name in robot.mimic_joint_names:
-        leader, mul, _ = robot.joints[name].mimic  # type: ignore[misc]
-        while robot.joints[leader].mimic is not None:  # chains resolve to the first leader
-            leader, m2, _ = robot.joints[leader].mimic  # type: ignore[misc]
-            mul *= m2
-        M[model.joints[model.getJointId(name)].idx_v, robot.joint_names.index(leader)] += mul
-    return M
-
-
 def relative_jacobian(
-    robot: Robot, q: np.ndarray, sensor: str, target: str
+    robot: Any, q: np.ndarray, sensor: str, target: str
 ) -> tuple[np.ndarray, pin.SE3]:
     """``(J, T_target_sensor)``: J (6, dof) maps user joint rates to the sensor's body twist
     relative to ``target``, in the sensor frame (linear first)."""
-    table = robot._frames  # one consistent frame table; this thread's Pinocchio data
-    model, data = table.model, table.data()
-    fs = table.pin_id[table.find(sensor, robot.name)]
-    ft = table.pin_id[table.find(target, robot.name)]
+    layout = robot.layout  # one consistent layout; this thread's Pinocchio data for it
+    model, data = layout.model, layout.pinocchio_data()
+    fs = layout.pin_frame_ids[layout.index(sensor)]
+    ft = layout.pin_frame_ids[layout.index(target)]
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     # reshape: Pinocchio returns a (6,) vector, not (6, 1), when nv == 1
@@ -157,11 +137,11 @@ def relative_jacobian(
     J_t = np.asarray(pin.getFrameJacobian(model, data, ft, pin.LOCAL)).reshape(6, model.nv)
     T_t_s = data.oMf[ft].actInv(data.oMf[fs])
     J_rel = J_s - T_t_s.inverse().action @ J_t
-    return J_rel @ robot._velocity_map, T_t_s
+    return J_rel @ layout.velocity_map, T_t_s
 
 
 def point_covariance(
-    robot: Robot,
+    robot: Any,
     q: np.ndarray,
     sensor: str,
     target: str,
@@ -214,6 +194,15 @@ def point_covariance(
     return out
 
 
+def pixel_noise_covariance(J: np.ndarray, pixel_sigma: float, depth_sigma: float) -> np.ndarray:
+    """Sensor-frame covariance of back-projected pixels, shape (N, 3, 3), in the depth's unit
+    squared: ``J diag(s_px^2, s_px^2, s_d^2) J^T`` with ``J = d(point) / d(u, v, depth)``
+    (N, 3, 3) from ``CameraIntrinsics.back_project_jacobian`` (through the undistortion,
+    first order); pixel noise ``pixel_sigma`` [px] on u and v, depth noise ``depth_sigma``."""
+    D = np.diag([pixel_sigma**2, pixel_sigma**2, depth_sigma**2])
+    return np.einsum("nij,jk,nlk->nil", J, D, J)
+
+
 def pixel_covariance(
     uv: np.ndarray,
     depth: np.ndarray,
@@ -225,18 +214,18 @@ def pixel_covariance(
     pixel_sigma: float = 0.0,
     depth_sigma: float = 0.0,
 ) -> np.ndarray:
-    """Sensor-frame covariance [m^2] of back-projected pixels, shape (N, 3, 3).
+    """Sensor-frame covariance [m^2] of pinhole-back-projected pixels, shape (N, 3, 3).
 
-    ``p = ((u - cx) z / fx, (v - cy) z / fy, z)``; pixel noise ``pixel_sigma`` [px] on u
-    and v, depth noise ``depth_sigma`` [m] on z, independent.
+    ``p = ((u - cx) z / fx, (v - cy) z / fy, z)`` (depth along the optical axis); pixel
+    noise ``pixel_sigma`` [px] on u and v, depth noise ``depth_sigma`` [m] on z,
+    independent. Computed through the one camera model (a distortion-free
+    :class:`~kinechain.sensing.cameras.CameraIntrinsics` whose image holds the pixels);
+    for a real lens use :func:`pixel_noise_covariance` with its ``back_project_jacobian``.
     """
     uv = np.asarray(uv, float).reshape(-1, 2)
     z = np.broadcast_to(np.asarray(depth, float), (len(uv),))
-    Jp = np.zeros((len(uv), 3, 3))
-    Jp[:, 0, 0] = z / fx
-    Jp[:, 0, 2] = (uv[:, 0] - cx) / fx
-    Jp[:, 1, 1] = z / fy
-    Jp[:, 1, 2] = (uv[:, 1] - cy) / fy
-    Jp[:, 2, 2] = 1.0
-    D = np.diag([pixel_sigma**2, pixel_sigma**2, depth_sigma**2])
-    return np.einsum("nij,jk,nlk->nil", Jp, D, Jp)
+    width = max(1, math.ceil(float(uv[:, 0].max(initial=0.0))) + 1)
+    height = max(1, math.ceil(float(uv[:, 1].max(initial=0.0))) + 1)
+    cam = CameraIntrinsics(fx, fy, cx, cy, width, height)
+    J = cam.back_project_jacobian(uv, np.array(z))
+    return pixel_noise_covariance(J, pixel_sigma, depth_sigma)

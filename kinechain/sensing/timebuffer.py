@@ -31,16 +31,16 @@ buffer together, exactly as a single-threaded read would.
 from __future__ import annotations
 
 import math
-import numbers
 import threading
 from collections.abc import Mapping
-from dataclasses import dataclass
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from kinechain.batch.fk import batch_plan, fk_batch, real_array
+from kinechain.batch.checks import real_array
+from kinechain.batch.fk import fk_batch
+from kinechain.batch.plan import batch_plan
 from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,
@@ -48,144 +48,16 @@ from kinechain.errors import (
     ShapeError,
     TimestampError,
 )
-from kinechain.sensing.sensors import _classify_base_pose, _lookup
+from kinechain.sensing.arrays import readonly
+from kinechain.sensing.lookup import classify_base_pose, lookup, relative_batch
+from kinechain.sensing.samples import Samples, State, empty_samples, interpolate
+from kinechain.sensing.stamps import MAX_STAMP_S, stamp_scalar
 from kinechain.transform import Transform
-
-if TYPE_CHECKING:  # pragma: no cover
-    from kinechain.robot.model import Robot
 
 __all__ = ["StateBuffer", "State", "DEFAULT_WINDOW_S", "MAX_STAMP_S"]
 
 #: Default buffer length [s], as tf2's default cache time.
 DEFAULT_WINDOW_S = 10.0
-
-#: Largest stamp magnitude accepted [s]: 1e10 s is 317 years of Unix time, and float64
-#: stamps there are still spaced 1.9 µs apart; beyond it interpolation loses the
-#: sub-millisecond resolution a stamped lookup needs.
-MAX_STAMP_S = 1e10
-
-#: Configurations per block of the vectorised chain (bounds its memory).
-_CONFIG_BLOCK = 65536
-
-
-@dataclass(frozen=True, eq=False)
-class State:
-    """The robot's state at one stamp, interpolated from a :class:`StateBuffer`.
-
-    Attributes:
-        stamp: the requested stamp [s].
-        values: joint values in :attr:`Robot.joint_names` order [rad or m], read-only.
-        joints: the same by joint name.
-        base_pose: the interpolated base pose [m], or ``None`` if the buffer holds none.
-        gap_before: ``stamp - t_before`` [s], from the sample at or before the stamp.
-        gap_after: ``t_after - stamp`` [s], to the sample at or after the stamp.
-    """
-
-    stamp: float
-    values: np.ndarray
-    joints: Mapping[str, float]
-    base_pose: Transform | None
-    gap_before: float
-    gap_after: float
-
-    @property
-    def gap(self) -> float:
-        """Seconds to the nearest buffer sample."""
-        return min(self.gap_before, self.gap_after)
-
-    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
-        args = (self.stamp, np.array(self.values), dict(self.joints), self.base_pose)
-        return _make_state, args + (self.gap_before, self.gap_after)
-
-
-def _make_state(
-    stamp: float,
-    values: np.ndarray,
-    joints: dict[str, float],
-    base_pose: Transform | None,
-    gap_before: float,
-    gap_after: float,
-) -> State:
-    """A :class:`State` rebuilt by pickle: read-only values, a read-only joints mapping."""
-    v = np.array(values, dtype=float)
-    v.flags.writeable = False
-    return State(stamp, v, MappingProxyType(dict(joints)), base_pose, gap_before, gap_after)
-
-
-@dataclass(frozen=True, eq=False)
-class _Samples:
-    """An immutable snapshot of a buffer's samples, ascending in time.
-
-    Attributes:
-        t: stamps [s], shape (n,), read-only.
-        V: joint values [rad or m], shape (n, dof), read-only.
-        B: base poses [m], shape (n, 4, 4), read-only, or ``None``.
-        kind: the base poses' kind (``"outer"``, ``"floating"``) or ``None``.
-        labels: the base poses' (to_frame, from_frame), or ``None``.
-    """
-
-    t: np.ndarray
-    V: np.ndarray
-    B: np.ndarray | None
-    kind: str | None
-    labels: tuple[str, str] | None
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
-
-
-def _empty_samples(dof: int) -> _Samples:
-    return _Samples(_readonly(np.empty(0)), _readonly(np.empty((0, dof))), None, None, None)
-
-
-def _stamp_scalar(stamp: Any) -> float:
-    """A stamp [s] as a float: a real number (not bool, str, complex), finite, within
-    :data:`MAX_STAMP_S`; else :class:`TimestampError` naming it."""
-    x = stamp[()] if isinstance(stamp, np.ndarray) and stamp.ndim == 0 else stamp
-    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
-        raise TimestampError(
-            f"a stamp must be a real number of seconds (int or float), got {stamp!r} "
-            f"({type(stamp).__name__}); pass float(...) of the sensor time"
-        )
-    try:
-        t = float(x)
-    except OverflowError:  # an int beyond float64
-        t = MAX_STAMP_S * 2.0
-    except (TypeError, ValueError):  # pragma: no cover - a numbers.Real that float() refuses
-        raise TimestampError(f"a stamp must be a number of seconds, got {stamp!r}") from None
-    if not math.isfinite(t):
-        raise TimestampError(f"stamp {t} is not finite; stamps must be finite seconds")
-    if not abs(t) <= MAX_STAMP_S:
-        raise TimestampError(
-            f"stamp {stamp!r} s is beyond MAX_STAMP_S = {MAX_STAMP_S:g} s; stamps must be "
-            "finite seconds (e.g. ROS time sec + nanosec * 1e-9)"
-        )
-    return t
-
-
-def _stamps_array(stamps: Any) -> np.ndarray:
-    """Validated float64 stamps, shape (N,); NaN/inf or beyond ``MAX_STAMP_S``, booleans,
-    strings, complex -> :class:`TimestampError` naming rows."""
-    a = np.asarray(stamps)
-    if a.dtype == object or not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
-        raise TimestampError(f"stamps must be real numbers of seconds, got dtype {a.dtype}")
-    a = a.astype(np.float64, copy=False).reshape(-1)
-    bad = ~(np.abs(a) <= MAX_STAMP_S)  # NaN fails the comparison
-    if bad.any():
-        rows = np.flatnonzero(bad)
-        more = " ..." if len(rows) > 10 else ""
-        raise TimestampError(
-            f"stamps must be finite seconds within MAX_STAMP_S = {MAX_STAMP_S:g} s; "
-            f"row(s) {rows[:10].tolist()}{more} are {a[rows[0]]}"
-        )
-    return a
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    """Angles into [-pi, pi)."""
-    return np.mod(a + math.pi, 2.0 * math.pi) - math.pi
 
 
 class StateBuffer:
@@ -218,13 +90,13 @@ class StateBuffer:
     Base poses: either every sample carries one or none does; all carry the same
     labels. A base pose is a :class:`Transform` ``T_<outer>_<base_frame>`` (e.g.
     ``odom_from_base``: ``to_frame="odom"``, ``from_frame=robot.base_frame``),
-    which lets :func:`~kinechain.sensing.sensors.resolve` target ``"odom"``; for a robot
+    which lets :func:`~kinechain.sensing.resolve.resolve` target ``"odom"``; for a robot
     loaded with ``floating_base=True`` it may instead be the free-flyer pose
     ``T_<base_frame>_<root link>``.
     """
 
     def __init__(
-        self, robot: Robot, window: float = DEFAULT_WINDOW_S, *, check_limits: bool = True
+        self, robot: Any, window: float = DEFAULT_WINDOW_S, *, check_limits: bool = True
     ) -> None:
         try:
             w = math.nan if isinstance(window, (bool, np.bool_)) else float(window)
@@ -236,8 +108,8 @@ class StateBuffer:
         self.window = w
         self.check_limits = bool(check_limits)
         self._lock = threading.Lock()  # serialises writers; readers never take it
-        self._samples = _empty_samples(robot.dof)
-        self._continuous = _readonly(
+        self._samples = empty_samples(robot.dof)
+        self._continuous = readonly(
             np.array([robot.joints[n].type == "continuous" for n in robot.joint_names], bool)
         )
 
@@ -267,7 +139,7 @@ class StateBuffer:
     @property
     def stamps(self) -> np.ndarray:
         """Stored stamps [s], ascending (a read-only copy)."""
-        return _readonly(self._samples.t.copy())
+        return readonly(self._samples.t.copy())
 
     @property
     def oldest(self) -> float:
@@ -292,7 +164,7 @@ class StateBuffer:
             return snap.labels[0]
         return None
 
-    def _nonempty(self, snap: _Samples) -> _Samples:
+    def _nonempty(self, snap: Samples) -> Samples:
         if not len(snap.t):
             err = ExtrapolationError(
                 f"the state buffer of {self.robot.name} is empty; add() states first"
@@ -317,9 +189,9 @@ class StateBuffer:
         Returns:
             ``True`` when stored, ``False`` for an identical repeat (ignored).
         """
-        t = _stamp_scalar(stamp)
+        t = stamp_scalar(stamp)
         v = self._joint_values(joints)
-        b = None if base_pose is None else _classify_base_pose(self.robot, base_pose)
+        b = None if base_pose is None else classify_base_pose(self.robot, base_pose)
         with self._lock:
             snap = self._samples
             m = self._check_base_pose(snap, b)
@@ -343,16 +215,16 @@ class StateBuffer:
                             "must be numbers [rad or m], not True/False"
                         )
         v = np.array(robot.values(joints, check_limits=self.check_limits), dtype=np.float64)
-        return _readonly(v)
+        return readonly(v)
 
     def _inserted(
         self,
-        snap: _Samples,
+        snap: Samples,
         t: float,
         v: np.ndarray,
         b: tuple[str, Transform] | None,
         m: np.ndarray | None,
-    ) -> _Samples | None:
+    ) -> Samples | None:
         """``snap`` with the sample added and the window trimmed; ``None`` for a repeat."""
         ts = snap.t
         if len(ts) and t < ts[-1] - self.window:
@@ -382,13 +254,11 @@ class StateBuffer:
         kind, labels = snap.kind, snap.labels
         if not len(ts) and b is not None:
             kind, labels = b[0], (b[1].to_frame, b[1].from_frame)
-        return _Samples(
-            _readonly(t2), _readonly(V2), None if B2 is None else _readonly(B2), kind, labels
+        return Samples(
+            readonly(t2), readonly(V2), None if B2 is None else readonly(B2), kind, labels
         )
 
-    def _check_base_pose(
-        self, snap: _Samples, b: tuple[str, Transform] | None
-    ) -> np.ndarray | None:
+    def _check_base_pose(self, snap: Samples, b: tuple[str, Transform] | None) -> np.ndarray | None:
         """The matrix [m] of a classified base pose consistent with the stored ones."""
         has = bool(len(snap.t))
         if b is None:
@@ -410,10 +280,10 @@ class StateBuffer:
                     f"this buffer holds base poses T_{snap.labels[0]}_{snap.labels[1]}, "
                     f"got {T.name}"
                 )
-        return _readonly(np.array(T.matrix, dtype=np.float64))
+        return readonly(np.array(T.matrix, dtype=np.float64))
 
     # ------------------------------------------------------------ interpolate
-    def _check_range(self, s: np.ndarray, snap: _Samples | None = None) -> _Samples:
+    def check_range(self, s: np.ndarray, snap: Samples | None = None) -> Samples:
         """:class:`ExtrapolationError` unless every stamp lies in [oldest, latest] of
         ``snap`` (default: the current samples); returns the samples checked."""
         snap = self._nonempty(self._samples if snap is None else snap)
@@ -421,18 +291,6 @@ class StateBuffer:
         if len(s) and (s.min() < lo or s.max() > hi):
             self._extrapolation(s, s < lo, s > hi, lo, hi)
         return snap
-
-    @staticmethod
-    def _bracket(t: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Indices ``(k0, k1)`` into stamps ``t`` bracketing each stamp of ``s``, and ``alpha``."""
-        k0 = np.searchsorted(t, s, side="right") - 1
-        k0 = np.clip(k0, 0, len(t) - 1)
-        k1 = np.minimum(k0 + 1, len(t) - 1)
-        k0 = np.where((k0 == k1) & (k0 > 0), k0 - 1, k0)  # s == the latest: alpha = 1
-        dt = t[k1] - t[k0]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            alpha = np.where(dt > 0.0, (s - t[k0]) / np.where(dt > 0.0, dt, 1.0), 0.0)
-        return k0, k1, np.clip(alpha, 0.0, 1.0)
 
     def _extrapolation(
         self, s: np.ndarray, past: np.ndarray, future: np.ndarray, lo: float, hi: float
@@ -463,29 +321,11 @@ class StateBuffer:
         raise err
 
     def _interpolate(
-        self, s: np.ndarray, snap: _Samples
+        self, s: np.ndarray, snap: Samples
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
-        """Values (M, dof), base poses (M, 4, 4) or None, gap_before, gap_after at stamps
-        ``s``, all from the one snapshot ``snap``."""
-        self._check_range(s, snap)
-        t, V, B = snap.t, snap.V, snap.B
-        k0, k1, a = self._bracket(t, s)
-        v0, v1 = V[k0], V[k1]
-        ac = a[:, None]
-        vals = (1.0 - ac) * v0 + ac * v1
-        ct = self._continuous
-        if ct.any():
-            vals[:, ct] = v0[:, ct] + ac * _wrap(v1[:, ct] - v0[:, ct])
-        vals[a == 0.0] = v0[a == 0.0]  # a stamp on a sample returns that sample exactly
-        vals[a == 1.0] = v1[a == 1.0]
-        gap_before = np.where(s >= t[k1], s - t[k1], s - t[k0])
-        gap_before = np.maximum(gap_before, 0.0)
-        gap_after = np.where(s <= t[k0], t[k0] - s, t[k1] - s)
-        gap_after = np.maximum(gap_after, 0.0)
-        poses = None
-        if B is not None:
-            poses = _interpolate_poses(B[k0], B[k1], a)
-        return vals, poses, gap_before, gap_after
+        """Values, base poses, gaps at stamps ``s`` from ``snap``, range-checked."""
+        self.check_range(s, snap)
+        return interpolate(snap, s, self._continuous)
 
     def configuration_at(self, stamp: Any) -> State:
         """The interpolated state at ``stamp`` [s] (a scalar).
@@ -505,10 +345,10 @@ class StateBuffer:
                 "configuration_at takes one stamp; resolve(..., stamp=array) handles one "
                 "stamp per point"
             )
-        t = _stamp_scalar(stamp)
+        t = stamp_scalar(stamp)
         snap = self._samples
         vals, poses, gb, ga = self._interpolate(np.array([t]), snap)
-        v = _readonly(vals[0].copy())
+        v = readonly(vals[0].copy())
         pose = None
         if poses is not None:
             lbl = snap.labels
@@ -518,7 +358,7 @@ class StateBuffer:
         return State(t, v, joints, pose, float(gb[0]), float(ga[0]))
 
     # ----------------------------------------------------------------- chains
-    def _lookup_many(
+    def lookup_many(
         self, target: str, sensor: str, stamps: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``T_target_sensor`` (M, 4, 4) at each stamp, with the gaps; vectorised over stamps."""
@@ -540,36 +380,11 @@ class StateBuffer:
                 if poses is not None:
                     assert lbl is not None
                     B = Transform.from_rigid(np.array(poses[i]), lbl[0], lbl[1], "m")
-                Ms[i] = _lookup(robot, target, sensor, vals[i], kind, B)
+                Ms[i] = lookup(robot, target, sensor, vals[i], kind, B)
             return Ms, gb, ga
         mats = fk_batch(robot, vals, frames=frames, base_poses=ff, check_limits=False)
         T_bs = mats[:, -1]
         if outer:
             assert poses is not None
             return np.matmul(poses, T_bs), gb, ga
-        return np.matmul(_rigid_inverse(mats[:, 0]), T_bs), gb, ga
-
-
-def _interpolate_poses(B0: np.ndarray, B1: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """SLERP of the rotations and linear translations, vectorised; exact at alpha 0 and 1."""
-    from scipy.spatial.transform import Rotation
-
-    R0, R1 = B0[:, :3, :3], B1[:, :3, :3]
-    rel = Rotation.from_matrix(np.matmul(np.swapaxes(R0, 1, 2), R1)).as_rotvec()
-    step = Rotation.from_rotvec(a[:, None] * rel).as_matrix().reshape(-1, 3, 3)
-    out = np.empty_like(B0)
-    out[:, :3, :3] = np.matmul(R0, step)
-    out[:, :3, 3] = (1.0 - a[:, None]) * B0[:, :3, 3] + a[:, None] * B1[:, :3, 3]
-    out[:, 3] = (0.0, 0.0, 0.0, 1.0)
-    out[a == 0.0] = B0[a == 0.0]
-    out[a == 1.0] = B1[a == 1.0]
-    return out
-
-
-def _rigid_inverse(T: np.ndarray) -> np.ndarray:
-    out = np.empty_like(T)
-    Rt = np.swapaxes(T[:, :3, :3], 1, 2)
-    out[:, :3, :3] = Rt
-    out[:, :3, 3] = -np.einsum("mij,mj->mi", Rt, T[:, :3, 3])
-    out[:, 3] = (0.0, 0.0, 0.0, 1.0)
-    return out
+        return relative_batch(mats[:, 0], T_bs), gb, ga

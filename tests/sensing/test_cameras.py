@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from kinechain.errors import MissingDependencyError, SensorError, ShapeError
-from kinechain.sensing import cameras
+from kinechain.sensing import undistort
 from kinechain.sensing.cameras import (
     UNDISTORT_MAX_ITERATIONS,
     UNDISTORT_TOLERANCE_PX,
@@ -282,7 +282,7 @@ def test_newton_numpy_fallback_takes_the_same_steps(monkeypatch):
     results = []
     for kernel in ("numba", None):
         if kernel is None:
-            monkeypatch.setitem(cameras._NUMBA, "kernel", None)
+            monkeypatch.setitem(undistort._NUMBA, "kernel", None)
         for cam in (*(camera(m, 1.0) for m in MODELS), fold, strong):
             results.append(cam.undistort(image_grid(cam, 33, 25)))
     half = len(results) // 2

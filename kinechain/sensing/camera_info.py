@@ -1,0 +1,267 @@
+"""ROS ``CameraInfo`` and OpenCV calibration I/O: camera_info YAML files (the
+camera_calibration_parsers format), their parsed dicts, ``sensor_msgs/CameraInfo`` messages
+(REP-104 binning and ROI), and OpenCV's ``K`` and ``D``, as the keyword arguments of
+:class:`~kinechain.sensing.cameras.CameraIntrinsics` (this module does not import it)."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinechain.errors import MissingDependencyError, SensorError
+from kinechain.sensing.calibration import (
+    camera_matrix,
+    check_projection,
+    check_rotation,
+    known_model,
+    numbers,
+)
+from kinechain.sensing.lens import DISTORTION_MODELS
+
+__all__ = ["camera_info_fields", "opencv_fields", "camera_info_dict"]
+
+_YAML_KEYS = {
+    "K": "camera_matrix",
+    "D": "distortion_coefficients",
+    "R": "rectification_matrix",
+    "P": "projection_matrix",
+}
+_YAML_SHAPES = {"K": (3, 3), "R": (3, 3), "P": (3, 4)}
+
+
+def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
+    try:
+        import yaml
+    except ImportError:
+        raise MissingDependencyError(
+            f"reading camera_info file {path} needs PyYAML (pip install kinechain[yaml]); "
+            "or pass the parsed dict"
+        ) from None
+    p = Path(path)
+    if not p.is_file():
+        raise SensorError(f"camera_info file {p} does not exist or is not a file")
+    text = p.read_text(encoding="utf-8", errors="replace")
+    if text.lstrip().startswith("%YAML:1.0"):
+        raise SensorError(
+            f"camera_info file {p} is an OpenCV FileStorage file, not ROS camera_info YAML; "
+            "read it with cv2.FileStorage and use CameraIntrinsics.from_opencv(K, D, ...)"
+        )
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SensorError(f"camera_info file {p} is not valid YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise SensorError(f"camera_info file {p} must hold a mapping, got {type(data).__name__}")
+    return data
+
+
+def camera_info_fields(info: Any) -> dict[str, Any]:
+    """Keyword arguments of :class:`CameraIntrinsics` for a camera_info in any form."""
+    if isinstance(info, (str, os.PathLike)):
+        data, src = _read_yaml(info), f"camera_info file {info}"
+    elif isinstance(info, Mapping):
+        data, src = dict(info), "camera_info"
+    else:
+        names = ("width", "height", "distortion_model", "d", "k", "r", "p", "D", "K", "R", "P")
+        names += ("binning_x", "binning_y", "roi")
+        data = {n: getattr(info, n) for n in names if hasattr(info, n)}
+        src = f"camera_info {type(info).__name__}"
+    if "camera_matrix" in data:
+        f = _from_calibration_yaml(data, src)
+    elif "k" in data or "K" in data:
+        f = _from_message(data, src)
+    else:
+        raise SensorError(
+            f"{src} has neither camera_matrix (calibration YAML) nor k (sensor_msgs/CameraInfo); "
+            f"keys: {sorted(map(str, data))}"
+        )
+    return _apply_binning_roi(f, src)
+
+
+def _field(data: Mapping[str, Any], key: str, src: str) -> Any:
+    if key not in data:
+        raise SensorError(f'{src}: missing field "{key}"')
+    return data[key]
+
+
+def _from_calibration_yaml(data: Mapping[str, Any], src: str) -> dict[str, Any]:
+    f: dict[str, Any] = {
+        "width": _field(data, "image_width", src),
+        "height": _field(data, "image_height", src),
+        "model": data.get("distortion_model") or "plumb_bob",
+        "binning": (1, 1),
+        "roi": None,
+    }
+    for m, key in _YAML_KEYS.items():
+        if m in ("R", "P") and key not in data:
+            f[m] = None
+            continue
+        entry = _field(data, key, src)
+        if not isinstance(entry, Mapping) or not {"rows", "cols", "data"} <= set(entry):
+            raise SensorError(f'{src}: field "{key}" must be a mapping of rows, cols and data')
+        rows, cols, vals = entry["rows"], entry["cols"], numbers(entry["data"], f"{src}: {key}")
+        want = _YAML_SHAPES.get(m, (1, len(vals)))
+        if m == "D" and rows == len(vals) and cols == 1:
+            want = (len(vals), 1)
+        if (rows, cols) != want or vals.size != rows * cols:
+            raise SensorError(
+                f'{src}: field "{key}" is {rows}x{cols} with {vals.size} numbers; '
+                f"expected {want[0]}x{want[1]} with {want[0] * want[1]}"
+            )
+        f[m] = vals
+    f["names"] = dict(_YAML_KEYS)
+    return f
+
+
+def _from_message(data: Mapping[str, Any], src: str) -> dict[str, Any]:
+    def get(name: str) -> Any:
+        for key in (name, name.upper()):
+            if key in data:
+                return data[key]
+        return None
+
+    f: dict[str, Any] = {
+        "width": _field(data, "width", src),
+        "height": _field(data, "height", src),
+        "model": data.get("distortion_model") or "plumb_bob",
+        "names": {m: m.lower() for m in "KDRP"},
+    }
+    for m in "KDRP":
+        v = get(m.lower())
+        f[m] = None if v is None else numbers(v, f'{src}: field "{m.lower()}"')
+    if f["K"] is None:
+        raise SensorError(f'{src}: missing field "k"')
+    f["binning"] = tuple(
+        _count(data.get(b, 0), f'{src}: field "{b}"') for b in ("binning_x", "binning_y")
+    )
+    roi = data.get("roi")
+    if roi is not None:
+        keys = ("x_offset", "y_offset", "width", "height")
+        get_roi = roi.get if isinstance(roi, Mapping) else lambda k, d=0: getattr(roi, k, d)
+        f["roi"] = tuple(_count(get_roi(k, 0), f'{src}: field "roi.{k}"') for k in keys)
+    else:
+        f["roi"] = None
+    return f
+
+
+def _count(v: Any, where: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+        raise SensorError(f"{where} = {v!r} must be a non-negative integer")
+    return int(v)
+
+
+def _apply_binning_roi(f: dict[str, Any], src: str) -> dict[str, Any]:
+    names = f["names"]
+    K = camera_matrix(f["K"], f'{src}: field "{names["K"]}"')
+    d = f["D"] if f["D"] is not None else np.zeros(0)
+    model = f["model"]
+    known_model(model, f'{src}: field "distortion_model"')
+    if d.size not in (0, len(DISTORTION_MODELS[model])):
+        n = len(DISTORTION_MODELS[model])
+        raise SensorError(
+            f'{src}: field "{names["D"]}" has {d.size} coefficients; {model} takes {n} '
+            f"({', '.join(DISTORTION_MODELS[model])})"
+        )
+    width = _count(f["width"], f"{src}: image width")
+    height = _count(f["height"], f"{src}: image height")
+    R = None if f["R"] is None or not f["R"].any() else f["R"]
+    P = None if f["P"] is None or not f["P"].any() else f["P"]
+    for m, a, n in (("R", R, 9), ("P", P, 12)):
+        if a is not None and a.size != n:
+            raise SensorError(f'{src}: field "{names[m]}" must hold {n} numbers, got {a.size}')
+    if R is not None:
+        check_rotation(R, f'{src}: field "{names["R"]}"')
+    if P is not None:
+        check_projection(P, K, d, R, f'{src}: field "{names["P"]}"')
+    bx, by = (max(b, 1) for b in f.get("binning", (1, 1)))
+    x0, y0, w, h = f.get("roi") or (0, 0, 0, 0)
+    if (x0, y0, w, h) == (0, 0, 0, 0):
+        w, h = width, height
+    if w == 0 or h == 0 or x0 + w > width or y0 + h > height:
+        raise SensorError(
+            f"{src}: roi (x_offset {x0}, y_offset {y0}, width {w}, height {h}) does not fit "
+            f"the calibrated {width}x{height} image (REP-104: the ROI is in full-resolution pixels)"
+        )
+    if w // bx == 0 or h // by == 0:
+        raise SensorError(f"{src}: binning {bx}x{by} leaves no pixel of the {w}x{h} region")
+    K = K.copy()
+    K[0, 2] -= x0
+    K[1, 2] -= y0
+    K[0] /= bx
+    K[1] /= by
+    if P is not None:
+        P = P.reshape(3, 4).copy()
+        P[0, 2] -= x0
+        P[1, 2] -= y0
+        P[0] /= bx
+        P[1] /= by
+    return {
+        "fx": K[0, 0],
+        "fy": K[1, 1],
+        "cx": K[0, 2],
+        "cy": K[1, 2],
+        "width": w // bx,
+        "height": h // by,
+        "distortion_model": model,
+        "distortion": tuple(d.tolist()),
+        "skew": K[0, 1],
+        "rectification": None if R is None else tuple(R.tolist()),
+        "projection": None if P is None else tuple(P.ravel().tolist()),
+    }
+
+
+def opencv_fields(K: Any, D: Any, width: int, height: int, model: str) -> dict[str, Any]:
+    """Keyword arguments of ``CameraIntrinsics`` for OpenCV's ``K`` (3, 3) and ``D``; see
+    :meth:`~kinechain.sensing.cameras.CameraIntrinsics.from_opencv`."""
+    src = "from_opencv"
+    known_model(model, f"{src}: model")
+    Km = camera_matrix(numbers(K, f"{src}: K"), f"{src}: K")
+    d = numbers(D, f"{src}: D")
+    if model == "plumb_bob" and d.size == 4:
+        d = np.append(d, 0.0)
+    names = DISTORTION_MODELS[model]
+    if d.size not in (0, len(names)):
+        other = [m for m, c in DISTORTION_MODELS.items() if len(c) == d.size and m != model]
+        hint = f" (for {d.size}, model={other[0]!r})" if other else ""
+        raise SensorError(
+            f"{src}: D has {d.size} coefficients; model {model!r} takes {len(names)} "
+            f"({', '.join(names)}){hint}"
+        )
+    return {
+        "fx": Km[0, 0],
+        "fy": Km[1, 1],
+        "cx": Km[0, 2],
+        "cy": Km[1, 2],
+        "width": width,
+        "height": height,
+        "distortion_model": model,
+        "distortion": tuple(d),
+        "skew": Km[0, 1],
+    }
+
+
+def camera_info_dict(cam: Any, camera_name: str = "camera") -> dict[str, Any]:
+    """``cam`` (a ``CameraIntrinsics``) as the dict of a ROS calibration YAML file; see
+    :meth:`~kinechain.sensing.cameras.CameraIntrinsics.to_camera_info`."""
+
+    def mat(a: np.ndarray) -> dict[str, Any]:
+        a = np.atleast_2d(a)
+        return {"rows": a.shape[0], "cols": a.shape[1], "data": [float(v) for v in a.flat]}
+
+    return {
+        "image_width": cam.width,
+        "image_height": cam.height,
+        "camera_name": str(camera_name),
+        "camera_matrix": mat(cam.K),
+        "distortion_model": cam.distortion_model,
+        "distortion_coefficients": mat(cam.D),
+        "rectification_matrix": mat(cam.R),
+        "projection_matrix": mat(cam.P),
+    }
