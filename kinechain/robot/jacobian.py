@@ -1,0 +1,281 @@
+"""Frame-labelled Jacobians at one configuration, and the twists they give.
+
+A :class:`Jacobian` says which point it is taken at (the origin of :attr:`Jacobian.frame`),
+which frame both its halves are expressed in (:attr:`Jacobian.expressed_in`) and which
+joint each column belongs to (:attr:`Jacobian.columns`). Rows are ``(vx, vy, vz, wx, wy,
+wz)``: the velocity [m/s] of the origin of ``frame`` and the angular velocity [rad/s] of
+``frame``, per unit joint rate ([rad/s] for revolute and continuous joints, [m/s] for
+prismatic ones). ``J @ qdot`` is a :class:`Twist` with the same labels.
+
+Pinocchio's reference frames, for readers who know them: ``expressed_in`` = the base
+frame (the default) is ``LOCAL_WORLD_ALIGNED``; ``expressed_in=frame`` is ``LOCAL`` (the
+body Jacobian); any other frame ``E`` of the robot rotates both halves by ``R_E_base``
+(the point stays the origin of ``frame``: re-expressing is the adjoint of a pure rotation).
+
+Columns: one per independent joint in ``robot.joint_names`` order; a mimic joint adds
+``multiplier`` times its own column to its (ultimate) leader's (Pinocchio's velocity map
+of the layout, :attr:`RobotLayout.velocity_map`); a continuous joint's column is its angle
+rate. For a floating base, ``include_base=True`` puts six columns first,
+:data:`BASE_COLUMNS`: the base twist ``(v_b, w_b)``, the linear velocity of the root link's
+origin and its angular velocity, both expressed in the root link's frame, i.e. Pinocchio's
+free-flyer velocity ``v[:6]`` (the convention of :meth:`kinechain.verify.oracle.OracleTree.
+jacobian`).
+
+The robot is a duck-typed argument (this module does not import the Robot class): it
+needs ``robot.layout``, ``robot.q(joints, base_pose=..., check_limits=...)`` and
+``robot.name``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from kinechain.errors import (
+    ConfigurationError,
+    FrameMismatchError,
+    FrameNotFoundError,
+    JointNotFoundError,
+    ShapeError,
+)
+from kinechain.transform import Transform
+
+__all__ = ["BASE_COLUMNS", "TWIST_ROWS", "Jacobian", "Twist", "jacobian"]
+
+#: Row labels: linear velocity [unit/s], then angular velocity [rad/s].
+TWIST_ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
+#: Labels of the six base columns of ``include_base=True`` (root-link twist, root frame).
+BASE_COLUMNS = tuple(f"base:{c}" for c in TWIST_ROWS)
+
+
+def _readonly(a: Any, shape: tuple[int, ...] | None = None, what: str = "array") -> np.ndarray:
+    """A read-only float64 copy of ``a``, of ``shape`` when given (ShapeError otherwise)."""
+    out = np.array(a, dtype=np.float64)
+    if shape is not None and out.shape != shape:
+        raise ShapeError(f"{what} must have shape {shape}, got {out.shape}")
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Twist:
+    """The velocity of the origin of :attr:`frame` and the angular velocity of that frame,
+    both expressed in :attr:`expressed_in`.
+
+    Attributes:
+        linear: (3,) read-only, [unit/s].
+        angular: (3,) read-only, [rad/s].
+        frame: the frame whose origin moves (and which rotates).
+        expressed_in: the frame both vectors are given in.
+        unit: length unit of :attr:`linear` ("m").
+    """
+
+    linear: np.ndarray
+    angular: np.ndarray
+    frame: str
+    expressed_in: str
+    unit: str = "m"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "linear", _readonly(self.linear, (3,), "linear"))
+        object.__setattr__(self, "angular", _readonly(self.angular, (3,), "angular"))
+
+    @property
+    def vector(self) -> np.ndarray:
+        """``(vx, vy, vz, wx, wy, wz)``, a new (6,) array."""
+        return np.concatenate([self.linear, self.angular])
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle and copy by value (arrays read-only again on the other side)."""
+        args = (np.array(self.linear), np.array(self.angular), self.frame, self.expressed_in)
+        return (Twist, (*args, self.unit))
+
+    def __repr__(self) -> str:
+        lin = np.array2string(self.linear, precision=6, separator=", ", suppress_small=True)
+        ang = np.array2string(self.angular, precision=6, separator=", ", suppress_small=True)
+        return (
+            f"Twist(origin of {self.frame!r} in {self.expressed_in!r}: linear={lin} "
+            f"{self.unit}/s, angular={ang} rad/s)"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Jacobian:
+    """The geometric Jacobian of the origin of :attr:`frame` (see the module docstring).
+
+    Attributes:
+        matrix: (6, n) read-only; rows :data:`TWIST_ROWS`, columns :attr:`columns`.
+        frame: the frame whose origin's velocity the rows give.
+        expressed_in: the frame both halves are expressed in.
+        joint_names: the robot's independent joints (``robot.joint_names``).
+        include_base: whether the six :data:`BASE_COLUMNS` come first.
+        unit: length unit of the linear rows ("m").
+        robot: the robot's name, for messages.
+        frame_names: the frames :meth:`to` accepts (every frame of the robot).
+        rotations: (F, 3, 3) read-only, ``R_base_f`` of each of :attr:`frame_names` at the
+            configuration the Jacobian was taken at (what :meth:`to` rotates by).
+    """
+
+    matrix: np.ndarray
+    frame: str
+    expressed_in: str
+    joint_names: tuple[str, ...]
+    include_base: bool = False
+    unit: str = "m"
+    robot: str = ""
+    frame_names: tuple[str, ...] = ()
+    rotations: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 3)), repr=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.joint_names) + (6 if self.include_base else 0)
+        object.__setattr__(self, "matrix", _readonly(self.matrix, (6, n), "matrix"))
+        F = len(self.frame_names)
+        object.__setattr__(self, "rotations", _readonly(self.rotations, (F, 3, 3), "rotations"))
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """A label per column: :data:`BASE_COLUMNS` (``include_base``), then joint names."""
+        return (BASE_COLUMNS if self.include_base else ()) + tuple(self.joint_names)
+
+    def __matmul__(self, qdot: Any) -> Twist:
+        """The :class:`Twist` for joint rates ``qdot``: shape (n,) in :attr:`columns` order
+        ([rad/s] or [m/s]), or a mapping joint name -> rate (joints not given: 0)."""
+        rates = self._rates(qdot)
+        v = self.matrix @ rates
+        return Twist(v[:3], v[3:], self.frame, self.expressed_in, self.unit)
+
+    def _rates(self, qdot: Any) -> np.ndarray:
+        n = self.matrix.shape[1]
+        if isinstance(qdot, Mapping):
+            if self.include_base:
+                raise ConfigurationError(
+                    f"{self.robot}: a Jacobian with include_base=True takes qdot as an array "
+                    f"of {n} rates (6 base twist components, then {list(self.joint_names)})"
+                )
+            rates = np.zeros(n)
+            index = {name: k for k, name in enumerate(self.joint_names)}
+            for name, value in qdot.items():
+                if name not in index:
+                    raise JointNotFoundError.for_name(name, self.robot, self.joint_names)
+                rates[index[name]] = float(value)
+            return rates
+        rates = np.asarray(qdot, dtype=np.float64)
+        if rates.shape != (n,):
+            raise ShapeError(
+                f"{self.robot}: J @ qdot takes {n} joint rates {list(self.columns)}, "
+                f"got shape {rates.shape}"
+            )
+        return rates
+
+    def to(self, target: str | Transform) -> Jacobian:
+        """This Jacobian with both halves re-expressed in ``target`` (same point, same columns).
+
+        ``target``: a frame of the robot (its rotation at this Jacobian's configuration
+        is stored in :attr:`rotations`), or a :class:`Transform` ``T_new_old`` whose
+        ``from_frame`` is :attr:`expressed_in` (:class:`FrameMismatchError` otherwise;
+        only its rotation matters).
+        """
+        if isinstance(target, Transform):
+            if target.from_frame != self.expressed_in:
+                raise FrameMismatchError(
+                    f'Cannot re-express a Jacobian expressed in "{self.expressed_in}" with '
+                    f'{target.name}: it maps from "{target.from_frame}"; pass '
+                    f"T_{target.to_frame}_{self.expressed_in}"
+                )
+            R, new = target.rotation, target.to_frame
+        else:
+            R, new = self.rotation(target, self.expressed_in), target
+        m = self.matrix
+        matrix = np.vstack((R @ m[:3], R @ m[3:]))
+        return Jacobian(
+            matrix, self.frame, new, self.joint_names, self.include_base, self.unit,
+            self.robot, self.frame_names, self.rotations,
+        )  # fmt: skip
+
+    def rotation(self, to_frame: str, from_frame: str) -> np.ndarray:
+        """``R_to_from`` (3, 3) between two frames at this Jacobian's configuration."""
+        return self._R_base(to_frame).T @ self._R_base(from_frame)
+
+    def _R_base(self, frame: str) -> np.ndarray:
+        try:
+            return self.rotations[self.frame_names.index(frame)]
+        except ValueError:
+            raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle and copy by value (arrays read-only again on the other side)."""
+        args = (
+            np.array(self.matrix), self.frame, self.expressed_in, tuple(self.joint_names),
+            self.include_base, self.unit, self.robot, tuple(self.frame_names),
+            np.array(self.rotations),
+        )  # fmt: skip
+        return (Jacobian, args)
+
+    def __repr__(self) -> str:
+        return (
+            f"Jacobian(origin of {self.frame!r}, expressed_in={self.expressed_in!r}, "
+            f"shape={self.matrix.shape}, include_base={self.include_base})"
+        )
+
+
+def jacobian(
+    robot: Any,
+    frame: str,
+    joints: Any = None,
+    *,
+    expressed_in: str | None = None,
+    include_base: bool = False,
+    base_pose: Any = None,
+    check_limits: bool = True,
+) -> Jacobian:
+    """The :class:`Jacobian` of the origin of ``frame`` at these joint values.
+
+    Args:
+        robot: a Robot (duck-typed: ``layout``, ``q``, ``name``).
+        frame: any frame of the robot (link, sensor, or a floating base's ``"world"``).
+        joints: joint values as ``Robot.values`` takes them (None: neutral).
+        expressed_in: the frame both halves are expressed in; None: the base frame
+            (``robot.base_frame``, Pinocchio's LOCAL_WORLD_ALIGNED); ``frame``: LOCAL.
+        include_base: a floating base only: six base-twist columns first
+            (:data:`BASE_COLUMNS`, see the module docstring).
+        base_pose: ``T_base_root`` of a floating base (as ``Robot.fk`` takes it).
+        check_limits: refuse joint values outside their limits.
+
+    Raises:
+        FrameNotFoundError: ``frame`` or ``expressed_in`` is not a frame of the robot.
+        ConfigurationError: ``include_base=True`` on a fixed base; bad joint values (and
+            :class:`JointLimitError`, :class:`JointNotFoundError` as ``Robot.values``).
+    """
+    layout = robot.layout  # read once: ids, velocity map and model that belong together
+    k = layout.index(frame)
+    base = layout.base_frame
+    out = base if expressed_in is None else expressed_in
+    ke = layout.index(out)
+    if include_base and not layout.floating_base:
+        raise ConfigurationError(
+            f"{layout.robot} has a fixed base, so its Jacobian has no base columns; pass "
+            "include_base=False (or load it with floating_base=True)"
+        )
+    q = robot.q(joints, base_pose=base_pose, check_limits=check_limits)
+    model, data = layout.model, layout.pinocchio_data()
+    fid = layout.pin_frame_ids[k]
+    # every frame's placement first (computeFrameJacobian moves only the frame's own
+    # branch of the tree), then the Jacobian, which recomputes that branch identically
+    pin.framesForwardKinematics(model, data, q)
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
+    J = np.asarray(J).reshape(6, model.nv)  # Pinocchio gives (6,) when nv == 1
+    oMf = data.oMf.tolist()
+    rotations = np.array([oMf[i].rotation for i in layout.pin_frame_ids]).reshape(-1, 3, 3)
+    folded = J @ layout.velocity_map
+    if include_base:
+        folded = np.hstack((J[:, :6], folded))
+    R = rotations[ke].T @ rotations[k]  # R_out_frame
+    matrix = np.vstack((R @ folded[:3], R @ folded[3:]))
+    return Jacobian(
+        matrix, frame, out, layout.joint_names, include_base, "m", layout.robot,
+        layout.frame_names, rotations,
+    )  # fmt: skip
