@@ -197,6 +197,9 @@ KINECHAIN_ROBOTS: tuple[RobotDescription, ...] = (
                      "-> gripper"),
     RobotDescription(name="ur5_camera", floating_base=False, path="ur5_camera.urdf",
                      description="UR5 with a wrist camera mount (the tour's default robot)"),
+    RobotDescription(name="parallel_gripper", floating_base=False, path="parallel_gripper.urdf",
+                     description="Gripper whose mimic joints have nonzero multipliers and "
+                     "offsets (prismatic, revolute, continuous)"),
 )
 # fmt: on
 
