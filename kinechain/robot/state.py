@@ -1,0 +1,158 @@
+"""An immutable per-configuration state: every frame's pose computed once, looked up often.
+
+``state = robot.at(joints)`` runs forward kinematics once; then ``state[frame]``
+(``T_base_frame``) and ``state.transform(target, source)`` (``T_target_source``) are
+lookups in its stored matrices, with no Pinocchio call (a tf2-style use: many lookups at
+one configuration). A :class:`RobotState` never changes once built, so any number of
+threads may share one (thread-safe by construction); it pickles by value.
+
+The robot is a duck-typed argument (this module does not import the Robot class): it
+needs ``robot.layout``, ``robot.values(joints, check_limits=...)`` and
+``robot.q_from_values(values, base_pose)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from kinechain.errors import FrameNotFoundError
+from kinechain.robot.chain import Poses, frame_matrices
+from kinechain.transform import Transform
+
+__all__ = ["RobotState", "at"]
+
+
+class RobotState(Mapping[str, Transform]):
+    """Every frame's pose at one configuration (immutable; a mapping frame -> ``T_base_frame``).
+
+    Attributes:
+        robot: the robot's name.
+        base_frame: the frame every pose is expressed in.
+        frame_names: the frames, ``robot.frame_names`` order (as the robot had them).
+        matrices: (F, 4, 4) ``T_base_frame`` [m], read-only, ``frame_names`` order.
+        joint_names: the independent joints.
+        values: (dof,) the joint values used [rad or m], read-only, ``joint_names`` order.
+    """
+
+    __slots__ = (
+        "robot", "base_frame", "frame_names", "matrices", "joint_names", "values",
+        "_index", "_inverse",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        robot: str,
+        base_frame: str,
+        frame_names: Sequence[str],
+        matrices: np.ndarray,
+        joint_names: Sequence[str],
+        values: np.ndarray,
+    ) -> None:
+        set_ = object.__setattr__
+        set_(self, "robot", robot)
+        set_(self, "base_frame", base_frame)
+        set_(self, "frame_names", tuple(frame_names))
+        set_(self, "matrices", _frozen(np.array(matrices, dtype=np.float64)))
+        set_(self, "joint_names", tuple(joint_names))
+        set_(self, "values", _frozen(np.array(values, dtype=np.float64)))
+        set_(self, "_index", {n: k for k, n in enumerate(self.frame_names)})
+        set_(self, "_inverse", _frozen(_inverses(self.matrices)))
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError(f"RobotState is immutable; cannot set {key!r}")
+
+    def __delattr__(self, key: str) -> None:
+        raise AttributeError(f"RobotState is immutable; cannot delete {key!r}")
+
+    def index(self, frame: str) -> int:
+        """Position of ``frame`` in :attr:`frame_names`; :class:`FrameNotFoundError` suggests."""
+        try:
+            return self._index[frame]
+        except (KeyError, TypeError):
+            raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
+
+    def __getitem__(self, frame: str) -> Transform:
+        """``T_base_frame`` [m] (a read-only view of the stored pose)."""
+        return Transform.from_rigid(self.matrices[self.index(frame)], self.base_frame, frame, "m")
+
+    def transform(self, target: str, source: str) -> Transform:
+        """``T_target_source = T_base_target^-1 @ T_base_source`` [m]: maps points given in
+        ``source`` into ``target`` (tf2's lookup), from the stored poses."""
+        index = self._index
+        try:
+            kt, ks = index[target], index[source]
+        except (KeyError, TypeError):
+            self.index(target)
+            self.index(source)
+            raise  # pragma: no cover - index raised
+        return Transform.from_rigid(self._inverse[kt].dot(self.matrices[ks]), target, source, "m")
+
+    @property
+    def joints(self) -> Mapping[str, float]:
+        """The joint values used, by name [rad or m] (read-only)."""
+        return MappingProxyType(dict(zip(self.joint_names, self.values.tolist())))
+
+    def poses(self) -> Poses:
+        """The same poses as a :class:`~kinechain.robot.chain.Poses` (what ``Robot.fk`` returns)."""
+        return Poses(self, self.base_frame, self.matrices)
+
+    def has_frame(self, frame: object) -> bool:
+        """Whether ``frame`` is one of :attr:`frame_names`."""
+        try:
+            return frame in self._index
+        except TypeError:  # unhashable
+            return False
+
+    def __contains__(self, frame: object) -> bool:
+        return self.has_frame(frame)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.frame_names)
+
+    def __len__(self) -> int:
+        return len(self.frame_names)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle and copy by value (arrays read-only again on the other side)."""
+        args = (self.robot, self.base_frame, self.frame_names, np.array(self.matrices))
+        return (RobotState, (*args, self.joint_names, np.array(self.values)))
+
+    def __repr__(self) -> str:
+        return f"RobotState({self.robot}, base_frame={self.base_frame!r}, frames={len(self)})"
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _inverses(matrices: np.ndarray) -> np.ndarray:
+    """``T^-1`` of each rigid (4, 4) of ``matrices`` (F, 4, 4): ``[R^T | -R^T t]``."""
+    inv = np.zeros_like(matrices)
+    Rt = np.swapaxes(matrices[:, :3, :3], 1, 2)
+    inv[:, :3, :3] = Rt
+    inv[:, :3, 3] = -np.einsum("fij,fj->fi", Rt, matrices[:, :3, 3])
+    inv[:, 3, 3] = 1.0
+    return inv
+
+
+def at(
+    robot: Any, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True
+) -> RobotState:
+    """The :class:`RobotState` of ``robot`` at these joint values (see ``Robot.at``).
+
+    ``joints`` as ``Robot.values`` takes them (None: neutral); ``base_pose``:
+    ``T_base_root`` of a floating base. Raises what ``Robot.values`` raises.
+    """
+    layout = robot.layout  # read once: names, ids and model that belong together
+    v = robot.values(joints, check_limits=check_limits)
+    matrices = frame_matrices(layout, robot.q_from_values(v, base_pose))
+    return RobotState(
+        layout.robot, layout.base_frame, layout.frame_names, matrices, layout.joint_names, v
+    )
