@@ -11,9 +11,9 @@ for arms::
 
 :func:`read_srdf` reads those states (and nothing that only concerns planning:
 ``<disable_collisions>``, ``<end_effector>``, ``<rotor_params>`` are skipped).
-:func:`named_configurations` turns them into joint values by name for one robot,
-with one-line warnings for what does not fit it. :func:`find_srdf` finds the SRDF
-that ships beside a URDF.
+:func:`kinechain.urdf.srdf_states.named_configurations` turns them into joint values
+by name for one robot, with one-line warnings for what does not fit it. :func:`find_srdf`
+finds the SRDF that ships beside a URDF.
 
 Semantics, as kinechain reads them:
 
@@ -26,12 +26,13 @@ Semantics, as kinechain reads them:
   angle). A joint whose ``value`` holds several numbers is a multi-DOF joint: for
   the floating ``root_joint`` of a free-flying robot, ``x y z qx qy qz qw``
   (Pinocchio's layout: position [m] then a unit quaternion, scalar last). Those
-  are kept apart in :attr:`Srdf.base_states`; :func:`base_pose` turns a 7-number
+  are kept apart in :attr:`Srdf.base_states`; :func:`~kinechain.urdf.srdf_states.base_pose`
+  turns a 7-number
   value into the 4x4 pose ``T_world_root``.
 * ``group`` is optional here (the SRDF spec requires it; four example-robot-data
   files omit it).
 
-Only the standard library and numpy are used; XML is read with expat (DTD entity
+Only the standard library is used; XML is read with expat (DTD entity
 declarations are refused, as for URDFs).
 """
 
@@ -40,16 +41,22 @@ from __future__ import annotations
 import math
 import os
 import re
-from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from xml.parsers import expat
 
-import numpy as np
-
 from kinechain.constants import MAX_MAGNITUDE, MAX_URDF_BYTES
-from kinechain.errors import ConfigurationError, URDFError, unknown_name_message
+from kinechain.errors import URDFError
+from kinechain.urdf.srdf_document import FrozenMapping, Srdf
+from kinechain.urdf.srdf_states import (
+    QUATERNION_NORM_TOLERANCE,
+    SRDF_LIMIT_SLACK,
+    base_pose,
+    get_named_configuration,
+    named_configurations,
+    robot_named_configurations,
+)
 
 __all__ = [
     "Srdf",
@@ -63,82 +70,8 @@ __all__ = [
     "QUATERNION_NORM_TOLERANCE",
 ]
 
-#: A state value this far outside a URDF limit draws no warning [rad or m]; equal to
-#: :data:`kinechain.robot.model.LIMIT_SLACK`, the slack joint-value validation accepts.
-SRDF_LIMIT_SLACK = 1e-9
-
-#: Largest accepted ``| ||q|| - 1 |`` of a base-state quaternion [dimensionless];
-#: SRDFs write quaternions with 8 or more significant digits.
-QUATERNION_NORM_TOLERANCE = 1e-6
-
-#: Number of values of a floating joint's state: ``x y z qx qy qz qw``.
-FLOATING_VALUES = 7
-
 _STRING_SOURCE = "<string>"
-#: Names a warning lists before it abbreviates.
-_MAX_LISTED = 10
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
-
-
-class _Frozen(Mapping[str, Any]):
-    """A read-only mapping that pickles (``MappingProxyType`` does not)."""
-
-    __slots__ = ("_d",)
-
-    def __init__(self, items: Mapping[str, Any] | Iterable[tuple[str, Any]] = ()) -> None:
-        self._d = dict(items)
-
-    def __getitem__(self, key: str) -> Any:
-        return self._d[key]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._d)
-
-    def __len__(self) -> int:
-        return len(self._d)
-
-    def __repr__(self) -> str:
-        return repr(self._d)
-
-    def __reduce__(self) -> tuple[Any, ...]:
-        return (_Frozen, (self._d,))
-
-
-@dataclass(frozen=True)
-class Srdf:
-    """The named states of one SRDF file.
-
-    Attributes:
-        robot: the ``<robot name>`` of the SRDF.
-        source: the file path, or ``"<string>"`` for text.
-        group_states: state name -> joint name -> value [rad or m], for every joint
-            whose value is one number, in document order.
-        base_states: state name -> joint name -> values, for joints whose value holds
-            several numbers (a floating ``root_joint``: ``x y z qx qy qz qw``, [m] and a
-            unit quaternion); states without such a joint are absent.
-        state_groups: state name -> the groups of its ``<group_state>`` elements.
-        lines: state name -> line of its first ``<group_state>``.
-        joint_lines: state name -> joint name -> line of the ``<joint>`` that set it.
-        virtual_joints: ``<virtual_joint>`` name -> type (``floating``, ``planar``, ...).
-        passive_joints: ``<passive_joint>`` names.
-        warnings: one-line ``file:line: ...`` notes (conflicting merged values).
-    """
-
-    robot: str
-    source: str
-    group_states: Mapping[str, Mapping[str, float]]
-    base_states: Mapping[str, Mapping[str, tuple[float, ...]]]
-    state_groups: Mapping[str, tuple[str, ...]]
-    lines: Mapping[str, int]
-    joint_lines: Mapping[str, Mapping[str, int]]
-    virtual_joints: Mapping[str, str]
-    passive_joints: tuple[str, ...]
-    warnings: tuple[str, ...] = ()
-
-    @property
-    def state_names(self) -> tuple[str, ...]:
-        """State names in document order."""
-        return tuple(self.group_states)
 
 
 # --------------------------------------------------------------------------- #
@@ -341,12 +274,12 @@ def read_srdf(path_or_text: str | os.PathLike[str]) -> Srdf:
     return Srdf(
         robot=elements[0].attrib.get("name", ""),
         source=src,
-        group_states=_Frozen((k, _Frozen(v)) for k, v in b.scalar.items()),
-        base_states=_Frozen((k, _Frozen(v)) for k, v in b.multi.items() if v),
-        state_groups=_Frozen((k, tuple(v)) for k, v in b.groups.items()),
-        lines=_Frozen(b.lines),
-        joint_lines=_Frozen((k, _Frozen(v)) for k, v in b.joint_lines.items()),
-        virtual_joints=_Frozen(virtual),
+        group_states=FrozenMapping((k, FrozenMapping(v)) for k, v in b.scalar.items()),
+        base_states=FrozenMapping((k, FrozenMapping(v)) for k, v in b.multi.items() if v),
+        state_groups=FrozenMapping((k, tuple(v)) for k, v in b.groups.items()),
+        lines=FrozenMapping(b.lines),
+        joint_lines=FrozenMapping((k, FrozenMapping(v)) for k, v in b.joint_lines.items()),
+        virtual_joints=FrozenMapping(virtual),
         passive_joints=tuple(passive),
         warnings=tuple(b.warnings),
     )
@@ -398,213 +331,3 @@ def find_srdf(urdf_path: str | os.PathLike[str]) -> Path | None:
         return None
     srdfs = sorted(p for p in folder.iterdir() if p.suffix == ".srdf" and p.is_file())
     return _pick(stem, srdfs)
-
-
-# --------------------------------------------------------------------------- #
-# One robot's named configurations                                             #
-# --------------------------------------------------------------------------- #
-
-
-def _mimic_warning(
-    where: str, joint: str, value: float, rel: Any, state_values: Mapping[str, float]
-) -> str | None:
-    """A warning when a follower's SRDF value disagrees with its leader's."""
-    if not isinstance(rel, tuple) or len(rel) != 3:
-        return None
-    leader, mul, off = rel
-    if leader not in state_values:
-        return None
-    expected = float(mul) * state_values[leader] + float(off)
-    if abs(expected - value) <= SRDF_LIMIT_SLACK:
-        return None
-    return (
-        f'{where}: joint "{joint}" is a mimic joint; its value {value:g} is ignored '
-        f'(it follows "{leader}": {float(mul):g} x {state_values[leader]:g} + {float(off):g} '
-        f"= {expected:g})"
-    )
-
-
-def _limit_warning(
-    where: str, joint: str, value: float, limits: Mapping[str, tuple[float, float]]
-) -> str | None:
-    if joint not in limits:
-        return None
-    lo, hi = (float(x) for x in limits[joint])
-    if lo - SRDF_LIMIT_SLACK <= value <= hi + SRDF_LIMIT_SLACK:
-        return None
-    return (
-        f'{where}: joint "{joint}" = {value:.6g} is outside its limits [{lo:.6g}, {hi:.6g}]; '
-        "kept as it is (not clamped): use it with check_limits=False"
-    )
-
-
-def named_configurations(
-    srdf: Srdf,
-    joint_names: Iterable[str],
-    mimic_followers: Iterable[str] | Mapping[str, Any] = (),
-    *,
-    limits: Mapping[str, tuple[float, float]] | None = None,
-    fixed_joints: Iterable[str] = (),
-    robot_name: str = "",
-) -> tuple[dict[str, dict[str, float]], tuple[str, ...]]:
-    """The SRDF's states as joint values by name for one robot, and warnings.
-
-    Args:
-        srdf: from :func:`read_srdf`.
-        joint_names: the robot's independent joints (:attr:`Robot.joint_names`).
-        mimic_followers: mimic joints, by name; or a mapping ``name -> (leader,
-            multiplier, offset)`` (:attr:`JointInfo.mimic`) to also warn when a
-            state's follower value disagrees with its leader. Followers are dropped.
-        limits: ``joint -> (lower, upper)`` [rad or m] (:attr:`Robot.limits`); a
-            state value outside them draws a warning and is kept (never clamped).
-        fixed_joints: joints of the URDF that take no value; dropped, with a warning.
-        robot_name: for messages.
-
-    Returns:
-        ``(configurations, warnings)``: state name -> independent joint -> value
-        [rad or m] (only joints the state sets; the others stay at the robot's
-        neutral value when the mapping is given to ``Robot.values``), and one-line
-        ``file:line: ...`` warnings: merged conflicts (:attr:`Srdf.warnings`), joints
-        the robot does not have (with the nearest names), fixed joints, mimic
-        followers whose value disagrees, and values outside the limits. Multi-number
-        values (the floating base) are in :attr:`Srdf.base_states`, not here.
-    """
-    names = tuple(joint_names)
-    independent = set(names)
-    followers = (
-        mimic_followers
-        if isinstance(mimic_followers, Mapping)
-        else {n: None for n in mimic_followers}
-    )
-    fixed = set(fixed_joints)
-    owner = robot_name or srdf.robot or "the robot"
-    warnings = list(srdf.warnings)
-    out: dict[str, dict[str, float]] = {}
-    for state, values in srdf.group_states.items():
-        kept: dict[str, float] = {}
-        unknown: list[str] = []
-        ignored_fixed: list[str] = []
-        for joint, value in values.items():
-            where = f'{srdf.source}:{srdf.joint_lines[state][joint]}: state "{state}"'
-            note = None
-            if joint in independent:
-                kept[joint] = float(value)
-                note = _limit_warning(where, joint, float(value), limits or {})
-            elif joint in followers:
-                note = _mimic_warning(where, joint, float(value), followers[joint], values)
-            elif joint in fixed:
-                ignored_fixed.append(joint)
-            else:
-                unknown.append(joint)
-            if note:
-                warnings.append(note)
-        warnings += _dropped_warnings(srdf, state, unknown, ignored_fixed, owner, names)
-        if values and not kept:
-            warnings.append(
-                f'{srdf.source}:{srdf.lines[state]}: state "{state}" sets none of the independent '
-                f"joints of {owner}, so it is left out (is the SRDF for another robot?)"
-            )
-            continue
-        out[state] = kept
-    return out, tuple(warnings)
-
-
-def _listed(names: list[str]) -> str:
-    shown = names[:_MAX_LISTED]
-    more = f", ... ({len(names) - len(shown)} more)" if len(names) > len(shown) else ""
-    return "[" + ", ".join(shown) + more + "]"
-
-
-def _dropped_warnings(
-    srdf: Srdf, state: str, unknown: list[str], fixed: list[str], owner: str, names: tuple
-) -> list[str]:
-    """One warning per state for its joints the robot lacks, one for its fixed joints."""
-    out = []
-    if len(unknown) == 1:
-        where = f'{srdf.source}:{srdf.joint_lines[state][unknown[0]]}: state "{state}"'
-        out.append(
-            f"{where}: "
-            + unknown_name_message("joint", unknown[0], owner, names)
-            + "; its value is ignored"
-        )
-    elif unknown:
-        where = f'{srdf.source}:{srdf.joint_lines[state][unknown[0]]}: state "{state}"'
-        out.append(
-            f"{where}: {len(unknown)} of its {len(srdf.group_states[state])} joints are not "
-            f"joints of {owner} and are ignored: {_listed(unknown)}"
-        )
-    if fixed:
-        where = f'{srdf.source}:{srdf.joint_lines[state][fixed[0]]}: state "{state}"'
-        what = "a fixed joint" if len(fixed) == 1 else f"{len(fixed)} fixed joints"
-        out.append(f"{where}: gives {what} of {owner} a value, ignored: {_listed(fixed)}")
-    return out
-
-
-def get_named_configuration(
-    configurations: Mapping[str, Mapping[str, float]], name: str, owner: str
-) -> Mapping[str, float]:
-    """``configurations[name]``; an unknown name is a :class:`ConfigurationError` that
-    suggests the nearest state names ("did you mean")."""
-    try:
-        return configurations[name]
-    except (KeyError, TypeError):
-        pass
-    if not configurations:
-        raise ConfigurationError(
-            f'{owner} has no named configurations, so "{name}" is not one; load it with '
-            "srdf=path/to/robot.srdf to read the SRDF's <group_state> elements"
-        )
-    raise ConfigurationError(
-        unknown_name_message("named configuration", str(name), owner, list(configurations))
-    )
-
-
-def base_pose(srdf: Srdf, state: str, joint: str = "root_joint") -> np.ndarray | None:
-    """The floating base pose a state sets, as a 4x4 ``T_world_root`` [m], or ``None``.
-
-    The SRDF value is ``x y z qx qy qz qw`` (position [m], unit quaternion with the
-    scalar last, as Pinocchio writes it). A state that does not set ``joint`` gives
-    ``None``. A value of another length, or a quaternion whose norm is off 1 by more
-    than :data:`QUATERNION_NORM_TOLERANCE`, is a :class:`URDFError` (file:line).
-    """
-    values = srdf.base_states.get(state, {}).get(joint)
-    if values is None:
-        return None
-    where = f'{srdf.source}:{srdf.joint_lines[state][joint]}: state "{state}", joint "{joint}"'
-    if len(values) != FLOATING_VALUES:
-        raise URDFError(
-            f"{where}: {len(values)} values; a floating base takes 7 (x y z qx qy qz qw)"
-        )
-    x, y, z, qx, qy, qz, qw = values
-    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
-        raise URDFError(
-            f"{where}: the quaternion ({qx:g} {qy:g} {qz:g} {qw:g}) has norm {norm:.9g}; "
-            f"expected a unit quaternion (within {QUATERNION_NORM_TOLERANCE:g})"
-        )
-    qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
-    T = np.eye(4)
-    T[:3, :3] = [
-        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-        [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
-    ]
-    T[:3, 3] = (x, y, z)
-    T.flags.writeable = False
-    return T
-
-
-def robot_named_configurations(
-    robot: Any, srdf: Srdf
-) -> tuple[dict[str, dict[str, float]], tuple[str, ...]]:
-    """:func:`named_configurations` for a :class:`kinechain.Robot` (read by duck typing:
-    ``joint_names``, ``joints[n].mimic``, ``mimic_joint_names``, ``limits``,
-    ``urdf.joints`` and ``name``)."""
-    return named_configurations(
-        srdf,
-        robot.joint_names,
-        {n: robot.joints[n].mimic for n in robot.mimic_joint_names},
-        limits=robot.limits,
-        fixed_joints=[j.name for j in robot.urdf.joints if j.type == "fixed"],
-        robot_name=robot.name,
-    )

@@ -15,7 +15,7 @@ and ``xacro.load_yaml`` resolve through ``package_dirs``:
 
 ``package://`` mesh URIs stay as they are in the expanded text;
 :func:`package_search_dirs` gives the directories ``Robot.package_dirs`` (and
-:func:`kinechain.urdf.reader.resolve_mesh`) need to find those meshes.
+:func:`kinechain.urdf.mesh_paths.resolve_mesh`) need to find those meshes.
 
 xacro keeps its state in module globals (the file stack, the substitution
 arguments, the include list), so expansions are serialised by one lock, and
@@ -43,6 +43,7 @@ from kinechain.constants import MAX_URDF_BYTES
 from kinechain.errors import MissingDependencyError, URDFError, suggest
 
 __all__ = [
+    "XACRO_MARKERS",
     "XacroExpansion",
     "expand_xacro",
     "expand_xacro_detailed",
@@ -55,7 +56,8 @@ __all__ = [
 _LOCK = threading.Lock()
 
 _STRING_SOURCE = "<string>"
-_XACRO_MARKERS = ("$(", "${", "<xacro:")
+#: What marks unexpanded xacro in XML text: a substitution, an expression, an element.
+XACRO_MARKERS = ("$(", "${", "<xacro:")
 _COMMENT = re.compile(r"<!--.*?(?:-->|\Z)", re.S)
 _DECLARED_ARG = re.compile(r"""<xacro:arg\b[^>]*\bname\s*=\s*["']([^"']+)["']""")
 _USED_ARG = re.compile(r"""\$\(\s*arg\s+([^\s)]+)|\barg\(\s*["']([^"']+)["']""")
@@ -92,10 +94,10 @@ def looks_like_xacro(text: str) -> bool:
     already expanded keep it (39 of example-robot-data's URDFs do), and so do
     comments quoting xacro source (17 hold ``${`` in comments only).
     """
-    if not any(marker in text for marker in _XACRO_MARKERS):
+    if not any(marker in text for marker in XACRO_MARKERS):
         return False
     bare = _COMMENT.sub("", text)
-    return any(marker in bare for marker in _XACRO_MARKERS)
+    return any(marker in bare for marker in XACRO_MARKERS)
 
 
 def is_xacro_path(path: str | os.PathLike[str]) -> bool:
@@ -108,7 +110,7 @@ def package_search_dirs(package_dirs: PackageDirs | None) -> tuple[Path, ...]:
 
     For a mapping ``{"pkg": dir}``: ``dir``'s parent when ``dir`` is named ``pkg``
     (``parent/pkg/rest`` is then found), else ``dir`` itself (``dir/rest``, the
-    fallback of :func:`kinechain.urdf.reader.resolve_mesh`). A sequence is kept as it is.
+    fallback of :func:`kinechain.urdf.mesh_paths.resolve_mesh`). A sequence is kept as it is.
     Absolute paths, without duplicates, in order.
     """
     out: list[Path] = []

@@ -20,7 +20,7 @@ from kinechain.errors import (
     MeshNotFoundError,
     URDFError,
 )
-from kinechain.urdf.reader import (
+from kinechain.urdf import (
     JOINT_TYPES,
     UrdfGeometry,
     UrdfJoint,

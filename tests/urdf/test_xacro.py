@@ -14,7 +14,7 @@ import pytest
 import kinechain as kc
 from kinechain.errors import MissingDependencyError, URDFError
 from kinechain.robot.registry import erd_robots_dir, registry
-from kinechain.urdf.reader import read_urdf, resolve_mesh
+from kinechain.urdf import read_urdf, resolve_mesh
 from kinechain.urdf.xacro_files import (
     expand_xacro,
     expand_xacro_detailed,
