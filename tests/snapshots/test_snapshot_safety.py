@@ -29,7 +29,6 @@ from pathlib import Path
 import pytest
 import umsgpack
 
-import kinechain.snapshots.page as snapshot_module
 from kinechain.errors import (
     KinechainError,
     MeshNotFoundError,
@@ -38,6 +37,7 @@ from kinechain.errors import (
 )
 from kinechain.robot.model import Robot, load
 from kinechain.snapshots.page import Snapshot, snapshot
+from kinechain.snapshots.scene import STAND_INS_PATH, Recorder
 from kinechain.urdf.meshes import BLANK_PNG_URI, robot_roots, urdf_root
 from kinechain.urdf.reader import read_urdf
 
@@ -512,7 +512,7 @@ def test_browser_draws_the_stand_ins_of_the_hostile_page(hostile, tmp_path):
     robot = hostile.robot({case: reference(case, hostile) for case in CASES})
     snap = snapshot(robot, None, tmp_path / "page.html")
     n_boxes = len(CASES) - len(SUB_RESOURCE)
-    result = browser.probe(snap.path, robot_path=snapshot_module.STAND_INS_PATH)
+    result = browser.probe(snap.path, robot_path=STAND_INS_PATH)
     status = result.data["status"]
     assert result.ok and status["loaded"] and status["failed"] == 0, result.data
     # the stand-ins are what the probe treats as "the robot": boxes (and their labels) drawn
@@ -623,7 +623,7 @@ def test_keyboard_interrupt_removes_the_temporary(arm, tmp_path, monkeypatch):
         yield "first command"
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(snapshot_module._Recorder, "commands", interrupted)
+    monkeypatch.setattr(Recorder, "commands", interrupted)
     with pytest.raises(KeyboardInterrupt):
         snapshot(arm, None, page)
     assert page.read_text() == "the previous page"
@@ -632,13 +632,14 @@ def test_keyboard_interrupt_removes_the_temporary(arm, tmp_path, monkeypatch):
 
 _KILLED_RUN = """
 import os, signal, sys
-import kinechain.snapshots.page as s
+from kinechain.snapshots.page import snapshot
+from kinechain.snapshots.scene import Recorder
 def commands(self):
     yield "x" * 1_000_000
     os.kill(os.getpid(), signal.SIGKILL)
     yield ""
-s._Recorder.commands = commands
-s.snapshot("worked_example_arm", None, sys.argv[1])
+Recorder.commands = commands
+snapshot("worked_example_arm", None, sys.argv[1])
 """
 
 

@@ -32,6 +32,9 @@ from kinechain.errors import (
     ShapeError,
 )
 from kinechain.robot.model import load
+from kinechain.snapshots import geometry, mesh_objects
+from kinechain.snapshots.markers import rotation_y_to
+from kinechain.snapshots.meshcat_api import main_js
 from kinechain.snapshots.page import (
     DETECTION_COLOR,
     GHOST_COLOR,
@@ -39,6 +42,7 @@ from kinechain.snapshots.page import (
     snapshot,
     wrong_order_ghost,
 )
+from kinechain.snapshots.scene import Recorder
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import browser  # noqa: E402  (tests/browser.py: the headless-Chromium harness)
@@ -112,7 +116,7 @@ def write_arm(tmp_path: Path, mesh: str, *, with_file: bool) -> Path:
     if with_file:
         target = tmp_path / mesh
         target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(snapshot_module._PLACEHOLDER_STL)
+        target.write_text(mesh_objects.PLACEHOLDER_STL)
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(
         f"""<?xml version="1.0"?>
@@ -195,7 +199,7 @@ def test_mesh_modes_sizes_panda_and_tour_robot(panda, ur5, tmp_path, record_prop
             sizes[f"{robot.name}/{mode}"] = snap.size_bytes
     record_property("snapshot_sizes_bytes", sizes)
     print("snapshot sizes [bytes]:", sizes)
-    viewer = len(snapshot_module._main_js())
+    viewer = len(main_js())
     for name in ("panda", "ur5_camera"):
         assert sizes[f"{name}/visual"] > sizes[f"{name}/collision"] > sizes[f"{name}/shapes"]
         assert sizes[f"{name}/shapes"] < viewer + 60_000  # the viewer and a few kB of scene
@@ -204,7 +208,7 @@ def test_mesh_modes_sizes_panda_and_tour_robot(panda, ur5, tmp_path, record_prop
 
 
 def test_panda_generation_under_1_5_s(panda, tmp_path, record_property):
-    snapshot_module._GEOMETRY_CACHE.clear()  # cold: geometry built and encoded again
+    geometry.clear_cache()  # cold: geometry built and encoded again
     t0 = time.perf_counter()
     cold = snapshot(panda, None, tmp_path / "cold.html", frames=["panda_hand"])
     cold_s = time.perf_counter() - t0
@@ -220,7 +224,7 @@ def test_panda_generation_under_1_5_s(panda, tmp_path, record_property):
 
 
 def test_generation_prints_nothing(panda, tmp_path, capfd):
-    snapshot_module._GEOMETRY_CACHE.clear()
+    geometry.clear_cache()
     snapshot(panda, None, tmp_path / "p.html", meshes="collision")
     out, err = capfd.readouterr()
     assert out == "" and err == ""
@@ -310,7 +314,7 @@ def test_failure_midway_leaves_no_page_and_keeps_the_old_one(panda, tmp_path, mo
         yield "first command"
         raise OSError("disk full (simulated)")
 
-    monkeypatch.setattr(snapshot_module._Recorder, "commands", broken)
+    monkeypatch.setattr(Recorder, "commands", broken)
     with pytest.raises(OSError, match="simulated"):
         snapshot(panda, None, out, meshes="shapes")
     assert out.read_text() == "the previous page"
@@ -384,23 +388,33 @@ def test_scene_holds_frames_sensors_points_at_fk(ur5, tmp_path):
     np.testing.assert_allclose(f["frames"]["tool0"], poses["tool0"].matrix, atol=1e-12)
 
 
-def test_frustum_follows_the_intrinsics(ur5, tmp_path):
-    page = snapshot(ur5, UR5_JOINTS, tmp_path / "u.html", meshes="shapes").path
-    intr = ur5.sensors["wrist_camera"].intrinsics
+def frustum_vertices(page: Path, sensor: str) -> np.ndarray:
+    """The frustum's line-segment vertices (2k, 3) in the camera's optical frame [m]."""
     (frustum,) = [
         c
         for c in commands(page)
-        if c["path"] == "/meshcat/sensors/wrist_camera/frustum" and c["type"] == "set_object"
+        if c["path"] == f"/meshcat/sensors/{sensor}/frustum" and c["type"] == "set_object"
     ]
     pos = frustum["object"]["geometries"][0]["data"]["attributes"]["position"]
-    xyz = np.frombuffer(pos["array"].data, dtype=np.float32).reshape(-1, 3)
-    assert np.allclose(xyz[0], 0)  # from the optical centre
-    corners = xyz[1:16:4]  # the four rays' ends (origin, corner, corner, next corner)
+    return np.frombuffer(pos["array"].data, dtype=np.float32).reshape(-1, 3).astype(float)
+
+
+#: The image rectangle's outer edge: pixel centres are integers, so the border of a
+#: width x height image is [-0.5, width - 0.5] x [-0.5, height - 0.5] [px].
+EDGE_PX = 0.5
+
+
+def test_frustum_follows_the_intrinsics(ur5, tmp_path):
+    page = snapshot(ur5, UR5_JOINTS, tmp_path / "u.html", meshes="shapes").path
+    intr = ur5.sensors["wrist_camera"].intrinsics
+    assert intr.distortion_model == "plumb_bob" and not any(intr.distortion)  # a pinhole
+    xyz = frustum_vertices(page, "wrist_camera")
+    assert np.allclose(xyz[0:8:2], 0)  # four rays from the optical centre
+    corners = xyz[1:8:2]  # their ends: the image corners
     depth = corners[0, 2]
     assert depth > 0 and np.allclose(corners[:, 2], depth)  # z forward
-    for (u, v), c in zip(
-        [(0, 0), (intr.width, 0), (intr.width, intr.height), (0, intr.height)], corners
-    ):
+    lo, w, h = -EDGE_PX, intr.width - EDGE_PX, intr.height - EDGE_PX
+    for (u, v), c in zip([(lo, lo), (w, lo), (w, h), (lo, h)], corners):
         np.testing.assert_allclose(c[0] / depth * intr.fx + intr.cx, u, atol=1e-3)
         np.testing.assert_allclose(c[1] / depth * intr.fy + intr.cy, v, atol=1e-3)
 
@@ -594,7 +608,7 @@ def test_cylinder_rotation_maps_y_onto_any_direction():
     dirs += list(rng.normal(size=(200, 3)))
     for d in dirs:
         d = d / np.linalg.norm(d)
-        R = snapshot_module._rotation_y_to(d)
+        R = rotation_y_to(d)
         np.testing.assert_allclose(R @ [0.0, 1.0, 0.0], d, atol=1e-7)
         np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-9)
         assert np.linalg.det(R) > 0
