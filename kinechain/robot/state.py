@@ -40,7 +40,7 @@ class RobotState(Mapping[str, Transform]):
 
     __slots__ = (
         "robot", "base_frame", "frame_names", "matrices", "joint_names", "values",
-        "_index", "_inverse",
+        "_index", "_poses", "_inverses",
     )  # fmt: skip
 
     def __init__(
@@ -56,11 +56,17 @@ class RobotState(Mapping[str, Transform]):
         set_(self, "robot", robot)
         set_(self, "base_frame", base_frame)
         set_(self, "frame_names", tuple(frame_names))
-        set_(self, "matrices", _frozen(np.array(matrices, dtype=np.float64)))
+        matrices = np.asarray(matrices, dtype=np.float64)
+        if matrices.flags.writeable or matrices.base is not None:  # keep a copy of our own
+            matrices = _frozen(matrices.copy())
+        set_(self, "matrices", matrices)
         set_(self, "joint_names", tuple(joint_names))
         set_(self, "values", _frozen(np.array(values, dtype=np.float64)))
-        set_(self, "_index", {n: k for k, n in enumerate(self.frame_names)})
-        set_(self, "_inverse", _frozen(_inverses(self.matrices)))
+        set_(self, "_index", _index_of(self.frame_names))
+        # one read-only (4, 4) per frame, in plain lists: a list item is cheaper to reach
+        # than an ndarray slice, and each lookup then costs one 4x4 product
+        set_(self, "_poses", list(self.matrices))
+        set_(self, "_inverses", list(_frozen(_inverses(self.matrices))))
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError(f"RobotState is immutable; cannot set {key!r}")
@@ -89,7 +95,7 @@ class RobotState(Mapping[str, Transform]):
             self.index(target)
             self.index(source)
             raise  # pragma: no cover - index raised
-        return Transform.from_rigid(self._inverse[kt].dot(self.matrices[ks]), target, source, "m")
+        return Transform.from_rigid(self._inverses[kt].dot(self._poses[ks]), target, source, "m")
 
     @property
     def joints(self) -> Mapping[str, float]:
@@ -137,9 +143,25 @@ def _inverses(matrices: np.ndarray) -> np.ndarray:
     inv = np.zeros_like(matrices)
     Rt = np.swapaxes(matrices[:, :3, :3], 1, 2)
     inv[:, :3, :3] = Rt
-    inv[:, :3, 3] = -np.einsum("fij,fj->fi", Rt, matrices[:, :3, 3])
+    inv[:, :3, 3:] = -np.matmul(Rt, matrices[:, :3, 3:])
     inv[:, 3, 3] = 1.0
     return inv
+
+
+#: frame names -> their positions, shared by every state of a layout (read-only use).
+_INDEXES: dict[tuple[str, ...], dict[str, int]] = {}
+#: Distinct frame lists remembered; past this the table starts afresh.
+_INDEXES_MAX = 256
+
+
+def _index_of(names: tuple[str, ...]) -> dict[str, int]:
+    """``{name: position}`` for ``names`` (built once per distinct frame list)."""
+    index = _INDEXES.get(names)
+    if index is None:
+        if len(_INDEXES) >= _INDEXES_MAX:
+            _INDEXES.clear()
+        index = _INDEXES[names] = {n: k for k, n in enumerate(names)}
+    return index
 
 
 def at(
@@ -152,7 +174,7 @@ def at(
     """
     layout = robot.layout  # read once: names, ids and model that belong together
     v = robot.values(joints, check_limits=check_limits)
-    matrices = frame_matrices(layout, robot.q_from_values(v, base_pose))
+    matrices = _frozen(frame_matrices(layout, robot.q_from_values(v, base_pose)))
     return RobotState(
         layout.robot, layout.base_frame, layout.frame_names, matrices, layout.joint_names, v
     )
