@@ -77,6 +77,7 @@ import os
 import re
 
 from kinechain.constants import MAX_URDF_BYTES
+from kinechain.errors import URDFError
 from kinechain.urdf.attributes import XACRO_HINT, ReadContext
 from kinechain.urdf.document import UrdfRobot
 from kinechain.urdf.elements import JOINT_DOF, UrdfJoint, UrdfLink
@@ -122,8 +123,9 @@ def read_urdf(
     if not isinstance(max_bytes, int) or isinstance(max_bytes, bool) or max_bytes <= 0:
         raise ValueError(f"max_bytes must be a positive int [bytes], not {max_bytes!r}")
     if name is not None and (not isinstance(name, str) or not name.strip()):
-        raise ValueError(
-            f"name must be a non-empty str (the source's name in messages), not {name!r}"
+        raise URDFError(
+            f"read_urdf: name must be a non-empty str, the source's name in messages (e.g. "
+            f'name="robot.urdf.xacro (expanded)"), not {name!r}'
         )
     path, data = load_source(source, max_bytes, name)
     src = path if name is None else name
