@@ -10,14 +10,19 @@ import pytest
 
 from kinechain import (
     ConfigurationError,
+    FrameMismatchError,
     JointLimitError,
     JointNotFoundError,
     RobotNotFoundError,
     Transform,
     URDFError,
 )
-from kinechain.robot.model import load
-from kinechain.robot.registry import registry
+from kinechain.loading import load
+from kinechain.robot.registry import get_entry, registry
+from kinechain.verify import oracle
+
+#: Agreement with the oracle [m and rotation-matrix entries].
+ORACLE_TOL = 1e-12
 
 TWO_JOINTS = """<robot name="two">
   <link name="a"/><link name="b"/><link name="c"/>
@@ -96,7 +101,7 @@ def test_configuration_errors_name_the_joint():
 
 
 def test_bad_urdf_is_a_urdf_error():
-    with pytest.raises(URDFError):
+    with pytest.raises(URDFError, match='joint "j".*parent'):
         load("<robot name='x'><link name='a'/><joint name='j' type='revolute'/></robot>")
 
 
@@ -142,9 +147,16 @@ def test_mimic_joint_follows_its_leader():
     poses = robot.fk({"panda_finger_joint1": 0.03})
     T_hand_left = poses["panda_hand"].inverse() @ poses["panda_leftfinger"]
     T_hand_right = poses["panda_hand"].inverse() @ poses["panda_rightfinger"]
-    # panda.urdf: both fingers at z = 0.0584 in the hand, sliding +y and -y by the same value
-    np.testing.assert_allclose(T_hand_left.translation, [0, 0.03, 0.0584], atol=1e-9)
-    np.testing.assert_allclose(T_hand_right.translation, [0, -0.03, 0.0584], atol=1e-9)
+    # panda.urdf: both fingers at z = 0.0584 in the hand, unrotated, sliding along +y and
+    # (axis "0 -1 0") -y by the same value
+    left, right = np.eye(4), np.eye(4)
+    left[:3, 3], right[:3, 3] = [0, 0.03, 0.0584], [0, -0.03, 0.0584]
+    np.testing.assert_allclose(T_hand_left.matrix, left, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(T_hand_right.matrix, right, rtol=0, atol=1e-9)
+    used = dict(zip(robot.joint_names, robot.values({"panda_finger_joint1": 0.03}).tolist()))
+    want = oracle.parse(get_entry("panda").urdf).forward_kinematics(used)  # missing: 0 there
+    for link in ("panda_leftfinger", "panda_rightfinger"):
+        np.testing.assert_allclose(poses[link].matrix, want[link], rtol=0, atol=ORACLE_TOL)
 
 
 def test_floating_base_talos_with_a_base_pose():
@@ -155,10 +167,13 @@ def test_floating_base_talos_with_a_base_pose():
     )
     at_origin = robot.fk()
     moved = robot.fk(base_pose=T_world_base)
+    tree = oracle.parse(get_entry("talos").urdf)
+    want = tree.forward_kinematics(robot.neutral(), root_pose=T_world_base.matrix)
     for link in ("base_link", "arm_left_7_link", "leg_right_6_link"):
-        expected = T_world_base @ at_origin[link].matrix[:3, 3]
-        np.testing.assert_allclose(moved[link].translation, expected, atol=1e-12)
-    with pytest.raises(Exception, match="T_world_base_link"):
+        expected = T_world_base.matrix @ at_origin[link].matrix
+        np.testing.assert_allclose(moved[link].matrix, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(moved[link].matrix, want[link], rtol=0, atol=ORACLE_TOL)
+    with pytest.raises(FrameMismatchError, match="must be T_world_base_link, got T_odom_odom"):
         robot.fk(base_pose=Transform.identity("odom"))
     with pytest.raises(ConfigurationError, match="fixed base"):
         load("panda").fk(base_pose=np.eye(4))
