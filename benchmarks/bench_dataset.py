@@ -31,8 +31,14 @@ from pathlib import Path
 import numpy as np
 
 import kinechain as kc
-from kinechain.cli_data import _poses_file
-from kinechain.dataset import StateSpec, _kernel_threads, pose_columns, state_matrix, warm_workers
+from kinechain.dataset import (
+    StateSpec,
+    kernel_threads,
+    pose_columns,
+    poses_file,
+    state_matrix,
+    warm_workers,
+)
 
 FRAMES = ("gripper",)
 
@@ -85,7 +91,7 @@ def run_cluster(n: int, robot, files, out: Path, spec) -> tuple[float, dict[str,
         def once() -> None:
             shutil.rmtree(out, ignore_errors=True)
             futs = client.map(
-                _poses_file, [str(f) for f in files],
+                poses_file, [str(f) for f in files],
                 [str(out / f"{k}.parquet") for k in range(len(files))],
                 robot=rf, frames=FRAMES, spec=spec, check_limits=True, pure=False,
             )  # fmt: skip
@@ -111,9 +117,9 @@ def main() -> None:
 
         Q = np.concatenate([state_matrix(pq.read_table(f), spec) for f in files])
         robot.fk_batch(Q[:10], frames=FRAMES)  # compile here, outside the timings
-        with _kernel_threads(1):
+        with kernel_threads(1):
             robot.fk_batch(Q[:10000], frames=FRAMES)
-        with _kernel_threads(1):
+        with kernel_threads(1):
             t_fk1 = best_of(lambda: robot.fk_batch(Q, frames=FRAMES))
         t_fkn = best_of(lambda: robot.fk_batch(Q, frames=FRAMES))
         t_cols = best_of(lambda: pose_columns(robot.fk_batch(Q, frames=FRAMES), FRAMES))
@@ -122,7 +128,7 @@ def main() -> None:
         def plain() -> None:
             shutil.rmtree(out1, ignore_errors=True)
             for k, f in enumerate(files):
-                _poses_file(str(f), str(out1 / f"{k}.parquet"), robot, FRAMES, spec, True)
+                poses_file(str(f), str(out1 / f"{k}.parquet"), robot, FRAMES, spec, True)
 
         t_plain = best_of(plain, reps=2)
         t_d1, warm1, s1 = run_cluster(1, robot, files, tmp / "out-1", spec)

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import kinechain as kc
-from kinechain.cli_data import main as data_cli
+from kinechain.cli import main as data_cli
 
 FPS = 30
 

@@ -1,6 +1,8 @@
 """``kinechain tour``: the README's main job, one printed step after another.
 
-Each step is a function ``(ctx) -> None`` in :data:`STEPS`; later features add
+"The source document" is :data:`SOURCE_DOCUMENT`: section 4.4 of the book this project
+follows, on SE(3) transforms and homogeneous coordinates, kept beside the repository in
+``../shared/seed/``. Each step is a function ``(ctx) -> None`` in :data:`STEPS`; later features add
 steps. ``ctx`` is a plain dict the steps share (the robot, the joints, ...).
 """
 
@@ -14,7 +16,13 @@ import numpy as np
 
 from kinechain.transform import Transform
 
-__all__ = ["run_tour", "STEPS", "worked_example", "three_link_exercise"]
+__all__ = ["SOURCE_DOCUMENT", "STEPS", "run_tour", "three_link_exercise", "worked_example"]
+
+#: The document the tour's worked example and exercise come from.
+SOURCE_DOCUMENT = (
+    'section 4.4, "A Rigid Body, Indifferent to Your Coordinate Choices" (SE(3) transforms '
+    "and homogeneous coordinates), kept beside this repository in ../shared/seed/"
+)
 
 #: The source document's worked example [m].
 CAMERA_POINT_M = (0.30, 0.10, 0.20)
@@ -81,7 +89,8 @@ def three_link_exercise() -> dict[str, Any]:
 # ------------------------------------------------------------------------ steps
 def _step_worked_example(ctx: dict[str, Any]) -> None:
     r = worked_example()
-    print("1. The source document's worked example (labelled transforms, metres)")
+    print("1. The source document's worked example (labelled transforms, metres); the source")
+    print(f"   document: {SOURCE_DOCUMENT}")
     print(f"   p_camera                      = {_fmt(r['p_camera'])}")
     print(f"   T_wrist_camera  translation   = {_fmt(r['T_wrist_camera'].translation)}")
     print(f"   T_base_wrist    translation   = {_fmt(r['T_base_wrist'].translation)}")
@@ -102,16 +111,31 @@ def _step_worked_example(ctx: dict[str, Any]) -> None:
     )
 
 
+def _joint_lines(robot: Any, joints: dict[str, float]) -> list[str]:
+    """The joint values used [rad or m], ``*`` marking those not given (neutral)."""
+    values = dict(zip(robot.joint_names, robot.values(joints).tolist()))
+    w = max((len(n) for n in values), default=0)
+    out = []
+    for name, v in values.items():
+        unit = "m" if robot.joints[name].type == "prismatic" else "rad"
+        mark = "" if name in joints else "  * neutral (not given)"
+        out.append(f"     {name:<{w}}  {v:+.4f} {unit}{mark}")
+    return out
+
+
 def _step_robot_fk(ctx: dict[str, Any]) -> None:
     robot = ctx["robot"]
-    joints = TOUR_JOINTS if ctx["robot_name"] == "ur5_camera" else robot.neutral()
+    joints = dict(TOUR_JOINTS) if ctx["robot_name"] == "ur5_camera" else {}
     ctx["joints"] = joints
     poses = robot.fk(joints)
     print()
     print(
-        f"2. {robot.name}: {robot.dof} joints, {len(robot.link_names)} links; poses in "
-        f"{robot.base_frame} [m]"
+        f"2. {robot.name}: {robot.dof} joints, {len(robot.link_names)} links; poses "
+        f"T_{robot.base_frame}_<frame> in its base frame {robot.base_frame!r} [m]"
     )
+    print("   joint values used:")
+    for line in _joint_lines(robot, joints):
+        print(line)
     shown = [
         n
         for n in ("shoulder_link", "forearm_link", "wrist_3_link", "tool0", "camera_link")
@@ -154,7 +178,9 @@ def _step_resolve(ctx: dict[str, Any]) -> None:
     ctx["detection_sensor"], ctx["detection"] = sensor, res
     sigma = np.sqrt(np.diag(res.covariance))
     print(f"4. The mug seen by {sensor} at {_fmt(TOUR_DETECTION_M)} m (optical frame: z forward,")
-    print(f"   x right, y down) is at {_fmt(res.points)} m in {res.frame}")
+    where = "the base frame " if res.frame == robot.base_frame else "frame "
+    print(f"   x right, y down) is at {_fmt(res.points)} m in {where}{res.frame!r}")
+    print("   (at the joint values of step 2)")
     print(
         f"   round-trip error epsilon = {res.round_trip_error:.1e} m -> "
         f"{'trusted' if res.trusted else 'NOT trusted'} (tolerance 1e-6 m)"
@@ -202,8 +228,12 @@ STEPS: list[Callable[[dict[str, Any]], None]] = [
 
 
 def run_tour(out_dir: str | Path = ".", robot_name: str | None = None) -> int:
-    """Run every step of the tour; returns the CLI exit code (0 when every check passed)."""
-    from kinechain.robot.model import load
+    """Run every step of the tour; returns the CLI exit code (0 when every check passed).
+
+    ``out_dir`` (created when missing) receives ``kinechain-tour.html``; ``robot_name``
+    defaults to the registry's default robot (``ur5_camera``, base frame ``world``).
+    """
+    from kinechain.loading import load
     from kinechain.robot.registry import DEFAULT_ROBOT
 
     name = DEFAULT_ROBOT if robot_name is None else robot_name
@@ -213,6 +243,7 @@ def run_tour(out_dir: str | Path = ".", robot_name: str | None = None) -> int:
         "out_dir": Path(out_dir),
         "failed": False,
     }
+    ctx["out_dir"].mkdir(parents=True, exist_ok=True)  # a missing --out-dir is created
     for step in STEPS:
         step(ctx)
     return 1 if ctx["failed"] else 0

@@ -26,6 +26,7 @@ def test_robots_json_lists_the_registry(capsys):
     names = {r["name"] for r in out["robots"]} | {f["name"] for f in out["failed"]}
     assert names == set(registry())
     panda = next(r for r in out["robots"] if r["name"] == "panda")
+    states = panda.pop("named_configurations")
     assert panda == {
         "name": "panda",
         "dof": 8,
@@ -33,7 +34,19 @@ def test_robots_json_lists_the_registry(capsys):
         "floating_base": False,
         "source": "example-robot-data",
         "description": "Franka Emika Panda arm with gripper",
+        "base_frame": "panda_link0",
     }
+    # the named states, against the SRDF text parsed here with ElementTree
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(load("panda").srdf.source).getroot()
+    expected = {
+        gs.get("name"): {j.get("name"): float(j.get("value")) for j in gs.iter("joint")}
+        for gs in root.iter("group_state")
+    }
+    assert states == expected and states["default"]["panda_joint4"] == -2.35619
+    ur5 = next(r for r in out["robots"] if r["name"] == "ur5_camera")
+    assert ur5["base_frame"] == "world"
     assert {f["name"] for f in out["failed"]} == {"ur_ur3", "alex_psyonic_hands"}
     assert all(f["reason"] for f in out["failed"])
 

@@ -224,15 +224,31 @@ def test_drift_plot_onto_a_fifo_is_refused_without_blocking(tmp_path):
 
 
 def test_tour_out_dir_is_checked_before_the_tour_prints(capsys, tmp_path):
-    missing = tmp_path / "nodir"
+    afile = tmp_path / "afile"
+    afile.write_text("keep")
     one_error_line(
         capsys,
-        ["tour", "--out-dir", str(missing)],
-        f'argument --out-dir: directory "{missing}" does not exist',
+        ["tour", "--out-dir", str(afile)],
+        f'argument --out-dir: "{afile}" exists and is not a directory',
     )
     one_error_line(
-        capsys, ["tour", "--robot", "", "--out-dir", str(tmp_path)], 'Robot "" is neither'
+        capsys,
+        ["tour", "--out-dir", str(afile / "sub")],
+        f'argument --out-dir: "{afile / "sub"}" cannot be created: "{afile}" is not a directory',
     )
+    missing = tmp_path / "nodir" / "deeper"
+    one_error_line(
+        capsys, ["tour", "--robot", "", "--out-dir", str(missing)], 'Robot "" is neither'
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]  # nothing created
+
+
+def test_tour_creates_a_missing_out_dir(capsys, tmp_path):
+    missing = tmp_path / "nodir" / "deeper"
+    assert main(["tour", "--robot", "worked_example_arm", "--out-dir", str(missing)]) == 0
+    out = capsys.readouterr().out
+    page = missing / "kinechain-tour.html"
+    assert page.is_file() and f"{page} (" in out
 
 
 def test_non_utf8_arguments(capsys, tmp_path):

@@ -61,9 +61,11 @@ def test_text_output(capsys):
     argv = ["resolve", "worked_example_arm", "--sensor", "wrist_camera", "--point", "0.3,0.1,0.2"]
     assert main(argv) == 0
     text = capsys.readouterr().out
-    assert "1 detection(s) from wrist_camera in base [m]" in text
+    assert "1 detection(s) from wrist_camera in the base frame base [m]" in text
     assert "(+0.800000, +0.100000, +1.450000)" in text
     assert "trusted" in text
+    # the configuration used, with units, the defaulted joint marked
+    assert "  wrist_joint  +0.000000 rad  * neutral (not given)" in text.splitlines()
 
 
 def test_pixels_against_the_oracle(capsys):

@@ -24,7 +24,7 @@ import dask.dataframe as dd  # noqa: E402
 import pandas as pd  # noqa: E402
 
 import kinechain as kc  # noqa: E402
-from kinechain.cli_data import main  # noqa: E402
+from kinechain.cli import main  # noqa: E402
 from kinechain.dataset import add_poses, fk_dask, resolve_table  # noqa: E402
 
 FRAMES = ["gripper", "jaw"]

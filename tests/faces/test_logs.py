@@ -18,7 +18,7 @@ pytest.importorskip("mcap_ros2.writer")
 pytest.importorskip("pyarrow")
 
 import kinechain as kc  # noqa: E402
-from kinechain.cli_data import main  # noqa: E402
+from kinechain.cli import main  # noqa: E402
 from kinechain.logs import read_joint_states, resolve_log  # noqa: E402
 
 SEP = "=" * 80 + "\n"

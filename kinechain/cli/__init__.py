@@ -1,0 +1,135 @@
+"""The ``kinechain`` command line: argparse subcommands, one function each.
+
+``main(argv=None) -> int`` is the entry point of the ``kinechain`` console script
+and of ``python -m kinechain``. The package: :mod:`~kinechain.cli.args` (argument
+types), :mod:`~kinechain.cli.output` (stdout guarding, JSON), :mod:`~kinechain.cli.errors`
+(library messages in the CLI's words), :mod:`~kinechain.cli.joints` (robots and joint
+values), ``commands_*`` (one function per subcommand, with its parser), and
+:mod:`~kinechain.cli.parser`.
+
+Its promise: every user error prints exactly one line on stderr,
+``kinechain COMMAND: error: MESSAGE``, and exits 2 (:data:`EXIT_USAGE`). User errors
+are a :class:`KinechainError` raised by the library, a bad argument (every numeric
+argument is validated by argparse: whole numbers within named bounds, finite floats,
+comma lists), and any ``OSError`` (a directory or an unwritable path given as an output,
+a full disk, standard output that cannot be written). Messages name CLI flags
+(``--no-check-limits``, ``--unit mm``), never the Python keywords the library's
+messages name. ``--debug`` (before or after the subcommand) shows the traceback
+instead.
+
+A closed pipe on standard output (``kinechain fk tiago_dual --json | head``) is not an
+error: the command stops quietly, prints nothing on stderr and exits
+:data:`EXIT_BROKEN_PIPE` (141 = 128 + SIGPIPE, the status a shell reports for a Unix
+tool that SIGPIPE ended, so ``set -o pipefail`` scripts see the same as with ``cat``).
+Standard output is then redirected to ``os.devnull``, as Python's documentation on
+SIGPIPE recommends, so the interpreter's final flush does not fail again.
+
+A failed ``kinechain check`` or an untrusted ``resolve --allow-untrusted`` exits 1.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from kinechain.cli.args import UsageError
+from kinechain.cli.bounds import (
+    EXIT_BROKEN_PIPE,
+    EXIT_FAILED,
+    EXIT_OK,
+    EXIT_USAGE,
+    MAX_BENCH_N,
+    MAX_DRIFT_ITERATIONS,
+    MAX_SAMPLES,
+    MAX_SEED,
+    MAX_SIGMA,
+    MAX_WORKERS,
+)
+from kinechain.cli.errors import kinechain_message, os_message
+from kinechain.cli.output import GuardedStdout, StdoutError, say, silence
+from kinechain.cli.parser import build_parser
+from kinechain.cli.text import printable
+from kinechain.errors import KinechainError
+
+__all__ = [
+    "EXIT_BROKEN_PIPE",
+    "EXIT_FAILED",
+    "EXIT_OK",
+    "EXIT_USAGE",
+    "MAX_BENCH_N",
+    "MAX_DRIFT_ITERATIONS",
+    "MAX_SAMPLES",
+    "MAX_SEED",
+    "MAX_SIGMA",
+    "MAX_WORKERS",
+    "main",
+]
+
+
+def split_debug(argv: Sequence[str]) -> tuple[list[str], bool]:
+    """``argv`` without ``--debug``, and whether it was there: ``--debug`` is taken anywhere
+    before a ``--``, before or after the subcommand (the subcommands list it in ``--help``)."""
+    argv = list(argv)
+    end = argv.index("--") if "--" in argv else len(argv)
+    kept = [a for a in argv[:end] if a != "--debug"] + argv[end:]
+    return kept, len(kept) != len(argv)
+
+
+def _run(argv: list[str], state: dict[str, Any]) -> int:
+    """Parse and run; ``state`` receives the parsed namespace for error messages."""
+    parser = build_parser()
+    try:
+        args, extra = parser.parse_known_args(argv)
+    except SystemExit as exc:  # --help or --version printed its text
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    if extra:
+        shown = " ".join(printable(a) for a in extra)
+        raise UsageError(f"kinechain {args.command}: error: unrecognized arguments: {shown}")
+    state["args"] = args
+    return int(args.func(args))
+
+
+def _prefix(state: dict[str, Any]) -> str:
+    command = getattr(state["args"], "command", None)
+    return f"kinechain {command}" if command else "kinechain"
+
+
+def _failed(exc: Exception, state: dict[str, Any], real_stdout: Any) -> int:
+    """The exit code of a failed command, after its one line on stderr."""
+    if isinstance(exc, UsageError):
+        say(str(exc))
+        return EXIT_USAGE
+    if state["debug"]:
+        raise exc.error if isinstance(exc, StdoutError) else exc
+    if isinstance(exc, StdoutError):
+        silence(real_stdout)
+        if isinstance(exc.error, BrokenPipeError):
+            return EXIT_BROKEN_PIPE
+        reason = exc.error.strerror or str(exc.error)
+        say(f"{_prefix(state)}: error: cannot write to standard output: {reason}")
+    elif isinstance(exc, KinechainError):
+        say(f"{_prefix(state)}: error: {kinechain_message(exc, state['args'])}")
+    else:
+        say(f"{_prefix(state)}: error: {os_message(exc, state['args'])}")  # type: ignore[arg-type]
+    return EXIT_USAGE
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 1 a check failed, 2 a user error,
+    141 standard output closed by its reader). See the module docstring."""
+    argv, debug = split_debug(sys.argv[1:] if argv is None else argv)
+    state: dict[str, Any] = {"args": None, "debug": debug}
+    real_stdout = sys.stdout
+    if real_stdout is not None:
+        sys.stdout = GuardedStdout(real_stdout)  # type: ignore[assignment]
+    try:
+        code = _run(argv, state)
+        if sys.stdout is not None:
+            sys.stdout.flush()
+        return code
+    except (UsageError, StdoutError, KinechainError, OSError) as exc:
+        return _failed(exc, state, real_stdout)
+    finally:
+        if real_stdout is not None:
+            sys.stdout = real_stdout

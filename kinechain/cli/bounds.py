@@ -1,0 +1,45 @@
+"""Exit codes and the named bounds of the CLI's numeric arguments."""
+
+from __future__ import annotations
+
+__all__ = [
+    "EXIT_BROKEN_PIPE",
+    "EXIT_FAILED",
+    "EXIT_OK",
+    "EXIT_USAGE",
+    "MAX_BENCH_N",
+    "MAX_DRIFT_ITERATIONS",
+    "MAX_SAMPLES",
+    "MAX_SEED",
+    "MAX_SIGMA",
+    "MAX_WORKERS",
+]
+
+#: Exit codes: success, a check that failed, a user error.
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+#: Exit code when standard output is a pipe its reader closed (128 + SIGPIPE).
+EXIT_BROKEN_PIPE = 141
+
+#: ``check --samples``: most random configurations per robot (the oracle is pure
+#: Python: about a second per 1000 configurations of a 7-dof arm).
+MAX_SAMPLES = 100_000
+
+#: ``--seed``: seeds are whole numbers from 0 to this (numpy's 64-bit seed range).
+MAX_SEED = 2**64 - 1
+
+#: ``drift --iterations``: most iterations of one run (a Python loop of 4x4 products).
+MAX_DRIFT_ITERATIONS = 1_000_000
+
+#: ``bench --n``: most configurations (output memory is N x links x 128 bytes, twice:
+#: 330 MB for Panda at this bound; N = 10^4 already amortises every per-call cost).
+MAX_BENCH_N = 100_000
+
+#: ``--joint-sigma`` [rad or m], ``--depth-sigma`` [--unit], ``--pixel-sigma`` [px]: the
+#: largest one-sigma noise accepted. Far beyond any sensor; it keeps sigma^2 J J^T
+#: far from float64 overflow.
+MAX_SIGMA = 1e6
+
+#: ``dataset poses --workers``: most local worker processes (each holds a robot and
+#: numba's compiled kernels, about 150 MB).
+MAX_WORKERS = 1024

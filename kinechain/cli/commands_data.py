@@ -1,0 +1,234 @@
+"""``kinechain dataset poses`` and ``kinechain log resolve``: recorded data at scale.
+
+Progress goes to stderr, results and rows/s to stdout; user errors are one line on
+stderr and exit 2 (through :func:`kinechain.cli.main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+import time
+from typing import Any
+
+from kinechain.cli.args import int_in, names
+from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK, MAX_WORKERS
+from kinechain.cli.help import add_command
+from kinechain.cli.joints import load_robot
+from kinechain.errors import ConfigurationError
+
+__all__ = ["add_data_commands", "cmd_dataset_poses", "cmd_log_resolve"]
+
+
+class Progress:
+    """A one-line progress bar on stderr: ``[#####.....] 3/10 files, 1,234 rows``."""
+
+    def __init__(self, total: int, what: str, width: int = 30) -> None:
+        self.total, self.what, self.width, self.done, self.rows = total, what, width, 0, 0
+
+    def update(self, rows: int) -> None:
+        self.done += 1
+        self.rows += rows
+        fill = self.width * self.done // max(self.total, 1)
+        bar = "#" * fill + "." * (self.width - fill)
+        print(
+            f"\r[{bar}] {self.done}/{self.total} {self.what}, {self.rows:,} rows",
+            end="" if self.done < self.total else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def _client(args: argparse.Namespace) -> Any:
+    from kinechain.dataset.deps import need
+
+    distributed = need("distributed")
+    if args.scheduler:
+        if args.workers:
+            raise ConfigurationError("give --workers (a local cluster) or --scheduler, not both")
+        return distributed.Client(args.scheduler)
+    n, processes = (args.workers, True) if args.workers else (1, False)
+    cluster = distributed.LocalCluster(
+        n_workers=n,
+        threads_per_worker=1 if processes else os.cpu_count() or 1,
+        processes=processes,
+        dashboard_address=":0",
+        silence_logs=logging.ERROR,
+    )
+    return distributed.Client(cluster)
+
+
+def _spec(robot: Any, args: argparse.Namespace) -> Any:
+    from kinechain.dataset.states import StateSpec
+
+    joint_columns = list(args.joint_columns) if args.joint_columns else None
+    return StateSpec.build(
+        robot,
+        state_column=None if joint_columns else args.state_column,
+        joint_columns=joint_columns,
+        degrees=args.degrees,
+    )
+
+
+def _run_files(client: Any, robot: Any, plan: Any, frames: tuple, args: Any) -> tuple:
+    """Warm the workers, then one task per file; ``(rows, seconds, warm seconds)``."""
+    from distributed import as_completed
+
+    from kinechain.dataset.files import poses_file
+    from kinechain.dataset.poses import warm_workers
+
+    warm = warm_workers(client, robot, frames)
+    print(
+        f"FK kernels ready on {len(warm)} worker(s): first call "
+        + ", ".join(f"{s:.2f} s" for s in warm.values())
+        + " (numba compiles once per worker process, or loads its on-disk cache)",
+        file=sys.stderr,
+    )
+    robot_f = client.scatter(robot, broadcast=True, hash=False)
+    t0 = time.perf_counter()
+    futures = client.map(
+        poses_file, [str(f) for f in plan.files], [str(d) for d in plan.outputs],
+        robot=robot_f, frames=frames, spec=plan.spec,
+        check_limits=not args.no_check_limits, pure=False,
+    )  # fmt: skip
+    bar = Progress(len(plan.files), "files")
+    for fut in as_completed(futures):
+        bar.update(fut.result())
+    return bar.rows, time.perf_counter() - t0, warm
+
+
+def cmd_dataset_poses(args: argparse.Namespace) -> int:
+    """``kinechain dataset poses``: pose columns appended to every Parquet file."""
+    from kinechain.dataset.files import plan_files
+    from kinechain.dataset.poses import check_frames
+
+    robot = load_robot(args.robot)
+    frames = check_frames(robot, list(args.frames))
+    plan = plan_files(args.data, args.output, _spec(robot, args))
+    client = _client(args)
+    try:
+        rows, elapsed, warm = _run_files(client, robot, plan, frames, args)
+    finally:
+        cluster = getattr(client, "cluster", None)
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    print(
+        f"{rows:,} rows in {len(plan.files)} file(s) -> {args.output}: "
+        f"{rows / elapsed:,.0f} rows/s ({elapsed:.2f} s on {len(warm)} worker(s); "
+        f"first-call kernel cost {max(warm.values()):.2f} s, not included)"
+    )
+    return EXIT_OK
+
+
+#: Per-message problems printed on stderr before the rest are only counted.
+MAX_LISTED_PROBLEMS = 50
+
+
+def _report_states(res: Any) -> None:
+    st = res.states
+    print(
+        f"{st.messages} joint states ({len(st.buffer)} stored, {st.base_samples} base poses); "
+        f"names not joints: {list(st.extra_names)}; joints never set: {list(st.missing_joints)}",
+        file=sys.stderr,
+    )
+    for line in st.dropped[:MAX_LISTED_PROBLEMS]:
+        print(f"dropped: {line}", file=sys.stderr)
+    for line in res.problems[:MAX_LISTED_PROBLEMS]:
+        print(f"not resolved: {line}", file=sys.stderr)
+    if len(res.problems) > MAX_LISTED_PROBLEMS:
+        print(
+            f"... {len(res.problems) - MAX_LISTED_PROBLEMS} more not resolved (see the error column)",
+            file=sys.stderr,
+        )
+
+
+def cmd_log_resolve(args: argparse.Namespace) -> int:
+    """``kinechain log resolve``: every PointStamped at its stamp; exit 1 if any untrusted."""
+    from pathlib import Path
+
+    from kinechain.errors import OutputPathError
+    from kinechain.logs.resolution import resolve_log
+
+    out = Path(args.output)
+    if out.is_dir() or (out.exists() and not out.is_file()):
+        raise OutputPathError(f'output "{out}" is not a regular file path; give -o OUT.parquet')
+    robot = load_robot(args.robot)
+    if args.sensor not in robot.sensors:
+        robot.resolve([0.0, 0.0, 0.0], sensor=args.sensor)  # SensorError with suggestions
+    if not Path(args.log).is_file():
+        raise ConfigurationError(f'MCAP log "{args.log}" does not exist or is not a file')
+    print(f"reading {args.log} ...", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    res = resolve_log(
+        args.log, robot, sensor=args.sensor, detections=args.detections,
+        joint_topic=args.joint_topic, base_topic=args.base_topic, odom_frame=args.odom_frame,
+        base_child_frame=args.base_child_frame, target=args.target,
+    )  # fmt: skip
+    elapsed = time.perf_counter() - t0
+    Progress(1, "log").update(len(res))
+    _report_states(res)
+    tmp = out.with_name(out.name + f".tmp-{os.getpid()}")
+    res.write_parquet(tmp)
+    os.replace(tmp, out)
+    c = res.columns
+    ok = sum(e is None for e in c["error"])
+    untrusted = int(sum(1 for e, t in zip(c["error"], c["trusted"]) if e is None and not t))
+    print(
+        f"{len(res)} detections -> {out} (frame {res.frame} [m]): {ok} resolved, "
+        f"{len(res) - ok} not, {untrusted} untrusted; {len(res) / max(elapsed, 1e-9):,.0f} rows/s"
+    )
+    return EXIT_FAILED if untrusted else EXIT_OK
+
+
+def _add_dataset(subparsers: Any, common: argparse.ArgumentParser) -> None:
+    p = add_command(
+        subparsers, "dataset", "Parquet datasets: add end-effector poses (Dask)", common
+    )
+    sp = p.add_subparsers(dest="data_command", metavar="SUBCOMMAND", required=True)
+    q = add_command(sp, "poses", "append {frame}.x/.y/.z/.qx/.qy/.qz/.qw columns", common)
+    q.add_argument("data", metavar="DATA_DIR_OR_GLOB", help="dataset directory, glob or file")
+    q.add_argument("--robot", required=True, help="registry robot or URDF path")
+    q.add_argument("--state-column", default="observation.state", help="list column of joints")
+    q.add_argument(
+        "--joint-columns", type=names, help="instead: comma-separated columns, joint_names order"
+    )
+    q.add_argument(
+        "--frames", required=True, type=names, help="comma-separated frames, e.g. gripper"
+    )
+    q.add_argument("--degrees", action="store_true", help="angles in the table are degrees")
+    q.add_argument("--no-check-limits", action="store_true", help="accept values past limits")
+    q.add_argument("-o", "--output", required=True, metavar="OUT_DIR", help="output directory")
+    q.add_argument(
+        "--workers",
+        type=int_in(1, MAX_WORKERS),
+        help=f"a local cluster of N worker processes, 1 to {MAX_WORKERS} (default: one "
+        "process, a thread per core)",
+    )
+    q.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler")
+    q.set_defaults(func=cmd_dataset_poses)
+
+
+def _add_log(subparsers: Any, common: argparse.ArgumentParser) -> None:
+    p = add_command(subparsers, "log", "ROS 2 MCAP logs: detections at their stamps", common)
+    sp = p.add_subparsers(dest="data_command", metavar="SUBCOMMAND", required=True)
+    r = add_command(sp, "resolve", "every PointStamped resolved at its header.stamp", common)
+    r.add_argument("log", metavar="LOG.mcap", help="the MCAP log")
+    r.add_argument("--robot", required=True, help="registry robot or URDF path")
+    r.add_argument("--sensor", required=True, help="the sensor the detections come from")
+    r.add_argument("--detections", required=True, metavar="TOPIC", help="PointStamped topic")
+    r.add_argument("--joint-topic", default="/joint_states", help="JointState topic")
+    r.add_argument("--base-topic", help="/tf or an Odometry topic for a moving base")
+    r.add_argument("--odom-frame", default="odom", help="outer frame of the base pose")
+    r.add_argument("--base-child-frame", help="child_frame_id of the base (default: base frame)")
+    r.add_argument("--target", help="frame to resolve into (default: the robot's base frame)")
+    r.add_argument("-o", "--output", required=True, metavar="OUT.parquet", help="output table")
+    r.set_defaults(func=cmd_log_resolve)
+
+
+def add_data_commands(subparsers: Any, common: argparse.ArgumentParser) -> None:
+    """Register ``dataset poses`` and ``log resolve``."""
+    _add_dataset(subparsers, common)
+    _add_log(subparsers, common)

@@ -1,0 +1,224 @@
+"""``kinechain robots``, ``fk``, ``lookup`` and ``jacobian``: one function per subcommand.
+
+Every pose printed is ``T_<base frame>_<frame>`` (or ``T_<target>_<source>``) [m], and the
+output names the base frame and the joint values used.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from kinechain.cli.args import names
+from kinechain.cli.bounds import EXIT_OK
+from kinechain.cli.help import add_command, add_json
+from kinechain.cli.joints import (
+    add_joint_args,
+    check_limits,
+    configuration,
+    configuration_lines,
+    joint_values,
+    load_robot,
+)
+from kinechain.cli.output import pose_json, print_json
+from kinechain.errors import KinechainError
+
+__all__ = ["add_robot_commands", "cmd_fk", "cmd_jacobian", "cmd_lookup", "cmd_robots"]
+
+_ROBOT = "ROBOT|URDF_PATH"
+_ROBOT_HELP = "a registry robot (`kinechain robots` lists them), or a .urdf / .xacro file"
+
+
+def _robot_row(name: str, entry: Any, robot: Any) -> dict[str, Any]:
+    states = getattr(robot, "named_configurations", None) or {}
+    return {
+        "name": name,
+        "dof": robot.dof,
+        "links": len(robot.link_names),
+        "floating_base": robot.floating_base,
+        "source": entry.source,
+        "description": entry.description,
+        "base_frame": robot.base_frame,
+        "named_configurations": {k: dict(v) for k, v in states.items()},
+    }
+
+
+def cmd_robots(args: argparse.Namespace) -> int:
+    """``kinechain robots``: the registry, with each robot's base frame and named states."""
+    from kinechain.robot.registry import registry
+
+    rows, failed = [], []
+    for name, entry in registry().items():
+        try:
+            robot = load_robot(name)
+        except KinechainError as exc:
+            failed.append({"name": name, "source": entry.source, "reason": str(exc)})
+            continue
+        rows.append(_robot_row(name, entry, robot))
+    if args.json:
+        print_json({"robots": rows, "failed": failed})
+        return EXIT_OK
+    w = max([len(r["name"]) for r in rows] + [4])
+    b = max([len(r["base_frame"]) for r in rows] + [10])
+    print(f"{'name':<{w}}  {'dof':>3}  {'links':>5}  {'floating':>8}  {'base frame':<{b}}  source")
+    for r in rows:
+        print(
+            f"{r['name']:<{w}}  {r['dof']:>3}  {r['links']:>5}  "
+            f"{'yes' if r['floating_base'] else 'no':>8}  {r['base_frame']:<{b}}  {r['source']}"
+        )
+    for f in failed:
+        print(f"{f['name']}: cannot be loaded: {f['reason']}")
+    print(f"{len(rows)} robots load, {len(failed)} cannot")
+    return EXIT_OK
+
+
+def cmd_fk(args: argparse.Namespace) -> int:
+    """``kinechain fk``: poses ``T_<base frame>_<frame>`` of links (or ``--frames``)."""
+    robot = load_robot(args.robot, args)
+    joints = joint_values(robot, args)
+    poses = robot.fk(joints, check_limits=check_limits(args))
+    frames = {n: poses[n] for n in (args.frames or robot.link_names)}
+    if args.json:
+        print_json(
+            {
+                "robot": robot.name,
+                "base_frame": robot.base_frame,
+                "unit": "m",
+                **configuration(robot, joints, args),
+                "frames": {n: pose_json(T) for n, T in frames.items()},
+            }
+        )
+        return EXIT_OK
+    print(f"{robot.name}: poses T_{robot.base_frame}_<frame> in base frame {robot.base_frame} [m]")
+    for line in configuration_lines(robot, joints, args):
+        print(line)
+    w = max(len(n) for n in frames)
+    for n, T in frames.items():
+        x, y, z = T.translation
+        qx, qy, qz, qw = T.quaternion_xyzw()
+        print(
+            f"  {n:<{w}}  xyz ({x:+.6f}, {y:+.6f}, {z:+.6f})  "
+            f"quat_xyzw ({qx:+.6f}, {qy:+.6f}, {qz:+.6f}, {qw:+.6f})"
+        )
+    return EXIT_OK
+
+
+def cmd_lookup(args: argparse.Namespace) -> int:
+    """``kinechain lookup``: ``T_TARGET_SOURCE`` between two frames of the robot."""
+    robot = load_robot(args.robot, args)
+    joints = joint_values(robot, args)
+    T = robot.transform(args.target, args.source, joints, check_limits=check_limits(args))
+    if args.json:
+        print_json(
+            {
+                "robot": robot.name,
+                "base_frame": robot.base_frame,
+                "target": args.target,
+                "source": args.source,
+                "unit": "m",
+                **configuration(robot, joints, args),
+                **pose_json(T),
+            }
+        )
+        return EXIT_OK
+    print(f"{robot.name} (base frame {robot.base_frame}): T_{args.target}_{args.source} [m]")
+    for line in configuration_lines(robot, joints, args):
+        print(line)
+    print(T)
+    print(np.array2string(np.asarray(T.matrix), precision=6, suppress_small=True))
+    return EXIT_OK
+
+
+def _jacobian_json(robot: Any, J: Any, joints: dict, args: argparse.Namespace) -> dict:
+    return {
+        "robot": robot.name,
+        "base_frame": robot.base_frame,
+        "frame": J.frame,
+        "expressed_in": J.expressed_in,
+        "unit": J.unit,
+        "rows": ["vx", "vy", "vz", "wx", "wy", "wz"],
+        "columns": list(J.joint_names),
+        **configuration(robot, joints, args),
+        "matrix": np.asarray(J.matrix).tolist(),
+    }
+
+
+def cmd_jacobian(args: argparse.Namespace) -> int:
+    """``kinechain jacobian``: the (6, dof) Jacobian of a frame's origin velocity."""
+    robot = load_robot(args.robot, args)
+    joints = joint_values(robot, args)
+    kwargs: dict[str, Any] = {"expressed_in": args.expressed_in}
+    if args.include_base:
+        kwargs["include_base"] = True
+    J = robot.jacobian(args.frame, joints, check_limits=check_limits(args), **kwargs)
+    if args.json:
+        print_json(_jacobian_json(robot, J, joints, args))
+        return EXIT_OK
+    print(
+        f"{robot.name}: Jacobian of the origin of {J.frame}, expressed in {J.expressed_in} "
+        f"(base frame {robot.base_frame}); rows vx vy vz [{J.unit}/s] wx wy wz [rad/s] per "
+        "unit joint rate [rad/s or m/s]"
+    )
+    for line in configuration_lines(robot, joints, args):
+        print(line)
+    M = np.asarray(J.matrix)
+    w = max(len(n) for n in J.joint_names) if len(J.joint_names) else 4
+    print(
+        f"  {'column':<{w}}  " + "  ".join(f"{r:>10}" for r in ("vx", "vy", "vz", "wx", "wy", "wz"))
+    )
+    for k, name in enumerate(J.joint_names):
+        print(f"  {name:<{w}}  " + "  ".join(f"{x:+10.6f}" for x in M[:, k]))
+    return EXIT_OK
+
+
+def _add_fk(sub: Any, common: argparse.ArgumentParser) -> None:
+    p = add_command(sub, "fk", "poses T_<base frame>_<frame> of the robot's frames", common)
+    p.add_argument("robot", metavar=_ROBOT, help=_ROBOT_HELP)
+    add_joint_args(p)
+    p.add_argument("--frames", type=names, help="comma-separated frames (default: every link)")
+    add_json(p, "the poses, joint values and base frame")
+    p.set_defaults(func=cmd_fk)
+
+
+def _add_lookup(sub: Any, common: argparse.ArgumentParser) -> None:
+    p = add_command(sub, "lookup", "T_TARGET_SOURCE between two frames of the robot", common)
+    p.add_argument("robot", metavar=_ROBOT, help=_ROBOT_HELP)
+    p.add_argument("target", help="the frame the result maps into (TARGET)")
+    p.add_argument("source", help="the frame the result maps from (SOURCE)")
+    add_joint_args(p)
+    add_json(p, "the transform and joint values")
+    p.set_defaults(func=cmd_lookup)
+
+
+def _add_jacobian(sub: Any, common: argparse.ArgumentParser) -> None:
+    p = add_command(
+        sub, "jacobian", "the 6 x dof Jacobian of a frame (its origin's velocity)", common
+    )
+    p.add_argument("robot", metavar=_ROBOT, help=_ROBOT_HELP)
+    p.add_argument("frame", help="the frame whose origin's velocity the Jacobian gives")
+    add_joint_args(p)
+    p.add_argument(
+        "--expressed-in",
+        metavar="F",
+        help="the frame the rows are expressed in (default: the robot's base frame; "
+        "FRAME itself gives the body Jacobian)",
+    )
+    p.add_argument(
+        "--include-base",
+        action="store_true",
+        help="a floating-base robot: six base columns first (base twist, linear then angular)",
+    )
+    add_json(p, "the matrix with its frames and column names")
+    p.set_defaults(func=cmd_jacobian)
+
+
+def add_robot_commands(sub: Any, common: argparse.ArgumentParser) -> None:
+    """Register ``robots``, ``fk``, ``lookup`` and ``jacobian``."""
+    p = add_command(sub, "robots", "list the registry robots, base frames, named states", common)
+    add_json(p, "every robot with its base frame and named configurations")
+    p.set_defaults(func=cmd_robots)
+    _add_fk(sub, common)
+    _add_lookup(sub, common)
+    _add_jacobian(sub, common)

@@ -1,0 +1,261 @@
+"""``kinechain resolve`` and ``project``: detections into the robot's frames, and back.
+
+``resolve`` maps detections given in a sensor frame (points in ``--unit``, or pixels with
+depth) into ``--target`` (default: the robot's base frame), with the round-trip error
+and, given noise, the 1-sigma of each point. ``project`` maps points given in a frame of
+the robot (default: the base frame) to the pixels where a camera sensor sees them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from kinechain.cli.args import finite, sigma, unit, vector
+from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK
+from kinechain.cli.errors import cli_message
+from kinechain.cli.help import add_command, add_json
+from kinechain.cli.joints import (
+    add_joint_args,
+    check_limits,
+    configuration,
+    configuration_lines,
+    joint_values,
+    load_robot,
+)
+from kinechain.cli.output import print_json, say
+from kinechain.cli.sensors import add_sensor_args, sensor_for_call
+from kinechain.errors import ConfigurationError
+
+__all__ = ["add_sensing_commands", "cmd_project", "cmd_resolve"]
+
+
+def _check_detections(args: argparse.Namespace) -> None:
+    """The detection flags fit together (checked before any sensor is attached)."""
+    if bool(args.point) == bool(args.pixel):
+        raise ConfigurationError(
+            "resolve takes detections as --point X,Y,Z or as --pixel U,V with --depth D "
+            "(each repeatable), not both and not neither"
+        )
+    if args.point and (args.depth_sigma is not None or args.pixel_sigma is not None):
+        raise ConfigurationError("--depth-sigma and --pixel-sigma go with --pixel detections")
+    if args.point and args.depth:
+        raise ConfigurationError("--depth goes with --pixel; a --point carries its own z")
+
+
+def _resolve_kwargs(args: argparse.Namespace, sensor: str, joints: dict) -> dict[str, Any]:
+    kwargs: dict[str, Any] = {
+        "sensor": sensor,
+        "joints": joints,
+        "target": args.target,
+        "unit": args.unit,
+        "allow_untrusted": args.allow_untrusted,
+        "check_limits": check_limits(args),
+    }
+    if args.joint_sigma is not None:
+        kwargs["joint_sigma"] = args.joint_sigma
+    if args.pixel and (args.depth_sigma is not None or args.pixel_sigma is not None):
+        kwargs["depth_sigma"] = args.depth_sigma or 0.0
+        kwargs["pixel_sigma"] = args.pixel_sigma or 0.0
+    return kwargs
+
+
+def _resolve(robot: Any, args: argparse.Namespace, joints: dict) -> Any:
+    _check_detections(args)
+    if args.target is not None:
+        robot.frame_index(args.target)  # FrameNotFoundError, before a sensor is attached
+    kwargs = _resolve_kwargs(args, sensor_for_call(robot, args), joints)
+    if args.point:
+        return robot.resolve(np.array(args.point, dtype=float), **kwargs)
+    uv = np.array(args.pixel, dtype=float)
+    depths = list(args.depth or ())
+    if len(depths) not in (1, len(uv)):
+        raise ConfigurationError(
+            f"give one --depth for every --pixel, or one for all: got {len(uv)} "
+            f"pixel(s) and {len(depths)} depth(s)"
+        )
+    depth = np.array(depths) if len(depths) == len(uv) else depths[0]
+    return robot.resolve_pixels(uv, depth, **kwargs)
+
+
+def _resolve_json(robot: Any, res: Any, joints: dict, args: argparse.Namespace) -> dict:
+    eps = res.round_trip_error
+    cov = None if res.covariance is None else np.reshape(res.covariance, (-1, 3, 3))
+    return {
+        "robot": robot.name,
+        "base_frame": robot.base_frame,
+        "sensor": args.sensor,
+        "target": res.frame,
+        "unit": "m",
+        "input_unit": args.unit,
+        **configuration(robot, joints, args),
+        "points": np.atleast_2d(res.points).tolist(),
+        "round_trip_error": eps if math.isfinite(eps) else None,
+        "trusted": res.trusted,
+        "warnings": [cli_message(w, "resolve") for w in getattr(res, "warnings", ())],
+        **({"covariance": cov.tolist()} if cov is not None else {}),
+    }
+
+
+def _resolve_text(robot: Any, res: Any, joints: dict, args: argparse.Namespace) -> None:
+    from kinechain.constants import ROUND_TRIP_TOLERANCE_M
+
+    rows = np.atleast_2d(res.points).tolist()
+    where = "the base frame " if res.frame == robot.base_frame else "frame "
+    print(f"{robot.name}: {len(rows)} detection(s) from {args.sensor} in {where}{res.frame} [m]")
+    for line in configuration_lines(robot, joints, args):
+        print(line)
+    for i, (x, y, z) in enumerate(rows):
+        print(f"  [{i}] ({x:+.6f}, {y:+.6f}, {z:+.6f})")
+    if res.covariance is not None:
+        cov = np.reshape(res.covariance, (-1, 3, 3))
+        sig = np.sqrt(np.diagonal(cov, axis1=1, axis2=2))
+        for i, (sx, sy, sz) in enumerate(sig):
+            print(f"  [{i}] 1-sigma ({sx:.6f}, {sy:.6f}, {sz:.6f}) m")
+    eps = res.round_trip_error
+    verdict = "trusted" if res.trusted else "NOT trusted"
+    print(f"round-trip error {eps:.3e} m: {verdict} (tolerance {ROUND_TRIP_TOLERANCE_M:g} m)")
+
+
+def cmd_resolve(args: argparse.Namespace) -> int:
+    """``kinechain resolve``: exit 0, or 1 for an untrusted result with ``--allow-untrusted``."""
+    robot = load_robot(args.robot, args)
+    joints = joint_values(robot, args)
+    res = _resolve(robot, args, joints)
+    for warning in getattr(res, "warnings", ()):
+        say(f"warning: {cli_message(warning, 'resolve')}")
+    if args.json:
+        print_json(_resolve_json(robot, res, joints, args))
+    else:
+        _resolve_text(robot, res, joints, args)
+    return EXIT_OK if res.trusted else EXIT_FAILED
+
+
+def _projection(result: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(uv (N, 2) [px], visible (N,))`` from what ``robot.project`` returns."""
+    uv = getattr(result, "pixels", getattr(result, "uv", result))
+    uv = np.atleast_2d(np.asarray(uv, dtype=float))
+    mask = getattr(result, "visible", getattr(result, "mask", None))
+    visible = np.isfinite(uv).all(axis=1) if mask is None else np.asarray(mask, bool).ravel()
+    return uv, visible
+
+
+def cmd_project(args: argparse.Namespace) -> int:
+    """``kinechain project``: where points of a frame appear in a camera sensor's image."""
+    robot = load_robot(args.robot, args)
+    joints = joint_values(robot, args)
+    sensor = sensor_for_call(robot, args)
+    frame = args.frame or robot.base_frame
+    result = robot.project(
+        np.array(args.point, dtype=float), sensor=sensor, joints=joints, frame=frame
+    )
+    uv, visible = _projection(result)
+    if args.json:
+        print_json(
+            {
+                "robot": robot.name,
+                "base_frame": robot.base_frame,
+                "sensor": args.sensor,
+                "frame": frame,
+                "unit": "px",
+                **configuration(robot, joints, args),
+                "pixels": [r if v else None for r, v in zip(uv.tolist(), visible.tolist())],
+                "visible": visible.tolist(),
+            }
+        )
+        return EXIT_OK
+    print(f"{robot.name}: {len(uv)} point(s) of {frame} [m] in the image of {args.sensor} [px]")
+    for line in configuration_lines(robot, joints, args):
+        print(line)
+    for i, ((u, v), ok) in enumerate(zip(uv.tolist(), visible.tolist())):
+        print(f"  [{i}] " + (f"({u:.6f}, {v:.6f})" if ok else "not visible (behind the camera)"))
+    return EXIT_OK
+
+
+def _add_detections(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--point",
+        action="append",
+        type=vector(3, "X,Y,Z"),
+        metavar="X,Y,Z",
+        help="a detection in the sensor frame, in --unit; repeatable",
+    )
+    p.add_argument(
+        "--pixel",
+        action="append",
+        type=vector(2, "U,V"),
+        metavar="U,V",
+        help="a pixel detection [px] of a camera sensor (needs --depth); repeatable",
+    )
+    p.add_argument(
+        "--depth",
+        action="append",
+        type=finite,
+        metavar="D",
+        help="depth along the optical axis, in --unit: one per --pixel, or one for all",
+    )
+    p.add_argument("--unit", type=unit, default="m", help="unit of --point / --depth: m, cm or mm")
+
+
+def _add_noise(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--joint-sigma", type=sigma, metavar="S", help="joint noise, one sigma [rad or m]"
+    )
+    p.add_argument(
+        "--depth-sigma", type=sigma, metavar="S", help="depth noise, one sigma, in --unit"
+    )
+    p.add_argument("--pixel-sigma", type=sigma, metavar="S", help="pixel noise, one sigma [px]")
+
+
+def _add_resolve(sub: Any, common: argparse.ArgumentParser) -> None:
+    p = add_command(
+        sub, "resolve", "sensor detections (points or pixels with depth) in a target frame", common
+    )
+    p.add_argument("robot", metavar="ROBOT|URDF_PATH", help="a registry robot or a URDF file")
+    add_sensor_args(p)
+    _add_detections(p)
+    p.add_argument(
+        "--target",
+        help="frame to resolve into (default: the robot's base frame, which `kinechain robots` "
+        "lists: 'world' for ur5_camera, not its link 'base')",
+    )
+    add_joint_args(p)
+    p.add_argument(
+        "--allow-untrusted",
+        action="store_true",
+        help="print an untrusted result (exit 1) instead of failing",
+    )
+    _add_noise(p)
+    add_json(p, "the points, with the covariance when noise is given")
+    p.set_defaults(func=cmd_resolve)
+
+
+def _add_project(sub: Any, common: argparse.ArgumentParser) -> None:
+    p = add_command(
+        sub, "project", "where points appear in a camera sensor's image (pixels)", common
+    )
+    p.add_argument("robot", metavar="ROBOT|URDF_PATH", help="a registry robot or a URDF file")
+    add_sensor_args(p)
+    p.add_argument(
+        "--point",
+        action="append",
+        required=True,
+        type=vector(3, "X,Y,Z"),
+        metavar="X,Y,Z",
+        help="a point in --frame [m]; repeatable",
+    )
+    p.add_argument(
+        "--frame", metavar="F", help="the frame the points are given in (default: the base frame)"
+    )
+    add_joint_args(p)
+    add_json(p, "the pixels and visibility")
+    p.set_defaults(func=cmd_project)
+
+
+def add_sensing_commands(sub: Any, common: argparse.ArgumentParser) -> None:
+    """Register ``resolve`` and ``project``."""
+    _add_resolve(sub, common)
+    _add_project(sub, common)

@@ -1,0 +1,148 @@
+"""``kinechain snapshot``: a self-contained HTML page of the robot (opens offline)."""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+from typing import Any
+
+import numpy as np
+
+from kinechain.cli.args import directory, names, output_html, utf8, vector
+from kinechain.cli.bounds import EXIT_OK
+from kinechain.cli.errors import cli_message
+from kinechain.cli.help import add_command, add_json
+from kinechain.cli.joints import add_joint_args, check_limits, joint_values, load_robot
+from kinechain.cli.output import print_json, say
+from kinechain.errors import ConfigurationError
+
+__all__ = ["add_snapshot_command", "cmd_snapshot"]
+
+
+def _points(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> Any:
+    """The detections in the base frame [m] (``None`` without ``--point``) and the ghost."""
+    from kinechain.snapshots.page import wrong_order_ghost
+
+    given = np.array(args.point or (), dtype=float).reshape(-1, 3)
+    if args.ghost and not args.sensor:
+        raise ConfigurationError("--ghost needs --sensor: the ghost composes the sensor's chain")
+    if args.sensor and not len(given):
+        raise ConfigurationError("--sensor needs at least one --point X,Y,Z (in the sensor frame)")
+    points = ghost = None
+    if args.sensor and args.sensor in robot.sensors:
+        points = robot.resolve(given, sensor=args.sensor, joints=joints).points
+    elif args.sensor:
+        points = robot.transform(robot.base_frame, args.sensor, joints).apply(given)
+    elif len(given):
+        points = given
+    if args.ghost:
+        ghost = wrong_order_ghost(robot, joints, args.sensor, given)
+    return points, ghost
+
+
+def _limit_kwargs(snapshot: Any, args: argparse.Namespace) -> dict[str, Any]:
+    """``check_limits=`` for a snapshot() that takes it; else refuse --no-check-limits."""
+    args.limits_flag = "check_limits" in inspect.signature(snapshot).parameters
+    if args.limits_flag:
+        return {"check_limits": check_limits(args)}
+    if args.no_check_limits:
+        raise ConfigurationError(
+            "--no-check-limits: this kinechain's snapshot draws configurations within the "
+            "limits only"
+        )
+    return {}
+
+
+def _snapshot_json(snap: Any) -> dict[str, Any]:
+    return {
+        "path": str(snap.path),
+        "size_bytes": snap.size_bytes,
+        "meshes": snap.meshes,
+        "objects": snap.objects,
+        "seconds": snap.seconds,
+        "warnings": list(snap.warnings),
+    }
+
+
+def cmd_snapshot(args: argparse.Namespace) -> int:
+    """``kinechain snapshot``: the page at ``-o FILE.html``; its warnings on stderr."""
+    from kinechain.snapshots.page import snapshot
+
+    robot = load_robot(args.robot, args)
+    limits = _limit_kwargs(snapshot, args)
+    joints = joint_values(robot, args)
+    points, ghost = _points(robot, joints, args)
+    snap = snapshot(
+        robot,
+        joints,
+        args.output,
+        frames=list(args.frames or ()),
+        points=points,
+        ghost=ghost,
+        title=args.title,
+        meshes=args.meshes,
+        mesh_roots=list(args.mesh_root or ()),
+        strict=args.strict,
+        **limits,
+    )
+    for warning in snap.warnings:
+        say(f"warning: {cli_message(warning, 'snapshot', args.limits_flag)}")
+    if args.json:
+        print_json(_snapshot_json(snap))
+    else:
+        print(f"{snap.path} ({snap.size_bytes} bytes)")
+    return EXIT_OK
+
+
+def _add_drawing(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--frames", type=names, help="comma-separated frames drawn as labelled triads")
+    p.add_argument(
+        "--point",
+        action="append",
+        type=vector(3, "X,Y,Z"),
+        metavar="X,Y,Z",
+        help="a detection [m], in --sensor's frame (else in the base frame); repeatable",
+    )
+    p.add_argument("--sensor", help="the frame the --point detections are given in")
+    p.add_argument(
+        "--ghost", action="store_true", help="also draw the detections composed in the wrong order"
+    )
+
+
+def add_snapshot_command(sub: Any, common: argparse.ArgumentParser) -> None:
+    """Register ``snapshot``."""
+    p = add_command(
+        sub, "snapshot", "a self-contained HTML page of the robot (opens offline)", common
+    )
+    p.add_argument("robot", metavar="ROBOT|URDF_PATH", help="a registry robot or a URDF file")
+    add_joint_args(p)
+    _add_drawing(p)
+    p.add_argument(
+        "--meshes",
+        choices=("visual", "collision", "shapes"),
+        default="visual",
+        help="which geometry to draw",
+    )
+    p.add_argument(
+        "--mesh-root",
+        action="append",
+        type=directory,
+        metavar="DIR",
+        help="a directory meshes may also be read from (besides the robot's own); repeatable",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse a mesh that cannot be embedded instead of drawing a stand-in",
+    )
+    p.add_argument("--title", type=utf8, help="page title (default: the robot's name)")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        type=output_html,
+        metavar="FILE.html",
+        help="the page to write (an .html file)",
+    )
+    add_json(p, "the page's path, size, mesh and object counts, warnings")
+    p.set_defaults(func=cmd_snapshot)

@@ -1,0 +1,208 @@
+"""Robots and joint values on the command line: loading, ``--joint``/``--config``/
+``--degrees``/``--no-check-limits``, and the report of the configuration used.
+
+Joint values given on the command line are [rad] for revolute and continuous joints
+and [m] for prismatic ones, or degrees with ``--degrees`` (prismatic joints stay in
+metres). ``--config NAME`` starts from one of the robot's named configurations (its
+SRDF states); ``--joint`` values override it; every joint neither names takes
+kinechain's neutral value (0, or the middle of its limits where they exclude 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from kinechain.cli.args import joint_item, key_value
+from kinechain.cli.errors import cli_message
+from kinechain.cli.output import say
+from kinechain.errors import ConfigurationError, JointLimitError
+
+__all__ = [
+    "add_joint_args",
+    "add_load_args",
+    "check_limits",
+    "configuration",
+    "configuration_lines",
+    "joint_values",
+    "load_robot",
+]
+
+_SNAPSHOT_TAIL = " (kinechain snapshot draws configurations within the limits only)"
+
+
+def add_load_args(p: argparse.ArgumentParser) -> None:
+    """``--xacro-arg`` and ``--package-dir``: how a ``.xacro`` robot file is expanded."""
+    p.add_argument(
+        "--xacro-arg",
+        action="append",
+        type=key_value,
+        metavar="NAME=VALUE",
+        help="an argument of a .xacro robot file (xacro's NAME:=VALUE); repeatable",
+    )
+    p.add_argument(
+        "--package-dir",
+        action="append",
+        type=key_value,
+        metavar="NAME=DIR",
+        help="where ROS package NAME lives, for $(find NAME) and package://NAME; repeatable",
+    )
+
+
+def add_joint_args(p: argparse.ArgumentParser) -> None:
+    """``--joint``, ``--config``, ``--degrees``, ``--no-check-limits`` and the load options."""
+    p.add_argument(
+        "--joint",
+        action="append",
+        type=joint_item,
+        metavar="NAME=VALUE",
+        help="joint value [rad] or [m] (degrees with --degrees); repeat for several joints; "
+        "joints not given take their neutral value (0, or mid-range where 0 is outside "
+        "the limits)",
+    )
+    p.add_argument(
+        "--config",
+        metavar="NAME",
+        help="start from the robot's named configuration NAME (its SRDF states; "
+        "`kinechain robots --json` lists them); --joint values override it",
+    )
+    p.add_argument(
+        "--degrees", action="store_true", help="--joint angles are in degrees (prismatic: m)"
+    )
+    p.add_argument(
+        "--no-check-limits",
+        action="store_true",
+        help="accept joint values outside the URDF limits",
+    )
+    p.set_defaults(limits_flag=True)
+    add_load_args(p)
+
+
+def load_robot(name: str, args: argparse.Namespace | None = None) -> Any:
+    """Load a registry robot or a URDF (or ``.xacro``) file; its warnings go to stderr.
+
+    ``--xacro-arg`` and ``--package-dir`` (when ``args`` has them) expand a ``.xacro`` file.
+    """
+    from kinechain.loading import load
+
+    kwargs: dict[str, Any] = {}
+    if getattr(args, "xacro_arg", None):
+        kwargs["xacro_args"] = dict(args.xacro_arg)
+    if getattr(args, "package_dir", None):
+        kwargs["package_dirs"] = dict(args.package_dir)
+    robot = load(name, **kwargs)
+    command = getattr(args, "command", None)
+    for warning in getattr(robot, "warnings", ()):
+        say(f"warning: {cli_message(str(warning), command)}")
+    return robot
+
+
+def check_limits(args: argparse.Namespace) -> bool:
+    """Whether joint limits are checked (no ``--no-check-limits``)."""
+    return not getattr(args, "no_check_limits", False)
+
+
+def _named(robot: Any, name: str) -> dict[str, float]:
+    """The named configuration ``name`` of ``robot`` [rad or m], by joint name."""
+    states = getattr(robot, "named_configurations", None) or {}
+    if name not in states:
+        raise ConfigurationError.for_name(
+            name,
+            robot.name,
+            list(states),
+            kind="named configuration",
+            hint="the robot's SRDF names them (`kinechain robots --json` lists them)",
+        )
+    return {str(k): float(v) for k, v in states[name].items()}
+
+
+def _given(args: argparse.Namespace) -> dict[str, float]:
+    joints: dict[str, float] = {}
+    for name, value in getattr(args, "joint", None) or ():
+        if name in joints and joints[name] != value:
+            raise ConfigurationError(
+                f"--joint {name} is given twice ({joints[name]:g} and {value:g}); give each "
+                "joint once"
+            )
+        joints[name] = value
+    return joints
+
+
+def _is_angle(robot: Any, name: str) -> bool:
+    info = robot.joints.get(name)
+    return info is None or info.type != "prismatic"
+
+
+def _limit_error(robot: Any, name: str, given: float, rad: float, args: Any) -> None:
+    """Raise the CLI's own limit message for a ``--joint`` value, when it applies."""
+    lo, hi = robot.limits.get(name, (-math.inf, math.inf))
+    if lo <= rad <= hi or not math.isfinite(rad):
+        return
+    flag = getattr(args, "limits_flag", True)
+    tail = "; pass --no-check-limits to accept it" if flag else _SNAPSHOT_TAIL
+    degrees = getattr(args, "degrees", False) and _is_angle(robot, name)
+    if degrees:
+        raise JointLimitError(
+            f'{robot.name}: joint "{name}" = {given:g} deg ({rad:.6g} rad) is outside its '
+            f"limits [{lo:g}, {hi:g}] rad = [{math.degrees(lo):.6g}, {math.degrees(hi):.6g}] "
+            f"deg{tail}"
+        )
+    if _is_angle(robot, name) and lo <= math.radians(given) <= hi:
+        raise JointLimitError(
+            f'{robot.name}: joint "{name}" = {given:g} is outside its limits [{lo:g}, {hi:g}] '
+            f"(rad); did you mean --degrees? ({given:g} deg = {math.radians(given):.6g} rad "
+            f"is inside them){tail.replace('; pass', '; or pass')}"
+        )
+
+
+def joint_values(robot: Any, args: argparse.Namespace) -> dict[str, float]:
+    """The joint values to use, by name [rad or m]: ``--config``, then ``--joint``.
+
+    Values outside the limits (unless ``--no-check-limits``) raise a
+    :class:`JointLimitError` in CLI words: with ``--degrees`` the value as given, in
+    degrees; without it, "did you mean --degrees?" when the value would be inside the
+    limits in degrees.
+    """
+    given = _given(args)
+    joints = _named(robot, args.config) if getattr(args, "config", None) else {}
+    for name, value in given.items():
+        rad = value
+        if getattr(args, "degrees", False) and _is_angle(robot, name):
+            rad = math.radians(value)
+        if name in robot.limits and check_limits(args):
+            _limit_error(robot, name, value, rad, args)
+        joints[name] = rad
+    return joints
+
+
+def configuration(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> dict:
+    """``{"joints": {name: value}, "defaulted": [names]}``: every value used [rad or m]."""
+    values = robot.values(joints, check_limits=check_limits(args))
+    used = dict(zip(robot.joint_names, values.tolist()))
+    return {"joints": used, "defaulted": [n for n in robot.joint_names if n not in joints]}
+
+
+def _source(robot: Any, name: str, args: argparse.Namespace) -> str:
+    given = dict(getattr(args, "joint", None) or ())
+    if name in given:
+        if getattr(args, "degrees", False) and _is_angle(robot, name):
+            return f"given {given[name]:g} deg"
+        return "given"
+    if getattr(args, "config", None):
+        if name in _named(robot, args.config):
+            return f"--config {args.config}"
+    return "* neutral (not given)"
+
+
+def configuration_lines(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> list:
+    """Text lines naming every joint value used, with units, marking defaulted joints."""
+    used = configuration(robot, joints, args)["joints"]
+    if not used:
+        return [f"joints: {robot.name} has none"]
+    w = max(len(n) for n in used)
+    out = [f"joints used ({len(used)}; * = not given, kinechain's neutral value):"]
+    for name, v in used.items():
+        unit = "rad" if _is_angle(robot, name) else "m"
+        out.append(f"  {name:<{w}}  {v:+.6f} {unit:<3}  {_source(robot, name, args)}")
+    return out

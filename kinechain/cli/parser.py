@@ -1,0 +1,54 @@
+"""The ``kinechain`` argument parser, built from each command module's registration."""
+
+from __future__ import annotations
+
+import argparse
+
+from kinechain.cli.args import Parser
+from kinechain.cli.commands_data import add_data_commands
+from kinechain.cli.commands_robot import add_robot_commands
+from kinechain.cli.commands_sensing import add_sensing_commands
+from kinechain.cli.commands_snapshot import add_snapshot_command
+from kinechain.cli.commands_verify import add_verify_commands
+from kinechain.cli.help import HelpFormatter
+
+__all__ = ["build_parser", "common_options"]
+
+
+def common_options() -> argparse.ArgumentParser:
+    """Options every subcommand takes after its name too (``kinechain fk ur5 --debug``)."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--debug",
+        action="store_true",
+        default=argparse.SUPPRESS,  # keeps a --debug given before the subcommand
+        help="show the traceback of an error",
+    )
+    return common
+
+
+def _version() -> str:
+    import kinechain
+
+    return f"kinechain {kinechain.__version__}"
+
+
+def build_parser() -> Parser:
+    """The whole parser: top-level options and every subcommand."""
+    parser = Parser(
+        prog="kinechain",
+        description="Frame-labelled SE(3) chains and forward kinematics on Pinocchio.",
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    parser.add_argument(
+        "--version", action="version", version=_version(), help="print the version and exit"
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    common = common_options()
+    add_verify_commands(sub, common)
+    add_robot_commands(sub, common)
+    add_snapshot_command(sub, common)
+    add_sensing_commands(sub, common)
+    add_data_commands(sub, common)
+    return parser

@@ -1,0 +1,119 @@
+"""The sensor a CLI call resolves from: an attached sensor, any frame of the robot used as
+one, or a sensor attached for this call (``--sensor-at LINK --sensor-xyz --sensor-rpy``),
+optionally with the intrinsics of a ROS ``camera_info`` YAML file (``--camera-info``).
+
+A Python user attaches sensors with ``robot.attach_sensor(...)``; the CLI attaches them
+to the robot it loaded for this one call.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from kinechain.cli.args import input_file, vector
+from kinechain.errors import ConfigurationError, SensorError
+
+__all__ = ["add_sensor_args", "sensor_for_call"]
+
+#: Suffix of the twin sensor the CLI attaches for a frame or a --camera-info call.
+TWIN_SUFFIX = "@cli"
+
+
+def add_sensor_args(p: argparse.ArgumentParser, required: bool = True) -> None:
+    """``--sensor`` and the options that attach one for this call."""
+    p.add_argument(
+        "--sensor",
+        required=required,
+        help="the sensor the detections come from: an attached sensor, any frame of the robot, "
+        "or a new name with --sensor-at",
+    )
+    p.add_argument(
+        "--sensor-at",
+        metavar="LINK",
+        help="attach --sensor to LINK for this call (with --sensor-xyz / --sensor-rpy)",
+    )
+    p.add_argument(
+        "--sensor-xyz",
+        type=vector(3, "X,Y,Z"),
+        metavar="X,Y,Z",
+        help="the attached sensor's origin in LINK [m] (default 0,0,0)",
+    )
+    p.add_argument(
+        "--sensor-rpy",
+        type=vector(3, "R,P,Y"),
+        metavar="R,P,Y",
+        help="the attached sensor's roll, pitch, yaw in LINK [rad], URDF convention "
+        "(default 0,0,0)",
+    )
+    p.add_argument(
+        "--camera-info",
+        type=input_file,
+        metavar="FILE.yaml",
+        help="camera intrinsics (and distortion) for this call, from a ROS camera_info YAML file",
+    )
+
+
+def _intrinsics(args: argparse.Namespace) -> Any:
+    if not getattr(args, "camera_info", None):
+        return None
+    from kinechain.sensing.cameras import CameraIntrinsics
+
+    return CameraIntrinsics.from_camera_info(args.camera_info)
+
+
+def _attach(robot: Any, name: str, parent: str, M: np.ndarray, intrinsics: Any) -> str:
+    from kinechain.transform import Transform
+
+    T = Transform(M[:3, :3], M[:3, 3], to_frame=parent, from_frame=name)
+    robot.attach_sensor(name, parent, T, intrinsics=intrinsics)
+    return name
+
+
+def _twin_name(robot: Any, name: str) -> str:
+    twin = name + TWIN_SUFFIX
+    while twin in robot.frame_names:
+        twin += "_"
+    return twin
+
+
+def _unknown(robot: Any, name: str) -> SensorError:
+    return SensorError.for_name(
+        name,
+        robot.name,
+        list(robot.sensors) + [f for f in robot.frame_names if f not in robot.sensors],
+        kind="sensor or frame",
+        hint="give any frame of the robot as --sensor, or attach one for this call with "
+        "--sensor NAME --sensor-at LINK --sensor-xyz X,Y,Z --sensor-rpy R,P,Y",
+    )
+
+
+def sensor_for_call(robot: Any, args: argparse.Namespace) -> str:
+    """The name of the sensor to resolve from, attaching one for this call when needed.
+
+    An attached sensor is used as is; with ``--camera-info``, or when ``--sensor`` names
+    a frame that is not a sensor, a twin sensor ``<name>@cli`` is attached at the same
+    place (identity offset from that frame) carrying the intrinsics.
+    """
+    name, intrinsics = args.sensor, _intrinsics(args)
+    xyz, rpy = args.sensor_xyz, args.sensor_rpy
+    if args.sensor_at is not None:
+        from kinechain.transform import Transform
+
+        T = Transform.from_xyz_rpy(
+            xyz or (0.0, 0.0, 0.0), rpy or (0.0, 0.0, 0.0), to_frame=args.sensor_at, from_frame=name
+        )
+        return _attach(robot, name, args.sensor_at, np.asarray(T.matrix), intrinsics)
+    if xyz is not None or rpy is not None:
+        raise ConfigurationError("--sensor-xyz and --sensor-rpy go with --sensor-at LINK")
+    sensor = robot.sensors.get(name)
+    if sensor is not None and intrinsics is None:
+        return name
+    if sensor is not None:
+        M = np.asarray(sensor.T_parent_sensor.matrix)
+        return _attach(robot, _twin_name(robot, name), sensor.parent, M, intrinsics)
+    if name in robot.frame_names:
+        return _attach(robot, _twin_name(robot, name), name, np.eye(4), intrinsics)
+    raise _unknown(robot, name)

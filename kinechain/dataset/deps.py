@@ -1,0 +1,48 @@
+"""Optional dependencies of the records layer, and the compiled kernel's thread count."""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+from collections.abc import Iterator
+from typing import Any
+
+from kinechain.errors import MissingDependencyError
+
+__all__ = ["INSTALL", "kernel_threads", "need"]
+
+#: The pip command of each optional extra.
+INSTALL = {"dataset": 'pip install "kinechain[dataset]"', "logs": 'pip install "kinechain[logs]"'}
+
+
+def need(module: str, extra: str = "dataset") -> Any:
+    """Import ``module`` or raise :class:`MissingDependencyError` with the pip command."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"kinechain.{extra} needs {module.split('.')[0]} ({exc}); install it with "
+            f"{INSTALL[extra]}"
+        ) from None
+
+
+@contextlib.contextmanager
+def kernel_threads(n: int | None) -> Iterator[None]:
+    """Run the compiled FK kernel on ``n`` threads in this (calling) thread.
+
+    ``None`` leaves numba's setting; without numba (the numpy backend) nothing changes.
+    """
+    if n is None:
+        yield
+        return
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - the numpy backend has no threads
+        yield
+        return
+    old = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)

@@ -1,0 +1,124 @@
+"""Parquet files of a dataset: which files, where their outputs go, and one file's poses.
+
+:func:`plan_files` finds the input files (a directory's ``*.parquet``, a glob, or one
+file), maps each onto the output directory (refusing to overwrite an input) and checks
+that the first file has the state columns; :func:`poses_file` appends pose columns to
+one file and writes it atomically (one task of ``kinechain dataset poses``).
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from kinechain.dataset.deps import kernel_threads
+from kinechain.dataset.poses import pose_columns
+from kinechain.dataset.states import StateSpec, state_matrix
+from kinechain.errors import ConfigurationError, KinechainError, OutputPathError
+
+__all__ = ["FilePlan", "input_files", "output_paths", "plan_files", "poses_file"]
+
+
+@dataclass(frozen=True)
+class FilePlan:
+    """Input files, their output paths (same relative layout), and the state spec."""
+
+    root: Path
+    files: tuple[Path, ...]
+    outputs: tuple[Path, ...]
+    spec: StateSpec
+
+
+def input_files(spec: str) -> tuple[Path, list[Path]]:
+    """``(root, files)``: a directory's ``*.parquet`` (recursively), a glob, or one file."""
+    p = Path(spec)
+    if p.is_dir():
+        files = sorted(f for f in p.rglob("*.parquet") if f.is_file())
+        root = p
+    elif any(ch in spec for ch in "*?["):
+        files = sorted(Path(f) for f in glob.glob(spec, recursive=True) if Path(f).is_file())
+        stem = spec.split("*")[0].split("?")[0].split("[")[0]
+        root = Path(stem) if stem.endswith(os.sep) else Path(stem).parent
+    else:
+        files, root = ([p], p.parent) if p.is_file() else ([], p)
+    if not files:
+        raise ConfigurationError(
+            f'no Parquet files in "{spec}"; give a dataset directory, a glob such as '
+            '"data/**/*.parquet", or a .parquet file'
+        )
+    return root, files
+
+
+def output_paths(root: Path, files: list[Path], out_dir: str) -> list[Path]:
+    """Each file's output path under ``out_dir``; an input is never overwritten."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OutputPathError(f'output "{out}" exists and is not a directory; give -o a directory')
+    dsts = [out / f.relative_to(root) for f in files]
+    srcs = {f.resolve() for f in files}
+    for d in dsts:
+        if d.resolve() in srcs:
+            raise OutputPathError(
+                f'output "{d}" would overwrite its input; choose another -o directory'
+            )
+    return dsts
+
+
+def plan_files(data: str, out_dir: str, spec: StateSpec) -> FilePlan:
+    """The files of ``data``, their outputs under ``out_dir``, and a column check."""
+    import pyarrow.parquet as pq
+
+    root, files = input_files(data)
+    dsts = output_paths(root, files, out_dir)
+    names = pq.read_schema(files[0]).names
+    missing = [c for c in spec.columns if c not in names]
+    if missing:
+        raise ConfigurationError(
+            f"{files[0]} has no column {missing[0]!r}; columns: {names[:30]} "
+            "(pass --state-column or --joint-columns)"
+        )
+    return FilePlan(root, tuple(files), tuple(dsts), spec)
+
+
+def _with_poses(src: str, robot: Any, frames: tuple[str, ...], spec: StateSpec,
+                check_limits: bool) -> tuple[Any, dict[str, Any]]:  # fmt: skip
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(src)
+    Q = state_matrix(table, spec)
+    with kernel_threads(1):
+        M = robot.fk_batch(Q, frames=frames, check_limits=check_limits)
+    new = pose_columns(M, frames)
+    for name, values in new.items():
+        if name in table.column_names:
+            raise ConfigurationError(f"column {name!r} already exists")
+        table = table.append_column(name, pa.array(values))
+    return table, new
+
+
+def poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: StateSpec,
+               check_limits: bool) -> int:  # fmt: skip
+    """Read one Parquet file, append pose columns, write it (atomically); its row count.
+
+    A :class:`KinechainError` is raised again with the file's name in front.
+    """
+    import pyarrow.parquet as pq
+
+    try:
+        table, new = _with_poses(src, robot, frames, spec, check_limits)
+    except KinechainError as exc:
+        try:
+            wrapped = type(exc)(f"{src}: {exc}")
+        except TypeError:  # pragma: no cover - classes with extra arguments
+            raise exc from None
+        raise wrapped from None
+    Path(dst).parent.mkdir(parents=True, exist_ok=True)
+    tmp = f"{dst}.tmp-{os.getpid()}"
+    # dictionary-encode the original columns only: for float poses it is wasted work
+    pq.write_table(table, tmp, use_dictionary=[c for c in table.column_names if c not in new])
+    os.replace(tmp, dst)
+    return table.num_rows

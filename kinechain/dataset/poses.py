@@ -1,0 +1,250 @@
+"""Forward kinematics over tables: a dask array of configurations to poses, and pose
+columns appended to a pandas or dask DataFrame of joint states.
+
+* :func:`fk_dask`: a dask array ``Q`` (N, dof), chunked along N, to a dask array
+  (N, len(frames), 4, 4) of poses ``T_base_frame`` [m], one
+  :func:`~kinechain.batch.fk.fk_batch` call per chunk (``map_blocks`` with an explicit
+  ``meta``: nothing is ever called on dummy inputs).
+* :func:`add_poses`: seven float64 columns per frame, ``{frame}.x/.y/.z`` [m, base frame]
+  and ``{frame}.qx/.qy/.qz/.qw`` (unit quaternion, ``qw >= 0``), computed per partition.
+* :func:`warm_workers`: the first-call (numba compile or cache load) cost per worker.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from kinechain.dataset.deps import kernel_threads, need
+from kinechain.dataset.states import StateSpec, check_columns, state_matrix
+from kinechain.errors import ConfigurationError, ShapeError
+
+__all__ = [
+    "POSE_FIELDS",
+    "add_poses",
+    "check_frames",
+    "fk_dask",
+    "pose_columns",
+    "pose_names",
+    "warm_workers",
+]
+
+#: The seven columns :func:`add_poses` writes per frame: position [m] and unit quaternion.
+POSE_FIELDS = ("x", "y", "z", "qx", "qy", "qz", "qw")
+
+
+def check_frames(robot: Any, frames: Any) -> tuple[str, ...]:
+    """``frames`` as a validated tuple of frame names (``None``: every link)."""
+    if frames is None:
+        return tuple(robot.link_names)
+    if isinstance(frames, str):
+        raise ConfigurationError(
+            f"frames must be a sequence of frame names, got the string {frames!r}; "
+            f"pass [{frames!r}]"
+        )
+    out = tuple(frames)
+    for f in out:
+        robot.frame_index(f)  # FrameNotFoundError with suggestions
+    if not out:
+        raise ConfigurationError("frames is empty; name at least one frame, e.g. frames=['tool']")
+    return out
+
+
+def _robot_token(robot: Any) -> str:
+    """A deterministic token of what the robot computes (URDF, base, sensors)."""
+    from dask.base import tokenize
+
+    sensors = [
+        (s.name, s.parent, np.asarray(s.T_parent_sensor.matrix).tobytes())
+        for s in robot.sensors.values()
+    ]
+    return tokenize(robot.name, robot.urdf.text, robot.floating_base, robot.frame_names, sensors)
+
+
+def _fk_block(
+    q: np.ndarray, robot: Any, frames: tuple[str, ...], dtype: np.dtype, check_limits: bool,
+    threads: int | None,
+) -> np.ndarray:  # fmt: skip
+    with kernel_threads(threads):
+        return robot.fk_batch(
+            np.ascontiguousarray(q), frames=frames, dtype=dtype, check_limits=check_limits
+        )
+
+
+def _dask_configurations(da: Any, robot: Any, Q: Any) -> Any:
+    if not isinstance(Q, da.Array):
+        Q = da.from_array(np.asarray(Q), chunks=(max(1, min(len(Q), 1 << 17)), -1))
+    if Q.ndim != 2 or Q.shape[1] != robot.dof:
+        raise ConfigurationError(
+            f"{robot.name} takes Q of shape (N, {robot.dof}) in joint_names order "
+            f"{list(robot.joint_names)}, got {Q.shape}"
+        )
+    if not np.issubdtype(Q.dtype, np.number) or np.issubdtype(Q.dtype, np.complexfloating):
+        raise ConfigurationError(f"Q must hold real numbers, got dtype {Q.dtype}")
+    return Q.astype(np.float64).rechunk({1: -1})
+
+
+def fk_dask(
+    robot: Any,
+    Q: Any,
+    frames: Sequence[str] | None = None,
+    *,
+    dtype: Any = np.float64,
+    check_limits: bool = True,
+    kernel_threads: int | None = 1,
+) -> Any:
+    """Poses ``T_base_frame`` of ``frames`` for a dask array of configurations.
+
+    Args:
+        robot: a loaded Robot (pickled to the workers).
+        Q: joint values, a dask (or numpy) array of shape (N, dof) in ``robot.joint_names``
+            order [rad or m], chunked along N; the dof axis is rechunked to one chunk.
+        frames: frame names; ``None`` means ``robot.link_names``.
+        dtype: ``np.float64`` or ``np.float32`` output.
+        check_limits: reject values outside the URDF limits (raised when computed).
+        kernel_threads: threads of the compiled kernel per task (default 1: Dask
+            runs one task per worker thread); ``None`` leaves numba's setting.
+
+    Returns:
+        A lazy dask array (N, len(frames), 4, 4) [m], chunks ``(Q.chunks[0], F, 4, 4)``.
+
+    Raises:
+        ConfigurationError: ``Q`` not 2-D with ``dof`` columns, or not numeric.
+        FrameNotFoundError: an unknown frame. ShapeError: an unknown dtype.
+    """
+    da = need("dask.array")
+    fr = check_frames(robot, frames)
+    dt = np.dtype(dtype) if dtype in (np.float64, np.float32, "float64", "float32") else None
+    if dt is None:
+        raise ShapeError(f"dtype must be float64 or float32, got {dtype!r}")
+    Q = _dask_configurations(da, robot, Q)
+    from dask.base import tokenize
+
+    name = "kinechain-fk-" + tokenize(
+        Q.name, fr, dt.str, check_limits, kernel_threads, _robot_token(robot)
+    )
+    return Q.map_blocks(
+        _fk_block, robot, fr, dt, bool(check_limits), kernel_threads, dtype=dt,
+        chunks=(Q.chunks[0], (len(fr),), (4,), (4,)), new_axis=[2, 3],
+        meta=np.empty((0, 0, 0, 0), dt), name=name,
+    )  # fmt: skip
+
+
+def pose_columns(M: np.ndarray, frames: Sequence[str]) -> dict[str, np.ndarray]:
+    """``{frame}.x/.y/.z`` [m] and ``{frame}.qx/.qy/.qz/.qw`` (``qw >= 0``) from (N, F, 4, 4).
+
+    The quaternion is :meth:`Transform.quaternion_xyzw`'s, vectorised (SciPy's
+    conversion, sign fixed so ``qw >= 0``).
+    """
+    from scipy.spatial.transform import Rotation
+
+    out: dict[str, np.ndarray] = {}
+    for k, f in enumerate(frames):
+        T = M[:, k]
+        for i, axis in enumerate("xyz"):
+            out[f"{f}.{axis}"] = np.ascontiguousarray(T[:, i, 3], dtype=np.float64)
+        q = Rotation.from_matrix(T[:, :3, :3]).as_quat() if len(T) else np.empty((0, 4))
+        q[q[:, 3] < 0] *= -1.0
+        for i, c in enumerate(("qx", "qy", "qz", "qw")):
+            out[f"{f}.{c}"] = np.ascontiguousarray(q[:, i])
+    return out
+
+
+def pose_names(frames: Sequence[str]) -> list[str]:
+    """The column names :func:`add_poses` appends for ``frames``, in order."""
+    return [f"{f}.{c}" for f in frames for c in POSE_FIELDS]
+
+
+def _poses_partition(
+    pdf: Any, robot: Any, frames: tuple[str, ...], spec: StateSpec, check_limits: bool,
+    threads: int | None,
+) -> Any:  # fmt: skip
+    """One pandas partition with its pose columns appended."""
+    Q = state_matrix(pdf, spec)
+    with kernel_threads(threads):
+        M = robot.fk_batch(Q, frames=frames, check_limits=check_limits)
+    out = pdf.copy(deep=False)
+    for name, values in pose_columns(M, frames).items():
+        out[name] = values
+    return out
+
+
+def add_poses(
+    robot: Any,
+    df: Any,
+    *,
+    frames: Sequence[str],
+    state_column: str | None = None,
+    joint_columns: Sequence[str] | Mapping[str, str] | None = None,
+    state_names: Sequence[str] | None = None,
+    degrees: bool = False,
+    check_limits: bool = True,
+    kernel_threads: int | None = 1,
+) -> Any:
+    """Append, per frame, seven float64 pose columns to a table of joint states.
+
+    Args:
+        robot: the robot whose joint states the rows hold.
+        df: a pandas or dask DataFrame (the caller's frame is not modified).
+        frames: frames to add, e.g. ``["gripper"]``.
+        state_column: one list column per row (LeRobot's ``"observation.state"``).
+        joint_columns: or one column per joint (``joint_names`` order, or a mapping).
+        state_names: names of the list entries (default ``robot.joint_names``).
+        degrees: angles in the table are degrees (converted to rad).
+        check_limits: reject states outside the URDF limits (``JointLimitError``).
+        kernel_threads: as :func:`fk_dask`.
+
+    Returns:
+        The same kind of frame with columns ``{frame}.x/.y/.z`` [m, base frame] and
+        ``{frame}.qx/.qy/.qz/.qw`` appended (same partitions for a dask frame).
+
+    Raises:
+        ConfigurationError: both or neither state choice, a missing column, a row of the
+        wrong length, a pose column that already exists. FrameNotFoundError: unknown frame.
+        JointLimitError: a state outside the limits (raised when computed).
+    """
+    fr = check_frames(robot, frames)
+    spec = StateSpec.build(
+        robot, state_column=state_column, joint_columns=joint_columns,
+        state_names=state_names, degrees=degrees,
+    )  # fmt: skip
+    columns = [str(c) for c in df.columns]
+    check_columns(columns, spec.columns, "state column")
+    new = pose_names(fr)
+    clash = [c for c in new if c in columns]
+    if clash:
+        raise ConfigurationError(
+            f"the table already has pose column(s) {clash[:7]}; drop them first "
+            "(df.drop(columns=[...])) or choose other frames"
+        )
+    args = (robot, fr, spec, bool(check_limits), kernel_threads)
+    if not hasattr(df, "map_partitions"):  # pandas
+        return _poses_partition(df, *args)
+    meta = df._meta.copy()
+    for c in new:
+        meta[c] = np.empty(0, np.float64)
+    return df.map_partitions(_poses_partition, *args, meta=meta)
+
+
+def _first_call(robot: Any, frames: tuple[str, ...], threads: int | None) -> float:
+    """Seconds of this process's first FK call (kernel compile or cache load) [s]."""
+    t0 = time.perf_counter()
+    with kernel_threads(threads):
+        robot.fk_batch(np.asarray(robot.values())[None, :], frames=frames)
+    return time.perf_counter() - t0
+
+
+def warm_workers(
+    client: Any, robot: Any, frames: Sequence[str] | None = None, kernel_threads: int | None = 1
+) -> dict[str, float]:
+    """Run one FK call on every worker of a ``distributed.Client``; seconds per worker.
+
+    The first call in a process compiles numba's kernels or loads them from numba's
+    on-disk cache (``cache=True``); later calls in that process pay nothing. This is the
+    first-compile cost a caller should report.
+    """
+    fr = check_frames(robot, frames)
+    return {str(k): float(v) for k, v in client.run(_first_call, robot, fr, kernel_threads).items()}

@@ -1,0 +1,221 @@
+"""Joint states in tables: where a row keeps its joint values, and reading them as (N, dof).
+
+A row holds its joint state either in one list column (LeRobot's ``observation.state``)
+or in one column per joint. :class:`StateSpec` validates that choice against a robot;
+:func:`state_matrix` reads a pandas or Arrow table into joint values [rad or m] in
+``robot.joint_names`` order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from kinechain.dataset.deps import need
+from kinechain.errors import ConfigurationError
+
+__all__ = ["StateSpec", "check_columns", "column_names", "state_matrix"]
+
+
+def check_columns(columns: Sequence[str], wanted: Sequence[str], what: str) -> None:
+    """Raise a :class:`ConfigurationError` (with "did you mean") for a missing column."""
+    have = list(columns)
+    for c in wanted:
+        if c not in have:
+            from kinechain.errors import suggest
+
+            close = suggest(str(c), [str(h) for h in have])
+            hint = ("; did you mean " + " or ".join(repr(x) for x in close) + "?") if close else ""
+            raise ConfigurationError(
+                f"{what} {c!r} is not a column of the table{hint}; columns: {have[:30]}"
+            )
+
+
+def column_names(table: Any) -> list[str]:
+    """The column names of a pandas/dask frame or an Arrow table."""
+    if hasattr(table, "column_names"):
+        return list(table.column_names)
+    return [str(c) for c in table.columns]
+
+
+@dataclass(frozen=True)
+class StateSpec:
+    """Where a table row keeps its joint state, and how to read it.
+
+    Attributes:
+        column: the list column (e.g. ``"observation.state"``), or ``None``.
+        joint_columns: one column per joint, in :attr:`Robot.joint_names` order, or ``()``.
+        positions: for a list column, the entry of each joint (``joint_names`` order).
+        width: the list length every row must have.
+        scale: per joint, the factor to [rad] or [m] (pi/180 for angles in degrees).
+    """
+
+    column: str | None
+    joint_columns: tuple[str, ...]
+    positions: tuple[int, ...]
+    width: int
+    scale: tuple[float, ...]
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The table columns the state is read from."""
+        return (self.column,) if self.column is not None else self.joint_columns
+
+    @classmethod
+    def build(
+        cls,
+        robot: Any,
+        *,
+        state_column: str | None = None,
+        joint_columns: Sequence[str] | Mapping[str, str] | None = None,
+        state_names: Sequence[str] | None = None,
+        degrees: bool = False,
+    ) -> StateSpec:
+        """Validate the choice: exactly one of ``state_column`` and ``joint_columns``.
+
+        ``state_names`` names the entries of the list column (default: the robot's
+        ``joint_names``, in order); every joint must be among them, extra entries
+        are ignored. ``joint_columns`` is a sequence in ``joint_names`` order or a
+        mapping ``joint -> column``. ``degrees``: revolute and continuous joint values
+        are in degrees (prismatic stay in metres).
+        """
+        if (state_column is None) == (joint_columns is None):
+            raise ConfigurationError(
+                "give the joint state as state_column='observation.state' (one list column) "
+                "or as joint_columns=[...] (one column per joint), not both and not neither"
+            )
+        scale = tuple(
+            math.pi / 180.0 if degrees and robot.joints[n].type != "prismatic" else 1.0
+            for n in robot.joint_names
+        )
+        if state_column is not None:
+            pos, width = _list_positions(robot, state_names)
+            return cls(str(state_column), (), pos, width, scale)
+        cols = _joint_columns(robot, joint_columns)
+        return cls(None, cols, tuple(range(robot.dof)), robot.dof, scale)
+
+
+def _list_positions(robot: Any, state_names: Sequence[str] | None) -> tuple[tuple[int, ...], int]:
+    names = tuple(robot.joint_names) if state_names is None else tuple(state_names)
+    missing = [n for n in robot.joint_names if n not in names]
+    if missing:
+        raise ConfigurationError(
+            f"state_names {list(names)} lack joint(s) {missing} of {robot.name}; "
+            f"name every joint of {list(robot.joint_names)}"
+        )
+    return tuple(names.index(n) for n in robot.joint_names), len(names)
+
+
+def _joint_columns(robot: Any, joint_columns: Any) -> tuple[str, ...]:
+    if isinstance(joint_columns, Mapping):
+        unknown = [j for j in joint_columns if j not in robot.joint_names]
+        if unknown:
+            robot.values({unknown[0]: 0.0})  # JointNotFoundError with suggestions
+        missing = [n for n in robot.joint_names if n not in joint_columns]
+        if missing:
+            raise ConfigurationError(
+                f"joint_columns names no column for joint(s) {missing} of {robot.name}"
+            )
+        return tuple(str(joint_columns[n]) for n in robot.joint_names)
+    if isinstance(joint_columns, str):
+        raise ConfigurationError(
+            f"joint_columns must be a sequence of column names, got the string "
+            f"{joint_columns!r}; for one list column pass state_column={joint_columns!r}"
+        )
+    cols = tuple(str(c) for c in joint_columns)
+    if len(cols) != robot.dof:
+        raise ConfigurationError(
+            f"joint_columns needs one column per joint of {robot.name} "
+            f"{list(robot.joint_names)}, got {len(cols)}: {list(cols)}"
+        )
+    return cols
+
+
+def _is_arrow_series(values: Any) -> bool:
+    dtype = getattr(values, "dtype", None)
+    return type(dtype).__name__ == "ArrowDtype"
+
+
+def _check_lengths(lengths: np.ndarray, spec: StateSpec) -> None:
+    bad = np.flatnonzero(lengths != spec.width)
+    if len(bad):
+        r = int(bad[0])
+        raise ConfigurationError(
+            f"state column {spec.column!r}: row {r} holds {int(lengths[r])} values, expected "
+            f"{spec.width} (one per name of state_names, or joint_names by default)"
+        )
+
+
+def _arrow_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
+    """An Arrow list column (or a pandas Series backed by Arrow) as float64 (n, width)."""
+    pa = need("pyarrow")
+    pc = need("pyarrow.compute")
+    col = spec.column
+    arr = values if isinstance(values, (pa.Array, pa.ChunkedArray)) else pa.array(values)
+    if isinstance(arr, pa.ChunkedArray):
+        arr = arr.combine_chunks()
+    t = arr.type
+    if not (pa.types.is_list(t) or pa.types.is_large_list(t) or pa.types.is_fixed_size_list(t)):
+        raise ConfigurationError(
+            f"state column {col!r} must hold one list of joint values per row, "
+            f"got Arrow type {arr.type}"
+        )
+    if arr.null_count:
+        row = int(np.flatnonzero(np.asarray(arr.is_null()))[0])
+        raise ConfigurationError(f"state column {col!r}: row {row} is null")
+    _check_lengths(np.asarray(pc.list_value_length(arr), dtype=np.int64), spec)
+    flat = arr.flatten()
+    try:
+        V = np.asarray(flat.to_numpy(zero_copy_only=False), dtype=np.float64)
+    except (TypeError, ValueError, pa.ArrowInvalid):
+        raise ConfigurationError(
+            f"state column {col!r} must hold numbers, got {flat.type}"
+        ) from None
+    return V.reshape(n, spec.width)
+
+
+def _list_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
+    """A list column (pandas Series of arrays/lists, or Arrow) as float64 (n, width)."""
+    pa = need("pyarrow")
+    if isinstance(values, (pa.Array, pa.ChunkedArray)) or _is_arrow_series(values):
+        return _arrow_values(values, spec, n)
+    col = spec.column
+    seq = list(values)
+    if (seq and isinstance(seq[0], str)) or "str" in str(getattr(values, "dtype", "")):
+        first = repr(str(seq[0])[:40]) if seq else "''"
+        raise ConfigurationError(
+            f"state column {col!r} holds strings such as {first}, not lists of "
+            "numbers: dask.dataframe.from_pandas converts object columns to strings; build the "
+            "frame under dask.config.set({'dataframe.convert-string': False}), or read the "
+            "Parquet files with dask.dataframe.read_parquet"
+        )
+    _check_lengths(np.fromiter((np.size(v) for v in seq), np.int64, len(seq)), spec)
+    try:
+        return np.array(seq, dtype=np.float64).reshape(n, spec.width)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"state column {col!r} must hold numbers") from None
+
+
+def state_matrix(table: Any, spec: StateSpec) -> np.ndarray:
+    """Joint values (N, dof) [rad or m], ``joint_names`` order, from a pandas or Arrow table."""
+    n = table.num_rows if hasattr(table, "num_rows") else len(table)
+    check_columns(column_names(table), spec.columns, "state column")
+    if spec.column is not None:
+        Q = _list_values(table[spec.column], spec, n)[:, list(spec.positions)]
+    else:
+        Q = np.empty((n, len(spec.joint_columns)))
+        for k, c in enumerate(spec.joint_columns):
+            col = table[c]
+            a = col.to_numpy() if hasattr(col, "to_numpy") else np.asarray(col)
+            try:
+                Q[:, k] = np.asarray(a, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ConfigurationError(f"joint column {c!r} must hold numbers") from None
+    scale = np.asarray(spec.scale)
+    if (scale != 1.0).any():
+        Q = Q * scale
+    return np.ascontiguousarray(Q)

@@ -1,0 +1,126 @@
+"""Every PointStamped of a ROS 2 MCAP log resolved at its own ``header.stamp``.
+
+One row per detection with ``stamp`` [s], ``x, y, z`` [m, target frame, default the base
+frame], ``round_trip_error`` [m], ``gap`` [s], ``trusted`` and ``error``. A detection the
+buffer cannot answer (stamped before the first or after the last state, or in another
+frame) is a row with NaN coordinates and its message, never fatal.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from kinechain.dataset.deps import need
+from kinechain.dataset.resolution import resolve_rows
+from kinechain.logs.mcap_reading import detections as read_detections
+from kinechain.logs.states import JointStateLog, read_joint_states
+
+__all__ = ["LOG_COLUMNS", "LogResolution", "resolve_log"]
+
+#: The columns of :func:`resolve_log`'s table, in order.
+LOG_COLUMNS = ("stamp", "x", "y", "z", "round_trip_error", "gap", "trusted", "error")
+
+
+@dataclass(frozen=True, eq=False)
+class LogResolution:
+    """Detections of a log resolved at their stamps.
+
+    Attributes:
+        columns: ``LOG_COLUMNS`` -> arrays, one entry per detection, in log order.
+        frame: the frame ``x, y, z`` are in. sensor: the sensor they came from.
+        states: the :class:`~kinechain.logs.states.JointStateLog` used.
+        problems: one line per detection not resolved (``error`` of its row).
+    """
+
+    columns: dict[str, Any]
+    frame: str
+    sensor: str
+    states: JointStateLog
+    problems: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.columns["stamp"])
+
+    def to_arrow(self) -> Any:
+        """The table as a ``pyarrow.Table`` (metadata: frame, sensor, units)."""
+        pa = need("pyarrow", "logs")
+        table = pa.table({k: self.columns[k] for k in LOG_COLUMNS})
+        meta = {
+            "kinechain.frame": self.frame,
+            "kinechain.sensor": self.sensor,
+            "kinechain.units": "stamp [s], x y z [m], round_trip_error [m], gap [s]",
+        }
+        return table.replace_schema_metadata(meta)
+
+    def write_parquet(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`to_arrow` to ``path`` (Parquet)."""
+        pq = need("pyarrow.parquet", "logs")
+        pq.write_table(self.to_arrow(), os.fspath(path))
+
+
+def _columns(stamps: np.ndarray, in_sensor: np.ndarray, cols: dict[str, Any]) -> dict:
+    """The full table: resolved rows where ``in_sensor``, empty rows elsewhere."""
+    n = len(stamps)
+    out: dict[str, Any] = {"stamp": stamps}
+    for k in LOG_COLUMNS[1:]:
+        full = np.full(n, None, dtype=object) if k == "error" else np.full(n, np.nan)
+        if k == "trusted":
+            full = np.zeros(n, bool)
+        full[in_sensor] = cols[k]
+        out[k] = full
+    return out
+
+
+def resolve_log(
+    path: str | os.PathLike[str],
+    robot: Any,
+    *,
+    sensor: str,
+    detections: str,
+    joint_topic: str = "/joint_states",
+    base_topic: str | None = None,
+    odom_frame: str = "odom",
+    base_child_frame: str | None = None,
+    target: str | None = None,
+    check_limits: bool = True,
+) -> LogResolution:
+    """Resolve every ``PointStamped`` on ``detections`` at its own ``header.stamp``.
+
+    ``sensor``: the attached sensor whose frame the points are in (``header.frame_id``);
+    ``detections``: the ``geometry_msgs/msg/PointStamped`` topic (points in metres);
+    ``joint_topic, base_topic, odom_frame, base_child_frame, check_limits``: as
+    :func:`~kinechain.logs.states.read_joint_states`; ``target``: the frame to resolve
+    into (default the base frame; with a base topic, ``odom_frame`` too).
+
+    Returns a :class:`LogResolution`, one row per detection in log order; rows not
+    resolved carry NaN coordinates, ``trusted=False`` and their reason in ``error``
+    (also listed in ``problems``). Raises SensorError (unknown sensor),
+    FrameNotFoundError (unknown target), ConfigurationError (as read_joint_states; a
+    detection topic of another type).
+    """
+    if sensor not in robot.sensors:
+        robot.resolve(np.zeros(3), sensor=sensor)  # SensorError with suggestions
+    states = read_joint_states(
+        path, robot, joint_topic, base_topic=base_topic, odom_frame=odom_frame,
+        base_child_frame=base_child_frame, check_limits=check_limits,
+    )  # fmt: skip
+    stamps, points, frames = read_detections(path, detections)
+    in_sensor = np.array([f == sensor for f in frames], bool)
+    cols = resolve_rows(
+        robot, states.buffer, points[in_sensor], stamps[in_sensor], sensor=sensor, target=target
+    )
+    out = _columns(stamps, in_sensor, cols)
+    for i in np.flatnonzero(~in_sensor).tolist():
+        out["error"][i] = (
+            f'detection frame_id "{frames[i]}" is not the sensor "{sensor}"; resolve it with '
+            "the sensor whose frame it is in"
+        )
+    out["error"] = out["error"].tolist()
+    problems = tuple(
+        f"{detections} #{i} at {stamps[i]:.9f} s: {e}" for i, e in enumerate(out["error"]) if e
+    )
+    return LogResolution(out, target or robot.base_frame, sensor, states, problems)
