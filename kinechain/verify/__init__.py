@@ -9,7 +9,8 @@ It stands beside the layer stack and imports nothing of kinechain but the ground
 * :mod:`kinechain.verify.drift` (with ``drift_inputs``): the numerical-drift lab.
 
 The names below load lazily, so ``import kinechain.verify.oracle`` loads neither SciPy nor
-the check.
+the check. (The function ``check`` is ``kinechain.check`` or ``kinechain.verify.check.check``:
+``kinechain.verify.check`` is the module.)
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ __all__ = [
     "JacobianError",
     "LinkError",
     "OracleTree",
-    "check",
     "forward_kinematics",
     "parse",
     "run_drift",
@@ -35,7 +35,6 @@ _EXPORTS = {
     "CheckReport": "kinechain.verify.report",
     "JacobianError": "kinechain.verify.report",
     "LinkError": "kinechain.verify.report",
-    "check": "kinechain.verify.check",
     "DriftReport": "kinechain.verify.drift",
     "DriftRun": "kinechain.verify.drift",
     "run_drift": "kinechain.verify.drift",

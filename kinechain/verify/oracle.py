@@ -67,7 +67,7 @@ from kinechain.verify.oracle_geometry import (
     rotation_drift,
     rotation_rpy,
 )
-from kinechain.verify.oracle_jacobian import column_labels, geometric_jacobian
+from kinechain.verify.oracle_jacobian import column_labels, column_slices, geometric_jacobian
 from kinechain.verify.oracle_values import as_pose, joint_values
 from kinechain.verify.oracle_xml import OracleJoint, OracleMimic, read_urdf
 
@@ -103,11 +103,14 @@ class OracleTree:
     _by_name: dict[str, OracleJoint] = field(init=False, repr=False)
     _parent_joint: dict[str, OracleJoint] = field(init=False, repr=False)
     _link_set: frozenset[str] = field(init=False, repr=False)
+    _columns: dict[str, slice] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._by_name = {joint.name: joint for joint in self.joints}
         self._parent_joint = {joint.child: joint for joint in self.joints}
         self._link_set = frozenset(self.links)
+        independent = [self._by_name[name] for name in self.independent_joint_names]
+        self._columns = column_slices(independent)
 
     def forward_kinematics(
         self, joints: Mapping[str, object] | None = None, *, root_pose: np.ndarray | None = None
@@ -246,11 +249,10 @@ class OracleTree:
             if joint.type != "fixed":
                 moving.append((joint, *self._leader(joint)))
             link = joint.parent
-        independent = [self._by_name[name] for name in self.independent_joint_names]
         return geometric_jacobian(
             frame,
             moving,
-            independent,
+            self._columns,
             poses,
             joint_frames,
             root=self.root,

@@ -24,6 +24,8 @@ __all__ = [
     "JACOBIAN_WIDTH",
     "TWIST_LABELS",
     "column_labels",
+    "column_slices",
+    "cross",
     "geometric_jacobian",
     "joint_columns",
     "revolute_column",
@@ -54,10 +56,20 @@ def column_labels(joints: Sequence[OracleJoint], *, include_base: bool = False) 
     return tuple(labels)
 
 
+def column_slices(independent: Sequence[OracleJoint]) -> dict[str, slice]:
+    """``{joint: its columns}`` in a Jacobian of the ``independent`` joints (in order)."""
+    slices, start = {}, 0
+    for joint in independent:
+        width = JACOBIAN_WIDTH.get(joint.type, 1)
+        slices[joint.name] = slice(start, start + width)
+        start += width
+    return slices
+
+
 def geometric_jacobian(
     frame: str,
     moving: Sequence[tuple[OracleJoint, OracleJoint, float]],
-    independent: Sequence[OracleJoint],
+    columns: Mapping[str, slice],
     poses: Mapping[str, np.ndarray],
     joint_frames: Mapping[str, np.ndarray],
     *,
@@ -69,31 +81,39 @@ def geometric_jacobian(
 
     ``moving``: ``(joint, leader, multiplier)`` for each non-fixed joint between the root
     and ``frame``, with the independent joint that drives it and d(joint) / d(leader).
-    ``independent``: the column order. ``poses``: ``{link: T_base_link}``; ``joint_frames``:
-    ``{joint: T_base_joint}`` (before the joint's motion). ``include_base`` adds the six
-    columns of the root link's body twist first; ``expressed_in`` (a link) rotates both
-    halves by ``R_link_base``.
+    ``columns``: each independent joint's columns (:func:`column_slices`). ``poses``:
+    ``{link: T_base_link}``; ``joint_frames``: ``{joint: T_base_joint}`` (before the joint's
+    motion). ``include_base`` adds the six columns of the root link's body twist first;
+    ``expressed_in`` (a link) rotates both halves by ``R_link_base``.
     """
     point = poses[frame][:3, 3]
-    blocks = {joint.name: np.zeros((6, JACOBIAN_WIDTH.get(joint.type, 1))) for joint in independent}
+    base = 6 if include_base else 0
+    width = max((s.stop for s in columns.values()), default=0)
+    J = np.zeros((6, base + width))
     for joint, leader, multiplier in moving:
         own = joint_columns(joint, joint_frames[joint.name], poses[joint.child], point)
-        blocks[leader.name] += multiplier * own
-    parts = [blocks[joint.name] for joint in independent]
+        where = columns[leader.name]
+        J[:, base + where.start : base + where.stop] += multiplier * own
     if include_base:
         T_base = poses[root]
-        parts.insert(0, twist_columns(T_base[:3, :3], T_base[:3, 3], point))
-    J = np.hstack(parts) if parts else np.zeros((6, 0))
+        J[:, :6] = twist_columns(T_base[:3, :3], T_base[:3, 3], point)
     if expressed_in is not None:
         R_link_base = poses[expressed_in][:3, :3].T
         J = np.vstack((R_link_base @ J[:3], R_link_base @ J[3:]))
     return J
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two vectors (3,), written out (numpy's ``cross`` is general and slow)."""
+    return np.array(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
+
+
 def revolute_column(axis: np.ndarray, on_axis: np.ndarray, point: np.ndarray) -> np.ndarray:
     """``(w x (p - p_j), w)``, shape (6,): rotation about the unit ``axis`` through
     ``on_axis``, seen at ``point`` (all in the base frame)."""
-    return np.concatenate((np.cross(axis, point - on_axis), axis))
+    return np.concatenate((cross(axis, point - on_axis), axis))
 
 
 def twist_columns(R: np.ndarray, origin: np.ndarray, point: np.ndarray) -> np.ndarray:

@@ -3,16 +3,19 @@ with the right link named (negative controls prove the check can fail)."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
+import kinechain.verify.check as check_module
 from kinechain import URDFError
 from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
-from kinechain.robot.model import load
+from kinechain.loading import load
 from kinechain.robot.registry import registry
 from kinechain.verify.check import check, rotation_angle
+from kinechain.verify.oracle import parse
 
 UNLOADABLE = {"ur_ur3", "alex_psyonic_hands"}  # see test_model: broken example-robot-data files
 
@@ -159,3 +162,118 @@ def test_report_json_shape():
         "passed",
     }
     assert d["robot"] == "ur5" and d["dof"] == 6 and d["passed"] is True
+
+
+# ------------------------------------------------------------------ the report itself
+
+
+def _wrong_only_at(chain, corner, link, shift_m):
+    """``chain`` with ``link`` moved by ``shift_m`` along x at the configuration ``corner``
+    (joint values by name) and nowhere else."""
+
+    def broken(values, base_pose):
+        out = dict(chain(values, base_pose))
+        if all(values[n] == v for n, v in corner.items()):
+            T = np.array(out[link], dtype=float)
+            T[0, 3] += shift_m
+            out[link] = T
+        return out
+
+    return broken
+
+
+def test_worst_configuration_is_where_the_chain_is_wrong():
+    # INLINE's limits are [-2, 2]: the corners are (-2, -2), (2, 2), (-2, 2) and (2, -2)
+    # (lower and upper alternating, the first joint at its upper limit); the chain is wrong
+    # only at the last one, so that is the worst configuration whatever the random samples
+    robot = load(INLINE)
+    corner = {"j1": 2.0, "j2": -2.0}
+    chain = _wrong_only_at(buggy_chain(robot), corner, "l2", 1e-6)
+    report = check(robot, samples=5, seed=4, chain=chain)
+    assert not report.passed
+    assert dict(report.worst_configuration) == corner
+    assert report.worst_link == "l2" and report.first_failing_link == "l2"
+    assert report.per_link["l2"].translation == pytest.approx(1e-6, rel=1e-6)
+    assert report.per_link["l3"].translation <= CHECK_TRANSLATION_TOLERANCE_M
+    # a passing check names the configuration of its largest (tiny) error, one of those run
+    good = check(robot, samples=0, chain=buggy_chain(robot))
+    assert set(good.worst_configuration) == {"j1", "j2"}
+
+
+def test_worst_jacobian_configuration_is_where_the_jacobian_is_wrong(peer_jacobian):
+    robot = load(INLINE)
+    corner = {"j1": -2.0, "j2": 2.0}
+    peer = peer_jacobian(robot)
+
+    def jacobian(frame, joints, base_pose, expressed_in):
+        J = peer(frame, joints, base_pose, expressed_in)
+        if frame == "l3" and all(joints[n] == v for n, v in corner.items()):
+            J = J.copy()
+            J[4, 1] += 1e-6  # wy of j2's column
+        return J
+
+    report = check(robot, samples=5, seed=4, jacobian=jacobian)
+    assert report.passed is False
+    assert report.max_translation_error <= CHECK_TRANSLATION_TOLERANCE_M
+    assert dict(report.worst_jacobian_configuration) == corner
+    assert report.worst_jacobian_link == "l3" == report.first_failing_jacobian_link
+    assert report.worst_jacobian_column == "j2"
+    assert report.max_jacobian_error == pytest.approx(1e-6, rel=1e-6)
+
+
+def test_report_repr_is_one_line():
+    robot = load("panda")
+    report = check(robot, samples=1, jacobians=True)
+    text = repr(report)
+    assert "\n" not in text and len(text) < 300, text
+    assert text.startswith("CheckReport('panda': passed, 6 configurations, 8 dof, 13 links; ")
+    assert f"max |dt| {report.max_translation_error:.2e} m" in text
+    assert f"max |dR| {report.max_rotation_error:.2e} rad at '{report.worst_link}'" in text
+    assert f"max |dJ| {report.max_jacobian_error:.2e} at '{report.worst_jacobian_link}'" in text
+    # the worst links are named, not every link (the old repr listed per_link in full)
+    assert sum(f"'{link}'" in text for link in robot.link_names) <= 2
+    failing = check(robot, samples=1, chain=buggy_chain(robot, mm_joint="panda_joint4"))
+    assert repr(failing).startswith("CheckReport('panda': FAILED, ")
+    assert "max |dJ|" not in repr(failing)  # Jacobians were not checked there
+
+
+# ------------------------------------------------------------------ exit status
+
+
+def test_a_failing_check_exits_1_on_the_command_line(tmp_path, monkeypatch, capsys):
+    """A robot and an oracle made to disagree: the oracle reads INLINE with j2's origin 1 mm
+    longer than the file the robot was loaded from."""
+    from kinechain.cli import main
+
+    path = tmp_path / "controls.urdf"
+    path.write_text(INLINE, encoding="utf-8")
+    assert main(["check", str(path), "--samples", "2"]) == 0  # the same robot agrees
+    assert "1/1 robots pass" in capsys.readouterr().out
+    longer = INLINE.replace('<origin xyz="0.4 0 0"', '<origin xyz="0.401 0 0"')
+    assert longer != INLINE
+    monkeypatch.setattr(check_module, "oracle_tree", lambda robot: parse(longer))
+    report = check(load(path), samples=2)
+    assert report.passed is False and report.first_failing_link == "l2"
+    assert report.per_link["l2"].translation == pytest.approx(1e-3, rel=1e-6)
+    assert main(["check", str(path), "--samples", "2"]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out and "0/1 robots pass" in out
+    assert main(["check", str(path), "--samples", "2", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["passed"] is False
+
+
+def test_a_failing_jacobian_check_exits_1_on_the_command_line(monkeypatch, capsys, peer_jacobian):
+    from kinechain.cli import main
+
+    assert main(["check", "ur5", "--samples", "1", "--jacobians"]) == 0
+    capsys.readouterr()
+    monkeypatch.setattr(
+        check_module,
+        "robot_jacobian",
+        lambda robot: peer_jacobian(robot, flip_column="shoulder_lift_joint"),
+    )
+    report = check(load("ur5"), samples=1, jacobians=True)
+    assert report.passed is False and report.worst_jacobian_column == "shoulder_lift_joint"
+    assert report.max_translation_error <= CHECK_TRANSLATION_TOLERANCE_M  # poses still agree
+    assert main(["check", "ur5", "--samples", "1", "--jacobians"]) == 1
+    assert "FAIL" in capsys.readouterr().out

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from kinechain.constants import REPROJECT_THRESHOLD
@@ -115,13 +115,34 @@ def test_origin_and_motion_matrices() -> None:
 
 unit_floats = st.floats(-1.0, 1.0, allow_nan=False)
 angles = st.floats(-10.0, 10.0, allow_nan=False)
+#: Shortest axis the properties are tested on: below it a unit axis is mostly rounding.
+MIN_AXIS_NORM = 1e-3
+#: Axes with a direction: hypothesis draws only these (no early return skips a case).
+axes = st.tuples(unit_floats, unit_floats, unit_floats).filter(
+    lambda a: float(np.linalg.norm(a)) >= MIN_AXIS_NORM
+)
 
 
-@given(st.tuples(unit_floats, unit_floats, unit_floats), angles, angles)
+def test_the_axis_strategy_generates_enough_cases() -> None:
+    # the filter must not starve the properties below: of 100 examples asked for, every
+    # one run is a valid axis and at least 100 run (hypothesis counts only valid examples)
+    seen: list[tuple[float, float, float]] = []
+
+    @settings(max_examples=100, database=None, derandomize=True)
+    @given(axes)
+    def record(axis: tuple[float, float, float]) -> None:
+        seen.append(axis)
+
+    record()
+    assert len(seen) >= 100
+    assert all(np.linalg.norm(axis) >= MIN_AXIS_NORM for axis in seen)
+    assert len({tuple(np.sign(axis)) for axis in seen}) >= 8  # many directions, not one
+
+
+@given(axes, angles, angles)
 def test_axis_angle_properties(axis: tuple[float, float, float], a: float, b: float) -> None:
     k = np.array(axis)
-    if np.linalg.norm(k) < 1e-3:
-        return
+    assert np.linalg.norm(k) >= MIN_AXIS_NORM  # the strategy's promise
     k = k / np.linalg.norm(k)
     R_a, R_b = rotation_axis_angle(k, a), rotation_axis_angle(k, b)
     np.testing.assert_allclose(R_a @ k, k, atol=1e-12)  # the axis is left in place
@@ -130,11 +151,10 @@ def test_axis_angle_properties(axis: tuple[float, float, float], a: float, b: fl
     assert np.linalg.det(R_a) == pytest.approx(1.0, abs=1e-12)
 
 
-@given(st.tuples(unit_floats, unit_floats, unit_floats))
+@given(axes)
 def test_planar_basis_is_right_handed(axis: tuple[float, float, float]) -> None:
     n = np.array(axis)
-    if np.linalg.norm(n) < 1e-3:
-        return
+    assume(np.linalg.norm(n) >= MIN_AXIS_NORM)  # the strategy's promise, stated
     n = n / np.linalg.norm(n)
     u, v = planar_basis(n)
     np.testing.assert_allclose([u @ u, v @ v, u @ v, u @ n, v @ n], [1, 1, 0, 0, 0], atol=1e-12)
@@ -599,9 +619,12 @@ def test_long_awkward_chain_stays_orthonormal() -> None:
     values = {f"j{i}": 0.5 * math.sin(1.7 * i) + 1.1 for i in range(n)}
     poses = tree.forward_kinematics(values)
     assert len(poses) == n + 1
-    for T in poses.values():
-        assert rotation_drift(T[:3, :3]) < REPROJECT_THRESHOLD
-    assert 0.0 <= tree.max_drift
+    drifts = [float(np.linalg.norm(T[:3, :3].T @ T[:3, :3] - np.eye(3))) for T in poses.values()]
+    assert max(drifts) < REPROJECT_THRESHOLD  # so no pose was re-projected: each returned
+    # pose is the composed product whose drift the guard measured, and max_drift must be
+    # exactly the largest drift measured here, independently, on the returned poses
+    assert tree.max_drift == max(drifts)
+    assert tree.max_drift > 0.0  # 200 awkward products do not round to an exact rotation
 
 
 def test_polygon_chain_closes() -> None:
