@@ -1,0 +1,85 @@
+"""Plausibility warnings (issue 20): detections farther from a sensor than its declared
+maximum range are flagged in ``Resolution.warnings``, with the unit that would fit; the
+grouped values of ``resolve`` (Noise, StateSource) stand in for their keywords."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinechain.errors import ConfigurationError, SensorError
+from kinechain.sensing.options import Noise, StateSource
+from kinechain.sensing.resolve import resolve
+from kinechain.sensing.sensors import CAMERA_MAX_RANGE_M, attach_sensor
+from kinechain.tour import TOUR_JOINTS
+from kinechain.transform import Transform
+
+
+def test_millimetres_given_as_metres_are_flagged(ur5):
+    # the issue's case: 120, -50, 310 (mm) given as metres is |p| = sqrt(113000) = 336.16 m from the camera
+    res = ur5.resolve([120, -50, 310], sensor="wrist_camera", joints=TOUR_JOINTS)
+    assert res.trusted  # epsilon cannot see it: the chain is fine
+    (w,) = res.warnings
+    assert "1 detection(s) (row(s) [0]) lie up to 336.2 m" in w
+    assert "beyond its max_range of 20 m" in w and 'pass unit="mm"' in w
+    mm = ur5.resolve([120, -50, 310], sensor="wrist_camera", joints=TOUR_JOINTS, unit="mm")
+    assert mm.warnings == ()
+    near = ur5.resolve(
+        [[0.1, 0.0, 1.0], [0.0, 0.0, 19.9]], sensor="wrist_camera", joints=TOUR_JOINTS
+    )
+    assert near.warnings == ()
+    assert CAMERA_MAX_RANGE_M == 20.0 and ur5.sensors["wrist_camera"].max_range == 20.0
+
+
+def test_far_points_in_millimetres_say_check_the_unit(ur5):
+    res = ur5.resolve(
+        [[0, 0, 1.0], [0, 0, 25000.0]], sensor="wrist_camera", joints=TOUR_JOINTS, unit="mm"
+    )
+    (w,) = res.warnings
+    assert "(row(s) [1]) lie up to 25 m" in w and "check the detections' unit" in w
+    assert 'unit="mm"' not in w
+
+
+def test_declared_and_attached_max_range(panda, arm):
+    assert panda.sensors["hand_camera"].max_range == 10.0  # robots/sensors.json
+    res = panda.resolve([0.0, 0.0, 12.0], sensor="hand_camera")
+    assert "beyond its max_range of 10 m" in res.warnings[0]
+    # a non-camera sensor has no default range: nothing is flagged
+    assert arm.sensors["wrist_camera"].max_range is None
+    assert arm.resolve([0, 0, 1e4], sensor="wrist_camera").warnings == ()
+    T = Transform.from_xyz_rpy((0, 0, 0), (0, 0, 0), to_frame="camera", from_frame="lidar")
+    attach_sensor(arm, "lidar", "camera", T, max_range=100.0)
+    assert arm.resolve([0, 0, 150.0], sensor="lidar").warnings[0].startswith("1 detection(s)")
+    batch = arm.resolve_batch([[0, 0, 150.0], [0, 0, 1.0]], [[0.0], [0.1]], sensor="lidar")
+    assert "(row(s) [0])" in batch.warnings[0]
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), True, "20"])
+def test_a_bad_max_range_is_refused(arm, bad):
+    T = Transform.from_xyz_rpy((0, 0, 0), (0, 0, 0), to_frame="camera", from_frame="lidar")
+    with pytest.raises(
+        SensorError,
+        match=r'sensor "lidar": max_range = .* must be a positive finite number of metres',
+    ):
+        attach_sensor(arm, "lidar", "camera", T, max_range=bad)
+    assert "lidar" not in arm.sensors
+
+
+def test_grouped_values_equal_their_keywords(ur5):
+    p = np.array([[0.12, -0.05, 0.31], [0.0, 0.1, 0.5]])
+    a = ur5.resolve(p, sensor="wrist_camera", joints=TOUR_JOINTS, joint_sigma=0.002)
+    b = resolve(
+        ur5,
+        p,
+        sensor="wrist_camera",
+        state=StateSource(joints=TOUR_JOINTS),
+        noise=Noise(joint_sigma=0.002),
+    )
+    np.testing.assert_array_equal(a.points, b.points)
+    np.testing.assert_array_equal(a.covariance, b.covariance)
+    with pytest.raises(
+        ConfigurationError, match=r"pass joint_sigma= either on their own or inside noise=Noise"
+    ):
+        resolve(ur5, p, sensor="wrist_camera", joint_sigma=0.1, noise=Noise(joint_sigma=0.002))
+    with pytest.raises(ConfigurationError, match=r"state= must be a StateSource"):
+        resolve(ur5, p, sensor="wrist_camera", state={"joints": TOUR_JOINTS})
