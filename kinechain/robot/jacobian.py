@@ -42,6 +42,7 @@ from kinechain.errors import (
     JointNotFoundError,
     ShapeError,
 )
+from kinechain.robot.chain import frame_matrices
 from kinechain.transform import Transform
 
 __all__ = ["BASE_COLUMNS", "TWIST_ROWS", "Jacobian", "Twist", "jacobian"]
@@ -265,11 +266,9 @@ def jacobian(
     fid = layout.pin_frame_ids[k]
     # every frame's placement first (computeFrameJacobian moves only the frame's own
     # branch of the tree), then the Jacobian, which recomputes that branch identically
-    pin.framesForwardKinematics(model, data, q)
+    rotations = frame_matrices(layout, q)[:, :3, :3]
     J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
     J = np.asarray(J).reshape(6, model.nv)  # Pinocchio gives (6,) when nv == 1
-    oMf = data.oMf.tolist()
-    rotations = np.array([oMf[i].rotation for i in layout.pin_frame_ids]).reshape(-1, 3, 3)
     folded = J @ layout.velocity_map
     if include_base:
         folded = np.hstack((J[:, :6], folded))
