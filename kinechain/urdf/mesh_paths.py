@@ -320,9 +320,12 @@ def _not_found(filename: str, of_link: str, candidates: list[pathlib.Path], note
         str(c) for c in candidates
     )
     msg += note
+    folders = [c for c in candidates if c.is_dir()]
+    if folders:
+        return msg + f"; {folders[0]} is a directory, not a mesh file"
     for cand in candidates:
         try:
-            names = sorted(entry.name for entry in cand.parent.iterdir())
+            names = sorted(entry.name for entry in cand.parent.iterdir() if entry.is_file())
         except OSError:
             continue
         close = suggest(cand.name, names)

@@ -68,7 +68,8 @@ within the process's stack and memory: at most :data:`MAX_TREE_DEPTH` joints bet
 the root and any link, at most :data:`MAX_DOF` degrees of freedom, XML nested at most
 :data:`MAX_XML_DEPTH` elements deep. Only regular files are read, and no DTD.
 
-This module depends on the standard library only (no Pinocchio).
+Nothing here imports Pinocchio (the reading modules use the standard library; the mesh
+modules numpy).
 """
 
 from __future__ import annotations

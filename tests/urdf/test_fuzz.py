@@ -70,7 +70,7 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
-from kinechain.errors import ConfigurationError, KinechainError, URDFError
+from kinechain.errors import ConfigurationError, KinechainError, RobotNotFoundError, URDFError
 from kinechain.robot.chain import forward_kinematics
 from kinechain.robot.model import load
 from kinechain.robot.registry import registry
@@ -1487,7 +1487,8 @@ def test_planar_and_floating_joints_are_refused() -> None:
 
 
 def test_long_non_xml_string_is_a_kinechain_error() -> None:
-    with pytest.raises(KinechainError):
+    # neither XML (no "<"), a file, nor a registry name: named as a robot that is not found
+    with pytest.raises(RobotNotFoundError, match=r'^Robot "x{20}.*is neither a registry robot'):
         load("x" * 300)
     assert load("\ufeff" + _chain(2, "revolute")).dof == 2  # XML text with a BOM
 

@@ -122,7 +122,7 @@ def test_kinova_arm_up_is_outside_its_limits_a_warning_not_a_clamp():
     (w,) = warnings
     assert 'kinova.srdf:19: state "arm_up": joint "j2s6s200_joint_3" = -1.5707' in w
     assert "outside its limits" in w and "check_limits=False" in w
-    with pytest.raises(JointLimitError):
+    with pytest.raises(JointLimitError, match="j2s6s200_joint_3"):
         robot.values(confs["arm_up"])
     robot.values(confs["arm_up"], check_limits=False)
 

@@ -6,7 +6,6 @@ import importlib.metadata
 import math
 import os
 import pathlib
-import re
 import textwrap
 
 import pytest
@@ -280,7 +279,7 @@ def test_tree_order_on_a_branch() -> None:
     assert r.root == "base"
     assert r.tree_order() == ("base", "r1", "r2", "r3", "l1", "l2")
     assert r.tree_order(siblings="name") == ("base", "l1", "l2", "r1", "r2", "r3")
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match='siblings must be "document" or "name", not .alphab'):
         r.tree_order(siblings="alphabetical")
 
 
@@ -425,7 +424,7 @@ def test_enormous_file_is_refused_before_reading(
     with pytest.raises(URDFError, match=r"^<string>: \d+ bytes is larger than the limit of 10 "):
         read_urdf(small, max_bytes=10)
     assert read_urdf(small, max_bytes=len(small)).root == "a"
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"max_bytes must be a positive int \[bytes\], not 0"):
         read_urdf(small, max_bytes=0)
 
 
@@ -874,7 +873,10 @@ def test_unsupported_scheme() -> None:
 
 
 def test_a_directory_is_not_a_mesh(meshes: pathlib.Path) -> None:
-    with pytest.raises(MeshNotFoundError):
+    with pytest.raises(
+        MeshNotFoundError,
+        match=r'^mesh "parts" not found; searched: (\S*)/urdf/parts; \1/urdf/parts is a directory, not a mesh file$',
+    ):
         resolve_mesh("parts", urdf_dir=meshes / "urdf", package_dirs=[])
 
 
@@ -959,20 +961,23 @@ def test_example_robot_data_agrees_with_pinocchio() -> None:
 
 
 def test_no_pinocchio_import() -> None:
-    source = pathlib.Path(__file__).parents[2] / "kinechain" / "urdf" / "reader.py"
-    imports = re.findall(r"^\s*(?:from|import)\s+([\w.]+)", source.read_text(), re.MULTILINE)
-    allowed_roots = {
-        "__future__",
-        "math",
-        "os",
-        "pathlib",
-        "re",
-        "stat",
-        "urllib",
-        "collections",
-        "dataclasses",
-        "xml",
-        "kinechain",
-        "numpy",
-    }
-    assert {i.split(".")[0] for i in imports} <= allowed_roots
+    """No module of kinechain.urdf imports Pinocchio (function-level imports included), and
+    of kinechain only the ground it stands on (errors, constants) and its own modules."""
+    import ast
+
+    package = pathlib.Path(__file__).parents[2] / "kinechain" / "urdf"
+    modules = sorted(package.glob("*.py"))
+    assert len(modules) >= 10  # the split package, not one file
+    for path in modules:
+        imported: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                imported |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                imported.add(node.module)
+        assert not {i for i in imported if i.split(".")[0] == "pinocchio"}, path.name
+        ours = {i for i in imported if i.split(".")[0] == "kinechain"}
+        assert all(
+            i in ("kinechain.errors", "kinechain.constants") or i.startswith("kinechain.urdf.")
+            for i in ours
+        ), (path.name, ours)

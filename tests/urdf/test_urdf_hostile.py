@@ -162,4 +162,6 @@ def test_symlink_to_a_regular_file_is_read(reader: str, tmp_path: pathlib.Path) 
     target.write_text(ROBOT)
     link = tmp_path / "link.urdf"
     link.symlink_to(target)
-    READERS[reader](link)
+    got = READERS[reader](link)
+    links = [getattr(lk, "name", lk) for lk in got.links]  # UrdfLink or the oracle's names
+    assert links == ["a", "b"]  # ROBOT's links, read through the symlink

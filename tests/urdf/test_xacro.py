@@ -121,7 +121,7 @@ def test_xacro_hooks_are_restored_after_success_and_failure(tmp_path):
         len(xacro.all_includes),
     )
     expand_xacro(DEMO, package_dirs=PKGS)
-    with pytest.raises(URDFError):
+    with pytest.raises(URDFError, match=r'package "demo_description" .* is not in package_dirs'):
         expand_xacro(DEMO)  # demo_description unknown
     after = (
         sub._eval_find,
