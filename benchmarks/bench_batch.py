@@ -32,7 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from kinechain.batch import fk as batch  # noqa: E402
+from kinechain.batch import bench as batch_bench  # noqa: E402
+from kinechain.batch.backend import numba_available  # noqa: E402
+from kinechain.batch.fk import fk_batch  # noqa: E402
+from kinechain.loading import load  # noqa: E402
 
 COLUMNS = [
     ("kinechain[numba]", "numba"),
@@ -62,14 +65,12 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         have_pk = False
     t0 = time.perf_counter()
-    if batch.numba_available():  # compile (or load the cache) outside any timing
-        from kinechain.robot.model import load
-
+    if numba_available():  # compile (or load the cache) outside any timing
         r = load(args.robots[0])
-        batch.fk_batch(r, r.random_values(np.random.default_rng(0), 4096))
+        fk_batch(r, r.random_values(np.random.default_rng(0), 4096))
     print(
         f"kinechain batch FK, µs per configuration (best of repeats); "
-        f"numba: {'yes' if batch.numba_available() else 'NOT INSTALLED'}; "
+        f"numba: {'yes' if numba_available() else 'NOT INSTALLED'}; "
         f"pytorch-kinematics: {'yes' if have_pk else 'not installed (column n/a)'}; "
         f"{os.cpu_count()} CPUs, {platform.processor() or platform.machine()}"
     )
@@ -80,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for name in args.robots:
         for n in args.n:
-            res = batch.bench(name, n, budget_s=args.budget)
+            res = batch_bench.bench(load(name), n, budget_s=args.budget)
             results.append(res)
             us = res["us_per_config"]
             row = f"{name:8s} {n:7d} "
@@ -94,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     elapsed = time.perf_counter() - t0
     print(
         f"\n'best' = the fastest kinechain path for all links (fresh or out=). "
-        f"pin+extr and pin comp are timed on min(N, {batch.BENCH_LOOP_MAX}) configurations. "
+        f"pin+extr and pin comp are timed on min(N, {batch_bench.BENCH_LOOP_MAX}) configurations. "
         f"Total {elapsed:.0f} s."
     )
     if args.json:
@@ -102,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
             "cpus": os.cpu_count(),
             "machine": platform.machine(),
             "python": platform.python_version(),
-            "numba": batch.numba_available(),
+            "numba": numba_available(),
             "pytorch_kinematics": have_pk,
             "elapsed_s": elapsed,
             "results": results,

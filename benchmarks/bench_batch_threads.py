@@ -21,8 +21,9 @@ import time
 
 import numpy as np
 
-from kinechain.batch.fk import fk_batch, numba_available
-from kinechain.robot.model import load
+from kinechain.batch.backend import numba_available
+from kinechain.batch.fk import fk_batch
+from kinechain.loading import load
 
 N = 10_000
 

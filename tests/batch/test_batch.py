@@ -7,14 +7,19 @@ against the independent oracle on small random batches, with both backends.
 from __future__ import annotations
 
 import math
-import time
+import zlib
 
 import numpy as np
 import pytest
 
 from kinechain import constants
+from kinechain.batch import backend as batch_backend
+from kinechain.batch import bench as batch_bench
 from kinechain.batch import fk as batch
+from kinechain.batch import numpy_backend
+from kinechain.batch import plan as batch_plan_module
 from kinechain.batch.fk import fk_batch, sensor_poses_batch
+from kinechain.batch.plan import batch_plan
 from kinechain.errors import (
     ConfigurationError,
     FrameNotFoundError,
@@ -24,14 +29,14 @@ from kinechain.errors import (
     NotRigidError,
     ShapeError,
 )
-from kinechain.robot.model import load
+from kinechain.loading import load
 from kinechain.robot.registry import registry
 from kinechain.transform import Transform
 from kinechain.verify.oracle import parse
 
 N = 8
 ATOL = 1e-12  # [m] and [rad]
-HAVE_NUMBA = batch.numba_available()
+HAVE_NUMBA = batch_backend.numba_available()
 BACKENDS = ["numpy"] + (["numba"] if HAVE_NUMBA else [])
 needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed")
 
@@ -49,6 +54,11 @@ def robot_or_skip(name: str, floating_base: bool | None = None):
     if isinstance(robot, Exception):
         pytest.skip(f"{name} does not load: {type(robot).__name__}")
     return robot
+
+
+def seed_of(name: str) -> int:
+    """A seed from a robot name, the same in every process (``hash`` is salted per process)."""
+    return zlib.crc32(name.encode())
 
 
 def random_base(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -85,7 +95,7 @@ def drift(Y: np.ndarray) -> float:
 @pytest.mark.parametrize("name", sorted(registry()))
 def test_every_robot_matches_fk_and_oracle(name: str) -> None:
     robot = robot_or_skip(name)
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng(seed_of(name))
     Q = robot.random_values(rng, N)
     base = random_base(rng, N) if robot.floating_base else None
     frames = list(robot.frame_names)
@@ -115,7 +125,7 @@ def test_registry_robots_all_supported() -> None:
             robot = robot_or_skip(name)
         except pytest.skip.Exception:
             continue
-        assert batch.batch_plan(robot, robot.frame_names).unsupported == (), name
+        assert batch_plan(robot, robot.frame_names).unsupported == (), name
 
 
 def test_default_frames_are_links() -> None:
@@ -377,7 +387,7 @@ def test_backends_agree(name: str) -> None:
     """The numpy fallback and the compiled path agree (and the fallback runs in chunks)."""
     robot = robot_or_skip(name)
     rng = np.random.default_rng(11)
-    n = batch.NUMPY_CHUNK + 37  # more than one numpy chunk, several numba chunks
+    n = numpy_backend.NUMPY_CHUNK + 37  # more than one numpy chunk, several numba chunks
     Q = robot.random_values(rng, n)
     base = random_base(rng, n) if robot.floating_base else None
     Y = fk_batch(robot, Q, frames=robot.frame_names, base_poses=base, backend="numpy")
@@ -393,9 +403,9 @@ def test_auto_falls_back_to_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
     robot = robot_or_skip("panda")
     Q = robot.random_values(np.random.default_rng(12), 3)
     called = []
-    real = batch._fk_numpy
-    monkeypatch.setattr(batch, "numba_available", lambda: False)
-    monkeypatch.setattr(batch, "_fk_numpy", lambda *a: called.append(1) or real(*a))
+    real = batch.fk_numpy
+    monkeypatch.setattr(batch_backend, "numba_available", lambda: False)
+    monkeypatch.setattr(batch, "fk_numpy", lambda *a: called.append(1) or real(*a))
     Y = fk_batch(robot, Q)
     assert called
     P = robot.fk(Q[1])
@@ -446,9 +456,9 @@ def long_chain_urdf(n: int, seed: int = 0) -> str:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_long_chain_stays_orthogonal(backend: str) -> None:
     robot = load(long_chain_urdf(120))
-    plan = batch.batch_plan(robot)
-    assert plan.max_depth == 120 and plan.check.sum() == 120 // batch.DRIFT_CHECK_DEPTH
-    assert plan.frame_check.sum() == 121 - batch.DRIFT_CHECK_DEPTH
+    plan = batch_plan(robot)
+    assert plan.max_depth == 120 and plan.check.sum() == 120 // batch_plan_module.DRIFT_CHECK_DEPTH
+    assert plan.frame_check.sum() == 121 - batch_plan_module.DRIFT_CHECK_DEPTH
     rng = np.random.default_rng(14)
     Q = robot.random_values(rng, 16)
     Y = fk_batch(robot, Q, backend=backend)
@@ -465,9 +475,9 @@ def test_reprojection_runs(backend: str, monkeypatch: pytest.MonkeyPatch) -> Non
     """With a zero threshold and a check at every joint, every pose is re-projected:
     the result is still the same poses, and orthogonal to rounding."""
     monkeypatch.setattr(constants, "REPROJECT_THRESHOLD", 0.0)
-    monkeypatch.setattr(batch, "DRIFT_CHECK_DEPTH", 1)
+    monkeypatch.setattr(batch_plan_module, "DRIFT_CHECK_DEPTH", 1)
     robot = load(long_chain_urdf(40, seed=1))
-    plan = batch.batch_plan(robot)
+    plan = batch_plan(robot)
     assert plan.check.all() and plan.frame_check[1:].all()
     Q = robot.random_values(np.random.default_rng(15), 9)
     Y = fk_batch(robot, Q, backend=backend)
@@ -478,7 +488,7 @@ def test_reprojection_runs(backend: str, monkeypatch: pytest.MonkeyPatch) -> Non
 
 @needs_numba
 def test_compiled_sincos_accuracy() -> None:
-    from kinechain.batch.kernels import SINCOS_FAST_LIMIT, sincos
+    from kinechain.batch.kernel_math import SINCOS_FAST_LIMIT, sincos
 
     x = np.concatenate(
         [np.linspace(-10, 10, 20001), np.random.default_rng(16).uniform(-1, 1, 20000) * 1e5]
@@ -501,16 +511,15 @@ def test_huge_angles_use_libm() -> None:
 
 
 def test_bench_smoke() -> None:
-    t = time.perf_counter()
-    result = batch.bench("ur5", n=64, budget_s=0.01)
-    assert time.perf_counter() - t < 60
+    """(Its run time is a benchmark's business: benchmarks/bench_batch.py times bench.)"""
+    result = batch_bench.bench(load("ur5"), n=64, budget_s=0.01)
     us = result["us_per_config"]
     assert result["robot"] == "ur5" and result["n"] == 64 and result["links"] == 11
     assert us["kinechain[numpy]"] > 0 and us["pinocchio loop compute"] > 0
     assert ("kinechain[numba]" in us) == HAVE_NUMBA
     assert "pinocchio loop + extract / kinechain" in result["ratios"]
     with pytest.raises(ConfigurationError):
-        batch.bench("ur5", n=0)
+        batch_bench.bench(load("ur5"), n=0)
 
 
 def test_cli_bench(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
@@ -518,7 +527,7 @@ def test_cli_bench(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.Monke
 
     from kinechain.cli import main
 
-    monkeypatch.setattr(batch, "BENCH_BUDGET_S", 0.005)
+    monkeypatch.setattr(batch_bench, "BENCH_BUDGET_S", 0.005)
     assert main(["bench", "ur5", "--n", "40", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["robot"] == "ur5" and result["n"] == 40

@@ -19,11 +19,12 @@ import threading
 import numpy as np
 import pytest
 
-from kinechain.batch import fk as batch
-from kinechain.batch.fk import batch_plan, fk_batch
-from kinechain.robot.model import load
+from kinechain.batch.backend import numba_available
+from kinechain.batch.fk import fk_batch
+from kinechain.batch.plan import PLANS, batch_plan
+from kinechain.loading import load
 
-HAVE_NUMBA = batch.numba_available()
+HAVE_NUMBA = numba_available()
 BACKENDS = ["numpy"] + (["numba"] if HAVE_NUMBA else [])
 #: Threads calling fk_batch at once.
 THREADS = 8
@@ -88,7 +89,7 @@ SCRIPT = textwrap.dedent(
     """
     import sys
     import numba
-    from kinechain.robot.model import load
+    from kinechain.loading import load
     sys.path.insert(0, sys.argv[1])
     from test_batch_threads import _stress
 
@@ -166,8 +167,8 @@ def test_plan_cache_is_shared_and_not_on_the_robot() -> None:
 def test_plan_cache_drops_a_dead_robot() -> None:
     robot = load("ur5")
     fk_batch(robot, np.zeros((2, robot.dof)))
-    assert batch._PLANS.get(robot) is not None
-    before = len(batch._PLANS._entries)
+    assert PLANS.get(robot.layout) is not None
+    before = len(PLANS)
     del robot
     gc.collect()
-    assert len(batch._PLANS._entries) == before - 1
+    assert len(PLANS) == before - 1

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from kinechain.batch import fk as batch
+from kinechain.batch.backend import numba_available
 
-pytestmark = pytest.mark.skipif(not batch.numba_available(), reason="numba is not installed")
+pytestmark = pytest.mark.skipif(not numba_available(), reason="numba is not installed")
 
 #: Seconds a case may take (imports, a cached kernel load, one child); a hang fails.
 TIMEOUT_S = 180
