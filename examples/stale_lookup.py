@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinechain.robot.model import load
+from kinechain import load
 from kinechain.sensing.timebuffer import StateBuffer
 from kinechain.transform import Transform
 
