@@ -210,3 +210,14 @@ def test_robot_and_oracle_jacobians_match_central_differences(name):
             np.testing.assert_allclose(J_oracle, expected, atol=FD_ATOL, rtol=0)
             worst = max(worst, float(np.abs(J_robot.matrix - J_oracle).max()))
     assert worst < 1e-12  # and the two agree far below the finite-difference noise
+
+
+def test_an_oracle_with_other_joints_is_refused(monkeypatch):
+    import kinechain.verify.check as check_module
+    from kinechain.errors import ConfigurationError
+    from kinechain.verify.oracle import parse
+
+    panda = parse(load("panda").urdf.text)
+    monkeypatch.setattr(check_module, "oracle_tree", lambda robot: panda)
+    with pytest.raises(ConfigurationError, match=r"ur5: the oracle's Jacobian columns \[.*"):
+        check(load("ur5"), samples=0, jacobians=True)
