@@ -391,3 +391,22 @@ def test_the_pinocchio_comparison_catches_wrong_frames_and_dropped_mimics() -> N
     flipped = J.copy()
     flipped[:, 2] *= -1.0
     assert np.abs(flipped - world).max() > 0.1
+
+
+def test_jacobians_of_every_link_at_once_equal_one_by_one() -> None:
+    """``OracleTree.jacobians`` composes the FK once; each matrix is exactly the one
+    :meth:`OracleTree.jacobian` gives for that link (base frame, and body with body=True)."""
+    tree = parse(registry_urdf("solo12"))
+    q = {n: 0.1 * k - 0.4 for k, n in enumerate(tree.independent_joint_names)}
+    base = np.eye(4)
+    base[:3, 3] = (0.2, -0.1, 0.4)
+    kw = {"base_pose": base, "include_base": True}
+    world = tree.jacobians(q, **kw)
+    body = tree.jacobians(q, body=True, **kw)
+    assert list(world) == list(tree.links) == list(body)
+    for link in tree.links:
+        assert np.array_equal(world[link], tree.jacobian(link, q, **kw))
+        assert np.array_equal(body[link], tree.jacobian(link, q, expressed_in=link, **kw))
+    assert list(tree.jacobians(q, frames=["FL_FOOT"], **kw)) == ["FL_FOOT"]
+    with pytest.raises(FrameNotFoundError, match='jacobian frame: .*"FL_FOOTT"'):
+        tree.jacobians(q, frames=["FL_FOOTT"])
