@@ -16,7 +16,6 @@ import html
 import json
 import re
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -207,20 +206,14 @@ def test_mesh_modes_sizes_panda_and_tour_robot(panda, ur5, tmp_path, record_prop
     assert 0.5e6 < sizes["panda/collision"] < 2e6
 
 
-def test_panda_generation_under_1_5_s(panda, tmp_path, record_property):
+def test_panda_cold_and_warm_pages(panda, tmp_path):
+    """The cached geometry serves the next configuration (its timing, formerly asserted
+    here under 1.5 s, is benchmarks/bench_snapshots.py's)."""
     geometry.clear_cache()  # cold: geometry built and encoded again
-    t0 = time.perf_counter()
     cold = snapshot(panda, None, tmp_path / "cold.html", frames=["panda_hand"])
-    cold_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    snapshot(panda, {"panda_joint2": 0.4}, tmp_path / "warm.html", frames=["panda_hand"])
-    warm_s = time.perf_counter() - t0
-    record_property("panda_visual_seconds", {"cold": cold_s, "warm": warm_s})
-    print(
-        f"panda visual snapshot: cold {cold_s:.3f} s, warm {warm_s:.3f} s, {cold.size_bytes} bytes"
-    )
-    assert cold.meshes == "visual"
-    assert cold_s < 1.5 and warm_s < 1.5
+    warm = snapshot(panda, {"panda_joint2": 0.4}, tmp_path / "warm.html", frames=["panda_hand"])
+    assert cold.meshes == warm.meshes == "visual"
+    assert cold.objects == warm.objects and abs(cold.size_bytes - warm.size_bytes) < 1000
 
 
 def test_generation_prints_nothing(panda, tmp_path, capfd):
