@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from kinechain.errors import RobotNotFoundError, suggest
+from kinechain.errors import RobotNotFoundError, URDFError, suggest
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
 from kinechain.urdf.reader import UrdfRobot, read_urdf
@@ -23,6 +23,9 @@ from kinechain.urdf.srdf import Srdf, find_srdf, read_srdf
 from kinechain.urdf.xacro_files import PackageDirs, expand_xacro_detailed, is_xacro_path
 
 __all__ = ["load"]
+
+#: The source name of a URDF read from text (kinechain.urdf.reader).
+_TEXT_SOURCE = "<string>"
 
 #: What a path that exists but is not a regular file is, by ``stat`` file type.
 _NOT_REGULAR = (
@@ -87,23 +90,21 @@ def _read(
     source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
 ) -> tuple[UrdfRobot, tuple[str, ...], tuple[Path, ...]]:
     """``(urdf, xacro warnings, package dirs from xacro)``: read, expanding xacro first for a
-    ``.xacro`` path or when ``xacro_args`` are given."""
+    ``.xacro`` path or when ``xacro_args`` are given. The expanded text keeps the source
+    ``"<string>"`` (it is text: the oracle checks that text); its errors and warnings name
+    the xacro file."""
     if not (isinstance(source, Path) and is_xacro_path(source)) and xacro_args is None:
         return read_urdf(source), (), ()
     expansion = expand_xacro_detailed(source, xacro_args, package_dirs)
-    urdf = read_urdf(expansion.text)
-    return (
-        _renamed(urdf, expansion.source) if isinstance(source, Path) else urdf,
-        expansion.warnings,
-        expansion.package_dirs,
-    )
-
-
-def _renamed(urdf: UrdfRobot, source: str) -> UrdfRobot:
-    """``urdf`` with messages naming the xacro file it was expanded from."""
-    label = f"{source} (expanded)"
-    warnings = tuple(w.replace("<string>", label, 1) for w in urdf.warnings)
-    return dataclasses.replace(urdf, source=label, warnings=warnings)
+    label = f"{expansion.source} (expanded)"
+    try:
+        urdf = read_urdf(expansion.text)
+    except URDFError as exc:
+        raise URDFError(str(exc).replace(_TEXT_SOURCE, label, 1)) from None
+    warnings = tuple(w.replace(_TEXT_SOURCE, label, 1) for w in urdf.warnings)
+    if warnings != urdf.warnings:
+        urdf = dataclasses.replace(urdf, warnings=warnings)
+    return urdf, expansion.warnings, expansion.package_dirs
 
 
 def _srdf(

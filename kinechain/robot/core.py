@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from kinechain.errors import RobotLoadError, SensorError
+from kinechain.errors import ConfigurationError, RobotLoadError, SensorError
 from kinechain.robot.building import build_model
 from kinechain.robot.configuration import ConfigurationMap, JointInfo
 from kinechain.robot.layout import RobotLayout, build_layout
@@ -150,7 +150,10 @@ class RobotCore:
     def display_name(self) -> str:
         """A title for this robot: :attr:`name`, or the URDF file's stem when the name is
         generic (``"physics"`` for pybullet's ``r2d2.urdf``) and differs from the stem."""
-        stem = Path(self.urdf.source).name.split(".")[0] if self.entry is None else self.name
+        source = self.urdf.source
+        if self.entry is not None or source.startswith("<"):  # a registry name, or text
+            return self.name
+        stem = Path(source).name.split(".")[0]
         generic = self.name.strip().lower() in GENERIC_ROBOT_NAMES
         return stem if generic and stem and stem != self.name else self.name
 
@@ -178,11 +181,27 @@ class RobotCore:
         return dict(zip(self.joint_names, self._layout.neutral.tolist()))
 
     def random_configuration(
-        self, seed: int | np.random.Generator | None = None
-    ) -> dict[str, float]:
-        """Uniform joint values within limits (unlimited: +-pi rad or +-1 m); a dict by name."""
+        self, n: int | np.random.Generator | None = None, seed: Any = None
+    ) -> Any:
+        """Uniform joint values within limits (unlimited: +-pi rad or +-1 m).
+
+        Args:
+            n: ``None`` for one configuration (a dict by joint name), or how many:
+                then an array of shape (n, dof) in :attr:`joint_names` order [rad or m].
+                (A ``numpy.random.Generator`` passed here is taken as ``seed``.)
+            seed: an int seed, a ``numpy.random.Generator``, or ``None`` (fresh entropy).
+        """
+        if isinstance(n, np.random.Generator):
+            n, seed = None, n
+        if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0):
+            raise ConfigurationError(
+                f"random_configuration(n=...) takes a count >= 0 or None, got {n!r}; "
+                "pass a seed as seed=..."
+            )
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        return dict(zip(self.joint_names, self.random_values(rng).tolist()))
+        if n is None:
+            return dict(zip(self.joint_names, self.random_values(rng).tolist()))
+        return self.random_values(rng, int(n))
 
     def random_values(self, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
         """Uniform joint values within limits, shape (dof,) or (n, dof), ``joint_names`` order."""
@@ -267,60 +286,6 @@ class RobotCore:
                 )
             self._layout = old.attach_frame(name, sensor.parent, T, record=sensor)
 
-    # ------------------------------------- transitional: until readers use .layout
-    # (batch/fk.py, robot/chain.py, sensing/covariance.py, sensing/sensors.py read these;
-    # each has a public replacement on .layout; remove once no module reads them)
-    @property
-    def _frames(self) -> _FramesView:
-        return _FramesView(self._layout)
-
-    @property
-    def _velocity_map(self) -> np.ndarray:
-        return self._layout.velocity_map
-
-    @property
-    def _frame_placement(self) -> np.ndarray:
-        return self._layout.frame_placement
-
-    @property
-    def _frame_parent(self) -> np.ndarray:
-        return self._layout.frame_parent
-
-    @property
-    def _q0(self) -> np.ndarray:
-        return self._config.q0
-
-    @property
-    def _index(self) -> dict[str, int]:
-        return self._config.index
-
-    @property
-    def _lower(self) -> np.ndarray:
-        return self._layout.lower
-
-    @property
-    def _upper(self) -> np.ndarray:
-        return self._layout.upper
-
-    def _mimic(self, attr: str, kind: type) -> np.ndarray:
-        js = self._layout.joints
-        return np.array([getattr(js[n], attr) for n in self.mimic_joint_names], kind)
-
-    @property
-    def _mm_k(self) -> np.ndarray:
-        return self._mimic("column", int)
-
-    @property
-    def _mm_mul(self) -> np.ndarray:
-        return self._mimic("multiplier", float)
-
-    @property
-    def _mm_off(self) -> np.ndarray:
-        return self._mimic("offset", float)
-
-    def _add_sensor_frame(self, sensor: Any) -> None:
-        self.add_sensor(sensor)
-
     # ------------------------------------------------------ pickle and copy
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickle (and deep-copy) as the URDF text, the options, the SRDF and the sensors.
@@ -377,24 +342,3 @@ def unpickle_robot(state: Mapping[str, Any]) -> RobotCore:
     for sensor in state["sensors"]:
         robot.add_sensor(sensor)
     return robot
-
-
-class _FramesView:
-    """Transitional: the old ``robot._frames`` table, read from one layout."""
-
-    def __init__(self, layout: RobotLayout) -> None:
-        self.layout = layout
-        self.model = layout.model
-        self.names = layout.frame_names
-        self.index = {n: k for k, n in enumerate(layout.frame_names)}
-        self.parent = layout.frame_parent
-        self.placement = layout.frame_placement
-        self.pin_id = layout.pin_frame_ids
-        self.sensors = layout.sensors
-        self.local = threading.local()  # empty: data() is this thread's data
-
-    def data(self) -> pin.Data:
-        return self.layout.pinocchio_data()
-
-    def find(self, frame: Any, owner: str) -> int:
-        return self.layout.index(frame)

@@ -135,10 +135,10 @@ def test_attaching_builds_a_new_layout_and_leaves_the_old_one_unchanged(arm):
     assert slot.kind == "sensor"
     # its placement: T_joint_wrist @ T_wrist_cam2, and Pinocchio agrees at a configuration
     np.testing.assert_allclose(slot.placement, old.slot("wrist").placement @ T.matrix, atol=1e-15)
-    q = arm.q(arm.random_configuration(1))
+    q = arm.q(arm.random_configuration(seed=1))
     data = new.model.createData()
     pin.framesForwardKinematics(new.model, data, q)
-    want = arm.fk(arm.random_configuration(1))["wrist"].matrix @ T.matrix
+    want = arm.fk(arm.random_configuration(seed=1))["wrist"].matrix @ T.matrix
     np.testing.assert_allclose(data.oMf[slot.pin_frame_id].homogeneous, want, atol=1e-12)
     with pytest.raises(SensorError, match='"cam2" collides with an existing sensor'):
         arm.add_sensor(Record("cam2", "wrist", T))

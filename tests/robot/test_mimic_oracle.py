@@ -63,7 +63,7 @@ def test_the_gripper_is_a_kinechain_registry_robot_with_its_mimics(gripper):
 
 @pytest.mark.parametrize("seed", range(8))
 def test_fk_matches_the_oracle_at_random_configurations(gripper, tree, seed):
-    joints = gripper.random_configuration(seed)
+    joints = gripper.random_configuration(seed=seed)
     want = tree.forward_kinematics(joints)
     poses = gripper.fk(joints)
     for link in gripper.link_names:
@@ -72,7 +72,7 @@ def test_fk_matches_the_oracle_at_random_configurations(gripper, tree, seed):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_transform_between_mimic_driven_frames_matches_the_oracle(gripper, tree, seed):
-    joints = gripper.random_configuration(100 + seed)
+    joints = gripper.random_configuration(seed=100 + seed)
     want = tree.forward_kinematics(joints)
     for target, source in [("finger_left", "finger_right"), ("tool", "slider"), ("slider", "palm")]:
         T = gripper.transform(target, source, joints)
@@ -98,7 +98,7 @@ def test_negative_control_the_oracle_sees_a_wrong_offset(gripper, follower, lead
     pattern = rf'(<mimic joint="{leader}" multiplier="{mul:g}") offset="{off:g}"'
     wrong, n = re.subn(pattern, r'\1 offset="0"', text)
     assert n == 1, pattern
-    joints = gripper.random_configuration(3)
+    joints = gripper.random_configuration(seed=3)
     bad = oracle.parse(wrong).forward_kinematics(joints)
     poses = gripper.fk(joints)
     child = {"finger_right_joint": "finger_right", "thumb_joint": "thumb"}.get(follower)

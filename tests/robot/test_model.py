@@ -62,8 +62,8 @@ def test_neutral_inside_limits_even_when_zero_is_excluded():
 
 def test_random_configuration_within_limits_and_seeded():
     robot = load("panda")
-    a, b = robot.random_configuration(3), robot.random_configuration(3)
-    assert a == b and a != robot.random_configuration(4)
+    a, b = robot.random_configuration(seed=3), robot.random_configuration(seed=3)
+    assert a == b and a != robot.random_configuration(seed=4)
     for name, value in a.items():
         lo, hi = robot.limits[name]
         assert lo <= value <= hi
