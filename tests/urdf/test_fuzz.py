@@ -1455,7 +1455,8 @@ def test_pinocchio_output_never_reaches_the_cli(tmp_path: Path) -> None:
 
     table = _run(["-m", "kinechain", "fk", str(path)])
     assert table.returncode == 0 and table.stderr == ""
-    assert table.stdout.splitlines()[0] == "warny: poses in base [m]"
+    # the CLI's header names the base frame (faces commit 91ff8ad)
+    assert table.stdout.splitlines()[0] == "warny: poses T_base_<frame> in base frame base [m]"
     assert len(table.stdout.splitlines()) == 3
     assert "rror" not in table.stdout and "urdfdom" not in table.stdout
 

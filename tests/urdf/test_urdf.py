@@ -476,7 +476,11 @@ def test_root_element_not_robot() -> None:
 
 
 def test_robot_without_name() -> None:
-    expect('<robot>\n<link name="a"/>\n</robot>', "<string>:1: <robot> has no name attribute")
+    expect(
+        '<robot>\n<link name="a"/>\n</robot>',
+        "<string>:1: <robot> has no name attribute",
+        '<robot> has no name attribute; URDF requires <robot name="...">',
+    )
     expect('<robot name=" ">\n<link name="a"/>\n</robot>', "<robot> has an empty name")
 
 
