@@ -7,7 +7,10 @@ uniform random pixels over the whole image are undistorted to normalised coordin
 
 - ``kinechain``: ``CameraIntrinsics.undistort`` (validation, damped Newton per pixel until
   the pixel round trip is within UNDISTORT_TOLERANCE_PX, the round-trip residual and the
-  convergence mask, read-only results), and ``back_project`` (the same, then points);
+  convergence mask, read-only results), ``back_project`` (the same, then points), and
+  ``resolve_pixels`` end to end (a camera with that lens on Panda's hand: validation,
+  undistortion, back-projection at 1 m depth, the chain, the epsilon gate over every point
+  and the pixel gate, points in the base frame);
 - ``cv2``: ``cv2.undistortPoints`` / ``cv2.fisheye.undistortPoints`` with a termination
   criterion matching that tolerance (OpenCV's EPS for the pinhole models is the same pixel
   round trip; for the fisheye it is the last theta correction [rad], so the tolerance is
@@ -30,7 +33,10 @@ import time
 import cv2
 import numpy as np
 
+from kinechain import load
 from kinechain.sensing.cameras import UNDISTORT_TOLERANCE_PX, CameraIntrinsics
+from kinechain.sensing.resolve import resolve_pixels
+from kinechain.transform import Transform
 
 CAMERAS = {
     "plumb_bob": CameraIntrinsics(
@@ -87,6 +93,16 @@ def _cv2_count(cam: CameraIntrinsics, uv: np.ndarray) -> str:
     return "more than 1000"
 
 
+def _panda_with(cam: CameraIntrinsics):
+    """Panda with ``cam`` on its hand (the mount of robots/sensors.json's hand camera)."""
+    robot = load("panda")
+    T = Transform.from_xyz_rpy(
+        (0.05, 0.0, 0.04), (0.0, 0.0, -np.pi / 2), to_frame="panda_hand", from_frame="cam"
+    )
+    robot.attach_sensor("cam", "panda_hand", T, intrinsics=cam)
+    return robot
+
+
 def _time(fn, repeats: int) -> tuple[float, float]:
     t = []
     for _ in range(repeats):
@@ -109,9 +125,15 @@ def bench(name: str, cam: CameraIntrinsics, n: int, repeats: int, cv2_iterations
     und = cam.undistort(uv)
     ref = _cv2_undistort(cam, uv, crit)
     dflt = _cv2_undistort(cam, uv, None)
+    robot = _panda_with(cam)
+
+    def resolve() -> None:
+        resolve_pixels(robot, uv, 1.0, sensor="cam", allow_untrusted=True)
+
     runs = {
         "kinechain undistort": lambda: cam.undistort(uv),
         "kinechain back_project": lambda: cam.back_project_report(uv, 1.0),
+        "kinechain resolve_pixels (base frame)": resolve,
         f"cv2 (eps {eps:.1e}, <= {cv2_iterations} it)": lambda: _cv2_undistort(cam, uv, crit),
         "cv2 default criterion": lambda: _cv2_undistort(cam, uv, None),
     }
@@ -121,7 +143,7 @@ def bench(name: str, cam: CameraIntrinsics, n: int, repeats: int, cv2_iterations
             times[k].append(_time(fn, 1)[0])
     print(f"\n{name}: {n:,} pixels, D = {cam.distortion}")
     for k, t in times.items():
-        print(f"  {k:<34} best {min(t):8.1f} ms   median {statistics.median(t):8.1f} ms")
+        print(f"  {k:<38} best {min(t):8.1f} ms   median {statistics.median(t):8.1f} ms")
     ok = und.converged
     d = np.abs(und.xy - ref)[ok].max()
     print(f"  agreement with cv2 (criterion):  max |dxy| = {d:.2e} ({d * f:.2e} px)")
