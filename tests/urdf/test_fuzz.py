@@ -1455,9 +1455,12 @@ def test_pinocchio_output_never_reaches_the_cli(tmp_path: Path) -> None:
 
     table = _run(["-m", "kinechain", "fk", str(path)])
     assert table.returncode == 0 and table.stderr == ""
-    # the CLI's header names the base frame (faces commit 91ff8ad)
-    assert table.stdout.splitlines()[0] == "warny: poses T_base_<frame> in base frame base [m]"
-    assert len(table.stdout.splitlines()) == 3
+    # the CLI's table (faces commit 91ff8ad): a header naming the base frame, the joints
+    # used (one: j, not given), one line per frame (base, tip), nothing else
+    lines = table.stdout.splitlines()
+    assert lines[0] == "warny: poses T_base_<frame> in base frame base [m]"
+    assert lines[1].startswith("joints used (1;") and lines[2].split()[0] in ("j", "j*")
+    assert [ln.split()[0] for ln in lines[3:]] == ["base", "tip"]
     assert "rror" not in table.stdout and "urdfdom" not in table.stdout
 
 
