@@ -53,7 +53,7 @@ def test_fk_returns_every_frame_as_labelled_copies():
     T = poses["panda_hand"]
     assert (T.to_frame, T.from_frame, T.unit) == ("panda_link0", "panda_hand", "m")
     before = T.matrix.copy()
-    PANDA.fk(PANDA.random_configuration(1))  # Pinocchio's data changes underneath ...
+    PANDA.fk(PANDA.random_configuration(seed=1))  # Pinocchio's data changes underneath ...
     np.testing.assert_array_equal(T.matrix, before)  # ... our pose does not
     with pytest.raises(ValueError):
         poses.matrices[0, 0, 0] = 1.0
@@ -68,7 +68,7 @@ def test_lookup_unknown_frame_lists_frames():
 
 
 def test_transform_matches_fk():
-    j = PANDA.random_configuration(5)
+    j = PANDA.random_configuration(seed=5)
     poses = PANDA.fk(j)
     T = PANDA.transform("panda_link3", "panda_hand", j)
     expected = poses["panda_link3"].inverse() @ poses["panda_hand"]
@@ -82,7 +82,7 @@ frames = st.sampled_from(UR5.frame_names)
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**32 - 1), frames, frames, frames)
 def test_lookup_group_identities(seed, a, b, c):
-    j = UR5.random_configuration(seed)
+    j = UR5.random_configuration(seed=seed)
     T_ab, T_bc, T_ac = (UR5.transform(x, y, j) for x, y in ((a, b), (b, c), (a, c)))
     assert (T_ab @ T_bc).allclose(T_ac, 1e-9)
     assert T_ab.inverse().allclose(UR5.transform(b, a, j), 1e-9)
