@@ -164,28 +164,41 @@ class Robot(RobotCore):
         expressed_in: str | None = None,
         out: np.ndarray | None = None,
         check_limits: bool = True,
+        base_poses: Any = None,
+        backend: str = "auto",
     ) -> np.ndarray:
         """Geometric Jacobians of ``frame`` for N configurations, shape (N, 6, dof)
         (linear first), ``Q`` of shape (N, dof) in :attr:`joint_names` order [rad or m];
-        ``expressed_in`` as :meth:`jacobian`. See :func:`kinechain.batch.jacobian.jacobian_batch`."""
+        ``expressed_in`` as :meth:`jacobian`; ``base_poses`` and ``backend`` as
+        :meth:`fk_batch`. See :func:`kinechain.batch.jacobian.jacobian_batch`."""
         from kinechain.batch.jacobian import jacobian_batch
 
         return jacobian_batch(
-            self, Q, frame, expressed_in=expressed_in, out=out, check_limits=check_limits
-        )
+            self, Q, frame, expressed_in=expressed_in, out=out, check_limits=check_limits,
+            base_poses=base_poses, backend=backend,
+        )  # fmt: skip
 
     def attach_sensor(
-        self, name: str, parent: str, T_parent_sensor: Transform, *, intrinsics: Any = None
+        self,
+        name: str,
+        parent: str,
+        T_parent_sensor: Transform,
+        *,
+        intrinsics: Any = None,
+        max_range: float | None = None,
     ) -> Any:
-        """Attach a sensor frame ``name`` to frame ``parent`` by ``T_parent_sensor``
+        """Attach a sensor frame ``name`` to frame ``parent`` by ``T_parent_sensor`` [m]
         (labelled ``to_frame=parent, from_frame=name``), optionally with camera
-        ``intrinsics`` (:class:`~kinechain.sensing.cameras.CameraIntrinsics`). Returns the
+        ``intrinsics`` (:class:`~kinechain.sensing.cameras.CameraIntrinsics`) and the
+        largest plausible detection distance ``max_range`` [m] (cameras: 20 m). Returns the
         :class:`~kinechain.sensing.sensors.Sensor`. Thread-safe. Raises
         :class:`SensorError` (name taken), :class:`FrameNotFoundError` (unknown parent),
         :class:`FrameMismatchError` (labels). See :func:`kinechain.sensing.sensors.attach_sensor`."""
         from kinechain.sensing.sensors import attach_sensor
 
-        return attach_sensor(self, name, parent, T_parent_sensor, intrinsics=intrinsics)
+        return attach_sensor(
+            self, name, parent, T_parent_sensor, intrinsics=intrinsics, max_range=max_range
+        )
 
     def resolve(
         self,
@@ -204,6 +217,8 @@ class Robot(RobotCore):
         joint_sigma: Any = None,
         extrinsic_covariance: Any = None,
         point_covariance: Any = None,
+        noise: Any = None,
+        state: Any = None,
     ) -> Any:
         """Map detections given in sensor frame ``sensor`` into ``target``.
 
@@ -218,19 +233,22 @@ class Robot(RobotCore):
             allow_untrusted: accept a chain whose round trip exceeds the tolerance.
             base_pose: ``T_target_base`` for a target outside the robot.
             joint_sigma, extrinsic_covariance, point_covariance: noise, giving
-                ``Resolution.covariance`` [m^2].
+                ``Resolution.covariance`` [m^2]; or grouped: ``noise`` (a
+                :class:`~kinechain.sensing.options.Noise`) and ``state`` (a
+                :class:`~kinechain.sensing.options.StateSource`: stamp and buffer).
 
         Returns:
             A :class:`~kinechain.sensing.sensors.Resolution` (points [m], transform,
-            round-trip error). See :func:`kinechain.sensing.sensors.resolve`.
+            round-trip error). See :func:`kinechain.sensing.resolve.resolve`.
         """
-        from kinechain.sensing.sensors import resolve
+        from kinechain.sensing.resolve import resolve
 
         return resolve(
             self, points, sensor=sensor, joints=joints, target=target, unit=unit, frame=frame,
             stamp=stamp, buffer=buffer, allow_untrusted=allow_untrusted,
             check_limits=check_limits, base_pose=base_pose, joint_sigma=joint_sigma,
             extrinsic_covariance=extrinsic_covariance, point_covariance=point_covariance,
+            noise=noise, state=state,
         )  # fmt: skip
 
     def resolve_batch(
@@ -249,8 +267,8 @@ class Robot(RobotCore):
         """N detections (N, 3) in ``unit``, each with its own configuration: row ``i`` of
         ``Q`` (N, dof), :attr:`joint_names` order [rad or m]; ``base_poses`` as
         :meth:`fk_batch`; the rest as :meth:`resolve`. Returns a ``Resolution`` whose
-        ``transforms`` are (N, 4, 4). See :func:`kinechain.sensing.sensors.resolve_batch`."""
-        from kinechain.sensing.sensors import resolve_batch
+        ``transforms`` are (N, 4, 4). See :func:`kinechain.sensing.resolve.resolve_batch`."""
+        from kinechain.sensing.resolve import resolve_batch
 
         return resolve_batch(
             self, points, Q, sensor=sensor, target=target, unit=unit, frame=frame,
@@ -267,6 +285,7 @@ class Robot(RobotCore):
         frame: str | None = None,
         pixel_sigma: float | None = None,
         depth_sigma: float | None = None,
+        depth_kind: str = "z",
         joints: Any = None,
         target: str | None = None,
         stamp: Any = None,
@@ -276,19 +295,24 @@ class Robot(RobotCore):
         base_pose: Transform | None = None,
         joint_sigma: Any = None,
         extrinsic_covariance: Any = None,
+        point_covariance: Any = None,
+        noise: Any = None,
+        state: Any = None,
     ) -> Any:
         """Pixel detections ``uv`` [px], (2,) or (N, 2), with ``depth`` along the optical
-        axis in ``unit`` (scalar or (N,)), back-projected through the camera sensor's
+        axis (``depth_kind="z"``) or along the ray (``"range"``) in ``unit``
+        (scalar or (N,)), back-projected through the camera sensor's
         intrinsics and resolved into ``target``; ``pixel_sigma`` [px] and ``depth_sigma``
         [unit] give a covariance; the rest as :meth:`resolve`.
-        See :func:`kinechain.sensing.sensors.resolve_pixels`."""
-        from kinechain.sensing.sensors import resolve_pixels
+        See :func:`kinechain.sensing.resolve.resolve_pixels`."""
+        from kinechain.sensing.resolve import resolve_pixels
 
         return resolve_pixels(
             self, uv, depth, sensor=sensor, unit=unit, frame=frame, pixel_sigma=pixel_sigma,
-            depth_sigma=depth_sigma, joints=joints, target=target, stamp=stamp, buffer=buffer,
+            depth_sigma=depth_sigma, depth_kind=depth_kind, joints=joints, target=target, stamp=stamp, buffer=buffer,
             allow_untrusted=allow_untrusted, check_limits=check_limits, base_pose=base_pose,
             joint_sigma=joint_sigma, extrinsic_covariance=extrinsic_covariance,
+            point_covariance=point_covariance, noise=noise, state=state,
         )  # fmt: skip
 
     def project(

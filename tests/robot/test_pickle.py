@@ -19,7 +19,8 @@ import pytest
 
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import RobotLoadError
-from kinechain.robot.model import Robot, load
+from kinechain.loading import load
+from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry
 from kinechain.sensing.sensors import Resolution
 from kinechain.transform import Transform

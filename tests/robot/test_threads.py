@@ -20,7 +20,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from kinechain.errors import SensorError
-from kinechain.robot.model import Robot, load
+from kinechain.loading import load
+from kinechain.robot.model import Robot
 from kinechain.transform import Transform
 
 #: Agreement required between a threaded result and its serial recomputation [m].
