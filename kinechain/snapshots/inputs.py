@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.errors import FrameNotFoundError, KinechainError, ShapeError
+from kinechain.errors import FrameNotFoundError, KinechainError, OutputPathError, ShapeError
 from kinechain.snapshots.scene import MESH_MODES
 
 __all__ = ["as_points", "sensor_names", "frame_names", "covariances", "mesh_mode", "page_path"]
@@ -96,14 +96,14 @@ def page_path(joints: Any, path: Any) -> tuple[Any, Any]:
     where the joints go, no ``path``) means the neutral configuration at ``"x.html"``.
 
     Raises:
-        KinechainError: no path given.
+        OutputPathError: no path given.
     """
     if path is None:
         is_page = isinstance(joints, os.PathLike) or (
             isinstance(joints, str) and joints.lower().endswith(PAGE_SUFFIX)
         )
         if not is_page:
-            raise KinechainError(
+            raise OutputPathError(
                 'snapshot: no output file; pass path="snapshot.html" (joints are optional: '
                 "the neutral configuration by default)"
             )

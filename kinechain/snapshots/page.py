@@ -311,11 +311,11 @@ def snapshot(
         UnsafeMeshError, MeshNotFoundError, URDFError: with ``strict=True``, a refused,
             missing or unreadable mesh/texture, or a malformed element (each naming the
             URDF line, the link, the file and the option that allows it).
-        OutputPathError: ``path`` is a directory, device node, FIFO or socket, its
+        OutputPathError: no ``path``; ``path`` is a directory, device node, FIFO or socket, its
             directory does not exist, or it cannot be written.
         FrameNotFoundError: an unknown frame or sensor (with suggestions).
         ShapeError: points, ghost or covariance of the wrong shape or not finite.
-        KinechainError: no ``path``, a bad ``meshes``, or geometry Pinocchio cannot load.
+        KinechainError: a bad ``meshes``, or geometry Pinocchio cannot load.
         ConfigurationError, JointLimitError, JointNotFoundError: bad joint values.
     """
     t0 = time.perf_counter()

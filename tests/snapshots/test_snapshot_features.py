@@ -28,7 +28,7 @@ import pytest
 
 import kinechain
 from kinechain.cli import main
-from kinechain.errors import JointLimitError, KinechainError, URDFError
+from kinechain.errors import JointLimitError, OutputPathError, URDFError
 from kinechain.robot.model import load
 from kinechain.sensing.cameras import CameraIntrinsics
 from kinechain.snapshots.mesh_objects import without_elements
@@ -372,9 +372,9 @@ def test_path_keyword_alone_draws_the_neutral_configuration(panda, tmp_path):
 
 
 def test_missing_path_says_how_to_pass_it(panda, tmp_path):
-    with pytest.raises(KinechainError, match=r'no output file; pass path="snapshot.html"'):
+    with pytest.raises(OutputPathError, match=r'no output file; pass path="snapshot.html"'):
         snapshot(panda, {"panda_joint1": 0.3})
-    with pytest.raises(KinechainError, match="no output file"):
+    with pytest.raises(OutputPathError, match="no output file"):
         snapshot(panda)
 
 
