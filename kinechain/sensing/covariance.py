@@ -15,7 +15,8 @@ Perturbation conventions:
   frame): ``T_parent_sensor' = T_parent_sensor @ Exp(xi)``, with
   ``xi = (rho, phi)`` **translation first** [m, rad], the order of Pinocchio's
   ``Motion`` and ``pin.exp6``.
-* Joint noise enters through Pinocchio's frame Jacobians in the LOCAL frame:
+* Joint noise enters through the robot's frame Jacobians in their own (body) frames
+  (:meth:`Robot.jacobian`, Pinocchio's LOCAL; one implementation):
   the sensor's body twist relative to the target, in the sensor frame, is
   ``V_rel = (J_sensor - Ad(T_sensor_target) J_target) dq`` (``Ad`` the SE(3)
   adjoint, Pinocchio's ``SE3.action``).
@@ -33,7 +34,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ShapeError
@@ -122,27 +122,30 @@ def joint_covariance(robot: Any, joint_sigma: Any) -> np.ndarray:
 
 
 def relative_jacobian(
-    robot: Any, q: np.ndarray, sensor: str, target: str
-) -> tuple[np.ndarray, pin.SE3]:
-    """``(J, T_target_sensor)``: J (6, dof) maps user joint rates to the sensor's body twist
-    relative to ``target``, in the sensor frame (linear first)."""
-    layout = robot.layout  # one consistent layout; this thread's Pinocchio data for it
-    model, data = layout.model, layout.pinocchio_data()
-    fs = layout.pin_frame_ids[layout.index(sensor)]
-    ft = layout.pin_frame_ids[layout.index(target)]
-    pin.computeJointJacobians(model, data, q)
-    pin.updateFramePlacements(model, data)
-    # reshape: Pinocchio returns a (6,) vector, not (6, 1), when nv == 1
-    J_s = np.asarray(pin.getFrameJacobian(model, data, fs, pin.LOCAL)).reshape(6, model.nv)
-    J_t = np.asarray(pin.getFrameJacobian(model, data, ft, pin.LOCAL)).reshape(6, model.nv)
-    T_t_s = data.oMf[ft].actInv(data.oMf[fs])
-    J_rel = J_s - T_t_s.inverse().action @ J_t
-    return J_rel @ layout.velocity_map, T_t_s
+    robot: Any, joints: Any, sensor: str, target: str, base_pose: Any = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(J, T_target_sensor)``: J (6, dof) maps joint-value rates to the sensor's body twist
+    relative to ``target``, in the sensor frame (linear first); T (4, 4) [m].
+
+    From the robot's public Jacobians (:meth:`Robot.jacobian`, body frames, mimic joints
+    folded into their leaders): ``J = J_sensor - Ad(T_sensor_target) J_target``, ``Ad`` the
+    SE(3) adjoint ``[[R, [p]x R], [0, R]]`` of ``T_sensor_target = (R, p)``.
+    """
+    kw = {"base_pose": base_pose, "check_limits": False}  # the caller validated the values
+    J_s = robot.jacobian(sensor, joints, expressed_in=sensor, **kw).matrix
+    J_t = robot.jacobian(target, joints, expressed_in=target, **kw).matrix
+    T_t_s = np.array(robot.transform(target, sensor, joints, **kw).matrix)
+    R = T_t_s[:3, :3].T  # R_sensor_target
+    p = -R @ T_t_s[:3, 3]  # p_sensor_target
+    Ad = np.zeros((6, 6))
+    Ad[:3, :3] = Ad[3:, 3:] = R
+    Ad[:3, 3:] = skew(p)[0] @ R
+    return J_s - Ad @ J_t, T_t_s
 
 
 def point_covariance(
     robot: Any,
-    q: np.ndarray,
+    joints: Any,
     sensor: str,
     target: str,
     p_sensor: np.ndarray,
@@ -150,18 +153,20 @@ def point_covariance(
     joint_cov: np.ndarray | None = None,
     extrinsic_cov: np.ndarray | None = None,
     point_cov: np.ndarray | None = None,
+    base_pose: Any = None,
 ) -> np.ndarray:
     """Covariance [m^2] of each resolved point in ``target``, shape (N, 3, 3).
 
     Args:
-        q: Pinocchio configuration (:meth:`Robot.q`).
+        joints: joint values as :meth:`Robot.values` takes them (validated by the caller:
+            limits are not checked here); ``base_pose``: a floating base's ``T_base_root``.
         p_sensor: detections in the sensor frame [m], shape (N, 3).
         joint_cov: ``Sigma_q`` (dof, dof) over ``joint_names``, or None.
         extrinsic_cov: ``Sigma_xi`` (6, 6), local, translation first, or None.
         point_cov: ``Sigma_p`` in the sensor frame [m^2], (3, 3) or (N, 3, 3), or None.
     """
     p = np.asarray(p_sensor, float).reshape(-1, 3)
-    J, T_t_s = relative_jacobian(robot, q, sensor, target)
+    J, T_t_s = relative_jacobian(robot, joints, sensor, target, base_pose)
     S_xi = np.zeros((6, 6))
     C = None if point_cov is None else np.asarray(point_cov)
     if C is not None and (C.dtype.kind not in "fiu" or C.shape not in ((3, 3), (len(p), 3, 3))):
@@ -174,7 +179,7 @@ def point_covariance(
             S_xi += J @ _check_cov(joint_cov, robot.dof, "joint covariance") @ J.T
         if extrinsic_cov is not None:
             S_xi += _check_cov(extrinsic_cov, 6, "extrinsic_covariance (6x6 on se(3))")
-        R = np.asarray(T_t_s.rotation)
+        R = T_t_s[:3, :3]
         G = np.empty((len(p), 3, 6))
         G[:, :, :3] = R
         G[:, :, 3:] = -R @ skew(p)

@@ -81,19 +81,20 @@ def resolved_covariance(
     S_p = None if S_p is None else validated_point_covariance(S_p, len(p_m), scale)
     out = np.empty((len(p_m), 3, 3))
     for values, kind, B, rows in _configurations(robot, len(p_m), state, index):
-        q = robot.q_from_values(values, B if kind == "floating" else None)
+        floating = B if kind == "floating" else None
         outer = kind == "outer" and target == B.to_frame
         frame = robot.base_frame if outer else target
         S_rows = S_p[rows] if S_p is not None and S_p.ndim == 3 else S_p
         C = point_covariance(
             robot,
-            q,
+            values,
             sensor,
             frame,
             p_m[rows],
             joint_cov=S_q,
             extrinsic_cov=noise.extrinsic_covariance,
             point_cov=S_rows,
+            base_pose=floating,
         )
         if outer:  # the outer base pose is exact: rotate into the outer frame
             R = np.asarray(B.rotation)

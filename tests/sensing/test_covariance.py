@@ -18,7 +18,7 @@ def test_joint_noise_on_the_worked_example_by_hand():
     # (0.8, 0.1, 1.45): a small rotation dtheta moves it by dtheta * z x (0.8, 0.1, 0)
     # = dtheta * (-0.1, 0.8, 0), so Sigma = sigma^2 [[0.01, -0.08, 0], [-0.08, 0.64, 0], [0, 0, 0]]
     sigma = 0.01
-    q = WORKED.q({"wrist_joint": 0.0})
+    q = {"wrist_joint": 0.0}  # joint values
     C = point_covariance(
         WORKED,
         q,
@@ -33,7 +33,7 @@ def test_joint_noise_on_the_worked_example_by_hand():
 
 def test_extrinsic_and_point_noise_rotate_into_the_target():
     # rotating the wrist by 90 deg about z: sensor x -> base y, sensor y -> base -x
-    q = WORKED.q({"wrist_joint": np.pi / 2})
+    q = {"wrist_joint": np.pi / 2}
     S_rho = np.diag([1.0, 4.0, 9.0]) * 1e-6
     ext = np.zeros((6, 6))
     ext[:3, :3] = S_rho  # translation-only extrinsic noise
@@ -101,7 +101,7 @@ def test_monte_carlo_agrees_within_5_percent(name, sensor, joints):
     S_q = joint_covariance(robot, 0.002)  # 2 mrad on every joint
     S_xi = np.diag([1e-3, 1e-3, 1e-3, 2e-3, 2e-3, 2e-3]) ** 2  # 1 mm, 2 mrad
     S_p = np.diag([1e-3, 1e-3, 3e-3]) ** 2
-    q = robot.q(joints)
+    q = joints
     C = point_covariance(
         robot,
         q,
@@ -129,7 +129,7 @@ def test_monte_carlo_with_a_moving_target_frame():
     S0 = np.zeros((6, 6))
     S_p0 = np.zeros((3, 3))
     C = point_covariance(
-        robot, robot.q(TOUR_JOINTS), "wrist_camera", "upper_arm_link", p[None], joint_cov=S_q
+        robot, TOUR_JOINTS, "wrist_camera", "upper_arm_link", p[None], joint_cov=S_q
     )[0]
     C_mc = monte_carlo(
         robot,
@@ -147,7 +147,7 @@ def test_monte_carlo_with_a_moving_target_frame():
     # shoulder_pan moves both frames rigidly together: its noise alone contributes nothing
     C_pan = point_covariance(
         robot,
-        robot.q(TOUR_JOINTS),
+        TOUR_JOINTS,
         "wrist_camera",
         "upper_arm_link",
         p[None],
@@ -157,7 +157,7 @@ def test_monte_carlo_with_a_moving_target_frame():
 
 
 def test_bad_covariances_are_refused():
-    q = WORKED.q()
+    q = None  # neutral
     with pytest.raises(ShapeError, match="shape"):
         point_covariance(
             WORKED, q, "wrist_camera", "base", np.zeros((1, 3)), extrinsic_cov=np.eye(3)
@@ -187,16 +187,14 @@ def test_resolve_returns_the_propagated_covariance():
     res = robot.resolve(
         p, sensor="wrist_camera", joints=TOUR_JOINTS, joint_sigma=0.002, extrinsic_covariance=S_xi
     )
-    expected = point_covariance(
-        robot,
-        robot.q(TOUR_JOINTS),
-        "wrist_camera",
-        robot.base_frame,
-        p,
-        joint_cov=joint_covariance(robot, 0.002),
-        extrinsic_cov=S_xi,
-    )
-    np.testing.assert_allclose(res.covariance, expected, atol=1e-18)
+    # Monte Carlo through the exact chain, each row with its own lever arm
+    S_q = joint_covariance(robot, 0.002)
+    for k, rng in enumerate((np.random.default_rng(21), np.random.default_rng(22))):
+        C_mc = monte_carlo(
+            robot, TOUR_JOINTS, "wrist_camera", robot.base_frame, p[k], S_q, S_xi,
+            np.zeros((3, 3)), 10_000, rng,
+        )  # fmt: skip
+        assert np.linalg.norm(C_mc - res.covariance[k]) / np.linalg.norm(C_mc) < 0.05, k
     assert res.covariance.shape == (2, 3, 3) and not res.covariance.flags.writeable
     single = robot.resolve(p[0], sensor="wrist_camera", joints=TOUR_JOINTS, joint_sigma=0.002)
     assert single.covariance.shape == (3, 3)
@@ -225,16 +223,12 @@ def test_resolve_pixels_propagates_pixel_and_depth_noise():
         pixel_sigma=1.0,
         depth_sigma=0.004,
     )
-    S_p = pixel_covariance(
-        np.array([[330.0, 240.0]]),
-        np.array([0.5]),
-        k.fx,
-        k.fy,
-        k.cx,
-        k.cy,
-        pixel_sigma=1.0,
-        depth_sigma=0.004,
-    )[0]
+    # by hand, the pinhole (ur5's camera has no distortion): x = (u - cx) z / fx, y, z = z;
+    # J = d(x, y, z)/d(u, v, z) = [[z/fx, 0, (u-cx)/fx], [0, z/fy, (v-cy)/fy], [0, 0, 1]]
+    J = np.array(
+        [[0.5 / k.fx, 0, (330.0 - k.cx) / k.fx], [0, 0.5 / k.fy, (240.0 - k.cy) / k.fy], [0, 0, 1]]
+    )
+    S_p = J @ np.diag([1.0, 1.0, 0.004**2]) @ J.T
     R = robot.transform(robot.base_frame, "wrist_camera", TOUR_JOINTS).rotation
     np.testing.assert_allclose(res.covariance, R @ S_p @ R.T, atol=1e-18)
 
