@@ -139,7 +139,7 @@ def _jacobian_json(robot: Any, J: Any, joints: dict, args: argparse.Namespace) -
         "expressed_in": J.expressed_in,
         "unit": J.unit,
         "rows": ["vx", "vy", "vz", "wx", "wy", "wz"],
-        "columns": list(J.joint_names),
+        "columns": list(J.columns),
         **configuration(robot, joints, args),
         "matrix": np.asarray(J.matrix).tolist(),
     }
@@ -164,11 +164,11 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     for line in configuration_lines(robot, joints, args):
         print(line)
     M = np.asarray(J.matrix)
-    w = max(len(n) for n in J.joint_names) if len(J.joint_names) else 4
+    w = max((len(n) for n in J.columns), default=6)
     print(
         f"  {'column':<{w}}  " + "  ".join(f"{r:>10}" for r in ("vx", "vy", "vz", "wx", "wy", "wz"))
     )
-    for k, name in enumerate(J.joint_names):
+    for k, name in enumerate(J.columns):
         print(f"  {name:<{w}}  " + "  ".join(f"{x:+10.6f}" for x in M[:, k]))
     return EXIT_OK
 

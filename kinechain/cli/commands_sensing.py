@@ -16,7 +16,7 @@ import numpy as np
 
 from kinechain.cli.args import finite, sigma, unit, vector
 from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK
-from kinechain.cli.errors import cli_message
+from kinechain.cli.errors import cli_message, within_limits_only
 from kinechain.cli.help import add_command, add_json
 from kinechain.cli.joints import (
     add_joint_args,
@@ -134,25 +134,28 @@ def cmd_resolve(args: argparse.Namespace) -> int:
     return EXIT_OK if res.trusted else EXIT_FAILED
 
 
-def _projection(result: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``(uv (N, 2) [px], visible (N,))`` from what ``robot.project`` returns."""
-    uv = getattr(result, "pixels", getattr(result, "uv", result))
-    uv = np.atleast_2d(np.asarray(uv, dtype=float))
-    mask = getattr(result, "visible", getattr(result, "mask", None))
-    visible = np.isfinite(uv).all(axis=1) if mask is None else np.asarray(mask, bool).ravel()
-    return uv, visible
+def _pixel_text(uv: list[float], visible: bool, in_front: bool) -> str:
+    if not in_front:
+        return "not visible: behind the camera or outside its lens's field"
+    where = "" if visible else "  (outside the image)"
+    return f"({uv[0]:.6f}, {uv[1]:.6f}){where}"
 
 
 def cmd_project(args: argparse.Namespace) -> int:
     """``kinechain project``: where points of a frame appear in a camera sensor's image."""
+    if args.no_check_limits:
+        raise ConfigurationError(
+            "--no-check-limits:" + within_limits_only("project").replace(" (", " ").rstrip(")")
+        )
+    args.limits_flag = False
     robot = load_robot(args.robot, args)
     joints = joint_values(robot, args)
     sensor = sensor_for_call(robot, args)
     frame = args.frame or robot.base_frame
-    result = robot.project(
-        np.array(args.point, dtype=float), sensor=sensor, joints=joints, frame=frame
-    )
-    uv, visible = _projection(result)
+    p = robot.project(np.array(args.point, dtype=float), sensor=sensor, joints=joints, frame=frame)
+    uv = np.atleast_2d(p.pixels).tolist()
+    visible = np.atleast_1d(p.visible).tolist()
+    front = np.atleast_1d(p.in_front).tolist()
     if args.json:
         print_json(
             {
@@ -162,16 +165,20 @@ def cmd_project(args: argparse.Namespace) -> int:
                 "frame": frame,
                 "unit": "px",
                 **configuration(robot, joints, args),
-                "pixels": [r if v else None for r, v in zip(uv.tolist(), visible.tolist())],
-                "visible": visible.tolist(),
+                "pixels": [r if f else None for r, f in zip(uv, front)],
+                "visible": visible,
+                "in_front": front,
             }
         )
         return EXIT_OK
-    print(f"{robot.name}: {len(uv)} point(s) of {frame} [m] in the image of {args.sensor} [px]")
+    where = "the base frame " if frame == robot.base_frame else "frame "
+    print(
+        f"{robot.name}: {len(uv)} point(s) of {where}{frame} [m] in the image of {args.sensor} [px]"
+    )
     for line in configuration_lines(robot, joints, args):
         print(line)
-    for i, ((u, v), ok) in enumerate(zip(uv.tolist(), visible.tolist())):
-        print(f"  [{i}] " + (f"({u:.6f}, {v:.6f})" if ok else "not visible (behind the camera)"))
+    for i, (r, v, f) in enumerate(zip(uv, visible, front)):
+        print(f"  [{i}] {_pixel_text(r, v, f)}")
     return EXIT_OK
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from kinechain.cli.args import directory, names, output_html, utf8, vector
 from kinechain.cli.bounds import EXIT_OK
-from kinechain.cli.errors import cli_message
+from kinechain.cli.errors import cli_message, within_limits_only
 from kinechain.cli.help import add_command, add_json
 from kinechain.cli.joints import add_joint_args, check_limits, joint_values, load_robot
 from kinechain.cli.output import print_json, say
@@ -47,8 +47,7 @@ def _limit_kwargs(snapshot: Any, args: argparse.Namespace) -> dict[str, Any]:
         return {"check_limits": check_limits(args)}
     if args.no_check_limits:
         raise ConfigurationError(
-            "--no-check-limits: this kinechain's snapshot draws configurations within the "
-            "limits only"
+            "--no-check-limits:" + within_limits_only("snapshot").replace(" (", " ").rstrip(")")
         )
     return {}
 

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import importlib
-import inspect
 from typing import Any
 
 from kinechain.cli.args import int_in, int_list, out_directory, output_file
@@ -23,17 +21,12 @@ from kinechain.errors import ConfigurationError, KinechainError, MissingDependen
 
 __all__ = ["add_verify_commands", "cmd_bench", "cmd_check", "cmd_drift", "cmd_tour"]
 
-#: Where the single-query benchmark's ``run(robot_name) -> list[dict]`` lives.
-SINGLE_BENCH_MODULES = ("kinechain.robot.bench_single", "kinechain.robot.state")
-
 
 def _check_one(robot: Any, args: argparse.Namespace) -> Any:
     from kinechain.verify.check import check
 
     if not args.jacobians:
         return check(robot, samples=args.samples, seed=args.seed)
-    if "jacobians" not in inspect.signature(check).parameters:
-        raise ConfigurationError("--jacobians needs a kinechain whose check() compares Jacobians")
     return check(robot, samples=args.samples, seed=args.seed, jacobians=True)
 
 
@@ -65,11 +58,8 @@ def _check_rows(args: argparse.Namespace) -> tuple[list[Any], list[dict[str, str
 
 def jacobian_error(report: Any) -> float | None:
     """The largest Jacobian error of a report (``None`` without ``--jacobians``)."""
-    for name in ("max_jacobian_error", "jacobian_error"):
-        value = getattr(report, name, None)
-        if value is not None:
-            return float(value)
-    return None
+    value = getattr(report, "max_jacobian_error", None)
+    return None if value is None else float(value)
 
 
 def _check_table(rows: list[Any], skipped: list[dict[str, str]], jacobians: bool) -> None:
@@ -92,10 +82,18 @@ def _check_table(rows: list[Any], skipped: list[dict[str, str]], jacobians: bool
     for s in skipped:
         print(f"{s['robot']}: not checked, cannot be loaded: {s['reason']}")
     for r in rows:
-        if not r.passed:
+        if r.passed:
+            continue
+        if r.first_failing_link is not None or not getattr(r, "jacobians_checked", False):
             print(
                 f"{r.robot}: FAILED at link {r.worst_link} (first failing link "
                 f"{r.first_failing_link}) with joints {dict(r.worst_configuration)}"
+            )
+        else:
+            print(
+                f"{r.robot}: Jacobian FAILED at link {r.worst_jacobian_link}, column "
+                f"{r.worst_jacobian_column}, expressed in {r.worst_jacobian_expressed_in}, "
+                f"with joints {dict(r.worst_jacobian_configuration or {})}"
             )
 
 
@@ -142,33 +140,16 @@ def cmd_drift(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _single_rows(robot: str) -> list[dict[str, Any]]:
-    for name in SINGLE_BENCH_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ImportError:
-            continue
-        if callable(getattr(module, "run", None)):
-            return list(module.run(robot))
-    raise ConfigurationError("--single needs a kinechain with the single-query benchmark")
-
-
 def _cmd_bench_single(args: argparse.Namespace) -> int:
-    rows = _single_rows(args.robot)
+    from kinechain.robot.bench_single import format_rows, run
+
+    rows = run(args.robot)
     if args.json:
         print_json({"robot": args.robot, "single": rows})
         return EXIT_OK
     print(f"{args.robot}: single queries, each next to raw Pinocchio in this process [µs]")
-    keys = list(rows[0]) if rows else []
-    widths = {k: max(len(k), *(len(_cell(r.get(k))) for r in rows)) for k in keys}
-    print("  " + "  ".join(f"{k:<{widths[k]}}" for k in keys))
-    for r in rows:
-        print("  " + "  ".join(f"{_cell(r.get(k)):<{widths[k]}}" for k in keys))
+    print(format_rows(rows))
     return EXIT_OK
-
-
-def _cell(value: Any) -> str:
-    return f"{value:.3f}" if isinstance(value, float) else str(value)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -18,7 +18,13 @@ from kinechain.cli.text import printable
 from kinechain.constants import MAX_URDF_BYTES
 from kinechain.errors import KinechainError, OutputPathError
 
-__all__ = ["cli_message", "has_limit_flag", "kinechain_message", "os_message"]
+__all__ = [
+    "cli_message",
+    "has_limit_flag",
+    "kinechain_message",
+    "os_message",
+    "within_limits_only",
+]
 
 _ANY = None
 _SENSOR_FLAGS = (
@@ -26,15 +32,15 @@ _SENSOR_FLAGS = (
     "--sensor NAME --sensor-at LINK --sensor-xyz X,Y,Z --sensor-rpy R,P,Y"
 )
 
-#: (pattern, replacement, only with the limit flag: True / only without: False / any: None).
-_LIMIT_RULES: tuple[tuple[re.Pattern[str], str, bool], ...] = (
-    (re.compile(r"pass check_limits=False"), "pass --no-check-limits", True),
-    (
-        re.compile(r"; pass check_limits=False to accept it"),
-        " (kinechain snapshot draws configurations within the limits only)",
-        False,
-    ),
-)
+_LIMIT_FLAG = re.compile(r"pass check_limits=False")
+_LIMIT_TAIL = re.compile(r"; pass check_limits=False to accept it")
+
+
+def within_limits_only(command: str | None) -> str:
+    """What a command without ``--no-check-limits`` says instead of naming the flag."""
+    verb = "draws" if command == "snapshot" else "takes"
+    return f" (kinechain {command or ''} {verb} configurations within the limits only)"
+
 
 #: (pattern, replacement, commands it applies to or None for all).
 _RULES: tuple[tuple[re.Pattern[str], str, frozenset[str] | None], ...] = (
@@ -95,9 +101,10 @@ def has_limit_flag(args: argparse.Namespace | None) -> bool:
 
 def cli_message(text: str, command: str | None, limits_flag: bool = True) -> str:
     """A library message in the CLI's words: flags instead of Python keywords, one line."""
-    for pattern, repl, with_flag in _LIMIT_RULES:
-        if with_flag == limits_flag:
-            text = pattern.sub(repl, text)
+    if limits_flag:
+        text = _LIMIT_FLAG.sub("pass --no-check-limits", text)
+    else:
+        text = _LIMIT_TAIL.sub(within_limits_only(command), text)
     for pattern, repl, commands in _RULES:
         if commands is None or command in commands:
             text = pattern.sub(repl, text)

@@ -15,7 +15,7 @@ import math
 from typing import Any
 
 from kinechain.cli.args import joint_item, key_value
-from kinechain.cli.errors import cli_message
+from kinechain.cli.errors import cli_message, within_limits_only
 from kinechain.cli.output import say
 from kinechain.errors import ConfigurationError, JointLimitError
 
@@ -28,8 +28,6 @@ __all__ = [
     "joint_values",
     "load_robot",
 ]
-
-_SNAPSHOT_TAIL = " (kinechain snapshot draws configurations within the limits only)"
 
 
 def add_load_args(p: argparse.ArgumentParser) -> None:
@@ -140,7 +138,7 @@ def _limit_error(robot: Any, name: str, given: float, rad: float, args: Any) -> 
     if lo <= rad <= hi or not math.isfinite(rad):
         return
     flag = getattr(args, "limits_flag", True)
-    tail = "; pass --no-check-limits to accept it" if flag else _SNAPSHOT_TAIL
+    tail = "; pass --no-check-limits to accept it" if flag else within_limits_only(args.command)
     degrees = getattr(args, "degrees", False) and _is_angle(robot, name)
     if degrees:
         raise JointLimitError(

@@ -90,13 +90,54 @@ def test_fk_frames_option_and_urdf_path(capsys):
 
 
 def test_lookup_json(capsys):
+    from kinechain.robot.registry import get_entry
+    from kinechain.verify import oracle
+
     j = load("panda").random_configuration(2)
     argv = ["lookup", "panda", "panda_hand", "panda_link0", "--json"]
     argv += [a for n, v in j.items() for a in ("--joint", f"{n}={v!r}")]
     out = run_json(capsys, argv)
-    expected = load("panda").transform("panda_hand", "panda_link0", j)
-    np.testing.assert_allclose(out["matrix"], expected.matrix, atol=1e-12)
+    # the oracle: plain 4x4 products of the URDF text, T_hand_link0 = inv(T_link0_hand)
+    links = oracle.forward_kinematics(get_entry("panda").urdf, j)
+    expected = np.linalg.inv(links["panda_link0"]) @ links["panda_hand"]
+    np.testing.assert_allclose(out["matrix"], np.linalg.inv(expected), atol=1e-12)
+    np.testing.assert_allclose(out["translation"], np.linalg.inv(expected)[:3, 3], atol=1e-12)
     assert (out["target"], out["source"], out["unit"]) == ("panda_hand", "panda_link0", "m")
+    assert out["joints"] == pytest.approx(j, abs=0) and out["defaulted"] == []
+
+
+def test_check_all_text(capsys):
+    from kinechain.robot.registry import registry
+
+    assert main(["check", "--all", "--samples", "0"]) == 0
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert lines[0].split() == [
+        "robot",
+        "dof",
+        "links",
+        "samples",
+        "max",
+        "|dt|",
+        "[m]",
+        "max",
+        "|dR|",
+        "[rad]",
+        "verdict",
+    ]
+    rows = [line.split() for line in lines[1:] if line.endswith((" pass", " FAIL"))]
+    skipped = [line.split(":")[0] for line in lines if ": not checked, cannot be loaded: " in line]
+    assert sorted(skipped) == ["alex_psyonic_hands", "ur_ur3"]
+    assert sorted(r[0] for r in rows) == sorted(set(registry()) - set(skipped))
+    for _name, _dof, links, samples, dt, dr, verdict in rows:
+        assert verdict == "pass" and int(samples) == 5  # neutral and 4 corners
+        assert float(dt) < 1e-9 and float(dr) < 1e-9 and int(links) >= 1
+    assert lines[-1] == f"{len(rows)}/{len(rows)} robots pass (tolerances 1e-9 m, 1e-9 rad)"
+    n = len(registry())
+    progress = [line for line in captured.err.splitlines() if line.startswith("[")]
+    assert progress == [f"[{i}/{n}] {name}" for i, name in enumerate(registry(), 1)]
+    others = [line for line in captured.err.splitlines() if not line.startswith("[")]
+    assert all(line.startswith("warning: ") for line in others)  # the robots' own warnings
 
 
 def test_check_json_and_exit_code(capsys):
@@ -170,8 +211,59 @@ def test_tour_runs_and_prints_the_worked_example(capsys, tmp_path):
     assert "p_base = (0.800, 0.100, 1.450)" in out
     assert "FrameMismatchError" in out and "PASS" in out
     assert "trusted (tolerance 1e-6 m)" in out
+    assert 'section 4.4, "A Rigid Body, Indifferent to Your Coordinate Choices"' in out
+    assert "../shared/seed/" in out
+    assert "poses T_world_<frame> in its base frame 'world' [m]" in out
+    assert "     shoulder_pan_joint   +0.8100 rad" in out.splitlines()
     page = tmp_path / "kinechain-tour.html"
     assert f"{page} (" in out and page.stat().st_size > 100_000
+
+
+def test_tour_robot_option(capsys, tmp_path):
+    # worked_example_arm: identity rotations, camera 0.5 m forward and 0.25 m up from the
+    # wrist, 1 m above the base; its wrist_camera sits on the camera link
+    assert main(["tour", "--robot", "worked_example_arm", "--out-dir", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert (
+        "2. worked_example_arm: 1 joints, 3 links; poses T_base_<frame> in its base frame 'base' [m]"
+        in lines
+    )
+    assert "     wrist_joint  +0.0000 rad  * neutral (not given)" in lines
+    assert any(
+        l.strip().startswith("T_base_camera") and "xyz (0.500, 0.000, 1.250)" in l for l in lines
+    )
+    # the mug (0.12, -0.05, 0.31) in the camera frame is at (0.62, -0.05, 1.56) in base
+    assert "   x right, y down) is at (0.620, -0.050, 1.560) m in the base frame 'base'" in lines
+    # 2 mrad about the wrist's z axis through (0, 0, 1): sigma = 0.002 * (|y|, |x|, 0) [m]
+    assert "   with 2 mrad of joint noise its 1-sigma is (0.100, 1.240, 0.000) mm" in lines
+    assert (tmp_path / "kinechain-tour.html").is_file()
+
+
+def test_snapshot_json_and_title(capsys, tmp_path):
+    page = tmp_path / "arm.html"
+    argv = ["snapshot", "worked_example_arm", "--meshes", "shapes", "-o", str(page)]
+    out = run_json(capsys, [*argv, "--title", "Arm <1> & co", "--json"])
+    assert out["path"] == str(page) and out["size_bytes"] == page.stat().st_size
+    assert out["meshes"] == "shapes" and out["warnings"] == []
+    assert isinstance(out["objects"], int) and out["objects"] > 3 and out["seconds"] > 0
+    text = page.read_text(encoding="utf-8")
+    assert "<title>Arm &lt;1&gt; &amp; co</title>" in text
+    assert main(argv) == 0
+    assert capsys.readouterr().out == f"{page} ({page.stat().st_size} bytes)\n"
+    assert "<title>worked_example_arm" in page.read_text(encoding="utf-8")
+
+
+def test_resolve_one_sigma_lines(capsys):
+    # (0.3, 0.1, 0.2) in the camera is (0.8, 0.1, 1.45) in base; 10 mrad on the wrist (z axis
+    # through the origin in x, y): sigma = 0.01 * (|y|, |x|, 0) = (0.001, 0.008, 0) m
+    argv = ["resolve", "worked_example_arm", "--sensor", "wrist_camera", "--point", "0.3,0.1,0.2"]
+    assert main([*argv, "--joint-sigma", "0.01"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "  [0] 1-sigma (0.001000, 0.008000, 0.000000) m" in lines
+    out = run_json(capsys, [*argv, "--joint-sigma", "0.01", "--json"])
+    expected = np.zeros((3, 3))
+    expected[:2, :2] = 1e-4 * np.outer([-0.1, 0.8], [-0.1, 0.8])  # sigma^2 J J^T, J = (-y, x, 0)
+    np.testing.assert_allclose(out["covariance"], [expected], atol=1e-15)
 
 
 def test_drift_table_and_plot(capsys, tmp_path):

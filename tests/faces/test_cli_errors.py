@@ -335,10 +335,11 @@ def test_snapshot_messages_name_no_flag_it_lacks(capsys, tmp_path):
     far = [*argv, "--sensor", "wrist_camera", "--point", "1e100,0,0"]
     line = one_error_line(capsys, far, "kinechain snapshot draws trusted detections only")
     assert "allow_untrusted" not in line and "--allow-untrusted" not in line
+    # snapshot takes --no-check-limits now: a limit error names it (and --degrees here)
     line = one_error_line(
-        capsys, [*argv, "--joint", "elbow_joint=100"], "draws configurations within the limits"
+        capsys, [*argv, "--joint", "elbow_joint=100"], "or pass --no-check-limits to accept it"
     )
-    assert "check_limits" not in line and "--no-check-limits" not in line
+    assert "did you mean --degrees?" in line and "check_limits=" not in line
     assert list(tmp_path.iterdir()) == []
 
 
