@@ -1,0 +1,65 @@
+"""Robot's convenience methods: full signatures that match the functions they delegate to
+(issue 20: help() shows real parameters, not **kwargs), and the delegation itself."""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+
+import numpy as np
+import pytest
+
+from kinechain.robot.model import Robot
+
+#: method -> (module, function) it delegates to, with the robot as first argument.
+DELEGATIONS = {
+    "fk_batch": ("kinechain.batch.fk", "fk_batch"),
+    "jacobian_batch": ("kinechain.batch.jacobian", "jacobian_batch"),
+    "attach_sensor": ("kinechain.sensing.sensors", "attach_sensor"),
+    "resolve": ("kinechain.sensing.resolve", "resolve"),
+    "resolve_batch": ("kinechain.sensing.resolve", "resolve_batch"),
+    "resolve_pixels": ("kinechain.sensing.resolve", "resolve_pixels"),
+    "project": ("kinechain.sensing.project", "project"),
+    "jacobian": ("kinechain.robot.jacobian", "jacobian"),
+    "at": ("kinechain.robot.state", "at"),
+}
+
+
+@pytest.mark.parametrize("method", sorted(DELEGATIONS))
+def test_each_facade_has_the_full_signature_of_its_function(method):
+    module, name = DELEGATIONS[method]
+    target = getattr(importlib.import_module(module), name)
+    mine = list(inspect.signature(getattr(Robot, method)).parameters.values())[1:]  # self
+    theirs = list(inspect.signature(target).parameters.values())[1:]  # robot
+    assert not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in mine), method
+    as_tuples = [(p.name, p.kind, p.default) for p in mine]
+    # the same names, kinds and defaults; fk_batch's Robot method makes the options
+    # keyword-only (the function also takes them by position)
+    if method == "fk_batch":
+        assert sorted(as_tuples[:3]) == sorted((p.name, p.kind, p.default) for p in theirs[:3])
+        assert {(n, d) for n, _, d in as_tuples} == {(p.name, p.default) for p in theirs}
+    else:
+        assert as_tuples == [(p.name, p.kind, p.default) for p in theirs], method
+    doc = inspect.getdoc(getattr(Robot, method)) or ""
+    assert len(doc.splitlines()) >= 3 and "See :func:" in doc, method
+
+
+def test_fk_batch_returns_link_names_by_default_and_takes_frame_names(panda):
+    Q = panda.random_configuration(3, seed=0)
+    assert panda.fk_batch(Q).shape == (3, len(panda.link_names), 4, 4)
+    every = panda.fk_batch(Q, frames=panda.frame_names)
+    assert every.shape == (3, len(panda.frame_names), 4, 4)
+    assert "hand_camera" in panda.frame_names and "hand_camera" not in panda.link_names
+    for i in range(3):
+        np.testing.assert_allclose(every[i], panda.fk(Q[i]).matrices, rtol=0, atol=1e-12)
+
+
+def test_the_same_layer_delegations_compute_what_their_functions_do(panda):
+    from kinechain.robot.jacobian import jacobian
+    from kinechain.robot.state import at
+
+    j = panda.random_configuration(seed=2)
+    J = panda.jacobian("panda_hand", j)
+    np.testing.assert_array_equal(J.matrix, jacobian(panda, "panda_hand", j).matrix)
+    assert np.array_equal(panda.at(j).matrices, at(panda, j).matrices)
+    assert np.array_equal(panda.at(j).matrices, panda.fk(j).matrices)
