@@ -84,7 +84,7 @@ def _unknown(robot: Any, name: str) -> SensorError:
         name,
         robot.name,
         list(robot.sensors) + [f for f in robot.frame_names if f not in robot.sensors],
-        kind="sensor or frame",
+        kind="sensor frame",
         hint="give any frame of the robot as --sensor, or attach one for this call with "
         "--sensor NAME --sensor-at LINK --sensor-xyz X,Y,Z --sensor-rpy R,P,Y",
     )

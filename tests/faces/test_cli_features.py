@@ -251,3 +251,23 @@ def test_bench_single_prints_each_call_next_to_pinocchio(capsys):
     for r in rows:
         assert r["kinechain_us"] > 0 and r["baseline_us"] > 0
         assert r["ratio"] == pytest.approx(r["kinechain_us"] / r["baseline_us"], rel=1e-12)
+
+
+def test_project_and_camera_info_refusals(capsys, tmp_path):
+    argv = ["project", "ur5_camera", "--sensor", "wrist_camera", "--point", "0,0,1"]
+    one_error_line(
+        capsys,
+        [*argv, "--no-check-limits"],
+        "kinechain project takes configurations within the limits only",
+    )
+    missing = tmp_path / "none.yaml"
+    one_error_line(
+        capsys,
+        [*argv, "--camera-info", str(missing)],
+        f'argument --camera-info: file "{missing}" does not exist',
+    )
+    one_error_line(
+        capsys,
+        [*argv, "--camera-info", str(tmp_path)],
+        f'argument --camera-info: "{tmp_path}" is a directory',
+    )
