@@ -93,7 +93,7 @@ def test_lookup_json(capsys):
     from kinechain.robot.registry import get_entry
     from kinechain.verify import oracle
 
-    j = load("panda").random_configuration(2)
+    j = load("panda").random_configuration(seed=2)
     argv = ["lookup", "panda", "panda_hand", "panda_link0", "--json"]
     argv += [a for n, v in j.items() for a in ("--joint", f"{n}={v!r}")]
     out = run_json(capsys, argv)
