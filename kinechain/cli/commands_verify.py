@@ -156,9 +156,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """``kinechain bench``: batched FK against Pinocchio's loop (``--single``: one query)."""
     if args.single:
         return _cmd_bench_single(args)
-    from kinechain.batch.fk import bench
+    from kinechain.batch.bench import bench
 
-    result = bench(args.robot, args.n)
+    result = bench(load_robot(args.robot, args), args.n)
     if args.json:
         print_json(result)
         return EXIT_OK
