@@ -10,6 +10,14 @@ link's 4x4 pose unless "ee only"):
 * pytorch-kinematics on the CPU in float64, when installed (this script never installs it);
 * ``robot.fk`` per call (the N = 1 reference).
 
+Then, on the first robot (issue 19 and 16 targets, each next to its baseline in this run):
+
+* ``fk_batch`` at N = 1 against ``framesForwardKinematics`` alone (target: <= 3x), and the
+  crossover N from which one ``fk_batch`` call beats a loop of ``robot.fk``;
+* ``jacobian_batch`` of the last link against a loop of Pinocchio's ``computeFrameJacobian``
+  (LOCAL_WORLD_ALIGNED), µs per configuration (target: >= 20x faster);
+* the wall time of ``bench(load("ur5"), n=64)`` (target: < 60 s; it was a test assertion).
+
 Usage::
 
     python benchmarks/bench_batch.py [--robots panda ur5 talos] [--n 1 100 10000 100000]
@@ -92,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
             pk = ratios.get("pytorch-kinematics / kinechain")
             row += f" {pk:7.1f}x" if pk is not None else f" {'n/a':>8s}"
             print(row, flush=True)
+    extra = single_and_jacobian(args.robots[0], args.budget)
     elapsed = time.perf_counter() - t0
     print(
         f"\n'best' = the fastest kinechain path for all links (fresh or out=). "
@@ -107,10 +116,78 @@ def main(argv: list[str] | None = None) -> int:
             "pytorch_kinematics": have_pk,
             "elapsed_s": elapsed,
             "results": results,
+            "single_and_jacobian": extra,
         }
         args.json.write_text(json.dumps(payload, indent=2))
         print(f"wrote {args.json}")
     return 0
+
+
+def _us(fn, budget: float, n: int = 1) -> float:
+    """Best µs per configuration of ``fn()`` computing ``n`` configurations."""
+    return 1e6 * batch_bench.best_time(fn, budget, 2000) / n
+
+
+def single_and_jacobian(name: str, budget: float) -> dict:
+    """Print and return the N = 1, crossover, Jacobian and bench-smoke figures."""
+    import pinocchio as pin
+
+    from kinechain.batch.jacobian import jacobian_batch
+
+    robot = load(name)
+    rng = np.random.default_rng(1)
+    model, data = robot.model, robot.model.createData()
+    res: dict = {"robot": name}
+    Q1 = robot.random_values(rng, 1)
+    q = robot.q_from_values(Q1[0])
+    res["framesForwardKinematics us"] = _us(
+        lambda: pin.framesForwardKinematics(model, data, q), budget
+    )
+    res["fk_batch N=1 us"] = _us(lambda: robot.fk_batch(Q1), budget)
+    res["fk_batch N=1 / framesForwardKinematics"] = (
+        res["fk_batch N=1 us"] / res["framesForwardKinematics us"]
+    )
+    fk_us = _us(lambda: robot.fk(Q1[0]), budget)
+    res["robot.fk us"] = fk_us
+    crossover = None
+    for n in (1, 2, 4, 8, 16, 32, 64):
+        Qn = robot.random_values(rng, n)
+        batch_us = _us(lambda Qn=Qn: robot.fk_batch(Qn), budget) * n
+        if batch_us < fk_us * n and crossover is None:
+            crossover = n
+    res["crossover N (fk_batch beats a loop of robot.fk)"] = crossover
+    frame = robot.link_names[-1]
+    fid = robot.layout.pin_frame_ids[robot.layout.index(frame)]
+    N = 100_000
+    QN = robot.random_values(rng, N)
+    out = np.empty((N, 6, robot.dof))
+    qs = [robot.q_from_values(x) for x in QN[:2000]]
+    ref = pin.LOCAL_WORLD_ALIGNED
+
+    def pin_loop() -> None:
+        for qq in qs:
+            pin.computeFrameJacobian(model, data, qq, fid, ref)
+
+    res["computeFrameJacobian loop us"] = _us(pin_loop, budget, len(qs))
+    res["jacobian_batch us"] = _us(lambda: jacobian_batch(robot, QN, frame, out=out), budget, N)
+    res["jacobian_batch LOCAL us"] = _us(
+        lambda: jacobian_batch(robot, QN, frame, expressed_in=frame, out=out), budget, N
+    )
+    res["computeFrameJacobian loop / jacobian_batch"] = (
+        res["computeFrameJacobian loop us"] / res["jacobian_batch us"]
+    )
+    t = time.perf_counter()
+    batch_bench.bench(load("ur5"), n=64, budget_s=0.01)
+    res["bench(ur5, n=64) s"] = time.perf_counter() - t
+    print(f"\n{name}: single queries and Jacobians (µs per configuration, this run)")
+    for key, value in res.items():
+        if key != "robot":
+            print(f"  {key:52s} {value if not isinstance(value, float) else round(value, 4)}")
+    print(
+        "  targets: fk_batch N=1 <= 3x framesForwardKinematics; jacobian_batch >= 20x the "
+        "computeFrameJacobian loop; bench(ur5, n=64) < 60 s"
+    )
+    return res
 
 
 def _cell(v: float | None) -> str:

@@ -123,7 +123,7 @@ def fk_batch(
 def _fast(layout: Any, Q: np.ndarray, frames: Any, check_limits: bool) -> np.ndarray | None:
     """The one-call kernel's result for a small float64 batch whose plan is cached and
     packed, or ``None`` (the caller takes the general path, which raises for bad values)."""
-    if Q.ndim != 2 or Q.shape[0] > SMALL_N or Q.dtype != _F64:
+    if Q.dtype is not _F64 or Q.ndim != 2 or Q.shape[0] > SMALL_N:
         return None
     flags = Q.flags
     if not (flags.c_contiguous and flags.writeable):
@@ -131,7 +131,8 @@ def _fast(layout: Any, Q: np.ndarray, frames: Any, check_limits: bool) -> np.nda
     cached = PLANS.get(layout)
     if cached is None or isinstance(frames, str):
         return None
-    if cached[0] != (plan_module.DRIFT_CHECK_DEPTH, constants.REPROJECT_THRESHOLD):
+    settings = cached[0]
+    if settings[0] != plan_module.DRIFT_CHECK_DEPTH or settings[1] != constants.REPROJECT_THRESHOLD:
         return None
     try:
         plan = cached[1].get(None if frames is None else tuple(frames))
@@ -141,7 +142,7 @@ def _fast(layout: Any, Q: np.ndarray, frames: Any, check_limits: bool) -> np.nda
     if small is None or Q.shape[1] != plan.dof:
         return None
     result = np.empty((Q.shape[0], small.frames, 4, 4))
-    if small.kernel(Q, small.ints, small.floats, True if check_limits else False, result) >= 0:
+    if small.kernel(Q, small.limited if check_limits else small.finite, result) >= 0:
         return None
     return result
 
@@ -205,7 +206,7 @@ def _run_numba(
             "small", lambda: pack(plan, bounds(layout, True), bounds(layout, False))
         )
         # A is checked already: the kernel checks again, cheaply, against the same bounds
-        if small.kernel(A, small.ints, small.floats, False, out) < 0:
+        if small.kernel(A, small.finite, out) < 0:
             return
     from kinechain.batch.kernels import fk_numba
 

@@ -30,7 +30,7 @@ from kinechain.batch.checks import check_base, check_out, check_q
 from kinechain.batch.numpy_backend import Scratch, chunk_size, program, slot_poses
 from kinechain.batch.plan import BatchPlan, batch_plan, check_frame_name, frame_chain
 from kinechain.errors import ConfigurationError
-from kinechain.robot.joint_types import PRISMATIC_KINDS, REVOLUTE_KINDS
+from kinechain.robot.joint_types import AXIS_OF_KIND, PRISMATIC_KINDS, REVOLUTE_KINDS
 
 __all__ = ["JacobianProgram", "jacobian_batch"]
 
@@ -46,6 +46,7 @@ class JacobianProgram:
         jrev: whether each is revolute (else prismatic), (k,) bool.
         jcol: column of ``Q`` (the leader's for a mimic joint), (k,).
         jmul: mimic multiplier (1.0 when independent), (k,).
+        jaxis: the axis (0, 1, 2) of an axis-aligned joint, -1 for an unaligned one, (k,).
         fslot, fM: the frame's slot (-1: the universe) and placement rows (12,) [m].
         eslot, eM: the expression frame's slot (-2: the base frame, no rotation) and
             placement rows (12,).
@@ -55,6 +56,7 @@ class JacobianProgram:
     jrev: np.ndarray
     jcol: np.ndarray
     jmul: np.ndarray
+    jaxis: np.ndarray
     fslot: int
     fM: np.ndarray
     eslot: int
@@ -73,6 +75,7 @@ def _program(plan: BatchPlan, rotate: bool) -> JacobianProgram:
         jrev=np.array([plan.kind[s] in REVOLUTE_KINDS for s in chain], np.bool_),
         jcol=np.array([plan.column[s] for s in chain], np.int64),
         jmul=np.array([plan.multiplier[s] for s in chain], np.float64),
+        jaxis=np.array([AXIS_OF_KIND.get(int(plan.kind[s]), -1) for s in chain], np.int64),
         fslot=int(plan.frame_slot[0]),
         fM=np.ascontiguousarray(plan.frame_placement[0]),
         eslot=int(plan.frame_slot[e]) if rotate else -2,
@@ -163,7 +166,7 @@ def _run_numba(
     #             fslot, fM, fident, fcheck, thr, slow_trig); the chunk kernel gets no frames
     args = (
         len(A), A.reshape(-1), *pa[:11], pa[15], pa[16],
-        jp.jslot, jp.jrev, jp.jcol, jp.jmul, jp.fslot, jp.fM, jp.eslot, jp.eM, out.reshape(-1),
+        jp.jslot, jp.jrev, jp.jcol, jp.jmul, jp.jaxis, jp.fslot, jp.fM, jp.eslot, jp.eM, out.reshape(-1),
     )  # fmt: skip
     jacobian_numba(args, len(A), PARALLEL_MIN)
 

@@ -48,9 +48,27 @@ def _frame_pose_entry(S, b, i, fM, e):  # fmt: skip
 
 
 @njit(**FLAGS)
-def _columns(n, S, nj, dof, jslot, jrev, jcol, jmul, axis, fslot, fM, JS, PF):  # fmt: skip
+def _axis(n, S, b, kx, ky, kz, ka, AX):  # fmt: skip
+    """The joint axis R_j k in the base frame over the chunk into AX (3 CHUNK): column
+    ``ka`` of R_j for an axis-aligned joint (ka = 0, 1, 2), else the product."""
+    if ka >= 0:
+        for r in range(3):
+            for i in range(n):
+                AX[r * CHUNK + i] = S[b + (4 * r + ka) * CHUNK + i]
+        return
+    for r in range(3):
+        for i in range(n):
+            AX[r * CHUNK + i] = (
+                S[b + 4 * r * CHUNK + i] * kx
+                + S[b + (4 * r + 1) * CHUNK + i] * ky
+                + S[b + (4 * r + 2) * CHUNK + i] * kz
+            )
+
+
+@njit(**FLAGS)
+def _columns(n, S, nj, dof, jslot, jrev, jcol, jmul, jaxis, axis, fslot, fM, JS, PF, AX):  # fmt: skip
     """Accumulate every chain joint's column into JS (6 dof CHUNK) for n configurations;
-    PF (3 CHUNK) receives the frame origin."""
+    PF (3 CHUNK) receives the frame origin, AX (3 CHUNK) each joint's axis in turn."""
     B = 12 * CHUNK
     fb = B * (nj if fslot < 0 else fslot)
     for r in range(3):
@@ -60,14 +78,12 @@ def _columns(n, S, nj, dof, jslot, jrev, jcol, jmul, axis, fslot, fM, JS, PF):  
     for q in range(jslot.shape[0]):
         j = jslot[q]
         b = B * j
-        kx, ky, kz = axis[3 * j], axis[3 * j + 1], axis[3 * j + 2]
+        _axis(n, S, b, axis[3 * j], axis[3 * j + 1], axis[3 * j + 2], jaxis[q], AX)
         mu = jmul[q]
         c = jcol[q]
-        for i in range(n):
-            ax = S[b + i] * kx + S[b + CHUNK + i] * ky + S[b + 2 * CHUNK + i] * kz
-            ay = S[b + 4 * CHUNK + i] * kx + S[b + 5 * CHUNK + i] * ky + S[b + 6 * CHUNK + i] * kz
-            az = S[b + 8 * CHUNK + i] * kx + S[b + 9 * CHUNK + i] * ky + S[b + 10 * CHUNK + i] * kz
-            if jrev[q]:
+        if jrev[q]:  # (a x (p - o), a)
+            for i in range(n):
+                ax, ay, az = AX[i], AX[CHUNK + i], AX[2 * CHUNK + i]
                 dx = PF[i] - S[b + 3 * CHUNK + i]
                 dy = PF[CHUNK + i] - S[b + 7 * CHUNK + i]
                 dz = PF[2 * CHUNK + i] - S[b + 11 * CHUNK + i]
@@ -77,10 +93,10 @@ def _columns(n, S, nj, dof, jslot, jrev, jcol, jmul, axis, fslot, fM, JS, PF):  
                 JS[(3 * dof + c) * CHUNK + i] += mu * ax
                 JS[(4 * dof + c) * CHUNK + i] += mu * ay
                 JS[(5 * dof + c) * CHUNK + i] += mu * az
-            else:
-                JS[c * CHUNK + i] += mu * ax
-                JS[(dof + c) * CHUNK + i] += mu * ay
-                JS[(2 * dof + c) * CHUNK + i] += mu * az
+        else:  # (a, 0)
+            for r in range(3):
+                for i in range(n):
+                    JS[(r * dof + c) * CHUNK + i] += mu * AX[r * CHUNK + i]
 
 
 @njit(**FLAGS)
@@ -94,8 +110,8 @@ def _rotate_and_store(i0, n, S, nj, dof, eslot, eM, JS, out):  # fmt: skip
                 out[(i0 + i) * w + e] = JS[e * CHUNK + i]
         return
     eb = B * (nj if eslot < 0 else eslot)
+    R = np.empty(9)
     for i in range(n):
-        R = np.empty(9)
         for r in range(3):
             for m in range(3):
                 R[3 * r + m] = _frame_pose_entry(S, eb, i, eM, 4 * r + m)
@@ -112,35 +128,36 @@ def _rotate_and_store(i0, n, S, nj, dof, eslot, eM, JS, out):  # fmt: skip
 
 @njit(**FLAGS)
 def _jac_chunk(i0, n, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
-               thr, slow_trig, jslot, jrev, jcol, jmul, fslot, fM, eslot, eM, out,
-               S, CS, X, JS, PF):  # fmt: skip
+               thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM, eslot, eM, out,
+               S, CS, X, JS, PF, AX):  # fmt: skip
     none_i = np.zeros(0, np.int64)  # no output frames: the chunk kernel only fills S
     none_f = np.zeros(0)
     none_b = np.zeros(0, np.bool_)
     chunk_poses(i0, n, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
                 none_i, none_f, none_b, none_b, thr, slow_trig, none_f, S, CS, X)  # fmt: skip
     nj = kind.shape[0]
-    _columns(n, S, nj, dof, jslot, jrev, jcol, jmul, axis, fslot, fM, JS, PF)
+    _columns(n, S, nj, dof, jslot, jrev, jcol, jmul, jaxis, axis, fslot, fM, JS, PF, AX)
     _rotate_and_store(i0, n, S, nj, dof, eslot, eM, JS, out)
 
 
 @njit(**FLAGS)
 def _jac_serial(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
-                thr, slow_trig, jslot, jrev, jcol, jmul, fslot, fM, eslot, eM, out):  # fmt: skip
+                thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM, eslot, eM, out):  # fmt: skip
     S = scratch(kind.shape[0])
     CS = np.empty(2 * CHUNK)
     X = np.empty(12)
     JS = np.empty(6 * dof * CHUNK)
     PF = np.empty(3 * CHUNK)
+    AX = np.empty(3 * CHUNK)
     for i0 in range(0, N, CHUNK):
         _jac_chunk(i0, min(CHUNK, N - i0), Q, dof, base, has_base, kind, parent, M, axis, col,
-                   mul, off, check, thr, slow_trig, jslot, jrev, jcol, jmul, fslot, fM, eslot,
-                   eM, out, S, CS, X, JS, PF)  # fmt: skip
+                   mul, off, check, thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM,
+                   eslot, eM, out, S, CS, X, JS, PF, AX)  # fmt: skip
 
 
 @njit(parallel=True, **FLAGS)
 def _jac_parallel(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
-                  thr, slow_trig, jslot, jrev, jcol, jmul, fslot, fM, eslot, eM, out):  # fmt: skip
+                  thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM, eslot, eM, out):  # fmt: skip
     nchunks = (N + CHUNK - 1) // CHUNK
     for b in prange(nchunks):
         S = scratch(kind.shape[0])
@@ -148,10 +165,11 @@ def _jac_parallel(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, of
         X = np.empty(12)
         JS = np.empty(6 * dof * CHUNK)
         PF = np.empty(3 * CHUNK)
+        AX = np.empty(3 * CHUNK)
         i0 = b * CHUNK
         _jac_chunk(i0, min(CHUNK, N - i0), Q, dof, base, has_base, kind, parent, M, axis, col,
-                   mul, off, check, thr, slow_trig, jslot, jrev, jcol, jmul, fslot, fM, eslot,
-                   eM, out, S, CS, X, JS, PF)  # fmt: skip
+                   mul, off, check, thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM,
+                   eslot, eM, out, S, CS, X, JS, PF, AX)  # fmt: skip
 
 
 def jacobian_numba(args: tuple, N: int, parallel_min: int) -> None:

@@ -24,28 +24,27 @@ from kinechain.batch.plan import BatchPlan
 
 __all__ = ["SmallProgram", "fk_small", "pack"]
 
-#: Floats per slot in the packed plan: placement (12), axis (3), multiplier, offset.
-_SLOT_FLOATS = 17
+#: Entries per slot in the packed plan: kind, parent, column, placement (12), axis (3),
+#: multiplier, offset.
+_SLOT = 20
+#: Entries per frame: slot, identity flag, placement (12).
+_FRAME = 14
 
 notice.install()
 
 
 @dataclass(frozen=True)
 class SmallProgram:
-    """A plan packed for :func:`fk_small`, with the kernel itself (one attribute read).
+    """A plan packed for :func:`fk_small` (one float64 array per bounds), with the kernel.
 
-    Attributes:
-        ints: ``[nj, nf, dof]``, then ``(kind, parent, column)`` per slot, ``(slot,
-            identity)`` per frame.
-        floats: ``[max |multiplier|, max |offset|]``, the bounds ``lo, hi`` with limits
-            and ``lo, hi`` without (4 x dof), then :data:`_SLOT_FLOATS` per slot, then 12
-            per frame (the frame placement's 3x4 rows).
-        frames: number of output frames.
-        kernel: :func:`fk_small`.
+    ``limited`` / ``finite``: ``[nj, nf, dof, max |multiplier|, max |offset|]``, the bounds
+    ``lo, hi`` of Q values (with limits / only ``+-MAX_MAGNITUDE``), then :data:`_SLOT`
+    entries per slot and :data:`_FRAME` per frame (integers stored exactly as floats).
+    ``frames``: number of output frames; ``kernel``: :func:`fk_small`.
     """
 
-    ints: np.ndarray
-    floats: np.ndarray
+    limited: np.ndarray
+    finite: np.ndarray
     frames: int
     kernel: Any
 
@@ -55,19 +54,21 @@ def pack(plan: BatchPlan, limits: tuple[np.ndarray, np.ndarray],
     """``plan`` packed for :func:`fk_small`; ``limits`` and ``finite``: the (lo, hi) bounds
     of Q values with and without ``check_limits`` (:func:`kinechain.batch.checks.bounds`)."""
     nj, nf = plan.num_joints, len(plan.frames)
-    ints = [nj, nf, plan.dof]
-    floats = [
-        float(np.abs(plan.multiplier).max(initial=1.0)),
-        float(np.abs(plan.offset).max(initial=0.0)),
-        *limits[0], *limits[1], *finite[0], *finite[1],
-    ]  # fmt: skip
+    body: list[float] = []
     for j in range(nj):
-        ints += [int(plan.kind[j]), int(plan.parent[j]), int(plan.column[j])]
-        floats += [*plan.placement[j], *plan.axis[j], plan.multiplier[j], plan.offset[j]]
+        body += [plan.kind[j], plan.parent[j], plan.column[j], *plan.placement[j]]
+        body += [*plan.axis[j], plan.multiplier[j], plan.offset[j]]
     for f in range(nf):
-        ints += [int(plan.frame_slot[f]), int(plan.frame_identity[f])]
-        floats += list(plan.frame_placement[f])
-    return SmallProgram(np.array(ints, np.int64), np.array(floats, np.float64), nf, fk_small)
+        body += [plan.frame_slot[f], plan.frame_identity[f], *plan.frame_placement[f]]
+    head = [nj, nf, plan.dof, np.abs(plan.multiplier).max(initial=1.0)]
+    head += [np.abs(plan.offset).max(initial=0.0)]
+
+    def program(lo_hi: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        a = np.array([*head, *lo_hi[0], *lo_hi[1], *body], np.float64)
+        a.flags.writeable = False
+        return a
+
+    return SmallProgram(program(limits), program(finite), nf, fk_small)
 
 
 @njit(inline="always", **FLAGS)
@@ -97,43 +98,43 @@ def _row(k, t0, t1, t2, t3, m, c, s, kx, ky, kz):  # fmt: skip
 
 
 @njit(**FLAGS)
-def _first_bad(Q, floats, lo):  # fmt: skip
-    """Flat index of the first value of Q outside its bounds (NaN too), or -1; and the
-    largest |value|. The bounds are ``floats[lo : lo + dof]`` and the next dof."""
+def _first_bad(Q, prog):  # fmt: skip
+    """Flat index of the first value of Q outside its bounds ``prog[5 : 5 + 2 dof]`` (NaN
+    too), or -1; and the largest |value|."""
     N, dof = Q.shape
     reach = 0.0
     for i in range(N):
         for k in range(dof):
             v = Q[i, k]
-            if not (floats[lo + k] <= v <= floats[lo + dof + k]):
+            if not (prog[5 + k] <= v <= prog[5 + dof + k]):
                 return i * dof + k, reach
             reach = max(reach, abs(v))
     return -1, reach
 
 
 @njit(**FLAGS)
-def fk_small(Q, ints, floats, check_limits, result):  # fmt: skip
-    """Poses of the packed plan for every row of Q (N, dof) into ``result`` (N, F, 4, 4)
-    float64. Returns -1, or the flat index of the first value outside its limits
-    (``check_limits``) or beyond MAX_MAGNITUDE (nothing written then)."""
-    nj, nf, dof = ints[0], ints[1], ints[2]
-    bad, reach = _first_bad(Q, floats, 2 if check_limits else 2 + 2 * dof)
+def fk_small(Q, prog, result):  # fmt: skip
+    """Poses of the packed plan ``prog`` for every row of Q (N, dof) into ``result``
+    (N, F, 4, 4) float64. Returns -1, or the flat index of the first value outside the
+    program's bounds (nothing written then)."""
+    nj, nf, dof = int(prog[0]), int(prog[1]), int(prog[2])
+    bad, reach = _first_bad(Q, prog)
     if bad >= 0:
         return bad
     out = result.reshape(-1)
-    o0 = 2 + 4 * dof
-    slow = not reach * floats[0] + floats[1] < SINCOS_FAST_LIMIT
+    o0 = 5 + 2 * dof
+    slow = not reach * prog[3] + prog[4] < SINCOS_FAST_LIMIT
     T = np.zeros(12 * (nj + 1))  # slot nj: the universe (identity)
     for e in (0, 5, 10):
         T[12 * nj + e] = 1.0
     for i in range(Q.shape[0]):
         for j in range(nj):
-            k, p, col = ints[3 + 3 * j], ints[4 + 3 * j], ints[5 + 3 * j]
-            b = o0 + _SLOT_FLOATS * j
-            m = floats[b : b + 12]
+            b = o0 + _SLOT * j
+            k, p, col = int(prog[b]), int(prog[b + 1]), int(prog[b + 2])
+            m = prog[b + 3 : b + 15]
             c = s = 0.0
             if col >= 0:
-                v = Q[i, col] * floats[b + 15] + floats[b + 16]
+                v = Q[i, col] * prog[b + 18] + prog[b + 19]
                 if k <= 3 and slow:
                     c, s = math.cos(v), math.sin(v)
                 elif k <= 3:
@@ -145,14 +146,14 @@ def fk_small(Q, ints, floats, check_limits, result):  # fmt: skip
             for r in range(3):
                 C[4 * r], C[4 * r + 1], C[4 * r + 2], C[4 * r + 3] = _row(
                     k, P[4 * r], P[4 * r + 1], P[4 * r + 2], P[4 * r + 3], m, c, s,
-                    floats[b + 12], floats[b + 13], floats[b + 14],
+                    prog[b + 15], prog[b + 16], prog[b + 17],
                 )  # fmt: skip
-        fi = 3 + 3 * nj
-        fb = o0 + _SLOT_FLOATS * nj
+        fb = o0 + _SLOT * nj
         for f in range(nf):
-            sf = ints[fi + 2 * f]
+            b = fb + _FRAME * f
+            sf = int(prog[b])
             pose = row12(T, 12 * (nj if sf < 0 else sf))
-            if ints[fi + 2 * f + 1] == 0:
-                pose = mul34(pose, row12(floats, fb + 12 * f))
+            if prog[b + 1] == 0.0:
+                pose = mul34(pose, row12(prog, b + 2))
             put44(out, (i * nf + f) * 16, pose)
     return -1

@@ -1,8 +1,10 @@
 """One stderr line when the batch kernels are actually being compiled (issue 20).
 
 The numba kernels are compiled on first use and cached on disk (``cache=True``, in the
-package's ``__pycache__`` or ``NUMBA_CACHE_DIR``); a fresh install spends several seconds
-compiling them once, later processes load them from the cache in well under a second.
+package's ``__pycache__`` or ``NUMBA_CACHE_DIR``). A fresh install compiles them once
+(measured on a loaded 2-core machine: 5 s for fk_batch's first call, 18 s more for its
+parallel kernel, 47 s for jacobian_batch's); later processes load them from the cache
+(about 2 s for the first call there, numba's import included).
 Numba's event API announces a ``"numba:compile"`` event only on a cache miss (a kernel
 loaded from the cache triggers none), so :func:`install` registers a listener that prints
 :data:`MESSAGE` once per process, at the start of the first compile of a kernel defined in
