@@ -88,10 +88,11 @@ def fk_batch(
         check_limits: reject values outside the URDF limits (``JointLimitError``).
         backend: ``"auto"`` (numba when installed, else numpy), ``"numpy"`` or ``"numba"``.
 
-    Cost (Panda, every link, one run of ``benchmarks/bench_batch.py``): at N = 1 about
-    2x Pinocchio's ``framesForwardKinematics`` alone (which extracts no pose) and several
-    times faster than :meth:`Robot.fk`, so ``fk_batch`` beats a loop of ``robot.fk`` from
-    N = 1 on; at large N about 0.3 µs per configuration.
+    Cost (Panda, every link, ``benchmarks/bench_batch.py``, one run on a shared, loaded
+    2-core machine): at N = 1 about 2.0 µs, 3.4x Pinocchio's ``framesForwardKinematics``
+    alone (0.58 µs, which extracts no pose) and 5x faster than :meth:`Robot.fk` (11 µs),
+    so ``fk_batch`` beats a loop of ``robot.fk`` from N = 1 on (the crossover N is 1); at
+    N = 100,000 about 0.5 µs per configuration on that machine.
 
     Raises:
         ConfigurationError: Q of the wrong shape, not real numbers (complex, boolean,

@@ -110,8 +110,9 @@ def jacobian_batch(
     Rows ``(vx, vy, vz, wx, wy, wz)`` [m/s, rad/s per unit joint rate]; columns in
     ``joint_names`` order, mimic joints folded into their leaders with their multipliers.
 
-    Cost (Panda hand, ``benchmarks/bench_batch.py``): tens of ns per configuration at
-    large N, against about 0.7 µs for one Pinocchio ``computeFrameJacobian`` call.
+    Cost (Panda hand, N = 100,000, ``benchmarks/bench_batch.py``, one run on a loaded
+    2-core machine): 0.22-0.24 µs per configuration, against 0.70 µs for one Pinocchio
+    ``computeFrameJacobian`` call in a loop (3x; the kernel runs on every core).
 
     Raises:
         FrameNotFoundError: an unknown ``frame`` or ``expressed_in`` (with suggestions).
