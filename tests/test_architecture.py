@@ -16,13 +16,24 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "kinechain"
 
 #: Layers, bottom first. A module may import its own layer or any layer below it.
-LAYERS = ("ground", "urdf", "robot", "batch", "sensing", "snapshots", "records", "faces")
+LAYERS = (
+    "ground",
+    "urdf",
+    "robot",
+    "batch",
+    "sensing",
+    "loading",
+    "snapshots",
+    "records",
+    "faces",
+)
 #: The packages (or flat modules) of each layer above the ground.
 LAYER_OF = {
     "urdf": "urdf",
     "robot": "robot",
     "batch": "batch",
     "sensing": "sensing",
+    "loading": "loading",  # kinechain.load: builds a Robot and attaches its declared sensors
     "snapshots": "snapshots",
     "dataset": "records",
     "logs": "records",
@@ -47,8 +58,6 @@ STDLIB_UNDERSCORE_API = {"_replace", "_asdict", "_fields", "_make", "_exit", "_g
 #: Underscored names of third-party packages read where they offer no public accessor.
 THIRD_PARTY_UNDERSCORE = {
     "_meta": "dask collections: the empty frame describing a collection's columns",
-    "_is_initialized": "numba.np.ufunc.parallel: whether a threading layer has started",
-    "_threading_layer": "numba.np.ufunc.parallel: the layer that started",
     "_eval_dict": "xacro: the substitution table its $(find) hook must extend",
 }
 
