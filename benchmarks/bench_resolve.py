@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from kinechain.robot.model import load
+from kinechain.loading import load
 
 
 def main() -> None:

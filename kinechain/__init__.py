@@ -14,23 +14,29 @@ __version__ = "0.1.0"
 # public name -> module that defines it
 _EXPORTS: dict[str, str] = {
     "Transform": "transform",
-    "load": "robot.model",
+    "compose": "composition",
+    "load": "loading",
     "Robot": "robot.model",
+    "RobotLayout": "robot.layout",
     "Poses": "robot.chain",
-    "check": "verify.check",
-    "CheckReport": "verify.check",
+    "RobotState": "robot.state",
+    "Jacobian": "robot.jacobian",
+    "Twist": "robot.jacobian",
     "RobotEntry": "robot.registry",
     "registry": "robot.registry",
-    "Sensor": "sensing.sensors",
-    "CameraIntrinsics": "sensing.sensors",
-    "Resolution": "sensing.sensors",
-    "R_BODY_OPTICAL": "sensing.sensors",
-    "StateBuffer": "sensing.timebuffer",
     "fk_batch": "batch.fk",
+    "jacobian_batch": "batch.jacobian",
+    "CameraIntrinsics": "sensing.cameras",
+    "Sensor": "sensing.sensors",
+    "R_BODY_OPTICAL": "sensing.sensors",
+    "Resolution": "sensing.resolution",
+    "Noise": "sensing.options",
+    "StateBuffer": "sensing.timebuffer",
+    "check": "verify.check",
+    "CheckReport": "verify.report",
     "snapshot": "snapshots.page",
     "Snapshot": "snapshots.page",
-    "wrong_order_ghost": "snapshots.page",
-    "compose": "composition",
+    "wrong_order_ghost": "snapshots.ghost",
     "KinechainError": "errors",
     "FrameMismatchError": "errors",
     "UnitMismatchError": "errors",
@@ -57,6 +63,7 @@ __all__ = sorted(_EXPORTS) + ["__version__"]
 
 if TYPE_CHECKING:  # pragma: no cover
     from kinechain.batch.fk import fk_batch  # noqa: F401
+    from kinechain.batch.jacobian import jacobian_batch  # noqa: F401
     from kinechain.composition import compose  # noqa: F401
     from kinechain.errors import (  # noqa: F401
         ConfigurationError,
@@ -80,14 +87,23 @@ if TYPE_CHECKING:  # pragma: no cover
         UntrustedTransformError,
         URDFError,
     )
+    from kinechain.loading import load  # noqa: F401
     from kinechain.robot.chain import Poses  # noqa: F401
-    from kinechain.robot.model import Robot, load  # noqa: F401
+    from kinechain.robot.jacobian import Jacobian, Twist  # noqa: F401
+    from kinechain.robot.layout import RobotLayout  # noqa: F401
+    from kinechain.robot.model import Robot  # noqa: F401
     from kinechain.robot.registry import RobotEntry, registry  # noqa: F401
-    from kinechain.sensing.sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor  # noqa: F401
+    from kinechain.robot.state import RobotState  # noqa: F401
+    from kinechain.sensing.cameras import CameraIntrinsics  # noqa: F401
+    from kinechain.sensing.options import Noise  # noqa: F401
+    from kinechain.sensing.resolution import Resolution  # noqa: F401
+    from kinechain.sensing.sensors import R_BODY_OPTICAL, Sensor  # noqa: F401
     from kinechain.sensing.timebuffer import StateBuffer  # noqa: F401
-    from kinechain.snapshots.page import Snapshot, snapshot, wrong_order_ghost  # noqa: F401
+    from kinechain.snapshots.ghost import wrong_order_ghost  # noqa: F401
+    from kinechain.snapshots.page import Snapshot, snapshot  # noqa: F401
     from kinechain.transform import Transform  # noqa: F401
-    from kinechain.verify.check import CheckReport, check  # noqa: F401
+    from kinechain.verify.check import check  # noqa: F401
+    from kinechain.verify.report import CheckReport  # noqa: F401
 
 
 def __getattr__(name: str) -> Any:

@@ -177,7 +177,7 @@ def _as_robot(robot: Any) -> Any:
     """``robot`` itself, or the robot loaded by name or path."""
     if hasattr(robot, "fk"):
         return robot
-    from kinechain.robot.model import load
+    from kinechain.loading import load
 
     return load(robot)
 

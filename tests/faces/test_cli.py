@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from kinechain.cli import main
-from kinechain.robot.model import load
+from kinechain.loading import load
 
 
 def run_json(capsys, argv):

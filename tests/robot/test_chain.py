@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from kinechain import FrameNotFoundError, Transform
-from kinechain.robot.model import load
+from kinechain.loading import load
 
 PANDA = load("panda")
 UR5 = load("ur5_camera")

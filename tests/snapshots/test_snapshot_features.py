@@ -29,7 +29,7 @@ import pytest
 import kinechain
 from kinechain.cli import main
 from kinechain.errors import JointLimitError, OutputPathError, URDFError
-from kinechain.robot.model import load
+from kinechain.loading import load
 from kinechain.sensing.cameras import CameraIntrinsics
 from kinechain.snapshots.mesh_objects import without_elements
 from kinechain.snapshots.page import snapshot

@@ -35,7 +35,8 @@ from kinechain.errors import (
     OutputPathError,
     UnsafeMeshError,
 )
-from kinechain.robot.model import Robot, load
+from kinechain.loading import load
+from kinechain.robot.model import Robot
 from kinechain.snapshots.page import Snapshot, snapshot
 from kinechain.snapshots.scene import STAND_INS_PATH, Recorder
 from kinechain.urdf.meshes import BLANK_PNG_URI, robot_roots, urdf_root

@@ -30,7 +30,7 @@ from kinechain.errors import (
     MeshNotFoundError,
     ShapeError,
 )
-from kinechain.robot.model import load
+from kinechain.loading import load
 from kinechain.snapshots import geometry, mesh_objects
 from kinechain.snapshots.markers import rotation_y_to
 from kinechain.snapshots.meshcat_api import main_js

@@ -71,8 +71,8 @@ from hypothesis import strategies as st
 
 from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
 from kinechain.errors import ConfigurationError, KinechainError, RobotNotFoundError, URDFError
+from kinechain.loading import load
 from kinechain.robot.chain import forward_kinematics
-from kinechain.robot.model import load
 from kinechain.robot.registry import registry
 from kinechain.urdf.reader import MAX_DOF, MAX_TREE_DEPTH, MAX_XML_DEPTH, read_urdf
 from kinechain.verify import oracle
@@ -1335,7 +1335,7 @@ def test_deep_chain_does_not_crash_the_process() -> None:
     code = textwrap.dedent(
         f"""
         from kinechain.errors import URDFError
-        from kinechain.robot.model import load
+        from kinechain.loading import load
         links = "".join(f'<link name="l{{i}}"/>' for i in range(5001))
         joints = "".join(
             f'<joint name="j{{i}}" type="fixed"><parent link="l{{i}}"/><child link="l{{i+1}}"/></joint>'
