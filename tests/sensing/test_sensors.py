@@ -91,6 +91,8 @@ def test_unknown_unit_lists_valid_units(arm):
         arm.resolve([300.0, 100.0, 200.0], sensor="wrist_camera", unit="millimetres")
     msg = str(exc.value)
     assert "millimetres" in msg and "'cm'" in msg and "'m'" in msg and "'mm'" in msg
+    assert msg.startswith("Unknown length unit 'millimetres'")
+    assert "for detections; valid units: ['cm', 'm', 'mm']" in msg
 
 
 def test_detection_declared_in_wrong_frame_raises(arm):
@@ -164,8 +166,9 @@ def test_bad_detections_raise_shape_errors(arm):
     pts = np.zeros((5, 3))
     pts[3, 1] = np.nan
     pts[4, 0] = np.inf
-    with pytest.raises(ShapeError, match=r"row\(s\) \[3, 4\]"):
+    with pytest.raises(ShapeError, match=r"row\(s\) \[3, 4\]") as exc:
         arm.resolve(pts, sensor="wrist_camera")
+    assert "detections contain NaN or inf" in str(exc.value)
 
 
 def test_stamp_without_buffer_raises(arm):
