@@ -186,7 +186,7 @@ def test_non_orthogonal_block_raises_with_measured_error():
     with pytest.raises(NotRigidError) as exc:
         Transform(R, [0, 0, 0], to_frame="a", from_frame="b")
     assert exc.value.error == pytest.approx(np.linalg.norm(R.T @ R - np.eye(3)))
-    with pytest.raises(NotRigidError, match="det"):
+    with pytest.raises(NotRigidError, match=r"T_a_b is not a rotation: det R = -1 \(a reflection"):
         Transform(np.diag([1.0, 1.0, -1.0]), [0, 0, 0], to_frame="a", from_frame="b")
     with pytest.raises(NotRigidError, match="NaN"):
         Transform(np.eye(3), [np.nan, 0, 0], to_frame="a", from_frame="b")

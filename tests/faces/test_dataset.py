@@ -81,7 +81,9 @@ def test_fk_dask_builds_lazily_and_raises_when_computed(so100):
     Q = _states(so100, 100)
     Q[57, 1] = 10.0  # far beyond shoulder_lift's limits
     out = fk_dask(so100, da.from_array(Q, chunks=50), frames=["gripper"])  # nothing runs here
-    with pytest.raises(kc.JointLimitError, match="row 7"):  # row 57 is row 7 of chunk 1
+    with pytest.raises(
+        kc.JointLimitError, match='row 7: joint "shoulder_lift" = 10 is outside'
+    ):  # row 57 is row 7 of chunk 1
         out.compute(scheduler="sync")
 
 
@@ -249,7 +251,7 @@ def test_resolve_table_is_resolve_with_a_state_buffer(ur5, run):
         assert g["trusted"].all() and g["error"].isna().all()
     late = got.loc[got.error.notna()]
     assert len(late) == 1 and late.episode_index.iloc[0] == 1
-    assert "50.000 ms into the future" in late.error.iloc[0]
+    assert "lookup would require extrapolation 50.000 ms into the future" in late.error.iloc[0]
     assert np.isnan(late["world.x"].iloc[0]) and late.gap.iloc[0] == pytest.approx(0.05)
 
 

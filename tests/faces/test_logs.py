@@ -226,7 +226,7 @@ def test_detections_outside_the_buffer_are_reported_per_message(robot, log_odom)
     c = res.columns
     k = len(DETECTIONS)
     past, future, other = k, k + 1, k + 2
-    assert "into the past" in c["error"][past] and "200.000 ms" in c["error"][past]
+    assert "lookup would require extrapolation 200.000 ms into the past" in c["error"][past]
     assert "into the future" in c["error"][future] and "300.000 ms" in c["error"][future]
     assert 'frame_id "camera_link"' in c["error"][other]
     for i in (past, future, other):
