@@ -1,1 +1,44 @@
-"""kinechain.sensing."""
+"""kinechain.sensing: cameras (with lens distortion), sensor frames, detections resolved into
+robot frames, projection into images, the time buffer, and first-order covariance.
+
+Modules, one concept each: ``cameras`` (the one camera interface, ``CameraIntrinsics``) on
+``lens``, ``undistort``, ``calibration``, ``camera_info``, ``pixels``, ``camera_results``;
+``sensors`` (``Sensor``, ``attach_sensor``); ``resolve`` (``resolve``, ``resolve_batch``,
+``resolve_pixels``) on ``options``, ``sources``, ``lookup``, ``roundtrip``, ``propagation``,
+``resolution``; ``project``; ``timebuffer`` (``StateBuffer``) on ``samples`` and ``stamps``;
+``covariance``.
+"""
+
+from kinechain.sensing.cameras import CameraIntrinsics
+from kinechain.sensing.options import Noise, StateSource
+from kinechain.sensing.project import Projection, project
+from kinechain.sensing.resolution import Resolution
+from kinechain.sensing.resolve import resolve, resolve_batch, resolve_pixels
+from kinechain.sensing.samples import State
+from kinechain.sensing.sensors import (
+    CAMERA_MAX_RANGE_M,
+    R_BODY_OPTICAL,
+    Sensor,
+    attach_declared_sensors,
+    attach_sensor,
+)
+from kinechain.sensing.timebuffer import StateBuffer
+
+__all__ = [
+    "CameraIntrinsics",
+    "Sensor",
+    "attach_sensor",
+    "attach_declared_sensors",
+    "R_BODY_OPTICAL",
+    "CAMERA_MAX_RANGE_M",
+    "Resolution",
+    "resolve",
+    "resolve_batch",
+    "resolve_pixels",
+    "Noise",
+    "StateSource",
+    "Projection",
+    "project",
+    "StateBuffer",
+    "State",
+]
