@@ -30,7 +30,6 @@ __all__ = [
     "LIMIT_SLACK",
     "SUPPORTED_JOINT_TYPES",
     "captured_stderr",
-    "load",
 ]
 
 
@@ -330,11 +329,3 @@ class Robot(RobotCore):
         from kinechain.sensing.project import project
 
         return project(self, points, sensor=sensor, joints=joints, frame=frame, base_pose=base_pose)
-
-
-def load(name_or_path: Any, **options: Any) -> Robot:
-    """Transitional: :func:`kinechain.loading.load` (import it from there, or use
-    ``kinechain.load``); kept until every caller imports the face."""
-    from kinechain.loading import load as load_robot
-
-    return load_robot(name_or_path, **options)

@@ -24,7 +24,7 @@ from kinechain.errors import (
     UnitMismatchError,
     UntrustedTransformError,
 )
-from kinechain.robot.model import load
+from kinechain.loading import load
 from kinechain.sensing.sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor
 from kinechain.transform import Transform
 from kinechain.verify import oracle

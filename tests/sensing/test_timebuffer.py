@@ -20,7 +20,7 @@ from kinechain.errors import (
     ShapeError,
     TimestampError,
 )
-from kinechain.robot.model import load
+from kinechain.loading import load
 from kinechain.sensing.timebuffer import DEFAULT_WINDOW_S, State, StateBuffer
 from kinechain.transform import Transform
 from kinechain.verify import oracle
