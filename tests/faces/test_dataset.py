@@ -58,11 +58,6 @@ def so100():
     return kc.load("so100")
 
 
-@pytest.fixture(scope="module")
-def ur5():
-    return kc.load("ur5_camera")
-
-
 def _states(robot, n: int, seed: int = 0) -> np.ndarray:
     return robot.random_values(np.random.default_rng(seed), n)
 

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from kinechain import FrameNotFoundError, Transform
 from kinechain.loading import load
+from kinechain.verify import oracle
 
 PANDA = load("panda")
 UR5 = load("ur5_camera")
@@ -67,12 +68,19 @@ def test_lookup_unknown_frame_lists_frames():
         PANDA.transform("panda_link0", "gripper")
 
 
-def test_transform_matches_fk():
+def test_transform_and_fk_match_the_oracle():
+    """Both Pinocchio paths (frame placements for ``transform``, every frame for ``fk``)
+    against the independent oracle's 4x4 products, at a random configuration."""
     j = PANDA.random_configuration(seed=5)
+    tree = oracle.parse(PANDA.urdf.text)
+    expected = tree.forward_kinematics(j)  # {link: T_link0_link}, the mimic finger derived
     poses = PANDA.fk(j)
+    for link in PANDA.link_names:
+        np.testing.assert_allclose(poses[link].matrix, expected[link], atol=1e-12)
     T = PANDA.transform("panda_link3", "panda_hand", j)
-    expected = poses["panda_link3"].inverse() @ poses["panda_hand"]
-    assert T.allclose(expected, 1e-12)
+    by_hand = np.linalg.inv(expected["panda_link3"]) @ expected["panda_hand"]
+    np.testing.assert_allclose(T.matrix, by_hand, atol=1e-12)
+    assert (T.to_frame, T.from_frame) == ("panda_link3", "panda_hand")
     assert PANDA.transform("panda_link0", "panda_hand", j).allclose(poses["panda_hand"], 1e-12)
 
 

@@ -34,16 +34,6 @@ from kinechain.verify import oracle
 R_BODY_OPTICAL_BY_HAND = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
-@pytest.fixture(scope="module")
-def arm():
-    return load("worked_example_arm")
-
-
-@pytest.fixture(scope="module")
-def ur5():
-    return load("ur5_camera")
-
-
 def _oracle_T_world_optical(robot, joints):
     """T_world_wrist_camera from the oracle chain @ the hand-written optical mount."""
     links = oracle.forward_kinematics(robot.entry.urdf, joints)

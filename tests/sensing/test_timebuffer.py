@@ -77,16 +77,6 @@ def _h(R, t) -> np.ndarray:
     return T
 
 
-@pytest.fixture(scope="module")
-def arm():
-    return load("worked_example_arm")
-
-
-@pytest.fixture(scope="module")
-def ur5():
-    return load("ur5_camera")
-
-
 # --------------------------------------------------------- the 65 ms case
 def test_stale_lookup_65_ms(arm):
     """The source document's case: base at 0.3 m/s, detection 65 ms before the latest state."""

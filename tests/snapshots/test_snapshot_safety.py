@@ -528,11 +528,6 @@ def test_browser_draws_the_stand_ins_of_the_hostile_page(hostile, tmp_path):
 # --------------------------------------------------------------------------- #
 
 
-@pytest.fixture(scope="module")
-def arm():
-    return load("worked_example_arm")
-
-
 def test_character_device_output_is_refused_and_kept(arm, tmp_path):
     if os.geteuid() != 0:
         pytest.skip("mknod needs root")

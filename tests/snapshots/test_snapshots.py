@@ -61,16 +61,6 @@ UR5_JOINTS = {
 P_CAMERA = np.array([0.03, -0.02, 0.35])
 
 
-@pytest.fixture(scope="module")
-def panda():
-    return load("panda")
-
-
-@pytest.fixture(scope="module")
-def ur5():
-    return load("ur5_camera")
-
-
 # --------------------------------------------------------------------------- #
 # Reading a page back                                                          #
 # --------------------------------------------------------------------------- #
