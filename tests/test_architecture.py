@@ -249,3 +249,20 @@ def test_the_unrolled_kernel_says_why_it_is_long():
             if isinstance(node, ast.FunctionDef) and node.name == name:
                 doc = ast.get_docstring(node) or ""
                 assert "unrolled" in doc.lower(), f"{module}.{name} does not say why it is long"
+
+
+def test_no_package_binds_a_module_name_to_something_else():
+    """``from kinechain.robot.registry import registry`` in ``robot/__init__.py`` would make
+    ``import kinechain.robot.registry as r`` hand back the function, not the module."""
+    bad = []
+    for name, tree in TREES.items():
+        if MODULES[name].name != "__init__.py":
+            continue
+        for node in tree.body:
+            if isinstance(node, ast.ImportFrom):
+                for alias in node.names:
+                    bound = alias.asname or alias.name
+                    sub = f"{name}.{bound}"
+                    if sub in MODULES and node.module not in (name, None):
+                        bad.append(f"{name} binds {bound!r}, the name of module {sub}")
+    assert not bad, "\n".join(bad)

@@ -7,13 +7,17 @@ Modules, one concept each: ``cameras`` (the one camera interface, ``CameraIntrin
 ``resolve_pixels``) on ``options``, ``sources``, ``lookup``, ``roundtrip``, ``propagation``,
 ``resolution``; ``project``; ``timebuffer`` (``StateBuffer``) on ``samples`` and ``stamps``;
 ``covariance``.
+
+The functions ``resolve`` and ``project`` are ``robot.resolve`` / ``robot.project`` (or
+``kinechain.sensing.resolve.resolve``): ``kinechain.sensing.resolve`` and
+``kinechain.sensing.project`` stay the modules.
 """
 
 from kinechain.sensing.cameras import CameraIntrinsics
 from kinechain.sensing.options import Noise, StateSource
-from kinechain.sensing.project import Projection, project
+from kinechain.sensing.project import Projection
 from kinechain.sensing.resolution import Resolution
-from kinechain.sensing.resolve import resolve, resolve_batch, resolve_pixels
+from kinechain.sensing.resolve import resolve_batch, resolve_pixels
 from kinechain.sensing.samples import State
 from kinechain.sensing.sensors import (
     CAMERA_MAX_RANGE_M,
@@ -32,13 +36,11 @@ __all__ = [
     "R_BODY_OPTICAL",
     "CAMERA_MAX_RANGE_M",
     "Resolution",
-    "resolve",
     "resolve_batch",
     "resolve_pixels",
     "Noise",
     "StateSource",
     "Projection",
-    "project",
     "StateBuffer",
     "State",
 ]
