@@ -8,6 +8,7 @@ an import that only runs in a rarely used branch is seen too."""
 from __future__ import annotations
 
 import ast
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -266,3 +267,13 @@ def test_no_package_binds_a_module_name_to_something_else():
                     if sub in MODULES and node.module not in (name, None):
                         bad.append(f"{name} binds {bound!r}, the name of module {sub}")
     assert not bad, "\n".join(bad)
+
+
+def test_every_package_folder_is_installed():
+    """pyproject.toml lists its packages: a new folder missing from the list would work from a
+    checkout and be absent from ``pip install .``."""
+    text = (PACKAGE.parent / "pyproject.toml").read_text()
+    block = re.search(r"^packages = \[(.*?)\]", text, re.S | re.M).group(1)
+    listed = set(re.findall(r'"([\w.]+)"', block))
+    folders = {m for m, p in MODULES.items() if p.name == "__init__.py"}
+    assert folders <= listed, sorted(folders - listed)
