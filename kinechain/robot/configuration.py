@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -39,6 +40,7 @@ __all__ = ["JointInfo", "ConfigurationMap", "not_real"]
 
 #: Types taken as joint values without a closer look (bool is not among them).
 _PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
+_F64 = np.dtype(np.float64)
 
 
 def not_real(value: Any) -> str:
@@ -121,6 +123,7 @@ class ConfigurationMap:
             {k: MappingProxyType(dict(v)) for k, v in (named or {}).items()}
         )
         self._build_affine(layout)
+        self._build_fast(layout)
 
     def _build_affine(self, layout: RobotLayout) -> None:
         """``q = A v + b`` for the entries linear in v; angles ``C v + c`` at rows ``cq``."""
@@ -141,12 +144,29 @@ class ConfigurationMap:
         self.c = frozen(np.array(c, float))
         self.cq = frozen(np.array(cq, int))
 
+    def _build_fast(self, layout: RobotLayout) -> None:
+        """Tables of the fast path (:meth:`fast_values`, :meth:`q`): the value getter of a
+        full dict, and ``gather`` when ``q`` is ``v`` gathered (every row one value, x 1 + 0:
+        no continuous joint, no floating base, every mimic a plain copy), else ``None``."""
+        names = layout.joint_names
+        self.shape = (len(names),) if self.scalar else None  # arrays: scalar joints only
+        self._get = operator.itemgetter(*names) if len(names) >= 2 else None
+        A, ok = self.A, not len(self.cq) and not layout.floating_base and not self.b.any()
+        ok = ok and A.shape[0] >= 2 and bool(((A == 1.0).sum(1) == 1).all())
+        ok = ok and int((A != 0.0).sum()) == A.shape[0]
+        gather = np.argmax(A, axis=1) if ok else None
+        self.gather = None if gather is None else frozen(gather)
+        self._gather_items = None if gather is None else operator.itemgetter(*gather.tolist())
+
     # ------------------------------------------------------------------ values
     def values(
         self, joints: Any = None, *, check_limits: bool = True, strict: bool = False
     ) -> np.ndarray:
         """Joint values as a vector in ``joint_names`` order [rad or m], validated
         (see :meth:`kinechain.robot.model.Robot.values`)."""
+        v = self.fast_values(joints, check_limits)
+        if v is not None:
+            return v if type(v) is np.ndarray else np.array(v, np.float64)
         layout = self.layout
         if joints is None:
             if strict and layout.dof:
@@ -172,6 +192,52 @@ class ConfigurationMap:
                 )
         self.limits.check(v, check_limits)
         return v
+
+    def fast_values(self, joints: Any, check_limits: bool = True) -> Any:
+        """The two common inputs, validated cheaply, or ``None``.
+
+        A float64 array of shape ``(dof,)`` comes back itself; a dict giving every joint
+        by name, each value a plain int or float, comes back as a tuple in ``joint_names``
+        order. Anything else, and any value out of bounds, NaN or infinite, gives ``None``:
+        :meth:`values` then takes the full path, which raises its usual error.
+        """
+        kind = type(joints)
+        if kind is np.ndarray:
+            if joints.dtype is _F64 and joints.shape == self.shape:
+                if self.limits.within(joints.tolist(), check_limits):
+                    return joints
+            return None
+        if kind is dict and self._get is not None and len(joints) == len(self.index):
+            try:
+                items = self._get(joints)
+            except KeyError:
+                return None
+            if _PLAIN_REALS.issuperset(map(type, items)) and self.limits.within(
+                items, check_limits
+            ):
+                return items
+        return None
+
+    def q(
+        self,
+        joints: Any = None,
+        base_pose: Any = None,
+        check_limits: bool = True,
+        strict: bool = False,
+    ) -> np.ndarray:
+        """Pinocchio ``q`` (nq,) for these joint values (as :meth:`values`) and
+        ``base_pose`` (as :meth:`q_from_values`); the common inputs take :meth:`fast_values`
+        and, where ``q`` is the values gathered, skip the affine map."""
+        if base_pose is None:
+            v = self.fast_values(joints, check_limits)
+            if v is not None:
+                if self.gather is None:
+                    return self.q_from_values(v if type(v) is np.ndarray else np.array(v, float))
+                if type(v) is np.ndarray:
+                    return v.take(self.gather)
+                return np.array(self._gather_items(v), np.float64)
+        v = self.values(joints, check_limits=check_limits, strict=strict)
+        return self.q_from_values(v, base_pose)
 
     def named_configuration(self, name: str) -> Mapping[str, float]:
         """The SRDF named configuration ``name``; :class:`ConfigurationError` suggests."""

@@ -248,8 +248,7 @@ class RobotCore:
         """Pinocchio's configuration vector, shape ``(model.nq,)``, for these joint values
         (as :meth:`values`) and ``base_pose`` (floating base: ``T_base_root``, a Transform
         or a 4x4 matrix [m]; ``None`` is the identity)."""
-        v = self._config.values(joints, check_limits=check_limits, strict=strict)
-        return self._config.q_from_values(v, base_pose)
+        return self._config.q(joints, base_pose, check_limits, strict)
 
     def q_from_values(self, v: np.ndarray, base_pose: Any = None) -> np.ndarray:
         """Pinocchio ``q`` (nq,) from a validated value vector (``joint_names`` order, as

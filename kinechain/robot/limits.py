@@ -65,12 +65,19 @@ class LimitCheck:
 
     def check(self, v: np.ndarray, check_limits: bool = True) -> None:
         """Raise for a value outside its limits (``check_limits``), NaN/inf or huge."""
+        if not self.within(v.tolist(), check_limits):
+            self.raise_bad_values(v)
+
+    def within(self, values: Any, check_limits: bool = True) -> bool:
+        """Whether every value of ``values`` (dof numbers, ``joint_names`` order; a list or
+        tuple) is finite, at most ``MAX_MAGNITUDE`` and (``check_limits``) within limits."""
         lo, hi = self._bounds if check_limits else self._finite
         # a plain loop beats three numpy calls for a robot's handful of joints; NaN
         # fails both comparisons and +-inf fails the finite stand-in bounds
-        for x, lo_k, hi_k in zip(v.tolist(), lo, hi):
+        for x, lo_k, hi_k in zip(values, lo, hi):
             if not lo_k <= x <= hi_k:
-                self.raise_bad_values(v)
+                return False
+        return True
 
     def raise_bad_values(self, v: np.ndarray) -> None:
         """The error for the first bad value of ``v`` (not finite, huge, out of limits)."""

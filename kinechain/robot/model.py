@@ -65,8 +65,8 @@ class Robot(RobotCore):
             An immutable mapping ``frame name -> Transform`` over :attr:`frame_names`
             (links, sensors, and the base).
         """
-        v = self.values(joints, check_limits=check_limits, strict=strict)
-        return forward_kinematics(self, self.q_from_values(v, base_pose))
+        q = self.q(joints, base_pose=base_pose, check_limits=check_limits, strict=strict)
+        return forward_kinematics(self, q)
 
     def transform(
         self,
@@ -81,8 +81,8 @@ class Robot(RobotCore):
         """``T_target_source`` [m]: maps points given in ``source`` into ``target`` (tf2's
         lookup). ``joints``, ``base_pose``, ``check_limits``, ``strict`` as :meth:`fk`.
         Raises :class:`FrameNotFoundError` for an unknown frame (with the nearest names)."""
-        v = self.values(joints, check_limits=check_limits, strict=strict)
-        return relative_transform(self, target, source, self.q_from_values(v, base_pose))
+        q = self.q(joints, base_pose=base_pose, check_limits=check_limits, strict=strict)
+        return relative_transform(self, target, source, q)
 
     def jacobian(
         self,
