@@ -155,15 +155,26 @@ def forward_kinematics(robot: Any, q: np.ndarray) -> Poses:
 def relative_transform(robot: Any, target: str, source: str, q: np.ndarray) -> Transform:
     """``T_target_source = T_base_target^-1 @ T_base_source`` at Pinocchio configuration ``q``."""
     layout = robot.layout
-    ids = layout.pin_frame_ids
-    ft = ids[layout.index(target)]
-    fs = ids[layout.index(source)]
+    ids = layout.frame_ids
+    try:
+        ft, fs = ids[target], ids[source]
+    except (KeyError, TypeError):
+        layout.index(target)  # FrameNotFoundError with the nearest names
+        layout.index(source)
+        raise  # pragma: no cover - index raised
     model = layout.model
     data = layout.pinocchio_data()
     pin.forwardKinematics(model, data, q)
-    T_b_t = pin.updateFramePlacement(model, data, ft)
-    T_b_s = pin.updateFramePlacement(model, data, fs)
-    return Transform.from_rigid(T_b_t.actInv(T_b_s).homogeneous, target, source, "m")
+    fixed = layout.identity_frames  # T_base_frame = I: one placement update, no product
+    if source in fixed:
+        T = pin.updateFramePlacement(model, data, ft).inverse()
+    elif target in fixed:
+        T = pin.updateFramePlacement(model, data, fs)
+    else:
+        T_b_t = pin.updateFramePlacement(model, data, ft)
+        T = T_b_t.actInv(pin.updateFramePlacement(model, data, fs))
+    # .homogeneous is a new array (a copy out of this thread's data)
+    return Transform.from_rigid(T.homogeneous, target, source, "m")
 
 
 def fk(

@@ -92,6 +92,10 @@ class FrameSlot:
     placement: np.ndarray = field(repr=False)
 
 
+#: Fields :meth:`RobotLayout.__post_init__` derives (not pickled: rebuilt on load).
+_DERIVED = ("_index", "_local", "frame_ids", "identity_frames")
+
+
 @dataclass(frozen=True, eq=False)
 class RobotLayout:
     """One immutable version of a robot's joints and frames, and the Pinocchio model with them.
@@ -116,6 +120,10 @@ class RobotLayout:
         model: the ``pinocchio.Model`` with every frame (never mutated once shared).
         sensors: sensor name -> the sensor record, attach order (opaque here: the robot
             layer reads only ``name``, ``parent`` and ``T_parent_sensor``).
+        frame_ids: frame name -> Pinocchio frame id (derived: ``pin_frame_ids`` by name,
+            one dict lookup for the single-configuration calls), read-only.
+        identity_frames: the frames whose pose in the base frame is the identity at every
+            configuration (the fixed base's root link; the floating base's ``"world"``).
     """
 
     robot: str
@@ -136,12 +144,22 @@ class RobotLayout:
     velocity_map: np.ndarray = field(repr=False)
     model: pin.Model = field(repr=False)
     sensors: Mapping[str, Any] = field(default_factory=dict, repr=False)
+    frame_ids: Mapping[str, int] = field(init=False, repr=False)
+    identity_frames: frozenset[str] = field(init=False, repr=False)
     _index: dict[str, int] = field(init=False, repr=False)
     _local: threading.local = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_index", {n: k for k, n in enumerate(self.frame_names)})
         object.__setattr__(self, "_local", threading.local())
+        ids = dict(zip(self.frame_names, self.pin_frame_ids))
+        object.__setattr__(self, "frame_ids", MappingProxyType(ids))
+        still = (
+            f.name
+            for f in self.frames
+            if f.parent_joint == 0 and np.array_equal(f.placement, np.eye(4))
+        )
+        object.__setattr__(self, "identity_frames", frozenset(still))
         if not isinstance(self.joints, MappingProxyType):
             object.__setattr__(self, "joints", MappingProxyType(dict(self.joints)))
         if not isinstance(self.sensors, MappingProxyType):
@@ -242,7 +260,7 @@ class RobotLayout:
     # -------------------------------------------------------------------- pickle
     def __getstate__(self) -> dict[str, Any]:
         """Pickle the fields (read-only mappings as dicts); this thread's data stays behind."""
-        state = {k: v for k, v in self.__dict__.items() if k not in ("_index", "_local")}
+        state = {k: v for k, v in self.__dict__.items() if k not in _DERIVED}
         state["joints"], state["sensors"] = dict(self.joints), dict(self.sensors)
         return state
 
