@@ -111,8 +111,8 @@ def fk_batch(
         type(Q) is np.ndarray
         and out is None
         and base_poses is None
-        and (backend == "auto" or backend == "numba")
         and dtype is np.float64
+        and (backend == "auto" or backend == "numba")
         and backend_module.numba_available()
     ):
         result = _fast(layout, Q, frames, check_limits)
@@ -124,25 +124,31 @@ def fk_batch(
 def _fast(layout: Any, Q: np.ndarray, frames: Any, check_limits: bool) -> np.ndarray | None:
     """The one-call kernel's result for a small float64 batch whose plan is cached and
     packed, or ``None`` (the caller takes the general path, which raises for bad values)."""
-    if Q.dtype is not _F64 or Q.ndim != 2 or Q.shape[0] > SMALL_N:
-        return None
-    flags = Q.flags
-    if not (flags.c_contiguous and flags.writeable):
+    shape = Q.shape
+    if Q.dtype is not _F64 or len(shape) != 2 or shape[0] > SMALL_N:
         return None
     cached = PLANS.get(layout)
-    if cached is None or isinstance(frames, str):
+    if cached is None:
         return None
     settings = cached[0]
     if settings[0] != plan_module.DRIFT_CHECK_DEPTH or settings[1] != constants.REPROJECT_THRESHOLD:
         return None
-    try:
-        plan = cached[1].get(None if frames is None else tuple(frames))
-    except TypeError:  # an unhashable frame: the general path names it
+    if frames is None:
+        plan = cached[1].get(None)
+    elif isinstance(frames, str):
         return None
+    else:
+        try:
+            plan = cached[1].get(tuple(frames))
+        except TypeError:  # an unhashable frame: the general path names it
+            return None
     small = None if plan is None else plan.cache.get("small")
-    if small is None or Q.shape[1] != plan.dof:
+    if small is None or shape[1] != plan.dof:
         return None
-    result = np.empty((Q.shape[0], small.frames, 4, 4))
+    flags = Q.flags  # the kernel's one compiled signature: C-contiguous, writeable
+    if not (flags.c_contiguous and flags.writeable):
+        return None
+    result = np.empty((shape[0], small.frames, 4, 4))
     if small.kernel(Q, small.limited if check_limits else small.finite, result) >= 0:
         return None
     return result

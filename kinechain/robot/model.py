@@ -148,12 +148,9 @@ class Robot(RobotCore):
             Shape (N, len(frames), 4, 4), ``dtype``; in ``link_names`` order by default.
             See :func:`kinechain.batch.fk.fk_batch`.
         """
-        from kinechain.batch.fk import fk_batch
+        from kinechain.batch import fk  # (a module import: cheaper per call than its function)
 
-        return fk_batch(
-            self, Q, frames=frames, out=out, dtype=dtype, base_poses=base_poses,
-            check_limits=check_limits, backend=backend,
-        )  # fmt: skip
+        return fk.fk_batch(self, Q, frames, out, dtype, base_poses, check_limits, backend)
 
     def jacobian_batch(
         self,
