@@ -40,7 +40,7 @@ class RobotState(Mapping[str, Transform]):
 
     __slots__ = (
         "robot", "base_frame", "frame_names", "matrices", "joint_names", "values",
-        "_index", "_poses", "_inverses",
+        "_index", "_poses", "_inverses", "_identity",
     )  # fmt: skip
 
     def __init__(
@@ -67,6 +67,9 @@ class RobotState(Mapping[str, Transform]):
         # than an ndarray slice, and each lookup then costs one 4x4 product
         set_(self, "_poses", list(self.matrices))
         set_(self, "_inverses", list(_frozen(_inverses(self.matrices))))
+        # frames at the identity (the base frame): a lookup from or to one is no product
+        still = (self.matrices == np.eye(4)).all(axis=(1, 2))
+        set_(self, "_identity", frozenset(np.flatnonzero(still).tolist()))
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError(f"RobotState is immutable; cannot set {key!r}")
@@ -95,6 +98,11 @@ class RobotState(Mapping[str, Transform]):
             self.index(target)
             self.index(source)
             raise  # pragma: no cover - index raised
+        identity = self._identity
+        if ks in identity:  # T_target_base = T_base_target^-1, stored (read-only)
+            return Transform.from_rigid(self._inverses[kt], target, source, "m")
+        if kt in identity:
+            return Transform.from_rigid(self._poses[ks], target, source, "m")
         return Transform.from_rigid(self._inverses[kt].dot(self._poses[ks]), target, source, "m")
 
     @property

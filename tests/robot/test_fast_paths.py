@@ -149,3 +149,17 @@ def test_transform_with_a_floating_base_matches_pinocchio():
     for target, source in ((robot.base_frame, "panda_hand"), ("panda_hand", robot.base_frame)):
         T = robot.transform(target, source, v, base_pose=pose)
         np.testing.assert_allclose(T.matrix, _pinocchio_T(robot, target, source, q), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "target, source",
+    [("panda_hand", "panda_link0"), ("panda_link0", "panda_hand"), ("panda_hand", "panda_link3")],
+)
+def test_state_transform_from_or_to_the_base_matches_pinocchio(panda, target, source):
+    v = panda.random_values(np.random.default_rng(13))
+    state = panda.at(v)
+    T = state.transform(target, source)
+    assert (T.to_frame, T.from_frame) == (target, source) and not T.matrix.flags.writeable
+    expected = _pinocchio_T(panda, target, source, _affine_q(panda, v))
+    np.testing.assert_allclose(T.matrix, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(T.matrix, panda.transform(target, source, v).matrix, atol=1e-15)
