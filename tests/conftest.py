@@ -1,7 +1,7 @@
 """Fixtures shared by every test folder.
 
-Each fixture loads one robot per test module (module scope): a test module that attaches a
-sensor sees it in its later tests, no other module does.
+Each fixture loads a fresh robot for every test (function scope): tests attach sensors to
+them, so no test sees another's. Loading from the registry takes a few milliseconds.
 """
 
 from __future__ import annotations
@@ -11,19 +11,19 @@ import pytest
 from kinechain import Robot, load
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def arm() -> Robot:
     """The source document's worked example: base -> wrist -> camera, identity rotations."""
     return load("worked_example_arm")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def ur5() -> Robot:
     """The default robot: a UR5 with a wrist camera (``wrist_camera``, optical frame z forward)."""
     return load("ur5_camera")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def panda() -> Robot:
     """Franka Panda with its gripper (a mimic finger joint), from example-robot-data."""
     return load("panda")
