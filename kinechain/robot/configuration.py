@@ -228,13 +228,19 @@ class ConfigurationMap:
         """Pinocchio ``q`` (nq,) for these joint values (as :meth:`values`) and
         ``base_pose`` (as :meth:`q_from_values`); the common inputs take :meth:`fast_values`
         and, where ``q`` is the values gathered, skip the affine map."""
-        if base_pose is None:
+        gather = self.gather
+        if base_pose is None and gather is not None and type(joints) is np.ndarray:
+            if (  # fast_values inlined: the most common call of all
+                joints.dtype is _F64
+                and joints.shape == self.shape
+                and self.limits.within(joints.tolist(), check_limits)
+            ):
+                return joints.take(gather)
+        elif base_pose is None:
             v = self.fast_values(joints, check_limits)
             if v is not None:
-                if self.gather is None:
+                if gather is None:
                     return self.q_from_values(v if type(v) is np.ndarray else np.array(v, float))
-                if type(v) is np.ndarray:
-                    return v.take(self.gather)
                 return np.array(self._gather_items(v), np.float64)
         v = self.values(joints, check_limits=check_limits, strict=strict)
         return self.q_from_values(v, base_pose)
