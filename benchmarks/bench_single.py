@@ -8,7 +8,7 @@ the N at which one ``fk_batch`` of N configurations beats N ``fk`` calls.
 
 ``--before DIR``: also time the checkout in DIR (``git worktree add DIR <commit>``), in
 a child process with ``PYTHONPATH=DIR``, alternating with this checkout (two rounds
-each), and print both side by side. The timing module is read from this checkout, so
+each, ``--alternations``), and print both side by side. The timing module is read from this checkout, so
 both versions are timed by the same code, on the registry robot built without its declared
 sensors (older checkouts read the sensor file differently).
 """
@@ -74,6 +74,9 @@ def main() -> None:
     parser.add_argument("--robot", default="panda")
     parser.add_argument("--before", type=Path, help="an older checkout to time alongside")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument(
+        "--alternations", type=int, default=2, help="child runs per checkout (--before)"
+    )
     args = parser.parse_args()
     sys.path.insert(0, str(HERE))
     from kinechain.robot.bench_single import crossover, format_rows
@@ -92,7 +95,7 @@ def main() -> None:
         print(f"fk_batch beats a loop of fk from N = {crossover(robot)}")
         return
     before, after = [], []
-    for _ in range(2):  # alternate, so both see the same machine load
+    for _ in range(args.alternations):  # alternate, so both see the same machine load
         before.append(_child(args.before.resolve(), args.robot))
         after.append(_child(HERE, args.robot))
     b, a = _best(before), _best(after)

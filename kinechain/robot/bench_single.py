@@ -89,6 +89,9 @@ def _cases(robot: Any, target: str, source: str, seed: int) -> list[tuple[Any, .
          lambda: robot.transform(target, source, joints), one, fk_one),
         (f"transform({target!r}, {source!r}, array)", 1.5,
          lambda: robot.transform(target, source, v), one, fk_one),
+        (f"transform({target!r}, {robot.link_names[len(robot.link_names) // 2]!r}, array)",
+         1.5, lambda: robot.transform(target, robot.link_names[len(robot.link_names) // 2], v),
+         one, fk_one),
         (f"fk(array), {len(robot.frame_names)} frames", 0.5, lambda: robot.fk(v),
          "framesForwardKinematics + every frame's .homogeneous", fk_all),
         ("fk_batch(q[None])", 3.0, lambda: robot.fk_batch(v[None]),
@@ -96,9 +99,12 @@ def _cases(robot: Any, target: str, source: str, seed: int) -> list[tuple[Any, .
     ]  # fmt: skip
     if hasattr(robot, "at"):
         state = robot.at(v)
+        mid = robot.link_names[len(robot.link_names) // 2]  # neither frame the base
         cases += [
             (f"state.transform({target!r}, {source!r})", 0.7,
              lambda: state.transform(target, source), one, fk_one),
+            (f"state.transform({target!r}, {mid!r})", 0.7,
+             lambda: state.transform(target, mid), one, fk_one),
             ("at(array)", None, lambda: robot.at(v),
              "framesForwardKinematics + every frame's .homogeneous", fk_all),
         ]  # fmt: skip
