@@ -1,0 +1,602 @@
+"""A mutation campaign over every layer of kinechain (issue 21): do the tests catch bugs?
+
+    python benchmarks/mutation_campaign.py                 # every mutant, ~10-20 min
+    python benchmarks/mutation_campaign.py --only G1,S6a   # a few
+    python benchmarks/mutation_campaign.py --list          # the mutants, snippets checked
+
+Each :class:`Mutant` is one deliberate one-line bug (an off-by-one, a dropped term, a
+flipped sign, a wrong index, a removed check, the neutral configuration instead of the
+requested one, ...): ``old`` is an exact snippet that occurs exactly once in ``file``,
+``new`` what it becomes. The committed ``HEAD`` is checked out into a temporary git
+worktree (``git worktree add --detach``, removed at the end), so uncommitted edits in the
+working tree never leak in. For each mutant the snippet is replaced there, the mutant's
+narrowest test files run with ``python -m pytest -x -q -p no:cacheprovider`` (cwd and
+``PYTHONPATH`` the worktree: the mutated copy is what is imported, verified once by
+printing ``kinechain.__file__`` from that environment), and the file is restored. A
+non-zero exit kills the mutant (the first failing test id is recorded); a timeout
+(``--timeout``, 300 s by default) counts as killed and says so. Before the mutants, the
+tests of the selection run once on the unmutated copy (``--no-baseline`` skips it): a
+test that fails without a mutant would make every kill meaningless.
+
+The table (id, layer, what, outcome, killing test) goes to stdout and JSON to ``--out``
+(default ``mutation-out/summary.json``). A mutant marked ``equivalent=True`` carries the
+reason it cannot be killed (its behaviour is the original's) in ``note``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: Wall-clock limit of one mutant's test run [s]; past it the mutant counts as killed.
+DEFAULT_TIMEOUT_S = 300
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """One deliberate bug: ``old`` (exactly once in ``file``) becomes ``new``."""
+
+    id: str
+    layer: str
+    file: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+    what: str
+    equivalent: bool = False
+    note: str = ""
+
+
+# fmt: off
+MUTANTS: tuple[Mutant, ...] = (
+    # ------------------------------------------------------------------ ground
+    Mutant("G1", "ground/transform", "kinechain/transform.py",
+           "m[:3, 3] = -(Rt @ self._m[:3, 3])", "m[:3, 3] = -(self._m[:3, 3])",
+           ("tests/test_transform.py",), "inverse drops R^T from the translation"),
+    Mutant("G2", "ground/transform", "kinechain/transform.py",
+           "            if self.from_frame != other.to_frame:\n",
+           "            if False:\n",
+           ("tests/test_transform.py",), "T_A_B @ T_C_D composes without the frame check"),
+    Mutant("G3", "ground/rotation", "kinechain/rotation.py",
+           "[-sp, cp * sr, cp * cr],", "[sp, cp * sr, cp * cr],",
+           ("tests/test_transform.py",), "rpy matrix: flipped sign of R[2, 0]"),
+    Mutant("G4", "ground/rotation", "kinechain/rotation.py",
+           "U[..., :, 2] *= np.sign(np.linalg.det(U @ Vt))[..., None]",
+           "U[..., :, 2] *= 1.0",
+           ("tests/test_transform.py", "tests/test_rotation_mutants.py"),
+           "re-projection may return a reflection (det -1)"),
+    Mutant("G5", "ground/rotation", "kinechain/rotation.py",
+           "return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])",
+           "return 0.0, pitch, math.atan2(R[0, 1], R[1, 1])",
+           ("tests/test_transform.py",), "rpy at gimbal lock: yaw of the wrong sign"),
+    Mutant("G6", "ground/rotation", "kinechain/rotation.py",
+           "return -q if q[3] < 0 else q", "return q",
+           ("tests/test_transform.py", "tests/test_rotation_mutants.py"),
+           "quaternion_xyzw no longer fixes w >= 0"),
+    Mutant("G7", "ground/composition", "kinechain/composition.py",
+           "    return _guard_drift(out)\n", "    return out\n",
+           ("tests/test_transform.py",), "compose skips the final drift re-projection"),
+    # -------------------------------------------------------------------- urdf
+    Mutant("U1", "urdf", "kinechain/urdf/joints.py",
+           'offset = ctx.number(mimic_node, "offset", what, 0.0)', "offset = 0.0",
+           ("tests/urdf/test_urdf.py",), "<mimic offset> is ignored when read"),
+    Mutant("U2", "urdf", "kinechain/urdf/tree.py",
+           "        if j.parent == j.child:\n", "        if False:\n",
+           ("tests/urdf/test_urdf.py",), "a joint whose parent is its child is accepted"),
+    Mutant("U3", "urdf", "kinechain/urdf/joints.py",
+           "if lo > hi and ctx.version >= (1, 2):", "if lo > hi and ctx.version > (1, 2):",
+           ("tests/urdf/test_urdf.py", "tests/urdf/test_urdf_lenient.py"),
+           "URDF 1.2 lower > upper: off-by-one on the version"),
+    Mutant("U4", "urdf", "kinechain/urdf/tree.py",
+           "        if state.get(link) == 1:  # came back onto the current walk\n",
+           "        if state.get(link) == 2:  # came back onto the current walk\n",
+           ("tests/urdf/test_urdf.py",), "cycle detection tests the wrong walk state"),
+    Mutant("U5", "urdf", "kinechain/urdf/tree.py",
+           "offset += multiplier * p.mimic.offset", "offset += p.mimic.offset",
+           ("tests/urdf/test_urdf.py",),
+           "mimic-chain refusal suggests an offset without the multiplier"),
+    # ------------------------------------------------------------------- robot
+    Mutant("R1", "robot/configuration", "kinechain/robot/configuration.py",
+           "A[s.idx_q, s.column], b[s.idx_q] = s.multiplier, s.offset",
+           "A[s.idx_q, s.column], b[s.idx_q] = s.multiplier, 0.0",
+           ("tests/robot/test_mimic_oracle.py",),
+           "Robot.fk drops the mimic offset (issue 21 survivor)"),
+    Mutant("R2", "robot/configuration", "kinechain/robot/configuration.py",
+           "C.append(row), c.append(s.offset), cq.append(s.idx_q)",
+           "C.append(row), c.append(0.0), cq.append(s.idx_q)",
+           ("tests/robot/test_mimic_oracle.py",),
+           "a continuous (wrapping) mimic joint drops its offset"),
+    Mutant("R3", "robot/layout", "kinechain/robot/layout.py",
+           "mul, off, leader = mul * float(m.multiplier), mul * float(m.offset) + off, m.joint",
+           "mul, off, leader = mul * float(m.multiplier), off, m.joint",
+           ("tests/robot/test_layout.py", "tests/robot/test_mimic_oracle.py"),
+           "the layout's JointSlot loses the mimic offset (every path)"),
+    Mutant("R4", "robot/layout", "kinechain/robot/layout.py",
+           "upper=math.inf if j.upper is None or unlimited else float(j.upper),",
+           "upper=math.inf if j.upper is None or unlimited else float(j.lower),",
+           ("tests/robot/test_layout.py", "tests/robot/test_model.py"),
+           "the layout's upper limit is the lower one"),
+    Mutant("R5", "robot/configuration", "kinechain/robot/limits.py",
+           "            if not lo_k <= x <= hi_k:\n", "            if not lo_k <= x:\n",
+           ("tests/robot/test_model.py",), "values above the upper limit are accepted"),
+    Mutant("R6", "robot/chain", "kinechain/robot/chain.py",
+           "T = T_b_t.actInv(pin.updateFramePlacement(model, data, fs))",
+           "T = T_b_t.act(pin.updateFramePlacement(model, data, fs))",
+           ("tests/robot/test_chain.py",),
+           "transform(target, source): T_base_target @ T_base_source, no inverse"),
+    Mutant("R6b", "robot/chain", "kinechain/robot/chain.py",
+           "T = pin.updateFramePlacement(model, data, ft).inverse()",
+           "T = pin.updateFramePlacement(model, data, ft)",
+           ("tests/robot/test_chain.py",),
+           "transform(target, base frame) forgets the inverse (its fast path)"),
+    Mutant("R7", "robot/jacobian", "kinechain/robot/jacobian.py",
+           "R = rotations[ke].T @ rotations[k]  # R_out_frame",
+           "R = rotations[k].T @ rotations[ke]  # R_out_frame",
+           ("tests/robot/test_jacobian.py",), "jacobian(expressed_in=...) rotates the wrong way"),
+    Mutant("R8", "robot/jacobian", "kinechain/robot/jacobian.py",
+           "return self._R_base(to_frame).T @ self._R_base(from_frame)",
+           "return self._R_base(from_frame).T @ self._R_base(to_frame)",
+           ("tests/robot/test_jacobian.py",), "Jacobian.to(frame) uses R_from_to"),
+    Mutant("R9", "robot/state", "kinechain/robot/state.py",
+           "inv[:, :3, 3:] = -np.matmul(Rt, matrices[:, :3, 3:])",
+           "inv[:, :3, 3:] = -matrices[:, :3, 3:]",
+           ("tests/robot/test_state.py",), "RobotState.transform: inverse without R^T"),
+    Mutant("R10", "robot/registry", "kinechain/robot/registry.py",
+           'declared = sensors.get("robots", {}).get(d.name, ())', "declared = ()",
+           ("tests/robot/test_robots.py", "tests/robot/test_loading.py",
+            "tests/robot/test_registry_mutants.py"),
+           "registry entries lose their declared sensors (robots/sensors.json)"),
+    # ------------------------------------------------------------------- batch
+    Mutant("B1", "batch/plan", "kinechain/batch/plan.py",
+           "a.column[s], a.mul[s], a.off[s] = js.column, js.multiplier, js.offset",
+           "a.column[s], a.mul[s], a.off[s] = js.column, js.multiplier, 0.0",
+           ("tests/batch/test_batch.py",), "the batch plan drops the mimic offset (issue 21)"),
+    Mutant("B2", "batch/numpy_backend", "kinechain/batch/numpy_backend.py",
+           "C[3] += C[k - PX] * vals[vrow]", "C[3] -= C[k - PX] * vals[vrow]",
+           ("tests/batch/test_batch.py",), "numpy backend: prismatic joints move backwards"),
+    Mutant("B3", "batch/numpy_backend", "kinechain/batch/numpy_backend.py",
+           "vals = vals * prog.mul + prog.off", "vals = vals * prog.mul",
+           ("tests/batch/test_batch.py",), "numpy backend drops the mimic offset"),
+    Mutant("B4", "batch/numpy_backend", "kinechain/batch/numpy_backend.py",
+           "B = base[i0 : i0 + n].reshape(n, 3, 4).transpose(2, 1, 0)",
+           "B = base[0:n].reshape(n, 3, 4).transpose(2, 1, 0)",
+           ("tests/batch/test_batch.py",),
+           "numpy backend: every chunk takes the first chunk's base poses"),
+    Mutant("B5", "batch/checks", "kinechain/batch/checks.py",
+           "        bad = (A < lo) | (A > hi)\n", "        bad = A < lo\n",
+           ("tests/batch/test_batch.py",), "fk_batch accepts values above the upper limit"),
+    Mutant("B6", "batch/checks", "kinechain/batch/checks.py",
+           "bad = (err > ORTHOGONALITY_TOLERANCE) | ~(det > 0.0)",
+           "bad = err > ORTHOGONALITY_TOLERANCE",
+           ("tests/batch/test_batch.py", "tests/batch/test_batch_mutants.py"),
+           "a reflected base pose (det -1) is accepted"),
+    # ----------------------------------------------------------------- sensing
+    Mutant("S1", "sensing/cameras", "kinechain/sensing/cameras.py",
+           "self.fx * xd + self.skew * yd + self.cx, self.fy * yd + self.cy",
+           "self.fx * xd + self.cx, self.fy * yd + self.cy",
+           ("tests/sensing/test_cameras.py",), "project drops the skew term"),
+    Mutant("S2", "sensing/lens", "kinechain/sensing/lens.py",
+           "xd = x * rad + 2.0 * p1 * xy + p2 * (r2 + 2.0 * x * x)",
+           "xd = x * rad + 2.0 * p1 * xy + p2 * (r2 + x * x)",
+           ("tests/sensing/test_cameras.py",), "plumb_bob tangential term: 2x^2 becomes x^2"),
+    Mutant("S3", "sensing/lens", "kinechain/sensing/lens.py",
+           "thd = th * (1.0 + t * (k1 + t * (k2 + t * (k3 + t * k4))))",
+           "thd = th * (1.0 + t * (k1 + t * (k2 + t * k3)))",
+           ("tests/sensing/test_cameras.py",), "equidistant (fisheye) model drops k4"),
+    Mutant("S4", "sensing/undistort", "kinechain/sensing/undistort.py",
+           "    while st[0] > tol and n < max_steps:\n", "    while st[0] > tol and n < 1:\n",
+           ("tests/sensing/test_cameras.py",), "undistortion stops after one Newton step"),
+    Mutant("S5", "sensing/resolve", "kinechain/sensing/resolve.py",
+           "mats = fk_batch(robot, A, frames=list(frames), base_poses=base_poses, "
+           "check_limits=check_limits)",
+           "mats = fk_batch(robot, A, frames=list(frames), base_poses=None, "
+           "check_limits=check_limits)",
+           ("tests/sensing/test_covariance_frames.py",),
+           "resolve_batch ignores base_poses (issue 21 survivor)"),
+    Mutant("S6a", "sensing/roundtrip", "kinechain/sensing/roundtrip.py",
+           "q = np.matmul(bc, ones, out=sq[:m])\n        i = int(q.argmax())",
+           "q = np.matmul(bc, ones, out=sq[:m])\n        i = 0",
+           ("tests/sensing/test_sensors.py",),
+           "epsilon from the block's first row, not the worst (one transform; issue 21)"),
+    Mutant("S6b", "sensing/roundtrip", "kinechain/sensing/roundtrip.py",
+           'q = np.einsum("ni,ni->n", bc, bc)\n        i = int(q.argmax())',
+           'q = np.einsum("ni,ni->n", bc, bc)\n        i = 0',
+           ("tests/sensing/test_sensors.py", "tests/sensing/test_roundtrip_mutants.py"),
+           "epsilon from the block's first row, not the worst (per-row transforms)"),
+    Mutant("S7", "sensing/roundtrip", "kinechain/sensing/roundtrip.py",
+           "trusted = eps <= ROUND_TRIP_TOLERANCE_M", "trusted = True",
+           ("tests/sensing/test_sensors.py",), "the round-trip gate always trusts"),
+    Mutant("S8", "sensing/timebuffer", "kinechain/sensing/timebuffer.py",
+           "if len(s) and (s.min() < lo or s.max() > hi):", "if len(s) and s.min() < lo:",
+           ("tests/sensing/test_timebuffer.py",), "lookups extrapolate into the future"),
+    Mutant("S9", "sensing/samples", "kinechain/sensing/samples.py",
+           "vals[:, ct] = v0[:, ct] + ac * wrap(v1[:, ct] - v0[:, ct])",
+           "vals[:, ct] = v0[:, ct] + ac * (v1[:, ct] - v0[:, ct])",
+           ("tests/sensing/test_timebuffer.py",),
+           "continuous joints interpolated the long way round"),
+    Mutant("S10", "sensing/samples", "kinechain/sensing/samples.py",
+           "out[:, :3, 3] = (1.0 - a[:, None]) * B0[:, :3, 3] + a[:, None] * B1[:, :3, 3]",
+           "out[:, :3, 3] = B0[:, :3, 3]",
+           ("tests/sensing/test_timebuffer.py",), "base-pose translations not interpolated"),
+    Mutant("S11", "sensing/propagation", "kinechain/sensing/propagation.py",
+           "            C = R @ C @ R.T\n", "            C = C\n",
+           ("tests/sensing/test_covariance_frames.py",),
+           "covariance in an outer frame not rotated (issue 21 survivor)"),
+    Mutant("S12", "sensing/propagation", "kinechain/sensing/propagation.py",
+           "        st = buf.configuration_at(t)\n",
+           "        st = buf.configuration_at(float(np.min(stamp)))\n",
+           ("tests/sensing/test_covariance_frames.py",),
+           "stamped covariance uses the first stamp for every point (issue 21)"),
+    Mutant("S13", "sensing/covariance", "kinechain/sensing/covariance.py",
+           "return J_s - Ad @ J_t, T_t_s", "return J_s, T_t_s",
+           ("tests/sensing/test_covariance.py",),
+           "relative Jacobian drops the target's motion"),
+    Mutant("S14", "sensing/covariance", "kinechain/sensing/covariance.py",
+           "G[:, :, 3:] = -R @ skew(p)", "G[:, :, 3:] = R @ skew(p)",
+           ("tests/sensing/test_covariance.py",),
+           "extrinsic rotation noise enters with a flipped sign"),
+    Mutant("S15", "sensing/propagation", "kinechain/sensing/propagation.py",
+           "            base_pose=floating,\n", "            base_pose=None,\n",
+           ("tests/sensing/test_covariance_frames.py",),
+           "covariance of a floating base ignores base_pose"),
+    # ------------------------------------------------------------------ verify
+    Mutant("V1", "verify/oracle", "kinechain/verify/oracle_values.py",
+           "value = mimic.multiplier * value + mimic.offset", "value = mimic.multiplier * value",
+           ("tests/verify/test_oracle.py",), "the oracle drops the mimic offset"),
+    Mutant("V2", "verify/oracle", "kinechain/verify/oracle_geometry.py",
+           "return homogeneous(np.eye(3), distance * np.asarray(axis, dtype=float))",
+           "return homogeneous(np.eye(3), -distance * np.asarray(axis, dtype=float))",
+           ("tests/verify/test_oracle.py",), "oracle prismatic joints move backwards"),
+    Mutant("V3", "verify/oracle", "kinechain/verify/oracle.py",
+           "T_root_joint = T_root_parent @ origin_matrix(joint.xyz, joint.rpy)",
+           "T_root_joint = origin_matrix(joint.xyz, joint.rpy) @ T_root_parent",
+           ("tests/verify/test_oracle.py",), "oracle composes the origin on the wrong side"),
+    Mutant("V4", "verify/check", "kinechain/verify/tally.py",
+           "self.translation[k] = max(self.translation[k], te)",
+           "self.translation[k] = te",
+           ("tests/verify/test_check.py",), "check keeps the last error, not the worst"),
+    Mutant("V5", "verify/check", "kinechain/verify/tally.py",
+           "if t_err[k] > CHECK_TRANSLATION_TOLERANCE_M or r_err[k] > "
+           "CHECK_ROTATION_TOLERANCE_RAD",
+           "if t_err[k] > CHECK_TRANSLATION_TOLERANCE_M and r_err[k] > "
+           "CHECK_ROTATION_TOLERANCE_RAD",
+           ("tests/verify/test_check.py",),
+           "a link fails only when both its errors are too large"),
+    Mutant("V6", "verify/drift", "kinechain/verify/drift.py",
+           "if cadence is not None and i % cadence == 0:",
+           "if cadence is not None and i % cadence == 1:",
+           ("tests/verify/test_drift.py",), "drift lab re-projects off the cadence"),
+    # --------------------------------------------------------------- snapshots
+    Mutant("P1", "snapshots/placement", "kinechain/snapshots/page.py",
+           "_draw_robot(req, robot.q_from_values(values), poses, rec, s)",
+           "_draw_robot(req, robot.q_from_values(0 * values), poses, rec, s)",
+           ("tests/snapshots/test_snapshot_features.py",),
+           "meshes drawn at the neutral configuration (issue 21 survivor)"),
+    Mutant("P2", "snapshots/containment", "kinechain/urdf/mesh_paths.py",
+           "    if not any(is_under(real, r) for r in allowed):\n", "    if False:\n",
+           ("tests/snapshots/test_snapshot_safety.py",),
+           "a mesh outside its package roots is embedded"),
+    Mutant("P3", "snapshots/containment", "kinechain/urdf/mesh_paths.py",
+           "    real = os.path.realpath(path)\n    allowed",
+           "    real = os.path.abspath(path)\n    allowed",
+           ("tests/snapshots/test_snapshot_safety.py",),
+           "a symlink out of the package is not followed before the check"),
+    Mutant("P4", "snapshots/writing", "kinechain/snapshots/writing.py",
+           "    if not target.parent.is_dir():\n", "    if False:\n",
+           ("tests/snapshots/test_snapshot_safety.py",),
+           "a missing output directory is not an OutputPathError"),
+    # ----------------------------------------------------------------- records
+    Mutant("D1", "records/dataset", "kinechain/dataset/poses.py",
+           "q[q[:, 3] < 0] *= -1.0", "q[q[:, 3] > 0] *= -1.0",
+           ("tests/faces/test_dataset.py",), "pose columns: qw <= 0 instead of qw >= 0"),
+    Mutant("D2", "records/dataset", "kinechain/dataset/resolution.py",
+           "back += np.take(tinv, index, axis=0)", "back -= np.take(tinv, index, axis=0)",
+           ("tests/faces/test_dataset.py",), "per-row round-trip error of the wrong inverse"),
+    Mutant("D3", "records/dataset", "kinechain/dataset/resolution.py",
+           "(e, np.flatnonzero(det_ep == e), states[st_ep == e])",
+           "(e, np.flatnonzero(det_ep == e), states)",
+           ("tests/faces/test_dataset.py",), "episodes share one buffer (interpolated across)"),
+    Mutant("L1", "records/logs", "kinechain/logs/mcap_reading.py",
+           "float(header.stamp.nanosec) * 1e-9", "float(header.stamp.nanosec) * 1e-6",
+           ("tests/faces/test_logs.py",), "ROS stamps: nanoseconds read as microseconds"),
+    Mutant("L2", "records/logs", "kinechain/logs/mcap_reading.py",
+           "        by_stamp[t] = current.copy()\n", "        by_stamp[t] = current\n",
+           ("tests/faces/test_logs.py",), "joint samples alias one array (all the last one)"),
+    # ------------------------------------------------------------------- faces
+    Mutant("F1", "faces/cli", "kinechain/cli/commands_verify.py",
+           "    print(summary)\n    return EXIT_OK if passed else EXIT_FAILED",
+           "    print(summary)\n    return EXIT_OK",
+           ("tests/verify/test_check.py", "tests/faces/test_cli.py"),
+           "kinechain check exits 0 on a failure (issue 21 survivor)"),
+    Mutant("F2", "faces/cli", "kinechain/cli/commands_verify.py",
+           '"passed": passed})\n        return EXIT_OK if passed else EXIT_FAILED',
+           '"passed": passed})\n        return EXIT_OK',
+           ("tests/verify/test_check.py", "tests/faces/test_cli.py"),
+           "kinechain check --json exits 0 on a failure"),
+    Mutant("F3", "faces/cli", "kinechain/cli/__init__.py",
+           "# type: ignore[arg-type]\n    return EXIT_USAGE",
+           "# type: ignore[arg-type]\n    return EXIT_FAILED",
+           ("tests/faces/test_cli.py",), "user errors exit 1 instead of 2"),
+    Mutant("F4", "faces/cli", "kinechain/cli/__init__.py",
+           "            return EXIT_BROKEN_PIPE\n", "            return EXIT_USAGE\n",
+           ("tests/faces/test_cli_errors.py",), "a closed stdout exits 2 instead of 141"),
+    Mutant("F5", "faces/messages", "kinechain/cli/errors.py",
+           'r"--\\1-sigma", _ANY', 'r"\\1_sigma", _ANY',
+           ("tests/faces/test_cli_errors.py", "tests/faces/test_cli_resolve.py",
+            "tests/faces/test_cli_mutants.py"),
+           "messages name joint_sigma= instead of the --joint-sigma flag"),
+    Mutant("F6", "faces/cli", "kinechain/cli/commands_data.py",
+           "return EXIT_FAILED if untrusted else EXIT_OK", "return EXIT_OK",
+           ("tests/faces/test_logs.py", "tests/faces/test_cli_mutants.py"),
+           "kinechain log resolve exits 0 with untrusted detections"),
+)
+# fmt: on
+
+
+# ---------------------------------------------------------------- the worktree
+def git(*args: str, cwd: Path = REPO) -> str:
+    return subprocess.run(
+        ["git", *args], cwd=cwd, check=True, capture_output=True, text=True
+    ).stdout
+
+
+def head_text(file: str) -> str:
+    """``file`` as committed in HEAD."""
+    return git("show", f"HEAD:{file}")
+
+
+def check_snippets(mutants: list[Mutant]) -> dict[str, str]:
+    """``id -> problem`` for every mutant whose ``old`` does not occur exactly once in HEAD."""
+    problems = {}
+    for m in mutants:
+        try:
+            n = head_text(m.file).count(m.old)
+        except subprocess.CalledProcessError:
+            problems[m.id] = f"{m.file} is not in HEAD"
+            continue
+        if n != 1:
+            problems[m.id] = f"snippet occurs {n} times in {m.file}"
+        elif m.old == m.new:
+            problems[m.id] = "old and new are the same"
+    return problems
+
+
+def environment(tree: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(tree)
+    env.pop("PYTEST_ADDOPTS", None)
+    return env
+
+
+def verify_import(tree: Path) -> str:
+    """``kinechain.__file__`` as the mutated copy's environment imports it (must be in it)."""
+    code = "import kinechain; print(kinechain.__file__)"
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tree, env=environment(tree),
+        capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
+    if not Path(out).resolve().is_relative_to(tree.resolve()):
+        raise SystemExit(f"the worktree's environment imports kinechain from {out}, not {tree}")
+    return out
+
+
+_FAILED = re.compile(r"^(?:FAILED|ERROR) (\S+)", re.M)
+
+
+def run_tests(
+    tree: Path,
+    tests: tuple[str, ...],
+    timeout: float,
+    stop: bool = True,
+    deselect: tuple[str, ...] = (),
+) -> dict:
+    """Run pytest on ``tests`` in ``tree`` (``deselect``: node ids left out):
+    ``{rc, seconds, first_failure, failures, timed_out, tail}``."""
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *tests]
+    for node in deselect:
+        if node.split("::")[0] in tests:
+            cmd += ["--deselect", node]
+    if stop:
+        cmd.insert(3, "-x")
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(
+        cmd, cwd=tree, env=environment(tree), stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True, start_new_session=True,
+    )  # fmt: skip
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+        timed_out = False
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)  # the pytest run and its children only
+        out, _ = proc.communicate()
+        timed_out = True
+    failures = _FAILED.findall(out or "")
+    return {
+        "rc": proc.returncode,
+        "seconds": round(time.perf_counter() - t0, 1),
+        "first_failure": failures[0] if failures else None,
+        "failures": failures,
+        "timed_out": timed_out,
+        "tail": "\n".join((out or "").splitlines()[-15:]),
+    }
+
+
+def forget_bytecode(path: Path) -> None:
+    """Drop ``path``'s cached bytecode: pyc validation is by whole-second mtime and size."""
+    for pyc in path.parent.joinpath("__pycache__").glob(f"{path.stem}.*.pyc"):
+        pyc.unlink()
+
+
+def run_mutant(
+    tree: Path, m: Mutant, timeout: float, deselect: tuple[str, ...] = ()
+) -> dict[str, Any]:
+    path = tree / m.file
+    original = path.read_text()
+    if original.count(m.old) != 1:
+        return {"outcome": "stale", "killer": None, "seconds": 0.0}
+    path.write_text(original.replace(m.old, m.new))
+    forget_bytecode(path)
+    try:
+        r = run_tests(tree, m.tests, timeout, deselect=deselect)
+    finally:
+        path.write_text(original)
+        forget_bytecode(path)
+    if r["timed_out"]:
+        outcome, killer = "killed (timeout)", f"timeout after {timeout:g} s"
+    elif r["rc"] == 0:
+        outcome, killer = "survived", None
+    elif r["rc"] in (1,):
+        outcome, killer = "killed", r["first_failure"]
+    else:  # 2..5: collection or usage errors also expose the mutant, but say so
+        outcome, killer = "killed", r["first_failure"] or f"pytest exit {r['rc']}: {r['tail']}"
+    return {"outcome": outcome, "killer": killer, "seconds": r["seconds"], "rc": r["rc"],
+            "tail": r["tail"] if outcome == "survived" else ""}  # fmt: skip
+
+
+# --------------------------------------------------------------------- report
+def table(rows: list[dict[str, Any]]) -> str:
+    head = ("id", "layer", "what", "outcome", "killing test", "s")
+    body = [
+        (
+            r["id"],
+            r["layer"],
+            r["what"],
+            r["outcome"],
+            r.get("killer") or "-",
+            f"{r['seconds']:.0f}",
+        )
+        for r in rows
+    ]
+    widths = [min(70, max(len(str(x[i])) for x in (head, *body))) for i in range(len(head))]
+
+    def fmt(row: tuple[str, ...]) -> str:
+        return "  ".join(str(c)[: widths[i]].ljust(widths[i]) for i, c in enumerate(row))
+
+    return "\n".join([fmt(head), fmt(tuple("-" * w for w in widths)), *map(fmt, body)])
+
+
+def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    counted = [r for r in rows if r["outcome"] != "stale" and not r["equivalent"]]
+    killed = [r for r in counted if r["outcome"].startswith("killed")]
+    return {
+        "mutants": len(rows),
+        "counted": len(counted),
+        "killed": len(killed),
+        "survived": [r["id"] for r in counted if r["outcome"] == "survived"],
+        "equivalent": [r["id"] for r in rows if r["equivalent"]],
+        "stale": [r["id"] for r in rows if r["outcome"] == "stale"],
+        "kill_rate": round(len(killed) / len(counted), 4) if counted else None,
+    }
+
+
+# ----------------------------------------------------------------------- main
+def select(only: str | None) -> list[Mutant]:
+    if not only:
+        return list(MUTANTS)
+    ids = [s.strip() for s in only.split(",") if s.strip()]
+    by_id = {m.id: m for m in MUTANTS}
+    unknown = [i for i in ids if i not in by_id]
+    if unknown:
+        raise SystemExit(f"unknown mutant id(s) {unknown}; --list shows them")
+    return [by_id[i] for i in ids]
+
+
+def list_mutants(mutants: list[Mutant]) -> int:
+    problems = check_snippets(mutants)
+    for m in mutants:
+        flag = f"  !! {problems[m.id]}" if m.id in problems else ""
+        eq = "  (equivalent)" if m.equivalent else ""
+        print(f"{m.id:5} {m.layer:22} {m.file:38} {m.what}{eq}{flag}")
+        print(f"      tests: {' '.join(m.tests)}")
+    layers = sorted({m.layer.split("/")[0] for m in mutants})
+    print(f"\n{len(mutants)} mutants over {len(layers)} layers ({', '.join(layers)}); "
+          f"{len(problems)} with a snippet problem")  # fmt: skip
+    return 1 if problems else 0
+
+
+def campaign(args: argparse.Namespace, mutants: list[Mutant]) -> int:
+    problems = check_snippets(mutants)
+    for mid, why in problems.items():
+        print(f"warning: mutant {mid}: {why} (reported as stale)", file=sys.stderr)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix="kinechain-mutants-"))
+    tree = tmp / "tree"
+    t_start = time.perf_counter()
+    git("worktree", "add", "--detach", str(tree), "HEAD")
+    try:
+        commit = git("rev-parse", "HEAD", cwd=tree).strip()
+        imported = verify_import(tree)
+        print(f"worktree {tree} at {commit[:10]}; kinechain imported from {imported}")
+        baseline, deselect = None, ()
+        if not args.no_baseline:
+            union = tuple(dict.fromkeys(t for m in mutants for t in m.tests))
+            baseline = run_tests(tree, union, args.timeout * 4, stop=False)
+            print(f"baseline (unmutated, {len(union)} test files): rc {baseline['rc']}, "
+                  f"{baseline['seconds']:.0f} s")  # fmt: skip
+            if baseline["rc"] != 0 and not baseline["failures"]:
+                print(baseline["tail"])
+                raise SystemExit("the unmutated tests do not run: fix them before judging mutants")
+            # a test that fails without any mutant cannot kill one: leave it out, and say so
+            deselect = tuple(baseline["failures"])
+            for node in deselect:
+                print(f"warning: {node} fails on the unmutated HEAD; deselected for every mutant")
+        rows = []
+        for m in mutants:
+            if m.id in problems:
+                res: dict[str, Any] = {"outcome": "stale", "killer": None, "seconds": 0.0}
+            else:
+                res = run_mutant(tree, m, args.timeout, deselect)
+            row = {**asdict(m), **res}
+            rows.append(row)
+            killer = res.get("killer") or ""
+            print(f"{m.id:5} {res['outcome']:17} {res['seconds']:6.1f} s  {killer}", flush=True)
+    finally:
+        git("worktree", "remove", "--force", str(tree))
+        shutil.rmtree(tmp, ignore_errors=True)
+    elapsed = time.perf_counter() - t_start
+    print()
+    print(table(rows))
+    s = summary(rows)
+    print(f"\n{s['killed']}/{s['counted']} killed (kill rate {s['kill_rate']}); survived: "
+          f"{s['survived'] or 'none'}; equivalent: {s['equivalent'] or 'none'}; "
+          f"stale: {s['stale'] or 'none'}; {elapsed / 60:.1f} min")  # fmt: skip
+    report = {"commit": commit, "imported": imported, "seconds": round(elapsed, 1),
+              "baseline": baseline, "deselected": list(deselect), "summary": s,
+              "mutants": rows}  # fmt: skip
+    out.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {out}")
+    return 0 if not s["survived"] else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--only", help="comma-separated mutant ids (default: all)")
+    p.add_argument("--list", action="store_true", help="list the mutants and check snippets")
+    p.add_argument("--out", default="mutation-out/summary.json", help="the JSON report")
+    p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
+                   help="seconds per mutant (a timeout counts as killed)")  # fmt: skip
+    p.add_argument("--no-baseline", action="store_true",
+                   help="skip the unmutated run of the selected tests")  # fmt: skip
+    args = p.parse_args(argv)
+    mutants = select(args.only)
+    if args.list:
+        return list_mutants(mutants)
+    return campaign(args, mutants)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
