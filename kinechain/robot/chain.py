@@ -84,7 +84,7 @@ class Poses(Mapping[str, Transform]):
     __slots__ = ("base_frame", "names", "matrices", "_frames")
 
     def __init__(self, frames: FrameLookup, base_frame: str, matrices: np.ndarray) -> None:
-        matrices.flags.writeable = False
+        matrices.setflags(write=False)  # cheaper than .flags.writeable = False
         self._frames = frames
         self.base_frame = base_frame
         self.names: tuple[str, ...] = frames.frame_names

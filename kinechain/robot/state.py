@@ -142,7 +142,7 @@ class RobotState(Mapping[str, Transform]):
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
 
 
