@@ -89,9 +89,10 @@ def fk_batch(
         backend: ``"auto"`` (numba when installed, else numpy), ``"numpy"`` or ``"numba"``.
 
     Cost (Panda, every link, ``benchmarks/bench_batch.py``, one run on a shared, loaded
-    2-core machine): at N = 1 about 2.0 µs, 3.4x Pinocchio's ``framesForwardKinematics``
-    alone (0.58 µs, which extracts no pose) and 5x faster than :meth:`Robot.fk` (11 µs),
-    so ``fk_batch`` beats a loop of ``robot.fk`` from N = 1 on (the crossover N is 1); at
+    2-core machine): at N = 1 about 2.4 µs through ``robot.fk_batch(q[None])``, 4.3x
+    Pinocchio's ``framesForwardKinematics`` alone (0.56 µs, which extracts no pose) and 4x
+    faster than :meth:`Robot.fk` (9.8 µs; ``benchmarks/bench_single.py``), so ``fk_batch``
+    beats a loop of ``robot.fk`` from N = 1 on (the crossover N is 1); at
     N = 100,000 about 0.5 µs per configuration on that machine.
 
     Raises:
