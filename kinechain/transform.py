@@ -140,7 +140,7 @@ class Transform(TransformInterop):
     def from_rigid(cls, m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
         """Wrap a matrix already known rigid (a product or inverse of checked transforms)."""
         self = object.__new__(cls)
-        m.flags.writeable = False
+        m.setflags(write=False)
         _SET_M(self, m)
         _SET_TO(self, to_frame)
         _SET_FROM(self, from_frame)

@@ -144,6 +144,9 @@ def range_warnings(sensor: Any, p: np.ndarray, scale: float, unit: str) -> tuple
     limit = getattr(sensor, "max_range", None)
     if limit is None or not len(p):
         return ()
+    # ||p|| <= sqrt(3) max|p_i|: when even that bound is within range, no point is far
+    if float(np.abs(p).max()) * math.sqrt(3.0) * scale <= limit:
+        return ()
     d = np.sqrt(np.einsum("ni,ni->n", p, p)) * scale  # [m]
     far = d > limit
     if not far.any():
