@@ -508,6 +508,47 @@ def test_browser_draws_the_ros_package_and_the_panda(tmp_path):
     browser.assert_robot_drawn(result, meshes=10, min_fraction=0.02)
 
 
+def pybullet_layout(tmp: Path) -> Path:
+    """pybullet_data's layout: ``r2d2.urdf`` beside ``meshes/``, plain relative paths and no
+    package.xml anywhere (the URDF's own folder is the root)."""
+    root = tmp / "pybullet_data"
+    (root / "meshes").mkdir(parents=True)
+    (root / "meshes" / "body.obj").write_text(
+        "v 0 0 0\nv 0.3 0 0\nv 0 0.3 0\nv 0 0 0.3\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"
+    )
+    (root / "meshes" / "leg.stl").write_bytes(binary_stl())
+    (root / "r2d2.urdf").write_text(
+        '<robot name="physics">'
+        '<link name="base_link"><visual><geometry><mesh filename="meshes/body.obj"/>'
+        "</geometry></visual></link>"
+        '<link name="leg"><visual><geometry><mesh filename="meshes/leg.stl" scale="2 2 2"/>'
+        "</geometry></visual></link>"
+        '<joint name="leg_joint" type="revolute"><parent link="base_link"/><child link="leg"/>'
+        '<origin xyz="0.2 0 0"/><axis xyz="0 1 0"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    return root / "r2d2.urdf"
+
+
+def test_pybullet_layout_embeds_its_meshes_without_a_package(tmp_path):
+    urdf = pybullet_layout(tmp_path)
+    snap = snapshot(load(str(urdf)), {"leg_joint": 0.4}, tmp_path / "r2d2.html")
+    assert snap.warnings == () and snap.meshes == "visual"
+    paths = {
+        c["path"]
+        for c in page_commands(snap.path)
+        if c["type"] == "set_object" and c["path"].startswith("/meshcat/robot/visuals/")
+    }
+    assert paths == {"/meshcat/robot/visuals/base_link_0", "/meshcat/robot/visuals/leg_0"}
+
+
+@needs_chromium
+def test_browser_draws_the_pybullet_layout(tmp_path):
+    urdf = pybullet_layout(tmp_path)
+    page = snapshot(load(str(urdf)), {"leg_joint": 0.4}, tmp_path / "r2d2.html").path
+    browser.assert_robot_drawn(browser.probe(page), meshes=2)
+
+
 @needs_chromium
 def test_browser_draws_the_stand_ins_of_the_hostile_page(hostile, tmp_path):
     robot = hostile.robot({case: reference(case, hostile) for case in CASES})
