@@ -46,7 +46,26 @@ def _check_detections(args: argparse.Namespace) -> None:
         raise ConfigurationError("--depth goes with --pixel; a --point carries its own z")
 
 
-def _resolve_kwargs(args: argparse.Namespace, sensor: str, joints: dict) -> dict[str, Any]:
+def _joint_sigma(robot: Any, args: argparse.Namespace) -> float | dict[str, float]:
+    """``--joint-sigma`` in the joints' units: with ``--degrees`` it is given in degrees, like
+    the joint values, and converted for revolute and continuous joints; a prismatic joint's
+    sigma stays in metres, so the value is per joint then."""
+    sigma = args.joint_sigma
+    if not getattr(args, "degrees", False):
+        return sigma
+    kinds = {name: robot.joints[name].type for name in robot.joint_names}
+    if all(k != "prismatic" for k in kinds.values()):
+        return math.radians(sigma)
+    raise ConfigurationError(
+        f"--joint-sigma with --degrees: {robot.name} has prismatic joints "
+        f"({', '.join(n for n, k in kinds.items() if k == 'prismatic')}) whose sigma is in "
+        "metres; give --joint-sigma in rad and m without --degrees"
+    )
+
+
+def _resolve_kwargs(
+    robot: Any, args: argparse.Namespace, sensor: str, joints: dict
+) -> dict[str, Any]:
     kwargs: dict[str, Any] = {
         "sensor": sensor,
         "joints": joints,
@@ -56,7 +75,7 @@ def _resolve_kwargs(args: argparse.Namespace, sensor: str, joints: dict) -> dict
         "check_limits": check_limits(args),
     }
     if args.joint_sigma is not None:
-        kwargs["joint_sigma"] = args.joint_sigma
+        kwargs["joint_sigma"] = _joint_sigma(robot, args)
     if args.pixel and (args.depth_sigma is not None or args.pixel_sigma is not None):
         kwargs["depth_sigma"] = args.depth_sigma or 0.0
         kwargs["pixel_sigma"] = args.pixel_sigma or 0.0
@@ -67,7 +86,7 @@ def _resolve(robot: Any, args: argparse.Namespace, joints: dict) -> Any:
     _check_detections(args)
     if args.target is not None:
         robot.frame_index(args.target)  # FrameNotFoundError, before a sensor is attached
-    kwargs = _resolve_kwargs(args, sensor_for_call(robot, args), joints)
+    kwargs = _resolve_kwargs(robot, args, sensor_for_call(robot, args), joints)
     if args.point:
         return robot.resolve(np.array(args.point, dtype=float), **kwargs)
     uv = np.array(args.pixel, dtype=float)

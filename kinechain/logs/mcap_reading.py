@@ -89,8 +89,11 @@ def joint_samples(
     path: str | os.PathLike[str], robot: Any, topic: str
 ) -> tuple[list[tuple[float, np.ndarray]], int, set[str], set[str], list[str]]:
     """Joint values per distinct stamp (messages at one stamp merged; values carried
-    forward): ``(samples, messages read, names seen, names not joints, dropped lines)``."""
+    forward): ``(samples, messages read, names seen, names not joints, dropped lines)``.
+    A mimic joint's published value is not stored (kinechain derives it from its leader) and
+    is not reported as a name the robot lacks."""
     index = {n: k for k, n in enumerate(robot.joint_names)}
+    mimics = set(robot.mimic_joint_names)
     current = np.asarray(robot.values(), dtype=float).copy()
     seen: set[str] = set()
     extra: set[str] = set()
@@ -110,7 +113,8 @@ def joint_samples(
         for name, value in zip(names, pos):
             k = index.get(name)
             if k is None:
-                extra.add(name)
+                if name not in mimics:
+                    extra.add(name)
             else:
                 current[k] = float(value)
                 seen.add(name)

@@ -36,21 +36,28 @@ class JointStateLog:
     dropped: tuple[str, ...] = field(default=())
 
 
-def _base_buffer(robot: Any, samples: list[Any], odom_frame: str, window: float) -> Any:
-    """A buffer of base poses only (joints at neutral), used to interpolate the base."""
+def _base_buffer(
+    robot: Any, samples: list[Any], odom_frame: str, window: float, dropped: list[str]
+) -> Any:
+    """A buffer of base poses only (joints at neutral), used to interpolate the base; a sample
+    kinechain refuses (no rotation in its quaternion, two poses at one stamp) is reported in
+    ``dropped`` and left out, as joint states are."""
     from kinechain.sensing.timebuffer import StateBuffer
     from kinechain.transform import Transform
 
     bb = StateBuffer(robot, window=window, check_limits=False)
     neutral = robot.values()
     for t, xyz, q in samples:
-        T = Transform.from_xyz_quat(xyz, q, to_frame=odom_frame, from_frame=robot.base_frame)
-        bb.add(t, neutral, base_pose=T)
+        try:
+            T = Transform.from_xyz_quat(xyz, q, to_frame=odom_frame, from_frame=robot.base_frame)
+            bb.add(t, neutral, base_pose=T)
+        except KinechainError as exc:
+            dropped.append(f"base pose at {t:.9f} s: {exc}")
     return bb
 
 
 def _base(path: Any, robot: Any, topic: str, odom_frame: str, child: str | None,
-          window: float) -> tuple[Any, int, float]:  # fmt: skip
+          window: float, dropped: list[str]) -> tuple[Any, int, float]:  # fmt: skip
     """``(base buffer, base samples, window [s])`` from a /tf or Odometry topic."""
     child = child or robot.base_frame
     bt, bs = read_base(path, topic, odom_frame, child)
@@ -60,7 +67,7 @@ def _base(path: Any, robot: Any, topic: str, odom_frame: str, child: str | None,
             "and base_child_frame= to the frame ids the log uses"
         )
     window = max(window, float(bt[-1] - bt[0]) + WINDOW_MARGIN_S)
-    return _base_buffer(robot, bs, odom_frame, window), len(bs), window
+    return _base_buffer(robot, bs, odom_frame, window, dropped), len(bs), window
 
 
 def read_joint_states(
@@ -98,7 +105,9 @@ def read_joint_states(
     window = (samples[-1][0] - samples[0][0]) + WINDOW_MARGIN_S
     base, n_base = None, 0
     if base_topic is not None:
-        base, n_base, window = _base(path, robot, base_topic, odom_frame, base_child_frame, window)
+        base, n_base, window = _base(
+            path, robot, base_topic, odom_frame, base_child_frame, window, dropped
+        )
     buf = StateBuffer(robot, window=window, check_limits=check_limits)
     for t, v in samples:
         try:

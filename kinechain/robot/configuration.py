@@ -165,8 +165,8 @@ class ConfigurationMap:
         """Joint values as a vector in ``joint_names`` order [rad or m], validated
         (see :meth:`kinechain.robot.model.Robot.values`)."""
         v = self.fast_values(joints, check_limits)
-        if v is not None:
-            return v if type(v) is np.ndarray else np.array(v, np.float64)
+        if v is not None:  # never the caller's own array: a copy they cannot alias
+            return v.copy() if v is joints else np.array(v, np.float64)
         layout = self.layout
         if joints is None:
             if strict and layout.dof:
@@ -191,7 +191,7 @@ class ConfigurationMap:
                     f"{list(layout.joint_names)}, got shape {v.shape}"
                 )
         self.limits.check(v, check_limits)
-        return v
+        return v.copy() if v is joints else v
 
     def fast_values(self, joints: Any, check_limits: bool = True) -> Any:
         """The two common inputs, validated cheaply, or ``None``.

@@ -13,6 +13,7 @@ needs ``robot.layout``, ``robot.values(joints, check_limits=...)`` and
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator, Mapping, Sequence
 from types import MappingProxyType
 from typing import Any
@@ -162,13 +163,19 @@ _INDEXES: dict[tuple[str, ...], dict[str, int]] = {}
 _INDEXES_MAX = 256
 
 
+_INDEXES_LOCK = threading.Lock()
+
+
 def _index_of(names: tuple[str, ...]) -> dict[str, int]:
-    """``{name: position}`` for ``names`` (built once per distinct frame list)."""
+    """``{name: position}`` for ``names`` (built once per distinct frame list; the table is
+    only changed under a lock, and a built index is never changed)."""
     index = _INDEXES.get(names)
     if index is None:
-        if len(_INDEXES) >= _INDEXES_MAX:
-            _INDEXES.clear()
-        index = _INDEXES[names] = {n: k for k, n in enumerate(names)}
+        index = {n: k for k, n in enumerate(names)}
+        with _INDEXES_LOCK:
+            if len(_INDEXES) >= _INDEXES_MAX:
+                _INDEXES.clear()
+            index = _INDEXES.setdefault(names, index)
     return index
 
 

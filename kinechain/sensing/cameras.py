@@ -357,10 +357,10 @@ class CameraIntrinsics:
     ) -> CameraIntrinsics:
         """Intrinsics from OpenCV's camera matrix ``K`` (3, 3) and coefficients ``D``.
 
-        ``model="plumb_bob"`` takes 4 (k1, k2, p1, p2; k3 = 0, OpenCV's shorter vector) or
-        5 coefficients, ``"rational_polynomial"`` 8, ``"equidistant"`` (``cv2.fisheye``) 4;
-        ``D`` of any shape holding them ((5,), (1, 5), (5, 1)) or empty for none.
-        ``K[0, 1]`` is the skew. Raises :class:`SensorError` naming ``K`` or ``D``.
+        ``model="plumb_bob"`` takes 4 (k1, k2, p1, p2; k3 = 0) or 5 coefficients,
+        ``"rational_polynomial"`` 8, ``"equidistant"`` (``cv2.fisheye``) 4, in ``D`` of any
+        shape ((5,), (1, 5), (5, 1)) or empty. ``K[0, 1]`` is the skew, applied (as
+        ``cv2.fisheye``; ``cv2.projectPoints`` ignores it). Raises :class:`SensorError`.
         """
         return cls(**opencv_fields(K, D, width, height, model))
 

@@ -127,3 +127,43 @@ def test_untrusted_far_point(capsys):
     assert "round-trip error epsilon" in capsys.readouterr().err
     out = _json(capsys, argv + ["--allow-untrusted", "--json"], code=1)
     assert out["trusted"] is False and out["round_trip_error"] > 1e-6
+
+
+def test_joint_sigma_with_degrees_is_in_degrees(capsys):
+    """``--degrees`` applies to ``--joint-sigma`` too: 1 deg of joint noise is the covariance of
+    ``joint_sigma=radians(1)`` (the library, with the angle converted here by hand), not 1 rad."""
+    import json
+    import math
+
+    from kinechain.cli import main
+    from kinechain.loading import load
+
+    argv = ["resolve", "ur5_camera", "--sensor", "wrist_camera", "--point", "0.1,0,0.5"]
+    argv += ["--degrees", "--joint", "shoulder_pan_joint=10", "--joint-sigma", "1", "--json"]
+    assert main(argv) == 0
+    got = np.array(json.loads(capsys.readouterr().out)["covariance"])
+    robot = load("ur5_camera")
+    joints = {"shoulder_pan_joint": math.radians(10)}
+    want = robot.resolve(
+        [0.1, 0, 0.5], sensor="wrist_camera", joints=joints, joint_sigma=math.radians(1)
+    ).covariance
+    np.testing.assert_allclose(got[0], want, rtol=1e-12, atol=0)
+    # a robot with a prismatic joint: the flag cannot mean one unit for all its joints
+    assert (
+        main(
+            [
+                "resolve",
+                "panda",
+                "--sensor",
+                "hand_camera",
+                "--point",
+                "0.1,0,0.5",
+                "--degrees",
+                "--joint-sigma",
+                "1",
+            ]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "prismatic joints (panda_finger_joint1)" in err[0]

@@ -94,7 +94,9 @@ def _base_xyz_quat(t: float) -> tuple[list[float], list[float]]:
     return [SPEED * t, 0.0, 0.0], [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
 
 
-def _write_log(path, base: str = "odom", extra_names: bool = True) -> None:
+def _write_log(
+    path, base: str = "odom", extra_names: bool = True, zero_quat_at: int | None = None
+) -> None:
     from mcap_ros2.writer import Writer
 
     robot = kc.load("ur5_camera")
@@ -113,6 +115,8 @@ def _write_log(path, base: str = "odom", extra_names: bool = True) -> None:
                    "velocity": [], "effort": []}  # fmt: skip
             w.write_message("/joint_states", js, msg, log_time=log_ns, publish_time=log_ns)
             xyz, quat = _base_xyz_quat(t)
+            if k == zero_quat_at:
+                quat = [0.0, 0.0, 0.0, 0.0]  # a broken odometry message: no rotation
             pose = {"position": dict(zip("xyz", xyz)), "orientation": dict(zip("xyzw", quat))}
             if base == "odom":
                 odom = {"header": _header(t, "odom"), "child_frame_id": "world",
@@ -273,3 +277,45 @@ def test_wrong_topic_types_are_refused(robot, log_odom):
         resolve_log(log_odom, robot, sensor="wrist_camera", detections="/joint_states")
     with pytest.raises(kc.ConfigurationError, match="no pose of"):
         read_joint_states(log_odom, robot, base_topic="/odom", odom_frame="map")
+
+
+def test_a_broken_base_pose_is_reported_not_fatal(robot, tmp_path):
+    """One odometry message with a zero quaternion: read_joint_states reports it (as it does a
+    bad joint state) and still places the base from the others."""
+    path = tmp_path / "broken.mcap"
+    _write_log(path, base="odom", zero_quat_at=40)
+    log = kc.logs.read_joint_states(path, robot, base_topic="/odom")
+    lines = [d for d in log.dropped if d.startswith("base pose at ")]
+    assert len(lines) == 1 and f"{T0 + 0.4:.9f} s" in lines[0] and "has no rotation" in lines[0]
+    state = log.buffer.configuration_at(T0 + 0.55)
+    xyz, quat = _base_xyz_quat(0.55)
+    want = kc.Transform.from_xyz_quat(xyz, quat, to_frame="odom", from_frame="world")
+    assert state.base_pose.allclose(want, atol=1e-6)
+
+
+def test_published_mimic_joints_are_known_and_derived(tmp_path):
+    """Gripper drivers publish the mimic finger too: it is neither an unknown name nor stored
+    (kinechain derives it from its leader)."""
+    from mcap_ros2.writer import Writer
+
+    panda = kc.load("panda")
+    path = tmp_path / "panda.mcap"
+    names = [*panda.joint_names, "panda_finger_joint2"]
+    values = [0.1, -0.2, 0.3, -1.5, 0.2, 1.2, 0.4, 0.02, 0.035]  # the mimic value disagrees
+    with open(path, "wb") as f:
+        w = Writer(f)
+        js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE)
+        for k in range(3):
+            msg = {"header": _header(k * 0.1, ""), "name": names, "position": values,
+                   "velocity": [], "effort": []}  # fmt: skip
+            ns = T0 * 10**9 + k * 10**8
+            w.write_message("/joint_states", js, msg, log_time=ns, publish_time=ns)
+        w.finish()
+    log = kc.logs.read_joint_states(path, panda)
+    assert log.extra_names == () and log.missing_joints == ()
+    state = log.buffer.configuration_at(T0 + 0.1)
+    np.testing.assert_array_equal(state.values, values[:8])
+    # the follower's pose comes from the leader (multiplier 1, offset 0), not the logged 0.035
+    poses = panda.fk(dict(zip(panda.joint_names, values[:8])))
+    right = poses["panda_rightfinger"].inverse() @ poses["panda_hand"]
+    assert right.translation[1] == pytest.approx(0.02)

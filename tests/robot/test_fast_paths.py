@@ -65,7 +65,9 @@ def test_fast_values_takes_only_complete_plain_inputs(panda):
     config_values = panda.values
     v = panda.random_values(np.random.default_rng(4))
     full = dict(zip(panda.joint_names, v.tolist()))
-    assert config_values(v) is v  # a valid float64 array is used as it is
+    got = config_values(v)  # a valid float64 array is taken as it is, and handed back copied
+    np.testing.assert_array_equal(got, v)
+    assert not np.shares_memory(got, v)
     np.testing.assert_array_equal(config_values(full), v)
     partial = dict(list(full.items())[:3])
     expected = panda.layout.neutral.copy()

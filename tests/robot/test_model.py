@@ -257,3 +257,15 @@ def test_load_refuses_a_fifo_without_opening_it(tmp_path):
     os.mkfifo(fifo)  # opening it for reading would block: nobody writes to it
     with pytest.raises(RobotNotFoundError, match=r'"[^"]*robot.urdf" is a FIFO \(named pipe\)'):
         load(fifo)
+
+
+def test_values_never_hands_back_the_callers_array(panda):
+    """The validated vector is a copy: writing to it (or to the input) changes nothing else."""
+    q = np.array([0.1, 0.2, 0.3, -1.0, 0.5, 1.0, 0.7, 0.02])
+    for joints in (q, q[None][0]):
+        v = panda.values(joints)
+        assert not np.shares_memory(v, q)
+        v[0] = 99.0
+        assert q[0] == 0.1
+    q.flags.writeable = False
+    assert panda.values(q).flags.writeable  # the copy is the caller's to use
