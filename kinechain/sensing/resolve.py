@@ -145,7 +145,7 @@ def range_warnings(sensor: Any, p: np.ndarray, scale: float, unit: str) -> tuple
     if limit is None or not len(p):
         return ()
     # ||p|| <= sqrt(3) max|p_i|: when even that bound is within range, no point is far
-    if float(np.abs(p).max()) * math.sqrt(3.0) * scale <= limit:
+    if max(float(p.max()), -float(p.min())) * math.sqrt(3.0) * scale <= limit:
         return ()
     d = np.sqrt(np.einsum("ni,ni->n", p, p)) * scale  # [m]
     far = d > limit
