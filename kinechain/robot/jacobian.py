@@ -13,7 +13,7 @@ body Jacobian); any other frame ``E`` of the robot rotates both halves by ``R_E_
 (the point stays the origin of ``frame``: re-expressing is the adjoint of a pure rotation).
 
 Columns: one per independent joint in ``robot.joint_names`` order; a mimic joint adds
-``multiplier`` times its own column to its (ultimate) leader's (Pinocchio's velocity map
+``multiplier`` times its own column to its leader's (Pinocchio's velocity map
 of the layout, :attr:`RobotLayout.velocity_map`); a continuous joint's column is its angle
 rate. For a floating base, ``include_base=True`` puts six columns first,
 :data:`BASE_COLUMNS`: the base twist ``(v_b, w_b)``, the linear velocity of the root link's

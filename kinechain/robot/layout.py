@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from kinechain.errors import FrameNotFoundError, RobotLoadError, URDFError
+from kinechain.errors import FrameNotFoundError, RobotLoadError
 from kinechain.robot.joint_types import JOINT_TYPES
 from kinechain.urdf.reader import UrdfRobot
 
@@ -51,8 +51,8 @@ class JointSlot:
         pin_id: Pinocchio joint id.
         idx_q: first index into Pinocchio's ``q`` (a continuous joint takes 2: cos, sin).
         idx_v: index into Pinocchio's ``v``.
-        column: index into ``joint_names`` of the value driving it (the ultimate leader for
-            a mimic joint, resolved through chains of mimics).
+        column: index into ``joint_names`` of the value driving it (its leader for
+            a mimic joint).
         multiplier: joint value = ``multiplier * values[column] + offset`` (1.0 when independent).
         offset: [rad] or [m] (0.0 when independent).
         lower: [rad] or [m]; ``-inf`` when unlimited (continuous joints always).
@@ -276,7 +276,7 @@ def build_layout(
 ) -> RobotLayout:
     """The layout of ``model``, built by Pinocchio from ``urdf`` (with a free-flyer root
     joint when ``floating_base``). Raises :class:`RobotLoadError` if Pinocchio dropped a
-    joint or link, :class:`URDFError` on a mimic cycle (the URDF reader rejects those)."""
+    joint or link."""
     joints = _joint_slots(urdf, model, robot)
     names = tuple(n for n, s in joints.items() if not s.mimic)
     lower = frozen(np.array([joints[n].lower for n in names], float))
@@ -310,24 +310,19 @@ def build_layout(
 
 
 def _joint_slots(urdf: UrdfRobot, model: pin.Model, robot: str) -> dict[str, JointSlot]:
-    """Every moving joint's :class:`JointSlot`, URDF document order, mimics resolved to
-    their ultimate independent leader (value = multiplier x leader + offset, composed)."""
+    """Every moving joint's :class:`JointSlot`, URDF document order, a mimic joint driven by
+    its leader (value = multiplier x leader + offset; the URDF reader refuses mimic chains)."""
     moving = [j for j in urdf.joints if JOINT_TYPES.get(j.type) and JOINT_TYPES[j.type].nv]
-    by_name = {j.name: j for j in moving}
     columns = {j.name: k for k, j in enumerate(j for j in moving if j.mimic is None)}
     slots: dict[str, JointSlot] = {}
     for j in moving:
         jid = model.getJointId(j.name)
         if jid >= model.njoints:  # pragma: no cover - Pinocchio dropped a joint
             raise RobotLoadError(f"{robot}: Pinocchio has no joint {j.name!r}")
-        leader, mul, off = j.name, 1.0, 0.0
-        seen = {j.name}
-        while by_name[leader].mimic is not None:
-            m = by_name[leader].mimic
-            if m.joint in seen:  # pragma: no cover - the URDF reader rejects cycles
-                raise URDFError(f"{urdf.source}: mimic cycle through {m.joint!r}")
-            seen.add(m.joint)
-            mul, off, leader = mul * float(m.multiplier), mul * float(m.offset) + off, m.joint
+        m = j.mimic  # the URDF reader refuses mimic chains: a leader is independent
+        leader, mul, off = (
+            (m.joint, float(m.multiplier), float(m.offset)) if m else (j.name, 1.0, 0.0)
+        )
         unlimited = j.type == "continuous"
         jm = model.joints[jid]
         slots[j.name] = JointSlot(
