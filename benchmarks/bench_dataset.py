@@ -9,6 +9,8 @@ an ``observation.state`` list column, float32):
   kernel on 1 thread (what each Dask task uses) and on all threads;
 * ``parquet, 1 process``: the same per-file pipeline as the Dask tasks (read, FK,
   seven pose columns, write), in a plain loop, no Dask;
+* ``parquet read + write alone``: that loop without FK (seven zero columns per frame),
+  the floor any pipeline that reads and rewrites the files pays;
 * ``dask 1 worker`` / ``dask 2 workers``: ``distributed.LocalCluster`` of worker
   processes (1 thread each) running that pipeline over the files (what
   ``kinechain dataset poses --workers N`` does), the robot pickled to the workers.
@@ -76,6 +78,24 @@ def best_of(fn, reps: int = 3) -> float:
     return best
 
 
+def io_only(files: list[Path], out: Path, frames: tuple[str, ...]) -> None:
+    """The pipeline's Parquet I/O alone: read each file, append seven float64 columns per
+    frame (zeros, no FK), write it with the same options as ``poses_file``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from kinechain.dataset.files import dictionary_columns
+    from kinechain.dataset.poses import pose_names
+
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    for k, f in enumerate(files):
+        table = pq.read_table(f)
+        for name in pose_names(frames):
+            table = table.append_column(name, pa.array(np.zeros(table.num_rows)))
+        pq.write_table(table, out / f"{k}.parquet", use_dictionary=dictionary_columns(table))
+
+
 def run_cluster(n: int, robot, files, out: Path, spec) -> tuple[float, dict[str, float], float]:
     from distributed import Client, LocalCluster, wait
 
@@ -131,6 +151,7 @@ def main() -> None:
                 poses_file(str(f), str(out1 / f"{k}.parquet"), robot, FRAMES, spec, True)
 
         t_plain = best_of(plain, reps=2)
+        t_io = best_of(lambda: io_only(files, tmp / "out-io", FRAMES), reps=2)
         t_d1, warm1, s1 = run_cluster(1, robot, files, tmp / "out-1", spec)
         t_d2, warm2, s2 = run_cluster(2, robot, files, tmp / "out-2", spec)
     finally:
@@ -142,6 +163,7 @@ def main() -> None:
         f"fk_batch, all threads ({os.cpu_count()} cores), in memory": rows / t_fkn,
         "fk_batch + 7 pose columns, all threads, in memory": rows / t_cols,
         "parquet pipeline, 1 process, no Dask": rows / t_plain,
+        "parquet read + write alone (no FK), 1 process": rows / t_io,
         "dask LocalCluster, 1 worker": rows / t_d1,
         "dask LocalCluster, 2 workers": rows / t_d2,
     }
@@ -162,6 +184,8 @@ def main() -> None:
         f"  fk_batch 1 thread / 1 worker = {ov:.2f}x (target <= 1.5x): "
         f"{'ok' if ov <= 1.5 else 'MISSED'}"
     )
+    io = r["fk_batch, 1 thread, in memory"] / r["parquet read + write alone (no FK), 1 process"]
+    print(f"  Parquet I/O alone takes {io:.2f}x the time of fk_batch on 1 thread")
 
 
 if __name__ == "__main__":

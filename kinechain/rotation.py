@@ -21,7 +21,9 @@ from kinechain.errors import NotRigidError, ShapeError
 
 __all__ = [
     "GIMBAL_LOCK_TOLERANCE",
+    "QUATERNION_ORTHOGONALITY_TOLERANCE",
     "orthogonality_error",
+    "quaternion_from_entries",
     "quaternion_wxyz",
     "quaternion_xyzw",
     "reproject_rotation",
@@ -38,6 +40,10 @@ GIMBAL_LOCK_TOLERANCE = 1e-12
 
 #: Quaternions shorter than this have no direction [dimensionless].
 _MIN_QUATERNION_NORM = 1e-12
+
+#: :func:`quaternion_xyzw` re-projects a rotation whose ``R R^T`` entries are off the
+#: identity by more than this (SciPy's threshold) [dimensionless].
+QUATERNION_ORTHOGONALITY_TOLERANCE = 1e-12
 
 
 def reproject_rotation(R: Any) -> np.ndarray:
@@ -104,11 +110,50 @@ def rotation_from_quaternion(quat_xyzw: Any, what: str = "quaternion") -> np.nda
 
 
 def quaternion_xyzw(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``(x, y, z, w)`` of a rotation, ``w >= 0``; shape (4,)."""
-    from scipy.spatial.transform import Rotation
+    """Unit quaternion ``(x, y, z, w)`` of a rotation, ``w >= 0``; shape (4,).
 
-    q = Rotation.from_matrix(R).as_quat()
-    return -q if q[3] < 0 else q
+    ``R`` (3, 3) is first re-projected onto SO(3) (:func:`reproject_rotation`) when
+    ``R R^T`` is off the identity by more than :data:`QUATERNION_ORTHOGONALITY_TOLERANCE`
+    in any entry (SciPy's rule), then converted by :func:`quaternion_from_entries`.
+    """
+    m = np.asarray(R, dtype=np.float64)
+    if np.abs(m @ m.T - _EYE3).max() > QUATERNION_ORTHOGONALITY_TOLERANCE:
+        m = reproject_rotation(m)
+    return np.array(quaternion_from_entries(*m.reshape(9).tolist()))
+
+
+def quaternion_from_entries(
+    m00: float, m01: float, m02: float, m10: float, m11: float, m12: float,
+    m20: float, m21: float, m22: float,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """``(x, y, z, w)``, ``w >= 0``, of the rotation with entries ``m_rc`` (row r, column c).
+
+    Markley's method ("Unit quaternion from rotation matrix", J. Guidance, Control, and
+    Dynamics 31(2), 2008; SciPy's ``from_matrix``): the branch is chosen by the first
+    largest of ``m00, m11, m22`` and the trace, so no division is by a small number.
+    Scalar float arithmetic only: the batch kernels compile this same function with numba
+    (:mod:`kinechain.batch.pose_rows`), so both give bit-identical quaternions.
+    """
+    tr = m00 + m11 + m22
+    c, best = 0, m00
+    if m11 > best:
+        c, best = 1, m11
+    if m22 > best:
+        c, best = 2, m22
+    if tr > best:
+        c = 3
+    if c == 0:
+        x, y, z, w = 1.0 - tr + 2.0 * m00, m10 + m01, m20 + m02, m21 - m12
+    elif c == 1:
+        x, y, z, w = m01 + m10, 1.0 - tr + 2.0 * m11, m21 + m12, m02 - m20
+    elif c == 2:
+        x, y, z, w = m02 + m20, m12 + m21, 1.0 - tr + 2.0 * m22, m10 - m01
+    else:
+        x, y, z, w = m21 - m12, m02 - m20, m10 - m01, 1.0 + tr
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        n = -n
+    return x / n, y / n, z / n, w / n
 
 
 def quaternion_wxyz(R: np.ndarray) -> np.ndarray:

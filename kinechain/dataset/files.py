@@ -19,7 +19,14 @@ from kinechain.dataset.poses import pose_columns
 from kinechain.dataset.states import StateSpec, state_matrix
 from kinechain.errors import ConfigurationError, KinechainError, OutputPathError
 
-__all__ = ["FilePlan", "input_files", "output_paths", "plan_files", "poses_file"]
+__all__ = [
+    "FilePlan",
+    "dictionary_columns",
+    "input_files",
+    "output_paths",
+    "plan_files",
+    "poses_file",
+]
 
 
 @dataclass(frozen=True)
@@ -100,6 +107,21 @@ def _with_poses(src: str, robot: Any, frames: tuple[str, ...], spec: StateSpec,
     return table, new
 
 
+def dictionary_columns(table: Any) -> list[str]:
+    """Columns worth dictionary encoding: integers, strings, booleans (episode and frame
+    indices, task names). Float columns, and lists of floats such as a joint state, are
+    left plain: their values rarely repeat, and trying cost about 10% of the write time
+    of a 50k-row so100 file."""
+    import pyarrow as pa
+
+    t = pa.types
+    return [
+        f.name for f in table.schema
+        if t.is_integer(f.type) or t.is_string(f.type) or t.is_large_string(f.type)
+        or t.is_boolean(f.type) or t.is_dictionary(f.type)
+    ]  # fmt: skip
+
+
 def poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: StateSpec,
                check_limits: bool) -> int:  # fmt: skip
     """Read one Parquet file, append pose columns, write it (atomically); its row count.
@@ -118,7 +140,6 @@ def poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: St
         raise wrapped from None
     Path(dst).parent.mkdir(parents=True, exist_ok=True)
     tmp = f"{dst}.tmp-{os.getpid()}"
-    # dictionary-encode the original columns only: for float poses it is wasted work
-    pq.write_table(table, tmp, use_dictionary=[c for c in table.column_names if c not in new])
+    pq.write_table(table, tmp, use_dictionary=dictionary_columns(table))
     os.replace(tmp, dst)
     return table.num_rows

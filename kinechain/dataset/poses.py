@@ -136,21 +136,13 @@ def fk_dask(
 def pose_columns(M: np.ndarray, frames: Sequence[str]) -> dict[str, np.ndarray]:
     """``{frame}.x/.y/.z`` [m] and ``{frame}.qx/.qy/.qz/.qw`` (``qw >= 0``) from (N, F, 4, 4).
 
-    The quaternion is :meth:`Transform.quaternion_xyzw`'s, vectorised (SciPy's
-    conversion, sign fixed so ``qw >= 0``).
+    The quaternion is :meth:`Transform.quaternion_xyzw`'s, bit for bit, compiled
+    (:func:`kinechain.batch.pose_rows.pose_rows`); each column is a contiguous float64 view.
     """
-    from scipy.spatial.transform import Rotation
+    from kinechain.batch.pose_rows import pose_rows
 
-    out: dict[str, np.ndarray] = {}
-    for k, f in enumerate(frames):
-        T = M[:, k]
-        for i, axis in enumerate("xyz"):
-            out[f"{f}.{axis}"] = np.ascontiguousarray(T[:, i, 3], dtype=np.float64)
-        q = Rotation.from_matrix(T[:, :3, :3]).as_quat() if len(T) else np.empty((0, 4))
-        q[q[:, 3] < 0] *= -1.0
-        for i, c in enumerate(("qx", "qy", "qz", "qw")):
-            out[f"{f}.{c}"] = np.ascontiguousarray(q[:, i])
-    return out
+    rows = pose_rows(M)
+    return {f"{f}.{c}": rows[k, i] for k, f in enumerate(frames) for i, c in enumerate(POSE_FIELDS)}
 
 
 def pose_names(frames: Sequence[str]) -> list[str]:

@@ -167,7 +167,8 @@ def _arrow_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
     if arr.null_count:
         row = int(np.flatnonzero(np.asarray(arr.is_null()))[0])
         raise ConfigurationError(f"state column {col!r}: row {row} is null")
-    _check_lengths(np.asarray(pc.list_value_length(arr), dtype=np.int64), spec)
+    if not (pa.types.is_fixed_size_list(t) and t.list_size == spec.width):
+        _check_lengths(np.asarray(pc.list_value_length(arr), dtype=np.int64), spec)
     flat = arr.flatten()
     try:
         V = np.asarray(flat.to_numpy(zero_copy_only=False), dtype=np.float64)
@@ -205,7 +206,9 @@ def state_matrix(table: Any, spec: StateSpec) -> np.ndarray:
     n = table.num_rows if hasattr(table, "num_rows") else len(table)
     check_columns(column_names(table), spec.columns, "state column")
     if spec.column is not None:
-        Q = _list_values(table[spec.column], spec, n)[:, list(spec.positions)]
+        Q = _list_values(table[spec.column], spec, n)
+        if spec.positions != tuple(range(spec.width)):
+            Q = Q[:, list(spec.positions)]
     else:
         Q = np.empty((n, len(spec.joint_columns)))
         for k, c in enumerate(spec.joint_columns):
