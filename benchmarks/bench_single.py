@@ -3,7 +3,8 @@
     python benchmarks/bench_single.py [--robot panda] [--before /tmp/old] [--json]
 
 Prints each kinechain call next to its raw Pinocchio baseline (timed alternately in the
-same process), the ratio and the target (:func:`kinechain.robot.bench_single.run`), and
+same process), the ratio and the target, twice: with Pinocchio serving single queries, and
+after ``robot.warm_up()`` with the compiled engine serving them (:func:`kinechain.robot.bench_single.run`), and
 the N at which one ``fk_batch`` of N configurations beats N ``fk`` calls.
 
 ``--before DIR``: also time the checkout in DIR (``git worktree add DIR <commit>``), in
@@ -87,10 +88,14 @@ def main() -> None:
         robot = kinechain.load(args.robot)
         from kinechain.robot.bench_single import run
 
+        plain = run(args.robot, robot=robot, compiled=False)
         rows = run(args.robot, robot=robot)
         if args.json:
-            print(json.dumps(rows, indent=1))
+            print(json.dumps({"pinocchio": plain, "compiled": rows}, indent=1))
             return
+        print("Pinocchio serving (no robot.warm_up()):")
+        print(format_rows(plain))
+        print("\nthe compiled engine serving fk, transform and at (after robot.warm_up()):")
         print(format_rows(rows))
         print(f"fk_batch beats a loop of fk from N = {crossover(robot)}")
         return

@@ -22,7 +22,7 @@ from kinechain.batch import notice
 from kinechain.batch.kernel_math import FLAGS, SINCOS_FAST_LIMIT, mul34, put44, row12, sincos1
 from kinechain.batch.plan import BatchPlan
 
-__all__ = ["SmallProgram", "fk_small", "pack"]
+__all__ = ["SmallProgram", "fk_small", "pack", "poses_small", "relative_small"]
 
 #: Entries per slot in the packed plan: kind, parent, column, placement (12), axis (3),
 #: multiplier, offset.
@@ -112,48 +112,104 @@ def _first_bad(Q, prog):  # fmt: skip
     return -1, reach
 
 
+@njit(inline="always", **FLAGS)
+def _start(Q, prog):  # fmt: skip
+    """Check Q against the program's bounds; ``(bad, T, slow)``: the flat index of the
+    first bad value (or -1), the slot scratch (slot nj: the universe, the identity), and
+    whether some angle is beyond :data:`SINCOS_FAST_LIMIT` (then libm's sin and cos)."""
+    nj = int(prog[0])
+    bad, reach = _first_bad(Q, prog)
+    slow = not reach * prog[3] + prog[4] < SINCOS_FAST_LIMIT
+    T = np.zeros(12 * (nj + 1))
+    for e in (0, 5, 10):
+        T[12 * nj + e] = 1.0
+    return bad, T, slow
+
+
+@njit(inline="always", **FLAGS)
+def _slots(Q, i, prog, T, slow):  # fmt: skip
+    """Every slot's pose ``T_base_joint`` of configuration ``Q[i]`` into ``T`` (12 each)."""
+    nj, dof = int(prog[0]), int(prog[2])
+    o0 = 5 + 2 * dof
+    for j in range(nj):
+        b = o0 + _SLOT * j
+        k, p, col = int(prog[b]), int(prog[b + 1]), int(prog[b + 2])
+        m = prog[b + 3 : b + 15]
+        c = s = 0.0
+        if col >= 0:
+            v = Q[i, col] * prog[b + 18] + prog[b + 19]
+            if k <= 3 and slow:
+                c, s = math.cos(v), math.sin(v)
+            elif k <= 3:
+                s, c = sincos1(v)
+            else:
+                c = v
+        P = T[12 * (nj if p < 0 else p) :]
+        C = T[12 * j :]
+        for r in range(3):
+            C[4 * r], C[4 * r + 1], C[4 * r + 2], C[4 * r + 3] = _row(
+                k, P[4 * r], P[4 * r + 1], P[4 * r + 2], P[4 * r + 3], m, c, s,
+                prog[b + 15], prog[b + 16], prog[b + 17],
+            )  # fmt: skip
+
+
+@njit(inline="always", **FLAGS)
+def _frame(prog, T, f):  # fmt: skip
+    """Output frame f's pose ``T_base_frame`` (a 12-tuple) from the slot poses ``T``."""
+    nj, dof = int(prog[0]), int(prog[2])
+    b = 5 + 2 * dof + _SLOT * nj + _FRAME * f
+    sf = int(prog[b])
+    pose = row12(T, 12 * (nj if sf < 0 else sf))
+    if prog[b + 1] == 0.0:
+        pose = mul34(pose, row12(prog, b + 2))
+    return pose
+
+
 @njit(**FLAGS)
 def fk_small(Q, prog, result):  # fmt: skip
     """Poses of the packed plan ``prog`` for every row of Q (N, dof) into ``result``
     (N, F, 4, 4) float64. Returns -1, or the flat index of the first value outside the
     program's bounds (nothing written then)."""
-    nj, nf, dof = int(prog[0]), int(prog[1]), int(prog[2])
-    bad, reach = _first_bad(Q, prog)
+    nf = int(prog[1])
+    bad, T, slow = _start(Q, prog)
     if bad >= 0:
         return bad
     out = result.reshape(-1)
-    o0 = 5 + 2 * dof
-    slow = not reach * prog[3] + prog[4] < SINCOS_FAST_LIMIT
-    T = np.zeros(12 * (nj + 1))  # slot nj: the universe (identity)
-    for e in (0, 5, 10):
-        T[12 * nj + e] = 1.0
     for i in range(Q.shape[0]):
-        for j in range(nj):
-            b = o0 + _SLOT * j
-            k, p, col = int(prog[b]), int(prog[b + 1]), int(prog[b + 2])
-            m = prog[b + 3 : b + 15]
-            c = s = 0.0
-            if col >= 0:
-                v = Q[i, col] * prog[b + 18] + prog[b + 19]
-                if k <= 3 and slow:
-                    c, s = math.cos(v), math.sin(v)
-                elif k <= 3:
-                    s, c = sincos1(v)
-                else:
-                    c = v
-            P = T[12 * (nj if p < 0 else p) :]
-            C = T[12 * j :]
-            for r in range(3):
-                C[4 * r], C[4 * r + 1], C[4 * r + 2], C[4 * r + 3] = _row(
-                    k, P[4 * r], P[4 * r + 1], P[4 * r + 2], P[4 * r + 3], m, c, s,
-                    prog[b + 15], prog[b + 16], prog[b + 17],
-                )  # fmt: skip
-        fb = o0 + _SLOT * nj
+        _slots(Q, i, prog, T, slow)
         for f in range(nf):
-            b = fb + _FRAME * f
-            sf = int(prog[b])
-            pose = row12(T, 12 * (nj if sf < 0 else sf))
-            if prog[b + 1] == 0.0:
-                pose = mul34(pose, row12(prog, b + 2))
-            put44(out, (i * nf + f) * 16, pose)
+            put44(out, (i * nf + f) * 16, _frame(prog, T, f))
+    return -1
+
+
+@njit(**FLAGS)
+def poses_small(v, prog, result):  # fmt: skip
+    """:func:`fk_small` of one configuration ``v`` (dof,), any strides, into ``result``
+    (F, 4, 4)."""
+    return fk_small(v[np.newaxis, :], prog, result.reshape((1,) + result.shape))
+
+
+@njit(**FLAGS)
+def relative_small(v, prog, ft, fs, result):  # fmt: skip
+    """``T_target_source = T_base_target^-1 @ T_base_source`` of output frames ``ft`` and
+    ``fs`` of the packed plan, at configuration ``v`` (dof,), any strides, into ``result``
+    (4, 4) float64. Returns -1, or the index of the first value outside the program's
+    bounds (nothing written then)."""
+    Q = v[np.newaxis, :]
+    bad, T, slow = _start(Q, prog)
+    if bad >= 0:
+        return bad
+    _slots(Q, 0, prog, T, slow)
+    a = _frame(prog, T, ft)
+    b = _frame(prog, T, fs)
+    d0, d1, d2 = b[3] - a[3], b[7] - a[7], b[11] - a[11]
+    out = result.reshape(-1)
+    for r in range(3):  # row r of R_a^T R_b, then (R_a^T (t_b - t_a))_r
+        for c in range(3):
+            out[4 * r + c] = a[r] * b[c] + a[4 + r] * b[4 + c] + a[8 + r] * b[8 + c]
+        out[4 * r + 3] = a[r] * d0 + a[4 + r] * d1 + a[8 + r] * d2
+    out[12] = 0.0
+    out[13] = 0.0
+    out[14] = 0.0
+    out[15] = 1.0
     return -1

@@ -147,7 +147,10 @@ def _cmd_bench_single(args: argparse.Namespace) -> int:
     if args.json:
         print_json({"robot": args.robot, "single": rows})
         return EXIT_OK
-    print(f"{args.robot}: single queries, each next to raw Pinocchio in this process [µs]")
+    print(
+        f"{args.robot}: single queries after robot.warm_up() (the compiled engine serves fk, "
+        "transform, at), each next to raw Pinocchio in this process [µs]"
+    )
     print(format_rows(rows))
     return EXIT_OK
 

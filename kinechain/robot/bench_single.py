@@ -126,6 +126,7 @@ def run(
     source: str | None = None,
     rounds: int = ROUNDS,
     seed: int = 0,
+    compiled: bool = True,
 ) -> list[dict[str, Any]]:
     """Time each single-configuration call next to its Pinocchio baseline.
 
@@ -136,13 +137,29 @@ def run(
             and the base frame; for panda, ``panda_hand`` and ``panda_link0``).
         rounds: measurement rounds; the best of each is kept.
         seed: seeds the configuration.
+        compiled: call ``robot.warm_up()`` first, so the compiled engine serves ``fk``,
+            ``transform`` and ``at`` (:mod:`kinechain.robot.engines`); ``False`` times
+            the Pinocchio path (the engine is set aside for the run).
 
     Returns:
         One dict per call: ``call``, ``kinechain_us``, ``baseline``, ``baseline_us``,
         ``ratio`` (kinechain / baseline), ``target`` (largest ratio wanted, or None),
-        ``ok`` (ratio within target, or None).
+        ``ok`` (ratio within target, or None), ``engine`` (``"compiled"`` or
+        ``"pinocchio"``).
     """
+    from kinechain.robot import engines
+
     robot = _robot(robot_name) if robot is None else robot
+    if compiled and hasattr(robot, "warm_up"):  # (older versions have no engine)
+        robot.warm_up()
+        return _run(robot, target, source, rounds, seed, "compiled")
+    with engines.using(None):
+        return _run(robot, target, source, rounds, seed, "pinocchio")
+
+
+def _run(
+    robot: Any, target: str | None, source: str | None, rounds: int, seed: int, engine: str
+) -> list[dict[str, Any]]:
     links = robot.link_names
     target = target or ("panda_hand" if "panda_hand" in links else links[-1])
     source = source or robot.base_frame
@@ -160,6 +177,7 @@ def run(
                 "ratio": ratio,
                 "target": goal,
                 "ok": None if goal is None else ratio <= goal,
+                "engine": engine,
             }
         )
     return rows

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.robot import engines
 from kinechain.robot.building import captured_stderr
 from kinechain.robot.chain import Poses, forward_kinematics, relative_transform
 from kinechain.robot.configuration import JointInfo
@@ -65,6 +66,12 @@ class Robot(RobotCore):
             An immutable mapping ``frame name -> Transform`` over :attr:`frame_names`
             (links, sensors, and the base).
         """
+        engine = engines.INSTALLED[0]
+        if engine is not None and base_pose is None:
+            layout = self.layout
+            M = engine.poses(layout, joints, check_limits)
+            if M is not None:
+                return Poses(layout, layout.base_frame, M)
         q = self.q(joints, base_pose=base_pose, check_limits=check_limits, strict=strict)
         return forward_kinematics(self, q)
 
@@ -81,6 +88,11 @@ class Robot(RobotCore):
         """``T_target_source`` [m]: maps points given in ``source`` into ``target`` (tf2's
         lookup). ``joints``, ``base_pose``, ``check_limits``, ``strict`` as :meth:`fk`.
         Raises :class:`FrameNotFoundError` for an unknown frame (with the nearest names)."""
+        engine = engines.INSTALLED[0]
+        if engine is not None and base_pose is None:
+            M = engine.relative(self.layout, joints, target, source, check_limits)
+            if M is not None:
+                return Transform.from_rigid(M, target, source, "m")
         q = self.q(joints, base_pose=base_pose, check_limits=check_limits, strict=strict)
         return relative_transform(self, target, source, q)
 
@@ -120,6 +132,19 @@ class Robot(RobotCore):
         return at(self, joints, base_pose=base_pose, check_limits=check_limits)
 
     # ------------------------------------------- convenience: the layers above
+    def warm_up(self) -> float:
+        """Compile (or load from numba's on-disk cache) the compiled kernels, and let them
+        serve :meth:`fk`, :meth:`transform` and :meth:`at` in this process (every robot):
+        a float64 array or a complete dict of joint values then costs one kernel call,
+        2-3x less than Pinocchio plus validation. Also loads :meth:`fk_batch`'s kernels.
+        Until then Pinocchio serves those calls (nothing to compile). Both paths agree to
+        float64 rounding and raise the same errors. Returns the seconds it took [s]
+        (about 0.5 s from the cache, 10-20 s on a first run). See
+        :func:`kinechain.batch.single.warm_up`."""
+        from kinechain.batch.single import warm_up
+
+        return warm_up(self)
+
     def fk_batch(
         self,
         Q: Any,
@@ -146,8 +171,22 @@ class Robot(RobotCore):
 
         Returns:
             Shape (N, len(frames), 4, 4), ``dtype``; in ``link_names`` order by default.
-            See :func:`kinechain.batch.fk.fk_batch`.
+            See :func:`kinechain.batch.fk.fk_batch`. After :meth:`warm_up` a small float64
+            batch (no ``out``, no base poses) is served by the compiled engine directly.
         """
+        engine = engines.INSTALLED[0]
+        if engine is not None and out is None and base_poses is None and dtype is np.float64:
+            if backend == "auto" or backend == "numba":
+                M = engine.batch(self.layout, Q, frames, check_limits)
+                if M is not None:
+                    return M
+        return self._fk_batch(Q, frames, out, dtype, base_poses, check_limits, backend)
+
+    def _fk_batch(
+        self, Q: Any, frames: Any, out: Any, dtype: Any, base_poses: Any, check_limits: bool,
+        backend: str,
+    ) -> np.ndarray:  # fmt: skip
+        """:meth:`fk_batch` through the batch layer: every check, every backend."""
         from kinechain.batch import fk  # (a module import: cheaper per call than its function)
 
         return fk.fk_batch(self, Q, frames, out, dtype, base_poses, check_limits, backend)

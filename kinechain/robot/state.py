@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from kinechain.errors import FrameNotFoundError
+from kinechain.robot import engines
 from kinechain.robot.chain import Poses, frame_matrices
 from kinechain.transform import Transform
 
@@ -188,8 +189,14 @@ def at(
     ``T_base_root`` of a floating base. Raises what ``Robot.values`` raises.
     """
     layout = robot.layout  # read once: names, ids and model that belong together
+    engine = engines.current()
+    M = None
+    if engine is not None and base_pose is None:
+        M = engine.poses(layout, joints, check_limits)  # None: Pinocchio's turn
     v = robot.values(joints, check_limits=check_limits)
-    matrices = _frozen(frame_matrices(layout, robot.q_from_values(v, base_pose)))
+    if M is None:
+        M = frame_matrices(layout, robot.q_from_values(v, base_pose))
+    matrices = _frozen(M)
     return RobotState(
         layout.robot, layout.base_frame, layout.frame_names, matrices, layout.joint_names, v
     )

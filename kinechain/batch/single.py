@@ -1,0 +1,255 @@
+"""The compiled engine for single queries (issue 19): ``Robot.fk``, ``Robot.transform`` and
+``Robot.at`` through the one-configuration kernels of :mod:`kinechain.batch.kernels_small`.
+
+:func:`warm_up` (``Robot.warm_up``) compiles the kernels, or loads them from numba's
+on-disk cache, and installs :data:`ENGINE` in :mod:`kinechain.robot.engines`; from then
+on a single query costs one kernel call (its bounds checked inside) instead of Pinocchio
+plus Python-side validation. Per layout the engine packs the plan of every frame
+(``frame_names`` order) once; a plan with drift checks (chains at least
+``DRIFT_CHECK_DEPTH`` deep) or with a joint the kernels do not evaluate is left to
+Pinocchio, as are base poses and out-of-bounds values (the Pinocchio path then raises the
+usual error). The poses are bit-identical to ``fk_batch``'s.
+"""
+
+from __future__ import annotations
+
+import operator
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from kinechain.batch.checks import bounds
+from kinechain.batch.fk import SMALL_N, fk_batch
+from kinechain.batch.kernels_small import (
+    SmallProgram,
+    fk_small,
+    pack,
+    poses_small,
+    relative_small,
+)
+from kinechain.batch.plan import LayoutCache, batch_plan
+from kinechain.errors import KinechainError
+from kinechain.robot import engines
+from kinechain.robot.layout import RobotLayout
+
+__all__ = ["ENGINE", "CompiledSingle", "SingleProgram", "joint_vector", "program_for", "warm_up"]
+
+
+@dataclass(frozen=True)
+class SingleProgram:
+    """A layout's plan of every frame, packed; its frames' positions by name; the shape of
+    its joint values; and a getter of every joint's value from a dict, in order."""
+
+    program: SmallProgram
+    index: dict[str, int]
+    shape: tuple[int]
+    dof: int
+    getter: Any
+
+
+#: Python types a dict's joint values may have (``bool`` is not one: True is no angle).
+_PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
+_F64 = np.dtype(np.float64)
+
+#: layout -> SingleProgram, or False where the kernels do not apply.
+_PROGRAMS = LayoutCache()
+
+
+def _build(layout: RobotLayout) -> SingleProgram | bool:
+    names = layout.joint_names
+    plan = batch_plan(layout, layout.frame_names)
+    if plan.unsupported or plan.check.any() or plan.frame_check.any() or plan.dof != len(names):
+        return False  # (a joint with several values, e.g. planar, has no one-number row)
+    program = pack(plan, bounds(layout, True), bounds(layout, False))
+    getter = operator.itemgetter(*names) if len(names) >= 2 else None
+    index = {n: k for k, n in enumerate(plan.frames)}
+    return SingleProgram(program, index, (plan.dof,), plan.dof, getter)
+
+
+def program_for(layout: RobotLayout) -> SingleProgram | None:
+    """The packed program of ``layout`` (built once), or ``None`` where it does not apply."""
+    p = _PROGRAMS.get(layout)
+    if p is None:
+        p = _PROGRAMS.get_or_build(layout, lambda c: True, lambda: _build(layout))
+    return p or None
+
+
+def joint_vector(p: SingleProgram, joints: Any) -> np.ndarray | None:
+    """``joints`` as a float64 vector (dof,), NOT checked (the kernels check), for the two
+    common inputs: a float64 array of shape (dof,) (itself, any strides) and a dict of
+    every joint's plain int or float (a new array); anything else ``None``."""
+    kind = type(joints)
+    if kind is np.ndarray:
+        return joints if joints.dtype is _F64 and joints.shape == p.shape else None
+    if kind is dict and len(joints) == p.dof and p.getter is not None:
+        try:
+            items = p.getter(joints)
+        except (KeyError, TypeError):
+            return None
+        if _PLAIN_REALS.issuperset(map(type, items)):
+            return np.array(items, np.float64)
+    return None
+
+
+def _frame_key(frames: Any) -> tuple[str, ...] | None:
+    """``frames`` as a tuple of names, or ``None`` when it is not a list of strings (the
+    full path then names the problem)."""
+    if isinstance(frames, str) or not isinstance(frames, list):
+        return None if frames is None else ("",)  # ("",): no frame has that name
+    return tuple(frames)
+
+
+def _small_program(layout: RobotLayout, key: tuple[str, ...] | None) -> SmallProgram | None:
+    """The packed one-call program of ``fk_batch(Q, frames=key)``, or ``None`` where the
+    one-call kernel does not apply (drift checks, an unsupported joint, an unknown frame)."""
+    try:
+        plan = batch_plan(layout, key)
+    except KinechainError:
+        return None
+    if plan.unsupported or plan.check.any() or plan.frame_check.any():
+        return None
+    return plan.derived("small", lambda: pack(plan, bounds(layout, True), bounds(layout, False)))
+
+
+class CompiledSingle:
+    """A :class:`kinechain.robot.engines.SingleEngine` over the compiled kernels."""
+
+    def __init__(self) -> None:
+        #: (layout, its program): the last layout served, one reference read lock-free
+        self._last: tuple[Any, Any] = (None, None)
+        #: (layout, frames key, packed program) of the last small batch served
+        self._batch_last: tuple[Any, Any, Any] = (None, None, None)
+
+    def _program(self, layout: RobotLayout) -> SingleProgram | None:
+        last = self._last
+        if last[0] is layout:
+            return last[1]
+        p = program_for(layout)
+        self._last = (layout, p)
+        return p
+
+    def poses(self, layout: RobotLayout, joints: Any, check_limits: bool) -> np.ndarray | None:
+        """``T_base_frame`` of every frame (F, 4, 4) [m], or ``None`` (Pinocchio's turn)."""
+        last = self._last
+        p = last[1] if last[0] is layout else self._program(layout)
+        v = None if p is None else joint_vector(p, joints)
+        if v is None:
+            return None
+        prog = p.program
+        out = np.empty((prog.frames, 4, 4))
+        if _KERNELS[0](v, prog.limited if check_limits else prog.finite, out) >= 0:
+            return None
+        return out
+
+    def relative(
+        self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool
+    ) -> np.ndarray | None:
+        """``T_target_source`` (4, 4) [m], or ``None`` (Pinocchio's turn)."""
+        last = self._last  # (the last layout served: no call to reach its program)
+        p = last[1] if last[0] is layout else self._program(layout)
+        v = None if p is None else joint_vector(p, joints)
+        if v is None:
+            return None
+        try:
+            ft, fs = p.index[target], p.index[source]
+        except (KeyError, TypeError):
+            return None  # Pinocchio's path names the frame
+        prog = p.program
+        out = np.empty((4, 4))
+        if _KERNELS[1](v, prog.limited if check_limits else prog.finite, ft, fs, out) >= 0:
+            return None
+        return out
+
+    def batch(
+        self, layout: RobotLayout, Q: Any, frames: Any, check_limits: bool
+    ) -> np.ndarray | None:
+        """``fk_batch`` of at most ``SMALL_N`` float64 rows (N, dof), shape
+        (N, len(frames), 4, 4) [m], or ``None`` (the batch layer's full path)."""
+        if type(Q) is not np.ndarray or Q.dtype is not _F64 or Q.ndim != 2:
+            return None
+        if Q.shape[0] > SMALL_N:
+            return None
+        key = frames if frames is None or type(frames) is tuple else _frame_key(frames)
+        memo = self._batch_last
+        if memo[0] is layout and memo[1] == key:
+            small = memo[2]
+        else:
+            small = _small_program(layout, key)
+            self._batch_last = (layout, key, small)
+        if small is None or Q.shape[1] != small.limited[2]:
+            return None
+        out = np.empty((Q.shape[0], small.frames, 4, 4))
+        if _KERNELS[2](Q, small.limited if check_limits else small.finite, out) >= 0:
+            return None
+        return out
+
+
+#: The engine :func:`warm_up` installs.
+ENGINE = CompiledSingle()
+
+
+#: (poses, relative, fk_small): the kernels' compiled entries once :func:`warm_up` has
+#: checked them, else the numba dispatchers.
+_KERNELS: list[Any] = [poses_small, relative_small, fk_small]
+
+
+def _entry(kernel: Any, argtypes: tuple[Any, ...]) -> Any:
+    """The compiled entry of ``kernel`` for exactly ``argtypes``: a call without numba's
+    per-call type dispatch (0.2 us of a 2 us query). Callers pass exactly these types
+    (float64 joint values of any strides, the read-only program, the output array); the
+    values are typed read-only, so writeable ones take the same entry (never written)."""
+    kernel.compile(argtypes)
+    return kernel.overloads[argtypes].entry_point
+
+
+def _kernels(v: np.ndarray, prog: np.ndarray, frames: int) -> list[Any]:
+    """Entries checked against the dispatchers on one input; the dispatchers if numba
+    lacks (or changed) ``compile`` / ``overloads`` / ``entry_point``."""
+    from numba import types
+
+    f64 = types.float64
+    vec, rows = types.Array(f64, 1, "A", readonly=True), types.Array(f64, 2, "A", readonly=True)
+    prg, i64 = types.Array(f64, 1, "C", readonly=True), types.int64
+    cases = (  # kernel, its argument types, a call's arguments (out last)
+        (poses_small, (vec, prg, types.Array(f64, 3, "C")), lambda: (v, prog, np.empty((frames, 4, 4)))),
+        (relative_small, (vec, prg, i64, i64, types.Array(f64, 2, "C")),
+         lambda: (v, prog, 0, frames - 1, np.empty((4, 4)))),
+        (fk_small, (rows, prg, types.Array(f64, 4, "C")),
+         lambda: (v[None, :], prog, np.empty((1, frames, 4, 4)))),
+    )  # fmt: skip
+    try:
+        entries = []
+        for kernel, argtypes, call in cases:
+            entry = _entry(kernel, argtypes)
+            a, b = call(), call()
+            if kernel(*a) != entry(*b) or not np.array_equal(a[-1], b[-1]):
+                raise TypeError(f"{kernel.__name__}: its entry differs")  # pragma: no cover
+            entries.append(entry)
+        return entries
+    except (AttributeError, KeyError, TypeError):  # pragma: no cover - another numba
+        return [poses_small, relative_small, fk_small]
+
+
+def warm_up(robot: Any) -> float:
+    """Compile (or load from numba's cache) the single-query kernels, pack ``robot``'s
+    program, install :data:`ENGINE` for this process, and load ``fk_batch``'s kernels;
+    the seconds it took [s]."""
+    t0 = time.perf_counter()
+    p = program_for(robot.layout)
+    if p is not None:
+        prog, frames = p.program.limited, p.program.frames
+        v = np.array(robot.values(), np.float64)
+    else:  # a one-frame program (the universe, no slot, dof = 1 within [-1, 1]), so
+        # another robot's first query does not compile
+        prog, frames, v = np.zeros(5 + 2 + 14), 1, np.zeros(1)
+        prog[1], prog[2], prog[5], prog[6], prog[7], prog[8] = 1, 1, -1.0, 1.0, -1, 1.0
+        prog.setflags(write=False)
+    _KERNELS[:] = _kernels(v, prog, frames)
+    engines.install(ENGINE)
+    if p is not None:  # fk_batch's kernels too: the one-call kernel and the chunked one
+        rows = np.repeat(v[None, :], SMALL_N + 1, axis=0)
+        fk_batch(robot, rows[:1])
+        fk_batch(robot, rows)
+    return time.perf_counter() - t0

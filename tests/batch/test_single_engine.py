@@ -1,0 +1,268 @@
+"""The compiled engine for single queries (``Robot.warm_up``): the same poses as Pinocchio
+(to float64 rounding) and as ``fk_batch`` (bit for bit), the same errors, the caller's
+arrays untouched, safe from many threads and across fork."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+import threading
+
+import numpy as np
+import pytest
+
+import kinechain as kc
+from kinechain.batch import single
+from kinechain.batch.backend import numba_available
+from kinechain.errors import KinechainError
+from kinechain.robot import engines
+
+pytestmark = pytest.mark.skipif(not numba_available(), reason="numba is not installed")
+
+#: Robots with each kind of joint value: mimic fingers (panda), continuous wheels
+#: (tiago_dual), a floating base (solo12), a prismatic torso (pr2), a sensor frame
+#: (ur5_camera), the source document's arm (worked_example_arm).
+ROBOTS = ("panda", "ur5_camera", "solo12", "tiago_dual", "pr2", "worked_example_arm")
+
+#: Agreement of the compiled and Pinocchio poses [m, or dimensionless for rotations].
+AGREEMENT = 4e-15
+
+
+def _pinocchio(fn):
+    with engines.using(None):
+        return fn()
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_fk_transform_and_at_agree_with_pinocchio_and_equal_fk_batch(name):
+    robot = kc.load(name)
+    assert robot.warm_up() > 0 and engines.current() is single.ENGINE
+    rng = np.random.default_rng(7)
+    frames = robot.frame_names
+    worst = 0.0
+    for v in robot.random_values(rng, 20):
+        poses = robot.fk(v)
+        ref = _pinocchio(lambda v=v: robot.fk(v))
+        scale = max(1.0, float(np.abs(ref.matrices[:, :3, 3]).max()))
+        worst = max(worst, float(np.abs(poses.matrices - ref.matrices).max()) / scale)
+        assert np.array_equal(poses.matrices, robot.fk_batch(v[None], frames=frames)[0])
+        a, b = frames[-1], frames[len(frames) // 2]
+        T = robot.transform(a, b, v)
+        T_ref = _pinocchio(lambda v=v, a=a, b=b: robot.transform(a, b, v))
+        assert (T.to_frame, T.from_frame, T.unit) == (a, b, "m")
+        np.testing.assert_allclose(T.matrix, T_ref.matrix, rtol=0, atol=AGREEMENT * scale)
+        # T_ab = T_base_a^-1 T_base_b from the compiled poses themselves
+        M = np.linalg.inv(poses[a].matrix) @ poses[b].matrix
+        np.testing.assert_allclose(T.matrix, M, rtol=0, atol=AGREEMENT * scale)
+        d = dict(zip(robot.joint_names, v.tolist()))
+        assert np.array_equal(robot.transform(a, b, d).matrix, T.matrix)
+        state = robot.at(v)
+        assert np.array_equal(state.matrices, poses.matrices)
+        np.testing.assert_array_equal(state.values, v)
+    assert worst < AGREEMENT
+
+
+def test_the_engine_really_serves_the_calls(panda):
+    """Bits differ from Pinocchio's for some configuration: the compiled path is taken."""
+    panda.warm_up()
+    rng = np.random.default_rng(3)
+    V = panda.random_values(rng, 50)
+    differ = sum(
+        not np.array_equal(panda.fk(v).matrices, _pinocchio(lambda v=v: panda.fk(v)).matrices)
+        for v in V
+    )
+    assert differ > 0
+
+
+def _bad_inputs(robot):
+    n = robot.joint_names
+    v = robot.values()
+    out_of_limits = v.copy()
+    out_of_limits[0] = robot.limits[n[0]][1] + 1.0
+    nan = v.copy()
+    nan[2] = np.nan
+    huge = v.copy()
+    huge[1] = 1e300
+    full = dict(zip(n, v.tolist()))
+    return [
+        ("limits", out_of_limits, {}),
+        ("nan", nan, {}),
+        ("nan, no limits", nan, {"check_limits": False}),
+        ("huge, no limits", huge, {"check_limits": False}),
+        ("short", v[:-1].copy(), {}),
+        ("bool dict value", {**full, n[0]: True}, {}),
+        ("string dict value", {**full, n[0]: "0.1"}, {}),
+        (
+            "unknown joint",
+            {**{k: x for k, x in full.items() if k != n[0]}, "panda_joint9": 0.0},
+            {},
+        ),
+        ("extra joint", {**full, "nope": 0.0}, {}),
+        ("strict, partial", {n[0]: 0.1}, {"strict": True}),
+        ("dict out of limits", {**full, n[0]: 99.0}, {}),
+        ("complex", v.astype(complex), {}),
+    ]
+
+
+def _outcome(fn):
+    try:
+        return "ok", fn()
+    except KinechainError as exc:
+        return type(exc).__name__, str(exc)
+
+
+@pytest.mark.parametrize("call", ["fk", "transform", "at"])
+def test_every_bad_input_raises_the_same_error_with_the_engine(panda, call):
+    def run(joints, kw):
+        if call == "fk":
+            return panda.fk(joints, **kw).matrices.tolist()
+        if call == "transform":
+            return panda.transform("panda_hand", "panda_link3", joints, **kw).matrix.tolist()
+        kw.pop("strict", None)
+        return panda.at(joints, **kw).matrices.tolist()
+
+    cases = _bad_inputs(panda)
+    before = [_outcome(lambda j=j, kw=kw: run(j, dict(kw))) for _, j, kw in cases]
+    panda.warm_up()
+    after = [_outcome(lambda j=j, kw=kw: run(j, dict(kw))) for _, j, kw in cases]
+    for (label, _, _), b, a in zip(cases, before, after):
+        if b[0] == "ok":
+            np.testing.assert_allclose(a[1], b[1], rtol=0, atol=AGREEMENT, err_msg=label)
+        else:
+            assert a == b, label
+    raised = [label for (label, _, _), b in zip(cases, before) if b[0] != "ok"]
+    assert len(raised) >= 10, raised  # the cases are errors, not accidents
+
+
+def test_unknown_frames_and_base_poses_take_pinocchio():
+    robot = kc.load("panda")
+    robot.warm_up()
+    with pytest.raises(kc.FrameNotFoundError, match='did you mean "panda_hand"'):
+        robot.transform("panda_hnd", "panda_link0", robot.values())
+    solo = kc.load("solo12", floating_base=True)
+    v = solo.values()
+    B = kc.Transform(np.eye(3), [0.1, -0.2, 0.3], to_frame=solo.base_frame, from_frame="x")
+    got = solo.fk(v, base_pose=B.matrix)
+    ref = _pinocchio(lambda: solo.fk(v, base_pose=B.matrix))
+    assert np.array_equal(got.matrices, ref.matrices)  # Pinocchio served both
+
+
+def test_caller_arrays_are_untouched_and_results_read_only(panda):
+    panda.warm_up()
+    v = panda.random_values(np.random.default_rng(1), 1)[0]
+    keep = v.copy()
+    ro = v.copy()
+    ro.setflags(write=False)
+    strided = np.repeat(v, 3)[::3]
+    T = panda.transform("panda_hand", "panda_link0", v)
+    assert np.array_equal(v, keep)
+    for w in (ro, strided):
+        assert np.array_equal(panda.transform("panda_hand", "panda_link0", w).matrix, T.matrix)
+        assert np.array_equal(panda.fk(w).matrices, panda.fk(v).matrices)
+    assert not T.matrix.flags.writeable and not panda.fk(v).matrices.flags.writeable
+    with pytest.raises(ValueError):
+        T.matrix[0, 0] = 2.0
+
+
+def test_many_threads_get_the_serial_answers(ur5):
+    ur5.warm_up()
+    rng = np.random.default_rng(11)
+    V = ur5.random_values(rng, 64)
+    frames = ur5.frame_names
+    expected = [ur5.fk_batch(v[None], frames=frames)[0] for v in V]
+    wrong = []
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+
+        def worker(seed: int) -> None:
+            order = np.random.default_rng(seed).permutation(len(V))
+            for _ in range(20):
+                for k in order:
+                    if not np.array_equal(ur5.fk(V[k]).matrices, expected[k]):
+                        wrong.append(k)
+                    T = ur5.transform(frames[-1], frames[1], V[k])
+                    M = np.linalg.inv(expected[k][-1]) @ expected[k][1]
+                    if np.abs(T.matrix - M).max() > 1e-14:
+                        wrong.append(-k)
+
+        threads = [threading.Thread(target=worker, args=(s,)) for s in range(8)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert wrong == []
+
+
+def test_a_child_forked_after_warm_up_computes_the_same():
+    script = textwrap.dedent(
+        """
+        import os, sys
+        import numpy as np
+        import kinechain as kc
+        r = kc.load("panda")
+        r.warm_up()
+        v = r.random_values(np.random.default_rng(2), 1)[0]
+        M = r.fk(v).matrices
+        pid = os.fork()
+        if pid == 0:
+            ok = np.array_equal(r.fk(v).matrices, M)
+            T = r.transform("panda_link0", "panda_hand", v)  # T_base_hand
+            ok &= np.array_equal(T.matrix, M[r.layout.index("panda_hand")])
+            os._exit(0 if ok else 3)
+        _, status = os.waitpid(pid, 0)
+        sys.exit(os.waitstatus_to_exitcode(status))
+        """
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=180,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+
+
+def test_a_robot_the_kernels_do_not_take_is_served_by_pinocchio(monkeypatch, panda):
+    """A plan with drift checks (a chain DRIFT_CHECK_DEPTH deep) is left to Pinocchio."""
+    from kinechain.batch import plan as plan_module
+
+    monkeypatch.setattr(plan_module, "DRIFT_CHECK_DEPTH", 2)
+    fresh = kc.load("panda")
+    fresh.warm_up()
+    assert single.program_for(fresh.layout) is None
+    v = fresh.values()
+    assert np.array_equal(fresh.fk(v).matrices, _pinocchio(lambda: fresh.fk(v)).matrices)
+
+
+def test_small_fk_batches_equal_the_full_path_and_raise_its_errors(panda):
+    rng = np.random.default_rng(5)
+    Q = panda.random_values(rng, 6)
+    bad = Q.copy()
+    bad[2, 3] = np.nan
+    wide = panda.random_values(rng, 3)[:, :-1].copy()
+    cases = [
+        (Q, {}), (Q[:1], {}), (Q[:0], {}), (Q[::2], {}), (np.asfortranarray(Q), {}),
+        (Q, {"frames": ["panda_hand", "panda_link3"]}), (Q, {"frames": ("panda_hand",)}),
+        (Q, {"frames": panda.frame_names}), (np.repeat(Q, 2, axis=0), {}),
+        (bad, {}), (bad, {"check_limits": False}), (Q * 10, {}), (wide, {}),
+        (Q, {"frames": ["panda_hnd"]}), (Q, {"frames": "panda_hand"}), (Q, {"frames": [3]}),
+        (Q.astype(np.float32), {}), (Q.tolist(), {}),
+    ]  # fmt: skip
+    before = [_outcome(lambda a=a, kw=kw: panda.fk_batch(a, **kw)) for a, kw in cases]
+    panda.warm_up()
+    ro = Q.copy()
+    ro.setflags(write=False)
+    cases.append((ro, {}))
+    before.append(before[0])
+    after = [_outcome(lambda a=a, kw=kw: panda.fk_batch(a, **kw)) for a, kw in cases]
+    for k, (b, a) in enumerate(zip(before, after)):
+        assert a[0] == b[0], k
+        if a[0] == "ok":
+            assert a[1].shape == b[1].shape and np.array_equal(a[1], b[1]), k
+        else:
+            assert a[1] == b[1], k
+    assert sum(b[0] != "ok" for b in before) == 7
+    assert np.array_equal(Q, ro)  # the caller's rows are untouched
