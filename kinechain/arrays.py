@@ -8,7 +8,7 @@ import numpy as np
 
 from kinechain.errors import ShapeError
 
-__all__ = ["as_points", "readonly"]
+__all__ = ["as_points", "readonly", "real_floats"]
 
 #: Rows listed by name in a message about bad rows before it abbreviates.
 MAX_LISTED_ROWS = 10
@@ -18,6 +18,20 @@ def readonly(a: np.ndarray) -> np.ndarray:
     """Mark ``a`` read-only and return it (for arrays kinechain made itself, never a caller's)."""
     a.flags.writeable = False
     return a
+
+
+def real_floats(values: Any, what: str) -> np.ndarray:
+    """``values`` as a new float64 array; a clear ShapeError, naming ``what``, for anything
+    that is not real numbers: strings, complex numbers (whose imaginary part a plain
+    conversion drops silently), booleans, objects (such as an int beyond float64), ragged
+    sequences. Shape and finiteness are the caller's to check."""
+    try:
+        a = np.asarray(values)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{what} must be real numbers: {exc}") from None
+    if a.dtype.kind not in "fiu":
+        raise ShapeError(f"{what} must be real numbers (int or float), got dtype {a.dtype}")
+    return np.array(a, dtype=np.float64)
 
 
 def as_points(points: Any, what: str = "points") -> np.ndarray:

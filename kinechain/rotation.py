@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.errors import NotRigidError, ShapeError
 
 __all__ = [
@@ -64,7 +65,7 @@ def orthogonality_error(R: np.ndarray) -> float:
 
 def rotation_from_rpy(rpy: Any) -> np.ndarray:
     """``R = Rz(yaw) Ry(pitch) Rx(roll)`` from URDF's ``rpy`` [rad], shape (3,) -> (3, 3)."""
-    r = np.asarray(rpy, dtype=float)
+    r = real_floats(rpy, "rpy")
     if r.shape != (3,):
         raise ShapeError(f"rpy must have shape (3,), got {r.shape}")
     cr, cp, cy = np.cos(r)
@@ -93,7 +94,7 @@ def rpy_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
 
 def rotation_from_quaternion(quat_xyzw: Any, what: str = "quaternion") -> np.ndarray:
     """The rotation of a quaternion ``(x, y, z, w)`` (normalised here; must be nonzero)."""
-    q = np.asarray(quat_xyzw, dtype=float)
+    q = real_floats(quat_xyzw, "quat_xyzw")
     if q.shape != (4,):
         raise ShapeError(f"quat_xyzw must have shape (4,), got {q.shape}")
     n = float(np.linalg.norm(q))

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from kinechain.arrays import as_points, readonly
+from kinechain.arrays import as_points, readonly, real_floats
 from kinechain.constants import (
     IDENTITY_TOLERANCE,
     ORTHOGONALITY_TOLERANCE,
@@ -95,8 +95,8 @@ class Transform(TransformInterop):
         unit: str = "m",
         allow_drift: bool = False,
     ) -> None:
-        R = np.asarray(rotation, dtype=float)
-        t = np.asarray(translation, dtype=float)
+        R = real_floats(rotation, "rotation")
+        t = real_floats(translation, "translation")
         if R.shape != (3, 3):
             raise ShapeError(f"rotation must have shape (3, 3), got {R.shape}")
         if t.shape != (3,):
@@ -137,10 +137,14 @@ class Transform(TransformInterop):
         set_(self, "unit", unit)
 
     @classmethod
-    def from_rigid(cls, m: np.ndarray, to_frame: str, from_frame: str, unit: str) -> Transform:
-        """Wrap a matrix already known rigid (a product or inverse of checked transforms)."""
+    def from_rigid(
+        cls, m: np.ndarray, to_frame: str, from_frame: str, unit: str, read_only: bool = False
+    ) -> Transform:
+        """Wrap a matrix already known rigid (a product or inverse of checked transforms),
+        not copied: it is made read-only here, or ``read_only=True`` says it already is."""
         self = object.__new__(cls)
-        m.setflags(write=False)
+        if not read_only:
+            m.setflags(write=False)
         _SET_M(self, m)
         _SET_TO(self, to_frame)
         _SET_FROM(self, from_frame)
@@ -174,7 +178,7 @@ class Transform(TransformInterop):
         allow_drift: bool = False,
     ) -> Transform:
         """From a homogeneous 4x4 ``T_to_from`` (bottom row must be ``[0, 0, 0, 1]``)."""
-        m = np.array(matrix, dtype=float)
+        m = real_floats(matrix, "matrix")
         if m.shape != (4, 4):
             raise ShapeError(f"matrix must have shape (4, 4), got {m.shape}")
         if np.isfinite(m).all() and not np.array_equal(m[3], _BOTTOM):

@@ -98,6 +98,57 @@ def test_wrong_shapes():
         Transform.identity("a").apply(np.zeros((5, 2)))
 
 
+@pytest.mark.parametrize(
+    "bad, fragment",
+    [
+        ([10**400, 0, 0], "dtype object"),  # an int beyond float64 (an OverflowError before)
+        (["a", 0, 0], "dtype <U"),  # a ValueError before
+        ([1j, 0, 0], "dtype complex128"),  # a TypeError before
+        (np.array([1 + 1j, 0, 0]), "dtype complex128"),  # the imaginary part dropped before
+        ([[1, 2], [3]], "must be real numbers: setting an array element"),  # ragged
+    ],
+)
+def test_transform_values_that_are_not_real_numbers(bad, fragment):
+    with pytest.raises(ShapeError, match=r"translation must be real numbers") as err:
+        Transform(np.eye(3), bad, to_frame="a", from_frame="b")
+    assert fragment in str(err.value)
+    with pytest.raises(ShapeError, match=r"matrix must be real numbers"):
+        Transform.from_matrix([[10**400] * 4] * 4, to_frame="a", from_frame="b")
+    with pytest.raises(ShapeError, match=r"quat_xyzw must be real numbers"):
+        Transform.from_xyz_quat([0, 0, 0], [0, 0, 1j, 1], to_frame="a", from_frame="b")
+    with pytest.raises(ShapeError, match=r"rpy must be real numbers"):
+        Transform.from_xyz_rpy([0, 0, 0], [0, "x", 0], to_frame="a", from_frame="b")
+
+
+@pytest.mark.parametrize("joints", [{"panda_joint1": 10**400}, [10**400] + [0] * 7])
+def test_an_int_beyond_float64_is_a_configuration_error(joints):
+    with pytest.raises(
+        ConfigurationError,
+        match=r'joint "panda_joint1" is an integer of 1329 bits, beyond MAX_MAGNITUDE',
+    ):
+        PANDA.fk(joints)
+
+
+def test_complex_and_other_non_real_inputs_are_refused_not_truncated(tmp_path):
+    """numpy drops an imaginary part with only a warning: each of these became a silently
+    wrong number before (J @ qdot, fk_batch base poses, snapshot points and covariances)."""
+    J = PANDA.jacobian("panda_hand", PANDA.values())
+    for qdot in (np.full(PANDA.dof, 1j), ["a"] * PANDA.dof, {"panda_joint1": True}):
+        with pytest.raises(ShapeError, match=r"J @ qdot: .* must be real numbers"):
+            J @ qdot
+    solo = load("solo12", floating_base=True)
+    with pytest.raises(ConfigurationError, match=r"base_poses must be real numbers .*complex"):
+        solo.fk_batch(solo.values()[None], base_poses=np.eye(4)[None] * (1 + 0j))
+    from kinechain import snapshot
+
+    page = tmp_path / "page.html"
+    with pytest.raises(ShapeError, match=r"snapshot: points .* must be real numbers"):
+        snapshot(PANDA, PANDA.values(), page, points=np.array([[1j, 0, 0]]))
+    with pytest.raises(ShapeError, match=r"snapshot: covariance .* must be real numbers"):
+        snapshot(PANDA, None, page, points=[[0, 0, 1.0]], covariance=np.eye(3) * 1j)
+    assert not page.exists()
+
+
 def test_points_with_nan():
     with pytest.raises(ShapeError, match=r"NaN or inf \(row\(s\) \[2\]"):
         Transform.identity("a").apply([[0, 0, 0], [1, 1, 1], [0, np.nan, 0]])

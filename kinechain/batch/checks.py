@@ -182,10 +182,8 @@ def check_base(layout: RobotLayout, base_poses: Any, n: int) -> np.ndarray | Non
             f"{layout.robot} has a fixed base; load it with floating_base=True to set base_poses"
         )
     what = f"{layout.robot}: base_poses"
-    try:
-        B = np.asarray(base_poses, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(f"{what} must be numbers: {exc}") from None
+    want = f"shape ({n}, 4, 4) or ({n}, 7)"
+    B = np.asarray(real_array(base_poses, what, want), dtype=np.float64)
     if B.shape == (n, 7):
         return base_from_xyzquat(B, what)
     if B.shape != (n, 4, 4):

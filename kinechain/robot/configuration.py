@@ -301,7 +301,10 @@ class ConfigurationMap:
         """
         if isinstance(joints, (list, tuple)):
             if set(map(type, joints)) <= _PLAIN_REALS:
-                return np.array(joints, dtype=np.float64)
+                try:
+                    return np.array(joints, dtype=np.float64)
+                except OverflowError:  # an int beyond float64: scalar_value names it
+                    pass
             items: Any = joints
         else:
             try:
@@ -331,7 +334,13 @@ class ConfigurationMap:
                     f'{self.name}: {where}joint "{name}" takes one number [rad or m], got '
                     f"{value!r} ({bad}); pass a float"
                 )
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:  # a Python int beyond float64's range
+            raise ConfigurationError(
+                f'{self.name}: joint "{name}" is an integer of {int(value).bit_length()} bits, '
+                f"beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g}; forward kinematics would overflow"
+            ) from None
         if not math.isfinite(x):
             raise ConfigurationError(
                 f'{self.name}: joint "{name}" has value {x}; values must be finite'

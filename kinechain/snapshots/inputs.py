@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.errors import FrameNotFoundError, KinechainError, OutputPathError, ShapeError
 from kinechain.snapshots.scene import MESH_MODES
 
@@ -25,10 +26,7 @@ def as_points(points: Any, what: str) -> np.ndarray:
     Raises:
         ShapeError: not numbers, not (N, 3) or (3,), or not finite (``what`` names them).
     """
-    try:
-        P = np.array(points, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"snapshot: {what} must be numbers of shape (N, 3) [m]: {exc}") from None
+    P = real_floats(points, f"snapshot: {what} (shape (N, 3) [m])")
     if P.ndim == 1 and P.shape == (3,):
         P = P.reshape(1, 3)
     if P.ndim != 2 or P.shape[1] != 3:
@@ -75,7 +73,13 @@ def covariances(covariance: Any, n: int) -> np.ndarray | None:
     """
     if covariance is None:
         return None
-    C = np.asarray(covariance, dtype=float).reshape(-1, 3, 3)
+    C = real_floats(covariance, "snapshot: covariance (shape (N, 3, 3) [m^2])")
+    if C.size % 9:
+        raise ShapeError(
+            f"snapshot: covariance must have shape (N, 3, 3) for the {n} point(s), "
+            f"got {C.shape}"
+        )
+    C = C.reshape(-1, 3, 3)
     if len(C) != n or not np.isfinite(C).all():
         raise ShapeError(
             f"snapshot: covariance must be finite with shape (N, 3, 3) for the {n} "
