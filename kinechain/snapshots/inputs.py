@@ -76,8 +76,7 @@ def covariances(covariance: Any, n: int) -> np.ndarray | None:
     C = real_floats(covariance, "snapshot: covariance (shape (N, 3, 3) [m^2])")
     if C.size % 9:
         raise ShapeError(
-            f"snapshot: covariance must have shape (N, 3, 3) for the {n} point(s), "
-            f"got {C.shape}"
+            f"snapshot: covariance must have shape (N, 3, 3) for the {n} point(s), got {C.shape}"
         )
     C = C.reshape(-1, 3, 3)
     if len(C) != n or not np.isfinite(C).all():
