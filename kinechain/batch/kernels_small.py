@@ -22,7 +22,15 @@ from kinechain.batch import notice
 from kinechain.batch.kernel_math import FLAGS, SINCOS_FAST_LIMIT, mul34, put44, row12, sincos1
 from kinechain.batch.plan import BatchPlan
 
-__all__ = ["SmallProgram", "fk_small", "pack", "poses_small", "relative_small"]
+__all__ = [
+    "SmallProgram",
+    "fk_small",
+    "jacobian_small",
+    "pack",
+    "poses_small",
+    "relative_items",
+    "relative_small",
+]
 
 #: Entries per slot in the packed plan: kind, parent, column, placement (12), axis (3),
 #: multiplier, offset.
@@ -213,3 +221,69 @@ def relative_small(v, prog, ft, fs, result):  # fmt: skip
     out[14] = 0.0
     out[15] = 1.0
     return -1
+
+
+@njit(**FLAGS)
+def jacobian_small(v, prog, chain, f, e, poses, J):  # fmt: skip
+    """Every output frame's pose into ``poses`` (F, 4, 4), as :func:`poses_small`, and the
+    geometric Jacobian of the origin of output frame ``f`` into ``J`` (6, dof): for each
+    slot of ``chain`` (the driven joints between the base and f, any order) its column
+    ``(a x (p - o), a)`` (revolute) or ``(a, 0)`` (prismatic), times its multiplier, added
+    to its value column; ``a = R_joint k`` the axis and ``o`` the joint origin in the base
+    frame, ``p`` the frame's origin. With ``e >= 0`` both halves are rotated by ``R_e^T``
+    (expressed in output frame e's axes). Returns -1, or the index of the first value
+    outside the program's bounds (nothing written then)."""
+    Q = v[np.newaxis, :]
+    bad, T, slow = _start(Q, prog)
+    if bad >= 0:
+        return bad
+    _slots(Q, 0, prog, T, slow)
+    nf, dof = int(prog[1]), int(prog[2])
+    P = poses.reshape(-1)
+    for k in range(nf):
+        put44(P, 16 * k, _frame(prog, T, k))
+    px, py, pz = P[16 * f + 3], P[16 * f + 7], P[16 * f + 11]
+    W = J.reshape(-1)
+    W[:] = 0.0
+    o0 = 5 + 2 * dof
+    for q in range(chain.shape[0]):
+        j = chain[q]
+        b = o0 + _SLOT * j
+        k, c, mu = int(prog[b]), int(prog[b + 2]), prog[b + 18]
+        kx, ky, kz = prog[b + 15], prog[b + 16], prog[b + 17]
+        t = 12 * j
+        ax = T[t] * kx + T[t + 1] * ky + T[t + 2] * kz
+        ay = T[t + 4] * kx + T[t + 5] * ky + T[t + 6] * kz
+        az = T[t + 8] * kx + T[t + 9] * ky + T[t + 10] * kz
+        if k <= 3:  # revolute: (a x (p - o), a)
+            dx, dy, dz = px - T[t + 3], py - T[t + 7], pz - T[t + 11]
+            W[c] += mu * (ay * dz - az * dy)
+            W[dof + c] += mu * (az * dx - ax * dz)
+            W[2 * dof + c] += mu * (ax * dy - ay * dx)
+            W[3 * dof + c] += mu * ax
+            W[4 * dof + c] += mu * ay
+            W[5 * dof + c] += mu * az
+        else:  # prismatic: (a, 0)
+            W[c] += mu * ax
+            W[dof + c] += mu * ay
+            W[2 * dof + c] += mu * az
+    if e >= 0:
+        E = 16 * e
+        for h in range(2):
+            for c in range(dof):
+                x = W[(3 * h) * dof + c]
+                y = W[(3 * h + 1) * dof + c]
+                z = W[(3 * h + 2) * dof + c]
+                for m in range(3):  # (R^T w)_m = sum_r R[r, m] w_r
+                    W[(3 * h + m) * dof + c] = P[E + m] * x + P[E + 4 + m] * y + P[E + 8 + m] * z
+    return -1
+
+
+@njit(**FLAGS)
+def relative_items(t, prog, ft, fs, result):  # fmt: skip
+    """:func:`relative_small` of joint values given as a tuple of dof floats (a dict's
+    values, in order): the call's own unboxing converts them, no array is built first."""
+    v = np.empty(len(t))
+    for k in range(len(t)):
+        v[k] = t[k]
+    return relative_small(v, prog, ft, fs, result)

@@ -25,13 +25,16 @@ from kinechain.batch.fk import SMALL_N, fk_batch
 from kinechain.batch.kernels_small import (
     SmallProgram,
     fk_small,
+    jacobian_small,
     pack,
     poses_small,
+    relative_items,
     relative_small,
 )
-from kinechain.batch.plan import LayoutCache, batch_plan
+from kinechain.batch.plan import BatchPlan, LayoutCache, batch_plan, frame_chain
 from kinechain.errors import KinechainError
 from kinechain.robot import engines
+from kinechain.robot.joint_types import PRISMATIC_KINDS, REVOLUTE_KINDS
 from kinechain.robot.layout import RobotLayout
 
 __all__ = ["ENGINE", "CompiledSingle", "SingleProgram", "joint_vector", "program_for", "warm_up"]
@@ -47,6 +50,23 @@ class SingleProgram:
     shape: tuple[int]
     dof: int
     getter: Any
+    plan: BatchPlan
+    #: frame position -> the slots of the driven joints between the base and the frame
+    #: (filled on first use; each entry stored once, never changed)
+    chains: dict[int, np.ndarray]
+
+    def chain(self, f: int) -> np.ndarray:
+        """The Jacobian's joints of output frame ``f``: driven revolute or prismatic slots."""
+        c = self.chains.get(f)
+        if c is None:
+            plan = self.plan
+            moving = REVOLUTE_KINDS + PRISMATIC_KINDS
+            slots = [
+                s for s in frame_chain(plan, f).tolist()
+                if plan.column[s] >= 0 and plan.kind[s] in moving
+            ]  # fmt: skip
+            c = self.chains.setdefault(f, np.array(slots, np.int64))
+        return c
 
 
 #: Python types a dict's joint values may have (``bool`` is not one: True is no angle).
@@ -65,7 +85,7 @@ def _build(layout: RobotLayout) -> SingleProgram | bool:
     program = pack(plan, bounds(layout, True), bounds(layout, False))
     getter = operator.itemgetter(*names) if len(names) >= 2 else None
     index = {n: k for k, n in enumerate(plan.frames)}
-    return SingleProgram(program, index, (plan.dof,), plan.dof, getter)
+    return SingleProgram(program, index, (plan.dof,), plan.dof, getter, plan, {})
 
 
 def program_for(layout: RobotLayout) -> SingleProgram | None:
@@ -76,20 +96,27 @@ def program_for(layout: RobotLayout) -> SingleProgram | None:
     return p or None
 
 
-def joint_vector(p: SingleProgram, joints: Any) -> np.ndarray | None:
+def joint_vector(p: SingleProgram, joints: Any, items: bool = False) -> Any:
     """``joints`` as a float64 vector (dof,), NOT checked (the kernels check), for the two
     common inputs: a float64 array of shape (dof,) (itself, any strides) and a dict of
-    every joint's plain int or float (a new array); anything else ``None``."""
+    every joint's plain int or float (a new array; with ``items``, the tuple of values in
+    ``joint_names`` order when a kernel for tuples of this length is compiled); anything
+    else ``None``."""
     kind = type(joints)
     if kind is np.ndarray:
         return joints if joints.dtype is _F64 and joints.shape == p.shape else None
     if kind is dict and len(joints) == p.dof and p.getter is not None:
         try:
-            items = p.getter(joints)
+            values = p.getter(joints)
         except (KeyError, TypeError):
             return None
-        if _PLAIN_REALS.issuperset(map(type, items)):
-            return np.array(items, np.float64)
+        if _PLAIN_REALS.issuperset(map(type, values)):
+            if items and p.dof in _ITEMS:
+                return values
+            try:
+                return np.array(values, _F64)
+            except OverflowError:  # an int beyond float64: the full path says so
+                return None
     return None
 
 
@@ -119,8 +146,9 @@ class CompiledSingle:
     def __init__(self) -> None:
         #: (layout, its program): the last layout served, one reference read lock-free
         self._last: tuple[Any, Any] = (None, None)
-        #: (layout, frames key, packed program) of the last small batch served
-        self._batch_last: tuple[Any, Any, Any] = (None, None, None)
+        #: (layout, frames key, packed program, dof, frames, one row's output shape) of the
+        #: last small batch served
+        self._batch_last: tuple[Any, ...] = (None, None, None, -1, 0, ())
 
     def _program(self, layout: RobotLayout) -> SingleProgram | None:
         last = self._last
@@ -149,7 +177,7 @@ class CompiledSingle:
         """``T_target_source`` (4, 4) [m], or ``None`` (Pinocchio's turn)."""
         last = self._last  # (the last layout served: no call to reach its program)
         p = last[1] if last[0] is layout else self._program(layout)
-        v = None if p is None else joint_vector(p, joints)
+        v = None if p is None else joint_vector(p, joints, True)
         if v is None:
             return None
         try:
@@ -158,29 +186,65 @@ class CompiledSingle:
             return None  # Pinocchio's path names the frame
         prog = p.program
         out = np.empty((4, 4))
-        if _KERNELS[1](v, prog.limited if check_limits else prog.finite, ft, fs, out) >= 0:
+        bounds_ = prog.limited if check_limits else prog.finite
+        if type(v) is np.ndarray:
+            bad = _KERNELS[1](v, bounds_, ft, fs, out)
+        else:
+            try:
+                bad = _ITEMS[p.dof](v, bounds_, ft, fs, out)
+            except (TypeError, OverflowError):  # numpy scalars, or an int beyond float64
+                try:
+                    a = np.array(v, _F64)
+                except OverflowError:  # the full path names the joint
+                    return None
+                bad = _KERNELS[1](a, bounds_, ft, fs, out)
+        return None if bad >= 0 else out
+
+    def jacobian(
+        self, layout: RobotLayout, joints: Any, frame: str, expressed_in: str, check_limits: bool
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(J, poses)``: the (6, dof) Jacobian of ``frame``'s origin expressed in
+        ``expressed_in`` and every frame's pose (F, 4, 4) [m], or ``None``."""
+        last = self._last
+        p = last[1] if last[0] is layout else self._program(layout)
+        v = None if p is None else joint_vector(p, joints)
+        if v is None:
             return None
-        return out
+        try:
+            f, e = p.index[frame], p.index[expressed_in]
+        except (KeyError, TypeError):
+            return None
+        prog = p.program
+        if expressed_in == layout.base_frame:
+            e = -1
+        poses, J = np.empty((prog.frames, 4, 4)), np.empty((6, p.dof))
+        bounds_ = prog.limited if check_limits else prog.finite
+        if _KERNELS[3](v, bounds_, p.chain(f), f, e, poses, J) >= 0:
+            return None
+        return J, poses
 
     def batch(
         self, layout: RobotLayout, Q: Any, frames: Any, check_limits: bool
     ) -> np.ndarray | None:
         """``fk_batch`` of at most ``SMALL_N`` float64 rows (N, dof), shape
         (N, len(frames), 4, 4) [m], or ``None`` (the batch layer's full path)."""
-        if type(Q) is not np.ndarray or Q.dtype is not _F64 or Q.ndim != 2:
+        if type(Q) is not np.ndarray or Q.dtype is not _F64:
             return None
-        if Q.shape[0] > SMALL_N:
+        shape = Q.shape
+        if len(shape) != 2 or shape[0] > SMALL_N:
             return None
         key = frames if frames is None or type(frames) is tuple else _frame_key(frames)
-        memo = self._batch_last
-        if memo[0] is layout and memo[1] == key:
-            small = memo[2]
-        else:
+        memo = self._batch_last  # (layout, key, program, dof, frames, one row's shape)
+        if memo[0] is not layout or memo[1] != key:
             small = _small_program(layout, key)
-            self._batch_last = (layout, key, small)
-        if small is None or Q.shape[1] != small.limited[2]:
+            memo = (layout, key, small, -1, 0, ()) if small is None else (
+                layout, key, small, int(small.limited[2]), small.frames, (1, small.frames, 4, 4)
+            )  # fmt: skip
+            self._batch_last = memo
+        if shape[1] != memo[3]:
             return None
-        out = np.empty((Q.shape[0], small.frames, 4, 4))
+        small = memo[2]
+        out = np.empty(memo[5] if shape[0] == 1 else (shape[0], memo[4], 4, 4))
         if _KERNELS[2](Q, small.limited if check_limits else small.finite, out) >= 0:
             return None
         return out
@@ -190,9 +254,14 @@ class CompiledSingle:
 ENGINE = CompiledSingle()
 
 
-#: (poses, relative, fk_small): the kernels' compiled entries once :func:`warm_up` has
-#: checked them, else the numba dispatchers.
-_KERNELS: list[Any] = [poses_small, relative_small, fk_small]
+#: (poses, relative, fk_small, jacobian): the kernels' compiled entries once
+#: :func:`warm_up` has checked them, else the numba dispatchers.
+_KERNELS: list[Any] = [poses_small, relative_small, fk_small, jacobian_small]
+
+
+#: dof -> the compiled entry of ``relative_items`` for tuples of dof floats (a dict's
+#: values), compiled by :func:`warm_up` for each robot's dof.
+_ITEMS: dict[int, Any] = {}
 
 
 def _entry(kernel: Any, argtypes: tuple[Any, ...]) -> Any:
@@ -204,7 +273,7 @@ def _entry(kernel: Any, argtypes: tuple[Any, ...]) -> Any:
     return kernel.overloads[argtypes].entry_point
 
 
-def _kernels(v: np.ndarray, prog: np.ndarray, frames: int) -> list[Any]:
+def _kernels(v: np.ndarray, prog: np.ndarray, frames: int, chain: np.ndarray) -> list[Any]:
     """Entries checked against the dispatchers on one input; the dispatchers if numba
     lacks (or changed) ``compile`` / ``overloads`` / ``entry_point``."""
     from numba import types
@@ -218,6 +287,10 @@ def _kernels(v: np.ndarray, prog: np.ndarray, frames: int) -> list[Any]:
          lambda: (v, prog, 0, frames - 1, np.empty((4, 4)))),
         (fk_small, (rows, prg, types.Array(f64, 4, "C")),
          lambda: (v[None, :], prog, np.empty((1, frames, 4, 4)))),
+        (jacobian_small, (vec, prg, types.Array(types.int64, 1, "C"), i64, i64,
+                          types.Array(f64, 3, "C"), types.Array(f64, 2, "C")),
+         lambda: (v, prog, chain, frames - 1, 0, np.empty((frames, 4, 4)),
+                  np.empty((6, len(v))))),
     )  # fmt: skip
     try:
         entries = []
@@ -229,7 +302,29 @@ def _kernels(v: np.ndarray, prog: np.ndarray, frames: int) -> list[Any]:
             entries.append(entry)
         return entries
     except (AttributeError, KeyError, TypeError):  # pragma: no cover - another numba
-        return [poses_small, relative_small, fk_small]
+        return [poses_small, relative_small, fk_small, jacobian_small]
+
+
+def _items_entry(v: np.ndarray, prog: np.ndarray, frames: int) -> None:
+    """Compile ``relative_items`` for tuples of ``len(v)`` floats, checked against the
+    array kernel on one input (left out if numba lacks the entry API)."""
+    from numba import types
+
+    f64 = types.float64
+    argtypes = (
+        types.UniTuple(f64, len(v)), types.Array(f64, 1, "C", readonly=True), types.int64,
+        types.int64, types.Array(f64, 2, "C"),
+    )  # fmt: skip
+    try:
+        entry = _entry(relative_items, argtypes)
+    except (AttributeError, KeyError, TypeError):  # pragma: no cover - another numba
+        return
+    a, b = np.empty((4, 4)), np.empty((4, 4))
+    if entry(tuple(v.tolist()), prog, 0, frames - 1, a) == relative_small(
+        v, prog, 0, frames - 1, b
+    ):
+        if np.array_equal(a, b):
+            _ITEMS[len(v)] = entry
 
 
 def warm_up(robot: Any) -> float:
@@ -241,12 +336,15 @@ def warm_up(robot: Any) -> float:
     if p is not None:
         prog, frames = p.program.limited, p.program.frames
         v = np.array(robot.values(), np.float64)
+        chain = p.chain(frames - 1)
     else:  # a one-frame program (the universe, no slot, dof = 1 within [-1, 1]), so
         # another robot's first query does not compile
         prog, frames, v = np.zeros(5 + 2 + 14), 1, np.zeros(1)
+        chain = np.zeros(0, np.int64)
         prog[1], prog[2], prog[5], prog[6], prog[7], prog[8] = 1, 1, -1.0, 1.0, -1, 1.0
         prog.setflags(write=False)
-    _KERNELS[:] = _kernels(v, prog, frames)
+    _KERNELS[:] = _kernels(v, prog, frames, chain)
+    _items_entry(v, prog, frames)
     engines.install(ENGINE)
     if p is not None:  # fk_batch's kernels too: the one-call kernel and the chunked one
         rows = np.repeat(v[None, :], SMALL_N + 1, axis=0)

@@ -18,7 +18,8 @@ Baselines (Pinocchio 3 Python API, one ``Data`` made beforehand, ``q`` prepared)
 from __future__ import annotations
 
 import timeit
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, nullcontext
 from typing import Any
 
 import numpy as np
@@ -98,13 +99,15 @@ def _cases(robot: Any, target: str, source: str, seed: int) -> list[tuple[Any, .
          "framesForwardKinematics", lambda: pin.framesForwardKinematics(model, data, q)),
     ]  # fmt: skip
     if hasattr(robot, "at"):
-        state = robot.at(v)
+        state, fresh = robot.at(v), robot.at(v)  # fresh: no product kept (see below)
         mid = robot.link_names[len(robot.link_names) // 2]  # neither frame the base
         cases += [
             (f"state.transform({target!r}, {source!r})", 0.7,
              lambda: state.transform(target, source), one, fk_one),
             (f"state.transform({target!r}, {mid!r})", 0.7,
              lambda: state.transform(target, mid), one, fk_one),
+            (f"state.transform({target!r}, {mid!r}) 1st of pair", None,
+             lambda: fresh.transform(target, mid), one, fk_one, _no_kept_products),
             ("at(array)", None, lambda: robot.at(v),
              "framesForwardKinematics + every frame's .homogeneous", fk_all),
         ]  # fmt: skip
@@ -116,6 +119,20 @@ def _cases(robot: Any, target: str, source: str, seed: int) -> list[tuple[Any, .
              lambda: pin.computeFrameJacobian(model, data, q, ft, lwa))
         )  # fmt: skip
     return cases
+
+
+@contextmanager
+def _no_kept_products() -> Iterator[None]:
+    """Every ``state.transform`` between moving frames computes its product (none kept):
+    what the first lookup of a pair costs."""
+    from kinechain.robot import state as state_module
+
+    kept = state_module.PRODUCTS_KEPT
+    state_module.PRODUCTS_KEPT = 0
+    try:
+        yield
+    finally:
+        state_module.PRODUCTS_KEPT = kept
 
 
 def run(
@@ -164,8 +181,9 @@ def _run(
     target = target or ("panda_hand" if "panda_hand" in links else links[-1])
     source = source or robot.base_frame
     rows = []
-    for call, goal, ours, base_name, base in _cases(robot, target, source, seed):
-        t_ours, t_base = _pair(ours, base, rounds)
+    for call, goal, ours, base_name, base, *context in _cases(robot, target, source, seed):
+        with (context[0] if context else nullcontext)():
+            t_ours, t_base = _pair(ours, base, rounds)
         ratio = t_ours / t_base
         rows.append(
             {

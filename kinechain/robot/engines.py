@@ -1,11 +1,11 @@
 """Who evaluates a single query: Pinocchio, or a compiled engine installed in its place.
 
-:meth:`Robot.fk`, :meth:`Robot.transform` and :meth:`Robot.at` compute with Pinocchio
-(always available, nothing to compile), and a small :meth:`Robot.fk_batch` takes the
-batch layer's full path. :meth:`Robot.warm_up` compiles (or loads from numba's on-disk
-cache) the batch layer's one-call kernels and installs them here (:func:`install`): from
-then on, in this process, those calls hand their joint values to the engine, which
-returns the poses, or ``None`` where it does not apply (a base pose, a chain deep enough
+:meth:`Robot.fk`, :meth:`Robot.transform`, :meth:`Robot.at` and :meth:`Robot.jacobian`
+compute with Pinocchio (always available, nothing to compile), and a small
+:meth:`Robot.fk_batch` takes the batch layer's full path. :meth:`Robot.warm_up` compiles
+(or loads from numba's on-disk cache) the batch layer's one-call kernels and installs them
+here (:func:`install`): from then on, in this process, those calls hand their joint values
+to the engine, which returns the result, or ``None`` where it does not apply (a base pose, a chain deep enough
 for drift checks, a value out of bounds, an unknown frame, an input other than a float64
 array or a complete dict). On ``None`` the usual path runs and raises its usual error,
 so every error is the same with or without an engine.
@@ -43,6 +43,14 @@ class SingleEngine(Protocol):
         self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool
     ) -> np.ndarray | None:
         """``T_target_source``, shape (4, 4) [m]."""
+        ...
+
+    def jacobian(
+        self, layout: RobotLayout, joints: Any, frame: str, expressed_in: str, check_limits: bool
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(J, poses)``: the geometric Jacobian (6, dof) of ``frame``'s origin, both halves
+        in ``expressed_in``'s axes, mimic joints folded into their leaders (as
+        :func:`kinechain.robot.jacobian.jacobian`), and every frame's pose (F, 4, 4) [m]."""
         ...
 
     def batch(

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from kinechain.arrays import real_floats
 from kinechain.errors import (
     ConfigurationError,
     FrameMismatchError,
@@ -42,6 +43,7 @@ from kinechain.errors import (
     JointNotFoundError,
     ShapeError,
 )
+from kinechain.robot import engines
 from kinechain.robot.chain import frame_matrices
 from kinechain.transform import Transform
 
@@ -162,9 +164,9 @@ class Jacobian:
             for name, value in qdot.items():
                 if name not in index:
                     raise JointNotFoundError.for_name(name, self.robot, self.joint_names)
-                rates[index[name]] = float(value)
+                rates[index[name]] = real_floats(value, f'{self.robot}: J @ qdot: "{name}"')
             return rates
-        rates = np.asarray(qdot, dtype=np.float64)
+        rates = real_floats(qdot, f"{self.robot}: J @ qdot: joint rates")
         if rates.shape != (n,):
             raise ShapeError(
                 f"{self.robot}: J @ qdot takes {n} joint rates {list(self.columns)}, "
@@ -223,6 +225,21 @@ class Jacobian:
         )
 
 
+def _compiled(
+    layout: Any, joints: Any, frame: str, out: str, check_limits: bool
+) -> Jacobian | None:
+    """The installed engine's Jacobian (``Robot.warm_up``), or ``None``: Pinocchio's turn."""
+    engine = engines.INSTALLED[0]
+    got = None if engine is None else engine.jacobian(layout, joints, frame, out, check_limits)
+    if got is None:
+        return None
+    J, poses = got
+    return Jacobian(
+        J, frame, out, layout.joint_names, False, "m", layout.robot, layout.frame_names,
+        poses[:, :3, :3],
+    )  # fmt: skip
+
+
 def jacobian(
     robot: Any,
     frame: str,
@@ -261,6 +278,10 @@ def jacobian(
             f"{layout.robot} has a fixed base, so its Jacobian has no base columns; pass "
             "include_base=False (or load it with floating_base=True)"
         )
+    if base_pose is None and not include_base and engines.INSTALLED[0] is not None:
+        compiled = _compiled(layout, joints, frame, out, check_limits)
+        if compiled is not None:
+            return compiled
     q = robot.q(joints, base_pose=base_pose, check_limits=check_limits)
     model, data = layout.model, layout.pinocchio_data()
     fid = layout.pin_frame_ids[k]

@@ -134,14 +134,16 @@ class Robot(RobotCore):
     # ------------------------------------------- convenience: the layers above
     def warm_up(self) -> float:
         """Compile (or load from numba's on-disk cache) the compiled kernels, and let them
-        serve :meth:`fk`, :meth:`transform` and :meth:`at` in this process (every robot):
-        a float64 array or a complete dict of joint values then costs one kernel call,
-        2-3x less than Pinocchio plus validation. Also loads :meth:`fk_batch`'s kernels.
+        serve :meth:`fk`, :meth:`transform`, :meth:`at`, :meth:`jacobian` and small
+        :meth:`fk_batch` calls in this process (every robot): a float64 array or a complete
+        dict of joint values then costs one kernel call, 2-5x less than Pinocchio plus
+        validation. Also loads :meth:`fk_batch`'s kernels.
         Until then Pinocchio serves those calls (nothing to compile). Both paths agree to
         float64 rounding and raise the same errors. Returns the seconds it took [s]
         (about 0.5 s from the cache, 10-20 s on a first run). See
-        :func:`kinechain.batch.single.warm_up`."""
-        from kinechain.batch.single import warm_up
+        :func:`kinechain.batch.single.warm_up`. Raises :class:`MissingDependencyError`
+        without numba."""
+        from kinechain.batch.backend import warm_up
 
         return warm_up(self)
 

@@ -3,8 +3,10 @@
 ``state = robot.at(joints)`` runs forward kinematics once; then ``state[frame]``
 (``T_base_frame``) and ``state.transform(target, source)`` (``T_target_source``) are
 lookups in its stored matrices, with no Pinocchio call (a tf2-style use: many lookups at
-one configuration). A :class:`RobotState` never changes once built, so any number of
-threads may share one (thread-safe by construction); it pickles by value.
+one configuration). Between two moving frames a lookup costs one 4x4 product, kept for the
+next lookup of the same pair (up to :data:`PRODUCTS_KEPT` pairs). A :class:`RobotState`
+never changes once built (the kept products are values derived from it, each stored in one
+step), so any number of threads may share one; it pickles by value, without them.
 
 The robot is a duck-typed argument (this module does not import the Robot class): it
 needs ``robot.layout``, ``robot.values(joints, check_limits=...)`` and
@@ -25,7 +27,11 @@ from kinechain.robot import engines
 from kinechain.robot.chain import Poses, frame_matrices
 from kinechain.transform import Transform
 
-__all__ = ["RobotState", "at"]
+__all__ = ["PRODUCTS_KEPT", "RobotState", "at"]
+
+#: Pairs of moving frames whose ``T_target_source`` a state keeps once looked up (each a
+#: read-only (4, 4), 128 bytes); lookups past this many distinct pairs are computed anew.
+PRODUCTS_KEPT = 256
 
 
 class RobotState(Mapping[str, Transform]):
@@ -42,7 +48,7 @@ class RobotState(Mapping[str, Transform]):
 
     __slots__ = (
         "robot", "base_frame", "frame_names", "matrices", "joint_names", "values",
-        "_index", "_poses", "_inverses", "_identity",
+        "_index", "_poses", "_inverses", "_identity", "_products",
     )  # fmt: skip
 
     def __init__(
@@ -72,6 +78,9 @@ class RobotState(Mapping[str, Transform]):
         # frames at the identity (the base frame): a lookup from or to one is no product
         still = (self.matrices == np.eye(4)).all(axis=(1, 2))
         set_(self, "_identity", frozenset(np.flatnonzero(still).tolist()))
+        # products T_target_source already looked up, by (target, source) position: a
+        # value derived once, never changed (a dict item is stored in one step)
+        set_(self, "_products", {})
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError(f"RobotState is immutable; cannot set {key!r}")
@@ -88,7 +97,8 @@ class RobotState(Mapping[str, Transform]):
 
     def __getitem__(self, frame: str) -> Transform:
         """``T_base_frame`` [m] (a read-only view of the stored pose)."""
-        return Transform.from_rigid(self.matrices[self.index(frame)], self.base_frame, frame, "m")
+        m = self.matrices[self.index(frame)]  # a view of a read-only array: read-only
+        return Transform.from_rigid(m, self.base_frame, frame, "m", True)
 
     def transform(self, target: str, source: str) -> Transform:
         """``T_target_source = T_base_target^-1 @ T_base_source`` [m]: maps points given in
@@ -102,10 +112,18 @@ class RobotState(Mapping[str, Transform]):
             raise  # pragma: no cover - index raised
         identity = self._identity
         if ks in identity:  # T_target_base = T_base_target^-1, stored (read-only)
-            return Transform.from_rigid(self._inverses[kt], target, source, "m")
+            return Transform.from_rigid(self._inverses[kt], target, source, "m", True)
         if kt in identity:
-            return Transform.from_rigid(self._poses[ks], target, source, "m")
-        return Transform.from_rigid(self._inverses[kt].dot(self._poses[ks]), target, source, "m")
+            return Transform.from_rigid(self._poses[ks], target, source, "m", True)
+        products = self._products  # T_target_source of pairs looked up before (read-only)
+        key = (kt, ks)
+        m = products.get(key)
+        if m is None:
+            m = self._inverses[kt].dot(self._poses[ks])
+            m.setflags(write=False)
+            if len(products) < PRODUCTS_KEPT:
+                products[key] = m
+        return Transform.from_rigid(m, target, source, "m", True)
 
     @property
     def joints(self) -> Mapping[str, float]:

@@ -103,6 +103,13 @@ def _bad_inputs(robot):
         ("strict, partial", {n[0]: 0.1}, {"strict": True}),
         ("dict out of limits", {**full, n[0]: 99.0}, {}),
         ("complex", v.astype(complex), {}),
+        ("int beyond float64", {**full, n[0]: 10**400}, {}),
+        (
+            "numpy scalars",
+            {k: np.float32(x) if i % 2 else np.int64(0) for i, (k, x) in enumerate(full.items())},
+            {},
+        ),
+        ("ints and floats", {**full, n[1]: 0}, {}),
     ]
 
 
@@ -266,3 +273,88 @@ def test_small_fk_batches_equal_the_full_path_and_raise_its_errors(panda):
             assert a[1] == b[1], k
     assert sum(b[0] != "ok" for b in before) == 7
     assert np.array_equal(Q, ro)  # the caller's rows are untouched
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_jacobians_agree_with_pinocchio_in_every_expression_frame(name):
+    robot = kc.load(name)
+    robot.warm_up()
+    rng = np.random.default_rng(13)
+    links, frames = robot.link_names, robot.frame_names
+    cases = [(links[-1], None), (links[-1], links[-1]), (frames[len(frames) // 2], links[1])]
+    for v in robot.random_values(rng, 8):
+        for frame, expressed_in in cases:
+            J = robot.jacobian(frame, v, expressed_in=expressed_in)
+            ref = _pinocchio(
+                lambda v=v, f=frame, e=expressed_in: robot.jacobian(f, v, expressed_in=e)
+            )
+            assert (J.frame, J.expressed_in, J.joint_names) == (
+                ref.frame, ref.expressed_in, ref.joint_names
+            )  # fmt: skip
+            np.testing.assert_allclose(J.matrix, ref.matrix, rtol=0, atol=AGREEMENT)
+            np.testing.assert_allclose(J.rotations, ref.rotations, rtol=0, atol=AGREEMENT)
+            other = frames[1]
+            np.testing.assert_allclose(J.to(other).matrix, ref.to(other).matrix, atol=1e-14)
+            assert not J.matrix.flags.writeable
+
+
+def test_jacobian_columns_are_central_differences_of_the_compiled_fk(panda):
+    """v = J qdot: each column against (p(q + h e_k) - p(q - h e_k)) / 2h of fk itself."""
+    panda.warm_up()
+    v = panda.random_values(np.random.default_rng(17), 1)[0] * 0.8
+    J = panda.jacobian("panda_hand", v).matrix
+    h = 1e-6
+    for k in range(panda.dof):
+        up, down = v.copy(), v.copy()
+        up[k] += h
+        down[k] -= h
+        dp = panda.fk(up)["panda_hand"].translation - panda.fk(down)["panda_hand"].translation
+        np.testing.assert_allclose(J[:3, k], dp / (2 * h), rtol=0, atol=1e-8)
+
+
+def test_jacobian_errors_are_the_same_with_the_engine(panda):
+    v = panda.values()
+    bad = v.copy()
+    bad[0] = 99.0
+    calls = [
+        lambda: panda.jacobian("panda_hnd", v),
+        lambda: panda.jacobian("panda_hand", v, expressed_in="nowhere"),
+        lambda: panda.jacobian("panda_hand", v, include_base=True),
+        lambda: panda.jacobian("panda_hand", bad),
+        lambda: panda.jacobian("panda_hand", {"panda_joint1": "0.1"}),
+        lambda: panda.jacobian("panda_hand", v[:3]),
+    ]
+    before = [_outcome(c) for c in calls]
+    panda.warm_up()
+    after = [_outcome(c) for c in calls]
+    assert after == before and all(b[0] != "ok" for b in before)
+
+
+def test_warm_up_without_numba_is_a_missing_dependency(monkeypatch, panda):
+    from kinechain.batch import backend
+
+    monkeypatch.setattr(backend, "numba_available", lambda: False)
+    with pytest.raises(
+        kc.MissingDependencyError,
+        match=r"panda.warm_up\(\) compiles numba kernels .*\(pip install numba\)",
+    ):
+        panda.warm_up()
+    assert engines.current() is None  # Pinocchio keeps serving
+    assert panda.fk(panda.values())["panda_hand"].to_frame == "panda_link0"
+
+
+def test_a_sensor_attached_after_warm_up_is_served(panda):
+    panda.warm_up()
+    v = panda.random_values(np.random.default_rng(23), 1)[0]
+    before = panda.fk(v)
+    T = kc.Transform.from_xyz_rpy(
+        [0.01, 0.02, 0.1], [0.1, 0.0, 0.2], to_frame="panda_hand", from_frame="cam2"
+    )
+    panda.attach_sensor("cam2", parent="panda_hand", T_parent_sensor=T)
+    after = panda.fk(v)
+    assert "cam2" in after and "cam2" not in before
+    ref = _pinocchio(lambda: panda.fk(v))
+    np.testing.assert_allclose(after.matrices, ref.matrices, rtol=0, atol=AGREEMENT)
+    expected = after["panda_hand"].matrix @ T.matrix
+    np.testing.assert_allclose(after["cam2"].matrix, expected, rtol=0, atol=AGREEMENT)
+    assert np.array_equal(panda.transform("panda_link0", "cam2", v).matrix, after["cam2"].matrix)

@@ -120,3 +120,25 @@ def test_one_state_shared_by_threads(panda):
     for t in threads:
         t.join()
     assert wrong == []
+
+
+def test_kept_products_repeat_the_first_answer_and_are_bounded(panda, monkeypatch):
+    from kinechain.robot import state as state_module
+
+    monkeypatch.setattr(state_module, "PRODUCTS_KEPT", 5)
+    v = panda.random_values(np.random.default_rng(21))
+    state = panda.at(v)
+    size = len(pickle.dumps(state))
+    moving = [n for n in panda.frame_names if n != panda.base_frame]
+    pairs = [(a, b) for a in moving[:4] for b in moving[4:8]]  # 16 pairs > 5 kept
+    first = [state.transform(a, b) for a, b in pairs]
+    again = [state.transform(a, b) for a, b in pairs]
+    for (a, b), T1, T2 in zip(pairs, first, again):
+        assert np.array_equal(T1.matrix, T2.matrix) and (T2.to_frame, T2.from_frame) == (a, b)
+        expected = np.linalg.inv(state[a].matrix) @ state[b].matrix  # by hand, numpy
+        np.testing.assert_allclose(T2.matrix, expected, rtol=0, atol=1e-15)
+        assert not T2.matrix.flags.writeable
+    assert len(pickle.dumps(state)) == size  # kept products are not part of the value
+    with pytest.raises(ValueError):
+        again[0].matrix[0, 3] = 1.0  # a kept product cannot be changed through a result
+    assert np.array_equal(state.transform(*pairs[0]).matrix, first[0].matrix)
