@@ -3,11 +3,9 @@ when numba imports, else ``"numpy"`` (:mod:`kinechain.batch.numpy_backend`)."""
 
 from __future__ import annotations
 
-from typing import Any
-
 from kinechain.errors import ConfigurationError, MissingDependencyError
 
-__all__ = ["BACKENDS", "numba_available", "resolve_backend", "warm_up"]
+__all__ = ["BACKENDS", "numba_available", "resolve_backend"]
 
 #: Backends the batch calls accept.
 BACKENDS = ("auto", "numpy", "numba")
@@ -43,16 +41,3 @@ def resolve_backend(backend: str, call: str = "fk_batch") -> str:
             '"auto" works without it'
         )
     return "numpy"
-
-
-def warm_up(robot: Any) -> float:
-    """``Robot.warm_up``: :func:`kinechain.batch.single.warm_up`, or
-    :class:`MissingDependencyError` without numba (Pinocchio then keeps serving)."""
-    if not numba_available():
-        raise MissingDependencyError(
-            f"{robot.name}.warm_up() compiles numba kernels and needs numba (pip install "
-            "numba); without it fk, transform and at keep running on Pinocchio"
-        )
-    from kinechain.batch.single import warm_up as compile_and_install
-
-    return compile_and_install(robot)

@@ -27,6 +27,7 @@ __all__ = [
     "fk_small",
     "jacobian_small",
     "pack",
+    "poses_inverses_small",
     "poses_small",
     "relative_items",
     "relative_small",
@@ -287,3 +288,30 @@ def relative_items(t, prog, ft, fs, result):  # fmt: skip
     for k in range(len(t)):
         v[k] = t[k]
     return relative_small(v, prog, ft, fs, result)
+
+
+@njit(**FLAGS)
+def poses_inverses_small(v, prog, result):  # fmt: skip
+    """:func:`poses_small` into ``result[0]`` (F, 4, 4) and each pose's inverse
+    ``[R^T | -R^T t]`` into ``result[1]``, for one configuration ``v`` (dof,)."""
+    Q = v[np.newaxis, :]
+    bad, T, slow = _start(Q, prog)
+    if bad >= 0:
+        return bad
+    _slots(Q, 0, prog, T, slow)
+    nf = int(prog[1])
+    out = result.reshape(-1)
+    for f in range(nf):
+        a = _frame(prog, T, f)
+        put44(out, 16 * f, a)
+        o = 16 * (nf + f)
+        for r in range(3):  # row r of R^T, then -(R^T t)_r
+            out[o + 4 * r] = a[r]
+            out[o + 4 * r + 1] = a[4 + r]
+            out[o + 4 * r + 2] = a[8 + r]
+            out[o + 4 * r + 3] = -(a[r] * a[3] + a[4 + r] * a[7] + a[8 + r] * a[11])
+        out[o + 12] = 0.0
+        out[o + 13] = 0.0
+        out[o + 14] = 0.0
+        out[o + 15] = 1.0
+    return -1

@@ -22,6 +22,7 @@ between, at most ``DRIFT_CHECK_DEPTH`` compositions cannot reach it (32 x 4e-15 
 
 from __future__ import annotations
 
+import os
 import threading
 import weakref
 from collections.abc import Callable, Sequence
@@ -136,6 +137,12 @@ class LayoutCache:
     def __init__(self) -> None:
         self.lock = threading.RLock()  # a weakref callback may run while it is held
         self._entries: dict[int, tuple[weakref.ref[Any], Any]] = {}
+        # a child forked while another thread held the lock would wait on it for ever:
+        # it gets a fresh lock (the entries are complete values, published in one step)
+        os.register_at_fork(after_in_child=self._fresh_lock)
+
+    def _fresh_lock(self) -> None:
+        self.lock = threading.RLock()
 
     def __len__(self) -> int:
         return len(self._entries)

@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import operator
 import time
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from kinechain.batch import plan as plan_module
 from kinechain.batch.checks import bounds
 from kinechain.batch.fk import SMALL_N, fk_batch
 from kinechain.batch.kernels_small import (
@@ -27,6 +29,7 @@ from kinechain.batch.kernels_small import (
     fk_small,
     jacobian_small,
     pack,
+    poses_inverses_small,
     poses_small,
     relative_items,
     relative_small,
@@ -73,7 +76,13 @@ class SingleProgram:
 _PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
 _F64 = np.dtype(np.float64)
 
-#: layout -> SingleProgram, or False where the kernels do not apply.
+
+def _dead() -> None:
+    """A weak reference that is always dead (the memos' initial layout)."""
+    return None
+
+
+#: layout -> (DRIFT_CHECK_DEPTH, SingleProgram or False where the kernels do not apply).
 _PROGRAMS = LayoutCache()
 
 
@@ -89,11 +98,13 @@ def _build(layout: RobotLayout) -> SingleProgram | bool:
 
 
 def program_for(layout: RobotLayout) -> SingleProgram | None:
-    """The packed program of ``layout`` (built once), or ``None`` where it does not apply."""
-    p = _PROGRAMS.get(layout)
-    if p is None:
-        p = _PROGRAMS.get_or_build(layout, lambda c: True, lambda: _build(layout))
-    return p or None
+    """The packed program of ``layout`` (built once per ``DRIFT_CHECK_DEPTH``), or ``None``
+    where it does not apply."""
+    depth = plan_module.DRIFT_CHECK_DEPTH
+    entry = _PROGRAMS.get_or_build(
+        layout, lambda c: c[0] == depth, lambda: (depth, _build(layout))
+    )  # fmt: skip
+    return entry[1] or None
 
 
 def joint_vector(p: SingleProgram, joints: Any, items: bool = False) -> Any:
@@ -120,12 +131,20 @@ def joint_vector(p: SingleProgram, joints: Any, items: bool = False) -> Any:
     return None
 
 
+#: What :func:`_frame_key` gives for frames the engine leaves to the full path.
+_NOT_SERVED = ("",)
+_STR = frozenset({str})
+
+
 def _frame_key(frames: Any) -> tuple[str, ...] | None:
-    """``frames`` as a tuple of names, or ``None`` when it is not a list of strings (the
-    full path then names the problem)."""
-    if isinstance(frames, str) or not isinstance(frames, list):
-        return None if frames is None else ("",)  # ("",): no frame has that name
-    return tuple(frames)
+    """``frames`` as a tuple of names (``None`` stays ``None``: the links), or
+    :data:`_NOT_SERVED` for anything but a non-empty list or tuple of ``str`` (the full
+    path then names the problem)."""
+    if frames is None:
+        return None
+    if type(frames) in (list, tuple) and frames and _STR.issuperset(map(type, frames)):
+        return tuple(frames)
+    return _NOT_SERVED
 
 
 def _small_program(layout: RobotLayout, key: tuple[str, ...] | None) -> SmallProgram | None:
@@ -144,24 +163,26 @@ class CompiledSingle:
     """A :class:`kinechain.robot.engines.SingleEngine` over the compiled kernels."""
 
     def __init__(self) -> None:
-        #: (layout, its program): the last layout served, one reference read lock-free
-        self._last: tuple[Any, Any] = (None, None)
+        #: (a weak reference to the last layout served, its program, the DRIFT_CHECK_DEPTH
+        #: it was built under): one tuple, read lock-free, replaced in one assignment
+        self._last: tuple[Any, Any, int] = (_dead, None, -1)
         #: (layout, frames key, packed program, dof, frames, one row's output shape) of the
         #: last small batch served
-        self._batch_last: tuple[Any, ...] = (None, None, None, -1, 0, ())
+        self._batch_last: tuple[Any, ...] = (_dead, None, None, -1, 0, (), -1)
 
     def _program(self, layout: RobotLayout) -> SingleProgram | None:
+        """``layout``'s program (the memo's when it is still the one to use)."""
         last = self._last
-        if last[0] is layout:
+        depth = plan_module.DRIFT_CHECK_DEPTH
+        if last[0]() is layout and last[2] == depth:
             return last[1]
         p = program_for(layout)
-        self._last = (layout, p)
+        self._last = (weakref.ref(layout), p, depth)
         return p
 
     def poses(self, layout: RobotLayout, joints: Any, check_limits: bool) -> np.ndarray | None:
         """``T_base_frame`` of every frame (F, 4, 4) [m], or ``None`` (Pinocchio's turn)."""
-        last = self._last
-        p = last[1] if last[0] is layout else self._program(layout)
+        p = self._program(layout)
         v = None if p is None else joint_vector(p, joints)
         if v is None:
             return None
@@ -171,12 +192,25 @@ class CompiledSingle:
             return None
         return out
 
+    def poses_and_inverses(
+        self, layout: RobotLayout, joints: Any, check_limits: bool
+    ) -> np.ndarray | None:
+        """``T_base_frame`` of every frame and their inverses, (2, F, 4, 4) [m], or ``None``."""
+        p = self._program(layout)
+        v = None if p is None else joint_vector(p, joints)
+        if v is None:
+            return None
+        prog = p.program
+        out = np.empty((2, prog.frames, 4, 4))
+        if _KERNELS[4](v, prog.limited if check_limits else prog.finite, out) >= 0:
+            return None
+        return out
+
     def relative(
         self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool
     ) -> np.ndarray | None:
         """``T_target_source`` (4, 4) [m], or ``None`` (Pinocchio's turn)."""
-        last = self._last  # (the last layout served: no call to reach its program)
-        p = last[1] if last[0] is layout else self._program(layout)
+        p = self._program(layout)
         v = None if p is None else joint_vector(p, joints, True)
         if v is None:
             return None
@@ -205,8 +239,7 @@ class CompiledSingle:
     ) -> tuple[np.ndarray, np.ndarray] | None:
         """``(J, poses)``: the (6, dof) Jacobian of ``frame``'s origin expressed in
         ``expressed_in`` and every frame's pose (F, 4, 4) [m], or ``None``."""
-        last = self._last
-        p = last[1] if last[0] is layout else self._program(layout)
+        p = self._program(layout)
         v = None if p is None else joint_vector(p, joints)
         if v is None:
             return None
@@ -233,12 +266,17 @@ class CompiledSingle:
         shape = Q.shape
         if len(shape) != 2 or shape[0] > SMALL_N:
             return None
-        key = frames if frames is None or type(frames) is tuple else _frame_key(frames)
-        memo = self._batch_last  # (layout, key, program, dof, frames, one row's shape)
-        if memo[0] is not layout or memo[1] != key:
+        key = _frame_key(frames)
+        if key is _NOT_SERVED:
+            return None
+        memo = self._batch_last  # (layout ref, key, program, dof, frames, a row's shape, depth)
+        if memo[0]() is not layout or memo[1] != key or memo[6] != plan_module.DRIFT_CHECK_DEPTH:
             small = _small_program(layout, key)
-            memo = (layout, key, small, -1, 0, ()) if small is None else (
-                layout, key, small, int(small.limited[2]), small.frames, (1, small.frames, 4, 4)
+            depth = plan_module.DRIFT_CHECK_DEPTH
+            ref = weakref.ref(layout)
+            memo = (ref, key, small, -1, 0, (), depth) if small is None else (
+                ref, key, small, int(small.limited[2]), small.frames, (1, small.frames, 4, 4),
+                depth,
             )  # fmt: skip
             self._batch_last = memo
         if shape[1] != memo[3]:
@@ -254,9 +292,10 @@ class CompiledSingle:
 ENGINE = CompiledSingle()
 
 
-#: (poses, relative, fk_small, jacobian): the kernels' compiled entries once
-#: :func:`warm_up` has checked them, else the numba dispatchers.
-_KERNELS: list[Any] = [poses_small, relative_small, fk_small, jacobian_small]
+#: (poses, relative, fk_small, jacobian, poses and inverses): the kernels' compiled entries
+#: once :func:`warm_up` has checked them, else the numba dispatchers.
+_DISPATCHERS = (poses_small, relative_small, fk_small, jacobian_small, poses_inverses_small)
+_KERNELS: list[Any] = list(_DISPATCHERS)
 
 
 #: dof -> the compiled entry of ``relative_items`` for tuples of dof floats (a dict's
@@ -291,6 +330,8 @@ def _kernels(v: np.ndarray, prog: np.ndarray, frames: int, chain: np.ndarray) ->
                           types.Array(f64, 3, "C"), types.Array(f64, 2, "C")),
          lambda: (v, prog, chain, frames - 1, 0, np.empty((frames, 4, 4)),
                   np.empty((6, len(v))))),
+        (poses_inverses_small, (vec, prg, types.Array(f64, 4, "C")),
+         lambda: (v, prog, np.empty((2, frames, 4, 4)))),
     )  # fmt: skip
     try:
         entries = []
@@ -302,7 +343,7 @@ def _kernels(v: np.ndarray, prog: np.ndarray, frames: int, chain: np.ndarray) ->
             entries.append(entry)
         return entries
     except (AttributeError, KeyError, TypeError):  # pragma: no cover - another numba
-        return [poses_small, relative_small, fk_small, jacobian_small]
+        return list(_DISPATCHERS)
 
 
 def _items_entry(v: np.ndarray, prog: np.ndarray, frames: int) -> None:

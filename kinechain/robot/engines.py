@@ -39,6 +39,13 @@ class SingleEngine(Protocol):
         """``T_base_frame`` of every frame, ``frame_names`` order, shape (F, 4, 4) [m]."""
         ...
 
+    def poses_and_inverses(
+        self, layout: RobotLayout, joints: Any, check_limits: bool
+    ) -> np.ndarray | None:
+        """``T_base_frame`` of every frame and each one's inverse ``T_frame_base``, shape
+        (2, F, 4, 4) [m] (what ``Robot.at`` stores)."""
+        ...
+
     def relative(
         self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool
     ) -> np.ndarray | None:

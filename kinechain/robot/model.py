@@ -143,7 +143,7 @@ class Robot(RobotCore):
         (about 0.5 s from the cache, 10-20 s on a first run). See
         :func:`kinechain.batch.single.warm_up`. Raises :class:`MissingDependencyError`
         without numba."""
-        from kinechain.batch.backend import warm_up
+        from kinechain.batch.warm import warm_up
 
         return warm_up(self)
 

@@ -29,6 +29,8 @@ from kinechain.transform import Transform
 
 __all__ = ["PRODUCTS_KEPT", "RobotState", "at"]
 
+_EYE16 = np.eye(4).reshape(16)
+
 #: Pairs of moving frames whose ``T_target_source`` a state keeps once looked up (each a
 #: read-only (4, 4), 128 bytes); lookups past this many distinct pairs are computed anew.
 PRODUCTS_KEPT = 256
@@ -44,6 +46,9 @@ class RobotState(Mapping[str, Transform]):
         matrices: (F, 4, 4) ``T_base_frame`` [m], read-only, ``frame_names`` order.
         joint_names: the independent joints.
         values: (dof,) the joint values used [rad or m], read-only, ``joint_names`` order.
+
+    Arrays handed out (``matrices``, poses, lookups) are read-only views of frozen arrays
+    this state owns, so no caller can turn writing back on and change a shared state.
     """
 
     __slots__ = (
@@ -60,27 +65,8 @@ class RobotState(Mapping[str, Transform]):
         joint_names: Sequence[str],
         values: np.ndarray,
     ) -> None:
-        set_ = object.__setattr__
-        set_(self, "robot", robot)
-        set_(self, "base_frame", base_frame)
-        set_(self, "frame_names", tuple(frame_names))
-        matrices = np.asarray(matrices, dtype=np.float64)
-        if matrices.flags.writeable or matrices.base is not None:  # keep a copy of our own
-            matrices = _frozen(matrices.copy())
-        set_(self, "matrices", matrices)
-        set_(self, "joint_names", tuple(joint_names))
-        set_(self, "values", _frozen(np.array(values, dtype=np.float64)))
-        set_(self, "_index", _index_of(self.frame_names))
-        # one read-only (4, 4) per frame, in plain lists: a list item is cheaper to reach
-        # than an ndarray slice, and each lookup then costs one 4x4 product
-        set_(self, "_poses", list(self.matrices))
-        set_(self, "_inverses", list(_frozen(_inverses(self.matrices))))
-        # frames at the identity (the base frame): a lookup from or to one is no product
-        still = (self.matrices == np.eye(4)).all(axis=(1, 2))
-        set_(self, "_identity", frozenset(np.flatnonzero(still).tolist()))
-        # products T_target_source already looked up, by (target, source) position: a
-        # value derived once, never changed (a dict item is stored in one step)
-        set_(self, "_products", {})
+        M = _owned_view(np.array(matrices, dtype=np.float64))  # our own copy, frozen
+        _fill(self, robot, base_frame, frame_names, M, joint_names, values, None)
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError(f"RobotState is immutable; cannot set {key!r}")
@@ -119,8 +105,7 @@ class RobotState(Mapping[str, Transform]):
         key = (kt, ks)
         m = products.get(key)
         if m is None:
-            m = self._inverses[kt].dot(self._poses[ks])
-            m.setflags(write=False)
+            m = _owned_view(self._inverses[kt].dot(self._poses[ks]))
             if len(products) < PRODUCTS_KEPT:
                 products[key] = m
         return Transform.from_rigid(m, target, source, "m", True)
@@ -161,9 +146,40 @@ class RobotState(Mapping[str, Transform]):
     __hash__ = None  # type: ignore[assignment]
 
 
-def _frozen(a: np.ndarray) -> np.ndarray:
+def _owned_view(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a`` (which the caller owns and gives up), frozen first: numpy
+    refuses ``setflags(write=True)`` on a view of a read-only array, not on its owner."""
     a.setflags(write=False)
-    return a
+    return a[...]
+
+
+def _fill(
+    state: RobotState, robot: str, base_frame: str, frame_names: Sequence[str],
+    matrices: np.ndarray, joint_names: Sequence[str], values: Any,
+    inverses: np.ndarray | None,
+) -> None:  # fmt: skip
+    """Set every slot of ``state``. ``matrices`` (F, 4, 4) and ``inverses`` (the
+    ``T_frame_base``, or ``None``: computed here) are read-only views of frozen arrays."""
+    set_ = object.__setattr__
+    set_(state, "robot", robot)
+    set_(state, "base_frame", base_frame)
+    set_(state, "frame_names", tuple(frame_names))
+    set_(state, "matrices", matrices)
+    set_(state, "joint_names", tuple(joint_names))
+    set_(state, "values", _owned_view(np.array(values, dtype=np.float64)))
+    set_(state, "_index", _index_of(state.frame_names))
+    # one read-only (4, 4) per frame, in plain lists: a list item is cheaper to reach
+    # than an ndarray slice, and each lookup then costs one 4x4 product
+    set_(state, "_poses", list(matrices))
+    if inverses is None:
+        inverses = _owned_view(_inverses(matrices))
+    set_(state, "_inverses", list(inverses))
+    # frames at the identity (the base frame): a lookup from or to one is no product
+    still = (matrices.reshape(-1, 16) == _EYE16).all(axis=1)
+    set_(state, "_identity", frozenset(np.flatnonzero(still).tolist()))
+    # products T_target_source already looked up, by (target, source) position: a
+    # value derived once, never changed (a dict item is stored in one step)
+    set_(state, "_products", {})
 
 
 def _inverses(matrices: np.ndarray) -> np.ndarray:
@@ -207,14 +223,18 @@ def at(
     ``T_base_root`` of a floating base. Raises what ``Robot.values`` raises.
     """
     layout = robot.layout  # read once: names, ids and model that belong together
-    engine = engines.current()
-    M = None
+    engine = engines.INSTALLED[0]
+    both = None
     if engine is not None and base_pose is None:
-        M = engine.poses(layout, joints, check_limits)  # None: Pinocchio's turn
+        both = engine.poses_and_inverses(layout, joints, check_limits)  # None: Pinocchio's
     v = robot.values(joints, check_limits=check_limits)
-    if M is None:
-        M = frame_matrices(layout, robot.q_from_values(v, base_pose))
-    matrices = _frozen(M)
-    return RobotState(
-        layout.robot, layout.base_frame, layout.frame_names, matrices, layout.joint_names, v
-    )
+    if both is None:
+        M = _owned_view(frame_matrices(layout, robot.q_from_values(v, base_pose)))
+        inverses = None
+    else:  # frozen first: the views are then read-only for good
+        both = _owned_view(both)
+        M, inverses = both[0], both[1]
+    state = RobotState.__new__(RobotState)
+    names = layout.frame_names
+    _fill(state, layout.robot, layout.base_frame, names, M, layout.joint_names, v, inverses)
+    return state

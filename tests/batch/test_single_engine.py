@@ -5,6 +5,7 @@ arrays untouched, safe from many threads and across fork."""
 from __future__ import annotations
 
 import os
+import pickle
 import subprocess
 import sys
 import textwrap
@@ -358,3 +359,93 @@ def test_a_sensor_attached_after_warm_up_is_served(panda):
     expected = after["panda_hand"].matrix @ T.matrix
     np.testing.assert_allclose(after["cam2"].matrix, expected, rtol=0, atol=AGREEMENT)
     assert np.array_equal(panda.transform("panda_link0", "cam2", v).matrix, after["cam2"].matrix)
+
+
+def test_states_from_the_engine_equal_pinocchio_states(panda):
+    v = panda.random_values(np.random.default_rng(29), 1)[0]
+    ref = _pinocchio(lambda: panda.at(v))
+    panda.warm_up()
+    state = panda.at(v)
+    assert np.array_equal(state.matrices, panda.fk(v).matrices)
+    assert not state.matrices.flags.writeable
+    names = panda.frame_names
+    for a in names:
+        for b in names:
+            T, R = state.transform(a, b), ref.transform(a, b)
+            np.testing.assert_allclose(T.matrix, R.matrix, rtol=0, atol=AGREEMENT)
+    # the inverses the kernel stored are the inverses of the stored poses
+    for a in names:
+        I = state.transform(a, panda.base_frame).matrix @ state[a].matrix
+        np.testing.assert_allclose(I, np.eye(4), rtol=0, atol=AGREEMENT)
+    twin = pickle.loads(pickle.dumps(state))
+    assert np.array_equal(twin.matrices, state.matrices)
+
+
+def test_a_child_forked_while_another_thread_builds_a_plan_does_not_hang():
+    """The layout caches' locks are fresh in a forked child (os.register_at_fork)."""
+    script = textwrap.dedent(
+        """
+        import os, sys, threading
+        import kinechain as kc
+        from kinechain.batch import checks, plan, single
+        kc.load("panda").warm_up()
+        held, release = threading.Event(), threading.Event()
+        def hold():
+            with plan.PLANS.lock, single._PROGRAMS.lock, checks.BOUNDS.lock:
+                held.set()
+                release.wait()
+        t = threading.Thread(target=hold)
+        t.start()
+        held.wait()
+        pid = os.fork()
+        if pid == 0:  # a new layout: its plans and programs are built under those locks
+            robot = kc.load("ur5_camera")
+            ok = robot.fk_batch(robot.values()[None]).shape[0] == 1
+            ok &= "tool0" in robot.fk(robot.values())
+            os._exit(0 if ok else 3)
+        release.set()
+        t.join()
+        _, status = os.waitpid(pid, 0)
+        sys.exit(os.waitstatus_to_exitcode(status))
+        """
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+
+
+def test_frames_that_are_not_names_never_reach_the_memo(panda):
+    """A rejected frames list is not remembered, so it cannot break a later call."""
+    panda.warm_up()
+    Q = panda.values()[None]
+    panda.fk_batch(Q)
+    with pytest.raises(kc.FrameNotFoundError):
+        panda.fk_batch(Q, frames=[np.array(["panda_hand", "panda_link1"])])
+    assert panda.fk_batch(Q, frames=["panda_hand"]).shape == (1, 1, 4, 4)
+    panda.fk_batch(Q, frames=["panda_link1"])
+    with pytest.raises(kc.FrameNotFoundError):
+        panda.fk_batch(Q, frames=[np.array(["panda_link1"])])
+
+
+def test_the_engine_follows_a_changed_drift_check_depth(monkeypatch, panda):
+    from kinechain.batch import plan as plan_module
+
+    panda.warm_up()
+    v = panda.values()
+    panda.fk(v)  # the memo now holds panda's program
+    monkeypatch.setattr(plan_module, "DRIFT_CHECK_DEPTH", 2)
+    assert single.program_for(panda.layout) is None  # deep enough for drift checks now
+    assert np.array_equal(panda.fk(v).matrices, _pinocchio(lambda: panda.fk(v)).matrices)
+    assert np.array_equal(panda.fk_batch(v[None]), _pinocchio(lambda: panda.fk_batch(v[None])))
+
+
+def test_a_kept_product_cannot_be_made_writeable_again(panda):
+    state = panda.at(panda.random_values(np.random.default_rng(31), 1)[0])
+    for T in (state.transform("panda_hand", "panda_link3"), state["panda_hand"]):
+        with pytest.raises(ValueError):
+            T.matrix.setflags(write=True)
+    with pytest.raises(ValueError):
+        state.matrices.setflags(write=True)
+    before = state.transform("panda_hand", "panda_link3").matrix.copy()
+    assert np.array_equal(state.transform("panda_hand", "panda_link3").matrix, before)
