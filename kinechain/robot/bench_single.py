@@ -164,12 +164,14 @@ def run(
         ``ok`` (ratio within target, or None), ``engine`` (``"compiled"`` or
         ``"pinocchio"``).
     """
-    from kinechain.robot import engines
-
     robot = _robot(robot_name) if robot is None else robot
     if compiled and hasattr(robot, "warm_up"):  # (older versions have no engine)
         robot.warm_up()
         return _run(robot, target, source, rounds, seed, "compiled")
+    try:
+        from kinechain.robot import engines
+    except ImportError:  # an older version (benchmarks/bench_single.py --before): Pinocchio
+        return _run(robot, target, source, rounds, seed, "pinocchio")
     with engines.using(None):
         return _run(robot, target, source, rounds, seed, "pinocchio")
 

@@ -86,7 +86,10 @@ def install(engine: SingleEngine | None) -> None:
 
 @contextmanager
 def using(engine: SingleEngine | None) -> Iterator[None]:
-    """Serve single queries with ``engine`` inside the block, then restore the previous."""
+    """Serve single queries with ``engine`` inside the block, then restore the previous.
+
+    One process-wide slot, not one per thread: nest blocks strictly (as ``with``
+    statements do); two blocks that end out of order restore the wrong engine."""
     before = INSTALLED[0]
     INSTALLED[0] = engine
     try:

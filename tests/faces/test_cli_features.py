@@ -251,6 +251,16 @@ def test_bench_single_prints_each_call_next_to_pinocchio(capsys):
     for r in rows:
         assert r["kinechain_us"] > 0 and r["baseline_us"] > 0
         assert r["ratio"] == pytest.approx(r["kinechain_us"] / r["baseline_us"], rel=1e-12)
+        assert r["engine"] == "compiled"  # the CLI times the calls after robot.warm_up()
+    assert any(c.endswith("1st of pair") for c in calls)
+
+
+def test_bench_single_times_the_pinocchio_path_too():
+    from kinechain.robot import engines
+    from kinechain.robot.bench_single import run
+
+    rows = run("worked_example_arm", rounds=1, compiled=False)
+    assert {r["engine"] for r in rows} == {"pinocchio"} and engines.current() is None
 
 
 def test_project_and_camera_info_refusals(capsys, tmp_path):
