@@ -143,6 +143,11 @@ def single_and_jacobian(name: str, budget: float) -> dict:
     res["framesForwardKinematics us"] = _us(
         lambda: pin.framesForwardKinematics(model, data, q), budget
     )
+    res["fk_batch N=1 us, Pinocchio serving single queries"] = _us(
+        lambda: robot.fk_batch(Q1), budget
+    )
+    res["robot.fk us, Pinocchio serving"] = _us(lambda: robot.fk(Q1[0]), budget)
+    robot.warm_up()  # the compiled engine serves fk and small fk_batch calls from here on
     res["fk_batch N=1 us"] = _us(lambda: robot.fk_batch(Q1), budget)
     res["fk_batch N=1 / framesForwardKinematics"] = (
         res["fk_batch N=1 us"] / res["framesForwardKinematics us"]
@@ -184,8 +189,9 @@ def single_and_jacobian(name: str, budget: float) -> dict:
         if key != "robot":
             print(f"  {key:52s} {value if not isinstance(value, float) else round(value, 4)}")
     print(
-        "  targets: fk_batch N=1 <= 3x framesForwardKinematics; jacobian_batch >= 20x the "
-        "computeFrameJacobian loop; bench(ur5, n=64) < 60 s"
+        "  (after robot.warm_up() unless marked) targets: fk_batch N=1 <= 3x "
+        "framesForwardKinematics; jacobian_batch >= 20x the computeFrameJacobian loop; "
+        "bench(ur5, n=64) < 60 s"
     )
     return res
 
