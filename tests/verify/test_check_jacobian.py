@@ -43,6 +43,16 @@ def test_every_registry_robot_passes_the_jacobian_check(name):
     assert report.first_failing_jacobian_link is None
 
 
+@pytest.mark.parametrize("name", sorted(set(registry()) - UNLOADABLE))
+def test_the_compiled_engine_passes_the_oracle_check_too(name):
+    """After ``warm_up`` the one-call kernels serve ``fk`` and ``jacobian``: the same check."""
+    robot = load(name)
+    robot.warm_up()
+    report = check(robot, samples=1, seed=17, jacobians=True)
+    assert report.passed, (report.worst_link, report.worst_jacobian_link)
+    assert report.max_jacobian_error <= CHECK_JACOBIAN_TOLERANCE
+
+
 def test_without_jacobians_nothing_is_reported():
     report = check(load("ur5"), samples=1)
     assert not report.jacobians_checked and report.max_jacobian_error is None
