@@ -8,7 +8,7 @@ import numpy as np
 
 from kinechain.errors import ShapeError
 
-__all__ = ["as_points", "readonly", "real_floats"]
+__all__ = ["as_points", "readonly", "real_floats", "real_scalar"]
 
 #: Rows listed by name in a message about bad rows before it abbreviates.
 MAX_LISTED_ROWS = 10
@@ -20,18 +20,42 @@ def readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def real_floats(values: Any, what: str) -> np.ndarray:
-    """``values`` as a new float64 array; a clear ShapeError, naming ``what``, for anything
-    that is not real numbers: strings, complex numbers (whose imaginary part a plain
-    conversion drops silently), booleans, objects (such as an int beyond float64), ragged
-    sequences. Shape and finiteness are the caller's to check."""
+def _holds_bool(values: Any) -> bool:
+    """Whether a (nested) list or tuple holds a ``bool`` or ``np.bool_`` item: numpy turns
+    ``[True, 0.5]`` into ``[1.0, 0.5]`` without a word."""
+    if isinstance(values, (bool, np.bool_)):
+        return True
+    if isinstance(values, (list, tuple)):
+        return any(_holds_bool(v) for v in values)
+    return isinstance(values, np.ndarray) and values.dtype.kind == "b"
+
+
+def real_floats(values: Any, what: str, error: type[Exception] = ShapeError) -> np.ndarray:
+    """``values`` as a new float64 array; a clear ``error`` (ShapeError by default), naming
+    ``what``, for anything that is not real numbers: strings (never parsed), complex numbers
+    (whose imaginary part a plain conversion drops silently), booleans (also inside a
+    list), objects (such as an int beyond float64), ragged sequences. Shape and finiteness
+    are the caller's to check."""
     try:
         a = np.asarray(values)
     except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{what} must be real numbers: {exc}") from None
+        raise error(f"{what} must be real numbers: {exc}") from None
     if a.dtype.kind not in "fiu":
-        raise ShapeError(f"{what} must be real numbers (int or float), got dtype {a.dtype}")
+        raise error(f"{what} must be real numbers (int or float), got dtype {a.dtype}")
+    if not isinstance(values, np.ndarray) and _holds_bool(values):
+        raise error(f"{what} must be real numbers, not True/False")
     return np.array(a, dtype=np.float64)
+
+
+def real_scalar(value: Any, what: str, error: type[Exception] = ShapeError) -> float:
+    """One real number as a float: an int, a float or a numpy integer/float scalar (or a
+    0-d array of one). Refused with ``error`` naming ``what``: booleans, strings (never
+    parsed), complex numbers, None, arrays of another size, ints beyond float64.
+    Finiteness and range are the caller's to check."""
+    a = real_floats(value, what, error)
+    if a.shape != ():
+        raise error(f"{what} must be one number, got shape {a.shape}")
+    return float(a)
 
 
 def as_points(points: Any, what: str = "points") -> np.ndarray:
@@ -39,7 +63,7 @@ def as_points(points: Any, what: str = "points") -> np.ndarray:
 
     Points are rows: a (3, N) array is refused with the hint to transpose it.
     """
-    p = np.asarray(points)
+    p = points if isinstance(points, np.ndarray) else real_floats(points, what)
     if p.dtype == object or not np.issubdtype(p.dtype, np.number) or np.iscomplexobj(p):
         raise ShapeError(f"{what} must be real numbers, got dtype {p.dtype}")
     if p.shape[-1:] != (3,) or p.ndim not in (1, 2):
