@@ -33,6 +33,7 @@ from kinechain.rotation import (
     reproject_rotation,
     rpy_from_rotation,
 )
+from kinechain.transform_checks import check_label, check_rigid, check_tolerance, check_unit
 from kinechain.transform_interop import TransformInterop
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -43,20 +44,6 @@ __all__ = ["Transform"]
 _EYE3 = np.eye(3)
 _EYE4 = np.eye(4)
 _BOTTOM = np.array([0.0, 0.0, 0.0, 1.0])
-
-
-def _check_unit(unit: str) -> str:
-    if unit not in UNIT_SCALE_M:
-        raise UnitMismatchError(
-            f'Unknown length unit "{unit}"; valid units: {sorted(UNIT_SCALE_M)}'
-        )
-    return unit
-
-
-def _check_label(label: object, what: str) -> str:
-    if not isinstance(label, str) or not label:
-        raise FrameMismatchError(f"{what} must be a non-empty frame name, got {label!r}")
-    return label
 
 
 class Transform(TransformInterop):
@@ -110,26 +97,7 @@ class Transform(TransformInterop):
     def _init(
         self, m: np.ndarray, to_frame: str, from_frame: str, unit: str, allow_drift: bool
     ) -> None:
-        _check_label(to_frame, "to_frame")
-        _check_label(from_frame, "from_frame")
-        _check_unit(unit)
-        name = f"T_{to_frame}_{from_frame}"
-        if not np.isfinite(m).all():
-            raise NotRigidError(f"{name} contains NaN or inf: {m.tolist()}")
-        R = m[:3, :3]
-        err = orthogonality_error(R)
-        det = float(np.linalg.det(R))
-        if det <= 0.0:
-            raise NotRigidError(
-                f"{name} is not a rotation: det R = {det:.3g} (a reflection or singular)", err
-            )
-        if err > ORTHOGONALITY_TOLERANCE and not allow_drift:
-            raise NotRigidError(
-                f"{name} is not rigid: ||R^T R - I||_F = {err:.3e} > "
-                f"{ORTHOGONALITY_TOLERANCE:g}; pass allow_drift=True to measure it and "
-                "reprojected() to repair it",
-                err,
-            )
+        check_rigid(m, to_frame, from_frame, unit, allow_drift)
         set_ = object.__setattr__
         set_(self, "_m", readonly(m))
         set_(self, "to_frame", to_frame)
@@ -192,13 +160,13 @@ class Transform(TransformInterop):
     @classmethod
     def identity(cls, frame: str, unit: str = "m") -> Transform:
         """``T_frame_frame``: the identity on one frame."""
-        _check_label(frame, "frame")
-        _check_unit(unit)
+        check_label(frame, "frame")
+        check_unit(unit)
         return cls.from_rigid(_EYE4.copy(), frame, frame, unit)
 
     def to_unit(self, unit: str) -> Transform:
         """The same transform with its translation expressed in ``unit``."""
-        _check_unit(unit)
+        check_unit(unit)
         if unit == self.unit:
             return self
         m = self._m.copy()
@@ -278,6 +246,11 @@ class Transform(TransformInterop):
             )
         if isinstance(other, (np.ndarray, list, tuple)):
             return self.apply(other)
+        if other is None or isinstance(other, (int, float, complex, str, np.number)):
+            raise ShapeError(
+                f"{self.name} @ {type(other).__name__}: a Transform composes with a Transform "
+                "and maps points of shape (3,) or (N, 3)"
+            )
         return NotImplemented
 
     def apply(
@@ -328,17 +301,23 @@ class Transform(TransformInterop):
     def round_trip_error(self, points: Any) -> float:
         """``max_i ||T^-1 (T p_i) - p_i||_2`` [``unit``]; the source document's epsilon."""
         p = as_points(points)
+        if p.size == 0:
+            return 0.0  # no point, no error
         forward = self.apply(p)
         back = self.inverse().apply(forward)
         return float(np.max(np.linalg.norm(np.atleast_2d(back - p), axis=1)))
 
     def is_trusted(self, tolerance: float = IDENTITY_TOLERANCE) -> bool:
-        """True when ``identity_error() <= tolerance``."""
-        return self.identity_error() <= tolerance
+        """True when ``identity_error() <= tolerance`` (a number >= 0)."""
+        return self.identity_error() <= check_tolerance(tolerance, "tolerance")
 
     # ------------------------------------------------------------- comparisons
     def allclose(self, other: Transform, atol: float = 1e-9) -> bool:
-        """Same labels and unit, matrices equal to ``atol`` (in ``unit`` / dimensionless)."""
+        """Same labels and unit, matrices equal to ``atol`` (a number >= 0, in ``unit`` /
+        dimensionless)."""
+        if not isinstance(other, Transform):
+            raise ShapeError(f"allclose compares two Transforms, got {type(other).__name__}")
+        atol = check_tolerance(atol, "atol")
         return (
             self.to_frame == other.to_frame
             and self.from_frame == other.from_frame

@@ -45,6 +45,7 @@ GROUND = (
     "arrays",
     "rotation",
     "transform",
+    "transform_checks",
     "transform_interop",
     "composition",
 )

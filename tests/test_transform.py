@@ -379,3 +379,33 @@ def test_is_trusted_is_the_source_documents_identity_check():
     assert D.identity_error() == expected
     assert not D.is_trusted()
     assert D.is_trusted(tolerance=expected) and not D.is_trusted(tolerance=expected / 2)
+
+
+# ------------------------------------------------------------ hostile arguments
+def test_translations_beyond_max_magnitude_are_refused_so_products_cannot_overflow():
+    from kinechain.constants import MAX_MAGNITUDE
+
+    with pytest.raises(ShapeError, match=r"T_a_a: translation 1e\+308 m is beyond MAX_MAGNITUDE"):
+        Transform(np.eye(3), [1e308, 0, 0], to_frame="a", from_frame="a")
+    with pytest.raises(ShapeError, match="beyond MAX_MAGNITUDE"):
+        Transform.from_xyz_rpy([0, -2e100, 0], [0, 0, 0], to_frame="a", from_frame="b")
+    A = Transform(np.eye(3), [MAX_MAGNITUDE, 0, 0], to_frame="a", from_frame="a")
+    assert np.isfinite((A @ A).matrix).all() and (A @ A).translation[0] == 2 * MAX_MAGNITUDE
+
+
+def test_comparisons_and_tolerances_take_numbers_only():
+    T = Transform.identity("a")
+    U = Transform(np.eye(3), [1.0, 0, 0], to_frame="a", from_frame="a")
+    with pytest.raises(ShapeError, match="allclose compares two Transforms, got NoneType"):
+        T.allclose(None)
+    for atol, match in (("x", "atol must be real numbers"), (np.inf, "finite number >= 0"),
+                        (-1, "finite number >= 0"), ([1e-9], "one number")):  # fmt: skip
+        with pytest.raises(ShapeError, match=match):
+            T.allclose(U, atol=atol)  # np.inf or -1 made any two transforms "close" before
+    with pytest.raises(ShapeError, match="tolerance must be one number"):
+        T.is_trusted(tolerance=[1])
+    with pytest.raises(UnitMismatchError, match=r"Unknown length unit \['m'\]"):
+        Transform.identity("a", unit=["m"])
+    with pytest.raises(ShapeError, match=r"T_a_a @ float: a Transform composes with a Transform"):
+        T @ 5.0
+    assert T.round_trip_error(np.zeros((0, 3))) == 0.0  # no point, no error
