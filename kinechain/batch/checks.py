@@ -196,6 +196,18 @@ def check_base(layout: RobotLayout, base_poses: Any, n: int) -> np.ndarray | Non
     return _rigid_rows(B, what)
 
 
+def _within_reach(t: np.ndarray, what: str) -> None:
+    """Base translations (N, 3) within ``MAX_MAGNITUDE`` [m], else ConfigurationError."""
+    far = (np.abs(t) > constants.MAX_MAGNITUDE).any(axis=1)
+    if far.any():
+        rows = np.flatnonzero(far)
+        raise ConfigurationError(
+            f"{what} row {int(rows[0])}: translation {t[rows[0]].tolist()} is beyond "
+            f"MAX_MAGNITUDE = {constants.MAX_MAGNITUDE:g} m; poses would overflow"
+            f"{more_rows(rows)}"
+        )
+
+
 def _rigid_rows(B: np.ndarray, what: str) -> np.ndarray:
     """(N, 4, 4) base poses checked rigid, as (N, 12) rows, re-projected past the threshold."""
     n = len(B)
@@ -203,6 +215,7 @@ def _rigid_rows(B: np.ndarray, what: str) -> np.ndarray:
     if not finite.all():
         rows = np.flatnonzero(~finite)
         raise NotRigidError(f"{what} row {int(rows[0])} contains NaN or inf{more_rows(rows)}")
+    _within_reach(B[:, :3, 3], what)
     bottom = (B[:, 3] == (0.0, 0.0, 0.0, 1.0)).all(axis=1)
     if not bottom.all():
         rows = np.flatnonzero(~bottom)
@@ -239,6 +252,7 @@ def base_from_xyzquat(B: np.ndarray, what: str) -> np.ndarray:
     if not finite.all():
         rows = np.flatnonzero(~finite)
         raise NotRigidError(f"{what} row {int(rows[0])} contains NaN or inf{more_rows(rows)}")
+    _within_reach(B[:, :3], what)
     norm = np.linalg.norm(B[:, 3:], axis=1)
     if (norm < 1e-12).any():
         rows = np.flatnonzero(norm < 1e-12)
@@ -284,9 +298,10 @@ def check_out(out: Any, shape: tuple[int, ...], dtype: np.dtype) -> np.ndarray:
 def check_dtype(dtype: Any) -> np.dtype:
     """``dtype`` as a numpy dtype if it is float64 or float32; else :class:`ShapeError`."""
     try:
-        dt = np.dtype(dtype)
+        dt = None if dtype is None else np.dtype(dtype)  # np.dtype(None) is float64
     except TypeError:
         dt = None
-    if dt not in DTYPES:
+    # (not ``dt in DTYPES``: a dtype compares equal to None, and to byte-swapped twins)
+    if dt is None or not dt.isnative or dt.kind != "f" or dt.itemsize not in (4, 8):
         raise ShapeError(f"dtype must be float64 or float32, got {dtype!r}")
-    return dt
+    return np.dtype(np.float64) if dt.itemsize == 8 else np.dtype(np.float32)

@@ -108,6 +108,8 @@ def fk_batch(
         MissingDependencyError: ``backend="numba"`` without numba installed.
     """
     layout = robot.layout
+    if frames is not None and type(frames) is not list and type(frames) is not tuple:
+        frames = frame_sequence(frames)
     if (
         type(Q) is np.ndarray
         and out is None
@@ -120,6 +122,25 @@ def fk_batch(
         if result is not None:
             return result
     return _general(layout, Q, frames, out, dtype, base_poses, check_limits, backend)
+
+
+def frame_sequence(frames: Any) -> Any:
+    """``frames`` that are not a list or tuple: a string as it is (refused later with its
+    fix), any other iterable of names as a list, read once (a generator was read twice
+    before, the second time empty); a set, a dict or a non-iterable is refused."""
+    if isinstance(frames, str):
+        return frames
+    if isinstance(frames, (set, frozenset, dict)):
+        raise ConfigurationError(
+            f"frames must be a list or tuple of frame names in the order wanted, got a "
+            f"{type(frames).__name__} (no order); pass sorted(...) or a list"
+        )
+    try:
+        return list(frames)
+    except TypeError:
+        raise ConfigurationError(
+            f"frames must be a list or tuple of frame names, got {type(frames).__name__}"
+        ) from None
 
 
 def _fast(layout: Any, Q: np.ndarray, frames: Any, check_limits: bool) -> np.ndarray | None:

@@ -36,6 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from kinechain.arrays import real_floats
+from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import (
     ConfigurationError,
     FrameMismatchError,
@@ -53,6 +54,18 @@ __all__ = ["BASE_COLUMNS", "TWIST_ROWS", "Jacobian", "Twist", "jacobian"]
 TWIST_ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
 #: Labels of the six base columns of ``include_base=True`` (root-link twist, root frame).
 BASE_COLUMNS = tuple(f"base:{c}" for c in TWIST_ROWS)
+
+
+def _bounded(rates: np.ndarray, robot: str) -> np.ndarray:
+    """Joint rates, each finite and within ``MAX_MAGNITUDE`` (else the twist overflows)."""
+    bad = ~(np.abs(rates) <= MAX_MAGNITUDE)  # NaN fails too
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ShapeError(
+            f"{robot}: J @ qdot: rate {k} = {rates[k]:.6g} must be finite and within "
+            f"MAX_MAGNITUDE = {MAX_MAGNITUDE:g}"
+        )
+    return rates
 
 
 def _readonly(a: Any, shape: tuple[int, ...] | None = None, what: str = "array") -> np.ndarray:
@@ -165,14 +178,14 @@ class Jacobian:
                 if name not in index:
                     raise JointNotFoundError.for_name(name, self.robot, self.joint_names)
                 rates[index[name]] = real_floats(value, f'{self.robot}: J @ qdot: "{name}"')
-            return rates
+            return _bounded(rates, self.robot)
         rates = real_floats(qdot, f"{self.robot}: J @ qdot: joint rates")
         if rates.shape != (n,):
             raise ShapeError(
                 f"{self.robot}: J @ qdot takes {n} joint rates {list(self.columns)}, "
                 f"got shape {rates.shape}"
             )
-        return rates
+        return _bounded(rates, self.robot)
 
     def to(self, target: str | Transform) -> Jacobian:
         """This Jacobian with both halves re-expressed in ``target`` (same point, same columns).

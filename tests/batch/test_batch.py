@@ -537,3 +537,28 @@ def test_cli_bench(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.Monke
     assert "µs per configuration" in text and "pinocchio loop + extract" in text
     assert main(["bench", "no_such_robot"]) == 2
     assert main(["bench", "ur5", "--n", "0"]) == 2
+
+
+def test_dtype_frames_and_base_poses_that_were_taken_silently(panda) -> None:
+    Q = panda.random_values(np.random.default_rng(40), 3)
+    for dtype in (None, "foo", np.dtype(">f8"), np.int64):  # None and "foo" gave float64
+        with pytest.raises(ShapeError, match="dtype must be float64 or float32"):
+            panda.fk_batch(Q, dtype=dtype)
+    frames = ["panda_hand", "panda_link3"]
+    expected = panda.fk_batch(Q, frames=frames)
+    for given in ((f for f in frames), iter(frames), np.array(frames)):  # read once
+        assert np.array_equal(panda.fk_batch(Q, frames=given), expected)
+    with pytest.raises(ConfigurationError, match="got a set \\(no order\\)"):
+        panda.fk_batch(Q, frames=set(frames))
+    solo = load("solo12", floating_base=True)
+    B = np.tile(np.eye(4), (2, 1, 1))
+    B[1, 0, 3] = 1e200
+    with pytest.raises(
+        ConfigurationError, match=r"base_poses row 1: translation .* beyond MAX_MAGNITUDE"
+    ):
+        solo.fk_batch(solo.random_values(np.random.default_rng(1), 2), base_poses=B)
+    with pytest.raises(ConfigurationError, match=r"row 0: translation .* beyond MAX_MAGNITUDE"):
+        solo.fk_batch(solo.values()[None], base_poses=[[1e308, 0, 0, 0, 0, 0, 1]])
+    J = panda.jacobian("panda_hand", panda.values())
+    with pytest.raises(ShapeError, match=r"J @ qdot: rate 0 = 1e\+308 must be finite"):
+        J @ np.full(panda.dof, 1e308)
