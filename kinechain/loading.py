@@ -107,12 +107,30 @@ def _read(
     return urdf, expansion.warnings, expansion.package_dirs
 
 
+def _name_or_path(name_or_path: Any) -> str:
+    """``name_or_path`` as a string: a str or an ``os.PathLike`` giving one; else
+    :class:`RobotNotFoundError` naming what was given (``None``, bytes, a number ...)."""
+    if isinstance(name_or_path, (str, os.PathLike)):
+        path = os.fspath(name_or_path)
+        if isinstance(path, str):
+            return path
+    raise RobotNotFoundError(
+        f"load takes a registry name, a URDF or xacro path or URDF text (a str or a path), "
+        f"got {type(name_or_path).__name__} {name_or_path!r:.60}; names: kinechain robots"
+    )
+
+
 def _srdf(
     srdf: str | os.PathLike[str] | None, source: str | Path
 ) -> tuple[Srdf | None, tuple[str, ...]]:
     """The SRDF: ``srdf`` if given (its errors raise), else the one found beside a URDF file
     (a parse failure becomes a warning); ``(None, ())`` for text without ``srdf``."""
     if srdf is not None:
+        if not isinstance(srdf, (str, os.PathLike)):
+            raise URDFError(
+                f"srdf must be a path to an SRDF file (or its XML text), got "
+                f"{type(srdf).__name__} {srdf!r:.60}"
+            )
         return read_srdf(srdf), ()
     if not isinstance(source, Path):
         return None, ()
@@ -160,7 +178,7 @@ def load(
         MissingDependencyError: a xacro file without the ``xacro`` package installed.
         RobotLoadError: Pinocchio cannot build a URDF that passed validation.
     """
-    source, entry = _source(os.fspath(name_or_path))
+    source, entry = _source(_name_or_path(name_or_path))
     urdf, xacro_warnings, xacro_dirs = _read(source, xacro_args, package_dirs)
     found_srdf, srdf_warnings = _srdf(srdf, source)
     warnings = xacro_warnings + srdf_warnings

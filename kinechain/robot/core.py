@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from kinechain.arrays import real_floats
 from kinechain.errors import ConfigurationError, RobotLoadError, SensorError
 from kinechain.robot.building import build_model
 from kinechain.robot.configuration import ConfigurationMap, JointInfo
@@ -29,13 +30,17 @@ from kinechain.robot.registry import RobotEntry
 from kinechain.urdf.reader import UrdfRobot, read_urdf
 from kinechain.urdf.srdf import Srdf, named_configurations
 
-__all__ = ["RobotCore", "GENERIC_ROBOT_NAMES", "PICKLE_VERSION"]
+__all__ = ["RobotCore", "GENERIC_ROBOT_NAMES", "MAX_RANDOM_ROWS", "PICKLE_VERSION"]
 
 #: URDF robot names too generic to title a robot by (pybullet's r2d2.urdf is "physics").
 GENERIC_ROBOT_NAMES = frozenset({"", "physics", "plane", "robot", "model", "urdf", "default"})
 
 #: Layout of a pickled Robot (see :meth:`RobotCore.__reduce__`).
 PICKLE_VERSION = 2
+
+
+#: The most configurations ``random_values`` draws in one call (a 7-dof robot: 560 MB).
+MAX_RANDOM_ROWS = 10_000_000
 
 
 class RobotCore:
@@ -204,9 +209,25 @@ class RobotCore:
         return self.random_values(rng, int(n))
 
     def random_values(self, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-        """Uniform joint values within limits, shape (dof,) or (n, dof), ``joint_names`` order."""
+        """Uniform joint values within limits, shape (dof,) or (n, dof), ``joint_names`` order.
+
+        ``rng``: a ``numpy.random.Generator`` (``np.random.default_rng(seed)``); ``n``:
+        ``None`` or a count in ``[0, MAX_RANDOM_ROWS]`` (ConfigurationError otherwise)."""
+        if not isinstance(rng, np.random.Generator):
+            raise ConfigurationError(
+                f"random_values takes a numpy.random.Generator, e.g. "
+                f"np.random.default_rng(0), got {type(rng).__name__}"
+            )
         lo, hi = self._config.limits.sampling
-        size = (len(lo),) if n is None else (n, len(lo))
+        if n is not None and not (
+            isinstance(n, (int, np.integer)) and not isinstance(n, bool)
+            and 0 <= n <= MAX_RANDOM_ROWS
+        ):  # fmt: skip
+            raise ConfigurationError(
+                f"random_values: n must be a whole number of configurations in "
+                f"[0, MAX_RANDOM_ROWS = {MAX_RANDOM_ROWS:,}], got {n!r}"
+            )
+        size = (len(lo),) if n is None else (int(n), len(lo))
         return rng.uniform(lo, hi, size=size)
 
     def sampling_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -252,7 +273,10 @@ class RobotCore:
 
     def q_from_values(self, v: np.ndarray, base_pose: Any = None) -> np.ndarray:
         """Pinocchio ``q`` (nq,) from a validated value vector (``joint_names`` order, as
-        :meth:`values` returns) and ``base_pose`` (as :meth:`q`)."""
+        :meth:`values` returns) and ``base_pose`` (as :meth:`q`). Only the dtype is checked
+        here (real numbers: ConfigurationError for complex, strings, booleans)."""
+        if type(v) is not np.ndarray or v.dtype.kind != "f":
+            v = real_floats(v, f"{self.name}: q_from_values values", ConfigurationError)
         return self._config.q_from_values(v, base_pose)
 
     # ---------------------------------------------------------------- sensors

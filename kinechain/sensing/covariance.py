@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ShapeError
 from kinechain.sensing.cameras import CameraIntrinsics
@@ -87,7 +88,10 @@ def check_sigma(value: Any, what: str, unit: str) -> float:
         ok = value.shape == () and value.dtype.kind in "fiu"
     if not ok:
         raise ShapeError(f"{what} must be a real number [{unit}], got {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond float64
+        x = math.inf
     if not 0.0 <= x <= MAX_MAGNITUDE:  # NaN fails both
         raise ShapeError(
             f"{what} = {x!r} must be finite, >= 0 and at most MAX_MAGNITUDE = "
@@ -115,9 +119,7 @@ def joint_covariance(robot: Any, joint_sigma: Any) -> np.ndarray:
         return np.diag(s**2)
     if np.ndim(joint_sigma) == 0:
         return np.eye(n) * check_sigma(joint_sigma, "joint_sigma", unit) ** 2
-    a = np.asarray(joint_sigma)
-    if a.dtype.kind not in "fiu":
-        raise ShapeError(f"joint_sigma must hold real numbers, got dtype {a.dtype}")
+    a = real_floats(joint_sigma, "joint_sigma")
     return _check_cov(a, n, "joint_sigma (a covariance over joint_names)")
 
 
@@ -168,7 +170,7 @@ def point_covariance(
     p = np.asarray(p_sensor, float).reshape(-1, 3)
     J, T_t_s = relative_jacobian(robot, joints, sensor, target, base_pose)
     S_xi = np.zeros((6, 6))
-    C = None if point_cov is None else np.asarray(point_cov)
+    C = None if point_cov is None else real_floats(point_cov, "point_covariance")
     if C is not None and (C.dtype.kind not in "fiu" or C.shape not in ((3, 3), (len(p), 3, 3))):
         raise ShapeError(
             f"point_covariance must be real numbers of shape (3, 3) or ({len(p)}, 3, 3) "

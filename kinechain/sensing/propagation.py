@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.errors import ShapeError
 from kinechain.sensing.arrays import check_real, readonly
 from kinechain.sensing.covariance import (
@@ -24,7 +25,7 @@ __all__ = ["resolved_covariance", "pixel_point_covariance", "validated_point_cov
 
 def validated_point_covariance(C: Any, n: int, scale: float) -> np.ndarray:
     """``point_covariance`` validated (real, (3, 3) or (n, 3, 3), finite) and converted to m^2."""
-    a = np.asarray(C)
+    a = C if isinstance(C, np.ndarray) else real_floats(C, "point_covariance")
     check_real(a, "point_covariance")
     if a.shape not in ((3, 3), (n, 3, 3)):
         raise ShapeError(

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.errors import ShapeError
 from kinechain.sensing.arrays import readonly
 from kinechain.transform import Transform
 
@@ -71,7 +72,11 @@ class Resolution:
         return float(g) if np.ndim(g) == 0 else readonly(g)
 
     def transform_for(self, row: int) -> Transform:
-        """``T_frame_sensor`` used for point ``row``."""
+        """``T_frame_sensor`` used for point ``row`` (0 <= row < len(self); a negative row
+        counts from the end, as in a list). ShapeError for any other row."""
+        n = len(self)
+        if not isinstance(row, (int, np.integer)) or isinstance(row, bool) or not -n <= row < n:
+            raise ShapeError(f"row must be a point index in [-{n}, {n}), got {row!r}")
         if self.transform is not None:
             return self.transform
         assert self.transforms is not None and self.transform_index is not None

@@ -196,9 +196,9 @@ def resolve_batch(
     s = find_sensor(robot, sensor)
     check_declared_frame(frame, s.name)
     scale = unit_scale(unit)
+    p = as_detections(points)  # (3,) becomes (1, 3): the shape is checked on what was given
     if np.ndim(points) != 2:
         raise ShapeError(f"resolve_batch takes points of shape (N, 3), got {np.shape(points)}")
-    p = as_detections(points)
     target = robot.base_frame if target is None else target
     check_target(robot, target, None)
     Ms = _batch_transforms(robot, Q, len(p), (target, s.name), base_poses, check_limits)

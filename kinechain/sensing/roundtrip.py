@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from kinechain.errors import ShapeError, UnitMismatchError, UntrustedTransformError
 from kinechain.sensing.arrays import check_real, readonly, rows_message
@@ -47,7 +48,7 @@ def unit_scale(unit: Any) -> float:
 
 def as_detections(points: Any) -> np.ndarray:
     """Validated dtype and shape, as float64 (N, 3); finiteness is checked after the pass."""
-    p = np.asarray(points)
+    p = points if isinstance(points, np.ndarray) else real_floats(points, "detections")
     check_real(p, "detections")
     if p.shape[-1:] != (3,) or p.ndim not in (1, 2):
         raise ShapeError(f"detections must have shape (3,) or (N, 3), got {p.shape}")

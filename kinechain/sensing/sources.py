@@ -8,6 +8,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.errors import ConfigurationError, ShapeError, TimestampError
 from kinechain.sensing.arrays import readonly
 from kinechain.sensing.lookup import check_target, classify_base_pose, lookup
@@ -53,16 +54,26 @@ def chain_for(
     buffer = _checked_buffer(robot, state)
     target = robot.base_frame if target is None else target
     check_target(robot, target, buffer.outer_frame)
-    if np.ndim(state.stamp) == 0:
-        st = buffer.configuration_at(state.stamp)
+    stamp = state.stamp
+    if isinstance(stamp, (list, tuple)):  # strictly: ragged, bools, strings refused
+        stamp = real_floats(
+            stamp, "stamps: real numbers of seconds, one per point;", TimestampError
+        )
+    if np.ndim(stamp) == 0:
+        st = buffer.configuration_at(stamp)
         M = lookup(robot, target, sensor, st.values, buffer.base_pose_kind, st.base_pose)
         extra = {"stamp": st.stamp, "gap_before": st.gap_before, "gap_after": st.gap_after}
         return Chain(target, M, None, extra)
-    return _per_point(buffer, sensor, target, n, state.stamp)
+    return _per_point(buffer, sensor, target, n, stamp)
 
 
 def _checked_buffer(robot: Any, state: StateSource) -> Any:
     buffer = state.buffer
+    if not all(hasattr(buffer, a) for a in ("robot", "configuration_at", "check_range")):
+        raise TimestampError(
+            f"buffer must be a StateBuffer holding {robot.name}'s states "
+            f"(kinechain.StateBuffer(robot)), got {type(buffer).__name__}"
+        )
     if buffer.robot is not robot:
         raise ConfigurationError(
             f"buffer holds states of {buffer.robot.name}, not of this {robot.name} instance"
@@ -83,7 +94,9 @@ def _checked_buffer(robot: Any, state: StateSource) -> Any:
 
 def _per_point(buffer: Any, sensor: str, target: str, n: tuple[int, bool], stamp: Any) -> Chain:
     count, single = n
-    st = np.asarray(stamp)
+    st = stamp
+    if not isinstance(stamp, np.ndarray):
+        st = real_floats(stamp, "stamps: real numbers of seconds;", TimestampError)
     if single or st.shape != (count,):
         raise ShapeError(
             f"stamp must be a scalar or have one stamp per point, shape ({count},), got {st.shape}"

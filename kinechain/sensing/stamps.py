@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.errors import TimestampError
 
 __all__ = ["MAX_STAMP_S", "stamp_scalar", "stamps_array"]
@@ -47,7 +48,9 @@ def stamp_scalar(stamp: Any) -> float:
 def stamps_array(stamps: Any) -> np.ndarray:
     """Validated float64 stamps, shape (N,); NaN/inf or beyond ``MAX_STAMP_S``, booleans,
     strings, complex -> :class:`TimestampError` naming rows."""
-    a = np.asarray(stamps)
+    a = stamps
+    if not isinstance(stamps, np.ndarray):
+        a = real_floats(stamps, "stamps: real numbers of seconds;", TimestampError)
     if a.dtype == object or not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
         raise TimestampError(f"stamps must be real numbers of seconds, got dtype {a.dtype}")
     a = a.astype(np.float64, copy=False).reshape(-1)

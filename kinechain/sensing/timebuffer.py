@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_scalar
 from kinechain.batch.checks import real_array
 from kinechain.batch.fk import fk_batch
 from kinechain.batch.plan import batch_plan
@@ -98,12 +99,17 @@ class StateBuffer:
     def __init__(
         self, robot: Any, window: float = DEFAULT_WINDOW_S, *, check_limits: bool = True
     ) -> None:
-        try:
-            w = math.nan if isinstance(window, (bool, np.bool_)) else float(window)
-        except (TypeError, ValueError):
+        try:  # (never a string parsed, a bool taken as 1 s, an imaginary part dropped)
+            w = real_scalar(window, "window", TimestampError)
+        except TimestampError:
             w = math.nan
         if not (w > 0.0 and math.isfinite(w)):
-            raise TimestampError(f"window must be a positive number of seconds, got {window!r}")
+            raise TimestampError(f"window must be a positive number of seconds, got {window!r:.60}")
+        if not all(hasattr(robot, a) for a in ("dof", "joint_names", "joints", "values")):
+            raise ConfigurationError(
+                f"StateBuffer takes the Robot whose states it holds (kinechain.load(...)), "
+                f"got {type(robot).__name__}"
+            )
         self.robot = robot
         self.window = w
         self.check_limits = bool(check_limits)

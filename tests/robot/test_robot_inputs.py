@@ -1,0 +1,41 @@
+"""Hostile arguments of load, random_values and q_from_values: KinechainErrors naming the
+input (raw TypeError/AttributeError/MemoryError before, a complex q silently)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kinechain as kc
+from kinechain.errors import ConfigurationError, RobotNotFoundError, URDFError
+from kinechain.robot.core import MAX_RANDOM_ROWS
+
+
+@pytest.mark.parametrize("what", [None, b"ur5", 5, ["ur5"]])
+def test_load_takes_a_name_a_path_or_text(what):
+    with pytest.raises(RobotNotFoundError, match="load takes a registry name, a URDF or xacro"):
+        kc.load(what)
+
+
+def test_an_srdf_that_is_not_a_path():
+    with pytest.raises(URDFError, match="srdf must be a path to an SRDF file"):
+        kc.load("panda", srdf=1)
+
+
+def test_random_values_arguments(ur5):
+    rng = np.random.default_rng(0)
+    assert ur5.random_values(rng, 0).shape == (0, ur5.dof)
+    assert ur5.random_values(rng, np.int64(3)).shape == (3, ur5.dof)
+    with pytest.raises(ConfigurationError, match="takes a numpy.random.Generator"):
+        ur5.random_values(None)
+    for n in (-1, 2.5, True, "3", MAX_RANDOM_ROWS + 1, 10**12):
+        with pytest.raises(ConfigurationError, match=r"n must be a whole number .*MAX_RANDOM_ROWS"):
+            ur5.random_values(rng, n)
+
+
+def test_q_from_values_refuses_values_that_are_not_real(ur5):
+    with pytest.raises(ConfigurationError, match="q_from_values values must be real numbers"):
+        ur5.q_from_values(np.zeros(ur5.dof) + 1j)  # a complex q before
+    with pytest.raises(ConfigurationError, match="must be real numbers"):
+        ur5.q_from_values(["a"] * ur5.dof)
+    np.testing.assert_array_equal(ur5.q_from_values([0] * ur5.dof), ur5.q(np.zeros(ur5.dof)))

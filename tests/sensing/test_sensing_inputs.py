@@ -1,0 +1,63 @@
+"""Hostile values for resolve, its noise options and the time buffer: each one a
+KinechainError naming the input (a raw ValueError/OverflowError/AttributeError before,
+or, for booleans in a list, a point silently at 1)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinechain import ShapeError, StateBuffer, TimestampError, load
+from kinechain.errors import ConfigurationError
+
+S = "wrist_camera"
+
+
+@pytest.fixture
+def cam():
+    robot = load("ur5_camera")
+    return robot, robot.values()
+
+
+def test_detections_that_are_not_real_numbers(cam):
+    robot, v = cam
+    for bad, match in (([[1, 2, 3], [4, 5]], "detections must be real numbers: setting an array"),
+                       ([True, 0, 1], "detections must be real numbers, not True/False")):  # fmt: skip
+        with pytest.raises(ShapeError, match=match):
+            robot.resolve(bad, sensor=S, joints=v)
+    with pytest.raises(ShapeError, match="detections must be real numbers"):
+        robot.resolve_batch([[1, 2, 3], [4, 5]], np.tile(v, (2, 1)), sensor=S)
+    with pytest.raises(ShapeError, match="point_covariance must be real numbers"):
+        robot.resolve([0, 0, 1], sensor=S, joints=v, point_covariance=[[1, 0], [0]])
+
+
+@pytest.mark.parametrize("keyword", ["joint_sigma"])
+def test_an_int_beyond_float64_as_a_standard_deviation(cam, keyword):
+    robot, v = cam
+    with pytest.raises(ShapeError, match=rf"{keyword} = inf must be finite, >= 0 and at most"):
+        robot.resolve([0, 0, 1], sensor=S, joints=v, **{keyword: 10**400})
+
+
+def test_time_buffer_arguments(cam):
+    robot, v = cam
+    with pytest.raises(ConfigurationError, match="StateBuffer takes the Robot whose states"):
+        StateBuffer(None)
+    for window in ("10", 10**400, True, 1j):  # "10" was parsed as 10 s
+        with pytest.raises(TimestampError, match="window must be a positive number of seconds"):
+            StateBuffer(robot, window=window)
+    buf = StateBuffer(robot)
+    buf.add(0.0, v)
+    buf.add(1.0, v)
+    with pytest.raises(TimestampError, match="buffer must be a StateBuffer holding ur5_camera"):
+        robot.resolve([0, 0, 1], sensor=S, stamp=0.5, buffer="x")
+    with pytest.raises(TimestampError, match="real numbers of seconds"):
+        robot.resolve([[0, 0, 1], [0, 0, 2]], sensor=S, stamp=[[0.5], [0.5, 0.6]], buffer=buf)
+
+
+def test_transform_for_takes_a_point_index(cam):
+    robot, v = cam
+    res = robot.resolve([[0, 0, 1], [0, 0, 2]], sensor=S, joints=v)
+    assert res.transform_for(-1) == res.transform_for(1) == res.transform_for(0)
+    for row in (2, -3, "x", None, 1.0, True):
+        with pytest.raises(ShapeError, match=r"row must be a point index in \[-2, 2\)"):
+            res.transform_for(row)
