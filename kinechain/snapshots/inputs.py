@@ -11,10 +11,31 @@ from typing import Any
 import numpy as np
 
 from kinechain.arrays import real_floats
-from kinechain.errors import FrameNotFoundError, KinechainError, OutputPathError, ShapeError
+from kinechain.constants import MAX_MAGNITUDE
+from kinechain.errors import (
+    ConfigurationError,
+    FrameNotFoundError,
+    KinechainError,
+    OutputPathError,
+    ShapeError,
+)
 from kinechain.snapshots.scene import MESH_MODES
 
-__all__ = ["as_points", "sensor_names", "frame_names", "covariances", "mesh_mode", "page_path"]
+__all__ = [
+    "COVARIANCE_TOLERANCE",
+    "as_points",
+    "check_roots",
+    "check_title",
+    "covariances",
+    "frame_names",
+    "mesh_mode",
+    "page_path",
+    "sensor_names",
+]
+
+#: Asymmetry and negative eigenvalues a drawn covariance may have, relative to its largest
+#: entry [dimensionless] (float64 rounding of a computed covariance, not a wrong one).
+COVARIANCE_TOLERANCE = 1e-9
 
 #: The suffix of a page file (a second positional argument with it is the path).
 PAGE_SUFFIX = ".html"
@@ -31,8 +52,10 @@ def as_points(points: Any, what: str) -> np.ndarray:
         P = P.reshape(1, 3)
     if P.ndim != 2 or P.shape[1] != 3:
         raise ShapeError(f"snapshot: {what} must have shape (N, 3) or (3,) [m], got {P.shape}")
-    if not np.isfinite(P).all():
-        raise ShapeError(f"snapshot: {what} must be finite")
+    if not (np.abs(P) <= MAX_MAGNITUDE).all():  # NaN fails too
+        raise ShapeError(
+            f"snapshot: {what} must be finite and within MAX_MAGNITUDE = {MAX_MAGNITUDE:g} m"
+        )
     return P
 
 
@@ -46,7 +69,7 @@ def sensor_names(robot: Any, sensors: Any) -> list[str]:
         return list(robot.sensors)
     if sensors is False or sensors is None:
         return []
-    names = [sensors] if isinstance(sensors, str) else list(sensors)
+    names = [sensors] if isinstance(sensors, str) else _names(sensors, "sensors")
     for n in names:
         if n not in robot.sensors:
             raise FrameNotFoundError.for_name(n, robot.name, list(robot.sensors), kind="sensor")
@@ -59,10 +82,54 @@ def frame_names(robot: Any, frames: Iterable[str] | str) -> list[str]:
     Raises:
         FrameNotFoundError: an unknown frame (with suggestions).
     """
-    names = [frames] if isinstance(frames, str) else list(frames)
+    if frames is None:
+        return []
+    names = [frames] if isinstance(frames, str) else _names(frames, "frames")
     for f in names:
         robot.frame_index(f)
     return names
+
+
+def _names(values: Any, what: str) -> list[str]:
+    """An iterable of names as a list; ConfigurationError for anything else."""
+    try:
+        names = list(values)
+    except TypeError:
+        raise ConfigurationError(
+            f"snapshot: {what} must be a frame name or a list of names, got {type(values).__name__}"
+        ) from None
+    return names
+
+
+def check_title(title: Any) -> str | None:
+    """``None`` or text UTF-8 can encode (the page is UTF-8); ConfigurationError else."""
+    if title is None:
+        return None
+    if not isinstance(title, str):
+        raise ConfigurationError(f"snapshot: title must be text, got {type(title).__name__}")
+    try:
+        title.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise ConfigurationError(
+            f"snapshot: title holds {title[exc.start : exc.end]!r} at position {exc.start}, "
+            "which UTF-8 cannot encode (a lone surrogate); pass valid text"
+        ) from None
+    return title
+
+
+def check_roots(mesh_roots: Any) -> list[Any]:
+    """``mesh_roots``: one directory path or a list of them; ConfigurationError else."""
+    if isinstance(mesh_roots, (str, os.PathLike)):
+        return [mesh_roots]
+    try:
+        roots = list(mesh_roots)
+    except TypeError:
+        roots = [None]
+    if not all(isinstance(r, (str, os.PathLike)) for r in roots):
+        raise ConfigurationError(
+            f"snapshot: mesh_roots must be directory paths, got {mesh_roots!r:.60}"
+        )
+    return roots
 
 
 def covariances(covariance: Any, n: int) -> np.ndarray | None:
@@ -84,6 +151,16 @@ def covariances(covariance: Any, n: int) -> np.ndarray | None:
             f"snapshot: covariance must be finite with shape (N, 3, 3) for the {n} "
             f"point(s), got {np.shape(covariance)}"
         )
+    scale = np.abs(C).max(axis=(1, 2), initial=0.0)
+    asym = np.abs(C - np.swapaxes(C, 1, 2)).max(axis=(1, 2), initial=0.0)
+    low = np.linalg.eigvalsh((C + np.swapaxes(C, 1, 2)) / 2).min(axis=1, initial=0.0)
+    bad = (asym > COVARIANCE_TOLERANCE * scale) | (low < -COVARIANCE_TOLERANCE * scale)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ShapeError(
+            f"snapshot: covariance {k} must be symmetric positive semi-definite [m^2] "
+            f"(asymmetry {asym[k]:.3g}, smallest eigenvalue {low[k]:.3g})"
+        )
     return C
 
 
@@ -101,6 +178,8 @@ def page_path(joints: Any, path: Any) -> tuple[Any, Any]:
     Raises:
         OutputPathError: no path given.
     """
+    if path is not None and not isinstance(path, (str, os.PathLike)):
+        raise OutputPathError(f"snapshot: path must be a file path, got {type(path).__name__}")
     if path is None:
         is_page = isinstance(joints, os.PathLike) or (
             isinstance(joints, str) and joints.lower().endswith(PAGE_SUFFIX)

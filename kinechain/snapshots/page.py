@@ -55,6 +55,8 @@ from kinechain.snapshots.ghost import GHOST_BUGS, wrong_order_ghost
 from kinechain.snapshots.html_page import page_chunks
 from kinechain.snapshots.inputs import (
     as_points,
+    check_roots,
+    check_title,
     covariances,
     frame_names,
     mesh_mode,
@@ -193,7 +195,7 @@ def _request(robot: Any, path: Any, **kw: Any) -> _Request:
     C = covariances(kw["covariance"], len(P))
     out = Path(os.fspath(path)).absolute()
     output_target(out)  # a directory, device, FIFO or socket is refused before any work
-    roots = robot_roots(robot.urdf.source, robot.package_dirs, kw["mesh_roots"])
+    roots = robot_roots(robot.urdf.source, robot.package_dirs, check_roots(kw["mesh_roots"]))
     return _Request(robot, out, frames, sensors, P, G, C, meshes, roots, bool(kw["strict"]))
 
 
@@ -324,7 +326,7 @@ def snapshot(
         robot, path, frames=frames, sensors=sensors, points=points, ghost=ghost,
         meshes=meshes, covariance=covariance, mesh_roots=mesh_roots, strict=strict,
     )  # fmt: skip
-    return _make(req, joints, title, check_limits, t0)
+    return _make(req, joints, check_title(title), check_limits, t0)
 
 
 def _make(req: _Request, joints: Any, title: str | None, check_limits: bool, t0: float) -> Snapshot:
