@@ -108,8 +108,7 @@ def fk_batch(
         MissingDependencyError: ``backend="numba"`` without numba installed.
     """
     layout = robot.layout
-    if frames is not None and type(frames) is not list and type(frames) is not tuple:
-        frames = frame_sequence(frames)
+    frames = frames if frames is None or type(frames) in (list, tuple) else frame_sequence(frames)
     if (
         type(Q) is np.ndarray
         and out is None
