@@ -281,3 +281,15 @@ def test_project_and_camera_info_refusals(capsys, tmp_path):
         [*argv, "--camera-info", str(tmp_path)],
         f'argument --camera-info: "{tmp_path}" is a directory',
     )
+
+
+def test_digits_of_other_scripts_are_not_numbers(capsys):
+    """Python's float() reads "١" (Arabic-Indic one) as 1.0 and re's \\d matches it."""
+    one_error_line(
+        capsys,
+        ["fk", "ur5_camera", "--joint", "shoulder_pan_joint=\u0661"],
+        "'\u0661' is not a number",
+    )
+    one_error_line(
+        capsys, ["check", "ur5", "--samples", "\u0663"], "'\u0663' is not a whole number"
+    )
