@@ -11,8 +11,7 @@ numbers, or the name of a configuration the SRDF defines) into a float64 vector 
   ``(cos a, sin a)`` at ``idx_q, idx_q + 1``;
 * a floating base's ``q[:7]`` is ``(x, y, z, qx, qy, qz, qw)`` of ``base_pose``.
 
-Defaults: a joint not given takes its neutral value, 0 where its limits contain 0, else
-the middle of its limits (:attr:`RobotLayout.neutral`).
+Defaults: a joint not given takes its neutral value (:attr:`RobotLayout.neutral`).
 """
 
 from __future__ import annotations
@@ -37,6 +36,7 @@ from kinechain.transform import Transform
 from kinechain.urdf.reader import UrdfRobot
 
 __all__ = ["JointInfo", "ConfigurationMap", "not_real"]
+_MASKED = "pass joints.filled(x), or a dict of the joints you know"
 
 #: Types taken as joint values without a closer look (bool is not among them).
 _PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
@@ -174,6 +174,8 @@ class ConfigurationMap:
             return layout.neutral.copy()
         if isinstance(joints, str):
             joints = self.named_configuration(joints)
+        if isinstance(joints, np.ma.MaskedArray):  # (its masked entries have no value)
+            raise ConfigurationError(f"{self.name}: joint values as a masked array; {_MASKED}")
         if not isinstance(joints, np.ndarray) and isinstance(joints, Mapping):
             v = self._mapping_values(joints, strict)
         else:

@@ -39,3 +39,11 @@ def test_q_from_values_refuses_values_that_are_not_real(ur5):
     with pytest.raises(ConfigurationError, match="must be real numbers"):
         ur5.q_from_values(["a"] * ur5.dof)
     np.testing.assert_array_equal(ur5.q_from_values([0] * ur5.dof), ur5.q(np.zeros(ur5.dof)))
+
+
+def test_a_masked_array_is_not_joint_values(ur5):
+    """Its masked entries have no value (a raw TypeError from the limit check before)."""
+    v = np.ma.masked_array(ur5.values(), mask=[0, 1, 0, 0, 0, 0])
+    for call in (ur5.fk, ur5.values, lambda j: ur5.transform("tool0", "world", j)):
+        with pytest.raises(ConfigurationError, match="joint values as a masked array; pass"):
+            call(v)
