@@ -10,13 +10,17 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.constants import ORTHOGONALITY_TOLERANCE
+from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE
 from kinechain.errors import SensorError, suggest
 from kinechain.sensing.lens import DISTORTION_MODELS
+from kinechain.sensing.pixels import real_list, real_number, shown
 
 __all__ = [
     "CALIBRATION_MATRIX_TOLERANCE",
     "IDENTITY9",
+    "MAX_IMAGE_SIZE_PX",
+    "MAX_INTRINSIC_PX",
+    "MIN_FOCAL_PX",
     "image_size",
     "known_model",
     "coefficients",
@@ -25,6 +29,7 @@ __all__ = [
     "calibration_matrix",
     "check_rotation",
     "check_projection",
+    "intrinsic",
     "normalised_intrinsics",
 ]
 
@@ -35,20 +40,40 @@ CALIBRATION_MATRIX_TOLERANCE = 1e-9
 #: The 3x3 identity, row-major: ROS's default rectification.
 IDENTITY9 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
+#: Largest image width or height [px] (and camera_info binning or ROI field): ten times
+#: the largest sensors made; beyond it a size is a unit or parsing mistake.
+MAX_IMAGE_SIZE_PX = 10**6
 
-def image_size(v: Any, width: Any, height: Any) -> int:
-    """One image dimension [px] as an int: a positive integer (or an integral float)."""
-    ok = isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-    ok = ok or (isinstance(v, float) and v.is_integer())
+#: Largest magnitude of ``fx``, ``fy``, ``cx``, ``cy``, ``skew`` and the entries of ``P``
+#: [px]: a million times the largest image, far below float64's range, so projections of
+#: points within the lens's field stay finite.
+MAX_INTRINSIC_PX = 1e12
+
+#: Smallest focal length [px]: a pixel in an image of MAX_IMAGE_SIZE_PX then lies within
+#: 1e18 normalised units of the axis (no overflow in undistortion).
+MIN_FOCAL_PX = 1e-6
+
+
+def image_size(v: Any, width: Any, height: Any, which: str = "size") -> int:
+    """One image dimension [px] as an int: a positive integer (or an integral float) of at
+    most :data:`MAX_IMAGE_SIZE_PX`."""
+    ok = isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+    ok = ok or (isinstance(v, (float, np.floating)) and float(v).is_integer())
     if not ok or v <= 0:
         raise SensorError(
-            f"camera intrinsics: image size {width}x{height} must be positive integers"
+            f"camera intrinsics: image size {shown(width)}x{shown(height)} must be positive "
+            "integers [px]"
+        )
+    if v > MAX_IMAGE_SIZE_PX:
+        raise SensorError(
+            f"camera intrinsics: image {which} = {shown(v)} is beyond MAX_IMAGE_SIZE_PX = "
+            f"{MAX_IMAGE_SIZE_PX} [px]; give the image size in pixels"
         )
     return int(v)
 
 
 def known_model(model: Any, where: str) -> None:
-    if model not in DISTORTION_MODELS:
+    if not isinstance(model, str) or model not in DISTORTION_MODELS:
         close = suggest(str(model), DISTORTION_MODELS)
         hint = f'; did you mean "{close[0]}"?' if close else "."
         raise SensorError(
@@ -60,7 +85,9 @@ def known_model(model: Any, where: str) -> None:
 def coefficients(model: Any, coeffs: Any, where: str) -> tuple[float, ...]:
     known_model(model, "camera intrinsics: distortion_model")
     names = DISTORTION_MODELS[model]
-    c = numbers(coeffs, f"camera intrinsics: {where}", finite_what="distortion coefficients")
+    c = numbers(
+        coeffs, f"camera intrinsics: {where}", "distortion coefficients", bound=MAX_MAGNITUDE
+    )
     if c.size == 0:
         return (0.0,) * len(names)
     if c.size != len(names):
@@ -71,13 +98,21 @@ def coefficients(model: Any, coeffs: Any, where: str) -> tuple[float, ...]:
     return tuple(float(v) for v in c)
 
 
-def numbers(v: Any, where: str, finite_what: str = "entries") -> np.ndarray:
-    try:
-        a = np.asarray(v if v is not None else [], dtype=np.float64).ravel()
-    except (TypeError, ValueError):
-        raise SensorError(f"{where} must be a list of numbers, got {v!r}") from None
+def numbers(
+    v: Any, where: str, finite_what: str = "entries", bound: float = math.inf
+) -> np.ndarray:
+    """``v`` (None: empty) as a flat float64 array of finite real numbers of magnitude at
+    most ``bound``; a :class:`SensorError` naming ``where`` for anything else (strings,
+    complex numbers, booleans, ints beyond float64, ragged lists, NaN/inf)."""
+    a = real_list(v, where)
     if not np.isfinite(a).all():
         raise SensorError(f"{where}: {finite_what} must be finite, got {a.tolist()}")
+    if a.size and np.abs(a).max() > bound:
+        name = "MAX_MAGNITUDE" if bound == MAX_MAGNITUDE else "MAX_INTRINSIC_PX"
+        raise SensorError(
+            f"{where}: {finite_what} must be at most {name} = {bound:g} in magnitude, got "
+            f"{shown(a.tolist(), 120)}"
+        )
     return a
 
 
@@ -103,7 +138,7 @@ def camera_matrix(k: np.ndarray, where: str) -> np.ndarray:
 def calibration_matrix(cam: Any, what: str, m: Any, n: int) -> tuple[float, ...]:
     """``rectification`` (9) or ``projection`` (12) of ``cam`` checked, as a tuple."""
     where = f"camera intrinsics: {what}"
-    a = numbers(m, where)
+    a = numbers(m, where, bound=MAX_INTRINSIC_PX if n == 12 else math.inf)
     if a.size != n:
         raise SensorError(f"{where} must hold {n} numbers, got {a.size}")
     if n == 9:
@@ -144,6 +179,26 @@ def check_projection(p: np.ndarray, K: np.ndarray, d: Any, r: Any, where: str) -
         )
 
 
+_SCALARS = ("fx", "fy", "cx", "cy", "skew")
+
+
+def intrinsic(k: str, v: Any) -> float:
+    """One of ``fx, fy, cx, cy, skew`` [px] as a float: a real number, finite, of magnitude
+    at most :data:`MAX_INTRINSIC_PX`, and at least :data:`MIN_FOCAL_PX` for ``fx``, ``fy``."""
+    x = real_number(v, f"camera intrinsics: {k}", SensorError)
+    where = f"camera intrinsics: {k} = {shown(v)}"
+    focal = k in ("fx", "fy")
+    if not math.isfinite(x) or (focal and x <= 0):
+        raise SensorError(f"{where} must be finite (and > 0 for focal lengths)")
+    if abs(x) > MAX_INTRINSIC_PX or (focal and x < MIN_FOCAL_PX):
+        span = f"from MIN_FOCAL_PX = {MIN_FOCAL_PX:g} to " if focal else "at most "
+        raise SensorError(
+            f"{where} must be {span}MAX_INTRINSIC_PX = {MAX_INTRINSIC_PX:g} [px] in magnitude; "
+            "give intrinsics in pixels"
+        )
+    return x
+
+
 def normalised_intrinsics(cam: Any) -> dict[str, Any]:
     """The fields of a ``CameraIntrinsics`` validated and normalised: floats, int image
     size, the model's full coefficient tuple, checked ``rectification`` and ``projection``
@@ -152,18 +207,9 @@ def normalised_intrinsics(cam: Any) -> dict[str, Any]:
     Raises:
         SensorError: naming the field (see ``CameraIntrinsics``).
     """
-    f: dict[str, Any] = {}
-    for k in ("fx", "fy", "cx", "cy", "skew"):
-        v = getattr(cam, k)
-        if not isinstance(v, (int, float, np.number)) or isinstance(v, bool):
-            raise SensorError(f"camera intrinsics: {k} = {v!r} must be a number")
-        if not math.isfinite(v) or (k in ("fx", "fy") and v <= 0):
-            raise SensorError(
-                f"camera intrinsics: {k} = {v} must be finite (and > 0 for focal lengths)"
-            )
-        f[k] = float(v)
+    f: dict[str, Any] = {k: intrinsic(k, getattr(cam, k)) for k in _SCALARS}
     for k in ("width", "height"):
-        f[k] = image_size(getattr(cam, k), cam.width, cam.height)
+        f[k] = image_size(getattr(cam, k), cam.width, cam.height, k)
     f["distortion"] = coefficients(cam.distortion_model, cam.distortion, "distortion")
     f["distortion_model"] = cam.distortion_model
     f["rectification"] = f["projection"] = None

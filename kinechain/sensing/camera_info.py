@@ -14,6 +14,7 @@ import numpy as np
 
 from kinechain.errors import MissingDependencyError, SensorError
 from kinechain.sensing.calibration import (
+    MAX_IMAGE_SIZE_PX,
     camera_matrix,
     check_projection,
     check_rotation,
@@ -21,6 +22,7 @@ from kinechain.sensing.calibration import (
     numbers,
 )
 from kinechain.sensing.lens import DISTORTION_MODELS
+from kinechain.sensing.pixels import shown
 
 __all__ = ["camera_info_fields", "opencv_fields", "camera_info_dict"]
 
@@ -31,6 +33,8 @@ _YAML_KEYS = {
     "P": "projection_matrix",
 }
 _YAML_SHAPES = {"K": (3, 3), "R": (3, 3), "P": (3, 4)}
+#: Largest rows or cols of a calibration YAML matrix read (D has at most 14 coefficients).
+_MAX_MATRIX_SIDE = 64
 
 
 def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
@@ -42,9 +46,16 @@ def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
             "or pass the parsed dict"
         ) from None
     p = Path(path)
-    if not p.is_file():
+    try:
+        is_file = p.is_file()
+    except (OSError, ValueError):  # a name too long for the file system, ...
+        is_file = False
+    if not is_file:
         raise SensorError(f"camera_info file {p} does not exist or is not a file")
-    text = p.read_text(encoding="utf-8", errors="replace")
+    try:
+        text = p.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise SensorError(f"camera_info file {p} cannot be read: {exc.strerror or exc}") from None
     if text.lstrip().startswith("%YAML:1.0"):
         raise SensorError(
             f"camera_info file {p} is an OpenCV FileStorage file, not ROS camera_info YAML; "
@@ -57,6 +68,10 @@ def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise SensorError(f"camera_info file {p} is not valid YAML{where}: {problem}") from None
+    except (ValueError, TypeError, OverflowError, RecursionError) as exc:
+        # PyYAML's constructors raise these for a bad !!float, date, ... or deep nesting
+        problem = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise SensorError(f"camera_info file {p} is not valid YAML: {problem}") from None
     if not isinstance(data, dict):
         raise SensorError(f"camera_info file {p} must hold a mapping, got {type(data).__name__}")
     return data
@@ -91,11 +106,17 @@ def _field(data: Mapping[str, Any], key: str, src: str) -> Any:
     return data[key]
 
 
+def _model(data: Mapping[str, Any]) -> Any:
+    """The distortion model named by ``data`` (checked later); absent or "": plumb_bob."""
+    m = data.get("distortion_model")
+    return "plumb_bob" if m is None or (isinstance(m, str) and not m) else m
+
+
 def _from_calibration_yaml(data: Mapping[str, Any], src: str) -> dict[str, Any]:
     f: dict[str, Any] = {
         "width": _field(data, "image_width", src),
         "height": _field(data, "image_height", src),
-        "model": data.get("distortion_model") or "plumb_bob",
+        "model": _model(data),
         "binning": (1, 1),
         "roi": None,
     }
@@ -106,7 +127,8 @@ def _from_calibration_yaml(data: Mapping[str, Any], src: str) -> dict[str, Any]:
         entry = _field(data, key, src)
         if not isinstance(entry, Mapping) or not {"rows", "cols", "data"} <= set(entry):
             raise SensorError(f'{src}: field "{key}" must be a mapping of rows, cols and data')
-        rows, cols, vals = entry["rows"], entry["cols"], numbers(entry["data"], f"{src}: {key}")
+        rows, cols = (_dim(entry[k], f'{src}: field "{key}.{k}"') for k in ("rows", "cols"))
+        vals = numbers(entry["data"], f'{src}: field "{key}.data"')
         want = _YAML_SHAPES.get(m, (1, len(vals)))
         if m == "D" and rows == len(vals) and cols == 1:
             want = (len(vals), 1)
@@ -130,7 +152,7 @@ def _from_message(data: Mapping[str, Any], src: str) -> dict[str, Any]:
     f: dict[str, Any] = {
         "width": _field(data, "width", src),
         "height": _field(data, "height", src),
-        "model": data.get("distortion_model") or "plumb_bob",
+        "model": _model(data),
         "names": {m: m.lower() for m in "KDRP"},
     }
     for m in "KDRP":
@@ -142,6 +164,11 @@ def _from_message(data: Mapping[str, Any], src: str) -> dict[str, Any]:
         _count(data.get(b, 0), f'{src}: field "{b}"') for b in ("binning_x", "binning_y")
     )
     roi = data.get("roi")
+    if roi is not None and not isinstance(roi, Mapping) and not hasattr(roi, "x_offset"):
+        raise SensorError(
+            f'{src}: field "roi" = {shown(roi)} must be a mapping (or a RegionOfInterest) of '
+            "x_offset, y_offset, width, height"
+        )
     if roi is not None:
         keys = ("x_offset", "y_offset", "width", "height")
         get_roi = roi.get if isinstance(roi, Mapping) else lambda k, d=0: getattr(roi, k, d)
@@ -151,9 +178,25 @@ def _from_message(data: Mapping[str, Any], src: str) -> dict[str, Any]:
     return f
 
 
+def _dim(v: Any, where: str) -> int:
+    """A matrix's rows or cols: a small non-negative int (checked against the data later)."""
+    if (
+        isinstance(v, (bool, np.bool_))
+        or not isinstance(v, (int, np.integer))
+        or not 0 <= v <= _MAX_MATRIX_SIDE
+    ):
+        raise SensorError(f"{where} = {shown(v)} must be an integer (the matrix's rows or cols)")
+    return int(v)
+
+
 def _count(v: Any, where: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-        raise SensorError(f"{where} = {v!r} must be a non-negative integer")
+    """A size, offset or binning factor [px]: an int from 0 to MAX_IMAGE_SIZE_PX."""
+    bad = isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer))
+    if bad or not 0 <= v <= MAX_IMAGE_SIZE_PX:
+        raise SensorError(
+            f"{where} = {shown(v)} must be a non-negative integer of at most "
+            f"MAX_IMAGE_SIZE_PX = {MAX_IMAGE_SIZE_PX} [px]"
+        )
     return int(v)
 
 
@@ -203,15 +246,15 @@ def _apply_binning_roi(f: dict[str, Any], src: str) -> dict[str, Any]:
         P[0] /= bx
         P[1] /= by
     return {
-        "fx": K[0, 0],
-        "fy": K[1, 1],
-        "cx": K[0, 2],
-        "cy": K[1, 2],
+        "fx": float(K[0, 0]),
+        "fy": float(K[1, 1]),
+        "cx": float(K[0, 2]),
+        "cy": float(K[1, 2]),
         "width": w // bx,
         "height": h // by,
         "distortion_model": model,
         "distortion": tuple(d.tolist()),
-        "skew": K[0, 1],
+        "skew": float(K[0, 1]),
         "rectification": None if R is None else tuple(R.tolist()),
         "projection": None if P is None else tuple(P.ravel().tolist()),
     }
@@ -235,15 +278,15 @@ def opencv_fields(K: Any, D: Any, width: int, height: int, model: str) -> dict[s
             f"({', '.join(names)}){hint}"
         )
     return {
-        "fx": Km[0, 0],
-        "fy": Km[1, 1],
-        "cx": Km[0, 2],
-        "cy": Km[1, 2],
+        "fx": float(Km[0, 0]),
+        "fy": float(Km[1, 1]),
+        "cx": float(Km[0, 2]),
+        "cy": float(Km[1, 2]),
         "width": width,
         "height": height,
         "distortion_model": model,
-        "distortion": tuple(d),
-        "skew": Km[0, 1],
+        "distortion": tuple(d.tolist()),
+        "skew": float(Km[0, 1]),
     }
 
 
@@ -255,10 +298,16 @@ def camera_info_dict(cam: Any, camera_name: str = "camera") -> dict[str, Any]:
         a = np.atleast_2d(a)
         return {"rows": a.shape[0], "cols": a.shape[1], "data": [float(v) for v in a.flat]}
 
+    if not isinstance(camera_name, str):
+        raise SensorError(
+            f"to_camera_info: camera_name = {shown(camera_name)} must be a str (the "
+            "camera_name field of the YAML file)"
+        )
+
     return {
         "image_width": cam.width,
         "image_height": cam.height,
-        "camera_name": str(camera_name),
+        "camera_name": camera_name,
         "camera_matrix": mat(cam.K),
         "distortion_model": cam.distortion_model,
         "distortion_coefficients": mat(cam.D),

@@ -30,8 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.errors import SensorError
-from kinechain.sensing.arrays import frozen, rows_message
+from kinechain.sensing.arrays import frozen, quiet
 from kinechain.sensing.calibration import (
     CALIBRATION_MATRIX_TOLERANCE,
     IDENTITY9,
@@ -43,6 +42,7 @@ from kinechain.sensing.camera_results import (
     Undistortion,
     point_rows,
     rays_to_points,
+    refuse_unconverged,
 )
 from kinechain.sensing.lens import (
     DISTORTION_MODELS,
@@ -57,11 +57,13 @@ from kinechain.sensing.pixels import (
     in_image,
     pixel_rows,
     pixels_and_depth,
+    real_number,
 )
 from kinechain.sensing.undistort import (
     UNDISTORT_MAX_HALVINGS,
     UNDISTORT_MAX_ITERATIONS,
     UNDISTORT_TOLERANCE_PX,
+    pixel_jacobian,
     undistort_rows,
 )
 
@@ -87,22 +89,22 @@ class CameraIntrinsics:
     """A camera: pinhole intrinsics [px], image size [px] and lens distortion.
 
     Args:
-        fx, fy: focal lengths [px], finite and > 0.
-        cx, cy: principal point [px].
-        width, height: image size [px], positive integers.
+        fx, fy: focal lengths [px], from MIN_FOCAL_PX to MAX_INTRINSIC_PX.
+        cx, cy: principal point [px], at most MAX_INTRINSIC_PX in magnitude (as skew).
+        width, height: image size [px], positive integers up to MAX_IMAGE_SIZE_PX.
         distortion_model: ``"plumb_bob"`` (default), ``"rational_polynomial"`` or
             ``"equidistant"``.
         distortion: the model's coefficients in ROS/OpenCV order (5, 8 or 4 of them;
-            ``()``, the default, is all zeros: the ideal pinhole).
+            ``()``, the default, is all zeros: the ideal pinhole), at most MAX_MAGNITUDE.
         skew: ``K[0, 1]`` [px] (``cv2.fisheye``'s ``alpha * fx``).
         rectification: ROS ``R``, 9 numbers row-major, carried for
             :meth:`to_camera_info` (None: identity). It does not affect raw pixels.
         projection: ROS ``P``, 12 numbers row-major, likewise (None: ``[K | 0]``).
 
     Raises:
-        SensorError: a non-finite or non-positive focal length, a non-finite principal
-        point or skew, a non-positive or non-integer image size, an unknown model, a
-        wrong number of coefficients, or a malformed ``rectification``/``projection``.
+        SensorError: naming the field: a number that is not real (a string, never parsed;
+        a complex number, True/False, an int beyond float64) or out of range, an unknown
+        model, a wrong number of coefficients, a malformed ``rectification``/``projection``.
     """
 
     fx: float
@@ -168,23 +170,22 @@ class CameraIntrinsics:
 
         Returns:
             Pixels ``(u, v)`` [px], shape (2,) or (N, 2). Rows of points that are not
-            :meth:`projectable` (``Z <= 0``: behind the camera or in its plane, or
-            beyond the lens's field) are NaN. Pixels may lie outside the image.
+            :meth:`projectable` (``Z <= 0``: behind the camera or in its plane, beyond the
+            lens's field, or a pixel beyond float64) are NaN. Pixels may lie outside the
+            image.
 
         Raises:
             ShapeError: wrong shape, non-real or non-finite points (rows named).
         """
         P, single = point_rows(points)
-        x, y, ok = self._normalise(P)
-        xd, yd = self.lens.distort(x, y)[:2]
-        uv = np.stack([self.fx * xd + self.skew * yd + self.cx, self.fy * yd + self.cy], axis=1)
-        uv[~ok] = np.nan
+        uv = self._project_rows(P)[0]
         return uv[0] if single else uv
 
     def projectable(self, points: Any) -> np.ndarray:
-        """Mask (N,) (or a bool for one point): ``Z > 0`` and within the lens's field."""
+        """Mask (N,) (or a bool for one point): ``Z > 0``, within the lens's field, and a
+        pixel within float64's range."""
         P, single = point_rows(points)
-        ok = self._normalise(P)[2]
+        ok = self._project_rows(P)[1]
         return bool(ok[0]) if single else ok
 
     def visible(self, points: Any) -> np.ndarray:
@@ -198,14 +199,16 @@ class CameraIntrinsics:
         """``d(u, v) / d(X, Y, Z)`` [px per length unit], shape (N, 2, 3) or (2, 3); NaN
         rows where :meth:`project` is NaN."""
         P, single = point_rows(points)
-        x, y, ok = self._normalise(P)
-        M = self._pixel_jacobian(x, y)  # d(uv)/d(xy), (N, 2, 2)
-        iz = 1.0 / np.where(ok, P[:, 2], np.nan)
-        dn = np.zeros((len(P), 2, 3))
-        dn[:, 0, 0] = dn[:, 1, 1] = iz
-        dn[:, 0, 2] = -x * iz
-        dn[:, 1, 2] = -y * iz
-        J = M @ dn
+        _, ok, x, y = self._project_rows(P)
+        with quiet():
+            M = self._pixel_jacobian(x, y)  # d(uv)/d(xy), (N, 2, 2)
+            iz = 1.0 / np.where(ok, P[:, 2], np.nan)
+            dn = np.zeros((len(P), 2, 3))
+            dn[:, 0, 0] = dn[:, 1, 1] = iz
+            dn[:, 0, 2] = -x * iz
+            dn[:, 1, 2] = -y * iz
+            J = M @ dn
+        J[~np.isfinite(J).all(axis=(1, 2))] = np.nan
         return J[0] if single else J
 
     # ------------------------------------------------------------ undistortion
@@ -261,16 +264,7 @@ class CameraIntrinsics:
                 converge); :meth:`back_project_report` returns the mask instead.
         """
         rep = self.back_project_report(uv, depth, depth_kind)
-        bad = ~rep.converged
-        if bad.any():
-            a = np.atleast_2d(np.asarray(uv, float))
-            k = int(np.flatnonzero(bad)[0])
-            raise SensorError(
-                f"pixel (u, v) = ({a[k, 0]:g}, {a[k, 1]:g}) lies beyond the field of the "
-                f"{self.distortion_model} lens ({rows_message(bad)}; round trip "
-                f"{rep.residual_px[k]:.3g} px after {rep.iterations[k]} steps): no ray maps "
-                "to it; use back_project_report(...) for a mask of the pixels that converge"
-            )
+        refuse_unconverged(uv, rep, self.distortion_model)
         return np.array(rep.points)
 
     def back_project_report(self, uv: Any, depth: Any, depth_kind: str = "z") -> BackProjection:
@@ -309,9 +303,9 @@ class CameraIntrinsics:
         """The image border back-projected at ``depth``: shape (4 n, 3), ``n`` pixels per
         edge of ``[-0.5, width - 0.5] x [-0.5, height - 0.5]``, clockwise in the image from
         the top-left corner (top, right, bottom, left edge). Rows whose pixel lies beyond
-        the lens's field are NaN."""
+        the lens's field are NaN. ``n`` is at most ``MAX_BORDER_POINTS // 4``."""
         uv = border_pixels(self.width, self.height, n)
-        rep = self.back_project_report(uv, depth, depth_kind)
+        rep = self.back_project_report(uv, real_number(depth, "border: depth"), depth_kind)
         pts = np.array(rep.points)
         pts[~rep.converged] = np.nan
         return pts
@@ -374,7 +368,6 @@ class CameraIntrinsics:
         ``distortion_model``, ``distortion_coefficients``, ``rectification_matrix``,
         ``projection_matrix``); ``yaml.safe_dump`` writes it. Plain ints and floats, so
         :meth:`from_camera_info` of it gives back an equal object."""
-
         return camera_info_dict(self, camera_name)
 
     # ------------------------------------------------------------ internals
@@ -382,18 +375,23 @@ class CameraIntrinsics:
         Z = P[:, 2]
         front = Z > 0.0
         Zs = np.where(front, Z, 1.0)
-        x, y = P[:, 0] / Zs, P[:, 1] / Zs
-        return x, y, front & (x * x + y * y < self.field_radius**2)
+        with quiet():
+            x, y = P[:, 0] / Zs, P[:, 1] / Zs
+            return x, y, front & (x * x + y * y < self.field_radius**2)
+
+    def _project_rows(self, P: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Pixels (N, 2) of points (N, 3), NaN where not projectable, the mask (N,), and
+        the normalised coordinates ``x, y`` (N,)."""
+        x, y, ok = self._normalise(P)
+        with quiet():
+            xd, yd = self.lens.distort(x, y)[:2]
+            uv = np.stack([self.fx * xd + self.skew * yd + self.cx, self.fy * yd + self.cy], 1)
+        ok &= np.isfinite(uv).all(axis=1)
+        uv[~ok] = np.nan
+        return uv, ok, x, y
 
     def _pixel_jacobian(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """``d(u, v) / d(x, y)`` (N, 2, 2) = ``[[fx, skew], [0, fy]] @ d(xd, yd)/d(x, y)``."""
-        j00, j01, j10, j11 = self.lens.distort(x, y)[2:]
-        M = np.empty((len(x), 2, 2))
-        M[:, 0, 0] = self.fx * j00 + self.skew * j10
-        M[:, 0, 1] = self.fx * j01 + self.skew * j11
-        M[:, 1, 0] = self.fy * j10
-        M[:, 1, 1] = self.fy * j11
-        return M
+        return pixel_jacobian(self.lens, (self.fx, self.skew, self.fy), x, y)
 
     def _undistort_rows(self, a2: np.ndarray) -> Undistortion:
         lin = np.array([self.fx, self.skew, self.fy, self.cx, self.cy])

@@ -26,6 +26,10 @@ from typing import Any
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
+from kinechain.constants import MAX_MAGNITUDE
+from kinechain.errors import SensorError
+from kinechain.sensing.pixels import real_list
+
 __all__ = [
     "DISTORTION_MODELS",
     "LENS_MODELS",
@@ -105,9 +109,26 @@ class LensModel(abc.ABC):
     formula: staticmethod
     kernel_id: int
     n_coefficients: int
+    #: How many coefficients the model takes (0: the pinhole).
+    sizes: tuple[int, ...]
 
-    def __init__(self, coefficients: tuple[float, ...]) -> None:
-        self.coefficients = tuple(float(c) for c in coefficients)
+    def __init__(self, coefficients: Any) -> None:
+        """``coefficients`` in ROS/OpenCV order, real and finite, of magnitude at most
+        ``MAX_MAGNITUDE``, as many as :attr:`sizes` allows; else a :class:`SensorError`."""
+        name = type(self).__name__
+        c = real_list(coefficients, f"{name} coefficients")
+        if c.size not in self.sizes:
+            *most, last = self.sizes[1:]
+            counts = f"{', '.join(map(str, most))} or {last}" if most else str(last)
+            raise SensorError(
+                f"{name} takes {counts} coefficients, got {c.size} (none: the ideal pinhole)"
+            )
+        if not np.isfinite(c).all() or (c.size and np.abs(c).max() > MAX_MAGNITUDE):
+            raise SensorError(
+                f"{name} coefficients must be finite and at most MAX_MAGNITUDE = "
+                f"{MAX_MAGNITUDE:g} in magnitude, got {c.tolist()}"
+            )
+        self.coefficients = tuple(c.tolist())
         self.is_identity = not any(self.coefficients)
         c = self.coefficients + (0.0,) * (self.n_coefficients - len(self.coefficients))
         self.c = np.array(c)
@@ -151,6 +172,7 @@ class BrownConrady(LensModel):
     formula = staticmethod(brown_conrady_map)
     kernel_id = 0
     n_coefficients = 8
+    sizes = (0, 4, 5, 8)
 
     def _fold_radius(self) -> float:
         # r_d(r) = r a(s) / b(s), s = r^2, folds where d r_d / dr = 0, i.e. where
@@ -172,6 +194,7 @@ class Equidistant(LensModel):
     formula = staticmethod(equidistant_map)
     kernel_id = 1
     n_coefficients = 4
+    sizes = (0, 4)
 
     @cached_property
     def theta_max(self) -> float:

@@ -1,5 +1,6 @@
 """Pixel and depth input of the camera model, validated: shapes, real dtypes, finite values,
-pixels inside the image rectangle, positive depths; messages name the rows."""
+pixels inside the image rectangle, positive depths; messages name the rows. And the words
+the camera's input checks use for numbers that are not real (:func:`not_real`)."""
 
 from __future__ import annotations
 
@@ -7,12 +8,22 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats, real_scalar
+from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import SensorError, ShapeError
-from kinechain.sensing.arrays import check_real, rows_message
+from kinechain.sensing.arrays import rows_message
 
 __all__ = [
+    "REAL_NUMBERS_HINT",
+    "not_real",
+    "shown",
     "PIXEL_MARGIN_PX",
     "DEPTH_KINDS",
+    "MAX_BORDER_POINTS",
+    "check_depth_kind",
+    "real_array",
+    "real_number",
+    "real_list",
     "in_image",
     "pixel_rows",
     "pixels_and_depth",
@@ -25,6 +36,98 @@ PIXEL_MARGIN_PX = 0.5
 
 #: What a depth measures: ``"z"`` along the optical axis (REP-118), ``"range"`` along the ray.
 DEPTH_KINDS = ("z", "range")
+
+#: Most points :meth:`~kinechain.sensing.cameras.CameraIntrinsics.border` returns
+#: (4 per pixel along an edge) [count]: each is undistorted, so more would take minutes.
+MAX_BORDER_POINTS = 10**6
+
+
+#: The fix named by a message about numbers that are not real.
+REAL_NUMBERS_HINT = "give real ints or floats (a string is never parsed as a number)"
+
+
+def not_real(v: Any) -> str:
+    """What makes ``v`` not real numbers, or not one (:func:`~kinechain.arrays.real_floats`,
+    :func:`~kinechain.arrays.real_scalar` refused it), for messages: ``"a complex number"``,
+    ``"True/False"``, ``"an int beyond float64"``, ..."""
+    try:
+        a = np.asarray(v)
+    except (TypeError, ValueError):
+        return "nested lists of unequal length"
+    kinds = {"c": "a complex number", "U": "a string", "S": "a string", "b": "True/False"}
+    if a.dtype.kind in kinds or _holds_bool(v):
+        return kinds.get(a.dtype.kind, "True/False")
+    if a.dtype.kind in "iuf":
+        return f"an array of shape {a.shape}"
+    for x in a.ravel():
+        if isinstance(x, int):
+            try:
+                float(x)
+            except OverflowError:
+                return "an int beyond float64"
+        elif not isinstance(x, (float, np.number)):
+            name = type(x).__name__
+            return "None" if x is None else f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
+    return f"dtype {a.dtype}"
+
+
+def _holds_bool(v: Any) -> bool:
+    if isinstance(v, (list, tuple)):
+        return any(_holds_bool(x) for x in v)
+    return isinstance(v, (bool, np.bool_))
+
+
+def shown(v: Any, limit: int = 60) -> str:
+    """``repr(v)`` on one line, cut to about ``limit`` characters, for messages (a
+    400-digit int, an array)."""
+    r = " ".join(repr(v).split())
+    return r if len(r) <= limit else f"{r[: limit - 15]}...{r[-10:]} ({len(r)} characters)"
+
+
+def real_array(values: Any, what: str) -> np.ndarray:
+    """``values`` as float64; a real ndarray is not copied. A :class:`ShapeError` naming
+    ``what`` for what :func:`~kinechain.arrays.real_floats` refuses: strings, complex
+    numbers, booleans (also inside a list), objects such as ints beyond float64, ragged
+    lists."""
+    if isinstance(values, np.ndarray) and values.dtype.kind in "fiu":
+        return values.astype(np.float64, copy=False)
+    try:
+        return real_floats(values, what)
+    except ShapeError:
+        raise ShapeError(
+            f"{what} must be real numbers, got {shown(values)}, which holds "
+            f"{not_real(values)}; {REAL_NUMBERS_HINT}"
+        ) from None
+
+
+def real_list(values: Any, what: str, error: type[Exception] = SensorError) -> np.ndarray:
+    """``values`` (None: empty) as a flat new float64 array; ``error`` naming ``what`` for
+    what :func:`~kinechain.arrays.real_floats` refuses. Finiteness is the caller's."""
+    try:
+        return real_floats([] if values is None else values, what, error).ravel()
+    except error:
+        raise error(
+            f"{what} must be a list of numbers, got {shown(values)}, which holds "
+            f"{not_real(values)}; {REAL_NUMBERS_HINT}"
+        ) from None
+
+
+def real_number(value: Any, what: str, error: type[Exception] = ShapeError) -> float:
+    """One real number as a float; ``error`` naming ``what`` for anything else (a string,
+    a complex number, True/False, None, an int beyond float64, a list)."""
+    try:
+        return real_scalar(value, what, error)
+    except error:
+        raise error(
+            f"{what} = {shown(value)} must be one real number, not {not_real(value)}; "
+            f"{REAL_NUMBERS_HINT}"
+        ) from None
+
+
+def check_depth_kind(depth_kind: Any) -> None:
+    """:class:`SensorError` unless ``depth_kind`` is one of :data:`DEPTH_KINDS`."""
+    if not isinstance(depth_kind, str) or depth_kind not in DEPTH_KINDS:
+        raise SensorError(f'depth_kind must be "z" or "range", got {depth_kind!r}')
 
 
 def in_image(u: np.ndarray, v: np.ndarray, width: int, height: int) -> np.ndarray:
@@ -45,8 +148,7 @@ def _check_in_image(a2: np.ndarray, width: int, height: int) -> None:
 
 
 def _uv_array(uv: Any) -> np.ndarray:
-    a = np.asarray(uv)
-    check_real(a, "pixel coordinates uv")
+    a = real_array(uv, "pixel coordinates uv")
     if a.shape[-1:] != (2,) or a.ndim not in (1, 2):
         raise ShapeError(f"pixel coordinates uv must have shape (2,) or (N, 2), got {a.shape}")
     return a
@@ -65,7 +167,7 @@ def pixel_rows(uv: Any, width: int, height: int) -> tuple[np.ndarray, bool]:
         ShapeError: a wrong shape or dtype, NaN/inf, or a pixel outside the image.
     """
     a = _uv_array(uv)
-    a2 = np.atleast_2d(a).astype(np.float64, copy=False)
+    a2 = np.atleast_2d(a)
     _finite_rows(a2)
     _check_in_image(a2, width, height)
     return a2, a.ndim == 1
@@ -81,32 +183,36 @@ def pixels_and_depth(
         SensorError: an unknown ``depth_kind``. ShapeError: as :func:`pixel_rows`, a depth
         of the wrong shape, or a depth that is not finite and > 0 (rows named).
     """
-    if depth_kind not in DEPTH_KINDS:
-        raise SensorError(f'depth_kind must be "z" or "range", got {depth_kind!r}')
+    check_depth_kind(depth_kind)
     a = _uv_array(uv)
     single, n = a.ndim == 1, len(np.atleast_2d(a))
     z = _depths(depth, n, single, a.shape)
-    a2 = np.atleast_2d(a).astype(np.float64, copy=False)
+    a2 = np.atleast_2d(a)
     _finite_rows(a2)
+    along = "the optical z axis" if depth_kind == "z" else "the ray (range)"
     bad = ~(z > 0.0) | ~np.isfinite(z)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        along = "the optical z axis" if depth_kind == "z" else "the ray (range)"
         raise ShapeError(
             f"depth must be finite and > 0 along {along} ({rows_message(bad)}; "
             f"first: {float(z[k])!r})"
+        )
+    far = z > MAX_MAGNITUDE
+    if far.any():
+        raise ShapeError(
+            f"depth = {float(z[far][0]):g} is beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g} along "
+            f"{along} ({rows_message(far)}); back-projected points would overflow"
         )
     _check_in_image(a2, width, height)
     return a2, single, z
 
 
 def _depths(depth: Any, n: int, single: bool, shape: tuple[int, ...]) -> np.ndarray:
-    d = np.asarray(depth)
-    check_real(d, "depth")
+    d = real_array(depth, "depth")
     if d.ndim == 0:
         return np.full(n, float(d))
     if d.shape == (n,) and not single:
-        return d.astype(np.float64, copy=False)
+        return d
     want = "a scalar" if single else f"a scalar or shape ({n},)"
     raise ShapeError(f"depth must be {want} for uv of shape {shape}, got {d.shape}")
 
@@ -116,10 +222,18 @@ def border_pixels(width: int, height: int, n: int) -> np.ndarray:
     (4 n, 2), clockwise in the image from the top-left corner (top, right, bottom, left).
 
     Raises:
-        SensorError: ``n`` is not a positive integer.
+        SensorError: ``n`` is not a positive integer, or ``4 n`` is more than
+        :data:`MAX_BORDER_POINTS`.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
         raise SensorError(f"border: n = {n!r} must be a positive integer (pixels per edge)")
+    if 4 * n > MAX_BORDER_POINTS:
+        raise SensorError(
+            f"border: n = {shown(n)} pixels per edge: its 4 n points are more than "
+            f"MAX_BORDER_POINTS = {MAX_BORDER_POINTS}; ask for at most "
+            f"{MAX_BORDER_POINTS // 4} per edge"
+        )
+    n = int(n)
     lo, w, h = -PIXEL_MARGIN_PX, width - PIXEL_MARGIN_PX, height - PIXEL_MARGIN_PX
     s = np.arange(n) / n
     return np.concatenate(

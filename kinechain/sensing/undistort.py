@@ -18,13 +18,16 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.errors import SensorError, ShapeError
 from kinechain.sensing.arrays import frozen
 from kinechain.sensing.camera_results import Undistortion
 from kinechain.sensing.lens import LensModel, brown_conrady_map, equidistant_map
+from kinechain.sensing.pixels import real_array
 
 __all__ = [
     "solve",
     "undistort_rows",
+    "pixel_jacobian",
     "UNDISTORT_TOLERANCE_PX",
     "UNDISTORT_MAX_ITERATIONS",
     "UNDISTORT_MAX_HALVINGS",
@@ -52,7 +55,17 @@ UNDISTORT_MAX_HALVINGS = 40
 
 def undistort_rows(lens: LensModel, lin: np.ndarray, a2: np.ndarray) -> Undistortion:
     """Validated pixels ``a2`` (N, 2) [px] undistorted through ``lens`` and
-    ``lin = (fx, skew, fy, cx, cy)`` [px]; the pinhole (all-zero coefficients) in closed form."""
+    ``lin = (fx, skew, fy, cx, cy)`` [px]; the pinhole (all-zero coefficients) in closed form.
+
+    Raises:
+        SensorError: ``lens`` is not a :class:`LensModel`. ShapeError: pixels that are not
+        real and finite of shape (N, 2), or a ``lin`` that is not 5 finite numbers with
+        ``fx, fy > 0``.
+    """
+    lin = _checked_lin(lens, lin)
+    a2 = real_array(a2, "undistort_rows: pixels")
+    if a2.ndim != 2 or a2.shape[1:] != (2,) or not np.isfinite(a2).all():
+        raise ShapeError(f"undistort_rows: pixels must have shape (N, 2), finite, got {a2.shape}")
     u, v = a2[:, 0].copy(), a2[:, 1].copy()  # contiguous, writable: one kernel signature
     fx, s, fy, cx, cy = (float(c) for c in lin)
     if lens.is_identity:
@@ -67,10 +80,39 @@ def undistort_rows(lens: LensModel, lin: np.ndarray, a2: np.ndarray) -> Undistor
     return Undistortion(frozen(xy), frozen(conv), frozen(res), frozen(its))
 
 
+def pixel_jacobian(lens: LensModel, k: Any, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``d(u, v) / d(x, y)`` (N, 2, 2) [px] = ``[[fx, skew], [0, fy]] @ d(xd, yd)/d(x, y)``
+    at normalised ``(x, y)`` (N,), with ``k = (fx, skew, fy)`` [px]."""
+    fx, s, fy = k
+    j00, j01, j10, j11 = lens.distort(x, y)[2:]
+    M = np.empty((len(x), 2, 2))
+    M[:, 0, 0] = fx * j00 + s * j10
+    M[:, 0, 1] = fx * j01 + s * j11
+    M[:, 1, 0] = fy * j10
+    M[:, 1, 1] = fy * j11
+    return M
+
+
+def _checked_lin(lens: Any, lin: Any) -> np.ndarray:
+    if not isinstance(lens, LensModel):
+        raise SensorError(f"lens must be a LensModel (BrownConrady, Equidistant), got {lens!r}")
+    a = real_array(lin, "lin (fx, skew, fy, cx, cy)")
+    if a.shape != (5,) or not np.isfinite(a).all() or not (a[0] > 0 and a[2] > 0):
+        raise ShapeError(
+            f"lin (fx, skew, fy, cx, cy) = {a.tolist()} must be 5 finite numbers [px] with "
+            "fx, fy > 0"
+        )
+    return a
+
+
 def solve(lens: LensModel, u: np.ndarray, v: np.ndarray, lin: np.ndarray):
     """Normalised ``x, y`` (N,), Newton steps (N,), the round trip ``|project(x, y) - uv|``
-    [px] (N,) and whether it converged (N,), for pixels ``(u, v)``; ``lin`` is
-    ``(fx, skew, fy, cx, cy)``."""
+    [px] (N,) and whether it converged (N,), for pixels ``(u, v)`` (N,) [px]; ``lin`` is
+    ``(fx, skew, fy, cx, cy)``. Raises as :func:`undistort_rows`."""
+    lin = _checked_lin(lens, lin)
+    u, v = (np.array(real_array(a, "solve: u, v"), copy=True) for a in (u, v))
+    if u.ndim != 1 or u.shape != v.shape or not (np.isfinite(u).all() and np.isfinite(v).all()):
+        raise ShapeError(f"solve: u {u.shape} and v {v.shape} must be finite, of shape (N,)")
     kernel = _numba_kernel()
     n = len(u)
     theta_max = getattr(lens, "theta_max", 0.0)
