@@ -24,6 +24,14 @@ K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
 PLUMB = (-0.28, 0.07, 8e-4, -5e-4, -0.005)
 
 
+def says(error: type[Exception], fragment: str, f, *args, **kwargs) -> None:
+    """``f(*args, **kwargs)`` raises ``error`` whose message holds ``fragment`` verbatim
+    (the fragments docs/errors.md quotes)."""
+    with pytest.raises(error) as info:
+        f(*args, **kwargs)
+    assert fragment in str(info.value), str(info.value)
+
+
 def pinhole(**over) -> CameraIntrinsics:
     kw = {"fx": 600, "fy": 600, "cx": 320, "cy": 240, "width": 640, "height": 480}
     kw.update(over)
@@ -46,6 +54,8 @@ def test_intrinsics_must_be_real_numbers(field, value):
         SensorError, match=rf"camera intrinsics: {field} = .* must be one real number, not "
     ):
         pinhole(**{field: value})
+    fragment = "camera intrinsics: fx = (600+5j) must be one real number, not a complex number"
+    says(SensorError, fragment, pinhole, fx=600 + 5j)
 
 
 @pytest.mark.parametrize("field", ["fx", "fy", "cx", "cy", "skew"])
@@ -61,8 +71,8 @@ def test_intrinsics_beyond_float64_or_the_bound_are_refused(field):
 
 
 def test_focal_lengths_below_the_bound_are_refused():
-    with pytest.raises(SensorError, match=r"fx = 1e-300 .*MIN_FOCAL_PX = 1e-06"):
-        pinhole(fx=1e-300)
+    fragment = "camera intrinsics: fx = 1e-300 must be from MIN_FOCAL_PX = 1e-06 to "
+    says(SensorError, fragment + "MAX_INTRINSIC_PX = 1e+12 [px] in magnitude", pinhole, fx=1e-300)
     assert pinhole(fx=1, fy=1, cx=0, cy=0).fx == 1.0  # a normalised camera
 
 
@@ -73,6 +83,8 @@ def test_focal_lengths_below_the_bound_are_refused():
 def test_image_size_is_bounded(field, value):
     with pytest.raises(SensorError, match=rf"image {field} = .* MAX_IMAGE_SIZE_PX = 1000000"):
         pinhole(**{field: value})
+    fragment = "camera intrinsics: image width = 1e+308 is beyond MAX_IMAGE_SIZE_PX = 1000000 [px]"
+    says(SensorError, fragment, pinhole, width=1e308)
 
 
 @pytest.mark.parametrize(
@@ -107,11 +119,17 @@ def test_distortion_must_be_real_numbers(value, match):
         pinhole(distortion=value)
     with pytest.raises(SensorError, match=match):
         pinhole(distortion=value)
+    fragment = (
+        "camera intrinsics: distortion must be a list of numbers, got ('0.1', 0, 0, 0, 0), "
+        "which holds a string; give real ints or floats (a string is never parsed as a number)"
+    )
+    says(SensorError, fragment, pinhole, distortion=("0.1", 0, 0, 0, 0))
 
 
 def test_distortion_beyond_the_bound_is_refused():
-    with pytest.raises(SensorError, match=r"distortion coefficients must be at most MAX_MAGNITUDE"):
-        pinhole(distortion=(1e308, 0, 0, 0, 0))
+    fragment = "camera intrinsics: distortion: distortion coefficients must be at most "
+    fragment += "MAX_MAGNITUDE = 1e+100 in magnitude"
+    says(SensorError, fragment, pinhole, distortion=(1e308, 0, 0, 0, 0))
 
 
 @pytest.mark.parametrize("model", [["plumb_bob"], None, 3, np.array(["plumb_bob"])])
@@ -120,6 +138,8 @@ def test_distortion_model_must_be_a_name(model):
         pinhole(distortion_model=model)
     with pytest.raises(SensorError, match="unknown distortion model"):
         CameraIntrinsics.from_opencv(K, None, 640, 480, model=model)
+    fragment = "camera intrinsics: distortion_model: unknown distortion model ['plumb_bob']"
+    says(SensorError, fragment, pinhole, distortion_model=["plumb_bob"])
 
 
 @pytest.mark.parametrize("field", ["rectification", "projection"])
@@ -133,12 +153,14 @@ def test_rectification_and_projection_must_be_real_numbers(field):
         SensorError, match=rf"{field} must be a list of numbers.*which holds an int beyond float64"
     ):
         pinhole(**{field: (BIG,) + tuple(eye[1:])})
+    fragment = "camera intrinsics: rectification must be a list of numbers, got ('1.0', "
+    says(SensorError, fragment, pinhole, rectification=tuple(str(v) for v in np.eye(3).flat))
 
 
 def test_projection_entries_are_bounded():
     P = np.hstack([K, [[1e300], [0], [0]]]).ravel()
-    with pytest.raises(SensorError, match=r"projection: entries must be at most MAX_INTRINSIC_PX"):
-        pinhole(projection=P)
+    fragment = "camera intrinsics: projection: entries must be at most MAX_INTRINSIC_PX = "
+    says(SensorError, fragment + "1e+12 in magnitude", pinhole, projection=P)
 
 
 # ------------------------------------------------------------------ OpenCV
@@ -157,6 +179,10 @@ def test_projection_entries_are_bounded():
 def test_from_opencv_refuses_a_K_that_is_not_real_numbers(Kbad, match):
     with pytest.raises(SensorError, match=rf"from_opencv: K must be a list of numbers.*{match}"):
         CameraIntrinsics.from_opencv(Kbad, np.zeros(5), 640, 480)
+    fragment = "from_opencv: K must be a list of numbers, got [[True, 0, 320], [0, 600, 240], "
+    fragment += "[0, 0, 1]], which holds True/False"
+    Kbool = [[True, 0, 320], [0, 600, 240], [0, 0, 1]]
+    says(SensorError, fragment, CameraIntrinsics.from_opencv, Kbool, None, 640, 480)
 
 
 @pytest.mark.parametrize(
@@ -167,6 +193,16 @@ def test_from_opencv_refuses_a_K_that_is_not_real_numbers(Kbad, match):
 def test_from_opencv_refuses_a_D_that_is_not_real_numbers(Dbad):
     with pytest.raises(SensorError, match="from_opencv: D must be a list of numbers"):
         CameraIntrinsics.from_opencv(K, Dbad, 640, 480)
+    fragment = "from_opencv: D must be a list of numbers, got ('0.1', 0, 0, 0, 0), which holds a "
+    says(
+        SensorError,
+        fragment + "string",
+        CameraIntrinsics.from_opencv,
+        K,
+        ("0.1", 0, 0, 0, 0),
+        640,
+        480,
+    )
 
 
 def test_from_opencv_refuses_an_image_size_beyond_the_bound():
@@ -204,6 +240,15 @@ def _message(**over):
 def test_camera_info_numbers_must_be_real_and_bounded(over, match):
     with pytest.raises(SensorError, match=match):
         CameraIntrinsics.from_camera_info(_message(**over))
+    fragment = 'camera_info: field "k" must be a list of numbers, got '
+    fragment += "['600', 0, 320, 0, 600, 240, 0, 0, 1], which holds a string"
+    k = ["600", 0, 320, 0, 600, 240, 0, 0, 1]
+    says(SensorError, fragment, CameraIntrinsics.from_camera_info, _message(k=k))
+    fragment = 'camera_info: field "binning_x" = 1000000001 must be a non-negative integer of '
+    fragment += "at most MAX_IMAGE_SIZE_PX = 1000000 [px]"
+    says(SensorError, fragment, CameraIntrinsics.from_camera_info, _message(binning_x=10**9 + 1))
+    fragment = "camera_info: field \"roi\" = 'all' must be a mapping (or a RegionOfInterest) of "
+    says(SensorError, fragment, CameraIntrinsics.from_camera_info, _message(roi="all"))
 
 
 YAML = """\
@@ -240,6 +285,8 @@ def test_camera_info_file_with_bad_numbers_is_one_error_line(tmp_path, capsys, w
     assert main([*argv, "--camera-info", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err and "error:" in err
+    if width == 640 and fx != 600:
+        assert 'field "camera_matrix.data" must be a list of numbers, got [' in err
 
 
 @pytest.mark.parametrize(
@@ -251,16 +298,23 @@ def test_camera_info_yaml_the_parser_rejects_is_a_sensor_error(tmp_path, text):
     pytest.importorskip("yaml")
     path = tmp_path / "cam.yaml"
     path.write_text(text)
-    with pytest.raises(SensorError, match=r"camera_info file .* is not valid YAML"):
+    with pytest.raises(SensorError, match=r"camera_info file .* is not valid YAML: \w"):
         CameraIntrinsics.from_camera_info(path)
+    if text.startswith("a: 2001"):
+        says(
+            SensorError,
+            "is not valid YAML: month must be in 1..12",
+            CameraIntrinsics.from_camera_info,
+            path,
+        )
 
 
 def test_camera_info_yaml_matrix_rows_and_cols_must_be_integers():
     good = {"rows": 1, "cols": 5, "data": [0.0] * 5}
     info = {"image_width": 640, "image_height": 480, "distortion_coefficients": good}
     info["camera_matrix"] = {"rows": "3", "cols": 3, "data": K.ravel().tolist()}
-    with pytest.raises(SensorError, match=r'field "camera_matrix.rows" = .3. must be an integer'):
-        CameraIntrinsics.from_camera_info(info)
+    fragment = "camera_info: field \"camera_matrix.rows\" = '3' must be an integer (the matrix's"
+    says(SensorError, fragment, CameraIntrinsics.from_camera_info, info)
     info["camera_matrix"]["rows"] = 3
     info["distortion_coefficients"] = dict(good, rows=True)  # True == 1 is no row count
     with pytest.raises(SensorError, match=r'"distortion_coefficients.rows" = True must be an int'):
@@ -278,8 +332,12 @@ def test_numbers_from_K_are_shown_as_plain_floats():
 
 
 def test_to_camera_info_needs_a_str_name():
-    with pytest.raises(SensorError, match="camera_name = None must be a str"):
-        pinhole().to_camera_info(None)
+    says(
+        SensorError,
+        "to_camera_info: camera_name = None must be a str",
+        pinhole().to_camera_info,
+        None,
+    )
 
 
 # ------------------------------------------------------------------ pixels, points, depths
@@ -310,6 +368,17 @@ def _call(cam, method, uv, depth=1.0):
 def test_pixels_must_be_real_numbers(method, uv, match):
     with pytest.raises(ShapeError, match=match):
         _call(lens_camera(), method, uv)
+    fragment = "pixel coordinates uv must be real numbers, got [True, 240], which holds True/False"
+    says(ShapeError, fragment, _call, lens_camera(), method, [True, 240])
+    fragment = "pixel coordinates uv must be real numbers, got [[1, 2], [3]], which holds nested "
+    says(
+        ShapeError,
+        fragment + "lists of unequal length",
+        _call,
+        lens_camera(),
+        method,
+        [[1, 2], [3]],
+    )
 
 
 @pytest.mark.parametrize("method", [m for m in PIXEL_METHODS if m.startswith("back")])
@@ -330,6 +399,18 @@ def test_depths_must_be_real_and_bounded(method, depth, match):
     uv = [[100, 100], [200, 200]]
     with pytest.raises(ShapeError, match=match):
         _call(lens_camera(), method, uv, depth)
+    fragment = "depth must be real numbers, got True, which holds True/False"
+    says(ShapeError, fragment, _call, lens_camera(), method, uv, True)
+    fragment = "depth = 1e+308 is beyond MAX_MAGNITUDE = 1e+100 along the optical z axis (row(s) "
+    says(
+        ShapeError,
+        fragment + "[0, 1]); back-projected points would overflow",
+        _call,
+        lens_camera(),
+        method,
+        uv,
+        1e308,
+    )
 
 
 @pytest.mark.parametrize("method", ["back_project", "back_project_report"])
@@ -337,6 +418,8 @@ def test_depths_must_be_real_and_bounded(method, depth, match):
 def test_depth_kind_must_be_a_name(method, kind):
     with pytest.raises(SensorError, match='depth_kind must be "z" or "range"'):
         getattr(lens_camera(), method)([100, 100], 1.0, kind)
+    fragment = 'depth_kind must be "z" or "range", got None'
+    says(SensorError, fragment, getattr(lens_camera(), method), [100, 100], 1.0, None)
 
 
 @pytest.mark.parametrize("method", ["project", "projectable", "visible", "project_jacobian"])
@@ -356,6 +439,8 @@ def test_depth_kind_must_be_a_name(method, kind):
 def test_points_must_be_real_numbers(method, points, match):
     with pytest.raises(ShapeError, match=match):
         getattr(lens_camera(), method)(points)
+    fragment = "points must be real numbers, got [[1, 2, 3], [3]], which holds nested lists of "
+    says(ShapeError, fragment + "unequal length", getattr(lens_camera(), method), [[1, 2, 3], [3]])
 
 
 @pytest.mark.parametrize("cam", [pinhole(), lens_camera()], ids=["pinhole", "plumb_bob"])
@@ -389,6 +474,9 @@ def test_points_whose_pixel_overflows_are_not_projectable(cam):
 def test_border_count_is_a_bounded_positive_integer(n, match):
     with pytest.raises(SensorError, match=match):
         pinhole().border(1.0, n)
+    fragment = "border: n = 1000000000 pixels per edge: its 4 n points are more than "
+    fragment += "MAX_BORDER_POINTS = 1000000; ask for at most 250000 per edge"
+    says(SensorError, fragment, pinhole().border, 1.0, 10**9)
     assert pinhole().border(1.0, MAX_BORDER_POINTS // 4).shape == (MAX_BORDER_POINTS, 3)
 
 
@@ -406,6 +494,8 @@ def test_border_depth_is_one_positive_number(depth, match):
         pinhole().border(depth, 2)
     with pytest.raises(ShapeError, match=match):
         pinhole().frustum_corners(depth)
+    fragment = "border: depth = [1.0, 2.0] must be one real number, not an array of shape (2,)"
+    says(ShapeError, fragment, pinhole().border, [1.0, 2.0], 2)
 
 
 # ------------------------------------------------------------------ lower-level helpers
@@ -424,6 +514,8 @@ def test_border_depth_is_one_positive_number(depth, match):
 def test_lens_models_check_their_coefficients(lens, coefficients, match):
     with pytest.raises(SensorError, match=match):
         lens(coefficients)
+    fragment = "BrownConrady takes 4, 5 or 8 coefficients, got 9 (none: the ideal pinhole)"
+    says(SensorError, fragment, BrownConrady, (0.1,) * 9)
     assert BrownConrady(PLUMB).coefficients == PLUMB
 
 
