@@ -80,6 +80,11 @@ def _run_files(client: Any, robot: Any, plan: Any, frames: tuple, args: Any) -> 
     from kinechain.dataset.poses import warm_workers
 
     warm = warm_workers(client, robot, frames)
+    if not warm:
+        raise ConfigurationError(
+            "the Dask scheduler has no workers; start some (dask worker ADDRESS) or drop "
+            "--scheduler to run on a local cluster"
+        )
     print(
         f"FK kernels ready on {len(warm)} worker(s): first call "
         + ", ".join(f"{s:.2f} s" for s in warm.values())
@@ -134,6 +139,12 @@ def _report_states(res: Any) -> None:
         f"names not joints: {list(st.extra_names)}; joints never set: {list(st.missing_joints)}",
         file=sys.stderr,
     )
+    if st.late_joints:
+        print(
+            f"joints first set after the first state (held at neutral before): "
+            f"{list(st.late_joints)}",
+            file=sys.stderr,
+        )
     for line in st.dropped[:MAX_LISTED_PROBLEMS]:
         print(f"dropped: {line}", file=sys.stderr)
     for line in res.problems[:MAX_LISTED_PROBLEMS]:

@@ -7,9 +7,11 @@ import importlib
 from collections.abc import Iterator
 from typing import Any
 
-from kinechain.errors import MissingDependencyError
+import numpy as np
 
-__all__ = ["INSTALL", "kernel_threads", "need"]
+from kinechain.errors import ConfigurationError, MissingDependencyError
+
+__all__ = ["INSTALL", "check_threads", "kernel_threads", "need"]
 
 #: The pip command of each optional extra.
 INSTALL = {"dataset": 'pip install "kinechain[dataset]"', "logs": 'pip install "kinechain[logs]"'}
@@ -26,12 +28,24 @@ def need(module: str, extra: str = "dataset") -> Any:
         ) from None
 
 
+def check_threads(n: Any) -> None:
+    """Refuse a ``kernel_threads`` that is neither ``None`` nor a whole number >= 1."""
+    if n is None:
+        return
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ConfigurationError(
+            f"kernel_threads must be a whole number >= 1 (or None: numba's own setting), got {n!r}"
+        )
+
+
 @contextlib.contextmanager
 def kernel_threads(n: int | None) -> Iterator[None]:
     """Run the compiled FK kernel on ``n`` threads in this (calling) thread.
 
     ``None`` leaves numba's setting; without numba (the numpy backend) nothing changes.
+    Anything but ``None`` or a whole number >= 1 is a ConfigurationError.
     """
+    check_threads(n)
     if n is None:
         yield
         return

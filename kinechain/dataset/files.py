@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from kinechain.dataset.columns import in_context
 from kinechain.dataset.deps import kernel_threads
 from kinechain.dataset.poses import pose_columns
 from kinechain.dataset.states import StateSpec, state_matrix
@@ -39,8 +40,28 @@ class FilePlan:
     spec: StateSpec
 
 
+def _path(value: Any, what: str) -> str:
+    if not isinstance(value, (str, os.PathLike)):
+        raise ConfigurationError(f"{what} must be a path, got {type(value).__name__} {value!r}")
+    return os.fspath(value)
+
+
+def _parquet(read: Any, path: Any) -> Any:
+    """``read(path)`` (a pyarrow.parquet reader); a file it cannot read is a
+    ConfigurationError naming it, never pyarrow's own exception."""
+    import pyarrow as pa
+
+    try:
+        return read(path)
+    except FileNotFoundError:
+        raise ConfigurationError(f'Parquet file "{path}" does not exist') from None
+    except (OSError, pa.ArrowException) as exc:  # ArrowInvalid: not Parquet, truncated
+        raise ConfigurationError(f'"{path}" is not a readable Parquet file: {exc}') from None
+
+
 def input_files(spec: str) -> tuple[Path, list[Path]]:
     """``(root, files)``: a directory's ``*.parquet`` (recursively), a glob, or one file."""
+    spec = _path(spec, "the dataset (a directory, glob or .parquet file)")
     p = Path(spec)
     if p.is_dir():
         files = sorted(f for f in p.rglob("*.parquet") if f.is_file())
@@ -61,7 +82,7 @@ def input_files(spec: str) -> tuple[Path, list[Path]]:
 
 def output_paths(root: Path, files: list[Path], out_dir: str) -> list[Path]:
     """Each file's output path under ``out_dir``; an input is never overwritten."""
-    out = Path(out_dir)
+    out = Path(_path(out_dir, "the output directory"))
     if out.exists() and not out.is_dir():
         raise OutputPathError(f'output "{out}" exists and is not a directory; give -o a directory')
     dsts = [out / f.relative_to(root) for f in files]
@@ -80,7 +101,7 @@ def plan_files(data: str, out_dir: str, spec: StateSpec) -> FilePlan:
 
     root, files = input_files(data)
     dsts = output_paths(root, files, out_dir)
-    names = pq.read_schema(files[0]).names
+    names = _parquet(pq.read_schema, files[0]).names
     missing = [c for c in spec.columns if c not in names]
     if missing:
         raise ConfigurationError(
@@ -90,12 +111,10 @@ def plan_files(data: str, out_dir: str, spec: StateSpec) -> FilePlan:
     return FilePlan(root, tuple(files), tuple(dsts), spec)
 
 
-def _with_poses(src: str, robot: Any, frames: tuple[str, ...], spec: StateSpec,
+def _with_poses(table: Any, robot: Any, frames: tuple[str, ...], spec: StateSpec,
                 check_limits: bool) -> tuple[Any, dict[str, Any]]:  # fmt: skip
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
-    table = pq.read_table(src)
     Q = state_matrix(table, spec)
     with kernel_threads(1):
         M = robot.fk_batch(Q, frames=frames, check_limits=check_limits)
@@ -130,14 +149,11 @@ def poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: St
     """
     import pyarrow.parquet as pq
 
+    table = _parquet(pq.read_table, src)  # its message names the file
     try:
-        table, new = _with_poses(src, robot, frames, spec, check_limits)
+        table, new = _with_poses(table, robot, frames, spec, check_limits)
     except KinechainError as exc:
-        try:
-            wrapped = type(exc)(f"{src}: {exc}")
-        except TypeError:  # pragma: no cover - classes with extra arguments
-            raise exc from None
-        raise wrapped from None
+        raise in_context(exc, str(src)) from None
     Path(dst).parent.mkdir(parents=True, exist_ok=True)
     tmp = f"{dst}.tmp-{os.getpid()}"
     pq.write_table(table, tmp, use_dictionary=dictionary_columns(table))

@@ -18,8 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.dataset.deps import kernel_threads, need
-from kinechain.dataset.states import StateSpec, check_columns, state_matrix
+from kinechain.arrays import real_floats
+from kinechain.dataset.columns import check_table
+from kinechain.dataset.deps import check_threads, kernel_threads, need
+from kinechain.dataset.states import StateSpec, check_columns, name_list, state_matrix
 from kinechain.errors import ConfigurationError, ShapeError
 
 __all__ = [
@@ -31,6 +33,9 @@ __all__ = [
     "pose_names",
     "warm_workers",
 ]
+
+#: The output dtypes :func:`fk_dask` computes.
+FLOAT_DTYPES = (np.float64, np.float32, "float64", "float32")
 
 #: The seven columns :func:`add_poses` writes per frame: position [m] and unit quaternion.
 POSE_FIELDS = ("x", "y", "z", "qx", "qy", "qz", "qw")
@@ -45,7 +50,7 @@ def check_frames(robot: Any, frames: Any) -> tuple[str, ...]:
             f"frames must be a sequence of frame names, got the string {frames!r}; "
             f"pass [{frames!r}]"
         )
-    out = tuple(frames)
+    out = name_list(frames, "frames")
     for f in out:
         robot.frame_index(f)  # FrameNotFoundError with suggestions
     if not out:
@@ -75,15 +80,22 @@ def _fk_block(
 
 
 def _dask_configurations(da: Any, robot: Any, Q: Any) -> Any:
+    if Q is None:
+        raise ConfigurationError(
+            f"Q is None; pass joint values of shape (N, {robot.dof}) in joint_names order"
+        )
     if not isinstance(Q, da.Array):
-        Q = da.from_array(np.asarray(Q), chunks=(max(1, min(len(Q), 1 << 17)), -1))
+        Q = real_floats(Q, "Q", ConfigurationError)  # no bool, str, complex, ragged list
     if Q.ndim != 2 or Q.shape[1] != robot.dof:
+        hint = "; for one configuration pass Q[None, :]" if Q.shape == (robot.dof,) else ""
         raise ConfigurationError(
             f"{robot.name} takes Q of shape (N, {robot.dof}) in joint_names order "
-            f"{list(robot.joint_names)}, got {Q.shape}"
+            f"{list(robot.joint_names)}, got {Q.shape}{hint}"
         )
     if not np.issubdtype(Q.dtype, np.number) or np.issubdtype(Q.dtype, np.complexfloating):
         raise ConfigurationError(f"Q must hold real numbers, got dtype {Q.dtype}")
+    if not isinstance(Q, da.Array):
+        Q = da.from_array(Q, chunks=(max(1, min(len(Q), 1 << 17)), -1))
     return Q.astype(np.float64).rechunk({1: -1})
 
 
@@ -117,7 +129,10 @@ def fk_dask(
     """
     da = need("dask.array")
     fr = check_frames(robot, frames)
-    dt = np.dtype(dtype) if dtype in (np.float64, np.float32, "float64", "float32") else None
+    check_threads(kernel_threads)
+    dt = None
+    if isinstance(dtype, (type, str, np.dtype)) and dtype in FLOAT_DTYPES:
+        dt = np.dtype(dtype)
     if dt is None:
         raise ShapeError(f"dtype must be float64 or float32, got {dtype!r}")
     Q = _dask_configurations(da, robot, Q)
@@ -141,12 +156,17 @@ def pose_columns(M: np.ndarray, frames: Sequence[str]) -> dict[str, np.ndarray]:
     """
     from kinechain.batch.pose_rows import pose_rows
 
+    names = name_list(frames, "frames")
     rows = pose_rows(M)
+    if len(names) != len(rows):
+        raise ShapeError(f"{len(names)} frame names for poses of {len(rows)} frames (M.shape[1])")
+    frames = names
     return {f"{f}.{c}": rows[k, i] for k, f in enumerate(frames) for i, c in enumerate(POSE_FIELDS)}
 
 
 def pose_names(frames: Sequence[str]) -> list[str]:
     """The column names :func:`add_poses` appends for ``frames``, in order."""
+    frames = name_list(frames, "frames")
     return [f"{f}.{c}" for f in frames for c in POSE_FIELDS]
 
 
@@ -198,7 +218,9 @@ def add_poses(
         wrong length, a pose column that already exists. FrameNotFoundError: unknown frame.
         JointLimitError: a state outside the limits (raised when computed).
     """
+    check_table(df, "df (the table of joint states)")
     fr = check_frames(robot, frames)
+    check_threads(kernel_threads)
     spec = StateSpec.build(
         robot, state_column=state_column, joint_columns=joint_columns,
         state_names=state_names, degrees=degrees,
@@ -238,5 +260,10 @@ def warm_workers(
     on-disk cache (``cache=True``); later calls in that process pay nothing. This is the
     first-compile cost a caller should report.
     """
+    if not callable(getattr(client, "run", None)):
+        raise ConfigurationError(
+            f"client must be a distributed.Client, got {type(client).__name__}"
+        )
     fr = check_frames(robot, frames)
+    check_threads(kernel_threads)
     return {str(k): float(v) for k, v in client.run(_first_call, robot, fr, kernel_threads).items()}

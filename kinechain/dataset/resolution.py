@@ -17,10 +17,19 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
+from kinechain.dataset.columns import check_table, in_context, real_column, row_name
 from kinechain.dataset.deps import need
-from kinechain.dataset.states import StateSpec, check_columns, state_matrix
-from kinechain.errors import ConfigurationError, ExtrapolationError, ShapeError, TimestampError
+from kinechain.dataset.states import StateSpec, check_columns, name_list, state_matrix
+from kinechain.errors import (
+    ConfigurationError,
+    ExtrapolationError,
+    KinechainError,
+    ShapeError,
+    TimestampError,
+)
+from kinechain.sensing.stamps import MAX_STAMP_S
 
 __all__ = ["RESOLVED_FIELDS", "per_row_round_trip", "resolve_rows", "resolve_table"]
 
@@ -66,6 +75,25 @@ def _inside(buffer: Any, p: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.zeros_like(ok)
 
 
+def _detections(points: Any, stamps: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Points (N, 3) and stamps (N,) as float64: real numbers only (no str, bool, complex,
+    int beyond float64, ragged list); NaN is kept, for a per-row report."""
+    if points is None or stamps is None:
+        raise ShapeError("points and stamps are required: points (N, 3), one stamp per point")
+    p = real_floats(points, "detections (points)")
+    if p.shape == (3,):
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ShapeError(f"detections (points) must have shape (3,) or (N, 3), got {p.shape}")
+    s = real_floats(stamps, "stamps", TimestampError)
+    if s.ndim > 1:
+        raise TimestampError(f"stamps must be one per detection, shape (N,), got {s.shape}")
+    s = s.reshape(-1)
+    if len(s) != len(p):
+        raise ShapeError(f"one stamp per detection: {len(p)} points, {len(s)} stamps")
+    return p, s
+
+
 def resolve_rows(
     robot: Any,
     buffer: Any,
@@ -90,12 +118,15 @@ def resolve_rows(
         resolved], ``round_trip_error`` [m] (per row), ``gap`` [s] (to the nearest
         buffer sample; outside the buffer, how far outside), ``trusted`` (bool) and
         ``error`` (``None``, or kinechain's message for that row). Rows inside are
-        resolved in one ``robot.resolve`` call; its checks (sensor, target, unit) raise.
+        resolved in one ``robot.resolve`` call; its checks (sensor, target, unit) raise,
+        also when no row is inside.
+
+    Raises:
+        ShapeError: points not (3,) or (N, 3) real numbers (a string, boolean, complex
+            number or int beyond float64), or not one stamp per point.
+        TimestampError: stamps that are not real numbers, or not (N,).
     """
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    s = np.asarray(stamps, dtype=np.float64).reshape(-1)
-    if len(s) != len(p):
-        raise ShapeError(f"one stamp per detection: {len(p)} points, {len(s)} stamps")
+    p, s = _detections(points, stamps)
     n = len(p)
     xyz, eps, gap = np.full((n, 3), np.nan), np.full(n, np.nan), np.full(n, np.nan)
     trusted = np.zeros(n, bool)
@@ -106,11 +137,12 @@ def resolve_rows(
             errors[i] = f"detection {p[i].tolist()} is not finite"
         else:
             errors[i], gap[i] = _outside_message(buffer, float(s[i]))
+    # called with no row inside too: its checks of sensor, target and unit always run
+    res = robot.resolve(
+        p[ok], sensor=sensor, stamp=s[ok], buffer=buffer, target=target, unit=unit,
+        allow_untrusted=True,
+    )  # fmt: skip
     if ok.any():
-        res = robot.resolve(
-            p[ok], sensor=sensor, stamp=s[ok], buffer=buffer, target=target, unit=unit,
-            allow_untrusted=True,
-        )  # fmt: skip
         xyz[ok] = np.asarray(res.points)
         gap[ok] = np.asarray(res.gap)
         eps[ok] = per_row_round_trip(
@@ -143,28 +175,75 @@ class ResolveSpec:
         return self.prefix + field if field in ("x", "y", "z") else field
 
 
-def _episode_buffer(robot: Any, st: Any, spec: ResolveSpec) -> Any:
+def _state_stamps(st: Any, spec: ResolveSpec, where: str) -> np.ndarray:
+    """The state table's stamps [s]: real, finite, within ``MAX_STAMP_S``; else a
+    TimestampError naming the column and the row."""
+    c = spec.state_stamp_column
+    t = real_column(st[c], f"state stamp column {c!r}{where}", st.index, TimestampError)
+    bad = np.flatnonzero(~(np.abs(t) <= MAX_STAMP_S))
+    if len(bad):
+        r = int(bad[0])
+        raise TimestampError(
+            f"state stamp column {c!r}{where}: {row_name(st.index, r)} is {t[r]}; every joint "
+            f"state needs a finite stamp [s] within MAX_STAMP_S = {MAX_STAMP_S:g} s"
+        )
+    return t
+
+
+def _episode_buffer(robot: Any, st: Any, spec: ResolveSpec, episode: Any) -> Any:
     """A buffer of one episode's states (sorted by stamp), covering the whole episode."""
     from kinechain.sensing.timebuffer import StateBuffer
 
-    t = np.asarray(st[spec.state_stamp_column].to_numpy(), dtype=np.float64)
+    where = "" if spec.episode_column is None else f" (episode {episode!r})"
+    t = _state_stamps(st, spec, where)
     Q = state_matrix(st, spec.state)
     span = float(t.max() - t.min()) if len(t) else 0.0
     buf = StateBuffer(robot, window=span + WINDOW_MARGIN_S, check_limits=spec.check_limits)
     for i in np.argsort(t, kind="stable").tolist():
-        buf.add(float(t[i]), Q[i])
+        try:
+            buf.add(float(t[i]), Q[i])
+        except KinechainError as exc:
+            raise in_context(exc, f"state table{where}, {row_name(st.index, i)}") from None
     return buf
 
 
 def _groups(det: Any, states: Any, spec: ResolveSpec) -> list[tuple[Any, np.ndarray, Any]]:
-    """``(episode, detection rows, its states)`` per episode, in order of first detection."""
-    if spec.episode_column is None:
+    """``(episode, detection rows, its states)`` per episode, in order of first detection;
+    detections without an episode (NaN, None) are in no group. A state without an
+    episode is refused."""
+    c = spec.episode_column
+    if c is None:
         return [(None, np.arange(len(det)), states)]
-    det_ep = det[spec.episode_column].to_numpy()
-    st_ep = states[spec.episode_column].to_numpy()
+    st_missing = np.asarray(states[c].isna(), bool)
+    if st_missing.any():
+        r = int(np.flatnonzero(st_missing)[0])
+        raise ConfigurationError(
+            f"state episode column {c!r}: {row_name(states.index, r)} has no episode (NaN or "
+            "None); give every joint state its episode, or pass episode_column=None"
+        )
+    det_ep = det[c].to_numpy()
+    has = ~np.asarray(det[c].isna(), bool)
+    if not has.all():  # None never equals an episode (pd.NA would not even compare)
+        det_ep = np.where(has, det_ep.astype(object), None)
+    st_ep = states[c].to_numpy()
     return [
-        (e, np.flatnonzero(det_ep == e), states[st_ep == e]) for e in dict.fromkeys(det_ep.tolist())
+        (e, np.flatnonzero(det_ep == e), states[st_ep == e])
+        for e in dict.fromkeys(det_ep[has].tolist())
     ]
+
+
+def _partition_columns(det: Any, spec: ResolveSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Points (N, 3) and stamps (N,) of a partition: numbers only (a string, boolean,
+    complex or huge int is refused naming the column and row); NaN is reported per row."""
+    P = np.column_stack(
+        [
+            real_column(det[c], f"detection column {c!r}", det.index, ShapeError)
+            for c in spec.point_columns
+        ]
+    )
+    c = spec.stamp_column
+    S = real_column(det[c], f"detection stamp column {c!r}", det.index, TimestampError)
+    return P.reshape(len(det), 3), S
 
 
 def _resolve_partition(det: Any, states: Any, robot: Any, spec: ResolveSpec) -> Any:
@@ -175,13 +254,17 @@ def _resolve_partition(det: Any, states: Any, robot: Any, spec: ResolveSpec) -> 
         "round_trip_error": np.full(n, np.nan), "gap": np.full(n, np.nan),
         "trusted": np.zeros(n, bool), "error": np.full(n, None, dtype=object),
     }  # fmt: skip
-    P = np.column_stack([det[c].to_numpy(dtype=np.float64) for c in spec.point_columns])
-    S = det[spec.stamp_column].to_numpy(dtype=np.float64)
+    P, S = _partition_columns(det, spec)
+    if spec.episode_column is not None:
+        cols["error"][np.asarray(det[spec.episode_column].isna(), bool)] = (
+            f"{spec.episode_column} is missing (NaN or None): the detection belongs to no "
+            "episode, so no joint state can be chosen"
+        )
     for e, rows, st in _groups(det, states, spec):
         if len(st) == 0:
             cols["error"][rows] = f"episode {e!r} has no joint states in the state table"
             continue
-        buf = _episode_buffer(robot, st, spec)
+        buf = _episode_buffer(robot, st, spec, e)
         r = resolve_rows(
             robot, buf, P[rows], S[rows], sensor=spec.sensor, target=spec.target, unit=spec.unit
         )
@@ -212,7 +295,16 @@ def _resolve_dask(df: Any, state: Any, robot: Any, spec: ResolveSpec) -> Any:
     )
 
 
+def _point_columns(point_columns: Any) -> tuple[str, str, str]:
+    pc = name_list(point_columns, "point_columns", "['x', 'y', 'z']")
+    if len(pc) != 3:
+        raise ConfigurationError(f"point_columns names three columns (x, y, z), got {list(pc)}")
+    return pc  # type: ignore[return-value]
+
+
 def _check_tables(df: Any, state: Any, spec: ResolveSpec) -> None:
+    check_table(df, "df (the detections)")
+    check_table(state, "state (the joint states)")
     ep = [spec.episode_column] if spec.episode_column else []
     check_columns(
         [str(c) for c in df.columns], [*spec.point_columns, spec.stamp_column, *ep],
@@ -258,21 +350,24 @@ def resolve_table(
     appended. A pandas input keeps its row order; a dask input with a dask ``state`` is
     hash-shuffled by episode (sort by stamp if order matters).
 
-    Raises ConfigurationError (a missing column, an invalid state choice), SensorError,
-    FrameNotFoundError, UnitMismatchError (as ``robot.resolve``), TimestampError (two
-    different states at one stamp of one episode).
+    Values are read strictly (no string parsed, no boolean read as 1). Per row (``error``,
+    not raised): a NaN point or stamp, a stamp outside its episode's states, no episode.
+
+    Raises ConfigurationError (a missing column, an invalid state choice, a joint value
+    that is not a number, a state without an episode), ShapeError (a point column that is
+    not numbers), TimestampError (a stamp column that is not numbers, a NaN state stamp,
+    two states at one stamp of one episode), SensorError, FrameNotFoundError,
+    UnitMismatchError (as ``robot.resolve``, checked before any row is read).
     """
-    if sensor not in robot.sensors:
-        robot.resolve(np.zeros(3), sensor=sensor)  # SensorError with suggestions
-    pc = tuple(point_columns)
-    if len(pc) != 3:
-        raise ConfigurationError(f"point_columns names three columns (x, y, z), got {list(pc)}")
+    # SensorError, FrameNotFoundError, UnitMismatchError here, not when computed
+    robot.resolve(np.zeros(3), sensor=sensor, target=target, unit=unit)
+    pc = _point_columns(point_columns)
     state_spec = StateSpec.build(
         robot, state_column=state_column, joint_columns=joint_columns,
         state_names=state_names, degrees=degrees,
     )  # fmt: skip
     spec = ResolveSpec(
-        sensor=sensor, target=target, unit=unit, point_columns=pc,  # type: ignore[arg-type]
+        sensor=sensor, target=target, unit=unit, point_columns=pc,
         stamp_column=stamp_column, state_stamp_column=state_stamp_column or stamp_column,
         episode_column=episode_column, state=state_spec, check_limits=bool(check_limits),
         prefix=f"{target or robot.base_frame}.",

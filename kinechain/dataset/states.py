@@ -15,10 +15,19 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.dataset.columns import (
+    TO_NUMERIC,
+    check_table,
+    describe_item,
+    is_missing,
+    real_column,
+    real_rows,
+    row_name,
+)
 from kinechain.dataset.deps import need
 from kinechain.errors import ConfigurationError
 
-__all__ = ["StateSpec", "check_columns", "column_names", "state_matrix"]
+__all__ = ["StateSpec", "check_columns", "column_names", "name_list", "state_matrix"]
 
 
 def check_columns(columns: Sequence[str], wanted: Sequence[str], what: str) -> None:
@@ -88,6 +97,10 @@ class StateSpec:
                 "give the joint state as state_column='observation.state' (one list column) "
                 "or as joint_columns=[...] (one column per joint), not both and not neither"
             )
+        if not (
+            isinstance(degrees, (bool, np.bool_)) or (type(degrees) is int and degrees in (0, 1))
+        ):
+            raise ConfigurationError(f"degrees must be True or False, got {degrees!r}")
         scale = tuple(
             math.pi / 180.0 if degrees and robot.joints[n].type != "prismatic" else 1.0
             for n in robot.joint_names
@@ -99,8 +112,31 @@ class StateSpec:
         return cls(None, cols, tuple(range(robot.dof)), robot.dof, scale)
 
 
+def name_list(value: Any, what: str, example: str = "") -> tuple[Any, ...]:
+    """``value`` as a tuple of names; a string or a non-sequence is refused (``example``:
+    the fix to print; default ``[value]``)."""
+    if isinstance(value, (str, bytes)):
+        raise ConfigurationError(
+            f"{what} must be a sequence of names, got the string {value!r}; "
+            f"pass {example or repr([value])}"
+        )
+    try:
+        return tuple(value)
+    except TypeError:
+        raise ConfigurationError(
+            f"{what} must be a sequence of names, got {type(value).__name__} {value!r}"
+        ) from None
+
+
 def _list_positions(robot: Any, state_names: Sequence[str] | None) -> tuple[tuple[int, ...], int]:
-    names = tuple(robot.joint_names) if state_names is None else tuple(state_names)
+    names = (
+        tuple(robot.joint_names) if state_names is None else name_list(state_names, "state_names")
+    )
+    twice = [n for k, n in enumerate(names) if n in names[:k]]
+    if twice:
+        raise ConfigurationError(
+            f"state_names names {twice[0]!r} twice; name each entry of the list column once"
+        )
     missing = [n for n in robot.joint_names if n not in names]
     if missing:
         raise ConfigurationError(
@@ -126,7 +162,7 @@ def _joint_columns(robot: Any, joint_columns: Any) -> tuple[str, ...]:
             f"joint_columns must be a sequence of column names, got the string "
             f"{joint_columns!r}; for one list column pass state_column={joint_columns!r}"
         )
-    cols = tuple(str(c) for c in joint_columns)
+    cols = tuple(str(c) for c in name_list(joint_columns, "joint_columns"))
     if len(cols) != robot.dof:
         raise ConfigurationError(
             f"joint_columns needs one column per joint of {robot.name} "
@@ -140,17 +176,26 @@ def _is_arrow_series(values: Any) -> bool:
     return type(dtype).__name__ == "ArrowDtype"
 
 
-def _check_lengths(lengths: np.ndarray, spec: StateSpec) -> None:
+def _length(v: Any) -> int:
+    if isinstance(v, (list, tuple)):
+        return len(v)
+    try:
+        return int(np.size(v))
+    except ValueError:  # pragma: no cover - an object numpy cannot size
+        return -1
+
+
+def _check_lengths(lengths: np.ndarray, spec: StateSpec, index: Any = None) -> None:
     bad = np.flatnonzero(lengths != spec.width)
     if len(bad):
         r = int(bad[0])
         raise ConfigurationError(
-            f"state column {spec.column!r}: row {r} holds {int(lengths[r])} values, expected "
-            f"{spec.width} (one per name of state_names, or joint_names by default)"
+            f"state column {spec.column!r}: {row_name(index, r)} holds {int(lengths[r])} values, "
+            f"expected {spec.width} (one per name of state_names, or joint_names by default)"
         )
 
 
-def _arrow_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
+def _arrow_values(values: Any, spec: StateSpec, n: int, index: Any) -> np.ndarray:
     """An Arrow list column (or a pandas Series backed by Arrow) as float64 (n, width)."""
     pa = need("pyarrow")
     pc = need("pyarrow.compute")
@@ -166,24 +211,24 @@ def _arrow_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
         )
     if arr.null_count:
         row = int(np.flatnonzero(np.asarray(arr.is_null()))[0])
-        raise ConfigurationError(f"state column {col!r}: row {row} is null")
+        raise ConfigurationError(f"state column {col!r}: {row_name(index, row)} is null")
     if not (pa.types.is_fixed_size_list(t) and t.list_size == spec.width):
-        _check_lengths(np.asarray(pc.list_value_length(arr), dtype=np.int64), spec)
+        _check_lengths(np.asarray(pc.list_value_length(arr), dtype=np.int64), spec, index)
     flat = arr.flatten()
-    try:
-        V = np.asarray(flat.to_numpy(zero_copy_only=False), dtype=np.float64)
-    except (TypeError, ValueError, pa.ArrowInvalid):
+    if not (pa.types.is_integer(flat.type) or pa.types.is_floating(flat.type)):
         raise ConfigurationError(
-            f"state column {col!r} must hold numbers, got {flat.type}"
-        ) from None
+            f"state column {col!r} must hold lists of numbers (int or float), got Arrow type "
+            f"{arr.type}" + (f"; {TO_NUMERIC}" if pa.types.is_string(flat.type) else "")
+        )
+    V = np.asarray(flat.to_numpy(zero_copy_only=False), dtype=np.float64)
     return V.reshape(n, spec.width)
 
 
-def _list_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
+def _list_values(values: Any, spec: StateSpec, n: int, index: Any) -> np.ndarray:
     """A list column (pandas Series of arrays/lists, or Arrow) as float64 (n, width)."""
     pa = need("pyarrow")
     if isinstance(values, (pa.Array, pa.ChunkedArray)) or _is_arrow_series(values):
-        return _arrow_values(values, spec, n)
+        return _arrow_values(values, spec, n, index)
     col = spec.column
     seq = list(values)
     if (seq and isinstance(seq[0], str)) or "str" in str(getattr(values, "dtype", "")):
@@ -194,30 +239,36 @@ def _list_values(values: Any, spec: StateSpec, n: int) -> np.ndarray:
             "frame under dask.config.set({'dataframe.convert-string': False}), or read the "
             "Parquet files with dask.dataframe.read_parquet"
         )
-    _check_lengths(np.fromiter((np.size(v) for v in seq), np.int64, len(seq)), spec)
-    try:
-        return np.array(seq, dtype=np.float64).reshape(n, spec.width)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"state column {col!r} must hold numbers") from None
+    for r, v in enumerate(seq):
+        if not isinstance(v, (list, tuple, np.ndarray)):
+            if is_missing(v):
+                what = "is null (no joint state)"
+            elif isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool):
+                what = f"holds the single number {v!r}"
+            else:
+                what = f"holds {describe_item(v)}"
+            raise ConfigurationError(
+                f"state column {col!r}: {row_name(index, r)} {what}; every row needs a list "
+                "of joint values"
+            )
+    _check_lengths(np.fromiter((_length(v) for v in seq), np.int64, len(seq)), spec, index)
+    return real_rows(seq, f"state column {col!r}", spec.width, index)
 
 
 def state_matrix(table: Any, spec: StateSpec) -> np.ndarray:
     """Joint values (N, dof) [rad or m], ``joint_names`` order, from a pandas or Arrow table."""
+    check_table(table, "the state table", arrow=True)
     n = table.num_rows if hasattr(table, "num_rows") else len(table)
     check_columns(column_names(table), spec.columns, "state column")
+    index = getattr(table, "index", None)
     if spec.column is not None:
-        Q = _list_values(table[spec.column], spec, n)
+        Q = _list_values(table[spec.column], spec, n, index)
         if spec.positions != tuple(range(spec.width)):
             Q = Q[:, list(spec.positions)]
     else:
         Q = np.empty((n, len(spec.joint_columns)))
         for k, c in enumerate(spec.joint_columns):
-            col = table[c]
-            a = col.to_numpy() if hasattr(col, "to_numpy") else np.asarray(col)
-            try:
-                Q[:, k] = np.asarray(a, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ConfigurationError(f"joint column {c!r} must hold numbers") from None
+            Q[:, k] = real_column(table[c], f"joint column {c!r}", index)
     scale = np.asarray(spec.scale)
     if (scale != 1.0).any():
         Q = Q * scale

@@ -16,6 +16,7 @@ import numpy as np
 
 from kinechain.dataset.deps import need
 from kinechain.dataset.resolution import resolve_rows
+from kinechain.errors import OutputPathError
 from kinechain.logs.mcap_reading import detections as read_detections
 from kinechain.logs.states import JointStateLog, read_joint_states
 
@@ -59,7 +60,13 @@ class LogResolution:
     def write_parquet(self, path: str | os.PathLike[str]) -> None:
         """Write :meth:`to_arrow` to ``path`` (Parquet)."""
         pq = need("pyarrow.parquet", "logs")
-        pq.write_table(self.to_arrow(), os.fspath(path))
+        pa = need("pyarrow", "logs")
+        if not isinstance(path, (str, os.PathLike)):
+            raise OutputPathError(f"the output must be a path, got {type(path).__name__}")
+        try:
+            pq.write_table(self.to_arrow(), os.fspath(path))
+        except (OSError, pa.ArrowException) as exc:
+            raise OutputPathError(f'cannot write "{os.fspath(path)}": {exc}') from None
 
 
 def _columns(stamps: np.ndarray, in_sensor: np.ndarray, cols: dict[str, Any]) -> dict:
@@ -73,6 +80,17 @@ def _columns(stamps: np.ndarray, in_sensor: np.ndarray, cols: dict[str, Any]) ->
         full[in_sensor] = cols[k]
         out[k] = full
     return out
+
+
+def _other_frame(frame: str, sensor: str) -> str:
+    return (
+        f'detection frame_id "{frame}" is not the sensor "{sensor}"; resolve it with '
+        "the sensor whose frame it is in"
+    )
+
+
+def _at(stamp: float) -> str:
+    return f" at {stamp:.9f} s" if np.isfinite(stamp) else ""
 
 
 def resolve_log(
@@ -98,9 +116,11 @@ def resolve_log(
 
     Returns a :class:`LogResolution`, one row per detection in log order; rows not
     resolved carry NaN coordinates, ``trusted=False`` and their reason in ``error``
-    (also listed in ``problems``). Raises SensorError (unknown sensor),
+    (also listed in ``problems``): outside the buffer, in another frame, or with a
+    malformed ``header.stamp`` (``nanosec`` >= 1e9). Raises SensorError (unknown sensor),
     FrameNotFoundError (unknown target), ConfigurationError (as read_joint_states; a
-    detection topic of another type).
+    detection topic of another type, or one that is not in the log: the message lists the
+    log's topics, since a misspelt topic would otherwise read as no detections at all).
     """
     if sensor not in robot.sensors:
         robot.resolve(np.zeros(3), sensor=sensor)  # SensorError with suggestions
@@ -108,19 +128,17 @@ def resolve_log(
         path, robot, joint_topic, base_topic=base_topic, odom_frame=odom_frame,
         base_child_frame=base_child_frame, check_limits=check_limits,
     )  # fmt: skip
-    stamps, points, frames = read_detections(path, detections)
-    in_sensor = np.array([f == sensor for f in frames], bool)
+    stamps, points, frames, bad = read_detections(path, detections)
+    errors = [b or (None if f == sensor else _other_frame(f, sensor)) for b, f in zip(bad, frames)]
+    use = np.array([e is None for e in errors], bool)
     cols = resolve_rows(
-        robot, states.buffer, points[in_sensor], stamps[in_sensor], sensor=sensor, target=target
+        robot, states.buffer, points[use], stamps[use], sensor=sensor, target=target
     )
-    out = _columns(stamps, in_sensor, cols)
-    for i in np.flatnonzero(~in_sensor).tolist():
-        out["error"][i] = (
-            f'detection frame_id "{frames[i]}" is not the sensor "{sensor}"; resolve it with '
-            "the sensor whose frame it is in"
-        )
+    out = _columns(stamps, use, cols)
+    for i in np.flatnonzero(~use).tolist():
+        out["error"][i] = errors[i]
     out["error"] = out["error"].tolist()
     problems = tuple(
-        f"{detections} #{i} at {stamps[i]:.9f} s: {e}" for i, e in enumerate(out["error"]) if e
+        f"{detections} #{i}{_at(stamps[i])}: {e}" for i, e in enumerate(out["error"]) if e
     )
     return LogResolution(out, target or robot.base_frame, sensor, states, problems)

@@ -364,3 +364,17 @@ def test_lerobot_example_adds_the_poses_fk_gives(so100, tmp_path):
     line = next(l for l in out.splitlines() if l.startswith("chunk-000/episode_000001"))
     xyz = [float(v) for v in re.search(r"at \(([^)]*)\)", line).group(1).split(",")]
     np.testing.assert_allclose(xyz, T.translation, atol=6e-5)
+
+
+def test_cli_dataset_poses_on_a_scheduler_without_workers(so100, tmp_path, capsys):
+    """No worker: the message was distributed's own "No valid workers found"."""
+    from distributed import LocalCluster
+
+    _write_dataset(tmp_path / "in", so100)
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=":0",
+                      silence_logs=logging.ERROR) as empty:  # fmt: skip
+        rc = main(["dataset", "poses", str(tmp_path / "in"), "--robot", "so100", "--frames",
+                   "gripper", "-o", str(tmp_path / "out"), "--scheduler",
+                   empty.scheduler_address])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and "the Dask scheduler has no workers" in err[-1]

@@ -319,3 +319,150 @@ def test_published_mimic_joints_are_known_and_derived(tmp_path):
     poses = panda.fk(dict(zip(panda.joint_names, values[:8])))
     right = poses["panda_rightfinger"].inverse() @ poses["panda_hand"]
     assert right.translation[1] == pytest.approx(0.02)
+
+
+# ------------------------------------------------------------------ malformed logs
+def _write_states(path, states, points=()) -> None:
+    """A log of ``states``: ``(t, names, positions, nanosec or None)`` JointState messages
+    on /joint_states, and ``points``: ``(t, xyz, nanosec or None)`` PointStamped in the
+    wrist camera frame on /detections. ``nanosec`` overrides the header's (malformed)."""
+    from mcap_ros2.writer import Writer
+
+    with open(path, "wb") as f:
+        w = Writer(f)
+        js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE)
+        ps = w.register_msgdef("geometry_msgs/msg/PointStamped", POINT_STAMPED)
+        for i, (t, names, pos, ns) in enumerate(states):
+            header = _header(t, "")
+            if ns is not None:
+                header["stamp"]["nanosec"] = ns
+            msg = {"header": header, "name": names, "position": pos, "velocity": [], "effort": []}
+            w.write_message("/joint_states", js, msg, log_time=i + 1, publish_time=i + 1)
+        for i, (t, p, ns) in enumerate(points):
+            header = _header(t, "wrist_camera")
+            if ns is not None:
+                header["stamp"]["nanosec"] = ns
+            msg = {"header": header, "point": dict(zip("xyz", p))}
+            log_ns = 10**6 + i
+            w.write_message("/detections", ps, msg, log_time=log_ns, publish_time=log_ns)
+        w.finish()
+
+
+def _full(robot, q) -> tuple[list[str], list[float]]:
+    return list(robot.joint_names), [float(v) for v in q]
+
+
+def test_a_topic_not_in_the_log_is_refused_naming_the_topics(robot, log_odom, tmp_path, capsys):
+    """A typo in a topic name read as an empty topic: an empty table and exit 0. Now the
+    error names the log's topics (and the closest one)."""
+    with pytest.raises(kc.ConfigurationError) as exc:
+        resolve_log(log_odom, robot, sensor="wrist_camera", detections="/nope")
+    msg = str(exc.value)
+    assert 'Topic "/nope" is not a topic of the MCAP log' in msg
+    assert "/detections" in msg and "/joint_states" in msg
+    assert "detections= names a geometry_msgs/msg/PointStamped topic; in this log: " in msg
+    with pytest.raises(kc.ConfigurationError, match='did you mean "/joint_states"'):
+        read_joint_states(log_odom, robot, topic="/joint_state")
+    with pytest.raises(kc.ConfigurationError, match='Topic "/odm" is not a topic'):
+        read_joint_states(log_odom, robot, base_topic="/odm")
+    rc = main(["log", "resolve", str(log_odom), "--robot", "ur5_camera", "--sensor",
+               "wrist_camera", "--detections", "/nope", "-o", str(tmp_path / "x.parquet")])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and 'Topic "/nope" is not a topic' in err[-1]
+    assert not (tmp_path / "x.parquet").exists()
+
+
+def test_a_joint_named_twice_in_one_message_is_reported(robot, tmp_path):
+    q = Q0.tolist()
+    names, pos = _full(robot, q)
+    twice = (0.1, [*names, "elbow_joint"], [*pos, q[2] + 0.5], None)  # two elbow values
+    same = (0.2, [*names, "elbow_joint"], [*pos, q[2]], None)  # the same value twice: fine
+    path = tmp_path / "twice.mcap"
+    _write_states(path, [(0.0, names, pos, None), twice, same, (0.3, names, pos, None)])
+    log = read_joint_states(path, robot)
+    lines = [d for d in log.dropped if "named twice" in d]
+    assert len(lines) == 1 and f"{T0 + 0.1:.9f} s" in lines[0]
+    assert 'joint "elbow_joint" is named twice, with positions' in lines[0]
+    assert len(log.buffer) == 3  # 0.0, 0.2, 0.3: the contradictory message is not stored
+
+
+def test_a_message_naming_no_joint_is_not_stored(robot, tmp_path):
+    """An empty name list stored the neutral (or carried-forward) state at its stamp."""
+    names, pos = _full(robot, Q0)
+    path = tmp_path / "empty.mcap"
+    _write_states(path, [(0.0, names, pos, None), (0.1, [], [], None), (0.2, names, pos, None)])
+    log = read_joint_states(path, robot)
+    assert len(log.buffer) == 2 and log.missing_joints == ()
+    assert any(f"{T0 + 0.1:.9f} s: an empty name list (no joint set); skipped" in d
+               for d in log.dropped)  # fmt: skip
+    np.testing.assert_allclose(log.buffer.configuration_at(T0 + 0.1).values, Q0, atol=1e-12)
+    only = tmp_path / "neutral.mcap"
+    _write_states(only, [(0.0, [], [], None)])
+    with pytest.raises(kc.ConfigurationError, match="none of the 1 sensor_msgs/msg/JointState"):
+        read_joint_states(only, robot)
+
+
+def test_a_malformed_stamp_is_reported_per_message(robot, tmp_path):
+    """``nanosec`` >= 1e9 was read as more than a second; now the message is skipped."""
+    names, pos = _full(robot, Q0)
+    path = tmp_path / "nanosec.mcap"
+    states = [(0.0, names, pos, None), (0.1, names, pos, 1_500_000_000), (0.2, names, pos, None)]
+    _write_states(path, states, [(0.1, (0.0, 0.0, 0.5), None), (0.1, (0.0, 0.0, 0.5), 10**9)])
+    log = read_joint_states(path, robot)
+    assert len(log.buffer) == 2
+    assert any("header.stamp nanosec = 1500000000 is not within [0, 1e9)" in d for d in log.dropped)
+    res = resolve_log(path, robot, sensor="wrist_camera", detections="/detections")
+    c = res.columns
+    assert c["error"][0] is None and c["trusted"][0]
+    assert "header.stamp nanosec = 1000000000 is not within [0, 1e9)" in c["error"][1]
+    assert math.isnan(c["x"][1]) and not c["trusted"][1]
+    assert res.problems == (f"/detections #1: {c['error'][1]}",)
+
+
+def test_a_non_finite_position_is_skipped_and_not_carried_forward(robot, tmp_path):
+    names, pos = _full(robot, Q0)
+    bad = [*pos[:2], math.nan, *pos[3:]]
+    path = tmp_path / "nan.mcap"
+    later = (0.2, ["wrist_3_joint"], [0.7], None)  # names one joint: the others carry forward
+    _write_states(path, [(0.0, names, pos, None), (0.1, names, bad, None), later])
+    log = read_joint_states(path, robot)
+    assert any('joint "elbow_joint" has position nan; positions must be finite' in d
+               for d in log.dropped)  # fmt: skip
+    st = log.buffer.configuration_at(T0 + 0.2)
+    assert st.joints["elbow_joint"] == pytest.approx(Q0[2]) and st.joints["wrist_3_joint"] == 0.7
+
+
+def test_two_messages_at_one_stamp_that_disagree_are_reported(robot, tmp_path):
+    names, pos = _full(robot, Q0)
+    path = tmp_path / "clash.mcap"
+    clash = (0.0, ["elbow_joint"], [pos[2] + 0.1], None)  # same stamp, another elbow value
+    _write_states(path, [(0.0, names, pos, None), clash, (0.1, names, pos, None)])
+    log = read_joint_states(path, robot)
+    assert any("in an earlier message at the same stamp" in d for d in log.dropped)
+    assert log.buffer.configuration_at(T0).joints["elbow_joint"] == pytest.approx(Q0[2])
+
+
+def test_a_log_path_that_is_not_a_path_is_refused(robot):
+    for bad in (None, 5):
+        with pytest.raises(kc.ConfigurationError, match="the MCAP log must be a path"):
+            read_joint_states(bad, robot)
+        with pytest.raises(kc.ConfigurationError, match="the MCAP log must be a path"):
+            resolve_log(bad, robot, sensor="wrist_camera", detections="/detections")
+
+
+def test_a_joint_first_named_after_the_first_state_is_reported(robot, tmp_path):
+    """The states before a joint's first message hold it at neutral: said, not silent."""
+    names, pos = _full(robot, Q0)
+    path = tmp_path / "late.mcap"
+    _write_states(path, [(0.0, names[:5], pos[:5], None), (0.1, names, pos, None)])
+    log = read_joint_states(path, robot)
+    assert log.late_joints == ("wrist_3_joint",) and log.missing_joints == ()
+    assert log.buffer.configuration_at(T0).joints["wrist_3_joint"] == 0.0  # neutral, reported
+
+
+def test_writing_the_table_to_a_bad_path_is_an_output_path_error(robot, log_odom, tmp_path):
+    res = resolve_log(log_odom, robot, sensor="wrist_camera", detections="/detections")
+    with pytest.raises(kc.OutputPathError, match="the output must be a path, got NoneType"):
+        res.write_parquet(None)
+    with pytest.raises(kc.OutputPathError, match="cannot write"):
+        res.write_parquet(tmp_path)  # a directory
