@@ -109,10 +109,14 @@ def test_missing_or_wrong_arguments_are_kinechain_errors(ur5):
         fk_dask(ur5, np.zeros((2, 6)), frames=5)
     with pytest.raises(kc.ConfigurationError, match="kernel_threads must be a whole number"):
         fk_dask(ur5, np.zeros((2, 6)), kernel_threads="x")
-    with pytest.raises(kc.ConfigurationError, match="must be a pandas or dask DataFrame, got"):
+    with pytest.raises(kc.ConfigurationError) as exc:
         add_poses(ur5, None, frames=["tool0"], state_column="s")
-    with pytest.raises(kc.ConfigurationError, match="must be a pandas or dask DataFrame, got"):
-        resolve_table(ur5, None, sensor="wrist_camera", state=None, joint_columns=JOINTS)
+    assert "df (the table of joint states) must be a pandas or dask DataFrame, got NoneType" in str(
+        exc.value
+    )
+    with pytest.raises(kc.ConfigurationError) as exc:
+        resolve_table(ur5, [1, 2], sensor="wrist_camera", state=None, joint_columns=JOINTS)
+    assert "df (the detections) must be a pandas or dask DataFrame, got list" in str(exc.value)
 
 
 # ------------------------------------------------------------------ resolve_table
