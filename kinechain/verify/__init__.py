@@ -6,7 +6,9 @@ It stands beside the layer stack and imports nothing of kinechain but the ground
   ``oracle_values``, ``oracle_jacobian``): URDF read by hand, plain 4x4 products, the
   geometric Jacobian; never Pinocchio;
 * :mod:`kinechain.verify.check` (with ``report`` and ``tally``): a robot against the oracle;
-* :mod:`kinechain.verify.drift` (with ``drift_inputs``): the numerical-drift lab.
+* :mod:`kinechain.verify.drift` (with ``drift_inputs``): the numerical-drift lab;
+* :mod:`kinechain.verify.inputs`: the named bounds (those of the command line) and the
+  argument checks the check and the lab share.
 
 The names below load lazily, so ``import kinechain.verify.oracle`` loads neither SciPy nor
 the check. (The function ``check`` is ``kinechain.check`` or ``kinechain.verify.check.check``:

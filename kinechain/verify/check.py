@@ -30,9 +30,11 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.errors import ConfigurationError
 from kinechain.transform import Transform
 from kinechain.verify import oracle
+from kinechain.verify.inputs import MAX_SAMPLES, flag, seed_value, whole_number
 from kinechain.verify.oracle_jacobian import TWIST_LABELS
 from kinechain.verify.report import CheckReport, JacobianError, LinkError
 from kinechain.verify.tally import JacobianTally, PoseTally, rotation_angle
@@ -61,6 +63,70 @@ JacobianFunction = Callable[
 ]
 
 
+#: What :func:`check` reads of a robot (duck-typed), and of its ``urdf``.
+ROBOT_ATTRIBUTES = (
+    "name",
+    "dof",
+    "joint_names",
+    "link_names",
+    "base_frame",
+    "floating_base",
+    "urdf",
+    "values",
+    "sampling_bounds",
+)
+URDF_ATTRIBUTES = ("source", "text", "root")
+
+
+def check_robot(robot: Any, *needs: str) -> None:
+    """``robot`` has what :func:`check` reads (and the methods ``needs``), else a
+    ConfigurationError naming what it lacks."""
+    missing = [a for a in ROBOT_ATTRIBUTES + needs if not hasattr(robot, a)]
+    if not missing:
+        missing = [f"urdf.{a}" for a in URDF_ATTRIBUTES if not hasattr(robot.urdf, a)]
+    if missing:
+        raise ConfigurationError(
+            f'check(robot): robot must be a loaded robot, such as kinechain.load("panda"); '
+            f"got {type(robot).__name__} (it has no {', '.join(missing)})"
+        )
+
+
+def _check_seed(seed: Any) -> int | np.random.Generator:
+    """A seed of :func:`check`: a whole number from 0 to MAX_SEED, or a numpy Generator."""
+    return seed if isinstance(seed, np.random.Generator) else seed_value(seed)
+
+
+def _check_function(value: Any, name: str, kind: str) -> None:
+    """``value`` (the ``name`` argument) is None or callable."""
+    if value is not None and not callable(value):
+        raise ConfigurationError(
+            f"{name} must be a function (a kinechain.verify.check.{kind}) or None for the "
+            f"robot's own, got {type(value).__name__}"
+        )
+
+
+def _checked_poses(got: Any, links: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """The poses a chain under test returned, each a real (4, 4) array (NaN is left to the
+    tally, which counts it as an infinite error), else a ConfigurationError."""
+    if not isinstance(got, Mapping):
+        raise ConfigurationError(
+            f"the chain under test returned {type(got).__name__}, not a mapping "
+            "{link: T_base_link (4, 4)}"
+        )
+    poses = {}
+    for link in links:
+        if link not in got:
+            raise ConfigurationError(f'the chain under test returned no pose for link "{link}"')
+        pose = real_floats(got[link], f'the chain\'s pose of link "{link}"', ConfigurationError)
+        if pose.shape != (4, 4):
+            raise ConfigurationError(
+                f'the chain under test returned a pose of shape {pose.shape} for link "{link}"; '
+                "give T_base_link (4, 4)"
+            )
+        poses[link] = pose
+    return poses
+
+
 def oracle_tree(robot: Any) -> oracle.OracleTree:
     """The oracle's own reading of the robot's URDF: the file itself where there is one
     (its own decoding of the declared encoding), else the robot's URDF text."""
@@ -71,6 +137,7 @@ def oracle_tree(robot: Any) -> oracle.OracleTree:
 def configurations(robot: Any, samples: int, rng: np.random.Generator) -> list[np.ndarray]:
     """Neutral, four limit corners (all lower, all upper, alternating both ways), then
     ``samples`` uniform draws within ``robot.sampling_bounds()``; each (dof,) [rad or m]."""
+    samples = whole_number(samples, "samples", 0, MAX_SAMPLES)
     lo, hi = robot.sampling_bounds()
     configs = [robot.values(None)]
     alt = np.arange(len(lo)) % 2 == 0
@@ -161,7 +228,11 @@ class _JacobianCheck:
                 (None, self.robot.base_frame, world),
                 (link, link, body),
             ):
-                got = self.under_test(link, joints, base_pose, expressed_in)
+                got = real_floats(
+                    self.under_test(link, joints, base_pose, expressed_in),
+                    f'the Jacobian under test of link "{link}"',
+                    ConfigurationError,
+                )
                 self.tally.add(joints, link, label, got, ref[link][:, self.order])
 
 
@@ -179,8 +250,10 @@ def check(
 
     Args:
         robot: a loaded robot (duck-typed; see the module docstring).
-        samples: random configurations within limits (plus neutral and 4 corners).
-        seed: seeds the configurations (and base poses of a floating base).
+        samples: random configurations within limits (plus neutral and 4 corners), a whole
+            number from 0 to :data:`~kinechain.verify.inputs.MAX_SAMPLES`.
+        seed: seeds the configurations (and base poses of a floating base): a whole number
+            from 0 to :data:`~kinechain.verify.inputs.MAX_SEED`, or a numpy Generator.
         chain: the implementation under test, ``(joints, base_pose) -> {link: T_base_link}``;
             default: the Pinocchio-based :meth:`Robot.fk`. Tests feed deliberately
             broken chains here to prove the check can fail.
@@ -189,18 +262,26 @@ def check(
         jacobian: the Jacobian under test (a :data:`JacobianFunction`; implies
             ``jacobians=True``); default: :meth:`Robot.jacobian`.
     """
-    rng = np.random.default_rng(seed)
+    samples = whole_number(samples, "samples", 0, MAX_SAMPLES)
+    rng = np.random.default_rng(_check_seed(seed))
+    jacobians = flag(jacobians, "jacobians") or jacobian is not None
+    _check_function(chain, "chain", "Chain")
+    _check_function(jacobian, "jacobian", "JacobianFunction")
+    needs = ("fk",) if chain is None else ()
+    check_robot(robot, *needs, *(("jacobian",) if jacobians and jacobian is None else ()))
     tree = oracle_tree(robot)
     configs = configurations(robot, samples, rng)
     bases = [_random_base_pose(rng) if robot.floating_base else None for _ in configs]
     under_test = chain or robot_chain(robot)
-    poses = PoseTally(robot.link_names)
+    links = tuple(robot.link_names)
+    poses = PoseTally(links)
     jacobian_check = None
-    if jacobians or jacobian is not None:
+    if jacobians:
         jacobian_check = _JacobianCheck(robot, tree, jacobian or robot_jacobian(robot))
     for v, base in zip(configs, bases):
         joints = dict(zip(robot.joint_names, v.tolist()))
-        poses.add(joints, under_test(joints, base), tree.forward_kinematics(joints, root_pose=base))
+        got = _checked_poses(under_test(joints, base), links)
+        poses.add(joints, got, tree.forward_kinematics(joints, root_pose=base))
         if jacobian_check is not None:
             jacobian_check.add(joints, base)
     extra = jacobian_check.tally.fields() if jacobian_check is not None else {}

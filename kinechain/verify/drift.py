@@ -25,7 +25,6 @@ Measured results and how they compare with the source document's claims are in
 
 from __future__ import annotations
 
-import operator
 import pathlib
 from dataclasses import dataclass, field
 from os import PathLike
@@ -33,12 +32,19 @@ from os import PathLike
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from kinechain.arrays import readonly
+from kinechain.arrays import readonly, real_floats
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
-from kinechain.errors import ConfigurationError, MissingDependencyError, ShapeError
+from kinechain.errors import (
+    ConfigurationError,
+    MissingDependencyError,
+    OutputPathError,
+    ShapeError,
+)
 from kinechain.rotation import reproject_rotation
 from kinechain.verify.drift_inputs import (
     DTYPES,
+    MAX_DRIFT_ANGLE_DEG,
+    MAX_DRIFT_TRANSLATION_M,
     check_cadence,
     check_choices,
     check_dtype,
@@ -46,6 +52,7 @@ from kinechain.verify.drift_inputs import (
     check_positive_int,
     check_transform,
 )
+from kinechain.verify.inputs import MAX_DRIFT_LAB_ITERATIONS, output_file, seed_value
 
 __all__ = [
     "DriftRun",
@@ -116,12 +123,18 @@ class DriftRun:
             object.__setattr__(self, key, value)
 
     def _prefix(self, iterations: int) -> DriftRun:
-        """The run this run would have been with ``iterations`` iterations."""
-        return DriftRun._from_errors(
-            self.dtype,
-            self.reproject_every,
-            self.orthogonality_error[:iterations],
-            self.identity_error[:iterations],
+        """The run this run would have been with ``iterations`` iterations (its arrays are
+        read-only views of this run's: no copy, so many lengths cost no memory)."""
+        crossed = self.crossed_at
+        return DriftRun(
+            dtype=self.dtype,
+            reproject_every=self.reproject_every,
+            iterations=iterations,
+            orthogonality_error=self.orthogonality_error[:iterations],
+            identity_error=self.identity_error[:iterations],
+            crossed_at=crossed if crossed is not None and crossed <= iterations else None,
+            final_orthogonality_error=float(self.orthogonality_error[iterations - 1]),
+            final_identity_error=float(self.identity_error[iterations - 1]),
         )
 
     def to_dict(self) -> dict:
@@ -195,10 +208,13 @@ def reproject(R) -> np.ndarray:
     ``R = U S V^T`` gives ``U diag(1, 1, det(U V^T)) V^T``. The result has
     ``R``'s dtype (float32 or float64; integer input gives float64).
     """
-    M = np.asarray(R)
+    if isinstance(R, np.ndarray) and R.dtype.kind in "fiu":
+        M = R
+    else:  # strings, complex numbers, booleans (also in a list), ragged lists: ShapeError
+        M = real_floats(R, "R")
     if M.shape != (3, 3):
         raise ShapeError(f"R must have shape (3, 3), got {M.shape}")
-    if np.issubdtype(M.dtype, np.integer) or M.dtype == np.bool_:
+    if np.issubdtype(M.dtype, np.integer):
         M = M.astype(np.float64)
     if M.dtype not in DTYPES.values():
         raise ShapeError(f"R must be float32 or float64, got dtype {M.dtype}")
@@ -213,9 +229,11 @@ def initial_transform(
     """A rigid 4x4 float64 transform: a rotation of ``angle_deg`` about a seeded
     random unit axis, and a translation drawn uniformly from
     ``[-translation_scale_m, translation_scale_m]^3`` [m]."""
-    seed = operator.index(seed)
-    angle_deg = check_finite_float(angle_deg, "angle_deg")
-    scale = check_finite_float(translation_scale_m, "translation_scale_m")
+    seed = seed_value(seed)
+    angle_deg = check_finite_float(angle_deg, "angle_deg", MAX_DRIFT_ANGLE_DEG, " deg")
+    scale = check_finite_float(
+        translation_scale_m, "translation_scale_m", MAX_DRIFT_TRANSLATION_M, " m"
+    )
     if scale < 0:
         raise ConfigurationError(f"translation_scale_m must be >= 0, got {scale}")
     rng = np.random.default_rng(seed)
@@ -233,6 +251,7 @@ def run_drift(T0, *, iterations: int, dtype, reproject_every: int | None) -> Dri
     ``reproject_every=k`` re-projects the rotation block onto SO(3) after every
     ``k``-th iteration (``None``: never). Returns the errors after every
     iteration; see the module docstring for what is measured and how.
+    ``iterations`` (and ``k``) are whole numbers from 1 to ``MAX_DRIFT_ITERATIONS``.
     """
     T_start = check_transform(T0)
     iterations = check_positive_int(iterations, "iterations")
@@ -270,12 +289,25 @@ def run_lab(
     The loop is deterministic and does not depend on its length, so each
     (dtype, cadence) runs once for the longest length and the shorter runs are
     its prefixes: exactly what separate runs would give.
+
+    Bounds (:mod:`kinechain.verify.inputs`): each length 1 to ``MAX_DRIFT_ITERATIONS``,
+    at most ``MAX_DRIFT_CHOICES`` items in each sequence, at most
+    ``MAX_DRIFT_LAB_ITERATIONS`` iterations in all; ``seed`` 0 to ``MAX_SEED``;
+    ``|angle_deg| <= MAX_DRIFT_ANGLE_DEG`` (a real number, never a string).
     """
-    seed = operator.index(seed)
-    angle_deg = check_finite_float(angle_deg, "angle_deg")
+    seed = seed_value(seed)
+    angle_deg = check_finite_float(angle_deg, "angle_deg", MAX_DRIFT_ANGLE_DEG, " deg")
     lengths = check_choices(iterations, "iterations", lambda n: check_positive_int(n, "iterations"))
     dtype_names = check_choices(dtypes, "dtypes", lambda d: check_dtype(d)[0])
     cadence_values = check_choices(cadences, "cadences", check_cadence)
+    total = len(dtype_names) * len(cadence_values) * max(lengths)
+    if total > MAX_DRIFT_LAB_ITERATIONS:
+        raise ConfigurationError(
+            f"run_lab would run {total} iterations ({len(dtype_names)} dtypes x "
+            f"{len(cadence_values)} cadences x {max(lengths)}), more than "
+            f"MAX_DRIFT_LAB_ITERATIONS = {MAX_DRIFT_LAB_ITERATIONS}; give fewer cadences, "
+            "dtypes or iterations"
+        )
 
     T0 = initial_transform(seed, angle_deg)
     longest = max(lengths)
@@ -300,6 +332,9 @@ def plot(report: DriftReport, path: str | PathLike) -> pathlib.Path:
         ) from exc
     if not isinstance(report, DriftReport) or not report.runs:
         raise ConfigurationError("plot needs a DriftReport with at least one run")
+    if not all(isinstance(run, DriftRun) and run.iterations >= 1 for run in report.runs):
+        raise ConfigurationError("plot needs a DriftReport whose runs are DriftRuns (run_lab)")
+    out = output_file(path, "plot", "drift.png")
 
     longest: dict[tuple[str, int | None], DriftRun] = {}
     for run in report.runs:
@@ -328,6 +363,8 @@ def plot(report: DriftReport, path: str | PathLike) -> pathlib.Path:
     ax.legend(fontsize="small")
     fig.tight_layout()
 
-    out = pathlib.Path(path)
-    fig.savefig(out, format="png")
+    try:
+        fig.savefig(out, format="png")
+    except OSError as exc:
+        raise OutputPathError(f'plot: cannot write "{out}": {exc.strerror or exc}') from None
     return out

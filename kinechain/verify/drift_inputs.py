@@ -8,18 +8,26 @@ subclass naming the argument: :class:`~kinechain.errors.ShapeError` for dtypes a
 
 from __future__ import annotations
 
-import math
-import operator
+import itertools
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from kinechain.constants import ORTHOGONALITY_TOLERANCE
+from kinechain.arrays import real_floats
+from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE
 from kinechain.errors import ConfigurationError, NotRigidError, ShapeError
+from kinechain.verify.inputs import (
+    MAX_DRIFT_CHOICES,
+    MAX_DRIFT_ITERATIONS,
+    real_number,
+    whole_number,
+)
 
 __all__ = [
     "DTYPES",
+    "MAX_DRIFT_ANGLE_DEG",
+    "MAX_DRIFT_TRANSLATION_M",
     "check_cadence",
     "check_choices",
     "check_dtype",
@@ -30,6 +38,13 @@ __all__ = [
 
 #: The loop dtypes the lab accepts, by name.
 DTYPES = {"float32": np.dtype(np.float32), "float64": np.dtype(np.float64)}
+
+#: Largest translation of the lab's start transform [m] (``T0``, ``translation_scale_m``):
+#: float32 holds up to 3.4e38, and ``T @ T @ inv(T)`` must not overflow it.
+MAX_DRIFT_TRANSLATION_M = 1e30
+#: Largest ``|angle_deg|`` of the lab's start rotation [deg]: a larger angle is the same
+#: rotation as one within it (and beyond ~1e17 deg float64 keeps no fraction of a turn).
+MAX_DRIFT_ANGLE_DEG = 360.0
 
 _BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
@@ -47,14 +62,10 @@ def check_dtype(dtype: Any) -> tuple[str, np.dtype]:
     return resolved.name, resolved
 
 
-def check_positive_int(value: Any, name: str) -> int:
-    """``value`` as an int >= 1 (a bool is refused); ``name`` names it in messages."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ConfigurationError(f"{name} must be a positive integer, got {value!r}")
-    value = operator.index(value)
-    if value < 1:
-        raise ConfigurationError(f"{name} must be a positive integer, got {value}")
-    return value
+def check_positive_int(value: Any, name: str, bound: int = MAX_DRIFT_ITERATIONS) -> int:
+    """``value`` as an int from 1 to ``bound`` (a bool, a float or a string is refused);
+    ``name`` names it in messages."""
+    return whole_number(value, name, 1, bound)
 
 
 def check_cadence(reproject_every: Any) -> int | None:
@@ -64,25 +75,22 @@ def check_cadence(reproject_every: Any) -> int | None:
     return check_positive_int(reproject_every, "reproject_every (or None for never)")
 
 
-def check_finite_float(value: Any, name: str) -> float:
-    """``value`` as a finite float; ``name`` names it in messages."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(f"{name} must be a finite number, got {value!r}") from exc
-    if not math.isfinite(number):
-        raise ConfigurationError(f"{name} must be a finite number, got {value!r}")
-    return number
+def check_finite_float(
+    value: Any, name: str, bound: float = MAX_MAGNITUDE, unit: str = ""
+) -> float:
+    """``value`` as a finite float with ``|value| <= bound``; never a string (not parsed),
+    a bool, a complex number or None; ``name`` names it in messages."""
+    return real_number(value, name, bound, unit)
 
 
 def check_transform(T0: Any) -> np.ndarray:
-    """``T0`` as a float64 rigid transform (4, 4): proper rotation, bottom row [0, 0, 0, 1]."""
-    T = np.asarray(T0)
+    """``T0`` as a float64 rigid transform (4, 4): real numbers, a proper rotation, a
+    translation within :data:`MAX_DRIFT_TRANSLATION_M`, bottom row [0, 0, 0, 1]."""
+    if isinstance(T0, np.ndarray) and T0.dtype.kind not in "fiu":
+        raise ShapeError(f"T0 must be a real array, got dtype {T0.dtype}")
+    T = real_floats(T0, "T0")
     if T.shape != (4, 4):
         raise ShapeError(f"T0 must have shape (4, 4), got {T.shape}")
-    if not (np.issubdtype(T.dtype, np.floating) or np.issubdtype(T.dtype, np.integer)):
-        raise ShapeError(f"T0 must be a real array, got dtype {T.dtype}")
-    T = T.astype(np.float64)
     if not np.all(np.isfinite(T)):
         raise ShapeError("T0 holds NaN or inf")
     R = T[:3, :3]
@@ -95,14 +103,26 @@ def check_transform(T0: Any) -> np.ndarray:
         )
     if not np.array_equal(T[3], _BOTTOM_ROW):
         raise NotRigidError(f"T0's bottom row must be [0, 0, 0, 1], got {T[3].tolist()}", error)
+    reach = float(np.abs(T[:3, 3]).max())
+    if reach > MAX_DRIFT_TRANSLATION_M:
+        raise ShapeError(
+            f"T0's translation {reach:.3g} m is beyond MAX_DRIFT_TRANSLATION_M = "
+            f"{MAX_DRIFT_TRANSLATION_M:g} m: float32 products would overflow"
+        )
     return T
 
 
 def check_choices(values: Any, name: str, check: Callable[[Any], Any]) -> tuple:
-    """A non-empty sequence, each item through ``check``, repeats dropped (order kept)."""
+    """A non-empty sequence of at most :data:`MAX_DRIFT_CHOICES` items, each through
+    ``check``, repeats dropped (order kept). An endless iterable is refused, not drained."""
     if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
         raise ConfigurationError(f"{name} must be a sequence, got {values!r}")
-    checked = tuple(check(v) for v in values)
+    items = list(itertools.islice(values, MAX_DRIFT_CHOICES + 1))
+    if len(items) > MAX_DRIFT_CHOICES:
+        raise ConfigurationError(
+            f"{name} has more than MAX_DRIFT_CHOICES = {MAX_DRIFT_CHOICES} items; give fewer"
+        )
+    checked = tuple(check(v) for v in items)
     if not checked:
         raise ConfigurationError(f"{name} must not be empty")
     return tuple(dict.fromkeys(checked))  # drop repeats, keep order

@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kinechain.errors import FrameNotFoundError
+from kinechain.errors import ConfigurationError, FrameNotFoundError
 from kinechain.verify.oracle_geometry import (
     JOINT_TYPES,
     JointValue,
@@ -203,8 +203,9 @@ class OracleTree:
         root link's origin and its angular velocity, both in the root link's frame, i.e.
         Pinocchio's free-flyer velocity ``v[:6]`` (LOCAL to the root link).
         """
-        self._check_link("frame", frame)
+        self._check_link("frame", frame, required=True)
         self._check_link("expressed_in", expressed_in)
+        include_base = _flag(include_base, "include_base")
         values = joint_values(self.name, self.joints, self._by_name, joints)
         poses, joint_frames = self._compose(values, base_pose, "base_pose")
         return self._jacobian_at(frame, poses, joint_frames, include_base, expressed_in)
@@ -221,9 +222,15 @@ class OracleTree:
         """``{frame: J}`` (6, n) for each link in ``frames`` (default: every link), from one
         FK: each the matrix :meth:`jacobian` gives for that frame, expressed in the base
         frame, or with ``body=True`` in the frame itself (``expressed_in=frame``)."""
+        if isinstance(frames, (str, bytes)) or not (frames is None or _iterable(frames)):
+            raise ConfigurationError(
+                f"jacobians frames must be a list of link names (or None for every link), "
+                f"got {type(frames).__name__}; for one link use jacobian(frame)"
+            )
         frames = self.links if frames is None else tuple(frames)
         for frame in frames:
-            self._check_link("frame", frame)
+            self._check_link("frame", frame, required=True)
+        body, include_base = _flag(body, "body"), _flag(include_base, "include_base")
         values = joint_values(self.name, self.joints, self._by_name, joints)
         poses, joint_frames = self._compose(values, base_pose, "base_pose")
         return {
@@ -260,9 +267,12 @@ class OracleTree:
             expressed_in=expressed_in,
         )
 
-    def _check_link(self, what: str, link: object) -> None:
-        """``link`` (the ``what`` argument of :meth:`jacobian`) is None or a link's name."""
-        if link is not None and (not isinstance(link, str) or link not in self._link_set):
+    def _check_link(self, what: str, link: object, *, required: bool = False) -> None:
+        """``link`` (the ``what`` argument of :meth:`jacobian`) is a link's name (or None,
+        unless ``required``)."""
+        if (link is not None or required) and (
+            not isinstance(link, str) or link not in self._link_set
+        ):
             error = FrameNotFoundError.for_name(link, self.name, self.links, kind="link")
             error.args = (f"jacobian {what}: {error}",)  # which argument named it
             raise error
@@ -274,6 +284,21 @@ class OracleTree:
             multiplier *= joint.mimic.multiplier
             joint = self._by_name[joint.mimic.leader]
         return joint, multiplier
+
+
+def _flag(value: object, name: str) -> bool:
+    """``value`` as a bool: True or False (or a numpy bool), nothing merely truthy."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ConfigurationError(f"{name} must be True or False, got {value!r:.40}")
+    return bool(value)
+
+
+def _iterable(value: object) -> bool:
+    try:
+        iter(value)  # type: ignore[call-overload]
+    except TypeError:
+        return False
+    return True
 
 
 def parse(urdf: str | os.PathLike[str]) -> OracleTree:

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from kinechain.constants import REPROJECT_THRESHOLD
+from kinechain.errors import ConfigurationError, ShapeError
 
 __all__ = [
     "AXIS_JOINT_TYPES",
@@ -34,6 +35,7 @@ __all__ = [
     "rotation_drift",
     "rotation_rpy",
     "skew",
+    "three_floats",
 ]
 
 #: Every URDF joint type the oracle knows.
@@ -52,13 +54,26 @@ Vector3 = tuple[float, float, float]
 JointValue = float | Vector3 | np.ndarray
 
 
+def three_floats(values: Sequence[float], what: str) -> Vector3:
+    """Three real numbers as floats; a ShapeError naming ``what`` for anything else (a
+    string is never parsed, nor read character by character; no bool, no complex)."""
+    bad = (str, bytes, bool, np.bool_, complex, np.complexfloating)
+    try:
+        if isinstance(values, bad) or any(isinstance(c, bad) for c in values):
+            raise TypeError
+        x, y, z = (float(c) for c in values)
+    except (TypeError, ValueError):
+        raise ShapeError(f"{what} must be three real numbers, got {values!r}") from None
+    return (x, y, z)
+
+
 def rotation_rpy(rpy: Sequence[float]) -> np.ndarray:
     """URDF fixed-axis rotation ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``, shape (3, 3).
 
     ``rpy`` = (roll, pitch, yaw) [rad]: first roll about x, then pitch about the *fixed* y,
     then yaw about the *fixed* z.
     """
-    roll, pitch, yaw = (float(a) for a in rpy)
+    roll, pitch, yaw = three_floats(rpy, "rpy")
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
@@ -70,7 +85,7 @@ def rotation_rpy(rpy: Sequence[float]) -> np.ndarray:
 
 def skew(v: Sequence[float]) -> np.ndarray:
     """The cross-product matrix ``[v]x`` with ``[v]x @ w == v x w``, shape (3, 3)."""
-    x, y, z = (float(c) for c in v)
+    x, y, z = three_floats(v, "v")
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
@@ -82,7 +97,7 @@ def rotation_axis_angle(axis: Sequence[float], angle: float) -> np.ndarray:
     k = np.asarray(axis, dtype=float).reshape(3)
     norm = float(np.linalg.norm(k))
     if not norm > ZERO_AXIS_NORM:
-        raise ValueError(f"rotation axis {tuple(k)} has no direction")
+        raise ShapeError(f"rotation axis {tuple(k)} has no direction")
     k = k / norm
     c, s = math.cos(angle), math.sin(angle)
     return c * np.eye(3) + s * skew(k) + (1.0 - c) * np.outer(k, k)
@@ -143,7 +158,9 @@ def motion_matrix(
         x, y, yaw = (0.0, 0.0, 0.0) if value is None else (float(c) for c in value)
         u, v = planar_basis(axis)
         return homogeneous(rotation_axis_angle(axis, yaw), x * u + y * v)
-    raise ValueError(f'unknown joint type "{joint_type}"; valid types: {", ".join(JOINT_TYPES)}')
+    raise ConfigurationError(
+        f'unknown joint type "{joint_type}"; valid types: {", ".join(JOINT_TYPES)}'
+    )
 
 
 def rotation_drift(R: np.ndarray) -> float:

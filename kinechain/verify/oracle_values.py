@@ -20,12 +20,12 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from kinechain.constants import ORTHOGONALITY_TOLERANCE
+from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE
 from kinechain.errors import ConfigurationError, JointNotFoundError
 from kinechain.verify.oracle_geometry import JointValue, rotation_drift
 from kinechain.verify.oracle_xml import OracleJoint
 
-__all__ = ["MIMIC_TOLERANCE", "as_pose", "check_value", "joint_values"]
+__all__ = ["MIMIC_TOLERANCE", "as_pose", "check_value", "joint_values", "real_array"]
 
 #: How far an explicit mimic value may be from the derived one [rad or m].
 MIMIC_TOLERANCE = 1e-12
@@ -95,20 +95,68 @@ def _mimic_value(
         mimic = follower.mimic
         assert mimic is not None
         value = mimic.multiplier * value + mimic.offset
+        if not abs(value) <= MAX_MAGNITUDE:  # inf and NaN too
+            raise ConfigurationError(
+                f'Joint "{follower.name}" mimics "{mimic.leader}" (multiplier '
+                f"{mimic.multiplier}, offset {mimic.offset}): its derived value {value} is "
+                f"beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g}; forward kinematics would overflow"
+            )
         values[follower.name] = value
     return value
 
 
+def _holds_bool(value: object) -> bool:
+    """Whether ``value`` is, or a (nested) list or tuple holds, a bool (numpy would read
+    ``True`` as 1.0 without a word)."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, (list, tuple)):
+        return any(_holds_bool(v) for v in value)
+    return isinstance(value, np.ndarray) and value.dtype.kind == "b"
+
+
+def _short(value: object) -> str:
+    """``repr(value)`` on one line, cut short."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 60 else text[:40] + "..."
+
+
+def real_array(value: object, what: str, kind: str = "a number") -> np.ndarray:
+    """``value`` as a float64 array of finite numbers within ``MAX_MAGNITUDE``; else a
+    ConfigurationError ``"{what} {value} is not {kind}"`` (or NaN, or beyond the bound): a
+    string (never parsed), a bool (also in a list), a complex number, None, a ragged list."""
+
+    def error(problem: str) -> ConfigurationError:
+        return ConfigurationError(f"{what} {_short(value)} {problem}")
+
+    beyond = f"is beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g}; forward kinematics would overflow"
+    if isinstance(value, (str, bytes)) or _holds_bool(value):
+        raise error(f"is not {kind}")
+    try:
+        array = np.asarray(value)
+        if array.dtype.kind == "O":  # None, or a Python int beyond float64 (OverflowError)
+            if not all(isinstance(x, (int, float)) for x in array.flat):
+                raise TypeError
+            array = np.array(value, dtype=float)
+    except OverflowError:
+        raise error(beyond) from None
+    except (TypeError, ValueError):
+        raise error(f"is not {kind}") from None
+    if array.dtype.kind not in "fiu":
+        raise error(f"is not {kind} (dtype {array.dtype})")
+    array = array.astype(float)
+    if not np.all(np.isfinite(array)):
+        raise error("is NaN or inf")
+    if np.any(np.abs(array) > MAX_MAGNITUDE):
+        raise error(beyond)
+    return array
+
+
 def as_pose(value: object, what: str) -> np.ndarray:
     """A checked rigid transform (4, 4) from user input, else ConfigurationError."""
-    try:
-        T = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(f"{what} must be a 4x4 homogeneous matrix: {exc}") from None
+    T = real_array(value, what, "a 4x4 homogeneous matrix of real numbers")
     if T.shape != (4, 4):
         raise ConfigurationError(f"{what} must have shape (4, 4), not {T.shape}")
-    if not np.all(np.isfinite(T)):
-        raise ConfigurationError(f"{what} holds NaN or inf")
     if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=ORTHOGONALITY_TOLERANCE):
         raise ConfigurationError(f"{what} must end in the row [0, 0, 0, 1], not {T[3]}")
     drift = rotation_drift(T[:3, :3])
@@ -125,18 +173,13 @@ def check_value(joint: OracleJoint, value: object, robot: str) -> JointValue:
         raise ConfigurationError(f"{where} is fixed and takes no value")
     if joint.type == "floating":
         return as_pose(value, where)
-    if isinstance(value, (str, bytes, bool)):
-        raise ConfigurationError(f"{where}: value {value!r} is not a number")
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"{where}: value {value!r} is not a number") from None
+    if type(value) is float and joint.type != "planar" and abs(value) <= MAX_MAGNITUDE:
+        return value  # the common case, checked at once (NaN fails the comparison)
+    array = real_array(value, f"{where}: value")
     expected = (3,) if joint.type == "planar" else ()
     if array.shape != expected:
         wanted = "(x [m], y [m], yaw [rad])" if joint.type == "planar" else "one number"
         raise ConfigurationError(f"{where} takes {wanted}, not shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ConfigurationError(f"{where}: value {value!r} is NaN or inf")
     if joint.type == "planar":
         return (float(array[0]), float(array[1]), float(array[2]))
     return float(array)

@@ -18,6 +18,7 @@ Parsing decisions
   planar); fixed/floating joints ignore it, as urdfdom does (many real URDFs give fixed
   joints ``<axis xyz="0 0 0"/>``). A missing ``<axis>`` is (1, 0, 0); an ``<axis>`` without
   ``xyz`` or with a zero vector is an error. Joint limits are not read or checked.
+* An origin coordinate beyond ``MAX_MAGNITUDE`` is an error (FK would overflow).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from kinechain.constants import MAX_URDF_BYTES
+from kinechain.constants import MAX_MAGNITUDE, MAX_URDF_BYTES
 from kinechain.errors import URDFError
 from kinechain.verify.oracle_geometry import (
     AXIS_JOINT_TYPES,
@@ -314,17 +315,16 @@ def _parse_joint(element: ET.Element, where: str) -> OracleJoint:
     origin_attributes = {} if origin is None else origin.attrib  # no <origin>: identity
     zero = (0.0, 0.0, 0.0)
     xyz = _parse_triple(origin_attributes.get("xyz"), zero, where, name, "origin xyz")
+    if max(map(abs, xyz)) > MAX_MAGNITUDE:
+        raise URDFError(
+            f'{where}: joint "{name}": origin xyz {list(xyz)} is beyond MAX_MAGNITUDE = '
+            f"{MAX_MAGNITUDE:g} m (forward kinematics would overflow float64)"
+        )
     rpy = _parse_triple(origin_attributes.get("rpy"), zero, where, name, "origin rpy")
     axis = DEFAULT_AXIS
     axis_element = element.find("axis")
     if joint_type in AXIS_JOINT_TYPES and axis_element is not None:
-        if axis_element.get("xyz") is None:
-            raise URDFError(f'{where}: joint "{name}": <axis> has no xyz attribute')
-        raw = _parse_triple(axis_element.get("xyz"), DEFAULT_AXIS, where, name, "axis xyz")
-        norm = math.sqrt(sum(c * c for c in raw))
-        if not norm > ZERO_AXIS_NORM:
-            raise URDFError(f'{where}: joint "{name}" ({joint_type}) has a zero axis {raw}')
-        axis = (raw[0] / norm, raw[1] / norm, raw[2] / norm)
+        axis = _parse_axis(axis_element, where, name, joint_type)
     mimic = None
     mimic_element = element.find("mimic")
     if mimic_element is not None and joint_type != "fixed":  # fixed: no value to derive
@@ -337,6 +337,20 @@ def _parse_joint(element: ET.Element, where: str) -> OracleJoint:
         offset = _parse_number(offset_text, where, name, "mimic offset")
         mimic = OracleMimic(leader, multiplier, offset)
     return OracleJoint(name, joint_type, ends[0], ends[1], xyz, rpy, axis, mimic)
+
+
+def _parse_axis(element: ET.Element, where: str, joint: str, joint_type: str) -> Vector3:
+    """The unit axis of an ``<axis xyz>`` element: three finite numbers, not zero."""
+    if element.get("xyz") is None:
+        raise URDFError(f'{where}: joint "{joint}": <axis> has no xyz attribute')
+    raw = _parse_triple(element.get("xyz"), DEFAULT_AXIS, where, joint, "axis xyz")
+    norm = math.sqrt(sum(c * c for c in raw))
+    norm = math.hypot(*raw) if math.isinf(norm) else norm  # squares overflowed: hypot scales
+    if math.isinf(norm):
+        raise URDFError(f'{where}: joint "{joint}": axis xyz {list(raw)} is too long to normalise')
+    if not norm > ZERO_AXIS_NORM:
+        raise URDFError(f'{where}: joint "{joint}" ({joint_type}) has a zero axis {raw}')
+    return (raw[0] / norm, raw[1] / norm, raw[2] / norm)
 
 
 def _tree_order(root: str, joints: list[OracleJoint]) -> tuple[list[str], list[OracleJoint]]:

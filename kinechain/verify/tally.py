@@ -12,7 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.arrays import real_floats
 from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
+from kinechain.errors import ShapeError
 from kinechain.verify.report import CHECK_JACOBIAN_TOLERANCE, JacobianError, LinkError
 
 __all__ = ["JacobianTally", "PoseTally", "rotation_angle"]
@@ -20,9 +22,20 @@ __all__ = ["JacobianTally", "PoseTally", "rotation_angle"]
 
 def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
     """Angle [rad] of ``R_a^T R_b``, accurate for tiny angles:
-    ``2 asin(||R_a - R_b||_F / (2 sqrt 2))``."""
-    d = float(np.linalg.norm(np.asarray(R_a) - np.asarray(R_b)))
+    ``2 asin(||R_a - R_b||_F / (2 sqrt 2))``; NaN where either holds NaN."""
+    blocks = [real_floats(R, name) for R, name in ((R_a, "R_a"), (R_b, "R_b"))]
+    for R, name in zip(blocks, ("R_a", "R_b")):
+        if R.shape != (3, 3):
+            raise ShapeError(f"rotation_angle: {name} must have shape (3, 3), got {R.shape}")
+    d = float(np.linalg.norm(blocks[0] - blocks[1]))
+    if math.isnan(d):  # NaN is no angle (min() below would make it pi)
+        return math.nan
     return 2.0 * math.asin(min(1.0, d / (2.0 * math.sqrt(2.0))))
+
+
+def _no_nan(error: float) -> float:
+    """An error, with NaN (a NaN pose) counted as infinite."""
+    return math.inf if math.isnan(error) else error
 
 
 class PoseTally:
@@ -45,6 +58,7 @@ class PoseTally:
             A, B = got[name], ref[name]
             te = float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
             re = rotation_angle(A[:3, :3], B[:3, :3])
+            te, re = _no_nan(te), _no_nan(re)  # NaN is no agreement (max() would drop it)
             self.translation[k] = max(self.translation[k], te)
             self.rotation[k] = max(self.rotation[k], re)
             score = max(te / CHECK_TRANSLATION_TOLERANCE_M, re / CHECK_ROTATION_TOLERANCE_RAD)
