@@ -203,6 +203,13 @@ class RobotCore:
                 f"random_configuration(n=...) takes a count >= 0 or None, got {n!r}; "
                 "pass a seed as seed=..."
             )
+        if not (seed is None or isinstance(seed, np.random.Generator)) and (
+            isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0
+        ):
+            raise ConfigurationError(
+                f"random_configuration: seed must be a whole number >= 0, a "
+                f"numpy.random.Generator or None, got {seed!r:.40}"
+            )
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         if n is None:
             return dict(zip(self.joint_names, self.random_values(rng).tolist()))

@@ -47,3 +47,13 @@ def test_a_masked_array_is_not_joint_values(ur5):
     for call in (ur5.fk, ur5.values, lambda j: ur5.transform("tool0", "world", j)):
         with pytest.raises(ConfigurationError, match="joint values as a masked array; pass"):
             call(v)
+
+
+def test_random_configuration_seeds(ur5):
+    assert ur5.random_configuration(2, seed=7).shape == (2, ur5.dof)
+    assert np.array_equal(ur5.random_configuration(2, seed=7), ur5.random_configuration(2, seed=7))
+    for seed in (-1, 1.5, "x", True):  # raw ValueError/TypeError before; True was seed 1
+        with pytest.raises(ConfigurationError, match="seed must be a whole number >= 0"):
+            ur5.random_configuration(2, seed=seed)
+    with pytest.raises(ConfigurationError, match=r"n must be a whole number .*MAX_RANDOM_ROWS"):
+        ur5.random_configuration(10**12)
