@@ -210,7 +210,11 @@ class CompiledSingle:
         self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool
     ) -> np.ndarray | None:
         """``T_target_source`` (4, 4) [m], or ``None`` (Pinocchio's turn)."""
-        p = self._program(layout)
+        last = self._last  # (the memo checked here, not in a call: the hottest path)
+        if last[0]() is layout and last[2] == plan_module.DRIFT_CHECK_DEPTH:
+            p = last[1]
+        else:
+            p = self._program(layout)
         v = None if p is None else joint_vector(p, joints, True)
         if v is None:
             return None
