@@ -81,6 +81,11 @@ def real_array(values: Any, what: str, want: str) -> np.ndarray:
     strings, objects and ragged sequences: none is silently converted (complex would
     lose its imaginary part, ``True`` would be 1.0, ``"0.5"`` parsed).
     """
+    if isinstance(values, np.ma.MaskedArray):  # np.asarray would use the masked values
+        raise ConfigurationError(
+            f"{what} is a masked array ({want}); masked entries have no value: pass "
+            "values.filled(x), or only the rows you know"
+        )
     try:
         A = np.asarray(values)
     except (TypeError, ValueError) as exc:

@@ -39,7 +39,9 @@ __all__ = ["JointInfo", "ConfigurationMap", "not_real"]
 _MASKED = "pass joints.filled(x), or a dict of the joints you know"
 
 #: Types taken as joint values without a closer look (bool is not among them).
-_PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
+#: Scalars the fast paths compare as they are (np.float32 is not one: comparing it casts
+#: the 1e100 bound to float32 inf, so inf passed); others take the full path.
+_PLAIN_REALS = frozenset({float, int, np.float64, np.int64})
 _F64 = np.dtype(np.float64)
 
 
@@ -294,13 +296,9 @@ class ConfigurationMap:
         return JointNotFoundError.for_name(name, self.name, self.layout.joint_names)
 
     def _sequence_values(self, joints: Any) -> np.ndarray:
-        """A float64 vector from a sequence or array of real numbers (not yet shape-checked).
-
-        Integer and float arrays (and array-likes) convert directly; a list or tuple
-        whose items are all plain ints or floats too. Anything else (bools, complex,
-        strings, objects) goes item by item through :meth:`scalar_value`, which
-        names the offending joint.
-        """
+        """A float64 vector from a sequence or array of real numbers (not yet shape-checked):
+        int/float arrays and lists of plain ints or floats convert directly; anything else
+        goes item by item through :meth:`scalar_value`, which names the offending joint."""
         if isinstance(joints, (list, tuple)):
             if set(map(type, joints)) <= _PLAIN_REALS:
                 try:

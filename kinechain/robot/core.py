@@ -27,6 +27,7 @@ from kinechain.robot.building import build_model
 from kinechain.robot.configuration import ConfigurationMap, JointInfo
 from kinechain.robot.layout import RobotLayout, build_layout
 from kinechain.robot.registry import RobotEntry
+from kinechain.transform import Transform
 from kinechain.urdf.reader import UrdfRobot, read_urdf
 from kinechain.urdf.srdf import Srdf, named_configurations
 
@@ -304,8 +305,16 @@ class RobotCore:
         Raises :class:`SensorError` when the name is taken, :class:`FrameNotFoundError`
         for an unknown parent.
         """
-        name = sensor.name
-        T = np.array(sensor.T_parent_sensor.matrix, float)
+        name, parent = getattr(sensor, "name", None), getattr(sensor, "parent", None)
+        T_record = getattr(sensor, "T_parent_sensor", None)
+        if not (
+            isinstance(name, str) and isinstance(parent, str) and isinstance(T_record, Transform)
+        ):
+            raise SensorError(
+                "add_sensor takes a sensor record (name, parent, T_parent_sensor: a "
+                f"Transform), got {type(sensor).__name__}; use robot.attach_sensor(...)"
+            )
+        T = np.array(T_record.matrix, float)
         with self._attach_lock:
             old = self._layout
             if old.has_frame(name):

@@ -69,10 +69,13 @@ def _bounded(rates: np.ndarray, robot: str) -> np.ndarray:
 
 
 def _readonly(a: Any, shape: tuple[int, ...] | None = None, what: str = "array") -> np.ndarray:
-    """A read-only float64 copy of ``a``, of ``shape`` when given (ShapeError otherwise)."""
-    out = np.array(a, dtype=np.float64)
+    """A read-only float64 copy of ``a``, of ``shape`` when given, finite (ShapeError
+    otherwise; also for strings, complex numbers, booleans: never converted)."""
+    out = real_floats(a, what)
     if shape is not None and out.shape != shape:
         raise ShapeError(f"{what} must have shape {shape}, got {out.shape}")
+    if not np.isfinite(out).all():
+        raise ShapeError(f"{what} must be finite, got {out.tolist()!r:.80}")
     out.flags.writeable = False
     return out
 

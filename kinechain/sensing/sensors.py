@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import FrameMismatchError, SensorError, UnitMismatchError
 from kinechain.sensing.cameras import CameraIntrinsics
 from kinechain.sensing.resolution import Resolution
@@ -64,25 +65,58 @@ class Sensor:
     max_range: float | None = None
 
     def __post_init__(self) -> None:
+        check_record(self.name, self.parent, self.T_parent_sensor)
         r = self.max_range
         if r is None:
             if self.intrinsics is not None:
                 object.__setattr__(self, "max_range", CAMERA_MAX_RANGE_M)
             return
         ok = isinstance(r, (int, float, np.number)) and not isinstance(r, (bool, np.bool_))
-        if not ok or not (0.0 < float(r) < math.inf):
+        try:
+            ok = ok and 0.0 < float(r) < math.inf
+        except OverflowError:  # an int beyond float64
+            ok = False
+        if not ok:
             raise SensorError(
-                f'sensor "{self.name}": max_range = {r!r} must be a positive finite number of '
+                f'sensor "{self.name}": max_range = {r!r:.40} must be a positive finite number of '
                 "metres (or None)"
             )
         object.__setattr__(self, "max_range", float(r))
+
+
+def check_record(name: Any, parent: Any, T: Any) -> None:
+    """A sensor record's own fields: a non-empty name UTF-8 can encode, a parent frame
+    name, and ``T_parent_sensor`` a rigid Transform labelled ``T_parent_name`` in m."""
+    if not isinstance(name, str) or not name:
+        raise SensorError(f"sensor name must be a non-empty string, got {name!r:.60}")
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        raise SensorError(
+            f"sensor name {name!r:.60} holds a character UTF-8 cannot encode (a lone "
+            "surrogate); choose another name"
+        ) from None
+    if not isinstance(parent, str) or not parent:
+        raise SensorError(f'sensor "{name}": parent must be a frame name, got {parent!r:.60}')
+    if not isinstance(T, Transform):
+        raise SensorError(f'sensor "{name}": T_parent_sensor must be a Transform')
+    if T.to_frame != parent or T.from_frame != name:
+        raise FrameMismatchError(
+            f'sensor "{name}" on "{parent}" needs T_{parent}_{name}, got {T.name}'
+        )
+    err = T.orthogonality_error()
+    if err > ORTHOGONALITY_TOLERANCE:
+        raise SensorError(
+            f'sensor "{name}": T_parent_sensor is not rigid (||R^T R - I||_F = {err:.3e} > '
+            f"{ORTHOGONALITY_TOLERANCE:g}): a sensor frame must be; pass T.reprojected()"
+        )
 
 
 def _check_attachment(robot: Any, name: Any, parent: str, T: Any) -> None:
     if not isinstance(T, Transform):
         raise SensorError(f'sensor "{name}": T_parent_sensor must be a Transform')
     if not isinstance(name, str) or not name:
-        raise SensorError(f"sensor name must be a non-empty string, got {name!r}")
+        raise SensorError(f"sensor name must be a non-empty string, got {name!r:.60}")
     if name in robot.frame_names:
         kind = "sensor" if name in robot.sensors else "frame"
         raise SensorError(
@@ -98,6 +132,7 @@ def _check_attachment(robot: Any, name: Any, parent: str, T: Any) -> None:
             f'sensor "{name}": T_parent_sensor is in [{T.unit}]; '
             'convert it explicitly with .to_unit("m")'
         )
+    check_record(name, parent, T)  # what is left: a name UTF-8 can encode, a rigid T
 
 
 def attach_sensor(

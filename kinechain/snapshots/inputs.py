@@ -180,6 +180,13 @@ def page_path(joints: Any, path: Any) -> tuple[Any, Any]:
     """
     if path is not None and not isinstance(path, (str, os.PathLike)):
         raise OutputPathError(f"snapshot: path must be a file path, got {type(path).__name__}")
+    try:
+        os.fsencode(path if path is not None else "")
+    except (UnicodeEncodeError, TypeError):
+        raise OutputPathError(
+            f"snapshot: path {path!r:.80} cannot be a file name here (a character the file "
+            "system encoding cannot write); choose another name"
+        ) from None
     if path is None:
         is_page = isinstance(joints, os.PathLike) or (
             isinstance(joints, str) and joints.lower().endswith(PAGE_SUFFIX)

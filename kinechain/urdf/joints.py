@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import suggest
 from kinechain.urdf.attributes import ReadContext, element_name, origin, quoted_choices
 from kinechain.urdf.elements import (
@@ -198,6 +199,14 @@ def _limits(ctx: ReadContext, node: Node, jtype: str, what: str) -> Limits:
         return None, None, None, None
     lo = ctx.number(limit, "lower", what, 0.0)
     hi = ctx.number(limit, "upper", what, 0.0)
+    if max(abs(lo or 0.0), abs(hi or 0.0)) > MAX_MAGNITUDE:
+        raise ctx.error(
+            limit.line,
+            what,
+            f'<limit lower="{limit.attrib.get("lower", "0")}" upper="{limit.attrib.get("upper", "0")}">'
+            f" is beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g}: no joint value there can be computed; "
+            'use type="continuous" (or leave out lower/upper) for an unlimited joint',
+        )
     effort, velocity = _magnitudes(ctx, limit, jtype, what)
     lower = upper = None
     if jtype in LIMITED_TYPES or ctx.version >= (1, 2):

@@ -18,11 +18,15 @@ from xml.parsers import expat
 
 from kinechain.errors import URDFError
 
-__all__ = ["MAX_XML_DEPTH", "Node", "parse_xml", "space_after_declaration"]
+__all__ = ["MAX_XML_ATTRIBUTES", "MAX_XML_DEPTH", "Node", "parse_xml", "space_after_declaration"]
 
 #: The deepest XML element nesting accepted [elements, ``<robot>`` is 1]. TinyXML2, which
 #: urdfdom uses, refuses documents nested deeper than about 500 elements.
 MAX_XML_DEPTH = 256
+
+#: The most attributes one element may carry. URDF elements have at most a handful;
+#: Pinocchio's XML reading is quadratic in them (100,000 took 30 s in one 1 MB file).
+MAX_XML_ATTRIBUTES = 64
 
 #: A start tag and its attributes, in the raw bytes (to see attribute values as TinyXML2
 #: does: expat turns literal tabs and line breaks inside them into spaces, TinyXML2 not).
@@ -92,6 +96,12 @@ def parse_xml(data: bytes | str, src: str) -> Node:
     raw = _utf8(data, src)
 
     def start(tag: str, attrib: dict[str, str]) -> None:
+        if len(attrib) > MAX_XML_ATTRIBUTES:
+            raise URDFError(
+                f"{src}:{parser.CurrentLineNumber}: <{tag}> has {len(attrib)} attributes; "
+                f"kinechain accepts at most {MAX_XML_ATTRIBUTES} per element (a URDF element "
+                "has a handful)"
+            )
         node = Node(tag, attrib, parser.CurrentLineNumber)
         if attrib:
             node.raw = _raw_attributes(raw, parser.CurrentByteIndex)

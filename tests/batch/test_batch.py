@@ -562,3 +562,11 @@ def test_dtype_frames_and_base_poses_that_were_taken_silently(panda) -> None:
     J = panda.jacobian("panda_hand", panda.values())
     with pytest.raises(ShapeError, match=r"J @ qdot: rate 0 = 1e\+308 must be finite"):
         J @ np.full(panda.dof, 1e308)
+
+
+def test_a_masked_array_of_configurations_is_refused(panda) -> None:
+    Q = panda.random_values(np.random.default_rng(41), 3)
+    M = np.ma.masked_array(Q, mask=np.eye(3, panda.dof, dtype=bool))
+    for call in (lambda: panda.fk_batch(M), lambda: panda.jacobian_batch(M, "panda_hand")):
+        with pytest.raises(ConfigurationError, match="Q is a masked array"):
+            call()  # np.asarray used the hidden values before

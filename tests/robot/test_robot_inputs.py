@@ -57,3 +57,31 @@ def test_random_configuration_seeds(ur5):
             ur5.random_configuration(2, seed=seed)
     with pytest.raises(ConfigurationError, match=r"n must be a whole number .*MAX_RANDOM_ROWS"):
         ur5.random_configuration(10**12)
+
+
+def test_a_float32_inf_in_a_dict_is_not_a_pose_of_nan():
+    """Comparing np.float32(inf) with the 1e100 bound cast the bound to float32 inf."""
+    r = kc.load("double_pendulum_continuous")
+    joints = {"joint1": np.float32("inf"), "joint2": 0.0}
+    for _ in range(2):  # Pinocchio serving, then the compiled engine
+        with pytest.raises(ConfigurationError, match='joint "joint1" has value inf'):
+            r.fk(joints)
+        with pytest.raises(ConfigurationError, match='joint "joint1" has value inf'):
+            r.fk(joints, check_limits=False)
+        ok = r.fk({"joint1": np.float32(0.5), "joint2": 0.0})
+        np.testing.assert_allclose(
+            ok.matrices, r.fk({"joint1": 0.5, "joint2": 0.0}).matrices, atol=1e-7
+        )
+        r.warm_up()
+
+
+def test_twists_and_jacobians_hold_finite_real_numbers():
+    from kinechain import ShapeError
+    from kinechain.robot.jacobian import Jacobian, Twist
+
+    for bad, match in ((["a"] * 3, "dtype <U1"), ([1j] * 3, "complex128"),
+                       ([True] * 3, "dtype bool"), ([np.nan] * 3, "must be finite")):  # fmt: skip
+        with pytest.raises(ShapeError, match=match):
+            Twist(bad, [0, 0, 0], "a", "b")
+    with pytest.raises(ShapeError, match="matrix must be real numbers"):
+        Jacobian(np.full((6, 1), "x"), "a", "b", ("j",))

@@ -61,3 +61,29 @@ def test_transform_for_takes_a_point_index(cam):
     for row in (2, -3, "x", None, 1.0, True):
         with pytest.raises(ShapeError, match=r"row must be a point index in \[-2, 2\)"):
             res.transform_for(row)
+
+
+def test_sensor_records_are_checked_wherever_they_are_made(cam):
+    from kinechain import FrameMismatchError, SensorError, Transform
+    from kinechain.sensing.sensors import Sensor
+
+    robot, _ = cam
+
+    def T(name, R=None, **kw):
+        R = np.eye(3) if R is None else R
+        return Transform(R, (0.1, 0, 0), to_frame="tool0", from_frame=name, **kw)
+
+    with pytest.raises(SensorError, match=r"T_parent_sensor is not rigid .*pass T.reprojected\(\)"):
+        robot.attach_sensor("s", "tool0", T("s", np.eye(3) * 1.01, allow_drift=True))
+    with pytest.raises(SensorError, match="UTF-8 cannot encode"):
+        robot.attach_sensor("\udc80x", "tool0", T("\udc80x"))
+    with pytest.raises(SensorError, match="max_range = 1000.* must be a positive finite number"):
+        robot.attach_sensor("s", "tool0", T("s"), max_range=10**400)
+    for record in (None, {"name": "x"}):
+        with pytest.raises(SensorError, match="add_sensor takes a sensor record"):
+            robot.add_sensor(record)
+    with pytest.raises(SensorError, match="T_parent_sensor must be a Transform"):
+        Sensor("x", "tool0", np.eye(4))
+    with pytest.raises(FrameMismatchError, match="needs T_world_x, got T_tool0_x"):
+        Sensor("x", "world", T("x"))
+    assert "s" not in robot.frame_names  # nothing attached by the refused calls

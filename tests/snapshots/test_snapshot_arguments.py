@@ -42,3 +42,8 @@ def test_what_is_still_accepted(arm, tmp_path):
     s = snapshot(arm, None, page, frames=None, mesh_roots=str(tmp_path), title="Ünïcode arm",
                  points=[[1e3, 0, 0]], covariance=np.eye(3) * 1e-4)  # fmt: skip
     assert page.stat().st_size == s.size_bytes and "Ünïcode arm" in page.read_text("utf-8")
+
+
+def test_a_path_the_file_system_cannot_name(arm, tmp_path):
+    with pytest.raises(OutputPathError, match="cannot be a file name here"):
+        snapshot(arm, None, str(tmp_path / "\ud800.html"), meshes="shapes")
