@@ -210,12 +210,17 @@ class CompiledSingle:
         self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool
     ) -> np.ndarray | None:
         """``T_target_source`` (4, 4) [m], or ``None`` (Pinocchio's turn)."""
-        last = self._last  # (the memo checked here, not in a call: the hottest path)
+        last = self._last  # (memo and array checks here, not in calls: the hottest path)
         if last[0]() is layout and last[2] == plan_module.DRIFT_CHECK_DEPTH:
             p = last[1]
         else:
             p = self._program(layout)
-        v = None if p is None else joint_vector(p, joints, True)
+        if p is None:
+            return None
+        if type(joints) is np.ndarray and joints.dtype is _F64 and joints.shape == p.shape:
+            v = joints
+        else:
+            v = joint_vector(p, joints, True)
         if v is None:
             return None
         try:
