@@ -250,10 +250,26 @@ def _compiled(
     if got is None:
         return None
     J, poses = got
-    return Jacobian(
-        J, frame, out, layout.joint_names, False, "m", layout.robot, layout.frame_names,
-        poses[:, :3, :3],
-    )  # fmt: skip
+    return _computed(J, frame, out, layout, False, poses[:, :3, :3])
+
+
+def _computed(
+    matrix: np.ndarray, frame: str, out: str, layout: Any, include_base: bool, rotations: Any
+) -> Jacobian:
+    """A Jacobian this module computed (float64, finite, of the right shapes): built
+    without the public constructor's checks, its arrays read-only copies all the same."""
+    J = object.__new__(Jacobian)
+    fields = {
+        "matrix": np.array(matrix), "frame": frame, "expressed_in": out,
+        "joint_names": layout.joint_names, "include_base": include_base, "unit": "m",
+        "robot": layout.robot, "frame_names": layout.frame_names,
+        "rotations": np.array(rotations),
+    }  # fmt: skip
+    for key, value in fields.items():
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+        object.__setattr__(J, key, value)
+    return J
 
 
 def jacobian(
@@ -311,7 +327,4 @@ def jacobian(
         folded = np.hstack((J[:, :6], folded))
     R = rotations[ke].T @ rotations[k]  # R_out_frame
     matrix = np.vstack((R @ folded[:3], R @ folded[3:]))
-    return Jacobian(
-        matrix, frame, out, layout.joint_names, include_base, "m", layout.robot,
-        layout.frame_names, rotations,
-    )  # fmt: skip
+    return _computed(matrix, frame, out, layout, include_base, rotations)
