@@ -1,14 +1,9 @@
-"""The compiled engine for single queries (issue 19): ``Robot.fk``, ``Robot.transform`` and
-``Robot.at`` through the one-configuration kernels of :mod:`kinechain.batch.kernels_small`.
-
-:func:`warm_up` (``Robot.warm_up``) compiles the kernels, or loads them from numba's
-on-disk cache, and installs :data:`ENGINE` in :mod:`kinechain.robot.engines`; from then
-on a single query costs one kernel call (its bounds checked inside) instead of Pinocchio
-plus Python-side validation. Per layout the engine packs the plan of every frame
-(``frame_names`` order) once; a plan with drift checks (chains at least
-``DRIFT_CHECK_DEPTH`` deep) or with a joint the kernels do not evaluate is left to
-Pinocchio, as are base poses and out-of-bounds values (the Pinocchio path then raises the
-usual error). The poses are bit-identical to ``fk_batch``'s.
+"""The compiled engine for single queries (issue 19): ``Robot.fk``, ``transform``, ``at``,
+``jacobian`` and small ``fk_batch`` calls through the one-call kernels of
+:mod:`kinechain.batch.kernels_small`, installed by :func:`warm_up` (``Robot.warm_up``) in
+:mod:`kinechain.robot.engines`. Per layout the plan of every frame is packed once; plans
+with drift checks or joints the kernels do not evaluate, base poses and out-of-bounds
+values are left to Pinocchio, which raises the usual errors. Poses equal ``fk_batch``'s.
 """
 
 from __future__ import annotations
