@@ -1,24 +1,17 @@
 """The oracle's own URDF reader: ``<robot>`` text or file to links and joints, checked.
 
-Part of the independent forward-kinematics oracle (:mod:`kinechain.verify.oracle`): plain
-``xml.etree.ElementTree``, sharing no code with :mod:`kinechain.urdf` so that a parsing bug
-there cannot hide here.
+Part of the independent oracle (:mod:`kinechain.verify.oracle`): plain ElementTree, sharing
+no code with :mod:`kinechain.urdf`, so that a parsing bug there cannot hide here.
 
-Parsing decisions
------------------
-* Only regular files are read: a directory, FIFO, device or socket is refused from
-  ``os.stat`` before anything is opened. A ``<!DOCTYPE>`` that carries a DTD (an internal
-  subset or an external DTD) is refused: ElementTree would apply its attribute defaults and
-  entities, Pinocchio would not. Whitespace before ``<?xml`` is skipped, as TinyXML2 does.
-* Only top-level ``<link>``/``<joint>`` children of ``<robot>`` count (``<joint>`` inside
-  ``<transmission>`` is not kinematic). A missing ``<robot name>`` is a :class:`URDFError`.
-* A ``<mimic>`` on a fixed joint is ignored (nothing to derive; talos_reduced.urdf has
-  such joints); on a floating or planar joint, or naming a missing joint, it is an error.
-* ``<axis>`` is read only for joints that move along it (revolute, continuous, prismatic,
-  planar); fixed/floating joints ignore it, as urdfdom does (many real URDFs give fixed
-  joints ``<axis xyz="0 0 0"/>``). A missing ``<axis>`` is (1, 0, 0); an ``<axis>`` without
-  ``xyz`` or with a zero vector is an error. Joint limits are not read or checked.
-* An origin coordinate beyond ``MAX_MAGNITUDE`` is an error (FK would overflow).
+* Only regular files are read (a directory, FIFO, device or socket is refused from
+  ``os.stat``). A ``<!DOCTYPE>`` carrying a DTD is refused (ElementTree would apply its
+  defaults and entities, Pinocchio would not). Whitespace before ``<?xml`` is skipped.
+* Only top-level ``<link>``/``<joint>`` children of ``<robot>`` count; ``<robot name>`` is
+  required. A ``<mimic>`` on a fixed joint is ignored (talos_reduced.urdf has such); on a
+  floating or planar joint, or naming a missing joint, it is an error.
+* ``<axis>`` is read only for joints that move along it, as urdfdom does (fixed joints
+  often carry ``<axis xyz="0 0 0"/>``); missing, it is (1, 0, 0); without ``xyz`` or zero,
+  an error. Joint limits are not read. Origins beyond ``MAX_MAGNITUDE`` are errors.
 """
 
 from __future__ import annotations
@@ -153,10 +146,13 @@ def _check_joint_ends(
 
 
 def _read_xml(urdf: str | os.PathLike[str]) -> tuple[ET.Element, str]:
-    """The ``<robot>`` element and a description of where it came from."""
-    if isinstance(urdf, str) and urdf.lstrip().startswith("<"):
-        where, data = "URDF text", urdf.encode("utf-8")
+    """The ``<robot>`` element and where it came from. Text may start with a BOM and declare
+    any encoding (a str is decoded); XML namespaces are dropped, as the loader's reader does."""
+    text = urdf.lstrip(" \t\r\n\ufeff") if isinstance(urdf, str) else None
+    if text is not None and text.startswith("<"):
+        where, data = "URDF text", text.encode("utf-8")
     else:
+        text = None
         try:
             path = os.fspath(urdf)
         except TypeError:
@@ -170,9 +166,13 @@ def _read_xml(urdf: str | os.PathLike[str]) -> tuple[ET.Element, str]:
     data = _skip_space_before_declaration(data)
     _refuse_doctype_with_dtd(data, where)
     try:
-        return ET.fromstring(data), where
+        root = ET.fromstring(data if text is None else text)
     except ET.ParseError as exc:
         raise URDFError(f"{where}: not well-formed XML: {exc}") from None
+    for element in root.iter():
+        if isinstance(element.tag, str) and element.tag.startswith("{"):
+            element.tag = element.tag.split("}", 1)[1]
+    return root, where
 
 
 #: What a file that is not a regular file is, by the ``stat`` test that recognises it.

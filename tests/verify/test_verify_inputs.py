@@ -357,3 +357,22 @@ def test_oracle_geometry_helpers_do_not_parse_strings():
         rotation_rpy(("0", "0", "1"))
     with pytest.raises(ConfigurationError, match='unknown joint type "spherical"'):
         motion_matrix("spherical", (1.0, 0.0, 0.0))
+
+
+def test_text_the_loader_takes_the_oracle_takes_too():
+    """A BOM, a default XML namespace or a declared encoding the str no longer has: the
+    loader read each of them and the oracle refused, so check() failed on them."""
+    import kinechain as kc
+    from kinechain.verify.check import check
+
+    base = (
+        '<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute">'
+        '<parent link="a"/><child link="b"/><origin xyz="0 0 1"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    for text in (
+        "\ufeff" + base,
+        base.replace('<robot name="r">', '<robot xmlns="http://example.org/urdf" name="r">'),
+        '<?xml version="1.0" encoding="UTF-16"?>' + base,
+    ):
+        assert check(kc.load(text), samples=3).passed
