@@ -175,31 +175,29 @@ class CompiledSingle:
         self._last = (weakref.ref(layout), p, depth)
         return p
 
-    def poses(self, layout: RobotLayout, joints: Any, check_limits: bool) -> np.ndarray | None:
-        """``T_base_frame`` of every frame (F, 4, 4) [m], or ``None`` (Pinocchio's turn)."""
+    def _all_frames(
+        self, layout: RobotLayout, joints: Any, check_limits: bool, kernel: int, lead: tuple
+    ) -> np.ndarray | None:
+        """Every frame's result of ``_KERNELS[kernel]``, shape ``lead + (F, 4, 4)``."""
         p = self._program(layout)
         v = None if p is None else joint_vector(p, joints)
         if v is None:
             return None
         prog = p.program
-        out = np.empty((prog.frames, 4, 4))
-        if _KERNELS[0](v, prog.limited if check_limits else prog.finite, out) >= 0:
+        out = np.empty(lead + (prog.frames, 4, 4))
+        if _KERNELS[kernel](v, prog.limited if check_limits else prog.finite, out) >= 0:
             return None
         return out
+
+    def poses(self, layout: RobotLayout, joints: Any, check_limits: bool) -> np.ndarray | None:
+        """``T_base_frame`` of every frame (F, 4, 4) [m], or ``None`` (Pinocchio's turn)."""
+        return self._all_frames(layout, joints, check_limits, 0, ())
 
     def poses_and_inverses(
         self, layout: RobotLayout, joints: Any, check_limits: bool
     ) -> np.ndarray | None:
         """``T_base_frame`` of every frame and their inverses, (2, F, 4, 4) [m], or ``None``."""
-        p = self._program(layout)
-        v = None if p is None else joint_vector(p, joints)
-        if v is None:
-            return None
-        prog = p.program
-        out = np.empty((2, prog.frames, 4, 4))
-        if _KERNELS[4](v, prog.limited if check_limits else prog.finite, out) >= 0:
-            return None
-        return out
+        return self._all_frames(layout, joints, check_limits, 4, (2,))
 
     def relative(
         self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool

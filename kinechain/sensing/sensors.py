@@ -123,16 +123,12 @@ def _check_attachment(robot: Any, name: Any, parent: str, T: Any) -> None:
             f'sensor "{name}" collides with an existing {kind} of {robot.name}; choose another name'
         )
     robot.frame_index(parent)  # raises FrameNotFoundError with suggestions
-    if T.to_frame != parent or T.from_frame != name:
-        raise FrameMismatchError(
-            f'sensor "{name}" on "{parent}" needs T_{parent}_{name}, got {T.name}'
-        )
+    check_record(name, parent, T)  # the labels, a name UTF-8 can encode, a rigid T
     if T.unit != "m":
         raise UnitMismatchError(
             f'sensor "{name}": T_parent_sensor is in [{T.unit}]; '
             'convert it explicitly with .to_unit("m")'
         )
-    check_record(name, parent, T)  # what is left: a name UTF-8 can encode, a rigid T
 
 
 def attach_sensor(
