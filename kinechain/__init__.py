@@ -57,6 +57,7 @@ _EXPORTS: dict[str, str] = {
     "MissingDependencyError": "errors",
     "OutputPathError": "errors",
     "UnsafeMeshError": "errors",
+    "KinechainWarning": "errors",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

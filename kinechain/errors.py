@@ -8,6 +8,7 @@ joint, frame) and *what would have been valid*.
 from __future__ import annotations
 
 import difflib
+import warnings
 from collections.abc import Iterable
 from typing import ClassVar, TypeVar
 
@@ -34,6 +35,8 @@ __all__ = [
     "MissingDependencyError",
     "OutputPathError",
     "UnsafeMeshError",
+    "KinechainWarning",
+    "warn",
     "suggest",
     "unknown_name_message",
 ]
@@ -180,6 +183,21 @@ class OutputPathError(KinechainError, OSError):
 class UnsafeMeshError(MeshNotFoundError):
     """A mesh or texture a snapshot refuses to embed: outside the robot's roots, not a
     mesh/texture format, or not what its suffix claims (``strict=True``)."""
+
+
+class KinechainWarning(UserWarning):
+    """Category of every warning kinechain issues through Python's :mod:`warnings`.
+
+    The same text is kept on the result (``robot.warnings``, ``resolution.warnings``, ...), so
+    a caller can read it there, filter it (``warnings.filterwarnings("ignore",
+    category=kc.KinechainWarning)``) or turn it into an error (``"error"``).
+    """
+
+
+def warn(messages: Iterable[str], *, stacklevel: int = 3) -> None:
+    """Issue each message as a :class:`KinechainWarning` (the caller keeps them on its result)."""
+    for message in messages:
+        warnings.warn(message, KinechainWarning, stacklevel=stacklevel)
 
 
 def suggest(name: str, choices: Iterable[str], n: int = 3) -> list[str]:
