@@ -16,6 +16,7 @@ import numpy as np
 
 from kinechain.dataset.deps import need
 from kinechain.errors import ConfigurationError, KinechainError, TimestampError
+from kinechain.logs.shapes import check_message
 
 __all__ = [
     "FOREIGN",
@@ -52,16 +53,21 @@ def log_path(path: Any) -> str:
 
 
 def messages(path: str | os.PathLike[str], topics: list[str]) -> Iterator[tuple[str, Any]]:
-    """``(schema name, decoded message)`` of ``topics``, in log-time order."""
+    """``(schema name, decoded message)`` of ``topics``, in log-time order. A schema whose
+    definition lacks the fields its name promises is a ConfigurationError
+    (:func:`~kinechain.logs.shapes.check_message`, once per schema)."""
     reader = need("mcap.reader", "logs")
     decoder = need("mcap_ros2.decoder", "logs")
     p = log_path(path)
+    checked: set[int] = set()
     with open(p, "rb") as f:
         try:
             mcap = reader.make_reader(f, decoder_factories=[decoder.DecoderFactory()])
-            for schema, _channel, _message, msg in mcap.iter_decoded_messages(
+            for schema, channel, _message, msg in mcap.iter_decoded_messages(
                 topics=topics, log_time_order=True
             ):
+                if schema.id not in checked and check_message(schema.name, msg, channel.topic):
+                    checked.add(schema.id)
                 yield schema.name, msg
         except KinechainError:
             raise

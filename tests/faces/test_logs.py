@@ -466,3 +466,63 @@ def test_writing_the_table_to_a_bad_path_is_an_output_path_error(robot, log_odom
         res.write_parquet(None)
     with pytest.raises(kc.OutputPathError, match="cannot write"):
         res.write_parquet(tmp_path)  # a directory
+
+
+# ------------------------------------------------------------- schemas that lie
+def _write_renamed(path, renamed: str, definition: str, msg: dict) -> None:
+    """A log whose ``renamed`` schema carries ``definition`` (another message's), with one
+    such message on /joint_states or /detections, beside well-formed joint states."""
+    from mcap_ros2.writer import Writer
+
+    robot = kc.load("ur5_camera")
+    names, pos = _full(robot, Q0)
+    with open(path, "wb") as f:
+        w = Writer(f)
+        if renamed == "sensor_msgs/msg/JointState":
+            js = w.register_msgdef(renamed, definition)
+            w.write_message("/joint_states", js, msg, log_time=1, publish_time=1)
+        else:
+            js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE)
+            good = {"header": _header(0.0, ""), "name": names, "position": pos,
+                    "velocity": [], "effort": []}  # fmt: skip
+            w.write_message("/joint_states", js, good, log_time=1, publish_time=1)
+            ps = w.register_msgdef(renamed, definition)
+            w.write_message("/detections", ps, msg, log_time=2, publish_time=2)
+        w.finish()
+
+
+def test_a_schema_named_joint_state_with_another_definition_is_refused(robot, tmp_path, capsys):
+    """A JointState schema whose definition is PointStamped's was a raw AttributeError
+    ('name'); now a ConfigurationError names the topic, the schema and the missing field."""
+    path = tmp_path / "renamed.mcap"
+    point = {"header": _header(0.0, "wrist_camera"), "point": {"x": 0.0, "y": 0.0, "z": 0.5}}
+    definition = POINT_STAMPED.replace("\nPoint point", "\ngeometry_msgs/Point point")
+    _write_renamed(path, "sensor_msgs/msg/JointState", definition, point)
+    with pytest.raises(kc.ConfigurationError) as exc:
+        read_joint_states(path, robot)
+    assert str(exc.value).startswith(
+        'topic "/joint_states": its schema is named sensor_msgs/msg/JointState but its '
+        'definition is another message: it has no field "name"'
+    )
+    rc = main(["log", "resolve", str(path), "--robot", "ur5_camera", "--sensor",
+               "wrist_camera", "--detections", "/joint_states", "-o", str(tmp_path / "x.parquet")])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 2 and 'it has no field "name"' in err[-1]  # after "reading"
+
+
+def test_a_point_stamped_schema_with_another_definition_is_refused(robot, tmp_path):
+    """A PointStamped schema whose definition is JointState's: a raw AttributeError ('point')."""
+    path = tmp_path / "renamed_point.mcap"
+    js = {"header": _header(0.0, "wrist_camera"), "name": [], "position": [], "velocity": [],
+          "effort": []}  # fmt: skip
+    _write_renamed(path, "geometry_msgs/msg/PointStamped", JOINT_STATE, js)
+    with pytest.raises(kc.ConfigurationError, match='it has no field "point.x"'):
+        resolve_log(path, robot, sensor="wrist_camera", detections="/detections")
+    # a field of the right name with the wrong type: a JointState whose names are numbers
+    bad = tmp_path / "numbers.mcap"
+    numbers = JOINT_STATE.replace("string[] name", "float64[] name")
+    _write_renamed(bad, "sensor_msgs/msg/JointState", numbers,
+                   {"header": _header(0.0, ""), "name": [1.0], "position": [0.1],
+                    "velocity": [], "effort": []})  # fmt: skip
+    with pytest.raises(kc.ConfigurationError, match=r'its field "name" holds list \[1\.0\]'):
+        read_joint_states(bad, robot)
