@@ -1,13 +1,12 @@
 """kinechain: frame-labelled SE(3) transform chains and forward kinematics on Pinocchio.
 
 The public names load lazily, so ``import kinechain.verify.oracle`` (the independent
-oracle) never pulls in Pinocchio.
+oracle) never pulls in Pinocchio. ``dir(kinechain)`` lists the public names (``__all__``)
+and the module's dunders only: the helpers this module imports carry private aliases.
 """
 
-from __future__ import annotations
-
-import importlib
-from typing import TYPE_CHECKING, Any
+import importlib as _importlib
+from typing import TYPE_CHECKING as _TYPE_CHECKING
 
 __version__ = "0.1.0"
 
@@ -62,7 +61,7 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
-if TYPE_CHECKING:  # pragma: no cover
+if _TYPE_CHECKING:  # pragma: no cover
     from kinechain.batch.fk import fk_batch  # noqa: F401
     from kinechain.batch.jacobian import jacobian_batch  # noqa: F401
     from kinechain.composition import compose  # noqa: F401
@@ -74,6 +73,7 @@ if TYPE_CHECKING:  # pragma: no cover
         JointLimitError,
         JointNotFoundError,
         KinechainError,
+        KinechainWarning,
         MeshNotFoundError,
         MissingDependencyError,
         NotRigidError,
@@ -107,14 +107,17 @@ if TYPE_CHECKING:  # pragma: no cover
     from kinechain.verify.report import CheckReport  # noqa: F401
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:
+    """A public name, imported from its module on first use and kept here."""
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'kinechain' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    value = getattr(_importlib.import_module(f".{module}", __name__), name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    """The public names and the module's dunders (no submodule, no private helper)."""
+    dunders = {n for n in globals() if n.startswith("__") and n.endswith("__")}
+    return sorted(dunders | set(__all__))
