@@ -138,7 +138,7 @@ def _jacobian_json(robot: Any, J: Any, joints: dict, args: argparse.Namespace) -
         "frame": J.frame,
         "expressed_in": J.expressed_in,
         "unit": J.unit,
-        "rows": ["vx", "vy", "vz", "wx", "wy", "wz"],
+        "rows": list(JACOBIAN_ROWS),
         "columns": list(J.columns),
         **configuration(robot, joints, args),
         "matrix": np.asarray(J.matrix).tolist(),
@@ -146,7 +146,9 @@ def _jacobian_json(robot: Any, J: Any, joints: dict, args: argparse.Namespace) -
 
 
 def cmd_jacobian(args: argparse.Namespace) -> int:
-    """``kinechain jacobian``: the (6, dof) Jacobian of a frame's origin velocity."""
+    """``kinechain jacobian``: the (6, dof) Jacobian of a frame's origin velocity, printed
+    6 x dof (a line per row vx vy vz wx wy wz, a column per joint) as ``--json``'s
+    ``matrix`` (6 lists of dof numbers, ``rows`` and ``columns`` naming them)."""
     robot = load_robot(args.robot, args)
     joints = joint_values(robot, args)
     kwargs: dict[str, Any] = {"expressed_in": args.expressed_in}
@@ -163,14 +165,28 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     )
     for line in configuration_lines(robot, joints, args):
         print(line)
-    M = np.asarray(J.matrix)
-    w = max((len(n) for n in J.columns), default=6)
-    print(
-        f"  {'column':<{w}}  " + "  ".join(f"{r:>10}" for r in ("vx", "vy", "vz", "wx", "wy", "wz"))
-    )
-    for k, name in enumerate(J.columns):
-        print(f"  {name:<{w}}  " + "  ".join(f"{x:+10.6f}" for x in M[:, k]))
+    for line in jacobian_lines(J):
+        print(line)
     return EXIT_OK
+
+
+#: The Jacobian's rows, top to bottom: the origin's linear velocity, then the angular one.
+JACOBIAN_ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
+
+
+def jacobian_lines(J: Any) -> list[str]:
+    """The (6, n) matrix as printed: a header of the n column names (joints, and
+    ``base:vx`` ... first with ``--include-base``), then one line per row vx vy vz
+    [unit/s] wx wy wz [rad/s], the same orientation as ``--json``'s ``matrix``."""
+    M = np.asarray(J.matrix)
+    widths = [max(len(n), 10) for n in J.columns]
+    units = {r: f"[{J.unit}/s]" if r.startswith("v") else "[rad/s]" for r in JACOBIAN_ROWS}
+    head = max(len(f"{r} {u}") for r, u in units.items())
+    out = [f"  {'row':<{head}}  " + "  ".join(f"{n:>{w}}" for n, w in zip(J.columns, widths))]
+    for i, r in enumerate(JACOBIAN_ROWS):
+        cells = "  ".join(f"{x:+{w}.6f}" for x, w in zip(M[i], widths))
+        out.append(f"  {r + ' ' + units[r]:<{head}}  {cells}")
+    return out
 
 
 def _add_fk(sub: Any, common: argparse.ArgumentParser) -> None:

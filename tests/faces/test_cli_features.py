@@ -65,7 +65,39 @@ def test_jacobian_of_the_worked_example_by_hand(capsys):
     np.testing.assert_allclose(out["matrix"], [[0], [0.5], [0], [0], [0], [1]], atol=1e-12)
     assert main(["jacobian", "worked_example_arm", "camera", f"--joint=wrist_joint={q}"]) == 0
     text = capsys.readouterr().out
-    assert "expressed in base (base frame base)" in text and "-0.239713   +0.438791" in text
+    assert "expressed in base (base frame base)" in text
+    assert "  vx [m/s]      -0.239713\n  vy [m/s]      +0.438791\n" in text  # 6 x dof, as --json
+
+
+def _printed_jacobian(text: str) -> tuple[list[str], list[str], np.ndarray]:
+    """(row labels, column names, matrix) of the table ``kinechain jacobian`` prints."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.split()[:1] == ["row"])
+    columns = lines[start].split()[1:]
+    rows = [line.split() for line in lines[start + 1 :]]
+    return [r[0] for r in rows], columns, np.array([[float(x) for x in r[2:]] for r in rows])
+
+
+def test_jacobian_text_is_six_by_dof_like_the_library_and_the_json(capsys):
+    """The README's orientation: 6 rows vx vy vz wx wy wz, one column per joint."""
+    from kinechain.loading import load
+
+    ur5 = load("ur5")
+    J = ur5.jacobian("tool0", UR5_J)
+    assert main(["jacobian", "ur5", "tool0", *UR5_ARGS]) == 0
+    labels, columns, M = _printed_jacobian(capsys.readouterr().out)
+    assert labels == ["vx", "vy", "vz", "wx", "wy", "wz"] and columns == list(ur5.joint_names)
+    assert M.shape == (6, 6)
+    np.testing.assert_allclose(M, np.asarray(J.matrix), atol=5e-7)  # printed to 6 decimals
+    # a 12-joint robot: 6 lines of 12 numbers; --json's matrix has the same orientation
+    solo = ["jacobian", "solo12", "FL_FOOT", "--joint=FL_KFE=-1.2", "--joint=HR_HFE=0.4"]
+    assert main(solo) == 0
+    labels, columns, M = _printed_jacobian(capsys.readouterr().out)
+    out = run_json(capsys, [*solo, "--json"])
+    assert M.shape == (6, 12) and columns == out["columns"] and labels == out["rows"]
+    np.testing.assert_allclose(M, out["matrix"], atol=5e-7)
+    J = load("solo12").jacobian("FL_FOOT", {"FL_KFE": -1.2, "HR_HFE": 0.4})
+    np.testing.assert_allclose(out["matrix"], np.asarray(J.matrix), atol=1e-15)
 
 
 def test_jacobian_against_the_oracle(capsys):
