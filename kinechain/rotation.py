@@ -23,6 +23,7 @@ from kinechain.errors import NotRigidError, ShapeError
 __all__ = [
     "GIMBAL_LOCK_TOLERANCE",
     "QUATERNION_ORTHOGONALITY_TOLERANCE",
+    "RPY_RECONSTRUCTION_TOLERANCE",
     "orthogonality_error",
     "quaternion_from_entries",
     "quaternion_wxyz",
@@ -36,8 +37,14 @@ __all__ = [
 _EYE3 = np.eye(3)
 
 #: Below this |cos(pitch)| the roll and yaw of an rpy triple share one axis (gimbal lock);
-#: :func:`rpy_from_rotation` then puts the whole angle into yaw [dimensionless].
-GIMBAL_LOCK_TOLERANCE = 1e-12
+#: :func:`rpy_from_rotation` then puts the whole angle into yaw. Small enough that the
+#: roll this drops moves no entry of the rotation by more than ``2 * GIMBAL_LOCK_TOLERANCE``
+#: [dimensionless].
+GIMBAL_LOCK_TOLERANCE = 1e-15
+
+#: :func:`rpy_from_rotation`'s angles rebuild an orthonormal rotation to this, in every
+#: entry of ``rotation_from_rpy(rpy) - R`` [dimensionless].
+RPY_RECONSTRUCTION_TOLERANCE = 1e-12
 
 #: Quaternions shorter than this have no direction [dimensionless].
 _MIN_QUATERNION_NORM = 1e-12
@@ -83,13 +90,34 @@ def rpy_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
     """``(roll, pitch, yaw)`` [rad] with ``R = Rz(yaw) Ry(pitch) Rx(roll)``, the inverse of
     :func:`rotation_from_rpy`; pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi].
 
-    At gimbal lock (``|cos pitch| < GIMBAL_LOCK_TOLERANCE``) roll is 0 and yaw carries the angle.
+    The angles rebuild an orthonormal ``R`` (3, 3) to :data:`RPY_RECONSTRUCTION_TOLERANCE`
+    in every entry, gimbal lock included. Each angle comes from entries that stay well
+    conditioned: pitch from ``atan2(-r20, hypot(r00, r10))``; yaw from ``(r10, r00) =
+    cos(pitch) (sin yaw, cos yaw)``; roll from the 2x2 block ``r01, r02, r11, r12``, which
+    gives ``yaw - roll`` scaled by ``1 + sin(pitch)`` and ``yaw + roll`` scaled by
+    ``1 - sin(pitch)``, whichever factor is >= 1. Near gimbal lock yaw's own error grows
+    as ``eps / cos(pitch)`` but the rotation depends on it only through ``cos(pitch)``
+    terms, so the product stays at rounding level; ``atan2(r21, r22)`` for roll would not.
+    At gimbal lock (``cos pitch < GIMBAL_LOCK_TOLERANCE``) roll is 0 and yaw carries the angle.
     """
-    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
-    if math.hypot(R[0, 0], R[1, 0]) < GIMBAL_LOCK_TOLERANCE:
-        # with roll = 0: R[0, 1] = -sin(yaw), R[1, 1] = cos(yaw)
-        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
-    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+    r00, r01, r02 = float(R[0, 0]), float(R[0, 1]), float(R[0, 2])
+    r10, r11, r12 = float(R[1, 0]), float(R[1, 1]), float(R[1, 2])
+    cos_pitch = math.hypot(r00, r10)
+    pitch = math.atan2(-float(R[2, 0]), cos_pitch)
+    up = pitch >= 0.0
+    # yaw - roll when sin(pitch) >= 0 (factor 1 + sin), else yaw + roll (factor 1 - sin)
+    combined = math.atan2(r12 - r01, r02 + r11) if up else math.atan2(-(r12 + r01), r11 - r02)
+    if cos_pitch < GIMBAL_LOCK_TOLERANCE:
+        return 0.0, pitch, _half_open(combined)
+    yaw = math.atan2(r10, r00)
+    roll = yaw - combined if up else combined - yaw
+    return _half_open(roll), pitch, _half_open(yaw)
+
+
+def _half_open(angle: float) -> float:
+    """``angle`` [rad] wrapped into (-pi, pi] (``atan2`` gives -pi for a ``-0.0`` sine)."""
+    wrapped = math.remainder(angle, 2.0 * math.pi)
+    return wrapped + 2.0 * math.pi if wrapped <= -math.pi else wrapped
 
 
 def rotation_from_quaternion(quat_xyzw: Any, what: str = "quaternion") -> np.ndarray:
