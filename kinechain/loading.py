@@ -20,6 +20,7 @@ from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
 from kinechain.urdf.reader import UrdfRobot, read_urdf
 from kinechain.urdf.srdf import Srdf, find_srdf, read_srdf
+from kinechain.urdf.srdf_states import urdf_named_configurations
 from kinechain.urdf.xacro_files import PackageDirs, expand_xacro_detailed, is_xacro_path
 
 __all__ = ["load"]
@@ -121,10 +122,11 @@ def _name_or_path(name_or_path: Any) -> str:
 
 
 def _srdf(
-    srdf: str | os.PathLike[str] | None, source: str | Path
+    srdf: str | os.PathLike[str] | None, source: str | Path, urdf: UrdfRobot
 ) -> tuple[Srdf | None, tuple[str, ...]]:
     """The SRDF: ``srdf`` if given (its errors raise), else the one found beside a URDF file
-    (a parse failure becomes a warning); ``(None, ())`` for text without ``srdf``."""
+    (a parse failure, or states none of which fits the URDF's joints, becomes a warning and
+    no SRDF: it was paired by file name only); ``(None, ())`` for text without ``srdf``."""
     if srdf is not None:
         if not isinstance(srdf, (str, os.PathLike)):
             raise URDFError(
@@ -138,10 +140,17 @@ def _srdf(
     if found is None:
         return None, ()
     try:
-        return read_srdf(found), ()
+        read = read_srdf(found)
     except Exception as exc:  # noqa: BLE001 - any failure of an SRDF nobody asked for
         line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         return None, (f"{found}: SRDF not read ({line}); named configurations unavailable",)
+    if read.group_states and not urdf_named_configurations(read, urdf)[0]:
+        return None, (
+            f"{found}: SRDF not used: none of its {len(read.group_states)} states fits the "
+            f"joints of {urdf.name} (an SRDF for another robot, found by its file name); "
+            "named configurations unavailable",
+        )
+    return read, ()
 
 
 def load(
@@ -162,7 +171,9 @@ def load(
         srdf: an SRDF file whose ``<group_state>`` elements become
             :attr:`Robot.named_configurations` (errors raise). Default: the SRDF found
             beside the URDF (:func:`kinechain.urdf.srdf.find_srdf`), whose parse failure
-            is only a warning in :attr:`Robot.warnings`.
+            is only a warning in :attr:`Robot.warnings`, and which is not used (a warning)
+            when none of its states fits the robot's joints: it was found by file name only.
+            A FIFO, socket or device is refused without being opened.
         xacro_args: ``<xacro:arg>`` values by name; given, the file (or text) is expanded
             with xacro even without a ``.xacro`` suffix.
         package_dirs: where ``$(find pkg)`` and ``package://pkg`` point while expanding
@@ -180,7 +191,7 @@ def load(
     """
     source, entry = _source(_name_or_path(name_or_path))
     urdf, xacro_warnings, xacro_dirs = _read(source, xacro_args, package_dirs)
-    found_srdf, srdf_warnings = _srdf(srdf, source)
+    found_srdf, srdf_warnings = _srdf(srdf, source, urdf)
     warnings = xacro_warnings + srdf_warnings
     if entry is not None:
         ff = entry.floating_base if floating_base is None else floating_base

@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -97,13 +98,18 @@ def _read_source(path_or_text: str | os.PathLike[str]) -> tuple[str, str]:
         )
     path = os.fsdecode(os.fspath(path_or_text))
     try:
-        size = os.stat(path).st_size
-        if size > MAX_URDF_BYTES:
-            raise URDFError(
-                f"{path}: {size} bytes is larger than the limit of {MAX_URDF_BYTES} bytes "
-                "for an SRDF (MAX_URDF_BYTES)"
-            )
-        with open(path, "rb") as f:
+        _refuse_special(path, os.stat(path).st_mode)
+        # opened without blocking and checked again once open: a FIFO (or a file swapped
+        # for one after stat) would block a plain open() forever
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+        with os.fdopen(fd, "rb") as f:
+            st = os.fstat(f.fileno())
+            _refuse_special(path, st.st_mode)
+            if st.st_size > MAX_URDF_BYTES:
+                raise URDFError(
+                    f"{path}: {st.st_size} bytes is larger than the limit of {MAX_URDF_BYTES} "
+                    "bytes for an SRDF (MAX_URDF_BYTES)"
+                )
             data = f.read(MAX_URDF_BYTES + 1)
     except FileNotFoundError:
         raise URDFError(
@@ -117,6 +123,26 @@ def _read_source(path_or_text: str | os.PathLike[str]) -> tuple[str, str]:
         return path, data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise URDFError(f"{path}: the SRDF is not valid UTF-8 text") from None
+
+
+#: What a path that is neither a regular file nor a directory is, by ``stat`` file type.
+_SPECIAL_FILES = (
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+)
+
+
+def _refuse_special(path: str, mode: int) -> None:
+    """A FIFO, socket or device is refused before it is read (a FIFO would block)."""
+    if stat.S_ISREG(mode) or stat.S_ISDIR(mode):  # a directory: IsADirectoryError below
+        return
+    what = next((w for test, w in _SPECIAL_FILES if test(mode)), "not a regular file")
+    raise URDFError(
+        f"{path}: is {what}, not an SRDF file; kinechain reads an SRDF only from a regular "
+        "file (or pass the XML text as srdf=...)"
+    )
 
 
 def _elements(text: str, src: str) -> tuple[str, list[_El]]:

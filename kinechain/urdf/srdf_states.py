@@ -1,6 +1,9 @@
 """One robot's named configurations from an SRDF's states (read by :mod:`kinechain.urdf.srdf`, which re-exports these names):
 joint values by name, with one-line warnings for what does not fit the robot (unknown,
 fixed or mimic joints, values outside the limits), and the floating base pose a state sets.
+A state is left out, with a warning, when it sets none of the robot's joints, when it names
+mostly joints of another robot (:data:`MOSTLY_UNKNOWN_FRACTION`), or when it gives a
+one-number joint several numbers.
 
 Values are [rad] or [m]; base poses are 4x4 ``T_world_root`` [m]. Only the standard library
 and numpy are used.
@@ -26,6 +29,8 @@ __all__ = [
     "SRDF_LIMIT_SLACK",
     "QUATERNION_NORM_TOLERANCE",
     "FLOATING_VALUES",
+    "MOSTLY_UNKNOWN_FRACTION",
+    "urdf_named_configurations",
 ]
 
 #: A state value this far outside a URDF limit draws no warning [rad or m]; equal to
@@ -38,6 +43,13 @@ QUATERNION_NORM_TOLERANCE = 1e-6
 
 #: Number of values of a floating joint's state: ``x y z qx qy qz qw``.
 FLOATING_VALUES = 7
+
+#: A state is "mostly" unknown joints, and so written for another robot, when more than this
+#: fraction of the joints it names are not joints of the robot AND it sets fewer than this
+#: fraction of the robot's independent joints [dimensionless]. The second half keeps the
+#: states of a larger robot this one is a part of (talos.srdf's ``half_sitting`` names 30
+#: joints, 24 of them not joints of ``talos_arm``, and sets 6 of that arm's 7).
+MOSTLY_UNKNOWN_FRACTION = 0.5
 
 #: Names a warning lists before it abbreviates.
 _MAX_LISTED = 10
@@ -144,6 +156,10 @@ def _state_values(
 ) -> dict[str, float] | None:
     """One state's independent joint values (``None`` when it sets none); warnings appended."""
     values = srdf.group_states[state]
+    several = _several_values(srdf, state, robot, owner)
+    if several is not None:
+        warnings.append(several)
+        return None
     kept: dict[str, float] = {}
     unknown: list[str] = []
     ignored_fixed: list[str] = []
@@ -162,6 +178,18 @@ def _state_values(
         if note:
             warnings.append(note)
     warnings += _dropped_warnings(srdf, state, unknown, ignored_fixed, owner, robot.names)
+    if (
+        kept
+        and len(unknown) > MOSTLY_UNKNOWN_FRACTION * len(values)
+        and len(kept) < MOSTLY_UNKNOWN_FRACTION * len(robot.names)
+    ):
+        warnings.append(
+            f'{srdf.source}:{srdf.lines[state]}: state "{state}" names mostly joints that '
+            f"{owner} does not have ({len(unknown)} of its {len(values)}) and sets only "
+            f"{len(kept)} of its {len(robot.names)} joints, so it is left out (is the SRDF "
+            "for another robot?)"
+        )
+        return None
     if values and not kept:
         warnings.append(
             f'{srdf.source}:{srdf.lines[state]}: state "{state}" sets none of the independent '
@@ -169,6 +197,21 @@ def _state_values(
         )
         return None
     return kept
+
+
+def _several_values(srdf: Srdf, state: str, robot: _RobotJoints, owner: str) -> str | None:
+    """The warning for a state that gives a one-number joint several numbers (``value="0.1
+    0.2"`` for a revolute joint): the state is left out rather than read half."""
+    for joint, numbers in srdf.base_states.get(state, {}).items():
+        if joint in robot.names or joint in robot.followers:
+            shown = " ".join(f"{v:g}" for v in numbers)
+            return (
+                f'{srdf.source}:{srdf.joint_lines[state][joint]}: state "{state}": joint '
+                f'"{joint}" of {owner} takes one value, the SRDF gives {len(numbers)} '
+                f'(value="{shown}"), so the state is left out; write one number, e.g. '
+                'value="0.5"'
+            )
+    return None
 
 
 def _listed(names: list[str]) -> str:
@@ -269,4 +312,20 @@ def robot_named_configurations(
         limits=robot.limits,
         fixed_joints=[j.name for j in robot.urdf.joints if j.type == "fixed"],
         robot_name=robot.name,
+    )
+
+
+def urdf_named_configurations(
+    srdf: Srdf, urdf: Any
+) -> tuple[dict[str, dict[str, float]], tuple[str, ...]]:
+    """:func:`named_configurations` for a URDF before a robot is built from it (read by duck
+    typing: ``urdf.joints``, each with ``name``, ``type`` and ``mimic``; ``urdf.name``): moving
+    joints without a mimic are the independent ones. No limits are checked here."""
+    joints = list(urdf.joints)
+    return named_configurations(
+        srdf,
+        [j.name for j in joints if j.type != "fixed" and j.mimic is None],
+        [j.name for j in joints if j.type != "fixed" and j.mimic is not None],
+        fixed_joints=[j.name for j in joints if j.type == "fixed"],
+        robot_name=urdf.name,
     )
