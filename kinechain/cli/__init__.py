@@ -49,6 +49,7 @@ from kinechain.cli.bounds import (
 from kinechain.cli.errors import kinechain_message, os_message
 from kinechain.cli.output import GuardedStdout, StdoutError, say, silence
 from kinechain.cli.parser import build_parser
+from kinechain.cli.sensors import user_names
 from kinechain.cli.text import printable
 from kinechain.errors import KinechainError
 
@@ -109,7 +110,8 @@ def _failed(exc: Exception, state: dict[str, Any], real_stdout: Any) -> int:
         reason = exc.error.strerror or str(exc.error)
         say(f"{_prefix(state)}: error: cannot write to standard output: {reason}")
     elif isinstance(exc, KinechainError):
-        say(f"{_prefix(state)}: error: {kinechain_message(exc, state['args'])}")
+        message = user_names(kinechain_message(exc, state["args"]), state["args"])
+        say(f"{_prefix(state)}: error: {message}")
     else:
         say(f"{_prefix(state)}: error: {os_message(exc, state['args'])}")  # type: ignore[arg-type]
     return EXIT_USAGE

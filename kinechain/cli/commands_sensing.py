@@ -27,7 +27,7 @@ from kinechain.cli.joints import (
     load_robot,
 )
 from kinechain.cli.output import print_json, say
-from kinechain.cli.sensors import add_sensor_args, sensor_for_call
+from kinechain.cli.sensors import add_sensor_args, sensor_for_call, user_names
 from kinechain.errors import ConfigurationError
 
 __all__ = ["add_sensing_commands", "cmd_project", "cmd_resolve"]
@@ -114,7 +114,7 @@ def _resolve_json(robot: Any, res: Any, joints: dict, args: argparse.Namespace) 
         "points": np.atleast_2d(res.points).tolist(),
         "round_trip_error": eps if math.isfinite(eps) else None,
         "trusted": res.trusted,
-        "warnings": [cli_message(w, "resolve") for w in getattr(res, "warnings", ())],
+        "warnings": [user_names(cli_message(w, "resolve"), args) for w in res.warnings],
         **({"covariance": cov.tolist()} if cov is not None else {}),
     }
 
@@ -144,8 +144,8 @@ def cmd_resolve(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot, args)
     joints = joint_values(robot, args)
     res = _resolve(robot, args, joints)
-    for warning in getattr(res, "warnings", ()):
-        say(f"warning: {cli_message(warning, 'resolve')}")
+    for warning in res.warnings:
+        say(f"warning: {user_names(cli_message(warning, 'resolve'), args)}")
     if args.json:
         print_json(_resolve_json(robot, res, joints, args))
     else:

@@ -9,6 +9,7 @@ to the robot it loaded for this one call.
 from __future__ import annotations
 
 import argparse
+import re
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ import numpy as np
 from kinechain.cli.args import input_file, vector
 from kinechain.errors import ConfigurationError, SensorError
 
-__all__ = ["add_sensor_args", "sensor_for_call"]
+__all__ = ["add_sensor_args", "sensor_for_call", "user_names"]
 
 #: Suffix of the twin sensor the CLI attaches for a frame or a --camera-info call.
 TWIN_SUFFIX = "@cli"
@@ -72,11 +73,22 @@ def _attach(robot: Any, name: str, parent: str, M: np.ndarray, intrinsics: Any) 
     return name
 
 
-def _twin_name(robot: Any, name: str) -> str:
+def _twin_name(robot: Any, name: str, args: argparse.Namespace) -> str:
+    """A free frame name for the twin of ``name``, recorded in ``args.sensor_aliases``
+    so that every message shows the user's ``name`` instead (:func:`user_names`)."""
     twin = name + TWIN_SUFFIX
     while twin in robot.frame_names:
         twin += "_"
+    args.sensor_aliases = {**getattr(args, "sensor_aliases", {}), twin: name}
     return twin
+
+
+def user_names(text: str, args: Any) -> str:
+    """``text`` with the name of a sensor the CLI attached for this call (``tool0@cli``)
+    replaced by the name the user gave (``tool0``): the twin is never shown."""
+    for twin, name in (getattr(args, "sensor_aliases", None) or {}).items():
+        text = re.sub(rf"(?<![\w@]){re.escape(twin)}(?![\w@])", name.replace("\\", "\\\\"), text)
+    return text
 
 
 def _unknown(robot: Any, name: str) -> SensorError:
@@ -95,7 +107,8 @@ def sensor_for_call(robot: Any, args: argparse.Namespace) -> str:
 
     An attached sensor is used as is; with ``--camera-info``, or when ``--sensor`` names
     a frame that is not a sensor, a twin sensor ``<name>@cli`` is attached at the same
-    place (identity offset from that frame) carrying the intrinsics.
+    place (identity offset from that frame) carrying the intrinsics; messages show it as
+    ``<name>`` (:func:`user_names`).
     """
     name, intrinsics = args.sensor, _intrinsics(args)
     xyz, rpy = args.sensor_xyz, args.sensor_rpy
@@ -113,7 +126,7 @@ def sensor_for_call(robot: Any, args: argparse.Namespace) -> str:
         return name
     if sensor is not None:
         M = np.asarray(sensor.T_parent_sensor.matrix)
-        return _attach(robot, _twin_name(robot, name), sensor.parent, M, intrinsics)
+        return _attach(robot, _twin_name(robot, name, args), sensor.parent, M, intrinsics)
     if name in robot.frame_names:
-        return _attach(robot, _twin_name(robot, name), name, np.eye(4), intrinsics)
+        return _attach(robot, _twin_name(robot, name, args), name, np.eye(4), intrinsics)
     raise _unknown(robot, name)
