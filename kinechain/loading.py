@@ -15,13 +15,18 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from kinechain.errors import RobotNotFoundError, URDFError, suggest
+from kinechain.errors import RobotNotFoundError, URDFError, suggest, warn
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
 from kinechain.urdf.reader import UrdfRobot, read_urdf
 from kinechain.urdf.srdf import Srdf, find_srdf, read_srdf
 from kinechain.urdf.srdf_states import urdf_named_configurations
-from kinechain.urdf.xacro_files import PackageDirs, expand_xacro_detailed, is_xacro_path
+from kinechain.urdf.xacro_files import (
+    PackageDirs,
+    expand_xacro_detailed,
+    is_xacro_path,
+    package_search_dirs,
+)
 
 __all__ = ["load"]
 
@@ -153,6 +158,37 @@ def _srdf(
     return read, ()
 
 
+def _robot(
+    urdf: UrdfRobot,
+    entry: RobotEntry | None,
+    source: str | Path,
+    floating_base: bool | None,
+    srdf: Srdf | None,
+    dirs: tuple[Path, ...],
+    warnings: tuple[str, ...],
+) -> Robot:
+    """The Robot of a read URDF: a registry entry's (its floating base by default, its own
+    package directories after ``dirs``, its declared sensors) or a file's or text's (``dirs``,
+    then the URDF file's directory)."""
+    if entry is not None:
+        ff = entry.floating_base if floating_base is None else floating_base
+        robot = Robot(
+            urdf, name=entry.name, floating_base=ff, entry=entry,
+            package_dirs=tuple(dict.fromkeys(dirs + tuple(entry.package_dirs))),
+            srdf=srdf, warnings=warnings,
+        )  # fmt: skip
+        if entry.sensors:
+            from kinechain.sensing.sensors import attach_declared_sensors
+
+            attach_declared_sensors(robot, entry)
+        return robot
+    here = (Path(source).resolve().parent,) if isinstance(source, Path) else ()
+    return Robot(
+        urdf, name=urdf.name, floating_base=bool(floating_base),
+        package_dirs=tuple(dict.fromkeys(dirs + here)), srdf=srdf, warnings=warnings,
+    )  # fmt: skip
+
+
 def load(
     name_or_path: str | os.PathLike[str],
     *,
@@ -178,7 +214,13 @@ def load(
             with xacro even without a ``.xacro`` suffix.
         package_dirs: where ``$(find pkg)`` and ``package://pkg`` point while expanding
             xacro: ``{"pkg": "/path/to/pkg"}`` or directories holding package folders;
-            also searched for meshes.
+            also searched for meshes (:attr:`Robot.package_dirs`), for a plain URDF too,
+            before a registry robot's own directories.
+
+    Each line of the returned robot's :attr:`Robot.warnings` is also issued through
+    Python's :mod:`warnings` as a :class:`~kinechain.errors.KinechainWarning` attributed
+    to the line that called ``load`` (filter or raise on the category to silence or
+    enforce them).
 
     Raises:
         RobotNotFoundError: neither a registry name nor an existing file (with the
@@ -192,20 +234,9 @@ def load(
     source, entry = _source(_name_or_path(name_or_path))
     urdf, xacro_warnings, xacro_dirs = _read(source, xacro_args, package_dirs)
     found_srdf, srdf_warnings = _srdf(srdf, source, urdf)
-    warnings = xacro_warnings + srdf_warnings
-    if entry is not None:
-        ff = entry.floating_base if floating_base is None else floating_base
-        robot = Robot(
-            urdf, name=entry.name, floating_base=ff, entry=entry,
-            package_dirs=entry.package_dirs, srdf=found_srdf, warnings=warnings,
-        )  # fmt: skip
-        if entry.sensors:
-            from kinechain.sensing.sensors import attach_declared_sensors
-
-            attach_declared_sensors(robot, entry)
-        return robot
-    pkgs = xacro_dirs + ((Path(source).resolve().parent,) if isinstance(source, Path) else ())
-    return Robot(
-        urdf, name=urdf.name, floating_base=bool(floating_base), package_dirs=pkgs,
-        srdf=found_srdf, warnings=warnings,
-    )  # fmt: skip
+    dirs = xacro_dirs + package_search_dirs(package_dirs)  # meshes too, xacro or not
+    robot = _robot(
+        urdf, entry, source, floating_base, found_srdf, dirs, xacro_warnings + srdf_warnings
+    )
+    warn(robot.warnings, stacklevel=3)  # 3: the line that called load
+    return robot
