@@ -50,6 +50,9 @@ points = st.lists(vec3, min_size=1, max_size=20).map(np.array)
 def test_closure_is_rigid_and_labelled(T_ab, T_bc):
     T_ac = T_ab @ T_bc
     assert (T_ac.to_frame, T_ac.from_frame) == ("a", "c")
+    # ||R^T R - I||_F of the product, recomputed from the public matrices: rounding, not zero
+    R = (T_ab.matrix @ T_bc.matrix)[:3, :3]
+    assert T_ac.orthogonality_error() == np.linalg.norm(R.T @ R - np.eye(3))
     assert T_ac.orthogonality_error() < 1e-12
     assert np.linalg.det(T_ac.rotation) == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(T_ac.matrix[3], [0, 0, 0, 1])
@@ -70,6 +73,9 @@ def test_inverse(T_ab):
     assert (T_ab @ T_ba).allclose(Transform.identity("a"), 1e-9)
     assert (T_ba @ T_ab).allclose(Transform.identity("b"), 1e-9)
     np.testing.assert_allclose(T_ba.matrix, np.linalg.inv(T_ab.matrix), atol=1e-9)
+    # the definition ||T inv(T) - I_4||_F with numpy's general inverse, recomputed here
+    M = T_ab.matrix
+    assert T_ab.identity_error() == np.linalg.norm(M @ np.linalg.inv(M) - np.eye(4))
     assert T_ab.identity_error() < 1e-12
 
 
@@ -90,6 +96,9 @@ def test_apply_compose_consistency(T_ab, T_bc, p_c):
     R, t = T_bc.rotation, T_bc.translation
     expected = np.array([R @ p + t for p in p_c])
     np.testing.assert_allclose(T_bc.apply(p_c), expected, atol=1e-12)
+    # max_i ||T^-1 (T p_i) - p_i|| from apply and inverse (each checked above / in test_inverse)
+    back = T_ab.inverse().apply(T_ab.apply(p_c))
+    assert T_ab.round_trip_error(p_c) == np.linalg.norm(back - p_c, axis=1).max()
     assert T_ab.round_trip_error(p_c) < 1e-12
 
 
@@ -112,8 +121,14 @@ def test_worked_example_exactly():
     np.testing.assert_allclose(p_base, [0.80, 0.10, 1.45], atol=1e-15)
     back = T_base_camera.inverse().apply(p_base, frame="base")
     assert np.max(np.abs(back - p_camera)) < 1e-12
-    assert T_base_camera.round_trip_error(p_camera) < 1e-12
-    assert T_base_camera.identity_error() < 1e-12
+    # by hand: R = I, so T p = p + t and T^-1 q = q - t, each an IEEE sum of two numbers
+    # (t = (0.5, 0, 1.25)); x and z come back off by an ulp of 0.3 and 0.2 respectively
+    dx, dz = (0.3 + 0.5) - 0.5 - 0.3, (0.2 + 1.25) - 1.25 - 0.2
+    assert dx != 0.0 and dz != 0.0
+    expected = math.sqrt(dx * dx + dz * dz)
+    assert T_base_camera.round_trip_error(p_camera) == pytest.approx(expected, rel=1e-15)
+    # t is dyadic, so the general inverse is exact and T inv(T) is exactly I_4
+    assert T_base_camera.identity_error() == 0.0
 
 
 def test_three_link_exercise_by_hand():
@@ -220,6 +235,8 @@ def test_float32_drifted_block_is_repaired():
     assert drifted.orthogonality_error() > 1e-8  # float32 really drifted
     repaired = drifted.reprojected()
     assert repaired.orthogonality_error() < 1e-12
+    R_rep = repaired.rotation
+    assert repaired.orthogonality_error() == np.linalg.norm(R_rep.T @ R_rep - np.eye(3))
     assert np.linalg.det(repaired.rotation) == pytest.approx(1.0, abs=1e-12)
     assert (repaired.to_frame, repaired.from_frame) == ("a", "b")
     # and the repair is the nearest rotation, not an arbitrary one
@@ -379,6 +396,48 @@ def test_is_trusted_is_the_source_documents_identity_check():
     assert D.identity_error() == expected
     assert not D.is_trusted()
     assert D.is_trusted(tolerance=expected) and not D.is_trusted(tolerance=expected / 2)
+
+
+def _scaled(s: float) -> Transform:
+    """A drifted block ``diag(s, 1, 1/s) R``: its general inverse loses about ``s^2 eps``."""
+    R0 = Transform.from_xyz_rpy([0, 0, 0], [0.1, 0.2, 0.3], to_frame="a", from_frame="b").rotation
+    R = np.diag([s, 1.0, 1.0 / s]) @ R0
+    return Transform(R, [1.0, 2.0, 3.0], to_frame="a", from_frame="b", allow_drift=True)
+
+
+def test_is_trusted_at_and_around_its_default_tolerance():
+    """The default is IDENTITY_TOLERANCE = 1e-6 and the comparison is ``<=``: one block a few
+    times below it, one a few times above, and the boundary itself, to the next float."""
+    from kinechain.constants import IDENTITY_TOLERANCE
+
+    assert IDENTITY_TOLERANCE == 1e-6
+    below, above = _scaled(3e4), _scaled(5e5)
+    e_below, e_above = below.identity_error(), above.identity_error()
+    assert 1e-8 < e_below < IDENTITY_TOLERANCE / 3 and 3 * IDENTITY_TOLERANCE < e_above < 1e-4
+    assert below.is_trusted() and not above.is_trusted()
+    assert not below.is_trusted(tolerance=1e-8) and above.is_trusted(tolerance=1e-4)
+    for e, T in ((e_below, below), (e_above, above)):
+        assert T.is_trusted(tolerance=e)  # at the tolerance: trusted
+        assert not T.is_trusted(tolerance=float(np.nextafter(e, 0.0)))
+        assert T.is_trusted(tolerance=float(np.nextafter(e, 1.0)))
+    # a pure translation by dyadic numbers inverts exactly: trusted even at tolerance 0
+    exact = Transform(np.eye(3), [0.5, -2.0, 1.25], to_frame="a", from_frame="b")
+    assert exact.identity_error() == 0.0 and exact.is_trusted(tolerance=0.0)
+
+
+def test_round_trip_error_is_the_worst_point_not_the_first():
+    """R = I, t = (1000.1, -2000.2, 0.5): T p = p + t and T^-1 q = q - t exactly as IEEE sums,
+    so each point's error is computed here by hand in float arithmetic. The first point
+    comes back exactly; the worst is the second."""
+    t = (1000.1, -2000.2, 0.5)
+    pts = [[0.0, 0.0, 0.0], [0.3, 0.1, 0.2], [0.0123, 0.0456, 0.789], [0.2, -0.7, 0.1]]
+    T = Transform(np.eye(3), t, to_frame="a", from_frame="b")
+    per_point = [math.sqrt(sum(((p + s) - s - p) ** 2 for p, s in zip(q, t))) for q in pts]
+    assert per_point[0] == 0.0 and max(per_point) == per_point[1]
+    assert len(set(per_point)) == 4  # first, last, mean and worst all differ
+    assert T.round_trip_error(pts) == pytest.approx(max(per_point), rel=1e-15)
+    assert T.round_trip_error(pts[2:]) == pytest.approx(per_point[2], rel=1e-15)
+    assert 1e-14 < T.round_trip_error(pts) < 1e-12  # ulps of 2000, far below a millimetre
 
 
 # ------------------------------------------------------------ hostile arguments
