@@ -17,6 +17,13 @@ a full disk, standard output that cannot be written). Messages name CLI flags
 messages name. ``--debug`` (before or after the subcommand) shows the traceback
 instead.
 
+Warnings go to stderr as ``warning: ...`` lines, each once (the library's Python warnings of
+category :class:`~kinechain.errors.KinechainWarning` are ignored while a command runs: the
+CLI prints the same text from the results). Warnings about files the user did not choose
+(a listing's registry files, SRDF states other than ``--config``'s) are summarised in one
+line; ``--verbose`` prints them in full, ``--quiet`` leaves them out
+(:mod:`~kinechain.cli.report`).
+
 A closed pipe on standard output (``kinechain fk tiago_dual --json | head``) is not an
 error: the command stops quietly, prints nothing on stderr and exits
 :data:`EXIT_BROKEN_PIPE` (141 = 128 + SIGPIPE, the status a shell reports for a Unix
@@ -30,6 +37,7 @@ A failed ``kinechain check`` or an untrusted ``resolve --allow-untrusted`` exits
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -49,9 +57,10 @@ from kinechain.cli.bounds import (
 from kinechain.cli.errors import kinechain_message, os_message
 from kinechain.cli.output import GuardedStdout, StdoutError, say, silence
 from kinechain.cli.parser import build_parser
+from kinechain.cli.report import NORMAL, QUIET, VERBOSE, command_report
 from kinechain.cli.sensors import user_names
 from kinechain.cli.text import printable
-from kinechain.errors import KinechainError
+from kinechain.errors import KinechainError, KinechainWarning
 
 __all__ = [
     "EXIT_BROKEN_PIPE",
@@ -68,17 +77,37 @@ __all__ = [
 ]
 
 
-def split_debug(argv: Sequence[str]) -> tuple[list[str], bool]:
-    """``argv`` without ``--debug``, and whether it was there: ``--debug`` is taken anywhere
-    before a ``--``, before or after the subcommand (the subcommands list it in ``--help``)."""
+#: The global flags taken anywhere before a ``--``, before or after the subcommand.
+GLOBAL_FLAGS = ("--debug", "--verbose", "--quiet")
+
+
+def split_flags(argv: Sequence[str]) -> tuple[list[str], set[str]]:
+    """``argv`` without the :data:`GLOBAL_FLAGS`, and which of them were there: each is
+    taken anywhere before a ``--``, before or after the subcommand (the subcommands list
+    them in ``--help``)."""
     argv = list(argv)
     end = argv.index("--") if "--" in argv else len(argv)
-    kept = [a for a in argv[:end] if a != "--debug"] + argv[end:]
-    return kept, len(kept) != len(argv)
+    kept = [a for a in argv[:end] if a not in GLOBAL_FLAGS] + argv[end:]
+    return kept, {a for a in argv[:end] if a in GLOBAL_FLAGS}
+
+
+def split_debug(argv: Sequence[str]) -> tuple[list[str], bool]:
+    """``argv`` without its global flags, and whether ``--debug`` was among them."""
+    kept, flags = split_flags(argv)
+    return kept, "--debug" in flags
+
+
+def _verbosity(flags: set[str]) -> int:
+    if {"--verbose", "--quiet"} <= flags:
+        raise UsageError("kinechain: error: give --verbose or --quiet, not both")
+    return VERBOSE if "--verbose" in flags else QUIET if "--quiet" in flags else NORMAL
 
 
 def _run(argv: list[str], state: dict[str, Any]) -> int:
-    """Parse and run; ``state`` receives the parsed namespace for error messages."""
+    """Parse and run; ``state`` receives the parsed namespace for error messages. The
+    summary of the warnings the user did not choose is printed when the command succeeds
+    (a failed command's error stays one line)."""
+    verbosity = _verbosity(state["flags"])
     parser = build_parser()
     try:
         args, extra = parser.parse_known_args(argv)
@@ -88,7 +117,10 @@ def _run(argv: list[str], state: dict[str, Any]) -> int:
         shown = " ".join(printable(a) for a in extra)
         raise UsageError(f"kinechain {args.command}: error: unrecognized arguments: {shown}")
     state["args"] = args
-    return int(args.func(args))
+    with command_report(verbosity) as report:
+        code = int(args.func(args))
+        report.flush()
+    return code
 
 
 def _prefix(state: dict[str, Any]) -> str:
@@ -120,13 +152,16 @@ def _failed(exc: Exception, state: dict[str, Any], real_stdout: Any) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 1 a check failed, 2 a user error,
     141 standard output closed by its reader). See the module docstring."""
-    argv, debug = split_debug(sys.argv[1:] if argv is None else argv)
-    state: dict[str, Any] = {"args": None, "debug": debug}
+    argv, flags = split_flags(sys.argv[1:] if argv is None else argv)
+    state: dict[str, Any] = {"args": None, "debug": "--debug" in flags, "flags": flags}
     real_stdout = sys.stdout
     if real_stdout is not None:
         sys.stdout = GuardedStdout(real_stdout)  # type: ignore[assignment]
     try:
-        code = _run(argv, state)
+        with warnings.catch_warnings():
+            # the CLI prints the library's warnings from the results' .warnings, once each
+            warnings.simplefilter("ignore", KinechainWarning)
+            code = _run(argv, state)
         if sys.stdout is not None:
             sys.stdout.flush()
         return code

@@ -52,7 +52,7 @@ def cmd_robots(args: argparse.Namespace) -> int:
     rows, failed = [], []
     for name, entry in registry().items():
         try:
-            robot = load_robot(name)
+            robot = load_robot(name, args, chosen=False)
         except KinechainError as exc:
             failed.append({"name": name, "source": entry.source, "reason": str(exc)})
             continue

@@ -40,7 +40,7 @@ def _check_rows(args: argparse.Namespace) -> tuple[list[Any], list[dict[str, str
     names = list(registry()) if args.all else list(args.robot)
     if not names:
         raise ConfigurationError("name robots to check, or pass --all")
-    loaded: dict[str, Any] = {} if args.all else {n: load_robot(n) for n in names}
+    loaded: dict[str, Any] = {} if args.all else {n: load_robot(n, args) for n in names}
     rows, skipped = [], []
     for i, name in enumerate(names, 1):
         if args.json or len(names) > 1:
@@ -48,7 +48,7 @@ def _check_rows(args: argparse.Namespace) -> tuple[list[Any], list[dict[str, str
         robot = loaded.get(name)
         if robot is None:
             try:
-                robot = load_robot(name)
+                robot = load_robot(name, args, chosen=False)  # --all: the registry's files
             except KinechainError as exc:
                 skipped.append({"robot": name, "reason": str(exc)})
                 continue

@@ -32,7 +32,7 @@ _SENSOR_FLAGS = (
     "--sensor NAME --sensor-at LINK --sensor-xyz X,Y,Z --sensor-rpy R,P,Y"
 )
 
-_LIMIT_FLAG = re.compile(r"pass check_limits=False")
+_LIMIT_FLAG = re.compile(r"(?<=pass )check_limits=False|(?<=use it with )check_limits=False")
 _LIMIT_TAIL = re.compile(r"; pass check_limits=False to accept it")
 
 
@@ -102,7 +102,7 @@ def has_limit_flag(args: argparse.Namespace | None) -> bool:
 def cli_message(text: str, command: str | None, limits_flag: bool = True) -> str:
     """A library message in the CLI's words: flags instead of Python keywords, one line."""
     if limits_flag:
-        text = _LIMIT_FLAG.sub("pass --no-check-limits", text)
+        text = _LIMIT_FLAG.sub("--no-check-limits", text)
     else:
         text = _LIMIT_TAIL.sub(within_limits_only(command), text)
     for pattern, repl, commands in _RULES:

@@ -16,7 +16,7 @@ from typing import Any
 
 from kinechain.cli.args import joint_item, key_value
 from kinechain.cli.errors import cli_message, within_limits_only
-from kinechain.cli.output import say
+from kinechain.cli.report import report_robot_warnings
 from kinechain.errors import ConfigurationError, JointLimitError
 
 __all__ = [
@@ -77,10 +77,13 @@ def add_joint_args(p: argparse.ArgumentParser) -> None:
     add_load_args(p)
 
 
-def load_robot(name: str, args: argparse.Namespace | None = None) -> Any:
+def load_robot(name: str, args: argparse.Namespace | None = None, *, chosen: bool = True) -> Any:
     """Load a registry robot or a URDF (or ``.xacro``) file; its warnings go to stderr.
 
     ``--xacro-arg`` and ``--package-dir`` (when ``args`` has them) expand a ``.xacro`` file.
+    The warnings are sorted by :func:`kinechain.cli.report.report_robot_warnings`: those
+    about what the user chose print in full, the others (every warning of a robot the user
+    did not name, ``chosen=False``: a listing) are summarised at the end of the command.
     """
     from kinechain.loading import load
 
@@ -91,8 +94,12 @@ def load_robot(name: str, args: argparse.Namespace | None = None) -> Any:
         kwargs["package_dirs"] = dict(args.package_dir)
     robot = load(name, **kwargs)
     command = getattr(args, "command", None)
-    for warning in getattr(robot, "warnings", ()):
-        say(f"warning: {cli_message(str(warning), command)}")
+    report_robot_warnings(
+        getattr(robot, "warnings", ()),
+        args,
+        chosen=chosen,
+        words=lambda text: cli_message(text, command),
+    )
     return robot
 
 

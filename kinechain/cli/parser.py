@@ -18,13 +18,20 @@ __all__ = ["build_parser", "common_options"]
 def common_options() -> argparse.ArgumentParser:
     """Options every subcommand takes after its name too (``kinechain fk ur5 --debug``)."""
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument(
-        "--debug",
-        action="store_true",
-        default=argparse.SUPPRESS,  # keeps a --debug given before the subcommand
-        help="show the traceback of an error",
-    )
+    for flag, text in GLOBAL_HELP.items():
+        # main takes these flags out of argv before parsing: listed here for --help
+        common.add_argument(flag, action="store_true", default=argparse.SUPPRESS, help=text)
     return common
+
+
+#: The global flags (``main`` reads them anywhere before a ``--``) and their help.
+GLOBAL_HELP = {
+    "--debug": "show the traceback of an error",
+    "--verbose": "print in full the warnings about files you did not choose (the registry's "
+    "files of a listing, SRDF states other than --config's), not their one-line summary",
+    "--quiet": "leave out the warnings about files you did not choose (warnings about your "
+    "own input still print)",
+}
 
 
 def _version() -> str:
@@ -40,7 +47,8 @@ def build_parser() -> Parser:
         description="Frame-labelled SE(3) chains and forward kinematics on Pinocchio.",
         formatter_class=HelpFormatter,
     )
-    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    for flag, text in GLOBAL_HELP.items():
+        parser.add_argument(flag, action="store_true", help=text)
     parser.add_argument(
         "--version", action="version", version=_version(), help="print the version and exit"
     )

@@ -137,7 +137,10 @@ def test_check_all_text(capsys):
     progress = [line for line in captured.err.splitlines() if line.startswith("[")]
     assert progress == [f"[{i}/{n}] {name}" for i, name in enumerate(registry(), 1)]
     others = [line for line in captured.err.splitlines() if not line.startswith("[")]
-    assert all(line.startswith("warning: ") for line in others)  # the robots' own warnings
+    assert len(others) == 1  # the registry's files' warnings, summarised
+    assert others[0].startswith("warning: ") and others[0].endswith(
+        " warnings about the registry's files; --verbose shows them"
+    )
 
 
 def test_check_json_and_exit_code(capsys):
