@@ -33,7 +33,14 @@ from kinechain.rotation import (
     reproject_rotation,
     rpy_from_rotation,
 )
-from kinechain.transform_checks import check_label, check_rigid, check_tolerance, check_unit
+from kinechain.transform_checks import (
+    FROM_MATRIX_HINT,
+    check_label,
+    check_rigid,
+    check_tolerance,
+    check_unit,
+    no_translation_message,
+)
 from kinechain.transform_interop import TransformInterop
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -72,6 +79,14 @@ class Transform(TransformInterop):
     from_frame: str
     unit: str
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> Transform:
+        # without a translation, ``Transform(M)`` would die in argument binding with a bare
+        # TypeError; a 4x4 there is the usual slip, so say where the 4x4 builder is
+        if len(args) < 2 and "translation" not in kwargs:
+            given = args[0] if args else kwargs.get("rotation")
+            raise ShapeError(no_translation_message(given))
+        return super().__new__(cls)
+
     def __init__(
         self,
         rotation: Any,
@@ -85,7 +100,8 @@ class Transform(TransformInterop):
         R = real_floats(rotation, "rotation")
         t = real_floats(translation, "translation")
         if R.shape != (3, 3):
-            raise ShapeError(f"rotation must have shape (3, 3), got {R.shape}")
+            hint = f"; for a homogeneous 4x4 use {FROM_MATRIX_HINT}" if R.shape == (4, 4) else ""
+            raise ShapeError(f"rotation must have shape (3, 3), got {R.shape}{hint}")
         if t.shape != (3,):
             raise ShapeError(f"translation must have shape (3,), got {t.shape}")
         m = np.empty((4, 4))

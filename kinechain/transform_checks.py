@@ -1,7 +1,8 @@
 """The checks a :class:`~kinechain.transform.Transform` makes of what it is built from:
 frame labels, the length unit, and a homogeneous matrix that is finite, within
 ``MAX_MAGNITUDE``, a proper rotation (det R > 0) and orthonormal to
-``ORTHOGONALITY_TOLERANCE`` (unless drift is allowed); and tolerances given by callers."""
+``ORTHOGONALITY_TOLERANCE`` (unless drift is allowed); tolerances given by callers; and what
+the constructor says when it is handed a 4x4 instead of a rotation and a translation."""
 
 from __future__ import annotations
 
@@ -15,7 +16,32 @@ from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE, UNIT_SCA
 from kinechain.errors import FrameMismatchError, NotRigidError, ShapeError, UnitMismatchError
 from kinechain.rotation import orthogonality_error
 
-__all__ = ["check_label", "check_rigid", "check_tolerance", "check_unit"]
+__all__ = [
+    "FROM_MATRIX_HINT",
+    "check_label",
+    "check_rigid",
+    "check_tolerance",
+    "check_unit",
+    "no_translation_message",
+]
+
+#: Where a homogeneous 4x4 goes: the builder the constructor's messages point to.
+FROM_MATRIX_HINT = "Transform.from_matrix(M, to_frame=..., from_frame=...)"
+
+
+def no_translation_message(given: Any) -> str:
+    """What ``Transform(...)`` without a translation says: the 4x4 builder, or the signature."""
+    try:
+        shape = np.shape(given)
+    except ValueError:  # a ragged list
+        shape = None
+    signature = "Transform(rotation, translation, to_frame=..., from_frame=...)"
+    if shape == (4, 4):
+        return (
+            f"Transform(M) with a homogeneous 4x4 M: use {FROM_MATRIX_HINT}; {signature} takes "
+            "a (3, 3) rotation and a (3,) translation"
+        )
+    return f"{signature} needs a translation of shape (3,); for a homogeneous 4x4 use {FROM_MATRIX_HINT}"
 
 
 def check_unit(unit: Any) -> str:

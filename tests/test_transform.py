@@ -468,3 +468,24 @@ def test_comparisons_and_tolerances_take_numbers_only():
     with pytest.raises(ShapeError, match=r"T_a_a @ float: a Transform composes with a Transform"):
         T @ 5.0
     assert T.round_trip_error(np.zeros((0, 3))) == 0.0  # no point, no error
+
+
+def test_a_4x4_given_to_the_constructor_points_to_from_matrix():
+    """``Transform(np.eye(4))`` was a bare TypeError about missing arguments."""
+    builder = "Transform.from_matrix(M, to_frame=..., from_frame=...)"
+    for call in (
+        lambda: Transform(np.eye(4)),
+        lambda: Transform(np.eye(4), to_frame="a", from_frame="b"),
+        lambda: Transform(rotation=np.eye(4), to_frame="a", from_frame="b"),
+    ):
+        with pytest.raises(ShapeError, match=r"Transform\(M\) with a homogeneous 4x4 M: use ") as e:
+            call()
+        assert builder in str(e.value) and isinstance(e.value, KinechainError)
+    with pytest.raises(ShapeError, match=r"got \(4, 4\); for a homogeneous 4x4 use Transform"):
+        Transform(np.eye(4), [0, 0, 0], to_frame="a", from_frame="b")
+    with pytest.raises(ShapeError, match=r"needs a translation of shape \(3,\)"):
+        Transform(np.eye(3), to_frame="a", from_frame="b")
+    # the pointer is right: from_matrix takes that 4x4
+    M = np.eye(4)
+    M[:3, 3] = [1.0, 2.0, 3.0]
+    assert Transform.from_matrix(M, to_frame="a", from_frame="b").translation.tolist() == [1, 2, 3]
