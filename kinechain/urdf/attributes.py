@@ -38,6 +38,9 @@ XACRO_HINT = 'expand it first: kc.load("robot.urdf.xacro", xacro_args={...}), or
 #: A decimal number as urdfdom's ``strToDouble`` accepts it (no ``nan``, ``inf``, ``1_0``).
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z", re.ASCII)
 
+#: The longest beginning of a word that reads as a number (where a misspelt one goes wrong).
+_NUMBER_HEAD = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
+
 #: What C's ``isspace`` (and so urdfdom's number parsing) counts as whitespace.
 _C_SPACE = " \t\n\v\f\r"
 
@@ -62,6 +65,17 @@ def unknown(kind: str, name: str, choices: Sequence[str]) -> str:
     msg = "does not exist"
     msg += f"; did you mean {quoted_choices(close)}?" if close else "."
     return msg + f" {kind.capitalize()}s: {listing(choices)}"
+
+
+def _bad_character(part: str, start: int) -> str:
+    """Why ``part`` (at index ``start`` of its attribute value) is not a number: the first
+    character past its longest number-shaped beginning, and its column in the value
+    (1-based), so ``-1.57.`` and ``0.07,`` point at the ``.`` and the ``,``."""
+    head = _NUMBER_HEAD.match(part)
+    at = head.end() if head else 0
+    char = part[at] if at < len(part) else part[-1]
+    hint = "; separate the numbers with spaces, not commas" if char == "," else ""
+    return f'is not a number: "{char}" at column {start + at + 1} of the value is not part of a number{hint}'
 
 
 def _example(n: int) -> str:
@@ -124,18 +138,19 @@ class ReadContext:
             raise self.error(
                 node.line,
                 what,
-                f'{shown}: expected {count}, got {len(parts)} (for example {attr}="{_example(n)}")',
+                f'{shown}: expected {count}, got {len(parts)} (for example {attr}="{_example(n)}")'
+                + ("; separate the numbers with spaces, not commas" if "," in raw else ""),
             )
         if "${" in raw or "$(" in raw:
             raise self.error(node.line, what, f"{shown}: unexpanded xacro expression; {XACRO_HINT}")
         values = []
-        for part in parts:
+        for start, part in ((m.start(), m.group()) for m in re.finditer(r"\S+", raw)):
             if not _NUMBER.match(part):
                 try:
                     special = not math.isfinite(float(part))  # "nan", "inf", "-Infinity"
                 except ValueError:
                     special = False
-                reason = "is not a finite number" if special else "is not a number"
+                reason = "is not a finite number" if special else _bad_character(part, start)
                 raise self.error(node.line, what, f'{shown}: "{part}" {reason}')
             value = float(part)
             if not math.isfinite(value):  # overflow, e.g. "1e999"

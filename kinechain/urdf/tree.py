@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import MAX_LISTED_CHOICES
 from kinechain.urdf.attributes import ReadContext, unknown
 from kinechain.urdf.elements import ONE_DOF_TYPES, UrdfJoint, UrdfLink
@@ -158,6 +159,40 @@ def check_mimics(ctx: ReadContext, joints: Sequence[UrdfJoint]) -> None:
     for j in joints:
         if j.mimic is not None and by_name[j.mimic.joint].mimic is not None:
             _refuse_chain(ctx, j, by_name)
+    for j in joints:
+        if j.mimic is not None:
+            _check_reach(ctx, j, by_name[j.mimic.joint])
+
+
+def _check_reach(ctx: ReadContext, j: UrdfJoint, leader: UrdfJoint) -> None:
+    """The follower's value ``multiplier * leader + offset`` stays within ``MAX_MAGNITUDE``
+    [rad or m] over the leader's limits, as every joint value must (beyond it, forward
+    kinematics overflows to NaN poses); ``multiplier`` and ``offset`` themselves are
+    bounded so for an unlimited leader."""
+    assert j.mimic is not None
+    m, o = j.mimic.multiplier, j.mimic.offset
+    bound = f"MAX_MAGNITUDE = {MAX_MAGNITUDE:g}"
+    what = f'joint "{j.name}"'
+    for attr, value in (("multiplier", m), ("offset", o)):
+        if abs(value) > MAX_MAGNITUDE:
+            raise ctx.error(
+                j.line,
+                what,
+                f'<mimic {attr}="{value:g}"> is beyond {bound}; the follower\'s values '
+                f"(multiplier x leader + offset) would overflow forward kinematics",
+            )
+    if leader.lower is None or leader.upper is None:
+        return
+    reach = max(abs(m * leader.lower + o), abs(m * leader.upper + o))
+    if reach > MAX_MAGNITUDE:
+        raise ctx.error(
+            j.line,
+            what,
+            f'<mimic multiplier="{m:g}" offset="{o:g}">: over the limits '
+            f'[{leader.lower:g}, {leader.upper:g}] of "{leader.name}" the follower\'s value '
+            f"(multiplier x leader + offset) reaches {reach:g}, beyond {bound}; forward "
+            "kinematics would overflow",
+        )
 
 
 def _check_leader(ctx: ReadContext, j: UrdfJoint, by_name: dict[str, UrdfJoint]) -> None:
