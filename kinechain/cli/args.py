@@ -33,6 +33,7 @@ __all__ = [
     "key_value",
     "names",
     "number",
+    "numbers",
     "out_directory",
     "output_file",
     "output_html",
@@ -53,7 +54,8 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> Any:  # type: ignore[override]
         if message.startswith("argument") and "expected one argument" in message:
-            message += " (a value that starts with '-' goes after '=', e.g. --point=-0.1,0,0.5)"
+            flag = message.split(":", 1)[0].split()[-1].split("/")[-1]
+            message += f" (a value that starts with '-' goes after '=', e.g. {flag}=-0.1,0,0.5)"
         raise UsageError(f"{self.prog}: error: {message}")
 
 
@@ -161,6 +163,23 @@ def vector(n: int, labels: str) -> Callable[[str], tuple[float, ...]]:
 
     parse.__name__ = labels
     return parse
+
+
+def numbers(text: str) -> tuple[float, ...]:
+    """An argparse type: one or more finite comma-separated numbers (``--joints``)."""
+    parts = [p.strip() for p in text.split(",")]
+    if not any(parts):
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {quote(text)}")
+    values = []
+    for k, part in enumerate(parts):
+        try:
+            values.append(number(part))
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"value {k + 1} of {len(parts)}: {exc}") from None
+    return tuple(values)
+
+
+numbers.__name__ = "numbers"
 
 
 def joint_item(text: str) -> tuple[str, float]:

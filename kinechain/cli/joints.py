@@ -6,6 +6,9 @@ and [m] for prismatic ones, or degrees with ``--degrees`` (prismatic joints stay
 metres). ``--config NAME`` starts from one of the robot's named configurations (its
 SRDF states); ``--joint`` values override it; every joint neither names takes
 kinechain's neutral value (0, or the middle of its limits where they exclude 0).
+``--joints V1,V2,...`` gives the whole configuration in ``robot.joint_names`` order (so
+it goes with neither ``--config`` nor ``--joint``); ``--srdf FILE`` reads the named
+configurations from an SRDF that is not beside the robot file.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import argparse
 import math
 from typing import Any
 
-from kinechain.cli.args import joint_item, key_value
+from kinechain.cli.args import input_file, joint_item, key_value, numbers
 from kinechain.cli.errors import cli_message, within_limits_only
 from kinechain.cli.report import report_robot_warnings
 from kinechain.errors import ConfigurationError, JointLimitError
@@ -31,7 +34,8 @@ __all__ = [
 
 
 def add_load_args(p: argparse.ArgumentParser) -> None:
-    """``--xacro-arg`` and ``--package-dir``: how a ``.xacro`` robot file is expanded."""
+    """``--xacro-arg`` and ``--package-dir`` (how a ``.xacro`` robot file is expanded) and
+    ``--srdf`` (the robot's SRDF, when it is not beside the robot file)."""
     p.add_argument(
         "--xacro-arg",
         action="append",
@@ -45,6 +49,13 @@ def add_load_args(p: argparse.ArgumentParser) -> None:
         type=key_value,
         metavar="NAME=DIR",
         help="where ROS package NAME lives, for $(find NAME) and package://NAME; repeatable",
+    )
+    p.add_argument(
+        "--srdf",
+        type=input_file,
+        metavar="FILE",
+        help="the robot's SRDF (named configurations for --config), instead of the one found "
+        "beside the robot file",
     )
 
 
@@ -63,10 +74,20 @@ def add_joint_args(p: argparse.ArgumentParser) -> None:
         "--config",
         metavar="NAME",
         help="start from the robot's named configuration NAME (its SRDF states; "
-        "`kinechain robots --json` lists them); --joint values override it",
+        "`kinechain robots ROBOT` lists them); --joint values override it",
     )
     p.add_argument(
-        "--degrees", action="store_true", help="--joint angles are in degrees (prismatic: m)"
+        "--joints",
+        type=numbers,
+        metavar="V1,V2,...",
+        help="every joint's value, in the order `kinechain robots ROBOT` lists them "
+        "(robot.joint_names), [rad] or [m] (degrees with --degrees); instead of --config "
+        "and --joint",
+    )
+    p.add_argument(
+        "--degrees",
+        action="store_true",
+        help="--joint and --joints angles are in degrees (prismatic: m)",
     )
     p.add_argument(
         "--no-check-limits",
@@ -92,6 +113,8 @@ def load_robot(name: str, args: argparse.Namespace | None = None, *, chosen: boo
         kwargs["xacro_args"] = dict(args.xacro_arg)
     if getattr(args, "package_dir", None):
         kwargs["package_dirs"] = dict(args.package_dir)
+    if getattr(args, "srdf", None):
+        kwargs["srdf"] = args.srdf
     robot = load(name, **kwargs)
     command = getattr(args, "command", None)
     report_robot_warnings(
@@ -134,6 +157,35 @@ def _given(args: argparse.Namespace) -> dict[str, float]:
     return joints
 
 
+def _whole(robot: Any, args: argparse.Namespace) -> dict[str, float]:
+    """``--joints``: every joint's value by name (as given: degrees with ``--degrees``);
+    ``{}`` without it. Refuses a wrong count (naming the joints, in order) and a
+    ``--config`` or ``--joint`` beside it (each would give a joint a second value)."""
+    values = getattr(args, "joints", None)
+    if values is None:
+        return {}
+    names = list(robot.joint_names)
+    if len(values) != len(names):
+        raise ConfigurationError(
+            f"--joints takes {len(names)} values for {robot.name}, one per joint in this "
+            f"order: {', '.join(names) or '(it has none)'}; got {len(values)}"
+        )
+    if getattr(args, "config", None):
+        raise ConfigurationError(
+            f"--joints sets every joint of {robot.name}, leaving none to --config "
+            f"{args.config}: give one of them (--joint NAME=VALUE changes one joint of a "
+            "--config state)"
+        )
+    given = dict(getattr(args, "joint", None) or ())
+    if given:
+        name = next(iter(given))
+        raise ConfigurationError(
+            f"--joint {name}={given[name]:g} and --joints both set {name} (--joints sets "
+            f"every joint of {robot.name}): give its value in --joints only"
+        )
+    return dict(zip(names, values))
+
+
 def _is_angle(robot: Any, name: str) -> bool:
     info = robot.joints.get(name)
     return info is None or info.type != "prismatic"
@@ -162,14 +214,15 @@ def _limit_error(robot: Any, name: str, given: float, rad: float, args: Any) -> 
 
 
 def joint_values(robot: Any, args: argparse.Namespace) -> dict[str, float]:
-    """The joint values to use, by name [rad or m]: ``--config``, then ``--joint``.
+    """The joint values to use, by name [rad or m]: ``--joints``; or ``--config``, then
+    ``--joint``.
 
     Values outside the limits (unless ``--no-check-limits``) raise a
     :class:`JointLimitError` in CLI words: with ``--degrees`` the value as given, in
     degrees; without it, "did you mean --degrees?" when the value would be inside the
     limits in degrees.
     """
-    given = _given(args)
+    given = _whole(robot, args) or _given(args)
     joints = _named(robot, args.config) if getattr(args, "config", None) else {}
     for name, value in given.items():
         rad = value
@@ -190,6 +243,8 @@ def configuration(robot: Any, joints: dict[str, float], args: argparse.Namespace
 
 def _source(robot: Any, name: str, args: argparse.Namespace) -> str:
     given = dict(getattr(args, "joint", None) or ())
+    if getattr(args, "joints", None) is not None:
+        given = dict(zip(robot.joint_names, args.joints))
     if name in given:
         if getattr(args, "degrees", False) and _is_angle(robot, name):
             return f"given {given[name]:g} deg"
