@@ -8,7 +8,7 @@ import numpy as np
 
 from kinechain.errors import ShapeError
 
-__all__ = ["as_points", "readonly", "real_floats", "real_scalar"]
+__all__ = ["array_protocol", "as_points", "readonly", "real_floats", "real_scalar"]
 
 #: Rows listed by name in a message about bad rows before it abbreviates.
 MAX_LISTED_ROWS = 10
@@ -18,6 +18,25 @@ def readonly(a: np.ndarray) -> np.ndarray:
     """Mark ``a`` read-only and return it (for arrays kinechain made itself, never a caller's)."""
     a.flags.writeable = False
     return a
+
+
+def array_protocol(held: np.ndarray, dtype: Any, copy: bool | None, what: str) -> np.ndarray:
+    """What ``__array__(dtype, copy)`` of an immutable value holding the read-only ``held``
+    returns, as numpy 2 asks: ``copy=None`` (``np.asarray``) a read-only copy in ``dtype``;
+    ``copy=True`` (``np.array``) a new writable array, the caller's own; ``copy=False``
+    ``held`` itself (read-only, so the value stays immutable), or :class:`ShapeError` (a
+    ``ValueError``, numpy's rule) when ``dtype`` would need a copy."""
+    if copy is False:
+        if dtype is not None and np.dtype(dtype) != held.dtype:
+            raise ShapeError(
+                f"np.asarray({what}, dtype={np.dtype(dtype)}, copy=False): {what} holds "
+                f"{held.dtype}, so this dtype needs a copy; pass copy=None or copy=True"
+            )
+        return held
+    out = np.array(held, dtype=dtype)
+    if copy is None:
+        out.flags.writeable = False
+    return out
 
 
 def _holds_bool(values: Any) -> bool:

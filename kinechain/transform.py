@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from kinechain.arrays import as_points, readonly, real_floats
+from kinechain.arrays import array_protocol, as_points, readonly, real_floats
 from kinechain.constants import (
     IDENTITY_TOLERANCE,
     ORTHOGONALITY_TOLERANCE,
@@ -202,9 +202,11 @@ class Transform(TransformInterop):
         """``(roll, pitch, yaw)`` [rad], URDF's convention: the inverse of :meth:`from_xyz_rpy`."""
         return rpy_from_rotation(self.rotation)
 
-    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
-        """``np.asarray(T)``: the homogeneous 4x4 as a read-only copy (labels are lost)."""
-        return readonly(np.array(self._m, dtype=dtype))
+    def __array__(self, dtype: Any = None, copy: bool | None = None) -> np.ndarray:
+        """``np.asarray(T)``: the homogeneous 4x4 as a read-only copy (labels are lost);
+        ``np.array(T)`` a writable copy; ``copy=False`` the read-only matrix itself
+        (:func:`~kinechain.arrays.array_protocol`)."""
+        return array_protocol(self._m, dtype, copy, self.name)
 
     #: numpy defers ``ndarray @ T`` (and other operators) to :meth:`__rmatmul__`
     __array_ufunc__ = None

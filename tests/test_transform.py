@@ -364,6 +364,14 @@ def test_asarray_is_a_read_only_copy_of_the_matrix():
     assert A.tolist() == [[1, 0, 0, 1], [0, 1, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]]
     assert not A.flags.writeable and not np.shares_memory(A, T.matrix)
     assert np.asarray(T, dtype=np.float32).dtype == np.float32
+    # numpy 2's copy=: np.array's copy is the caller's own; copy=False gives no copy and
+    # nothing writable; a dtype that needs a copy with copy=False is refused (numpy's rule)
+    own = np.array(T)
+    assert own.flags.writeable and not np.shares_memory(own, T.matrix)
+    view = np.asarray(T, copy=False)
+    assert np.shares_memory(view, T.matrix) and not view.flags.writeable
+    with pytest.raises(ShapeError, match=r"copy=False\): T_a_b holds float64, so this dtype"):
+        np.asarray(T, dtype=np.float32, copy=False)
 
 
 def test_an_unlabelled_matrix_cannot_compose_with_a_transform():

@@ -15,7 +15,8 @@ body Jacobian); any other frame ``E`` of the robot rotates both halves by ``R_E_
 Columns: one per independent joint in ``robot.joint_names`` order; a mimic joint adds
 ``multiplier`` times its own column to its leader's (Pinocchio's velocity map
 of the layout, :attr:`RobotLayout.velocity_map`); a continuous joint's column is its angle
-rate. For a floating base, ``include_base=True`` puts six columns first,
+rate; a planar joint's three columns are the rates of its coordinates ``x``, ``y`` [m/s]
+and ``yaw`` [rad/s] (:mod:`kinechain.robot.planar`). For a floating base, ``include_base=True`` puts six columns first,
 :data:`BASE_COLUMNS`: the base twist ``(v_b, w_b)``, the linear velocity of the root link's
 origin and its angular velocity, both expressed in the root link's frame, i.e. Pinocchio's
 free-flyer velocity ``v[:6]`` (the convention of :meth:`kinechain.verify.oracle.OracleTree.
@@ -35,7 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from kinechain.arrays import real_floats
+from kinechain.arrays import array_protocol, real_floats
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import (
     ConfigurationError,
@@ -46,6 +47,7 @@ from kinechain.errors import (
 )
 from kinechain.robot import engines
 from kinechain.robot.chain import frame_matrices
+from kinechain.robot.planar import turn_planar_columns
 from kinechain.transform import Transform
 
 __all__ = ["BASE_COLUMNS", "TWIST_ROWS", "Jacobian", "Twist", "jacobian"]
@@ -225,6 +227,12 @@ class Jacobian:
         except ValueError:
             raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
 
+    def __array__(self, dtype: Any = None, copy: bool | None = None) -> np.ndarray:
+        """``np.asarray(J)``: :attr:`matrix`, (6, n), rows :data:`TWIST_ROWS`, as a read-only
+        copy (labels are lost); ``np.array(J)`` a writable copy; ``copy=False`` the read-only
+        matrix itself (:func:`~kinechain.arrays.array_protocol`)."""
+        return array_protocol(self.matrix, dtype, copy, f"Jacobian of {self.frame!r}")
+
     def __reduce__(self) -> tuple[Any, ...]:
         """Pickle and copy by value (arrays read-only again on the other side)."""
         args = (
@@ -323,6 +331,8 @@ def jacobian(
     J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
     J = np.asarray(J).reshape(6, model.nv)  # Pinocchio gives (6,) when nv == 1
     folded = J @ layout.velocity_map
+    if layout.planar_blocks:  # Pinocchio's planar (vx, vy) turn with yaw
+        turn_planar_columns(folded, q, layout.planar_blocks)
     if include_base:
         folded = np.hstack((J[:, :6], folded))
     R = rotations[ke].T @ rotations[k]  # R_out_frame

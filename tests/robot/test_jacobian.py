@@ -82,6 +82,38 @@ def test_planar_two_link_arm_in_closed_form():
     np.testing.assert_allclose(body[3:], expected[3:], atol=ORACLE_ATOL)  # z is shared
 
 
+def test_a_jacobian_is_array_like_as_numpy_2_expects():
+    """``np.asarray(J)`` is the 6 x dof matrix (rows vx vy vz wx wy wz), as a read-only copy,
+    like ``np.asarray(T)``; here the planar arm's closed form by hand."""
+    import warnings
+
+    q1, q2 = 0.3, -1.1
+    J = load(PLANAR).jacobian("tip", {"shoulder": q1, "elbow": q2})
+    s1, c1, s12, c12 = math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2)
+    by_hand = [[-L1 * s1 - L2 * s12, -L2 * s12], [L1 * c1 + L2 * c12, L2 * c12]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy 2 warns of an __array__ without copy=
+        A = np.asarray(J)
+        own = np.array(J)
+        view = np.asarray(J, copy=False)
+        single = np.asarray(J, dtype=np.float32)
+    assert A.shape == (6, 2) and A.dtype == np.float64
+    np.testing.assert_allclose(A[:2], by_hand, atol=ORACLE_ATOL)
+    np.testing.assert_allclose(A[2:], [[0, 0], [0, 0], [0, 0], [1, 1]], atol=ORACLE_ATOL)
+    assert not A.flags.writeable and not np.shares_memory(A, J.matrix)
+    # np.array asks for a copy: the caller's own, writable, and J is untouched by it
+    assert own.flags.writeable and not np.shares_memory(own, J.matrix)
+    own[0, 0] = 99.0
+    assert J.matrix[0, 0] == pytest.approx(by_hand[0][0])
+    # copy=False: no copy, and still nothing writable
+    assert np.shares_memory(view, J.matrix) and not view.flags.writeable
+    assert single.dtype == np.float32 and single[5].tolist() == [1.0, 1.0]
+    with pytest.raises(ShapeError, match=r"copy=False\): Jacobian of 'tip' holds float64"):
+        np.asarray(J, dtype=np.float32, copy=False)
+    # the unlabelled matrix composes as plain numpy: J qdot by hand
+    np.testing.assert_allclose(np.asarray(J) @ [1.0, 0.0], (J @ [1.0, 0.0]).vector, atol=0)
+
+
 def test_prismatic_joint_gives_its_axis():
     # a revolute turret, then a prismatic boom along the turret's x from 0.2 m out
     robot = load(
