@@ -189,7 +189,12 @@ class RobotCore:
     def random_configuration(
         self, n: int | np.random.Generator | None = None, seed: Any = None
     ) -> Any:
-        """Uniform joint values within limits (unlimited: +-pi rad or +-1 m).
+        """Uniform joint values within limits [rad or m].
+
+        A joint without finite limits, or with limits wider than ``WIDE_ANGLE_SPAN`` (four
+        turns; iris's rotors write +-1e16 rad) or ``WIDE_LENGTH_SPAN_M`` (100 m), is drawn
+        from one turn (``[-pi, pi]`` where its limits allow) or 2 m (``[-1, 1]`` m) inside
+        its limits: :func:`kinechain.robot.limits.sampling_bounds`.
 
         Args:
             n: ``None`` for one configuration (a dict by joint name), or how many:
@@ -217,7 +222,8 @@ class RobotCore:
         return self.random_values(rng, int(n))
 
     def random_values(self, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-        """Uniform joint values within limits, shape (dof,) or (n, dof), ``joint_names`` order.
+        """Uniform joint values within :meth:`sampling_bounds`, shape (dof,) or (n, dof),
+        ``joint_names`` order [rad or m].
 
         ``rng``: a ``numpy.random.Generator`` (``np.random.default_rng(seed)``); ``n``:
         ``None`` or a count in ``[0, MAX_RANDOM_ROWS]`` (ConfigurationError otherwise)."""
@@ -239,8 +245,9 @@ class RobotCore:
         return rng.uniform(lo, hi, size=size)
 
     def sampling_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(lower, upper)`` arrays used for sampling: limits, finite stand-ins where unlimited
-        (+-pi rad, +-1 m). Fresh, writeable copies."""
+        """``(lower, upper)`` arrays used for sampling [rad or m]: the limits, and where a
+        joint is unlimited or absurdly wide, one turn or 2 m inside them
+        (:func:`kinechain.robot.limits.sampling_bounds`). Fresh, writeable copies."""
         lo, hi = self._config.limits.sampling
         return lo.copy(), hi.copy()
 

@@ -20,14 +20,55 @@ from kinechain.errors import ConfigurationError, JointLimitError
 from kinechain.robot.joint_types import JOINT_TYPES
 from kinechain.robot.layout import RobotLayout, frozen
 
-__all__ = ["LIMIT_SLACK", "UNBOUNDED_ANGLE", "UNBOUNDED_LENGTH_M", "LimitCheck"]
+__all__ = [
+    "LIMIT_SLACK",
+    "UNBOUNDED_ANGLE",
+    "UNBOUNDED_LENGTH_M",
+    "WIDE_ANGLE_SPAN",
+    "WIDE_LENGTH_SPAN_M",
+    "LimitCheck",
+    "sampling_bounds",
+]
 
 #: Joint values this far outside a URDF limit are still accepted [rad or m].
 LIMIT_SLACK = 1e-9
 
-#: Sampling range for joints without finite limits: continuous [rad] and prismatic [m].
+#: Sampling half-range for joints without finite limits, or with absurdly wide ones
+#: (:data:`WIDE_ANGLE_SPAN`, :data:`WIDE_LENGTH_SPAN_M`): one turn for angles [rad], a
+#: metre either way for lengths [m].
 UNBOUNDED_ANGLE = math.pi
 UNBOUNDED_LENGTH_M = 1.0
+
+#: An angle joint whose limits span more than this is sampled over one turn
+#: (``2 UNBOUNDED_ANGLE``) inside its limits [rad]: four turns, wider than any registry
+#: robot's real limits (anymal's +-9.42, solo's +-10 rad), far narrower than the +-1e16 rad
+#: that iris's rotors write for "unlimited".
+WIDE_ANGLE_SPAN = 8 * math.pi
+
+#: A length joint whose limits span more than this is sampled over ``2 UNBOUNDED_LENGTH_M``
+#: inside its limits [m].
+WIDE_LENGTH_SPAN_M = 100.0
+
+
+def sampling_bounds(
+    lower: np.ndarray, upper: np.ndarray, units: tuple[str, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` to sample uniformly from, read-only, (dof,) [rad or m]: the limits,
+    except for a joint without finite limits or with limits wider than
+    :data:`WIDE_ANGLE_SPAN` / :data:`WIDE_LENGTH_SPAN_M`, sampled over a window of
+    ``2 UNBOUNDED_ANGLE`` (one turn) or ``2 UNBOUNDED_LENGTH_M`` inside its limits, as
+    nearly centred on 0 as they allow (``[-pi, pi]`` for an unlimited joint)."""
+    metres = np.array([u == "m" for u in units], bool).reshape(-1)
+    half = np.where(metres, UNBOUNDED_LENGTH_M, UNBOUNDED_ANGLE)
+    with np.errstate(invalid="ignore"):  # inf - inf for an unlimited joint: NaN, not wide
+        span = upper - lower
+    wide = ~(span <= np.where(metres, WIDE_LENGTH_SPAN_M, WIDE_ANGLE_SPAN))  # NaN too
+    start = np.clip(-half, np.where(np.isfinite(lower), lower, -np.inf), upper - 2 * half)
+    start = np.where(np.isfinite(start), start, -half)
+    return (
+        frozen(np.where(wide, start, lower).astype(float)),
+        frozen(np.where(wide, start + 2 * half, upper).astype(float)),
+    )
 
 
 class LimitCheck:
@@ -35,8 +76,8 @@ class LimitCheck:
 
     Attributes:
         lower, upper: (dof,) limits [rad or m], ``-inf``/``inf`` where unlimited.
-        sampling: ``(lower, upper)`` used for sampling: the limits, with +-pi rad or
-            +-1 m standing in where unlimited.
+        sampling: ``(lower, upper)`` used for sampling (:func:`sampling_bounds`): the
+            limits, one turn or +-1 m where unlimited or absurdly wide.
     """
 
     def __init__(self, layout: RobotLayout, joints: Mapping[str, Any]) -> None:
@@ -50,13 +91,7 @@ class LimitCheck:
         self.hi_check = frozen(np.where(np.isfinite(self.upper), self.upper + LIMIT_SLACK, big))
         self._bounds = (self.lo_check.tolist(), self.hi_check.tolist())
         self._finite = ([-big] * len(self.lower), [big] * len(self.lower))
-        span = np.array(
-            [UNBOUNDED_LENGTH_M if u == "m" else UNBOUNDED_ANGLE for u in self.units], float
-        ).reshape(-1)
-        self.sampling = (
-            frozen(np.where(np.isfinite(self.lower), self.lower, -span)),
-            frozen(np.where(np.isfinite(self.upper), self.upper, span)),
-        )
+        self.sampling = sampling_bounds(self.lower, self.upper, self.units)
 
     def as_mapping(self) -> Mapping[str, tuple[float, float]]:
         """``joint -> (lower, upper)`` [rad] or [m], read-only."""
