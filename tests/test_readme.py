@@ -27,3 +27,12 @@ def test_python_example_runs_and_prints_the_worked_example():
     ).stdout.splitlines()
     assert out[0] == "[0.8  0.1  1.45]"
     assert out[1].endswith("True")
+
+
+def test_the_readme_and_docs_stand_on_their_own():
+    """A clone has nothing beside it: no path or link out of the repository (``../``)."""
+    root = README.parent
+    for doc in [README, *sorted((root / "docs").glob("*.md"))]:
+        text = doc.read_text()
+        assert not re.findall(r"\]\(\.\./", text), doc.name  # a link out of the clone
+        assert "shared/seed" not in text, doc.name  # the source document is not in the clone

@@ -21,8 +21,8 @@ float64 rounding:
   ``framesForwardKinematics`` alone does (``benchmarks/bench_batch.py``).
 
 ``backend="auto"`` (the default) takes numba when it imports, else numpy. The first
-call in a fresh install compiles the kernels once (about 10 s, one line on stderr);
-later processes load them from numba's cache.
+call in a fresh install compiles the kernels it needs (seconds per kernel; one line on
+stderr, :mod:`kinechain.batch.notice`); later processes load them from numba's cache.
 
 Memory: besides the output (and a float64 copy of ``Q`` when it is not one already),
 each backend holds only a per-chunk scratch whose size does not grow with N. ``Q``

@@ -1,10 +1,9 @@
-"""One stderr line when the batch kernels are actually being compiled (issue 20).
+"""One stderr line when the batch kernels are actually being compiled.
 
 The numba kernels are compiled on first use and cached on disk (``cache=True``, in the
-package's ``__pycache__`` or ``NUMBA_CACHE_DIR``). A fresh install compiles them once
-(measured on a loaded 2-core machine: 5 s for fk_batch's first call, 18 s more for its
-parallel kernel, 47 s for jacobian_batch's); later processes load them from the cache
-(about 2 s for the first call there, numba's import included).
+package's ``__pycache__`` or ``NUMBA_CACHE_DIR``). A fresh install compiles each kernel
+once, on the first call that needs it, and later processes load it from the cache; the
+measured times are in docs/threads.md ("First use: compiling the kernels").
 Numba's event API announces a ``"numba:compile"`` event only on a cache miss (a kernel
 loaded from the cache triggers none), so :func:`install` registers a listener that prints
 :data:`MESSAGE` once per process, at the start of the first compile of a kernel defined in
@@ -22,7 +21,10 @@ from numba.core import event
 __all__ = ["MESSAGE", "install", "notice_printed"]
 
 #: The line printed (on stderr) before the first compile of the batch kernels.
-MESSAGE = "kinechain: compiling batch kernels once (about 10 s); they are cached for later runs"
+MESSAGE = (
+    "kinechain: compiling batch kernels on first use (3-15 s per kernel, about a minute for "
+    "warm_up() on a 2-core machine); they are cached on disk for later runs"
+)
 #: Modules whose numba kernels the notice is about.
 _PREFIX = "kinechain.batch."
 
