@@ -1,9 +1,9 @@
 """``kinechain tour``: the README's main job, one printed step after another.
 
 "The source document" is :data:`SOURCE_DOCUMENT`: section 4.4 of the book this project
-follows, on SE(3) transforms and homogeneous coordinates, kept beside the repository in
-``../shared/seed/``. Each step is a function ``(ctx) -> None`` in :data:`STEPS`; later features add
-steps. ``ctx`` is a plain dict the steps share (the robot, the joints, ...).
+follows, on SE(3) transforms and homogeneous coordinates; the tour prints every number of its
+worked example, so it needs no copy of the book. Each step is a function ``(ctx) -> None``
+in :data:`STEPS`; later features add steps. ``ctx`` is a plain dict the steps share (the robot, the joints, ...).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ __all__ = ["SOURCE_DOCUMENT", "STEPS", "run_tour", "three_link_exercise", "worke
 #: The document the tour's worked example and exercise come from.
 SOURCE_DOCUMENT = (
     'section 4.4, "A Rigid Body, Indifferent to Your Coordinate Choices" (SE(3) transforms '
-    "and homogeneous coordinates), kept beside this repository in ../shared/seed/"
+    "and homogeneous coordinates); the README tells the example in full"
 )
 
 #: The source document's worked example [m].

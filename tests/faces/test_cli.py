@@ -215,7 +215,7 @@ def test_tour_runs_and_prints_the_worked_example(capsys, tmp_path):
     assert "FrameMismatchError" in out and "PASS" in out
     assert "trusted (tolerance 1e-6 m)" in out
     assert 'section 4.4, "A Rigid Body, Indifferent to Your Coordinate Choices"' in out
-    assert "../shared/seed/" in out
+    assert "shared/seed" not in out  # a clone has no copy of the source document
     assert "poses T_world_<frame> in its base frame 'world' [m]" in out
     assert "     shoulder_pan_joint   +0.8100 rad" in out.splitlines()
     page = tmp_path / "kinechain-tour.html"
