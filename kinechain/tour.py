@@ -3,7 +3,8 @@
 "The source document" is :data:`SOURCE_DOCUMENT`: section 4.4 of the book this project
 follows, on SE(3) transforms and homogeneous coordinates; the tour prints every number of its
 worked example, so it needs no copy of the book. Each step is a function ``(ctx) -> None``
-in :data:`STEPS`; later features add steps. ``ctx`` is a plain dict the steps share (the robot, the joints, ...).
+in :data:`STEPS`; later features add steps. ``ctx`` is a plain dict the steps share (the
+robot, the joints, ...).
 """
 
 from __future__ import annotations
