@@ -16,6 +16,7 @@ from kinechain.cli.bounds import EXIT_OK
 from kinechain.cli.help import add_command, add_json
 from kinechain.cli.joints import (
     add_joint_args,
+    add_load_args,
     check_limits,
     configuration,
     configuration_lines,
@@ -23,12 +24,15 @@ from kinechain.cli.joints import (
     load_robot,
 )
 from kinechain.cli.output import pose_json, print_json
-from kinechain.errors import KinechainError
+from kinechain.errors import ConfigurationError, KinechainError
 
 __all__ = ["add_robot_commands", "cmd_fk", "cmd_jacobian", "cmd_lookup", "cmd_robots"]
 
 _ROBOT = "ROBOT|URDF_PATH"
-_ROBOT_HELP = "a registry robot (`kinechain robots` lists them), or a .urdf / .xacro file"
+_ROBOT_HELP = (
+    "a registry robot (`kinechain robots` lists them), or a .urdf / .xacro file "
+    "(expanding a .xacro file runs its code, bounded but not sandboxed: docs/xacro.md)"
+)
 
 
 def _robot_row(name: str, entry: Any, robot: Any) -> dict[str, Any]:
@@ -45,9 +49,30 @@ def _robot_row(name: str, entry: Any, robot: Any) -> dict[str, Any]:
     }
 
 
+def _cmd_robot(args: argparse.Namespace) -> int:
+    """``kinechain robots ROBOT``: one robot inspected (:mod:`kinechain.cli.robot_info`)."""
+    from kinechain.cli.robot_info import print_robot, robot_json
+
+    info = robot_json(load_robot(args.robot, args))
+    if args.json:
+        print_json(info)
+    else:
+        print_robot(info)
+    return EXIT_OK
+
+
 def cmd_robots(args: argparse.Namespace) -> int:
-    """``kinechain robots``: the registry, with each robot's base frame and named states."""
+    """``kinechain robots``: the registry, with each robot's base frame and named states;
+    ``kinechain robots ROBOT``: that robot's joints, frames, sensors, states and files."""
     from kinechain.robot.registry import registry
+
+    if args.robot is not None:
+        return _cmd_robot(args)
+    if args.srdf or args.xacro_arg or args.package_dir:
+        raise ConfigurationError(
+            "--srdf, --xacro-arg and --package-dir go with a robot to inspect: "
+            "kinechain robots ROBOT --srdf FILE"
+        )
 
     rows, failed = [], []
     for name, entry in registry().items():
@@ -232,8 +257,21 @@ def _add_jacobian(sub: Any, common: argparse.ArgumentParser) -> None:
 
 def add_robot_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     """Register ``robots``, ``fk``, ``lookup`` and ``jacobian``."""
-    p = add_command(sub, "robots", "list the registry robots, base frames, named states", common)
-    add_json(p, "every robot with its base frame and named configurations")
+    p = add_command(
+        sub,
+        "robots",
+        "list the registry robots, base frames, named states; or inspect one robot",
+        common,
+    )
+    p.add_argument(
+        "robot",
+        nargs="?",
+        metavar=_ROBOT,
+        help="inspect this robot: joints (types, limits [rad] or [m], mimic), the order "
+        "--joints takes, frames, sensors and intrinsics, named states, its files",
+    )
+    add_load_args(p)
+    add_json(p, "every robot with its base frame and named configurations (or the one robot)")
     p.set_defaults(func=cmd_robots)
     _add_fk(sub, common)
     _add_lookup(sub, common)
