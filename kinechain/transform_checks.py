@@ -41,7 +41,10 @@ def no_translation_message(given: Any) -> str:
             f"Transform(M) with a homogeneous 4x4 M: use {FROM_MATRIX_HINT}; {signature} takes "
             "a (3, 3) rotation and a (3,) translation"
         )
-    return f"{signature} needs a translation of shape (3,); for a homogeneous 4x4 use {FROM_MATRIX_HINT}"
+    return (
+        f"{signature} needs a translation of shape (3,); for a homogeneous 4x4 use "
+        f"{FROM_MATRIX_HINT}"
+    )
 
 
 def check_unit(unit: Any) -> str:

@@ -107,9 +107,20 @@ def generator_version() -> str:
         return "unknown"
 
 
+#: JSON's own escapes for the characters HTML's tokenizer reacts to inside a ``<script>``.
+_SCRIPT_ESCAPES = str.maketrans({"<": "\\u003c", ">": "\\u003e", "&": "\\u0026"})
+
+
 def json_for_script(obj: Any) -> str:
-    """JSON safe inside a ``<script>`` element."""
-    return json.dumps(obj, separators=(",", ":")).replace("</", "<\\/").replace("<!--", "<\\!--")
+    """JSON safe as the text of a ``<script>`` element, and still JSON.
+
+    Every ``<``, ``>`` and ``&`` is written as its ``\\uXXXX`` escape (they occur only inside
+    strings), so none of ``</script``, ``<script``, ``<!--`` or ``-->`` can end the element
+    or send the tokenizer into its escaped states; ``json.dumps`` already writes every
+    non-ASCII character (U+2028 and U+2029 too) as an escape. ``json.loads`` and
+    ``JSON.parse`` read back exactly ``obj``.
+    """
+    return json.dumps(obj, separators=(",", ":")).translate(_SCRIPT_ESCAPES)
 
 
 def page_chunks(

@@ -4,13 +4,16 @@ A page is written only to a regular file or a new path (a symlink is followed to
 target): a directory, device node, FIFO or socket is refused before any work, with a
 one-line :class:`~kinechain.errors.OutputPathError`. The page goes to a temporary file
 beside it, then ``os.replace``; the temporary, ``.NAME.kinechain-tmp-PID-N``, is removed on
-every error path, and one left by a killed run is removed by the next write beside it.
+every error path, and one left by a killed run is removed by the next write beside it. A
+``NAME`` too long for that to fit the file system's limit on a file name is cut and tagged
+with a hash of the whole name (:func:`tmp_prefix`), so any page name that fits can be written.
 An existing file keeps its permission bits; a new one gets the umask's.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import itertools
 import os
 import stat as stat_module
@@ -19,11 +22,50 @@ from pathlib import Path
 
 from kinechain.errors import KinechainError, OutputPathError
 
-__all__ = ["write_atomically", "output_target", "remove_stale_temporaries", "TMP_PREFIX"]
+__all__ = [
+    "write_atomically",
+    "output_target",
+    "remove_stale_temporaries",
+    "tmp_prefix",
+    "TMP_PREFIX",
+]
 
 #: Name of a temporary file beside the page ``NAME`` (the PID and a counter follow).
 TMP_PREFIX = ".{name}.kinechain-tmp-"
 _TMP_SERIAL = itertools.count()
+#: Bytes a temporary's name keeps free after its prefix for ``PID-N`` (a 7-digit PID, the
+#: largest Linux allows, a dash and a 16-digit counter) [bytes].
+_TMP_SERIAL_ROOM = 24
+#: File-name limit where the directory does not say (ext4, xfs, btrfs, tmpfs) [bytes].
+_DEFAULT_NAME_MAX = 255
+#: Hex digits of the SHA-256 of a long page name that tag its cut temporary's name.
+_NAME_TAG_DIGITS = 16
+
+
+def tmp_prefix(target: Path) -> str:
+    """``.NAME.kinechain-tmp-`` for the page ``target`` (``NAME`` its file name), the part of
+    its temporaries' names before ``PID-N``. When that, plus ``PID-N``, would exceed the
+    directory's file-name limit [bytes], ``NAME`` is cut to fit and tagged ``~HASH`` (of the
+    whole name): the same prefix for every write of ``target``, so a killed run's temporary
+    is still found, and different for two long names that share their first 200 bytes."""
+    limit = _name_max(target.parent)
+    prefix = TMP_PREFIX.format(name=target.name)
+    if len(os.fsencode(prefix)) + _TMP_SERIAL_ROOM <= limit:
+        return prefix
+    tag = hashlib.sha256(os.fsencode(target.name)).hexdigest()[:_NAME_TAG_DIGITS]
+    fixed = len(os.fsencode(TMP_PREFIX.format(name=f"~{tag}")))
+    stem = target.name
+    while stem and len(os.fsencode(stem)) + fixed + _TMP_SERIAL_ROOM > limit:
+        stem = stem[:-1]  # whole characters, so a multi-byte one is never split
+    return TMP_PREFIX.format(name=f"{stem}~{tag}")
+
+
+def _name_max(directory: Path) -> int:
+    """The longest file name ``directory``'s file system accepts [bytes]."""
+    try:
+        return int(os.pathconf(directory, "PC_NAME_MAX"))
+    except (OSError, ValueError):  # pragma: no cover - no pathconf there
+        return _DEFAULT_NAME_MAX
 
 
 @functools.cache
@@ -38,14 +80,14 @@ def write_atomically(path: Path, chunks: Iterable[str]) -> int:
     """Write ``chunks`` to a temporary file beside ``path``, then ``os.replace`` it.
 
     ``path`` must be a regular file or a new path (:func:`output_target`). The
-    temporary file, ``.NAME.kinechain-tmp-PID-N``, is removed on every error path
-    (an exception while the chunks are generated, ``KeyboardInterrupt`` too); one
+    temporary file, ``.NAME.kinechain-tmp-PID-N`` (:func:`tmp_prefix`), is removed on every
+    error path (an exception while the chunks are generated, ``KeyboardInterrupt`` too); one
     left by a killed run (its PID no longer running) is removed by the next write
     beside it. An existing file keeps its permission bits. Returns the size [bytes].
     """
     target, mode = output_target(path)
     remove_stale_temporaries(target)
-    tmp = target.parent / f"{TMP_PREFIX.format(name=target.name)}{os.getpid()}-{next(_TMP_SERIAL)}"
+    tmp = target.parent / f"{tmp_prefix(target)}{os.getpid()}-{next(_TMP_SERIAL)}"
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
     try:
         fd = os.open(tmp, flags, 0o600)
@@ -137,8 +179,9 @@ def pid_running(pid: int) -> bool:
 
 
 def remove_stale_temporaries(target: Path) -> list[Path]:
-    """Remove ``.NAME.kinechain-tmp-PID-N`` files beside ``target`` whose PID is not running."""
-    prefix = TMP_PREFIX.format(name=target.name)
+    """Remove ``.NAME.kinechain-tmp-PID-N`` files (:func:`tmp_prefix`) beside ``target`` whose
+    PID is not running."""
+    prefix = tmp_prefix(target)
     removed = []
     try:
         names = [n for n in os.listdir(target.parent) if n.startswith(prefix)]
