@@ -139,6 +139,40 @@ def test_continuous_joint_theta_and_theta_plus_two_pi_agree():
         )
 
 
+SPIN = """<robot name="spin"><link name="a"/><link name="b"/><link name="c"/>
+  <joint name="spin" type="continuous"><parent link="a"/><child link="b"/>
+    <origin xyz="0 0 0.5"/><axis xyz="0 0 1"/></joint>
+  <joint name="twin" type="continuous"><parent link="b"/><child link="c"/>
+    <origin xyz="1 0 0"/><axis xyz="0 0 1"/><mimic joint="spin" multiplier="2" offset="0.1"/>
+  </joint>
+</robot>"""
+
+
+def test_a_continuous_joint_is_cos_then_sin_in_q_and_turns_by_its_angle():
+    # at 0.3 rad cos and sin differ (0.955 vs 0.296): a swapped pair is pi/2 - 0.3 rad
+    robot = load(SPIN)
+    theta = 0.3
+    q = robot.q({"spin": theta})
+    slot, twin = robot.layout.joints["spin"], robot.layout.joints["twin"]
+    assert q[slot.idx_q : slot.idx_q + 2].tolist() == pytest.approx(
+        [math.cos(theta), math.sin(theta)], abs=1e-15
+    )
+    angle = 2 * theta + 0.1  # the mimic follower, a continuous joint too
+    assert q[twin.idx_q : twin.idx_q + 2].tolist() == pytest.approx(
+        [math.cos(angle), math.sin(angle)], abs=1e-15
+    )
+    # by hand: b turns by theta about z, 0.5 up; c is 1 m along b's x, turned by theta + angle
+    c, s = math.cos(theta), math.sin(theta)
+    want_b = [[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0.5], [0, 0, 0, 1]]
+    cc, sc = math.cos(theta + angle), math.sin(theta + angle)
+    want_c = [[cc, -sc, 0, c], [sc, cc, 0, s], [0, 0, 1, 0.5], [0, 0, 0, 1]]
+    poses = robot.fk({"spin": theta})
+    np.testing.assert_allclose(poses["b"].matrix, want_b, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(poses["c"].matrix, want_c, rtol=0, atol=1e-15)
+    batch = robot.fk_batch(np.array([[theta]]))
+    np.testing.assert_allclose(batch[0, robot.link_names.index("c")], want_c, atol=1e-15)
+
+
 def test_mimic_joint_follows_its_leader():
     robot = load("panda")
     assert robot.mimic_joint_names == ("panda_finger_joint2",)

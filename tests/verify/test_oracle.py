@@ -672,13 +672,27 @@ def test_reproject_rotation_directly() -> None:
 # ------------------------------------------------------------------ real robots
 
 
-def example_robot_data_urdfs() -> list[Path]:
+#: example-robot-data's URDFs (paths under its robots/ folder) the oracle refuses, each with
+#: a fragment of its message; every other file must parse.
+ERD_REFUSED = {
+    "alex_description/urdf/alex_psyonic_hands.urdf": (
+        'joint "Left_index_q2" mimics "index_q1", which is not a joint of the robot'
+    ),
+    "ur_description/urdf/ur3.urdf": "<robot> has no name attribute",  # an empty <robot>
+}
+
+
+def _erd_robots() -> Path | None:
     try:
         distribution = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
-        return []
-    robots = Path(str(distribution.locate_file("cmeel.prefix/share/example-robot-data/robots")))
-    return sorted(robots.glob("**/*.urdf"))
+        return None
+    return Path(str(distribution.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+
+
+def example_robot_data_urdfs() -> list[Path]:
+    robots = _erd_robots()
+    return [] if robots is None else sorted(robots.glob("**/*.urdf"))
 
 
 def test_every_example_robot_data_urdf_parses_or_raises_urdf_error(
@@ -687,23 +701,29 @@ def test_every_example_robot_data_urdf_parses_or_raises_urdf_error(
     paths = example_robot_data_urdfs()
     if not paths:
         pytest.skip("example-robot-data is not installed")
+    robots = _erd_robots()
+    assert robots is not None
     parsed, rejected = {}, {}
     for path in paths:
+        key = path.relative_to(robots).as_posix()  # two files are named anymal.urdf
         try:
             tree = parse(path)
         except URDFError as exc:
-            rejected[path.name] = str(exc)
+            rejected[key] = str(exc)
             continue
         poses = tree.forward_kinematics()
         assert list(poses) == list(tree.links)
         assert all(rotation_drift(T[:3, :3]) < REPROJECT_THRESHOLD for T in poses.values())
-        parsed[path.name] = tree
+        parsed[key] = tree
     assert capsys.readouterr() == ("", "")
-    assert len(parsed) >= 0.8 * len(paths)
-    if "ur3.urdf" in rejected or "ur3.urdf" in parsed:
-        assert "no name" in rejected["ur3.urdf"]  # an empty <robot> without a name
-    if "talos_reduced.urdf" in parsed:  # fixed joints with <mimic> are accepted
-        assert parsed["talos_reduced.urdf"].name == "talos"
-    if "panda.urdf" in parsed:  # panda_finger_joint2 mimics panda_finger_joint1
-        mimics = [joint.mimic for joint in parsed["panda.urdf"].joints if joint.mimic]
-        assert [mimic.leader for mimic in mimics] == ["panda_finger_joint1"]
+    # exactly the known files are refused, each for its known reason; all others parse
+    assert set(rejected) == set(ERD_REFUSED), sorted(set(rejected) ^ set(ERD_REFUSED))
+    for key, fragment in ERD_REFUSED.items():
+        assert rejected[key].startswith(f"{robots / key}: ") and fragment in rejected[key]
+    assert len(parsed) == len(paths) - len(ERD_REFUSED) >= 60
+    by_name = {key.rsplit("/", 1)[-1]: tree for key, tree in parsed.items()}
+    # fixed joints with <mimic> are accepted
+    assert by_name["talos_reduced.urdf"].name == "talos"
+    # panda_finger_joint2 mimics panda_finger_joint1
+    mimics = [joint.mimic for joint in by_name["panda.urdf"].joints if joint.mimic]
+    assert [mimic.leader for mimic in mimics] == ["panda_finger_joint1"]
