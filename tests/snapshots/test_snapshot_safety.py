@@ -392,6 +392,39 @@ def test_widened_roots_embed_the_file_and_the_scanner_sees_it(hostile, tmp_path)
     assert any("data URI" in w for w in canary_found(snap.path, hostile.token))
 
 
+def test_a_sibling_directory_sharing_the_package_prefix_is_outside(hostile, tmp_path):
+    """``pkgs/x_evil`` starts with the package's path ``pkgs/x`` but is not inside it: a
+    containment test by string prefix would embed these. The mesh, a texture and a material
+    library, each reached from the package into its sibling, are refused; widening the roots
+    to the sibling embeds them (so the canary search can see them)."""
+    sibling = hostile.pkgs / "x_evil"
+    sibling.mkdir()
+    t = hostile.token
+    (sibling / "key.stl").write_text(ascii_stl(t))
+    (sibling / "tex.png").write_bytes(png(t.encode()))
+    (sibling / "evil.mtl").write_text(f"newmtl {t}\nKd 1 0 0\n")
+    meshes = hostile.pkg / "meshes"
+    (meshes / "sib_tex.dae").write_text(collada("../../x_evil/tex.png"))
+    (meshes / "sib_mtl.obj").write_text(f"mtllib ../../x_evil/evil.mtl\n{OBJ_TRIANGLE}")
+    visuals = {
+        "rel_sibling": "../x_evil/key.stl",
+        "pkg_sibling": "package://x/../x_evil/key.stl",
+        "abs_sibling": str(sibling / "key.stl"),
+        "tex_sibling": "meshes/sib_tex.dae",
+        "mtl_sibling": "meshes/sib_mtl.obj",
+    }
+    robot = hostile.robot(visuals)
+    snap = snapshot(robot, None, tmp_path / "page.html")
+    assert canary_found(snap.path, t) == []
+    assert len(snap.warnings) == len(visuals), snap.warnings
+    for link in visuals:
+        (w,) = [w for w in snap.warnings if f'link "{link}"' in w]
+        assert "is outside the robot's roots" in w and str(sibling) in w
+    widened = snapshot(robot, None, tmp_path / "wide.html", mesh_roots=[sibling])
+    assert widened.warnings == ()
+    assert canary_found(widened.path, t) != []
+
+
 def test_character_device_behind_a_mesh_name_is_refused(hostile, tmp_path):
     if os.geteuid() != 0:
         pytest.skip("mknod needs root")
