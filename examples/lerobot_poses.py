@@ -1,22 +1,24 @@
 """Add end-effector poses to a LeRobot-style dataset with ``kinechain dataset poses``.
 
-Builds a small dataset for the SO-100 arm in a temporary directory, laid out as LeRobot
-v2 stores one (``meta/info.json``, ``data/chunk-000/episode_000000.parquet``, ... with
-``observation.state`` and ``action`` list columns of six float32 joint angles in
-degrees, ``timestamp``, ``frame_index``, ``episode_index``, ``index``), then runs::
+Builds a small dataset for the SO-100 arm in ``examples/data/so100_demo`` (or ``--out``),
+laid out as LeRobot v2 stores one (``meta/info.json``,
+``data/chunk-000/episode_000000.parquet``, ... with ``observation.state`` and ``action``
+list columns of six float32 joint angles in degrees, ``timestamp``, ``frame_index``,
+``episode_index``, ``index``), then runs::
 
-    kinechain dataset poses DATASET/data --robot so100 --state-column observation.state \\
-        --frames gripper --degrees -o DATASET/data_with_poses
+    kinechain dataset poses examples/data/so100_demo/data --robot so100 \\
+        --state-column observation.state --frames gripper --degrees \\
+        -o examples/data/so100_demo/data_with_poses
 
-and prints the gripper pose of each episode's first frame. Run:
-``python examples/lerobot_poses.py [--episodes 3] [--frames-per-episode 300] [--workers N]``.
+prints the gripper pose of each episode's first frame, and keeps both, so the command
+can be tried again by hand. Run: ``python examples/lerobot_poses.py [--out DIR]
+[--episodes 3] [--frames-per-episode 300] [--workers N]``. Needs the ``dataset`` extra.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +27,7 @@ import kinechain as kc
 from kinechain.cli import main as data_cli
 
 FPS = 30
+OUT = Path(__file__).resolve().parent / "data" / "so100_demo"
 
 
 def build_dataset(root: Path, episodes: int, per_episode: int, seed: int = 0) -> None:
@@ -81,30 +84,31 @@ def main() -> int:
     ap.add_argument("--episodes", type=int, default=3)
     ap.add_argument("--frames-per-episode", type=int, default=300)
     ap.add_argument("--workers", type=int, help="a local cluster of N worker processes")
+    ap.add_argument("--out", type=Path, default=OUT, help=f"the dataset (default: {OUT})")
     a = ap.parse_args()
     import pyarrow.parquet as pq
 
-    with tempfile.TemporaryDirectory(prefix="kc-lerobot-") as tmp:
-        root = Path(tmp) / "so100_demo"
-        build_dataset(root, a.episodes, a.frames_per_episode)
-        out = root / "data_with_poses"
-        argv = ["dataset", "poses", str(root / "data"), "--robot", "so100", "--state-column",
-                "observation.state", "--frames", "gripper", "--degrees", "-o", str(out)]  # fmt: skip
-        if a.workers:
-            argv += ["--workers", str(a.workers)]
-        print("$ kinechain " + " ".join(argv))
-        rc = data_cli(argv)
-        if rc:
-            return rc
-        for path in sorted(out.rglob("*.parquet")):
-            t = pq.read_table(path).slice(0, 1).to_pylist()[0]
-            xyz = [t[f"gripper.{c}"] for c in "xyz"]
-            quat = [t[f"gripper.{c}"] for c in ("qx", "qy", "qz", "qw")]
-            print(
-                f"{path.relative_to(out)}: frame 0 gripper at "
-                f"({xyz[0]:+.4f}, {xyz[1]:+.4f}, {xyz[2]:+.4f}) m in base, "
-                f"quat_xyzw ({', '.join(f'{v:+.4f}' for v in quat)})"
-            )
+    root = a.out
+    build_dataset(root, a.episodes, a.frames_per_episode)
+    out = root / "data_with_poses"
+    argv = ["dataset", "poses", str(root / "data"), "--robot", "so100", "--state-column",
+            "observation.state", "--frames", "gripper", "--degrees", "-o", str(out)]  # fmt: skip
+    if a.workers:
+        argv += ["--workers", str(a.workers)]
+    print("$ kinechain " + " ".join(argv))
+    rc = data_cli(argv)
+    if rc:
+        return rc
+    for path in sorted(out.rglob("*.parquet")):
+        t = pq.read_table(path).slice(0, 1).to_pylist()[0]
+        xyz = [t[f"gripper.{c}"] for c in "xyz"]
+        quat = [t[f"gripper.{c}"] for c in ("qx", "qy", "qz", "qw")]
+        print(
+            f"{path.relative_to(out)}: frame 0 gripper at "
+            f"({xyz[0]:+.4f}, {xyz[1]:+.4f}, {xyz[2]:+.4f}) m in base, "
+            f"quat_xyzw ({', '.join(f'{v:+.4f}' for v in quat)})"
+        )
+    print(f"kept {root}: try the command above again, or read {out} with pyarrow")
     return 0
 
 

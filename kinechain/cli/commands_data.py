@@ -7,16 +7,19 @@ stderr and exit 2 (through :func:`kinechain.cli.main`).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import sys
 import time
+from collections.abc import Callable, Iterator
 from typing import Any
 
-from kinechain.cli.args import int_in, names
+from kinechain.cli.args import UsageError, int_in, names
 from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK, MAX_WORKERS
 from kinechain.cli.help import add_command
 from kinechain.cli.joints import load_robot
+from kinechain.cli.text import quote
 from kinechain.errors import ConfigurationError
 
 __all__ = ["add_data_commands", "cmd_dataset_poses", "cmd_log_resolve"]
@@ -41,6 +44,74 @@ class Progress:
         )
 
 
+def path_argument(fix: str) -> Callable[[str], str]:
+    """An argparse type: a path that is not empty (the file system reads ``""`` as the
+    current directory, which nobody means); ``fix`` says what to give instead."""
+
+    def check(text: str) -> str:
+        if not text:
+            raise argparse.ArgumentTypeError(
+                f"an empty path, which would mean the current directory; {fix}"
+            )
+        return text
+
+    return check
+
+
+#: The loggers whose records a failed run keeps out of the terminal (Dask's worker
+#: "Compute Failed" tracebacks): the CLI's one-line error says it all.
+DASK_LOGGERS = ("distributed", "bokeh")
+
+
+class _Records(logging.Handler):
+    """Keeps formatted log records in memory."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.lines: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.lines.append(self.format(record))
+
+
+@contextlib.contextmanager
+def quiet_dask_logs() -> Iterator[None]:
+    """Dask's loggers write to memory instead of stderr while the run lasts; on an error
+    their lines become a note of the exception, which ``--debug``'s traceback shows and the
+    one-line error leaves out."""
+    keep = _Records()
+    keep.setFormatter(logging.Formatter("%(asctime)s - %(name)s - %(levelname)s - %(message)s"))
+    saved = []
+    for name in DASK_LOGGERS:
+        logger = logging.getLogger(name)
+        saved.append((logger, logger.handlers[:], logger.propagate))
+        logger.handlers[:] = [keep]
+        logger.propagate = False
+    try:
+        yield
+    except Exception as exc:
+        if keep.lines:
+            exc.add_note("Dask's log during the run:\n" + "\n".join(keep.lines))
+        raise
+    finally:
+        for logger, handlers, propagate in saved:
+            logger.handlers[:] = handlers
+            logger.propagate = propagate
+
+
+def _connect(distributed: Any, address: str) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``; an address Dask cannot
+    parse is a usage error naming --scheduler."""
+    try:
+        return distributed.Client(address)
+    except ValueError as exc:  # distributed's parse_address / parse_host_port
+        raise UsageError(
+            f"kinechain dataset poses: error: argument --scheduler: {quote(address)} is not a "
+            f"Dask scheduler address ({exc}); give the address the scheduler prints, such as "
+            "tcp://192.168.1.10:8786"
+        ) from None
+
+
 def _client(args: argparse.Namespace) -> Any:
     from kinechain.dataset.deps import need
 
@@ -48,14 +119,14 @@ def _client(args: argparse.Namespace) -> Any:
     if args.scheduler:
         if args.workers:
             raise ConfigurationError("give --workers (a local cluster) or --scheduler, not both")
-        return distributed.Client(args.scheduler)
+        return _connect(distributed, args.scheduler)
     n, processes = (args.workers, True) if args.workers else (1, False)
     cluster = distributed.LocalCluster(
         n_workers=n,
         threads_per_worker=1 if processes else os.cpu_count() or 1,
         processes=processes,
         dashboard_address=":0",
-        silence_logs=logging.ERROR,
+        silence_logs=logging.CRITICAL,  # worker processes: the client reports their errors
     )
     return distributed.Client(cluster)
 
@@ -104,6 +175,18 @@ def _run_files(client: Any, robot: Any, plan: Any, frames: tuple, args: Any) -> 
     return bar.rows, time.perf_counter() - t0, warm
 
 
+def _remove_stale(outputs: Any) -> None:
+    """Remove the temporaries a killed run left beside these outputs, saying so on stderr."""
+    from kinechain.dataset.writing import remove_stale
+
+    removed = remove_stale(outputs)
+    if removed:
+        print(
+            f"removed {len(removed)} temporary file(s) a killed run left, e.g. {removed[0]}",
+            file=sys.stderr,
+        )
+
+
 def cmd_dataset_poses(args: argparse.Namespace) -> int:
     """``kinechain dataset poses``: pose columns appended to every Parquet file."""
     from kinechain.dataset.files import plan_files
@@ -112,14 +195,16 @@ def cmd_dataset_poses(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     frames = check_frames(robot, list(args.frames))
     plan = plan_files(args.data, args.output, _spec(robot, args))
-    client = _client(args)
-    try:
-        rows, elapsed, warm = _run_files(client, robot, plan, frames, args)
-    finally:
-        cluster = getattr(client, "cluster", None)
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    _remove_stale(plan.outputs)
+    with quiet_dask_logs():
+        client = _client(args)
+        try:
+            rows, elapsed, warm = _run_files(client, robot, plan, frames, args)
+        finally:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
     print(
         f"{rows:,} rows in {len(plan.files)} file(s) -> {args.output}: "
         f"{rows / elapsed:,.0f} rows/s ({elapsed:.2f} s on {len(warm)} worker(s); "
@@ -160,9 +245,12 @@ def cmd_log_resolve(args: argparse.Namespace) -> int:
     """``kinechain log resolve``: every PointStamped at its stamp; exit 1 if any untrusted."""
     from pathlib import Path
 
+    from kinechain.dataset.deps import need
     from kinechain.errors import OutputPathError
     from kinechain.logs.resolution import resolve_log
 
+    for module in ("mcap.reader", "mcap_ros2.decoder", "pyarrow.parquet"):
+        need(module, "logs")  # every optional module first: one line, before any reading
     out = Path(args.output)
     if out.is_dir() or (out.exists() and not out.is_file()):
         raise OutputPathError(f'output "{out}" is not a regular file path; give -o OUT.parquet')
@@ -181,9 +269,7 @@ def cmd_log_resolve(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     Progress(1, "log").update(len(res))
     _report_states(res)
-    tmp = out.with_name(out.name + f".tmp-{os.getpid()}")
-    res.write_parquet(tmp)
-    os.replace(tmp, out)
+    res.write_parquet(out)  # atomically; a killed run's temporaries of out removed first
     c = res.columns
     ok = sum(e is None for e in c["error"])
     untrusted = int(sum(1 for e, t in zip(c["error"], c["trusted"]) if e is None and not t))
@@ -200,7 +286,12 @@ def _add_dataset(subparsers: Any, common: argparse.ArgumentParser) -> None:
     )
     sp = p.add_subparsers(dest="data_command", metavar="SUBCOMMAND", required=True)
     q = add_command(sp, "poses", "append {frame}.x/.y/.z/.qx/.qy/.qz/.qw columns", common)
-    q.add_argument("data", metavar="DATA_DIR_OR_GLOB", help="dataset directory, glob or file")
+    q.add_argument(
+        "data",
+        metavar="DATA_DIR_OR_GLOB",
+        type=path_argument("give the dataset directory, a glob or a .parquet file"),
+        help="dataset directory, glob or file",
+    )
     q.add_argument("--robot", required=True, help="registry robot or URDF path")
     q.add_argument("--state-column", default="observation.state", help="list column of joints")
     q.add_argument(
@@ -211,7 +302,14 @@ def _add_dataset(subparsers: Any, common: argparse.ArgumentParser) -> None:
     )
     q.add_argument("--degrees", action="store_true", help="angles in the table are degrees")
     q.add_argument("--no-check-limits", action="store_true", help="accept values past limits")
-    q.add_argument("-o", "--output", required=True, metavar="OUT_DIR", help="output directory")
+    q.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT_DIR",
+        type=path_argument("give an output directory such as out"),
+        help="output directory",
+    )
     q.add_argument(
         "--workers",
         type=int_in(1, MAX_WORKERS),
@@ -226,7 +324,9 @@ def _add_log(subparsers: Any, common: argparse.ArgumentParser) -> None:
     p = add_command(subparsers, "log", "ROS 2 MCAP logs: detections at their stamps", common)
     sp = p.add_subparsers(dest="data_command", metavar="SUBCOMMAND", required=True)
     r = add_command(sp, "resolve", "every PointStamped resolved at its header.stamp", common)
-    r.add_argument("log", metavar="LOG.mcap", help="the MCAP log")
+    r.add_argument(
+        "log", metavar="LOG.mcap", type=path_argument("give the MCAP log"), help="the MCAP log"
+    )
     r.add_argument("--robot", required=True, help="registry robot or URDF path")
     r.add_argument("--sensor", required=True, help="the sensor the detections come from")
     r.add_argument("--detections", required=True, metavar="TOPIC", help="PointStamped topic")
@@ -235,7 +335,14 @@ def _add_log(subparsers: Any, common: argparse.ArgumentParser) -> None:
     r.add_argument("--odom-frame", default="odom", help="outer frame of the base pose")
     r.add_argument("--base-child-frame", help="child_frame_id of the base (default: base frame)")
     r.add_argument("--target", help="frame to resolve into (default: the robot's base frame)")
-    r.add_argument("-o", "--output", required=True, metavar="OUT.parquet", help="output table")
+    r.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT.parquet",
+        type=path_argument("give a file path such as detections.parquet"),
+        help="output table",
+    )
     r.set_defaults(func=cmd_log_resolve)
 
 

@@ -15,9 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from kinechain.dataset.columns import in_context
-from kinechain.dataset.deps import kernel_threads
+from kinechain.dataset.deps import kernel_threads, need
 from kinechain.dataset.poses import pose_columns
 from kinechain.dataset.states import StateSpec, state_matrix
+from kinechain.dataset.writing import write_atomically
 from kinechain.errors import ConfigurationError, KinechainError, OutputPathError
 
 __all__ = [
@@ -40,16 +41,23 @@ class FilePlan:
     spec: StateSpec
 
 
-def _path(value: Any, what: str) -> str:
+def _path(value: Any, what: str, keyword: str, fix: str) -> str:
+    """``value`` as a path string; not a path, or an empty one (which the file system would
+    read as the current directory), is a ConfigurationError naming ``keyword``."""
     if not isinstance(value, (str, os.PathLike)):
         raise ConfigurationError(f"{what} must be a path, got {type(value).__name__} {value!r}")
-    return os.fspath(value)
+    p = os.fspath(value)
+    if not p:
+        raise ConfigurationError(
+            f"{keyword} is an empty path, which would mean the current directory; {fix}"
+        )
+    return p
 
 
 def _parquet(read: Any, path: Any) -> Any:
     """``read(path)`` (a pyarrow.parquet reader); a file it cannot read is a
     ConfigurationError naming it, never pyarrow's own exception."""
-    import pyarrow as pa
+    pa = need("pyarrow")
 
     try:
         return read(path)
@@ -61,7 +69,10 @@ def _parquet(read: Any, path: Any) -> Any:
 
 def input_files(spec: str) -> tuple[Path, list[Path]]:
     """``(root, files)``: a directory's ``*.parquet`` (recursively), a glob, or one file."""
-    spec = _path(spec, "the dataset (a directory, glob or .parquet file)")
+    spec = _path(
+        spec, "the dataset (a directory, glob or .parquet file)", "data",
+        "give the dataset directory, a glob or a .parquet file",
+    )  # fmt: skip
     p = Path(spec)
     if p.is_dir():
         files = sorted(f for f in p.rglob("*.parquet") if f.is_file())
@@ -82,7 +93,9 @@ def input_files(spec: str) -> tuple[Path, list[Path]]:
 
 def output_paths(root: Path, files: list[Path], out_dir: str) -> list[Path]:
     """Each file's output path under ``out_dir``; an input is never overwritten."""
-    out = Path(_path(out_dir, "the output directory"))
+    out = Path(
+        _path(out_dir, "the output directory", "out_dir", 'give an output directory such as "out"')
+    )
     if out.exists() and not out.is_dir():
         raise OutputPathError(f'output "{out}" exists and is not a directory; give -o a directory')
     dsts = [out / f.relative_to(root) for f in files]
@@ -97,7 +110,7 @@ def output_paths(root: Path, files: list[Path], out_dir: str) -> list[Path]:
 
 def plan_files(data: str, out_dir: str, spec: StateSpec) -> FilePlan:
     """The files of ``data``, their outputs under ``out_dir``, and a column check."""
-    import pyarrow.parquet as pq
+    pq = need("pyarrow.parquet")
 
     root, files = input_files(data)
     dsts = output_paths(root, files, out_dir)
@@ -113,7 +126,7 @@ def plan_files(data: str, out_dir: str, spec: StateSpec) -> FilePlan:
 
 def _with_poses(table: Any, robot: Any, frames: tuple[str, ...], spec: StateSpec,
                 check_limits: bool) -> tuple[Any, dict[str, Any]]:  # fmt: skip
-    import pyarrow as pa
+    pa = need("pyarrow")
 
     Q = state_matrix(table, spec)
     with kernel_threads(1):
@@ -131,7 +144,7 @@ def dictionary_columns(table: Any) -> list[str]:
     indices, task names). Float columns, and lists of floats such as a joint state, are
     left plain: their values rarely repeat, and trying cost about 10% of the write time
     of a 50k-row so100 file."""
-    import pyarrow as pa
+    pa = need("pyarrow")
 
     t = pa.types
     return [
@@ -143,11 +156,12 @@ def dictionary_columns(table: Any) -> list[str]:
 
 def poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: StateSpec,
                check_limits: bool) -> int:  # fmt: skip
-    """Read one Parquet file, append pose columns, write it (atomically); its row count.
+    """Read one Parquet file, append pose columns, write it (atomically: a temporary beside
+    ``dst``, removed on any error, renamed into place); its row count.
 
     A :class:`KinechainError` is raised again with the file's name in front.
     """
-    import pyarrow.parquet as pq
+    pq = need("pyarrow.parquet")
 
     table = _parquet(pq.read_table, src)  # its message names the file
     try:
@@ -155,7 +169,6 @@ def poses_file(src: str, dst: str, robot: Any, frames: tuple[str, ...], spec: St
     except KinechainError as exc:
         raise in_context(exc, str(src)) from None
     Path(dst).parent.mkdir(parents=True, exist_ok=True)
-    tmp = f"{dst}.tmp-{os.getpid()}"
-    pq.write_table(table, tmp, use_dictionary=dictionary_columns(table))
-    os.replace(tmp, dst)
+    columns = dictionary_columns(table)
+    write_atomically(dst, lambda tmp: pq.write_table(table, tmp, use_dictionary=columns))
     return table.num_rows

@@ -1,9 +1,12 @@
 """Every PointStamped of a ROS 2 MCAP log resolved at its own ``header.stamp``.
 
-One row per detection with ``stamp`` [s], ``x, y, z`` [m, target frame, default the base
-frame], ``round_trip_error`` [m], ``gap`` [s], ``trusted`` and ``error``. A detection the
-buffer cannot answer (stamped before the first or after the last state, or in another
-frame) is a row with NaN coordinates and its message, never fatal.
+One row per detection, in log order: ``index`` (the message's place on the detection
+topic, from 0), ``stamp`` [s], ``frame_id`` and ``point_x, point_y, point_z`` [m, in
+``frame_id``] as the message holds them (so results join back to the log), ``x, y, z``
+[m, target frame, default the base frame], ``round_trip_error`` [m], ``gap`` [s],
+``trusted`` and ``error``. A detection the buffer cannot answer (stamped before the first
+or after the last state, or in another frame) is a row with NaN coordinates and its
+message, never fatal.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy as np
 
 from kinechain.dataset.deps import need
 from kinechain.dataset.resolution import resolve_rows
+from kinechain.dataset.writing import remove_stale, write_atomically
 from kinechain.errors import OutputPathError
 from kinechain.logs.mcap_reading import detections as read_detections
 from kinechain.logs.states import JointStateLog, read_joint_states
@@ -23,7 +27,13 @@ from kinechain.logs.states import JointStateLog, read_joint_states
 __all__ = ["LOG_COLUMNS", "LogResolution", "resolve_log"]
 
 #: The columns of :func:`resolve_log`'s table, in order.
-LOG_COLUMNS = ("stamp", "x", "y", "z", "round_trip_error", "gap", "trusted", "error")
+LOG_COLUMNS = (
+    "index", "stamp", "frame_id", "point_x", "point_y", "point_z",
+    "x", "y", "z", "round_trip_error", "gap", "trusted", "error",
+)  # fmt: skip
+
+#: The columns resolved from the buffer (the others are copied from the messages).
+_RESOLVED = LOG_COLUMNS[6:]
 
 
 @dataclass(frozen=True, eq=False)
@@ -31,7 +41,8 @@ class LogResolution:
     """Detections of a log resolved at their stamps.
 
     Attributes:
-        columns: ``LOG_COLUMNS`` -> arrays, one entry per detection, in log order.
+        columns: ``LOG_COLUMNS`` -> arrays (``frame_id`` and ``error``: lists), one entry
+            per detection, in log order.
         frame: the frame ``x, y, z`` are in. sensor: the sensor they came from.
         states: the :class:`~kinechain.logs.states.JointStateLog` used.
         problems: one line per detection not resolved (``error`` of its row).
@@ -53,27 +64,44 @@ class LogResolution:
         meta = {
             "kinechain.frame": self.frame,
             "kinechain.sensor": self.sensor,
-            "kinechain.units": "stamp [s], x y z [m], round_trip_error [m], gap [s]",
+            "kinechain.units": (
+                "stamp [s], point_x point_y point_z [m, frame_id], x y z [m, kinechain.frame], "
+                "round_trip_error [m], gap [s]"
+            ),
         }
         return table.replace_schema_metadata(meta)
 
     def write_parquet(self, path: str | os.PathLike[str]) -> None:
-        """Write :meth:`to_arrow` to ``path`` (Parquet)."""
+        """Write :meth:`to_arrow` to ``path`` (Parquet), atomically: through a temporary
+        beside it, removed on any error; temporaries of ``path`` that a killed writer left
+        are removed first (:func:`~kinechain.dataset.writing.remove_stale`)."""
         pq = need("pyarrow.parquet", "logs")
         pa = need("pyarrow", "logs")
         if not isinstance(path, (str, os.PathLike)):
             raise OutputPathError(f"the output must be a path, got {type(path).__name__}")
+        p = os.fspath(path)
+        if not p:
+            raise OutputPathError("the output path is empty; give a file path such as out.parquet")
+        table = self.to_arrow()
         try:
-            pq.write_table(self.to_arrow(), os.fspath(path))
+            remove_stale([p])
+            write_atomically(p, lambda tmp: pq.write_table(table, tmp))
         except (OSError, pa.ArrowException) as exc:
-            raise OutputPathError(f'cannot write "{os.fspath(path)}": {exc}') from None
+            raise OutputPathError(f'cannot write "{p}": {exc}') from None
 
 
-def _columns(stamps: np.ndarray, in_sensor: np.ndarray, cols: dict[str, Any]) -> dict:
-    """The full table: resolved rows where ``in_sensor``, empty rows elsewhere."""
+def _columns(
+    stamps: np.ndarray, points: np.ndarray, frames: list[str], in_sensor: np.ndarray,
+    cols: dict[str, Any],
+) -> dict:  # fmt: skip
+    """The full table: the messages' own values, resolved rows where ``in_sensor``, empty
+    rows elsewhere."""
     n = len(stamps)
-    out: dict[str, Any] = {"stamp": stamps}
-    for k in LOG_COLUMNS[1:]:
+    out: dict[str, Any] = {"index": np.arange(n, dtype=np.int64), "stamp": stamps,
+                           "frame_id": list(frames)}  # fmt: skip
+    for k, c in enumerate(("point_x", "point_y", "point_z")):
+        out[c] = np.ascontiguousarray(points[:, k])
+    for k in _RESOLVED:
         full = np.full(n, None, dtype=object) if k == "error" else np.full(n, np.nan)
         if k == "trusted":
             full = np.zeros(n, bool)
@@ -134,7 +162,7 @@ def resolve_log(
     cols = resolve_rows(
         robot, states.buffer, points[use], stamps[use], sensor=sensor, target=target
     )
-    out = _columns(stamps, use, cols)
+    out = _columns(stamps, points, frames, use, cols)
     for i in np.flatnonzero(~use).tolist():
         out["error"][i] = errors[i]
     out["error"] = out["error"].tolist()

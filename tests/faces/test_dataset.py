@@ -348,11 +348,17 @@ def test_lerobot_example_adds_the_poses_fk_gives(so100, tmp_path):
     import pyarrow.parquet as pq
 
     path = Path(__file__).resolve().parents[2] / "examples" / "lerobot_poses.py"
+    kept = tmp_path / "kept"
     out = subprocess.run(
-        [sys.executable, str(path), "--episodes", "2", "--frames-per-episode", "40"],
+        [sys.executable, str(path), "--episodes", "2", "--frames-per-episode", "40",
+         "--out", str(kept)],
         capture_output=True, text=True, check=True, timeout=120,
     ).stdout  # fmt: skip
     assert "80 rows in 2 file(s)" in out and "rows/s" in out
+    # the dataset and its poses stay, for the command to be tried by hand
+    for part in ("data", "data_with_poses"):
+        assert len(list((kept / part / "chunk-000").glob("episode_*.parquet"))) == 2
+    assert f"kept {kept}" in out
     # the same dataset built here: episode 1's first state through fk, in degrees
     spec = importlib.util.spec_from_file_location("lerobot_poses", path)
     mod = importlib.util.module_from_spec(spec)
@@ -378,3 +384,72 @@ def test_cli_dataset_poses_on_a_scheduler_without_workers(so100, tmp_path, capsy
                    empty.scheduler_address])  # fmt: skip
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and "the Dask scheduler has no workers" in err[-1]
+
+
+def test_a_scheduler_address_dask_cannot_parse_is_one_line(so100, tmp_path, capsys):
+    """``--scheduler '::::'`` was distributed's raw ValueError and a traceback."""
+    _write_dataset(tmp_path / "in", so100)
+    for bad in ("::::", "localhost", "foo://host:1"):
+        rc = main(["dataset", "poses", str(tmp_path / "in"), "--robot", "so100", "--frames",
+                   "gripper", "-o", str(tmp_path / "out"), "--scheduler", bad])  # fmt: skip
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1, err
+        assert err[0].startswith(f"kinechain dataset poses: error: argument --scheduler: {bad!r}")
+        assert "is not a Dask scheduler address" in err[0] and "such as tcp://" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_empty_data_or_output_path_is_refused(so100, tmp_path, capsys, monkeypatch):
+    """``-o ''`` and an empty DATA were read as the current directory (the outputs landed
+    there, or every Parquet file below it was read)."""
+    from kinechain.dataset import plan_files
+    from kinechain.dataset.states import StateSpec
+
+    _write_dataset(tmp_path / "in", so100)
+    monkeypatch.chdir(tmp_path)
+    cases = [("in", "", "argument -o/--output: an empty path, which would mean the current "
+              "directory; give an output directory"),
+             ("", "out", "argument DATA_DIR_OR_GLOB: an empty path, which would mean the "
+              "current directory")]  # fmt: skip
+    for data, out, fragment in cases:
+        rc = main(["dataset", "poses", data, "--robot", "so100", "--frames", "gripper", "-o", out])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and fragment in err[0], err
+    rc = main(["log", "resolve", "x.mcap", "--robot", "ur5_camera", "--sensor", "wrist_camera",
+               "--detections", "/d", "-o", ""])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and "argument -o/--output: an empty path" in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]  # nothing written here
+    spec = StateSpec.build(so100, state_column="observation.state")
+    with pytest.raises(kc.ConfigurationError, match="^data is an empty path, which would mean"):
+        plan_files("", "out", spec)
+    with pytest.raises(kc.ConfigurationError, match="^out_dir is an empty path, which would"):
+        plan_files("in", "", spec)
+
+
+def test_dask_worker_tracebacks_stay_out_of_the_one_line_error(so100, tmp_path):
+    """A task's error printed distributed's "Compute Failed" block with its traceback before
+    the CLI's line; now only the line, and ``--debug``'s traceback holds the block (a note).
+    A child process: distributed installs its stderr handler outside pytest only."""
+    import subprocess
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    _write_dataset(tmp_path / "in", so100)
+    for path in (tmp_path / "in").rglob("*.parquet"):  # 9 rad: beyond every so100 limit
+        n = pq.read_metadata(path).num_rows
+        pq.write_table(pa.table({c: np.full(n, 9.0) for c in "abcdef"}), path)
+    argv = [sys.executable, "-m", "kinechain", "dataset", "poses", str(tmp_path / "in"),
+            "--robot", "so100", "--frames", "gripper", "-o", str(tmp_path / "out"),
+            "--joint-columns", "a,b,c,d,e,f"]  # fmt: skip
+    run = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    err = run.stderr.strip().splitlines()
+    assert run.returncode == 2, run.stderr
+    assert err[-1].startswith("kinechain dataset: error: ") and "is outside its limits" in err[-1]
+    assert not [line for line in err if "Compute Failed" in line or "Traceback" in line], err
+    assert not [line for line in err if "distributed." in line], err
+    debug = subprocess.run([*argv, "--debug"], capture_output=True, text=True, timeout=120)
+    assert "Traceback" in debug.stderr and "kinechain.errors.JointLimitError" in debug.stderr
+    assert "Dask's log during the run:" in debug.stderr
+    assert "distributed.worker - ERROR - Compute Failed" in debug.stderr

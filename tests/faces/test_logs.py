@@ -253,10 +253,35 @@ def test_cli_log_resolve_writes_parquet(robot, log_odom, tmp_path, capsys):
     cap = capsys.readouterr()
     assert rc == 0
     table = pq.read_table(out)
-    assert table.column_names[:7] == ["stamp", "x", "y", "z", "round_trip_error", "gap", "trusted"]
+    assert table.column_names == [
+        "index", "stamp", "frame_id", "point_x", "point_y", "point_z", "x", "y", "z",
+        "round_trip_error", "gap", "trusted", "error",
+    ]  # fmt: skip
     assert table.num_rows == len(DETECTIONS + OUTSIDE + OTHER)
     assert table.schema.metadata[b"kinechain.frame"] == b"world"
     assert cap.err.count("not resolved") == 3 and "rows/s" in cap.out
+
+
+def test_log_rows_keep_the_message_index_frame_and_point(robot, log_odom, tmp_path, capsys):
+    """The table held only the stamp and the resolved point: a row could not be joined
+    back to its message. Each row now keeps the message's index on the topic, its
+    header.frame_id and its point, as written (``_write_log`` writes them in list order)."""
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "det.parquet"
+    rc = main(["log", "resolve", str(log_odom), "--robot", "ur5_camera", "--sensor",
+               "wrist_camera", "--detections", "/detections", "-o", str(out)])  # fmt: skip
+    capsys.readouterr()
+    assert rc == 0
+    rows = pq.read_table(out).to_pylist()
+    written = DETECTIONS + OUTSIDE + OTHER
+    assert [r["index"] for r in rows] == list(range(len(written)))
+    assert [r["frame_id"] for r in rows] == [frame for _, _, frame in written]
+    assert [(r["point_x"], r["point_y"], r["point_z"]) for r in rows] == [p for _, p, _ in written]
+    assert [r["stamp"] for r in rows] == [T0 + t for t, _, _ in written]  # as float64 sums
+    res = resolve_log(log_odom, robot, sensor="wrist_camera", detections="/detections")
+    assert res.columns["frame_id"][len(DETECTIONS + OUTSIDE)] == "camera_link"
+    np.testing.assert_array_equal(res.columns["point_z"], [p[2] for _, p, _ in written])
 
 
 def test_cli_log_resolve_user_errors(log_odom, tmp_path, capsys):
@@ -526,3 +551,38 @@ def test_a_point_stamped_schema_with_another_definition_is_refused(robot, tmp_pa
                     "velocity": [], "effort": []})  # fmt: skip
     with pytest.raises(kc.ConfigurationError, match=r'its field "name" holds list \[1\.0\]'):
         read_joint_states(bad, robot)
+
+
+def test_the_sample_log_example_resolves_back_to_its_target(robot, tmp_path, capsys):
+    """examples/sample_log.py writes a log to try ``log resolve`` on: every detection in
+    the buffer comes back at the fixed target it was computed from, the late one says why."""
+    import importlib.util
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "sample_log.py"
+    log = tmp_path / "sample.mcap"
+    run = subprocess.run([sys.executable, str(path), "--out", str(log)], capture_output=True,
+                         text=True, check=True, timeout=120)  # fmt: skip
+    assert f"wrote {log}: 101 joint states" in run.stdout and "kinechain log resolve" in run.stdout
+    spec = importlib.util.spec_from_file_location("sample_log", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    written = mod.write_log(tmp_path / "again.mcap")
+    assert (tmp_path / "again.mcap").read_bytes() == log.read_bytes()  # deterministic
+    out = tmp_path / "det.parquet"
+    rc = main(["log", "resolve", str(log), "--robot", "ur5_camera", "--sensor", "wrist_camera",
+               "--detections", "/detections", "-o", str(out)])  # fmt: skip
+    assert rc == 0 and "11 detections" in capsys.readouterr().out
+    import pyarrow.parquet as pq
+
+    rows = pq.read_table(out).to_pylist()
+    assert [(r["point_x"], r["point_y"], r["point_z"]) for r in rows] == [
+        (m["point"]["x"], m["point"]["y"], m["point"]["z"]) for m in written
+    ]
+    for r in rows[:-1]:
+        np.testing.assert_allclose([r["x"], r["y"], r["z"]], [0.5, 0.3, 0.1], atol=1e-12)
+        assert r["trusted"] and r["error"] is None
+        assert r["gap"] == pytest.approx(0.005, abs=1e-6)  # float64 stamps: 0.24 us at 1.7e9 s
+    assert "extrapolation 200.000 ms into the future" in rows[-1]["error"]
