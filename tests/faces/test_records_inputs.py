@@ -95,6 +95,40 @@ def test_state_choices_are_checked(so100):
         StateSpec.build(so100, state_column="s", degrees="no")
 
 
+def test_degrees_convert_revolute_joints_only():
+    """degrees=True scales revolute and continuous joints, never a prismatic one: Panda's
+    finger (prismatic, metres) beside seven revolute joints (degrees), through a list
+    column and through one column per joint. Expected values by hand: deg * pi / 180,
+    and the left finger 0.02 m from the hand along the hand's y (the finger's axis)."""
+    import math
+
+    panda = kc.load("panda")
+    assert [panda.joints[n].type for n in panda.joint_names] == ["revolute"] * 7 + ["prismatic"]
+    deg = [10.0, -20.0, 30.0, -90.0, 15.0, 100.0, 45.0]
+    finger = 0.02  # [m]
+    rad = [d * math.pi / 180.0 for d in deg]
+    df = pd.DataFrame({"s": [np.array([*deg, finger])]})
+    spec = StateSpec.build(panda, state_column="s", degrees=True)
+    assert spec.scale == (math.pi / 180.0,) * 7 + (1.0,)
+    np.testing.assert_array_equal(state_matrix(df, spec)[0], [*rad, finger])
+    cols = pd.DataFrame({f"c{k}": [v] for k, v in enumerate([*deg, finger])})
+    by_joint = StateSpec.build(panda, joint_columns=list(cols.columns), degrees=True)
+    np.testing.assert_array_equal(state_matrix(cols, by_joint)[0], [*rad, finger])
+    out = add_poses(panda, df, state_column="s", frames=["panda_hand", "panda_leftfinger"],
+                    degrees=True)  # fmt: skip
+
+    def pose(frame: str) -> kc.Transform:
+        xyz = [out[f"{frame}.{c}"][0] for c in "xyz"]
+        quat = [out[f"{frame}.{c}"][0] for c in ("qx", "qy", "qz", "qw")]
+        return kc.Transform.from_xyz_quat(xyz, quat, to_frame=panda.base_frame, from_frame=frame)
+
+    hand_finger = pose("panda_hand").inverse() @ pose("panda_leftfinger")
+    assert hand_finger.translation[1] == pytest.approx(finger, abs=1e-12)
+    assert pose("panda_hand").translation == pytest.approx(
+        panda.fk(rad + [finger])["panda_hand"].translation, abs=1e-12
+    )
+
+
 # ------------------------------------------------------------------ not a table, not an array
 def test_missing_or_wrong_arguments_are_kinechain_errors(ur5):
     with pytest.raises(kc.ConfigurationError, match="Q is None; pass joint values of shape"):
