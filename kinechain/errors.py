@@ -8,8 +8,10 @@ joint, frame) and *what would have been valid*.
 from __future__ import annotations
 
 import difflib
+import importlib
 import warnings
 from collections.abc import Iterable
+from types import ModuleType
 from typing import ClassVar, TypeVar
 
 _E = TypeVar("_E", bound="KinechainError")
@@ -37,6 +39,9 @@ __all__ = [
     "UnsafeMeshError",
     "KinechainWarning",
     "warn",
+    "OPTIONAL_EXTRAS",
+    "missing_dependency",
+    "optional_import",
     "suggest",
     "unknown_name_message",
 ]
@@ -198,6 +203,60 @@ def warn(messages: Iterable[str], *, stacklevel: int = 3) -> None:
     """Issue each message as a :class:`KinechainWarning` (the caller keeps them on its result)."""
     for message in messages:
         warnings.warn(message, KinechainWarning, stacklevel=stacklevel)
+
+
+#: The optional modules (top-level names) each extra installs: ``pip install
+#: "kinechain[EXTRA]"`` (pyproject.toml's optional dependencies).
+OPTIONAL_EXTRAS: dict[str, tuple[str, ...]] = {
+    "dataset": ("dask", "distributed", "pyarrow"),
+    "logs": ("mcap", "mcap_ros2", "pyarrow"),
+    "xacro": ("xacro",),
+    "yaml": ("yaml",),
+    "plot": ("matplotlib",),
+}
+
+#: The distribution a module comes from, where its name differs from the module's.
+_DISTRIBUTIONS = {"yaml": "PyYAML", "mcap_ros2": "mcap-ros2-support"}
+
+
+def _extra_of(module: str, extra: str | None) -> str | None:
+    """The extra to install for ``module``: ``extra`` when it holds the module, else the
+    first that does (``None``: not an optional module)."""
+    if extra is not None and module in OPTIONAL_EXTRAS.get(extra, ()):
+        return extra
+    return next((e for e, mods in OPTIONAL_EXTRAS.items() if module in mods), None)
+
+
+def missing_dependency(
+    module: str, needed_for: str, extra: str | None = None, reason: str = ""
+) -> MissingDependencyError:
+    """The one-line error for the optional ``module`` (top-level name) missing: what needs
+    it, and the pip command of its extra (``extra``, or the one holding it), from a package
+    index and from a clone."""
+    extra = _extra_of(module, extra) or extra or module
+    what = _DISTRIBUTIONS.get(module, module)
+    return MissingDependencyError(
+        f"{needed_for} needs {what}, which is not installed{reason}; "
+        f'pip install "kinechain[{extra}]" (from a clone: pip install ".[{extra}]")'
+    )
+
+
+def optional_import(module: str, needed_for: str, extra: str | None = None) -> ModuleType:
+    """Import the optional ``module`` (``"pyarrow.parquet"``), or raise
+    :func:`missing_dependency`'s :class:`MissingDependencyError` for it, or for the optional
+    module it needs (dask's ``dataframe`` without pyarrow names pyarrow). ``extra``: the
+    extra to name when it holds the module (pyarrow is in ``dataset`` and ``logs``). Every
+    optional import of kinechain goes through here."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        name = str(getattr(exc, "name", None) or "").split(".")[0]
+        missing = name if _extra_of(name, extra) else module.split(".")[0]
+        if _extra_of(missing, extra) is None:
+            raise
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        reason = "" if missing == name else f" ({first})"
+        raise missing_dependency(missing, needed_for, extra, reason) from None
 
 
 def suggest(name: str, choices: Iterable[str], n: int = 3) -> list[str]:

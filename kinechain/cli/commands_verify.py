@@ -17,7 +17,7 @@ from kinechain.cli.bounds import (
 from kinechain.cli.help import add_command, add_json
 from kinechain.cli.joints import load_robot
 from kinechain.cli.output import print_json, say
-from kinechain.errors import ConfigurationError, KinechainError, MissingDependencyError
+from kinechain.errors import ConfigurationError, KinechainError, optional_import
 
 __all__ = ["add_verify_commands", "cmd_bench", "cmd_check", "cmd_drift", "cmd_tour"]
 
@@ -114,12 +114,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def _need_matplotlib() -> None:
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise MissingDependencyError(
-            "--plot needs matplotlib, which is not installed; pip install 'kinechain[plot]'"
-        ) from None
+    optional_import("matplotlib.figure", "--plot")
 
 
 def cmd_drift(args: argparse.Namespace) -> int:

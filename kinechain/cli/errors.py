@@ -82,10 +82,11 @@ _RULES: tuple[tuple[re.Pattern[str], str, frozenset[str] | None], ...] = (
     ),
     (re.compile(r"attach one with robot\.attach_sensor\([^)]*\)"), _SENSOR_FLAGS, _ANY),
     (
-        re.compile(r"pip install ['\"]kinechain\[(\w+)\]['\"]"),
+        re.compile(r"pip install ['\"]kinechain\[(\w+)\]['\"](?! \(from a clone)"),
         r'pip install "kinechain[\1]" (from a clone: pip install ".[\1]")',
         _ANY,
     ),
+    (re.compile(r"; or pass the parsed dict"), "", _ANY),  # camera_info: Python only
     (re.compile(r"mesh_roots=\[[\"']([^\"']*)[\"']\]"), r"--mesh-root \1", _ANY),
     (re.compile(r"mesh_roots=(\[[^\]]*\]|\S+)?"), "--mesh-root DIR", _ANY),
     (re.compile(r"or strict=False to"), "or leave out --strict to", _ANY),

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import contextlib
-import importlib
 from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
-from kinechain.errors import ConfigurationError, MissingDependencyError
+from kinechain.errors import ConfigurationError, optional_import
 
 __all__ = ["INSTALL", "check_threads", "kernel_threads", "need"]
 
@@ -18,14 +17,10 @@ INSTALL = {"dataset": 'pip install "kinechain[dataset]"', "logs": 'pip install "
 
 
 def need(module: str, extra: str = "dataset") -> Any:
-    """Import ``module`` or raise :class:`MissingDependencyError` with the pip command."""
-    try:
-        return importlib.import_module(module)
-    except ImportError as exc:
-        raise MissingDependencyError(
-            f"kinechain.{extra} needs {module.split('.')[0]} ({exc}); install it with "
-            f"{INSTALL[extra]}"
-        ) from None
+    """Import ``module`` or raise :class:`MissingDependencyError`, one line naming the extra
+    to install (:func:`kinechain.errors.optional_import`); ``extra`` names the package that
+    needs it (``kinechain.dataset``, ``kinechain.logs``)."""
+    return optional_import(module, f"kinechain.{extra}", extra)
 
 
 def check_threads(n: Any) -> None:

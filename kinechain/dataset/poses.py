@@ -60,7 +60,7 @@ def check_frames(robot: Any, frames: Any) -> tuple[str, ...]:
 
 def _robot_token(robot: Any) -> str:
     """A deterministic token of what the robot computes (URDF, base, sensors)."""
-    from dask.base import tokenize
+    tokenize = need("dask.base").tokenize
 
     sensors = [
         (s.name, s.parent, np.asarray(s.T_parent_sensor.matrix).tobytes())
@@ -136,8 +136,7 @@ def fk_dask(
     if dt is None:
         raise ShapeError(f"dtype must be float64 or float32, got {dtype!r}")
     Q = _dask_configurations(da, robot, Q)
-    from dask.base import tokenize
-
+    tokenize = need("dask.base").tokenize
     name = "kinechain-fk-" + tokenize(
         Q.name, fr, dt.str, check_limits, kernel_threads, _robot_token(robot)
     )

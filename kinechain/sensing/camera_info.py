@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.errors import MissingDependencyError, SensorError
+from kinechain.errors import MissingDependencyError, SensorError, optional_import
 from kinechain.sensing.calibration import (
     MAX_IMAGE_SIZE_PX,
     camera_matrix,
@@ -39,12 +39,9 @@ _MAX_MATRIX_SIDE = 64
 
 def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
     try:
-        import yaml
-    except ImportError:
-        raise MissingDependencyError(
-            f"reading camera_info file {path} needs PyYAML (pip install kinechain[yaml]); "
-            "or pass the parsed dict"
-        ) from None
+        yaml = optional_import("yaml", f"reading camera_info file {path}")
+    except MissingDependencyError as exc:
+        raise MissingDependencyError(f"{exc}; or pass the parsed dict") from None
     p = Path(path)
     try:
         is_file = p.is_file()

@@ -34,12 +34,7 @@ from scipy.spatial.transform import Rotation
 
 from kinechain.arrays import readonly, real_floats
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
-from kinechain.errors import (
-    ConfigurationError,
-    MissingDependencyError,
-    OutputPathError,
-    ShapeError,
-)
+from kinechain.errors import ConfigurationError, OutputPathError, ShapeError, optional_import
 from kinechain.rotation import reproject_rotation
 from kinechain.verify.drift_inputs import (
     DTYPES,
@@ -322,14 +317,10 @@ def run_lab(
 def plot(report: DriftReport, path: str | PathLike) -> pathlib.Path:
     """Write a PNG of orthogonality error vs iteration (log scale), one curve per
     (dtype, cadence) at the longest iteration count, with the tolerance line."""
-    try:
-        import matplotlib  # noqa: F401  (fails fast when matplotlib is absent)
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as exc:
-        raise MissingDependencyError(
-            "matplotlib is not installed; pip install 'kinechain[plot]'"
-        ) from exc
+    FigureCanvasAgg = optional_import(
+        "matplotlib.backends.backend_agg", "drift.plot"
+    ).FigureCanvasAgg
+    Figure = optional_import("matplotlib.figure", "drift.plot").Figure
     if not isinstance(report, DriftReport) or not report.runs:
         raise ConfigurationError("plot needs a DriftReport with at least one run")
     if not all(isinstance(run, DriftRun) and run.iterations >= 1 for run in report.runs):

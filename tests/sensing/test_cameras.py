@@ -577,6 +577,8 @@ def test_camera_info_file_errors(tmp_path, monkeypatch):
     good.write_text(CALIBRATION_YAML)
     monkeypatch.setitem(sys.modules, "yaml", None)  # PyYAML not installed
     with pytest.raises(
-        MissingDependencyError, match=r"needs PyYAML \(pip install kinechain\[yaml\]\)"
+        MissingDependencyError,
+        match=r'needs PyYAML, which is not installed; pip install "kinechain\[yaml\]" '
+        r'\(from a clone: pip install "\.\[yaml\]"\); or pass the parsed dict',
     ):
         CameraIntrinsics.from_camera_info(good)

@@ -380,6 +380,9 @@ def test_plot_without_matplotlib_says_how_to_install(labs, tmp_path, monkeypatch
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     with pytest.raises(MissingDependencyError) as info:
         plot(labs[0], tmp_path / "drift.png")
-    assert str(info.value) == "matplotlib is not installed; pip install 'kinechain[plot]'"
+    assert str(info.value) == (
+        "drift.plot needs matplotlib, which is not installed; "
+        'pip install "kinechain[plot]" (from a clone: pip install ".[plot]")'
+    )
     assert isinstance(info.value, ImportError)
     assert not (tmp_path / "drift.png").exists()
