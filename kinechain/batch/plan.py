@@ -5,7 +5,11 @@ RobotLayout`) and its Pinocchio model.
 A :class:`BatchPlan` lists the joints the requested frames need ("slots", parents before
 children), each with its parent slot, placement ``jointPlacements[j]``, motion kind and
 axis (from the one joint-type table, :mod:`kinechain.robot.joint_types`), and the column
-of ``Q`` (or the mimic leader's column with multiplier and offset) that drives it.
+of ``Q`` (or the mimic leader's column with multiplier and offset) that drives it. A
+planar joint takes three slots, the motions it is made of in its (turned, see
+:mod:`kinechain.robot.planar`) joint frame: ``PX`` by its ``x`` column (at the joint's
+placement), ``PY`` by ``y`` and ``RZ`` by ``yaw`` (at the identity): ``[Rz(yaw) | (x, y,
+0)]``, Pinocchio's planar motion, and each slot's derivative is its coordinate's column.
 
 Plans are cached per layout (:data:`PLANS`): keyed by the layout's identity, dropped with
 it (a robot replaces its layout when a sensor is attached, so a new frame gets a new
@@ -34,7 +38,18 @@ import pinocchio as pin
 
 from kinechain import constants
 from kinechain.errors import FrameNotFoundError
-from kinechain.robot.joint_types import AXIS_OF_KIND, FREE, PU, RU, SHORTNAME_KIND
+from kinechain.robot.joint_types import (
+    AXIS_OF_KIND,
+    FREE,
+    PLANAR,
+    PU,
+    PX,
+    PY,
+    RU,
+    RZ,
+    SHORTNAME_KIND,
+    value_names,
+)
 from kinechain.robot.layout import RobotLayout
 from kinechain.transform import reproject_rotation
 
@@ -68,8 +83,8 @@ class BatchPlan:
 
     Attributes:
         frames: the requested frame names.
-        joint_ids: Pinocchio joint id of each slot.
-        joint_names: Pinocchio joint name of each slot.
+        joint_ids: Pinocchio joint id of each slot (a planar joint's three slots share it).
+        joint_names: Pinocchio joint name of each slot (a planar joint's: its coordinates).
         parent: slot of each joint's parent, -1 for the universe (the base frame).
         kind: motion kind (``RX``..``PU``, ``FREE`` of :mod:`kinechain.robot.joint_types`).
         placement: ``T_parent_joint`` of each slot, rows of its 3x4, shape (nj, 12) [m].
@@ -83,7 +98,7 @@ class BatchPlan:
         frame_placement: ``T_joint_frame`` of each frame, rows of its 3x4, (F, 12) [m].
         frame_identity: frames whose placement is exactly the identity.
         frame_check: frames whose rotation drift is measured (depth >= DRIFT_CHECK_DEPTH).
-        unsupported: joints no column of ``Q`` drives (a URDF floating or planar joint).
+        unsupported: joints no column of ``Q`` drives (none a Robot builds today).
         dof: number of columns of ``Q``.
         cache: per-plan values the backends derive once (built whole, then published).
     """
@@ -284,6 +299,8 @@ def _fill_slot(layout: RobotLayout, a: _Slots, s: int, j: int, slot: dict, q0: A
     k = SHORTNAME_KIND.get(short)
     if k is None:
         return f"{name} ({short})"
+    if k == PLANAR:
+        return _fill_planar(layout, a, s, name)
     a.kind[s] = k
     if k in AXIS_OF_KIND:
         a.axis[s, AXIS_OF_KIND[k]] = 1.0
@@ -298,14 +315,40 @@ def _fill_slot(layout: RobotLayout, a: _Slots, s: int, j: int, slot: dict, q0: A
     return None
 
 
+def _fill_planar(layout: RobotLayout, a: _Slots, s: int, name: str) -> str | None:
+    """Slots ``s, s + 1, s + 2`` of planar joint ``name`` (slot ``s``'s parent, depth and
+    placement already filled): ``PX``, ``PY``, ``RZ``, each driven by its coordinate."""
+    coordinates = [layout.joints.get(c) for c in value_names(name, "planar")]
+    if None in coordinates:  # pragma: no cover - a Robot's layout has all three
+        return f"{name} (planar)"
+    a.placement[s + 1] = a.placement[s + 2] = np.eye(4)[:3].reshape(12)
+    for k, (kind, js) in enumerate(zip((PX, PY, RZ), coordinates)):
+        t = s + k
+        if k:
+            a.parent[t], a.depth[t] = t - 1, a.depth[t - 1] + 1
+        a.kind[t] = kind
+        a.axis[t, AXIS_OF_KIND[kind]] = 1.0
+        a.column[t], a.mul[t], a.off[t] = js.column, js.multiplier, js.offset
+    return None
+
+
+def _slot_counts(layout: RobotLayout, ids: list[int]) -> list[int]:
+    """Slots each Pinocchio joint of ``ids`` takes: 3 for a planar joint, else 1."""
+    return [
+        3 if SHORTNAME_KIND.get(layout.model.joints[j].shortname()) == PLANAR else 1 for j in ids
+    ]
+
+
 def build_plan(layout: RobotLayout, frames: tuple[str, ...]) -> BatchPlan:
     """A new :class:`BatchPlan` of ``layout`` for ``frames`` (uncached: use :func:`batch_plan`)."""
     fidx = [layout.index(f) for f in frames]  # FrameNotFoundError with suggestions
     ids = _needed_joints(layout, fidx)
-    slot = {j: s for s, j in enumerate(ids)}
-    a = _Slots(len(ids))
+    counts = _slot_counts(layout, ids)
+    first = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(int).tolist() if ids else []
+    slot = {j: s + c - 1 for j, s, c in zip(ids, first, counts)}  # a joint's last slot
+    a = _Slots(sum(counts))
     q0 = pin.neutral(layout.model)
-    unsupported = [u for s, j in enumerate(ids) if (u := _fill_slot(layout, a, s, j, slot, q0))]
+    unsupported = [u for s, j in zip(first, ids) if (u := _fill_slot(layout, a, s, j, slot, q0))]
     fslot = np.array([slot.get(int(layout.frame_parent[k]), -1) for k in fidx], np.int64)
     fplace = np.array([_clean_placement(layout.frame_placement[k]) for k in fidx]).reshape(-1, 12)
     ident = np.array([np.array_equal(p, np.eye(4)[:3].reshape(12)) for p in fplace], bool)
@@ -315,8 +358,11 @@ def build_plan(layout: RobotLayout, frames: tuple[str, ...]) -> BatchPlan:
     arrays = (a.parent, a.kind, a.placement, a.axis, a.column, a.mul, a.off, a.depth, check)
     for arr in arrays + (fslot, fplace, ident, fcheck):
         arr.flags.writeable = False
-    names = tuple(str(layout.model.names[j]) for j in ids)
-    joint_ids = np.array(ids, np.int64)
+    pin_names = [str(layout.model.names[j]) for j in ids]
+    names = tuple(
+        n for j, c in zip(pin_names, counts) for n in (value_names(j, "planar") if c == 3 else (j,))
+    )
+    joint_ids = np.repeat(np.array(ids, np.int64), counts)
     joint_ids.flags.writeable = False
     return BatchPlan(
         frames, joint_ids, names, *arrays, fslot, fplace, ident, fcheck, tuple(unsupported),

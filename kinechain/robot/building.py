@@ -5,7 +5,9 @@ for what Pinocchio would model differently from the URDF (a clear error, not a w
 pose), then built with Pinocchio *without* its mimic option: Pinocchio then treats
 mimic joints as ordinary joints and kinechain derives their values itself, which
 presents the URDF's semantics for every mimic relation (and works on Pinocchio
-versions without mimic support). Whatever Pinocchio prints goes into the error
+versions without mimic support). Pinocchio's planar joint ignores the URDF axis, so each
+planar joint's frame is turned to the URDF's plane once the model is built
+(:mod:`kinechain.robot.planar`). Whatever Pinocchio prints goes into the error
 message, never to the user's terminal.
 """
 
@@ -20,7 +22,8 @@ import pinocchio as pin
 
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import RobotLoadError, URDFError
-from kinechain.robot.joint_types import SUPPORTED_JOINT_TYPES
+from kinechain.robot.joint_types import SUPPORTED_JOINT_TYPES, value_names
+from kinechain.robot.planar import orient_planar_joints
 from kinechain.urdf.reader import UrdfRobot
 
 __all__ = ["captured_stderr", "check_for_pinocchio", "build_model", "RESERVED_NAMES"]
@@ -54,19 +57,23 @@ def captured_stderr() -> Iterator[list[str]]:
 
 def check_for_pinocchio(urdf: UrdfRobot) -> None:
     """Refuse what Pinocchio would model differently from the URDF (:class:`URDFError`):
-    unsupported joint types, names Pinocchio reserves, origins beyond ``MAX_MAGNITUDE``."""
+    unsupported joint types, names Pinocchio reserves, a planar joint's coordinate name
+    that another joint has, origins beyond ``MAX_MAGNITUDE``."""
+    names = set(urdf.joint_names)
     for j in urdf.joints:
         where = f'{urdf.source}:{j.line}: joint "{j.name}"'
         if j.type not in SUPPORTED_JOINT_TYPES:
-            hint = (
-                "; for a free-flying root, remove the joint and load with floating_base=True"
-                if j.type == "floating"
-                else ""
-            )
             raise URDFError(
-                f"{where}: kinechain's Robot does not support {j.type} joints (Pinocchio's planar "
-                "joint ignores the URDF axis, and neither takes a single joint value); supported: "
-                f"{', '.join(SUPPORTED_JOINT_TYPES)}{hint}"
+                f"{where}: kinechain's Robot does not support {j.type} joints inside a URDF (a "
+                "floating joint's value is a 6-D pose, not joint values); for a free-flying "
+                "root, remove the joint and load with floating_base=True (its pose is then "
+                f"base_pose); supported: {', '.join(SUPPORTED_JOINT_TYPES)}"
+            )
+        taken = names.intersection(value_names(j.name, j.type)) if j.type == "planar" else ()
+        if taken:
+            raise URDFError(
+                f'{where}: the planar joint\'s coordinate "{sorted(taken)[0]}" is also the name of '
+                "another joint; rename one of them"
             )
         if j.name in RESERVED_NAMES:
             raise URDFError(
@@ -113,4 +120,5 @@ def build_model(urdf: UrdfRobot, floating_base: bool) -> pin.Model:
     if failure is not None:
         detail = (err[0].strip() + " ") if err and err[0].strip() else ""
         raise RobotLoadError(f"{urdf.source}: Pinocchio cannot build this URDF: {detail}{failure}")
+    orient_planar_joints(model, ((j.name, j.axis) for j in urdf.joints if j.type == "planar"))
     return model

@@ -9,15 +9,17 @@ numbers, or the name of a configuration the SRDF defines) into a float64 vector 
   ``q = A v + b`` (``b`` holds the constant rest of ``pin.neutral``);
 * continuous joints (and their mimics) take an angle ``a = C v + c`` stored as
   ``(cos a, sin a)`` at ``idx_q, idx_q + 1``;
-* a floating base's ``q[:7]`` is ``(x, y, z, qx, qy, qz, qw)`` of ``base_pose``.
+* a floating base's ``q[:7]`` is ``(x, y, z, qx, qy, qz, qw)`` of ``base_pose``;
+* a planar joint ``P`` takes three values, ``P:x`` [m], ``P:y`` [m] (linear, like
+  prismatic joints) and ``P:yaw`` [rad] (stored as ``(cos, sin)``, like a continuous
+  joint): Pinocchio's ``(x, y, cos yaw, sin yaw)``. By name they are given one by one, or
+  together as ``{"P": (x, y, yaw)}``.
 
 Defaults: a joint not given takes its neutral value (:attr:`RobotLayout.neutral`).
 """
 
 from __future__ import annotations
 
-import math
-import numbers
 import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -29,7 +31,14 @@ import pinocchio as pin
 
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ConfigurationError, FrameMismatchError, JointNotFoundError, ShapeError
-from kinechain.robot.joint_types import JOINT_TYPES
+from kinechain.robot.joint_types import JOINT_TYPES, value_names
+from kinechain.robot.joint_values import (
+    PLAIN_REALS,
+    not_real,
+    planar_value,
+    scalar_value,
+    shape_of,
+)
 from kinechain.robot.layout import RobotLayout, frozen
 from kinechain.robot.limits import LimitCheck
 from kinechain.transform import Transform
@@ -38,29 +47,8 @@ from kinechain.urdf.reader import UrdfRobot
 __all__ = ["JointInfo", "ConfigurationMap", "not_real"]
 _MASKED = "pass joints.filled(x), or a dict of the joints you know"
 
-#: Types taken as joint values without a closer look (bool is not among them).
-#: Scalars the fast paths compare as they are (np.float32 is not one: comparing it casts
-#: the 1e100 bound to float32 inf, so inf passed); others take the full path.
-_PLAIN_REALS = frozenset({float, int, np.float64, np.int64})
+_PLAIN_REALS = PLAIN_REALS
 _F64 = np.dtype(np.float64)
-
-
-def not_real(value: Any) -> str:
-    """Why ``value`` is not one real number ("" when it is one): bools, complex numbers,
-    strings, arrays of more than one element and objects that are not numbers are not."""
-    if isinstance(value, (bool, np.bool_)):
-        return "a bool, not an angle or a length"
-    if isinstance(value, (str, bytes)):
-        return "a string; convert it with float() where that is meant"
-    if isinstance(value, np.ndarray):
-        if value.shape != ():
-            return f"an array of shape {value.shape}"
-        return "" if value.dtype.kind in "fiu" else f"a 0-d array of dtype {value.dtype}"
-    if isinstance(value, numbers.Real):
-        return ""
-    if isinstance(value, numbers.Complex):
-        return "a complex number"
-    return f"a {type(value).__name__}, not a real number"
 
 
 @dataclass(frozen=True)
@@ -68,11 +56,15 @@ class JointInfo:
     """One URDF joint as kinechain presents it.
 
     Attributes:
-        name: URDF joint name.
-        type: URDF joint type.
-        lower, upper: limits [rad] or [m]; ``-inf``/``inf`` where the URDF has none.
+        name: URDF joint name; for a planar joint ``P``, one of its coordinates ``P:x``,
+            ``P:y``, ``P:yaw``.
+        type: URDF joint type; for a planar coordinate the type it moves like
+            (``"prismatic"`` for x and y [m], ``"continuous"`` for yaw [rad]).
+        lower, upper: limits [rad] or [m]; ``-inf``/``inf`` where the URDF has none (a
+            planar joint's coordinates always).
         mimic: ``(leader, multiplier, offset)`` for a mimic joint (its direct leader, as
             the URDF writes it), else ``None``.
+        planar: the URDF planar joint a coordinate belongs to, else ``None``.
     """
 
     name: str
@@ -80,12 +72,16 @@ class JointInfo:
     lower: float
     upper: float
     mimic: tuple[str, float, float] | None = None
+    planar: str | None = None
 
 
 def joint_infos(urdf: UrdfRobot, layout: RobotLayout) -> Mapping[str, JointInfo]:
     """:class:`JointInfo` of every moving joint, URDF document order (read-only)."""
     infos: dict[str, JointInfo] = {}
     for j in urdf.joints:
+        for n in value_names(j.name, j.type) if j.type == "planar" else ():
+            s = layout.joints[n]
+            infos[n] = JointInfo(n, s.type, s.lower, s.upper, None, planar=j.name)
         if j.name not in layout.joints:
             continue
         s = layout.joints[j.name]
@@ -116,7 +112,10 @@ class ConfigurationMap:
         self.layout = layout
         self.name = layout.robot
         self.root = urdf.root
-        self.fixed = frozenset(j.name for j in urdf.joints if j.name not in layout.joints)
+        self.fixed = frozenset(j.name for j in urdf.joints if j.type == "fixed")
+        self.planar = {
+            j.name: value_names(j.name, j.type) for j in urdf.joints if j.type == "planar"
+        }
         self.joints = joint_infos(urdf, layout)
         self.index = {n: k for k, n in enumerate(layout.joint_names)}
         self.scalar = all(JOINT_TYPES[self.joints[n].type].nv == 1 for n in layout.joint_names)
@@ -267,11 +266,18 @@ class ConfigurationMap:
         v = self.layout.neutral.copy()
         for name, value in joints.items():
             k = self.index.get(name)
-            if k is None:
+            if k is not None:
+                v[k] = self.scalar_value(name, value)
+            elif isinstance(name, str) and name in self.planar:
+                v[[self.index[n] for n in self.planar[name]]] = planar_value(
+                    self.name, name, self.planar[name], value
+                )
+            else:
                 raise self.bad_joint_name(name)
-            v[k] = self.scalar_value(name, value)
-        if strict and len(joints) < len(self.index):
-            raise self._missing([n for n in self.layout.joint_names if n not in joints])
+        if strict:
+            given = {c for n in joints for c in self.planar.get(n, (n,))}
+            if len(given) < len(self.index):
+                raise self._missing([n for n in self.layout.joint_names if n not in given])
         return v
 
     def _missing(self, names: Any) -> ConfigurationError:
@@ -318,7 +324,7 @@ class ConfigurationMap:
         if items is None or len(items) != len(names):
             raise ConfigurationError(
                 f"{self.name} takes {len(names)} joint values "
-                f"{list(names)}, a sequence of numbers; got {_shape_of(joints)}"
+                f"{list(names)}, a sequence of numbers; got {shape_of(joints)}"
             )
         return np.array(
             [self.scalar_value(n, x, in_sequence=True) for n, x in zip(names, items)], np.float64
@@ -326,26 +332,7 @@ class ConfigurationMap:
 
     def scalar_value(self, name: str, value: Any, *, in_sequence: bool = False) -> float:
         """One joint value [rad or m] as a float: a real number, never a bool, complex or string."""
-        if type(value) not in _PLAIN_REALS:
-            bad = not_real(value)
-            if bad:
-                where = "joint values must be numbers in joint_names order; " if in_sequence else ""
-                raise ConfigurationError(
-                    f'{self.name}: {where}joint "{name}" takes one number [rad or m], got '
-                    f"{value!r} ({bad}); pass a float"
-                )
-        try:
-            x = float(value)
-        except OverflowError:  # a Python int beyond float64's range
-            raise ConfigurationError(
-                f'{self.name}: joint "{name}" is an integer of {int(value).bit_length()} bits, '
-                f"beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g}; forward kinematics would overflow"
-            ) from None
-        if not math.isfinite(x):
-            raise ConfigurationError(
-                f'{self.name}: joint "{name}" has value {x}; values must be finite'
-            )
-        return x
+        return scalar_value(self.name, name, value, in_sequence=in_sequence)
 
     # ---------------------------------------------------------------------- q
     def q_from_values(self, v: np.ndarray, base_pose: Any = None) -> np.ndarray:
@@ -386,12 +373,3 @@ class ConfigurationMap:
                 f"MAX_MAGNITUDE = {MAX_MAGNITUDE:g} m"
             )
         return np.concatenate([T.translation, T.quaternion_xyzw()])
-
-
-def _shape_of(joints: Any) -> str:
-    if isinstance(joints, (str, bytes)):
-        return f"the string {joints!r}"
-    try:
-        return f"shape {np.shape(joints)}"
-    except ValueError:  # a ragged nest of sequences
-        return "a ragged sequence"

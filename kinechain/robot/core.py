@@ -4,9 +4,11 @@ joint values by name, sensors as opaque records, and pickling.
 A Robot hides Pinocchio's configuration layout: users give joint values by name (or as
 a sequence in :attr:`RobotCore.joint_names` order); continuous joints take an angle [rad]
 although Pinocchio stores (cos, sin); mimic joints follow their leader (value =
-multiplier x leader + offset) and are not set by the user; a floating base is set by a
-pose (``base_pose``). The single-configuration kinematics (``fk``, ``transform``) and the
-convenience methods of the layers above are on :class:`~kinechain.robot.model.Robot`.
+multiplier x leader + offset) and are not set by the user; a planar joint takes its three
+coordinates ``NAME:x`` [m], ``NAME:y`` [m], ``NAME:yaw`` [rad] although Pinocchio stores
+(x, y, cos, sin); a floating base is set by a pose (``base_pose``). The
+single-configuration kinematics (``fk``, ``transform``) and the convenience methods of
+the layers above are on :class:`~kinechain.robot.model.Robot`.
 """
 
 from __future__ import annotations
@@ -125,7 +127,8 @@ class RobotCore:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """The independent joints a user sets, in URDF document order."""
+        """The independent joints a user sets, in URDF document order (a planar joint ``P``
+        as its coordinates ``P:x`` [m], ``P:y`` [m], ``P:yaw`` [rad])."""
         return self._layout.joint_names
 
     @property
@@ -260,7 +263,10 @@ class RobotCore:
             joints: ``None`` (every joint at its neutral value, see :meth:`neutral`), a
                 mapping by joint name (missing joints at neutral), a sequence of ``dof``
                 numbers, or the name of an SRDF state (:attr:`named_configurations`).
-                Continuous joints take an angle [rad]; mimic joints are derived.
+                Continuous joints take an angle [rad]; mimic joints are derived. A planar
+                joint ``P`` takes three values, ``P:x`` [m], ``P:y`` [m] (in its plane) and
+                ``P:yaw`` [rad] (about its axis), by name one by one or together as
+                ``{"P": (x, y, yaw)}`` (:mod:`kinechain.robot.planar`).
             check_limits: refuse values outside the URDF limits (+ ``LIMIT_SLACK``).
             strict: refuse a mapping (or ``None``) that leaves a joint unset.
 

@@ -16,11 +16,11 @@ Columns: one per independent joint in ``robot.joint_names`` order; a mimic joint
 ``multiplier`` times its own column to its leader's (Pinocchio's velocity map
 of the layout, :attr:`RobotLayout.velocity_map`); a continuous joint's column is its angle
 rate; a planar joint's three columns are the rates of its coordinates ``x``, ``y`` [m/s]
-and ``yaw`` [rad/s] (:mod:`kinechain.robot.planar`). For a floating base, ``include_base=True`` puts six columns first,
-:data:`BASE_COLUMNS`: the base twist ``(v_b, w_b)``, the linear velocity of the root link's
-origin and its angular velocity, both expressed in the root link's frame, i.e. Pinocchio's
-free-flyer velocity ``v[:6]`` (the convention of :meth:`kinechain.verify.oracle.OracleTree.
-jacobian`).
+and ``yaw`` [rad/s] (:mod:`kinechain.robot.planar`). For a floating base,
+``include_base=True`` puts six columns first, :data:`BASE_COLUMNS`: the base twist
+``(v_b, w_b)``, the linear velocity of the root link's origin and its angular velocity,
+both expressed in the root link's frame, i.e. Pinocchio's free-flyer velocity ``v[:6]``
+(the convention of :meth:`kinechain.verify.oracle.OracleTree.jacobian`).
 
 The robot is a duck-typed argument (this module does not import the Robot class): it
 needs ``robot.layout``, ``robot.q(joints, base_pose=..., check_limits=...)`` and

@@ -11,9 +11,15 @@ Everything else derives from it: :data:`SUPPORTED_JOINT_TYPES` (what the model a
 
 Motion kinds are small ints: revolute about x, y, z or an unaligned axis (``RX``, ``RY``,
 ``RZ``, ``RU``), prismatic along x, y, z or an unaligned axis (``PX``, ``PY``, ``PZ``,
-``PU``), and the free-flyer root of a floating base (``FREE``). :data:`AXIS_OF_KIND`
-gives the axis (0, 1, 2 for x, y, z) of the aligned kinds. The numba kernel's per-kind
-code (:mod:`kinechain.batch.kernels`) is the one other place that knows these kinds.
+``PU``), the free-flyer root of a floating base (``FREE``) and a planar joint
+(``PLANAR``). :data:`AXIS_OF_KIND` gives the axis (0, 1, 2 for x, y, z) of the aligned
+kinds. The numba kernel's per-kind code (:mod:`kinechain.batch.kernels`) is the one other
+place that knows these kinds; it never sees ``PLANAR``: the batch plan runs a planar joint
+as the three motions it is, ``PX``, ``PY`` then ``RZ`` in its (turned) joint frame.
+
+A planar joint takes three values, its coordinates (:data:`PLANAR_COORDINATES`): each
+is presented as the one-value joint type it moves like (``x``, ``y``: prismatic [m];
+``yaw``: continuous [rad]); :mod:`kinechain.robot.planar` says how the plane is placed.
 
 To add a joint type: add its row here (and its per-kind code in the kernel and its
 motion in the oracle, which keeps its own table by design).
@@ -35,6 +41,7 @@ __all__ = [
     "PZ",
     "PU",
     "FREE",
+    "PLANAR",
     "REVOLUTE_KINDS",
     "PRISMATIC_KINDS",
     "AXIS_OF_KIND",
@@ -45,16 +52,18 @@ __all__ = [
     "SCALAR_JOINT_TYPES",
     "FREE_FLYER_SHORTNAME",
     "SHORTNAME_KIND",
+    "PLANAR_COORDINATES",
+    "value_names",
 ]
 
 # Motion kinds. Revolute kinds 0-3, prismatic 4-7; an aligned axis is x, y, z = 0, 1, 2.
-RX, RY, RZ, RU, PX, PY, PZ, PU, FREE = range(9)
+RX, RY, RZ, RU, PX, PY, PZ, PU, FREE, PLANAR = range(10)
 REVOLUTE_KINDS = (RX, RY, RZ, RU)
 PRISMATIC_KINDS = (PX, PY, PZ, PU)
 #: Axis (0 = x, 1 = y, 2 = z) of each aligned kind.
 AXIS_OF_KIND: Mapping[int, int] = MappingProxyType({RX: 0, RY: 1, RZ: 2, PX: 0, PY: 1, PZ: 2})
 #: Printable name of each kind, for messages.
-KIND_NAMES = ("RX", "RY", "RZ", "RU", "PX", "PY", "PZ", "PU", "FREE")
+KIND_NAMES = ("RX", "RY", "RZ", "RU", "PX", "PY", "PZ", "PU", "FREE", "PLANAR")
 
 
 @dataclass(frozen=True)
@@ -63,11 +72,14 @@ class JointType:
 
     Attributes:
         urdf_type: the URDF ``type`` attribute.
-        motion: ``"revolute"``, ``"prismatic"`` or ``"none"`` (fixed).
-        nq: entries of Pinocchio's ``q`` the joint takes (2 for a continuous joint's cos, sin).
-        nv: entries of Pinocchio's ``v`` (the number of joint values a user gives: 0 or 1).
-        wraps: the configuration is an angle stored as ``(cos, sin)`` (no limits).
-        unit: unit of the joint value: ``"rad"``, ``"m"`` or ``""`` (fixed).
+        motion: ``"revolute"``, ``"prismatic"``, ``"planar"`` or ``"none"`` (fixed).
+        nq: entries of Pinocchio's ``q`` the joint takes (2 for a continuous joint's cos, sin;
+            4 for a planar joint's x, y, cos yaw, sin yaw).
+        nv: entries of Pinocchio's ``v`` (the number of joint values a user gives: 0, 1 or
+            3 for a planar joint's coordinates).
+        wraps: the configuration holds an angle stored as ``(cos, sin)`` (no limits).
+        unit: unit of the joint value: ``"rad"``, ``"m"`` or ``""`` (fixed; planar, whose
+            coordinates have the units of :data:`PLANAR_COORDINATES`).
         pinocchio_models: Pinocchio joint-model shortname -> motion kind, every model
             Pinocchio's URDF parser builds for this type (by axis alignment).
     """
@@ -86,8 +98,8 @@ def _models(**models: int) -> Mapping[str, int]:
 
 
 #: URDF type -> :class:`JointType`, every type a Robot supports (floating bases come from
-#: ``floating_base=True``, whose pose is ``base_pose``; planar and floating URDF joints are
-#: refused: Pinocchio's planar joint ignores the URDF axis and neither takes one value).
+#: ``floating_base=True``, whose pose is ``base_pose``; a floating URDF joint is refused:
+#: its value would be a 6-D pose, which no joint value vector holds).
 JOINT_TYPES: Mapping[str, JointType] = MappingProxyType(
     {
         "fixed": JointType(
@@ -108,6 +120,10 @@ JOINT_TYPES: Mapping[str, JointType] = MappingProxyType(
             urdf_type="prismatic", motion="prismatic", nq=1, nv=1, wraps=False, unit="m",
             pinocchio_models=_models(PX=PX, PY=PY, PZ=PZ, PrismaticUnaligned=PU),
         ),
+        "planar": JointType(
+            urdf_type="planar", motion="planar", nq=4, nv=3, wraps=True, unit="",
+            pinocchio_models=_models(Planar=PLANAR),
+        ),
     }
 )  # fmt: skip
 
@@ -124,3 +140,19 @@ SHORTNAME_KIND: Mapping[str, int] = MappingProxyType(
         FREE_FLYER_SHORTNAME: FREE,
     }
 )
+
+#: A planar joint's coordinates, in value order: (suffix, the one-value type it moves
+#: like). ``x``, ``y`` [m] along the plane's in-plane axes, ``yaw`` [rad] about its normal.
+PLANAR_COORDINATES: tuple[tuple[str, str], ...] = (
+    ("x", "prismatic"),
+    ("y", "prismatic"),
+    ("yaw", "continuous"),
+)
+
+
+def value_names(joint: str, urdf_type: str) -> tuple[str, ...]:
+    """The names of the values a joint takes: ``(joint,)`` for a one-value joint, ``()``
+    for a fixed one, ``(joint:x, joint:y, joint:yaw)`` for a planar one."""
+    if urdf_type == "planar":
+        return tuple(f"{joint}:{suffix}" for suffix, _ in PLANAR_COORDINATES)
+    return (joint,) if JOINT_TYPES[urdf_type].nv == 1 else ()

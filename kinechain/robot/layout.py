@@ -29,7 +29,8 @@ import numpy as np
 import pinocchio as pin
 
 from kinechain.errors import FrameNotFoundError, RobotLoadError
-from kinechain.robot.joint_types import JOINT_TYPES
+from kinechain.robot.joint_types import JOINT_TYPES, value_names
+from kinechain.robot.planar import planar_slot_fields
 from kinechain.urdf.reader import UrdfRobot
 
 __all__ = ["JointSlot", "FrameSlot", "RobotLayout", "build_layout", "frozen"]
@@ -43,11 +44,17 @@ def frozen(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class JointSlot:
-    """One moving URDF joint (independent or mimic) and where it lives in Pinocchio.
+    """One moving URDF joint (independent or mimic), or one coordinate of a planar joint,
+    and where it lives in Pinocchio.
+
+    A planar joint ``P`` has three slots on Pinocchio joint ``P``, ``P:x``, ``P:y`` [m]
+    (typed ``"prismatic"``) and ``P:yaw`` [rad] (``"continuous"``): :mod:`~.planar`.
 
     Attributes:
-        name: URDF joint name.
-        type: URDF type: ``"revolute"``, ``"continuous"`` or ``"prismatic"``.
+        name: URDF joint name (a planar joint's coordinate: ``joint:x``, ``joint:y``,
+            ``joint:yaw``).
+        type: URDF type: ``"revolute"``, ``"continuous"`` or ``"prismatic"`` (for a planar
+            coordinate, the type it moves like).
         pin_id: Pinocchio joint id.
         idx_q: first index into Pinocchio's ``q`` (a continuous joint takes 2: cos, sin).
         idx_v: index into Pinocchio's ``v``.
@@ -58,6 +65,7 @@ class JointSlot:
         lower: [rad] or [m]; ``-inf`` when unlimited (continuous joints always).
         upper: [rad] or [m]; ``+inf`` when unlimited.
         mimic: whether the joint is a mimic joint.
+        planar: the URDF planar joint this slot is a coordinate of; ``""`` for a joint.
     """
 
     name: str
@@ -71,6 +79,7 @@ class JointSlot:
     lower: float
     upper: float
     mimic: bool = False
+    planar: str = ""
 
 
 @dataclass(frozen=True)
@@ -93,7 +102,7 @@ class FrameSlot:
 
 
 #: Fields :meth:`RobotLayout.__post_init__` derives (not pickled: rebuilt on load).
-_DERIVED = ("_index", "_local", "frame_ids", "identity_frames")
+_DERIVED = ("_index", "_local", "frame_ids", "identity_frames", "planar_blocks")
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,7 +113,9 @@ class RobotLayout:
         robot: robot name, for messages.
         base_frame: the frame every ``fk`` pose is expressed in.
         floating_base: whether a free-flyer root joint (Pinocchio joint 1) was added.
-        joint_names: independent joints, URDF document order (the value vector's order).
+        joint_names: independent joints, URDF document order (the value vector's order);
+            a planar joint ``P`` gives three, its coordinates ``P:x`` [m], ``P:y`` [m] and
+            ``P:yaw`` [rad].
         mimic_joint_names: mimic joints, URDF document order.
         link_names: URDF links, root first, parents before children.
         frame_names: the base (floating base only), links, then sensors in attach order.
@@ -116,7 +127,9 @@ class RobotLayout:
         lower, upper: (dof,) limits [rad or m] of ``joint_names``; ``-inf``/``inf`` unlimited.
         neutral: (dof,) default joint values: 0 where the limits contain 0, else mid-range.
         velocity_map: (nv, dof): Pinocchio velocity ``v`` per unit rate of each joint value
-            (mimic joints get their multiplier in their leader's column), read-only.
+            (mimic joints get their multiplier in their leader's column), read-only; a planar
+            joint's block is the identity, which holds at yaw = 0 only (its ``(vx, vy)`` turn
+            with yaw: :func:`kinechain.robot.planar.turn_planar_columns`).
         model: the ``pinocchio.Model`` with every frame (never mutated once shared).
         sensors: sensor name -> the sensor record, attach order (opaque here: the robot
             layer reads only ``name``, ``parent`` and ``T_parent_sensor``).
@@ -124,6 +137,7 @@ class RobotLayout:
             one dict lookup for the single-configuration calls), read-only.
         identity_frames: the frames whose pose in the base frame is the identity at every
             configuration (the fixed base's root link; the floating base's ``"world"``).
+        planar_blocks: ``(idx_q, column)`` of each planar joint's ``x`` coordinate (derived).
     """
 
     robot: str
@@ -146,6 +160,7 @@ class RobotLayout:
     sensors: Mapping[str, Any] = field(default_factory=dict, repr=False)
     frame_ids: Mapping[str, int] = field(init=False, repr=False)
     identity_frames: frozenset[str] = field(init=False, repr=False)
+    planar_blocks: tuple[tuple[int, int], ...] = field(init=False, repr=False)
     _index: dict[str, int] = field(init=False, repr=False)
     _local: threading.local = field(init=False, repr=False)
 
@@ -160,6 +175,8 @@ class RobotLayout:
             if f.parent_joint == 0 and np.array_equal(f.placement, np.eye(4))
         )
         object.__setattr__(self, "identity_frames", frozenset(still))
+        blocks = ((s.idx_q, s.column) for s in self.joints.values() if s.name == f"{s.planar}:x")
+        object.__setattr__(self, "planar_blocks", tuple(blocks))
         if not isinstance(self.joints, MappingProxyType):
             object.__setattr__(self, "joints", MappingProxyType(dict(self.joints)))
         if not isinstance(self.sensors, MappingProxyType):
@@ -278,7 +295,7 @@ def build_layout(
     joint when ``floating_base``). Raises :class:`RobotLoadError` if Pinocchio dropped a
     joint or link."""
     joints = _joint_slots(urdf, model, robot)
-    names = tuple(n for n, s in joints.items() if not s.mimic)
+    names = tuple(n for n, s in joints.items() if not s.mimic)  # columns in order
     lower = frozen(np.array([joints[n].lower for n in names], float))
     upper = frozen(np.array([joints[n].upper for n in names], float))
     with np.errstate(invalid="ignore"):  # inf + -inf where unlimited; masked below
@@ -310,21 +327,29 @@ def build_layout(
 
 
 def _joint_slots(urdf: UrdfRobot, model: pin.Model, robot: str) -> dict[str, JointSlot]:
-    """Every moving joint's :class:`JointSlot`, URDF document order, a mimic joint driven by
-    its leader (value = multiplier x leader + offset; the URDF reader refuses mimic chains)."""
+    """Every moving joint's :class:`JointSlot` (a planar joint's three coordinates), URDF
+    document order, a mimic joint driven by its leader (value = multiplier x leader +
+    offset; the URDF reader refuses mimic chains and planar mimics)."""
     moving = [j for j in urdf.joints if JOINT_TYPES.get(j.type) and JOINT_TYPES[j.type].nv]
-    columns = {j.name: k for k, j in enumerate(j for j in moving if j.mimic is None)}
+    columns: dict[str, int] = {}
+    for j in moving:
+        if j.mimic is None:
+            columns.update((n, len(columns)) for n in value_names(j.name, j.type))
     slots: dict[str, JointSlot] = {}
     for j in moving:
         jid = model.getJointId(j.name)
         if jid >= model.njoints:  # pragma: no cover - Pinocchio dropped a joint
             raise RobotLoadError(f"{robot}: Pinocchio has no joint {j.name!r}")
+        jm = model.joints[jid]
+        if j.type == "planar":
+            for f in planar_slot_fields(j.name, int(jid), int(jm.idx_q), int(jm.idx_v)):
+                slots[f["name"]] = JointSlot(**f, column=columns[f["name"]])
+            continue
         m = j.mimic  # the URDF reader refuses mimic chains: a leader is independent
         leader, mul, off = (
             (m.joint, float(m.multiplier), float(m.offset)) if m else (j.name, 1.0, 0.0)
         )
         unlimited = j.type == "continuous"
-        jm = model.joints[jid]
         slots[j.name] = JointSlot(
             name=j.name,
             type=j.type,

@@ -7,7 +7,8 @@ Joint values (the ``joints`` mapping, by joint name)
 ----------------------------------------------------
 * revolute / continuous: angle [rad] about the axis; prismatic: distance [m] along it.
 * floating: the 4x4 pose ``T_joint_child`` of the child in the joint frame (after origin).
-* planar: ``(x [m], y [m], yaw [rad])``.
+* planar: ``(x [m], y [m], yaw [rad])``; or its coordinates one by one, by the labels of
+  its Jacobian columns: ``name:x`` [m], ``name:y`` [m], ``name:yaw`` [rad] (one not given is 0).
 * Missing joints are 0 (floating: identity, planar: (0, 0, 0)). Fixed joints take no value.
 * Mimic joints are derived: ``value = multiplier * leader + offset`` (chains resolved
   transitively); an explicit value is accepted only if it equals the derived one to
@@ -50,6 +51,7 @@ def joint_values(
         )
     values: dict[str, JointValue] = {}
     explicit_mimic: dict[str, float] = {}
+    joints = _planar_coordinates_joined(robot, by_name, joints)
     for name, value in joints.items():
         joint = by_name.get(name)
         if joint is None:
@@ -65,6 +67,32 @@ def joint_values(
     for name, given in explicit_mimic.items():
         _check_explicit_mimic(robot, by_name[name], given, values[name])
     return values
+
+
+#: A planar joint's coordinate labels, in the order of its value ``(x, y, yaw)``.
+PLANAR_LABELS = ("x", "y", "yaw")
+
+
+def _planar_coordinates_joined(
+    robot: str, by_name: Mapping[str, OracleJoint], joints: Mapping[str, object]
+) -> Mapping[str, object]:
+    """``joints`` with every planar joint given by coordinates (``name:x``, ``name:y``,
+    ``name:yaw``) given as one ``[x, y, yaw]`` instead; ``joints`` itself when there is none."""
+    joined: dict[str, list[object]] = {}
+    rest: dict[str, object] = {}
+    for name, value in joints.items():
+        head, _, label = name.rpartition(":") if isinstance(name, str) else ("", "", "")
+        joint = by_name.get(head) if name not in by_name else None
+        if joint is None or joint.type != "planar" or label not in PLANAR_LABELS:
+            rest[name] = value
+            continue
+        if head in joints:
+            raise ConfigurationError(
+                f'Joint "{head}" (planar) of {robot} is given both whole and as "{name}"; '
+                "give one of them"
+            )
+        joined.setdefault(head, [0.0, 0.0, 0.0])[PLANAR_LABELS.index(label)] = value
+    return {**rest, **joined} if joined else joints
 
 
 def _check_explicit_mimic(robot: str, joint: OracleJoint, given: float, derived: object) -> None:

@@ -17,6 +17,7 @@ from kinechain.robot.joint_types import (
     AXIS_OF_KIND,
     FREE,
     JOINT_TYPES,
+    PLANAR,
     PU,
     PX,
     PY,
@@ -172,13 +173,15 @@ def test_each_thread_has_its_own_pinocchio_data(panda):
 
 # ------------------------------------------------------------------- joint-type table
 def test_the_joint_type_table():
-    assert SUPPORTED_JOINT_TYPES == ("fixed", "revolute", "continuous", "prismatic")
+    assert SUPPORTED_JOINT_TYPES == ("fixed", "revolute", "continuous", "prismatic", "planar")
     assert [(t.nq, t.nv, t.wraps) for t in JOINT_TYPES.values()] == [
         (0, 0, False),
         (1, 1, False),
         (2, 1, True),
         (1, 1, False),
+        (4, 3, True),  # Pinocchio's JointModelPlanar: q (x, y, cos, sin), v (vx, vy, wz)
     ]
+    assert SHORTNAME_KIND["JointModelPlanar"] == PLANAR
     assert SHORTNAME_KIND["JointModelRUBY"] == RY and SHORTNAME_KIND["JointModelPZ"] == PZ
     assert SHORTNAME_KIND["JointModelRevoluteUnaligned"] == RU
     assert SHORTNAME_KIND["JointModelPrismaticUnaligned"] == PU

@@ -29,11 +29,6 @@ Known bugs outside ``kinechain/urdf.py`` are kept out of the inputs unless
 * a joint named ``universe`` (Pinocchio's own root joint) gets wrong FK;
 * with ``floating_base=True`` a joint named ``root_joint`` (the free flyer's name)
   gets wrong FK;
-* Pinocchio's planar joint ignores the URDF axis (plane always z-normal), the
-  oracle honours it: the generators give planar joints the axis +z only;
-* planar/floating joint values cannot be set through ``Robot.fk`` (a number is
-  silently ignored) and ``check()`` raises ``ConfigurationError`` on such robots:
-  :func:`compare_fk` sets their Pinocchio coordinates itself;
 * ``load()`` of a non-XML string with a path component over 255 bytes raises
   ``OSError``: text mutations never touch the first character;
 * ``check()`` of a robot read from a Latin-1 or UTF-16 file fails (the oracle gets
@@ -357,9 +352,6 @@ class _Gen:
 
     def axis(self, jtype: str) -> str:
         src = self.src
-        if jtype == "planar" and not self.known_bugs:
-            # Pinocchio ignores a planar joint's axis (plane normal z): +z only.
-            return f"<axis{attr('xyz', '0 0 ' + fmt(src, src.choice((1.0, 2.0, 1e-3, 1e6))))}/>"
         r = src.integer(0, 9)
         if r == 0:
             return ""
@@ -895,17 +887,6 @@ def _sanitize(root: ET.Element) -> None:
     for j in root.findall("joint"):
         if j.get("name") in KNOWN_BUG_JOINT_NAMES:
             j.set("name", j.get("name", "") + "_")
-        if j.get("type") == "planar":
-            a = j.find("axis")
-            if a is None:
-                a = ET.SubElement(j, "axis")
-            try:
-                x, y, z = (float(c) for c in a.get("xyz", "").split())
-                ok = x == 0.0 and y == 0.0 and z > 0.0
-            except ValueError:
-                ok = False
-            if not ok:
-                a.set("xyz", "0 0 1")
 
 
 def mutate_text(src: Source, text: str, *, known_bugs: bool = False) -> str:
@@ -1375,10 +1356,9 @@ def test_generators_cover_both_outcomes_and_every_joint_type() -> None:
     assert outcomes.get("loaded", 0) >= 30, outcomes
     assert outcomes.get("URDFError", 0) >= 30, outcomes
     assert types >= {"fixed", "revolute", "continuous", "prismatic"}, types
-    # planar and floating joints are generated, and refused by Robot with a clear URDFError
-    planar = _two_links('<axis xyz="0 0 1"/>', jtype="planar")
-    with pytest.raises(URDFError, match="does not support planar joints"):
-        load(planar)
+    # floating joints are generated, and refused by Robot with a clear URDFError
+    with pytest.raises(URDFError, match="does not support floating joints"):
+        load(_two_links("", jtype="floating"))
 
 
 def test_compare_fk_detects_a_wrong_model() -> None:
@@ -1479,15 +1459,17 @@ def test_joint_named_root_joint_with_floating_base() -> None:
     compare_fk(load(text, floating_base=True), text)
 
 
-def test_planar_and_floating_joints_are_refused() -> None:
-    # Pinocchio's planar joint ignores the URDF axis, and neither takes one joint value
-    for jtype, axis in (
-        ("planar", '<axis xyz="1 0 0"/>'),
-        ("planar", '<axis xyz="0 0 1"/>'),
-        ("floating", ""),
-    ):
-        with pytest.raises(URDFError, match=f"does not support {jtype} joints"):
-            load(_two_links(axis, jtype=jtype))
+def test_floating_joints_are_refused_and_planar_joints_load() -> None:
+    # a floating joint's value is a 6-D pose (the message names the floating base, not a
+    # planar joint); a planar joint loads with the URDF's plane, whatever its axis
+    with pytest.raises(URDFError, match="does not support floating joints") as err:
+        load(_two_links("", jtype="floating"))
+    assert "floating_base=True" in str(err.value) and "planar joint" not in str(err.value)
+    for axis in ('<axis xyz="1 0 0"/>', '<axis xyz="0 0 1"/>', '<axis xyz="0.3 -2 0.5"/>', ""):
+        text = _two_links('<origin xyz="0.1 0.2 0.3" rpy="0.3 0.2 0.1"/>' + axis, jtype="planar")
+        robot = load(text)
+        assert robot.joint_names == ("j:x", "j:y", "j:yaw")
+        compare_fk(robot, text, samples=4)
 
 
 def test_long_non_xml_string_is_a_kinechain_error() -> None:
