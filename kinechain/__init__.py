@@ -56,6 +56,7 @@ _EXPORTS: dict[str, str] = {
     "MissingDependencyError": "errors",
     "OutputPathError": "errors",
     "UnsafeMeshError": "errors",
+    "XacroError": "errors",
     "KinechainWarning": "errors",
 }
 
@@ -87,6 +88,7 @@ if _TYPE_CHECKING:  # pragma: no cover
         UnsafeMeshError,
         UntrustedTransformError,
         URDFError,
+        XacroError,
     )
     from kinechain.loading import load  # noqa: F401
     from kinechain.robot.chain import Poses  # noqa: F401

@@ -30,6 +30,17 @@ REPROJECT_THRESHOLD = 1e-12
 #: Largest URDF kinechain reads [bytes]; the largest example-robot-data URDF is far smaller.
 MAX_URDF_BYTES = 16 * 1024 * 1024
 
+#: Wall-time bound of one xacro expansion [s], the child process's start included
+#: (about 0.1 s); real robot files expand in well under a second to a few seconds.
+XACRO_TIMEOUT_S = 60.0
+
+#: Address-space bound of the process that expands xacro [bytes] (RLIMIT_AS).
+XACRO_MAX_MEMORY_BYTES = 2 * 1024 * 1024 * 1024
+
+#: What that process may write beside the expanded text (at most MAX_URDF_BYTES) [bytes]:
+#: its report of warnings and included files.
+XACRO_MAX_REPORT_BYTES = 4 * 1024 * 1024
+
 #: Largest magnitude accepted for a URDF origin coordinate [m], a base-pose translation
 #: [m], or a joint value when limits are not checked [rad or m]. Far beyond any robot,
 #: and far enough below float64's 1.8e308 that no chain of at most MAX_TREE_DEPTH

@@ -23,6 +23,7 @@ __all__ = [
     "NotRigidError",
     "ShapeError",
     "URDFError",
+    "XacroError",
     "RobotNotFoundError",
     "RobotLoadError",
     "JointNotFoundError",
@@ -112,6 +113,12 @@ class ShapeError(KinechainError, ValueError):
 
 class URDFError(KinechainError, ValueError):
     """A URDF that cannot be read, or that violates the URDF format."""
+
+
+class XacroError(URDFError):
+    """A xacro file that cannot be expanded: its own error, a bound of the expansion
+    (time, memory, output size), a read outside the declared directories, or unexpanded
+    xacro in a file kinechain was not asked to expand."""
 
 
 class _NotFound(KinechainError, KeyError):

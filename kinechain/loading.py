@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from kinechain.errors import RobotNotFoundError, URDFError, suggest, warn
+from kinechain.errors import RobotNotFoundError, URDFError, XacroError, suggest, warn
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
 from kinechain.urdf.reader import UrdfRobot, read_urdf
@@ -23,9 +23,10 @@ from kinechain.urdf.srdf import Srdf, find_srdf, read_srdf
 from kinechain.urdf.srdf_states import urdf_named_configurations
 from kinechain.urdf.xacro_files import (
     PackageDirs,
-    expand_xacro_detailed,
     is_xacro_path,
     package_search_dirs,
+    xacro_expansion,
+    xacro_sign,
 )
 
 __all__ = ["load"]
@@ -98,10 +99,19 @@ def _read(
     """``(urdf, xacro warnings, package dirs from xacro)``: read, expanding xacro first for a
     ``.xacro`` path or when ``xacro_args`` are given. The expanded text keeps the source
     ``"<string>"`` (it is text: the oracle checks that text); its errors and warnings name
-    the xacro file."""
+    the xacro file. Any other source that holds unexpanded xacro is refused: expanding runs
+    its code, which nobody asked for."""
     if not (isinstance(source, Path) and is_xacro_path(source)) and xacro_args is None:
-        return read_urdf(source), (), ()
-    expansion = expand_xacro_detailed(source, xacro_args, package_dirs)
+        urdf = read_urdf(source)
+        sign = xacro_sign(urdf.text)
+        if sign is not None:
+            raise XacroError(
+                f"{urdf.source}:{sign[0]}: the file holds unexpanded xacro ({sign[1]}) but is "
+                "not named .xacro, and expanding xacro runs the file's code; if you trust it, "
+                "pass xacro_args={} (or its arguments) to expand it"
+            )
+        return urdf, (), ()
+    expansion = xacro_expansion(source, xacro_args, package_dirs)
     label = f"{expansion.source} (expanded)"
     try:
         urdf = read_urdf(expansion.text)
@@ -210,10 +220,15 @@ def load(
             is only a warning in :attr:`Robot.warnings`, and which is not used (a warning)
             when none of its states fits the robot's joints: it was found by file name only.
             A FIFO, socket or device is refused without being opened.
-        xacro_args: ``<xacro:arg>`` values by name; given, the file (or text) is expanded
-            with xacro even without a ``.xacro`` suffix.
+        xacro_args: ``<xacro:arg>`` values by name (booleans as ``"true"``/``"false"``);
+            given, even ``{}``, the file (or text) is expanded without a ``.xacro`` suffix,
+            else such a file holding xacro is refused. **Expanding xacro runs the file's
+            code**: it runs in a child process bounded in time, memory and output, without
+            your environment, reading only its own directory tree and ``package_dirs``;
+            containment, not a sandbox (:mod:`kinechain.urdf.xacro_files`).
         package_dirs: where ``$(find pkg)`` and ``package://pkg`` point while expanding
-            xacro: ``{"pkg": "/path/to/pkg"}`` or directories holding package folders;
+            xacro, and where it may read: ``{"pkg": "/path/to/pkg"}`` or directories holding
+            package folders;
             also searched for meshes (:attr:`Robot.package_dirs`), for a plain URDF too,
             before a registry robot's own directories.
 
@@ -228,6 +243,9 @@ def load(
             (refused without opening it).
         URDFError: the URDF (or xacro, or an explicit SRDF) is malformed (file, line and
             element named).
+        XacroError: a xacro expansion that failed or exceeded a bound, read outside the
+            allowed directories, or unexpanded xacro in a file not named ``.xacro`` given
+            no ``xacro_args`` (a :class:`URDFError`).
         MissingDependencyError: a xacro file without the ``xacro`` package installed.
         RobotLoadError: Pinocchio cannot build a URDF that passed validation.
     """

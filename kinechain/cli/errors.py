@@ -89,6 +89,13 @@ _RULES: tuple[tuple[re.Pattern[str], str, frozenset[str] | None], ...] = (
     (re.compile(r"; or pass the parsed dict"), "", _ANY),  # camera_info: Python only
     (re.compile(r"mesh_roots=\[[\"']([^\"']*)[\"']\]"), r"--mesh-root \1", _ANY),
     (re.compile(r"mesh_roots=(\[[^\]]*\]|\S+)?"), "--mesh-root DIR", _ANY),
+    (re.compile(r'package_dirs=\{"([^"]+)": "([^"]+)"\}'), r"--package-dir \1=\2", _ANY),
+    (re.compile(r'xacro_args=\{"([^"]+)": "([^"]*)"\}'), r"--xacro-arg \1=\2", _ANY),
+    (
+        re.compile(r"pass xacro_args=\{\} \(or its arguments\)"),
+        "pass --xacro (or --xacro-arg NAME=VALUE)",
+        _ANY,
+    ),
     (re.compile(r"or strict=False to"), "or leave out --strict to", _ANY),
     (re.compile(r"strict=True"), "--strict", _ANY),
     (re.compile(r"strict=False"), "no --strict", _ANY),

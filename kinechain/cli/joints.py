@@ -34,21 +34,31 @@ __all__ = [
 
 
 def add_load_args(p: argparse.ArgumentParser) -> None:
-    """``--xacro-arg`` and ``--package-dir`` (how a ``.xacro`` robot file is expanded) and
+    """``--xacro-arg``, ``--xacro`` and ``--package-dir`` (how a xacro robot file is expanded) and
     ``--srdf`` (the robot's SRDF, when it is not beside the robot file)."""
     p.add_argument(
         "--xacro-arg",
         action="append",
         type=key_value,
         metavar="NAME=VALUE",
-        help="an argument of a .xacro robot file (xacro's NAME:=VALUE); repeatable",
+        help="an argument of a .xacro robot file (xacro's NAME:=VALUE); repeatable. "
+        "Expanding xacro runs the file's code, and VALUE too where the file evaluates it: "
+        "kinechain bounds it (a child process, time, memory, output, no environment "
+        "variables, reads only under the file's folder and --package-dir) but it is no "
+        "sandbox (docs/xacro.md)",
+    )
+    p.add_argument(
+        "--xacro",
+        action="store_true",
+        help="expand ROBOT with xacro though it is not named .xacro (it runs the file's code)",
     )
     p.add_argument(
         "--package-dir",
         action="append",
         type=key_value,
         metavar="NAME=DIR",
-        help="where ROS package NAME lives, for $(find NAME) and package://NAME; repeatable",
+        help="where ROS package NAME lives, for $(find NAME) and package://NAME, and a "
+        "folder xacro may read; repeatable",
     )
     p.add_argument(
         "--srdf",
@@ -109,8 +119,8 @@ def load_robot(name: str, args: argparse.Namespace | None = None, *, chosen: boo
     from kinechain.loading import load
 
     kwargs: dict[str, Any] = {}
-    if getattr(args, "xacro_arg", None):
-        kwargs["xacro_args"] = dict(args.xacro_arg)
+    if getattr(args, "xacro_arg", None) or getattr(args, "xacro", False):
+        kwargs["xacro_args"] = dict(args.xacro_arg or ())
     if getattr(args, "package_dir", None):
         kwargs["package_dirs"] = dict(args.package_dir)
     if getattr(args, "srdf", None):

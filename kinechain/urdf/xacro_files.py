@@ -1,66 +1,78 @@
 """xacro files expanded without ROS.
 
-Most robot packages ship ``robot.urdf.xacro``, not ``robot.urdf``.
-:func:`expand_xacro` expands one with the ``xacro`` package from PyPI (the optional
-extra ``kinechain[xacro]``) and returns URDF text that :func:`kinechain.load` reads
-like any URDF. ROS is not needed: ``$(find pkg)`` (in attributes and in
-``$(eval find('pkg'))``) and ``package://pkg/...`` in ``<xacro:include filename>``
-and ``xacro.load_yaml`` resolve through ``package_dirs``:
+**Expanding xacro is running the file's code.** ``${...}`` and ``$(eval ...)`` are Python
+expressions, and escapes from the namespace xacro gives them are known; arguments passed
+in ``xacro_args`` are code too where the file evaluates them (``${$(arg x)}``). Expand only
+files you would run. kinechain contains the expansion but does not sandbox it: it runs in
+a separate Python process (:mod:`kinechain.urdf.xacro_run`) bounded in wall time
+(``XACRO_TIMEOUT_S``), memory (``XACRO_MAX_MEMORY_BYTES``) and output
+(``MAX_URDF_BYTES``), without the caller's environment variables (``$(env NAME)`` fails,
+``$(optenv NAME default)`` is its default), and it narrows what the file can reach
+(:mod:`kinechain.urdf.xacro_child`): files are opened only inside the allowed directories,
+``$(eval ...)`` gets a short list of builtins, ``python.type`` and ``python.vars`` are
+removed. Code that escapes anyway runs with your rights inside those bounds.
+
+Most robot packages ship ``robot.urdf.xacro``, not ``robot.urdf``. :func:`expand_xacro`
+expands one with the ``xacro`` package from PyPI (the optional extra ``kinechain[xacro]``)
+and returns URDF text that :func:`kinechain.load` reads like any URDF. ROS is not needed
+and not consulted: ``$(find pkg)`` (in attributes and in ``$(eval find('pkg'))``) and
+``package://pkg/...`` in ``<xacro:include filename>`` and ``xacro.load_yaml`` resolve
+through ``package_dirs`` only:
 
 * a mapping ``{"pkg": "/path/to/pkg"}``: the package's own directory;
 * a sequence of directories that hold package folders (``/ws/src`` for
-  ``/ws/src/pkg``), searched in order;
-* when neither names the package and ROS is installed, xacro's own lookup
-  (``ament_index_python``) is tried last.
+  ``/ws/src/pkg``), searched in order.
+
+The allowed directories, where every file xacro opens must lie (symlinks resolved, by
+path components: ``/x/pkg_evil`` is not inside ``/x/pkg``), are those ``package_dirs``
+directories and the xacro file's own directory with everything below it (for xacro text,
+the current directory). A read elsewhere is an :class:`~kinechain.errors.XacroError`
+naming the file and the ``package_dirs`` entry that would allow it.
 
 ``package://`` mesh URIs stay as they are in the expanded text;
 :func:`package_search_dirs` gives the directories ``Robot.package_dirs`` (and
-:func:`kinechain.urdf.mesh_paths.resolve_mesh`) need to find those meshes.
-
-xacro keeps its state in module globals (the file stack, the substitution
-arguments, the include list), so expansions are serialised by one lock, and
-kinechain's hooks (the ``$(find)`` resolver, the ``package://`` include
-resolver, the message sink) are installed only while that lock is held and
-restored afterwards, even on error. Code that calls ``xacro`` itself from another
-thread at the same moment would see those hooks; kinechain never does.
-
-Expanding a xacro file evaluates its ``${...}`` expressions (xacro's restricted
-Python): expand only files you would run.
+:func:`kinechain.urdf.mesh_paths.resolve_mesh`) need to find those meshes. Each expansion
+is its own process, so expansions in threads do not share xacro's module globals.
 """
 
 from __future__ import annotations
 
+import bisect
 import contextlib
+import math
 import os
 import re
-import threading
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from kinechain.constants import MAX_URDF_BYTES
-from kinechain.errors import MissingDependencyError, URDFError, suggest
+from kinechain.constants import (
+    MAX_URDF_BYTES,
+    XACRO_MAX_MEMORY_BYTES,
+    XACRO_MAX_REPORT_BYTES,
+    XACRO_TIMEOUT_S,
+)
+from kinechain.errors import MissingDependencyError, URDFError, XacroError, suggest, warn
+from kinechain.urdf.xacro_run import XacroBounds, run_child
 
 __all__ = [
     "XACRO_MARKERS",
     "XacroExpansion",
     "expand_xacro",
     "expand_xacro_detailed",
+    "xacro_expansion",
     "looks_like_xacro",
+    "xacro_sign",
     "is_xacro_path",
     "package_search_dirs",
 ]
-
-#: One expansion at a time: xacro's state lives in module globals.
-_LOCK = threading.Lock()
 
 _STRING_SOURCE = "<string>"
 #: What marks unexpanded xacro in XML text: a substitution, an expression, an element.
 XACRO_MARKERS = ("$(", "${", "<xacro:")
 _COMMENT = re.compile(r"<!--.*?(?:-->|\Z)", re.S)
-_DECLARED_ARG = re.compile(r"""<xacro:arg\b[^>]*\bname\s*=\s*["']([^"']+)["']""")
-_USED_ARG = re.compile(r"""\$\(\s*arg\s+([^\s)]+)|\barg\(\s*["']([^"']+)["']""")
+_MARKER = re.compile(r"\$\(|\$\{|<xacro:")
 
 PackageDirs = Mapping[str, "str | os.PathLike[str]"] | Sequence["str | os.PathLike[str]"]
 
@@ -100,6 +112,19 @@ def looks_like_xacro(text: str) -> bool:
     return any(marker in bare for marker in XACRO_MARKERS)
 
 
+def xacro_sign(text: str) -> tuple[int, str] | None:
+    """The first sign of unexpanded xacro outside comments: ``(line, the text there)``
+    (``(3, '<xacro:macro name="arm"')``), or None where :func:`looks_like_xacro` is False."""
+    spans = [m.span() for m in _COMMENT.finditer(text)] if "<!--" in text else []
+    for m in _MARKER.finditer(text):
+        i = m.start()
+        k = bisect.bisect_right(spans, (i, math.inf)) - 1
+        if k >= 0 and spans[k][0] <= i < spans[k][1]:
+            continue  # inside a comment
+        return text.count("\n", 0, i) + 1, text[i : i + 40].split("\n")[0].strip()
+    return None
+
+
 def is_xacro_path(path: str | os.PathLike[str]) -> bool:
     """Whether a file name ends in ``.xacro`` (``robot.urdf.xacro``, ``robot.xacro``)."""
     return os.fspath(path).lower().endswith(".xacro")
@@ -131,132 +156,85 @@ def _as_sequence(package_dirs: Any) -> Sequence[Any]:
     return list(package_dirs)
 
 
-class _UnknownPackage(LookupError):
-    """Raised inside xacro by kinechain's ``$(find)``; carries the package name."""
-
-    def __init__(self, package: str) -> None:
-        super().__init__(package)
-        self.package = package
-
-
-class _Resolver:
-    """``$(find pkg)`` and ``package://pkg/rest`` through ``package_dirs``."""
-
-    def __init__(self, package_dirs: PackageDirs | None, ros_find: Any) -> None:
-        self.mapping: dict[str, Path] = {}
-        self.roots: list[Path] = []
-        if isinstance(package_dirs, Mapping):
-            self.mapping = {str(k): Path(v).absolute() for k, v in package_dirs.items()}
-        elif package_dirs is not None:
-            self.roots = [Path(d).absolute() for d in _as_sequence(package_dirs)]
-        self.ros_find = ros_find
-
-    def find(self, pkg: str) -> str:
-        if pkg in self.mapping:
-            return str(self.mapping[pkg])
-        for root in self.roots:
-            if (root / pkg).is_dir():
-                return str(root / pkg)
-        try:
-            return str(self.ros_find(pkg))
-        except Exception:  # noqa: BLE001 - no ROS, or ROS does not know it either
-            raise _UnknownPackage(pkg) from None
-
-    def known(self) -> list[str]:
-        names = list(self.mapping)
-        for root in self.roots:
-            with contextlib.suppress(OSError):
-                names += sorted(p.name for p in root.iterdir() if p.is_dir())
-        return names
-
-    def filename(self, spec: str, original: Any) -> str:
-        if isinstance(spec, str) and spec.startswith("package://"):
-            pkg, _, rest = spec[len("package://") :].partition("/")
-            return os.path.join(self.find(pkg), rest)
-        return original(spec)
+def _split_dirs(package_dirs: PackageDirs | None) -> tuple[dict[str, str], list[str]]:
+    """``(mapping package -> directory, directories holding packages)``, absolute."""
+    if isinstance(package_dirs, Mapping):
+        return {str(k): os.path.abspath(os.fspath(v)) for k, v in package_dirs.items()}, []
+    if package_dirs is None:
+        return {}, []
+    return {}, [os.path.abspath(os.fspath(d)) for d in _as_sequence(package_dirs)]
 
 
-def _import_xacro(source: str) -> Any:
+def _known(mapping: Mapping[str, str], roots: Sequence[str]) -> list[str]:
+    """Every package name the declared directories offer, for "did you mean"."""
+    names = list(mapping)
+    for root in roots:
+        with contextlib.suppress(OSError):
+            names += sorted(p.name for p in Path(root).iterdir() if p.is_dir())
+    return names
+
+
+def _import_xacro(source: str) -> None:
+    """Refuse early, in the caller's words, when xacro is not installed."""
     try:
-        import xacro
-        import xacro.substitution_args  # noqa: F401 - the $(find) resolver lives here
+        import xacro  # noqa: F401 - only whether it imports; it runs in the child
     except ImportError as exc:
         raise MissingDependencyError(
             f'{source}: expanding xacro needs the xacro package: pip install "kinechain[xacro]" '
             f"({exc})"
         ) from None
-    return xacro
 
 
-@contextlib.contextmanager
-def _hooks(xacro: Any, resolver: _Resolver, messages: list[tuple[Any, str]]) -> Iterator[None]:
-    """Install kinechain's resolvers and message sink in xacro; restore them on exit."""
-    sub = xacro.substitution_args
-    color = xacro.color
-    saved = (
-        sub._eval_find,
-        sub._eval_dict.get("find"),
-        xacro.abs_filename_spec,
-        color.message,
-        xacro.print_location,
-        xacro.verbosity,
-        xacro.filestack,
-        xacro.macrostack,
+def _outside(source: str, path: str, allowed: Sequence[str]) -> XacroError:
+    folder = os.path.dirname(path)
+    return XacroError(
+        f'{source}: xacro: the file reads "{path}", outside the directories it may read '
+        f"(its own directory tree and package_dirs: {', '.join(allowed)}); if you trust it, "
+        f'declare the folder: package_dirs={{"{os.path.basename(folder)}": "{folder}"}}'
     )
-    original_abs = xacro.abs_filename_spec
-
-    def message(msg: Any, *args: Any, **kwargs: Any) -> None:
-        text = " ".join(" ".join(str(m).split()) for m in (msg, *args))
-        where = (xacro.filestack or [None])[-1]
-        messages.append((where, f"{kwargs.get('alt_text') or ''}{text}".strip()))
-
-    sub._eval_find = resolver.find
-    sub._eval_dict["find"] = resolver.find
-    xacro.abs_filename_spec = lambda spec: resolver.filename(spec, original_abs)
-    color.message = message
-    xacro.print_location = lambda: None  # the file is named in each message instead
-    xacro.verbosity = 0
-    try:
-        yield
-    finally:
-        sub._eval_find, find, xacro.abs_filename_spec, color.message = saved[:4]
-        sub._eval_dict["find"] = find
-        xacro.print_location, xacro.verbosity, xacro.filestack, xacro.macrostack = saved[4:8]
-        xacro.substitution_args_context["arg"] = {}
 
 
-def _error(source: str, exc: BaseException, xacro: Any, resolver: _Resolver) -> URDFError:
-    """A one-line URDFError for anything xacro raised."""
-    inner = [f for f in (xacro.filestack or []) if f]
-    where = f" (in {inner[-1]})" if inner and inner[-1] != source else ""
-    cause: BaseException | None = exc
-    while cause is not None and not isinstance(cause, _UnknownPackage):
-        cause = getattr(cause, "exc", None) or cause.__cause__ or cause.__context__
-    if isinstance(cause, _UnknownPackage):
-        pkg = cause.package
-        close = suggest(pkg, resolver.known())
+def _error(source: str, report: Mapping[str, Any], known: list[str], bounds: XacroBounds,
+           allowed: Sequence[str]) -> XacroError:  # fmt: skip
+    """The one-line error of a failed expansion's report."""
+    inner = report.get("where")
+    where = f" (in {inner})" if inner and inner != source else ""
+    kind = report.get("kind")
+    if kind == "unknown_package":
+        pkg = report["package"]
+        close = suggest(pkg, known)
         hint = (" (did you mean " + " or ".join(f'"{c}"' for c in close) + "?)") if close else ""
-        return URDFError(
+        return XacroError(
             f'{source}: xacro: package "{pkg}" ($(find {pkg}) or package://{pkg}) is not in '
             f'package_dirs; pass package_dirs={{"{pkg}": "/path/to/{pkg}"}}{hint}{where}'
         )
-    arg_exc = getattr(exc, "exc", None)
-    if type(arg_exc).__name__ == "ArgException":
-        name = str(arg_exc)
-        return URDFError(
+    if kind == "outside":
+        return _outside(source, report["path"], allowed)
+    if kind == "missing_arg":
+        name = report["name"]
+        return XacroError(
             f'{source}: xacro: the file needs the argument "{name}" ($(arg {name})), which has '
             f'no default; pass xacro_args={{"{name}": "..."}}{where}'
         )
-    if isinstance(arg_exc, OSError):
-        name = str(arg_exc.filename or "")
-        return URDFError(
+    if kind == "unreadable":
+        name = report["name"]
+        return XacroError(
             f'{source}: xacro: cannot read the included file "{name}": '
-            f"{arg_exc.strerror or arg_exc}{_elsewhere(name)}{where}"
+            f"{report['reason']}{_elsewhere(name)}{where}"
         )
-    if type(exc).__name__ == "ExpatError":
-        return URDFError(f"{source}: xacro: not well-formed XML: {exc}{where}")
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return URDFError(f"{source}: xacro cannot expand it: {text}{where}")
+    if kind == "memory":
+        return XacroError(
+            f"{source}: xacro: the expansion ran out of its memory bound, XACRO_MAX_MEMORY_BYTES"
+            f" = {bounds.max_memory_bytes} bytes; its macros or expressions may grow without end"
+        )
+    if kind == "too_big":
+        return XacroError(
+            f"{source}: the expanded URDF is larger than MAX_URDF_BYTES = "
+            f"{bounds.max_output_bytes} bytes ({report['size']} bytes)"
+        )
+    if kind == "xml":
+        return XacroError(f"{source}: xacro: not well-formed XML: {report['message']}{where}")
+    return XacroError(f"{source}: xacro cannot expand it: {report.get('message')}{where}")
 
 
 def _elsewhere(name: str) -> str:
@@ -269,20 +247,8 @@ def _elsewhere(name: str) -> str:
     return f'; did you mean "{found[0]}"?' if found else ""
 
 
-def _unused_args(
-    source: str, args: Mapping[str, str], files: Sequence[str], text: str | None
-) -> list[str]:
+def _unused_args(source: str, args: Mapping[str, str], seen: Sequence[str]) -> list[str]:
     """Warnings for ``xacro_args`` that no processed file declares or uses."""
-    if not args:
-        return []
-    seen: set[str] = set()
-    bodies = [text] if text is not None else []
-    for f in files:
-        with contextlib.suppress(OSError, UnicodeDecodeError):
-            bodies.append(Path(f).read_text(encoding="utf-8"))
-    for body in bodies:
-        seen.update(_DECLARED_ARG.findall(body))
-        seen.update(a or b for a, b in _USED_ARG.findall(body))
     out = []
     for name in args:
         if name not in seen:
@@ -296,6 +262,8 @@ def _unused_args(
 
 
 def _check_args(source: str, xacro_args: Mapping[str, Any] | None) -> dict[str, str]:
+    """``xacro_args`` as xacro's strings: booleans as ``"true"``/``"false"`` (xacro's
+    spelling), other non-strings through ``str``."""
     if xacro_args is None:
         return {}
     if not isinstance(xacro_args, Mapping):
@@ -307,13 +275,23 @@ def _check_args(source: str, xacro_args: Mapping[str, Any] | None) -> dict[str, 
     for k, v in xacro_args.items():
         if not isinstance(k, str) or not re.fullmatch(r"[A-Za-z_][\w.-]*", k):
             raise URDFError(f"{source}: xacro argument name {k!r} is not a valid xacro name")
-        out[k] = v if isinstance(v, str) else str(v).lower() if isinstance(v, bool) else str(v)
+        out[k] = (
+            v
+            if isinstance(v, str)
+            else ("true" if v else "false")
+            if isinstance(v, bool)
+            else str(v)
+        )
     return out
 
 
 def _read(path: str | os.PathLike[str]) -> tuple[str, str | None]:
     """``(source name, text or None for a file)``; a missing file is a URDFError."""
     if isinstance(path, str) and path.lstrip(" \t\r\n\ufeff").startswith("<"):
+        if len(path.encode("utf-8", "surrogatepass")) > MAX_URDF_BYTES:
+            raise URDFError(
+                f"{_STRING_SOURCE}: larger than MAX_URDF_BYTES = {MAX_URDF_BYTES} bytes"
+            )
         return _STRING_SOURCE, path
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"expand_xacro expects a path or XML text, not {type(path).__name__}")
@@ -326,13 +304,52 @@ def _read(path: str | os.PathLike[str]) -> tuple[str, str | None]:
     return str(p.absolute()), None
 
 
+def _bounds() -> XacroBounds:
+    """The bounds in force (read at each call, so they can be changed for one process)."""
+    return XacroBounds(
+        XACRO_TIMEOUT_S, XACRO_MAX_MEMORY_BYTES, MAX_URDF_BYTES, XACRO_MAX_REPORT_BYTES
+    )
+
+
+def xacro_expansion(
+    path: str | os.PathLike[str],
+    xacro_args: Mapping[str, Any] | None = None,
+    package_dirs: PackageDirs | None = None,
+) -> XacroExpansion:
+    """:func:`expand_xacro_detailed` without issuing its warnings through Python's
+    :mod:`warnings` (:func:`kinechain.load` issues them with the robot's)."""
+    source, text = _read(path)
+    args = _check_args(source, xacro_args)
+    _import_xacro(source)
+    mapping, roots = _split_dirs(package_dirs)
+    own = os.path.dirname(source) if text is None else os.getcwd()  # text: the cwd
+    allowed = [own, *mapping.values(), *roots]
+    request = {"source": None if text is not None else source, "text": text, "args": args,
+               "mapping": mapping, "roots": roots, "allowed": allowed}  # fmt: skip
+    bounds = _bounds()
+    report, out = run_child(request, bounds, source)
+    if not report.get("ok"):
+        raise _error(source, report, _known(mapping, roots), bounds, allowed) from None
+    warnings = [
+        f"{where or source}: xacro: {str(m).removeprefix('warning: ')}"
+        for where, m in report["warnings"]
+    ]
+    warnings += _unused_args(source, args, report.get("names", []))
+    includes = tuple(str(f) for f in report["includes"])
+    return XacroExpansion(out, source, tuple(warnings), includes, package_search_dirs(package_dirs))
+
+
 def expand_xacro(
     path: str | os.PathLike[str],
     xacro_args: Mapping[str, Any] | None = None,
     package_dirs: PackageDirs | None = None,
 ) -> str:
-    """Expand a xacro file into URDF XML text; see :func:`expand_xacro_detailed`."""
-    return expand_xacro_detailed(path, xacro_args, package_dirs).text
+    """Expand a xacro file into URDF XML text; see :func:`expand_xacro_detailed`.
+
+    Expanding runs the file's code (see the module docstring for what is bounded)."""
+    expansion = xacro_expansion(path, xacro_args, package_dirs)
+    warn(expansion.warnings, stacklevel=3)
+    return expansion.text
 
 
 def expand_xacro_detailed(
@@ -342,56 +359,33 @@ def expand_xacro_detailed(
 ) -> XacroExpansion:
     """Expand a xacro file (or xacro XML text) into URDF XML, without ROS.
 
+    Expanding runs the file's code: it happens in a child process bounded in wall time
+    (``XACRO_TIMEOUT_S`` [s]), memory (``XACRO_MAX_MEMORY_BYTES`` [bytes]) and output
+    (``MAX_URDF_BYTES`` [bytes]), without the caller's environment variables, reading only
+    inside the allowed directories; it is not a sandbox (module docstring).
+
     Args:
         path: the ``.xacro`` file; or xacro XML text (a ``str`` starting with ``<``,
-            whose relative includes resolve against the current directory).
+            whose relative includes resolve against, and must lie under, the current
+            directory).
         xacro_args: ``<xacro:arg>`` values by name (``$(arg name)``); non-strings are
-            converted with ``str`` (booleans as ``true``/``false``).
-        package_dirs: where ``$(find pkg)`` and ``package://pkg`` point: a mapping
+            converted with ``str``, booleans as xacro's ``true``/``false``.
+        package_dirs: where ``$(find pkg)`` and ``package://pkg`` point, and where the
+            file may read besides its own directory tree: a mapping
             ``{"pkg": "/path/to/pkg"}``, or directories holding package folders.
 
     Returns:
-        The :class:`XacroExpansion` (text, warnings, included files, mesh search dirs).
+        The :class:`XacroExpansion` (text, warnings, included files, mesh search dirs). Its
+        warnings are also issued as :class:`~kinechain.errors.KinechainWarning`.
 
     Raises:
         MissingDependencyError: ``xacro`` is not installed (``pip install "kinechain[xacro]"``).
-        URDFError: a missing file, a package not in ``package_dirs``, an argument
-            without value, malformed XML, or any other xacro error (its message,
-            the file and the included file where it happened).
+        XacroError: a bound exceeded (time, memory, output), a file read outside the allowed
+            directories, a package not in ``package_dirs``, an argument without value,
+            malformed XML, or any other xacro error (its message, the file and the
+            included file where it happened).
+        URDFError: a missing file or invalid ``xacro_args``.
     """
-    source, text = _read(path)
-    args = _check_args(source, xacro_args)
-    xacro = _import_xacro(source)
-    messages: list[tuple[Any, str]] = []
-    with _LOCK:
-        resolver = _Resolver(package_dirs, xacro.substitution_args._eval_find)
-        first_include = len(xacro.all_includes)
-        try:
-            with _hooks(xacro, resolver, messages):
-                try:
-                    doc = _process(xacro, source, text, dict(args))
-                except Exception as exc:  # noqa: BLE001 - xacro raises anything
-                    raise _error(source, exc, xacro, resolver) from None
-        finally:
-            includes = tuple(dict.fromkeys(str(f) for f in xacro.all_includes[first_include:]))
-            del xacro.all_includes[first_include:]
-    out = doc.toprettyxml(indent="  ")
-    if len(out.encode("utf-8")) > MAX_URDF_BYTES:
-        raise URDFError(
-            f"{source}: the expanded URDF is larger than MAX_URDF_BYTES = {MAX_URDF_BYTES} bytes"
-        )
-    warnings = [f"{where or source}: xacro: {m.removeprefix('warning: ')}" for where, m in messages]
-    warnings += _unused_args(
-        source, args, ([] if text is not None else [source]) + list(includes), text
-    )
-    return XacroExpansion(out, source, tuple(warnings), includes, package_search_dirs(package_dirs))
-
-
-def _process(xacro: Any, source: str, text: str | None, args: dict[str, str]) -> Any:
-    """Run xacro on a file or on text; the DOM document."""
-    if text is None:
-        return xacro.process_file(source, mappings=args, verbosity=0)
-    xacro.init_stacks(None)
-    doc = xacro.parse(text)
-    xacro.process_doc(doc, mappings=args, verbosity=0)
-    return doc
+    expansion = xacro_expansion(path, xacro_args, package_dirs)
+    warn(expansion.warnings, stacklevel=3)
+    return expansion

@@ -109,30 +109,27 @@ def test_expansions_in_threads_do_not_mix():
         assert all(n.startswith(p) for n in robot.joint_names)
 
 
-def test_xacro_hooks_are_restored_after_success_and_failure(tmp_path):
+def test_the_caller_s_xacro_module_is_never_touched():
+    import xacro.substitution_args
+
     sub = xacro.substitution_args
-    before = (
-        sub._eval_find,
-        sub._eval_dict["find"],
-        xacro.abs_filename_spec,
-        xacro.color.message,
-        xacro.print_location,
-        xacro.verbosity,
-        len(xacro.all_includes),
-    )
+
+    def state():
+        return (
+            sub._eval_find,
+            sub._eval_dict["find"],
+            xacro.abs_filename_spec,
+            xacro.color.message,
+            xacro.print_location,
+            xacro.verbosity,
+            len(xacro.all_includes),
+        )
+
+    before = state()
     expand_xacro(DEMO, package_dirs=PKGS)
     with pytest.raises(URDFError, match=r'package "demo_description" .* is not in package_dirs'):
         expand_xacro(DEMO)  # demo_description unknown
-    after = (
-        sub._eval_find,
-        sub._eval_dict["find"],
-        xacro.abs_filename_spec,
-        xacro.color.message,
-        xacro.print_location,
-        xacro.verbosity,
-        len(xacro.all_includes),
-    )
-    assert after == before
+    assert state() == before  # each expansion runs in its own process
     assert xacro.substitution_args_context.get("arg", {}) == {}
 
 

@@ -1,0 +1,194 @@
+"""Expanding xacro runs the file's code: the bounds kinechain puts around it (a child
+process with a wall-time, memory and output bound, no environment variables), the reads it
+allows (the file's own directory tree and package_dirs), and the known ways out of
+xacro's namespaces that it closes."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+import kinechain.urdf.xacro_files as xs
+from kinechain.cli import main
+from kinechain.errors import XacroError
+from kinechain.urdf import read_urdf
+from kinechain.urdf.xacro_files import expand_xacro
+
+pytest.importorskip("xacro")
+
+NS = 'xmlns:xacro="http://www.ros.org/wiki/xacro"'
+
+
+def _write(path: Path, body: str, name: str = "r") -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f'<?xml version="1.0"?>\n<robot name="{name}" {NS}>\n{body}\n</robot>\n')
+    return path
+
+
+def _link_names(text: str) -> tuple[str, ...]:
+    return read_urdf(text).link_names
+
+
+def macro_bomb(levels: int = 20) -> str:
+    """Each macro calls the next twice: 2**levels links from about 2 kB of text."""
+    lines = [f'<xacro:macro name="m{levels}" params="p"><link name="l${{p}}"/></xacro:macro>']
+    for i in range(levels - 1, -1, -1):
+        lines.append(
+            f'<xacro:macro name="m{i}" params="p"><xacro:m{i + 1} p="${{p}}a"/>'
+            f'<xacro:m{i + 1} p="${{p}}b"/></xacro:macro>'
+        )
+    return "\n".join([*lines, '<xacro:m0 p="x"/>'])
+
+
+# --------------------------------------------------------------------------- unbounded work
+
+
+def test_a_2_kB_macro_bomb_ends_at_the_wall_time_bound(tmp_path, monkeypatch):
+    monkeypatch.setattr(xs, "XACRO_TIMEOUT_S", 2.0)
+    bomb = _write(tmp_path / "bomb.urdf.xacro", macro_bomb())
+    assert bomb.stat().st_size < 2100  # 2**20 links asked for
+    with pytest.raises(XacroError) as info:
+        expand_xacro(bomb)
+    assert str(info.value) == (
+        f"{bomb}: xacro: the expansion did not finish within XACRO_TIMEOUT_S = 2 s (the "
+        "wall-time bound); its macros or includes may multiply without end"
+    )
+
+
+def test_an_include_bomb_ends_at_the_wall_time_bound(tmp_path, monkeypatch):
+    monkeypatch.setattr(xs, "XACRO_TIMEOUT_S", 2.0)
+    depth = 25  # each file includes the next twice: 2**25 includes
+    for i in range(depth):
+        body = (
+            f'<xacro:include filename="f{i + 1}.xacro"/>' * 2
+            if i < depth - 1
+            else '<link name="a"/>'
+        )
+        _write(tmp_path / f"f{i}.xacro", body)
+    with pytest.raises(XacroError, match=r"did not finish within XACRO_TIMEOUT_S = 2 s"):
+        expand_xacro(tmp_path / "f0.xacro")
+
+
+def test_memory_is_bounded_in_the_child(tmp_path, monkeypatch):
+    monkeypatch.setattr(xs, "XACRO_MAX_MEMORY_BYTES", 512 * 1024 * 1024)
+    path = _write(tmp_path / "big.xacro", "<link name=\"${len('ab' * 2**29)}\"/>")  # 1 GiB str
+    with pytest.raises(XacroError) as info:
+        expand_xacro(path)
+    assert str(info.value).startswith(
+        f"{path}: xacro: the expansion ran out of its memory bound, XACRO_MAX_MEMORY_BYTES = "
+        "536870912 bytes"
+    )
+
+
+def test_the_caller_s_environment_does_not_reach_the_file(tmp_path, monkeypatch):
+    monkeypatch.setenv("KC_XACRO_SECRET", "hunter2")
+    path = _write(tmp_path / "env.xacro", '<link name="$(optenv KC_XACRO_SECRET unset)"/>')
+    assert _link_names(expand_xacro(path)) == ("unset",)  # the default: no variable there
+    path = _write(tmp_path / "env2.xacro", '<link name="$(env KC_XACRO_SECRET)"/>')
+    with pytest.raises(XacroError, match="environment variable 'KC_XACRO_SECRET' is not set"):
+        expand_xacro(path)
+
+
+# --------------------------------------------------------------------------- namespaces
+
+
+@pytest.mark.parametrize(
+    "body, args, missing",
+    [
+        ('<link name="$(eval open)"/>', None, "open"),  # $(eval) had all of Python's builtins
+        ('<link name="${python.len(python.vars(python.type))}"/>', None, "vars"),
+        ('<xacro:arg name="x" default="1"/><link name="${$(arg x)}"/>', "python.type(1)", "type"),
+    ],
+    ids=["eval-builtins", "python-vars", "code-in-an-argument"],
+)
+def test_known_escapes_from_xacro_s_namespaces_are_closed(tmp_path, body, args, missing):
+    path = _write(tmp_path / "escape.xacro", body)
+    with pytest.raises(XacroError, match=f"name '{missing}' is not defined"):
+        expand_xacro(path, None if args is None else {"x": args})
+
+
+def test_eval_and_expressions_keep_what_robot_files_use(tmp_path):
+    body = (
+        '<xacro:arg name="n" default="3"/><link name="a$(eval n * 2)"/>'
+        '<link name="b${python.len(python.str(python.sorted([3, 1])))}"/>'
+        '<link name="c${max(1, 2)}_${math.floor(pi)}"/>'
+    )
+    text = expand_xacro(_write(tmp_path / "ok.xacro", body))
+    # by hand: 3 * 2; len("[1, 3]") = 6; max 2; floor(pi) = 3
+    assert [line.strip() for line in text.splitlines() if "<link" in line] == [
+        '<link name="a6"/>',
+        '<link name="b6"/>',
+        '<link name="c2_3"/>',
+    ]
+
+
+# --------------------------------------------------------------------------- reads
+
+
+def _package_with_a_sibling(tmp_path: Path) -> tuple[Path, Path]:
+    """``pkg/urdf/r.xacro`` including ``pkg_evil/part.xacro``: a sibling folder whose name
+    starts with the package's (outside it, though a string prefix says inside)."""
+    evil = _write(tmp_path / "pkg_evil" / "part.xacro", '<link name="stolen"/>')
+    main_file = _write(
+        tmp_path / "pkg" / "urdf" / "r.xacro",
+        '<xacro:include filename="$(find pkg)/../pkg_evil/part.xacro"/>',
+    )
+    return main_file, evil
+
+
+def test_an_include_outside_the_declared_directories_is_refused(tmp_path):
+    main_file, evil = _package_with_a_sibling(tmp_path)
+    pkg = tmp_path / "pkg"
+    with pytest.raises(XacroError) as info:
+        expand_xacro(main_file, package_dirs={"pkg": pkg})
+    assert str(info.value) == (
+        f'{main_file}: xacro: the file reads "{evil}", outside the directories it may read '
+        f"(its own directory tree and package_dirs: {main_file.parent}, {pkg}); if you trust "
+        f'it, declare the folder: package_dirs={{"pkg_evil": "{evil.parent}"}}'
+    )
+    # declared, it is read
+    dirs = {"pkg": pkg, "pkg_evil": evil.parent}
+    assert _link_names(expand_xacro(main_file, package_dirs=dirs)) == ("stolen",)
+
+
+def test_a_yaml_file_or_a_symlink_leading_outside_is_refused(tmp_path):
+    secret = tmp_path / "elsewhere" / "secret.yaml"
+    secret.parent.mkdir()
+    secret.write_text("token: hunter2\n")
+    body = f'<xacro:property name="y" value="${{xacro.load_yaml(\'{secret}\')}}"/>'
+    body += '<link name="${y.token}"/>'  # properties are lazy: the use reads the file
+    path = _write(tmp_path / "robot" / "y.xacro", body)
+    with pytest.raises(XacroError, match=f'reads "{secret}", outside the directories'):
+        expand_xacro(path)
+    link = tmp_path / "robot" / "inside.yaml"
+    os.symlink(secret, link)
+    path = _write(tmp_path / "robot" / "s.xacro", body.replace(str(secret), str(link)))
+    with pytest.raises(XacroError, match="outside the directories it may read"):
+        expand_xacro(path)
+
+
+def test_the_cli_names_package_dir_for_a_read_outside(tmp_path, capsys):
+    main_file, evil = _package_with_a_sibling(tmp_path)
+    argv = ["fk", str(main_file), "--package-dir", f"pkg={tmp_path / 'pkg'}"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.strip().endswith(f"declare the folder: --package-dir pkg_evil={evil.parent}")
+    assert "package_dirs=" not in err.split("declare the folder")[1]
+
+
+def test_the_cli_names_xacro_arg_for_a_missing_argument(tmp_path, capsys):
+    path = _write(tmp_path / "a.urdf.xacro", '<link name="$(arg side)_link"/>')
+    assert main(["fk", str(path)]) == 2
+    assert capsys.readouterr().err.strip().endswith("pass --xacro-arg side=...")
+
+
+def test_text_reads_only_under_the_current_directory(tmp_path, monkeypatch):
+    _write(tmp_path / "here" / "part.xacro", '<link name="p"/>')
+    monkeypatch.chdir(tmp_path / "here")
+    text = f'<robot name="t" {NS}><xacro:include filename="part.xacro"/></robot>'
+    assert _link_names(expand_xacro(text)) == ("p",)
+    outside = f'<robot name="t" {NS}><xacro:include filename="../other.xacro"/></robot>'
+    with pytest.raises(XacroError, match=f'reads "{tmp_path / "other.xacro"}"'):
+        expand_xacro(outside)
