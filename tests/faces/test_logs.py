@@ -586,3 +586,9 @@ def test_the_sample_log_example_resolves_back_to_its_target(robot, tmp_path, cap
         assert r["trusted"] and r["error"] is None
         assert r["gap"] == pytest.approx(0.005, abs=1e-6)  # float64 stamps: 0.24 us at 1.7e9 s
     assert "extrapolation 200.000 ms into the future" in rows[-1]["error"]
+    # what docs/data.md says of the sample
+    doc = " ".join((path.parents[1] / "docs" / "data.md").read_text().split())
+    assert f"sample_log.mcap ({round(log.stat().st_size / 1000)} kB)" in doc
+    assert "one second of a moving UR5 (101 JointState messages) and eleven" in doc
+    assert f"fixed at {tuple(mod.TARGET.tolist())} m in `world`" in doc and len(rows) == 11
+    assert f"stamped {mod.LATE_S - 1.0:.1f} s after the last joint state" in doc
