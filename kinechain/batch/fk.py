@@ -99,8 +99,9 @@ def fk_batch(
         ConfigurationError: Q of the wrong shape, not real numbers (complex, boolean,
             string, object), a NaN/inf or a value beyond ``MAX_MAGNITUDE`` even with
             ``check_limits=False`` (the first bad row and joint named), base_poses of the
-            wrong shape or on a fixed base, an unknown backend, or a robot with
-            floating/planar URDF joints.
+            wrong shape or on a fixed base, an unknown backend, or a robot with a joint
+            no column of ``Q`` drives (none a Robot builds: a planar joint's coordinates
+            are three columns).
         JointLimitError: a value outside its limits (the first bad row and joint named).
         NotRigidError: a base pose that is not a rigid transform (its row named).
         FrameNotFoundError: an unknown frame (with suggestions).

@@ -85,7 +85,7 @@ def _build(layout: RobotLayout) -> SingleProgram | bool:
     names = layout.joint_names
     plan = batch_plan(layout, layout.frame_names)
     if plan.unsupported or plan.check.any() or plan.frame_check.any() or plan.dof != len(names):
-        return False  # (a joint with several values, e.g. planar, has no one-number row)
+        return False  # drift checks, or a joint no column drives (planar: three columns)
     program = pack(plan, bounds(layout, True), bounds(layout, False))
     getter = operator.itemgetter(*names) if len(names) >= 2 else None
     index = {n: k for k, n in enumerate(plan.frames)}
