@@ -9,15 +9,27 @@ robot, the joints, ...).
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from kinechain.errors import KinechainError, OutputPathError
 from kinechain.transform import Transform
 
-__all__ = ["SOURCE_DOCUMENT", "STEPS", "run_tour", "three_link_exercise", "worked_example"]
+__all__ = [
+    "SOURCE_DOCUMENT",
+    "STEPS",
+    "STEP_TITLES",
+    "TOUR_CHECK_FAILED",
+    "TOUR_OK",
+    "TOUR_STEP_FAILED",
+    "run_tour",
+    "three_link_exercise",
+    "worked_example",
+]
 
 #: The document the tour's worked example and exercise come from.
 SOURCE_DOCUMENT = (
@@ -166,6 +178,11 @@ def _step_oracle(ctx: dict[str, Any]) -> None:
     )
     if not report.passed:
         ctx["failed"] = True
+        ctx["why"] = (
+            f"Pinocchio and the oracle disagree by up to {report.max_translation_error:.1e} m "
+            f"and {report.max_rotation_error:.1e} rad (tolerance 1e-9; "
+            f"`kinechain check {ctx['robot_name']}` names the link)"
+        )
 
 
 def _step_resolve(ctx: dict[str, Any]) -> None:
@@ -189,6 +206,7 @@ def _step_resolve(ctx: dict[str, Any]) -> None:
     print(f"   with 2 mrad of joint noise its 1-sigma is {_fmt(sigma * 1000)} mm")
     if not res.trusted:
         ctx["failed"] = True
+        ctx["why"] = f"the detection is not trusted (epsilon {res.round_trip_error:.1e} m)"
 
 
 def _step_snapshot(ctx: dict[str, Any]) -> None:
@@ -227,9 +245,37 @@ STEPS: list[Callable[[dict[str, Any]], None]] = [
     _step_snapshot,
 ]
 
+#: What a failure calls each step (a step added without a title is named by its function).
+STEP_TITLES = {
+    "_step_worked_example": "the worked example",
+    "_step_robot_fk": "the robot's forward kinematics",
+    "_step_oracle": "the oracle check",
+    "_step_resolve": "the detection",
+    "_step_snapshot": "the snapshot page",
+}
+
+#: Exit codes of the tour: every check passed, a check failed, a step raised on bad input.
+TOUR_OK, TOUR_CHECK_FAILED, TOUR_STEP_FAILED = 0, 1, 2
+
+
+def _title(number: int, step: Callable[[dict[str, Any]], None]) -> str:
+    name = getattr(step, "__name__", repr(step))
+    return f"step {number} ({STEP_TITLES.get(name, name)})"
+
+
+def _say(line: str) -> None:
+    """One line on stderr, after the tour's own output on stdout."""
+    sys.stdout.flush()
+    print(line, file=sys.stderr, flush=True)
+
 
 def run_tour(out_dir: str | Path = ".", robot_name: str | None = None) -> int:
-    """Run every step of the tour; returns the CLI exit code (0 when every check passed).
+    """Run every step of the tour; returns the CLI exit code: :data:`TOUR_OK` when every
+    step ran and every check passed, :data:`TOUR_CHECK_FAILED` when a check failed (the
+    oracle disagreeing with Pinocchio, an untrusted detection; the tour goes on, then names
+    the failed steps on stderr), :data:`TOUR_STEP_FAILED` when a step raised a
+    :class:`~kinechain.errors.KinechainError` or an ``OSError`` (the tour stops there and
+    names the step, with the error, in one line on stderr).
 
     ``out_dir`` (created when missing) receives ``kinechain-tour.html``; ``robot_name``
     defaults to the registry's default robot (``ur5_camera``, base frame ``world``).
@@ -245,6 +291,27 @@ def run_tour(out_dir: str | Path = ".", robot_name: str | None = None) -> int:
         "failed": False,
     }
     ctx["out_dir"].mkdir(parents=True, exist_ok=True)  # a missing --out-dir is created
-    for step in STEPS:
-        step(ctx)
-    return 1 if ctx["failed"] else 0
+    failed = []
+    for number, step in enumerate(STEPS, 1):
+        ctx["failed"] = False
+        try:
+            step(ctx)
+        except (KinechainError, OSError) as exc:
+            _say(f"kinechain tour: error: {_title(number, step)} failed: {_words(exc)}")
+            return TOUR_STEP_FAILED
+        if ctx["failed"]:
+            failed.append(f"{_title(number, step)}: {ctx.get('why', 'its check failed')}")
+    for line in failed:
+        _say(f"kinechain tour: FAILED {line}")
+    return TOUR_CHECK_FAILED if failed else TOUR_OK
+
+
+def _words(exc: Exception) -> str:
+    """A step's error in the CLI's words (flags, not Python keywords; an output path
+    named with ``--out-dir``)."""
+    from kinechain.cli.errors import cli_message, os_message
+
+    if isinstance(exc, KinechainError):
+        text = cli_message(str(exc), "tour")
+        return f"--out-dir: {text}" if isinstance(exc, OutputPathError) else text
+    return os_message(exc, None)  # type: ignore[arg-type]
