@@ -26,6 +26,7 @@ import tempfile
 import zlib
 from pathlib import Path
 
+import numpy as np
 import pytest
 import umsgpack
 
@@ -423,6 +424,43 @@ def test_a_sibling_directory_sharing_the_package_prefix_is_outside(hostile, tmp_
     widened = snapshot(robot, None, tmp_path / "wide.html", mesh_roots=[sibling])
     assert widened.warnings == ()
     assert canary_found(widened.path, t) != []
+
+
+def test_a_stand_in_sits_at_the_link_pose_times_the_visual_origin(tmp_path):
+    """The box replacing a refused mesh is placed at ``T_base_link @ T_link_visual``, both
+    written out here from the URDF's numbers with scipy (extrinsic xyz = URDF rpy): the
+    joint origin, then the joint's turn about z, then the visual's own origin. Neither is
+    the identity, so the other order (``T_link_visual @ T_base_link``) lands elsewhere."""
+    from scipy.spatial.transform import Rotation
+
+    def T(xyz, R):  # noqa: ANN001, ANN202
+        M = np.eye(4)
+        M[:3, :3], M[:3, 3] = R, xyz
+        return M
+
+    joint_xyz, joint_rpy, q = [0.1, 0.2, 0.3], [0.3, -0.2, 0.5], 0.8
+    visual_xyz, visual_rpy = [0.05, -0.04, 0.2], [0.7, 0.1, -0.4]
+    (tmp_path / "r.urdf").write_text(
+        '<robot name="r"><link name="base"/><link name="arm"><visual>'
+        f'<origin xyz="{" ".join(map(str, visual_xyz))}" rpy="{" ".join(map(str, visual_rpy))}"/>'
+        '<geometry><mesh filename="meshes/gone.stl"/></geometry></visual></link>'
+        '<joint name="j" type="revolute"><parent link="base"/><child link="arm"/>'
+        f'<origin xyz="{" ".join(map(str, joint_xyz))}" rpy="{" ".join(map(str, joint_rpy))}"/>'
+        '<axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>'
+    )
+    snap = snapshot(load(tmp_path / "r.urdf"), {"j": q}, tmp_path / "p.html")
+    assert len(snap.warnings) == 1 and "drawn as a stand-in box" in snap.warnings[0]
+    T_base_arm = T(joint_xyz, Rotation.from_euler("xyz", joint_rpy).as_matrix()) @ T(
+        [0, 0, 0], Rotation.from_euler("z", q).as_matrix()
+    )
+    T_arm_visual = T(visual_xyz, Rotation.from_euler("xyz", visual_rpy).as_matrix())
+    (placed,) = [
+        np.array(c["matrix"]).reshape(4, 4, order="F")  # meshcat's matrices: column-major
+        for c in page_commands(snap.path)
+        if c["type"] == "set_transform" and c["path"] == f"{STAND_INS_PATH}/0_arm"
+    ]
+    np.testing.assert_allclose(placed, T_base_arm @ T_arm_visual, atol=1e-12)
+    assert np.abs(T_arm_visual @ T_base_arm - T_base_arm @ T_arm_visual).max() > 0.05
 
 
 def test_character_device_behind_a_mesh_name_is_refused(hostile, tmp_path):
