@@ -443,12 +443,13 @@ def test_dask_worker_tracebacks_stay_out_of_the_one_line_error(so100, tmp_path):
     argv = [sys.executable, "-m", "kinechain", "dataset", "poses", str(tmp_path / "in"),
             "--robot", "so100", "--frames", "gripper", "-o", str(tmp_path / "out"),
             "--joint-columns", "a,b,c,d,e,f"]  # fmt: skip
-    run = subprocess.run(argv, capture_output=True, text=True, timeout=120)
-    err = run.stderr.strip().splitlines()
-    assert run.returncode == 2, run.stderr
-    assert err[-1].startswith("kinechain dataset: error: ") and "is outside its limits" in err[-1]
-    assert not [line for line in err if "Compute Failed" in line or "Traceback" in line], err
-    assert not [line for line in err if "distributed." in line], err
+    for where in ([], ["--workers", "1"]):  # threads here, or a worker process
+        run = subprocess.run([*argv, *where], capture_output=True, text=True, timeout=120)
+        err = run.stderr.strip().splitlines()
+        assert run.returncode == 2, run.stderr
+        assert err[-1].startswith("kinechain dataset: error: ") and "outside its limits" in err[-1]
+        assert not [line for line in err if "Compute Failed" in line or "Traceback" in line], err
+        assert not [line for line in err if "distributed." in line], err
     debug = subprocess.run([*argv, "--debug"], capture_output=True, text=True, timeout=120)
     assert "Traceback" in debug.stderr and "kinechain.errors.JointLimitError" in debug.stderr
     assert "Dask's log during the run:" in debug.stderr
