@@ -27,9 +27,13 @@ from __future__ import annotations
 import json
 import os
 import re
-import resource
 import sys
 from typing import Any
+
+try:
+    import resource
+except ImportError:  # Windows: no resource limits; the parent's time bound still holds
+    resource = None  # type: ignore[assignment]
 
 #: Largest request read from stdin [bytes] (paths, arguments, directories).
 MAX_REQUEST_BYTES = 4 * 1024 * 1024
@@ -63,6 +67,8 @@ class Outside(PermissionError):
 
 def limit(request: dict[str, Any]) -> None:
     """Lower the soft and hard limits (hard too: the file's code cannot raise them again)."""
+    if resource is None:
+        return
     bounds = (
         (resource.RLIMIT_AS, int(request["max_memory_bytes"])),
         (resource.RLIMIT_FSIZE, int(request["max_file_bytes"])),

@@ -16,7 +16,7 @@ stdin and answers on stdout. What is bounded, and how:
 
 Not bounded: what the file's code may read or do inside those limits if it escapes
 xacro's namespace (it runs with the user's rights); this is containment, not a sandbox.
-POSIX only (``resource``, process groups).
+On Windows (no ``resource``, no process groups) only the wall-time and output bounds hold.
 """
 
 from __future__ import annotations
@@ -70,8 +70,11 @@ def _request(request: dict[str, Any], bounds: XacroBounds) -> bytes:
 
 def _kill(proc: subprocess.Popen[bytes]) -> None:
     """Kill the child and whatever it started (its own process group), then reap it."""
+    killpg = getattr(os, "killpg", None)  # POSIX; elsewhere the child alone
     try:
-        os.killpg(proc.pid, signal.SIGKILL)
+        if killpg is None:
+            raise ProcessLookupError
+        killpg(proc.pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         proc.kill()
     proc.wait()
@@ -86,7 +89,10 @@ def _crash(source: str, proc: subprocess.Popen[bytes], err: bytes, bounds: Xacro
     """The message of a child that ended without a report."""
     code = proc.returncode
     if code is not None and code < 0:
-        name = signal.Signals(-code).name
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
         why = {
             "SIGXFSZ": f"it wrote more than {bounds.max_output_bytes + bounds.max_report_bytes} "
             "bytes (the output bound, MAX_URDF_BYTES + XACRO_MAX_REPORT_BYTES)",
