@@ -592,3 +592,30 @@ def test_the_sample_log_example_resolves_back_to_its_target(robot, tmp_path, cap
     assert "one second of a moving UR5 (101 JointState messages) and eleven" in doc
     assert f"fixed at {tuple(mod.TARGET.tolist())} m in `world`" in doc and len(rows) == 11
     assert f"stamped {mod.LATE_S - 1.0:.1f} s after the last joint state" in doc
+
+
+def test_a_tf_schema_whose_transforms_lack_a_field_is_refused(robot, tmp_path):
+    """A TFMessage schema whose TransformStamped has no child_frame_id: a raw AttributeError
+    when the base poses were read; an empty transforms list first is no proof either way."""
+    from mcap_ros2.writer import Writer
+
+    names, pos = _full(robot, Q0)
+    definition = TF_MESSAGE.replace("string child_frame_id\nTransform", "Transform")
+    tr = {"header": _header(0.0, "odom"),
+          "transform": {"translation": {"x": 0.0, "y": 0.0, "z": 0.0},
+                        "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}  # fmt: skip
+    path = tmp_path / "tf.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE)
+        tf = w.register_msgdef("tf2_msgs/msg/TFMessage", definition)
+        msg = {"header": _header(0.0, ""), "name": names, "position": pos, "velocity": [],
+               "effort": []}  # fmt: skip
+        w.write_message("/joint_states", js, msg, log_time=1, publish_time=1)
+        w.write_message("/tf", tf, {"transforms": []}, log_time=2, publish_time=2)
+        w.write_message("/tf", tf, {"transforms": [tr]}, log_time=3, publish_time=3)
+        w.finish()
+    with pytest.raises(kc.ConfigurationError) as exc:
+        read_joint_states(path, robot, base_topic="/tf")
+    assert 'topic "/tf": its schema is named tf2_msgs/msg/TFMessage' in str(exc.value)
+    assert 'transforms[0]: it has no field "child_frame_id"' in str(exc.value)
