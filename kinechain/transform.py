@@ -199,7 +199,9 @@ class Transform(TransformInterop):
         return quaternion_wxyz(self.rotation)
 
     def rpy(self) -> tuple[float, float, float]:
-        """``(roll, pitch, yaw)`` [rad], URDF's convention: the inverse of :meth:`from_xyz_rpy`."""
+        """``(roll, pitch, yaw)`` [rad], URDF's convention: the inverse of :meth:`from_xyz_rpy`;
+        pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi], rebuilding the rotation to
+        ``RPY_RECONSTRUCTION_TOLERANCE`` near gimbal lock too (:func:`rpy_from_rotation`)."""
         return rpy_from_rotation(self.rotation)
 
     def __array__(self, dtype: Any = None, copy: bool | None = None) -> np.ndarray:
