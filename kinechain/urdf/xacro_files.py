@@ -53,7 +53,7 @@ from kinechain.constants import (
     XACRO_MAX_REPORT_BYTES,
     XACRO_TIMEOUT_S,
 )
-from kinechain.errors import MissingDependencyError, URDFError, XacroError, suggest, warn
+from kinechain.errors import URDFError, XacroError, optional_import, suggest, warn
 from kinechain.urdf.xacro_run import XacroBounds, run_child
 
 __all__ = [
@@ -176,13 +176,7 @@ def _known(mapping: Mapping[str, str], roots: Sequence[str]) -> list[str]:
 
 def _import_xacro(source: str) -> None:
     """Refuse early, in the caller's words, when xacro is not installed."""
-    try:
-        import xacro  # noqa: F401 - only whether it imports; it runs in the child
-    except ImportError as exc:
-        raise MissingDependencyError(
-            f'{source}: expanding xacro needs the xacro package: pip install "kinechain[xacro]" '
-            f"({exc})"
-        ) from None
+    optional_import("xacro", f"{source}: expanding xacro")  # only whether it imports
 
 
 def _outside(source: str, path: str, allowed: Sequence[str]) -> XacroError:

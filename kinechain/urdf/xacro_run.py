@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from kinechain.errors import MissingDependencyError, XacroError
+from kinechain.errors import XacroError, missing_dependency
 
 __all__ = ["XacroBounds", "CHILD_SCRIPT", "run_child"]
 
@@ -142,8 +142,6 @@ def run_child(request: dict[str, Any], bounds: XacroBounds, source: str) -> tupl
     if not isinstance(report, dict):
         raise XacroError(_crash(source, proc, errors, bounds))
     if report.get("kind") == "no_xacro":
-        raise MissingDependencyError(
-            f'{source}: expanding xacro needs the xacro package: pip install "kinechain[xacro]" '
-            f"({report.get('message')})"
-        )
+        reason = f" in the child process ({report.get('message')})"
+        raise missing_dependency("xacro", f"{source}: expanding xacro", reason=reason)
     return report, text.decode("utf-8", "replace")
