@@ -145,8 +145,7 @@ def _spec(robot: Any, args: argparse.Namespace) -> Any:
 
 def _run_files(client: Any, robot: Any, plan: Any, frames: tuple, args: Any) -> tuple:
     """Warm the workers, then one task per file; ``(rows, seconds, warm seconds)``."""
-    from distributed import as_completed
-
+    from kinechain.dataset.deps import need
     from kinechain.dataset.files import poses_file
     from kinechain.dataset.poses import warm_workers
 
@@ -170,7 +169,7 @@ def _run_files(client: Any, robot: Any, plan: Any, frames: tuple, args: Any) -> 
         check_limits=not args.no_check_limits, pure=False,
     )  # fmt: skip
     bar = Progress(len(plan.files), "files")
-    for fut in as_completed(futures):
+    for fut in need("distributed").as_completed(futures):
         bar.update(fut.result())
     return bar.rows, time.perf_counter() - t0, warm
 
