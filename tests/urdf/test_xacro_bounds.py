@@ -71,6 +71,16 @@ def test_an_include_bomb_ends_at_the_wall_time_bound(tmp_path, monkeypatch):
         expand_xacro(tmp_path / "f0.xacro")
 
 
+def test_code_in_an_argument_is_under_the_same_bound(tmp_path, monkeypatch):
+    monkeypatch.setattr(xs, "XACRO_TIMEOUT_S", 1.5)
+    path = _write(
+        tmp_path / "arg.xacro", '<xacro:arg name="x" default="1"/><link name="${$(arg x)}"/>'
+    )
+    assert _link_names(expand_xacro(path)) == ("1",)
+    with pytest.raises(XacroError, match=r"did not finish within XACRO_TIMEOUT_S = 1.5 s"):
+        expand_xacro(path, {"x": "python.sum(python.range(10**12))"})  # hours of CPU
+
+
 def test_memory_is_bounded_in_the_child(tmp_path, monkeypatch):
     monkeypatch.setattr(xs, "XACRO_MAX_MEMORY_BYTES", 512 * 1024 * 1024)
     path = _write(tmp_path / "big.xacro", "<link name=\"${len('ab' * 2**29)}\"/>")  # 1 GiB str
