@@ -150,7 +150,8 @@ def _named(robot: Any, name: str) -> dict[str, float]:
             robot.name,
             list(states),
             kind="named configuration",
-            hint="the robot's SRDF names them (`kinechain robots --json` lists them)",
+            hint="the robot's SRDF names them (kinechain robots ROBOT lists them; --srdf FILE "
+            "reads an SRDF that is not beside the robot file)",
         )
     return {str(k): float(v) for k, v in states[name].items()}
 

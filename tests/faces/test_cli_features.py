@@ -220,7 +220,10 @@ def test_config_takes_the_srdf_state(capsys):
     lines = capsys.readouterr().out.splitlines()
     assert "  panda_joint1         +0.300000 rad  given" in lines
     assert "  panda_joint2         -0.785398 rad  --config default" in lines
-    one_error_line(capsys, ["fk", "panda", "--config", "defualt"], 'did you mean "default"')
+    line = one_error_line(capsys, ["fk", "panda", "--config", "defualt"], 'did you mean "default"')
+    assert line.endswith(
+        "(kinechain robots ROBOT lists them; --srdf FILE reads an SRDF that is not beside the robot file)"
+    )
 
 
 def test_robot_warnings_go_to_stderr(capsys, tmp_path):
