@@ -405,7 +405,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("P6", "snapshots/placement", "kinechain/snapshots/stand_ins.py",
            "T = np.asarray(poses[box.link].matrix) @ box.placement",
            "T = box.placement @ np.asarray(poses[box.link].matrix)",
-           ("tests/snapshots/test_snapshot_features.py",),
+           ("tests/snapshots/test_snapshot_features.py", "tests/snapshots/test_snapshot_safety.py"),
            "a stand-in placed at placement @ T_base_link, not T_base_link @ placement"),
     Mutant("F7", "faces/tour", "kinechain/tour.py",
            'return 1 if ctx["failed"] else 0', "return 0",
