@@ -128,3 +128,38 @@ def test_the_library_names_the_extra_and_an_optional_module_another_needs():
         'this call needs pyarrow, which is not installed; pip install "kinechain[dataset]" '
         '(from a clone: pip install ".[dataset]")',
     ], done.stderr
+
+
+def test_no_optional_module_is_imported_around_the_helper():
+    """Every import of an optional module goes through ``errors.optional_import`` (or the
+    records layer's ``need``, which calls it): no ``import pyarrow`` that would end in a
+    traceback. The xacro child process imports xacro itself and reports its absence."""
+    import ast
+
+    from kinechain.errors import OPTIONAL_EXTRAS
+
+    optional = {m for mods in OPTIONAL_EXTRAS.values() for m in mods}
+    package = Path(__file__).resolve().parents[2] / "kinechain"
+    raw = []
+    for path in sorted(package.rglob("*.py")):
+        if path.name == "xacro_child.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                names = [node.module or ""]
+            else:
+                continue
+            raw += [f"{path.name}:{node.lineno} {n}" for n in names if n.split(".")[0] in optional]
+    assert raw == []
+    assert optional == {
+        "pyarrow",
+        "dask",
+        "distributed",
+        "mcap",
+        "mcap_ros2",
+        "xacro",
+        "yaml",
+        "matplotlib",
+    }
