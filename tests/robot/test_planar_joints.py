@@ -160,10 +160,9 @@ def test_pinocchios_planar_joint_agrees_with_the_plane_written_out(crawler):
         f'<child link="plane"/>\n    <origin xyz="0 0 0.5" rpy="0 {math.pi / 2!r} 0"/>',
     )
     text = text.replace(
-        '<link name="chassis"/>',
-        '<link name="chassis"/><link name="plane"/><joint name="unturn" type="fixed">'
-        f'<parent link="plane"/><child link="chassis"/><origin rpy="0 {-math.pi / 2!r} 0"/>'
-        "</joint>",
+        "</robot>",
+        '<link name="plane"/><joint name="unturn" type="fixed"><parent link="plane"/>'
+        f'<child link="chassis"/><origin rpy="0 {-math.pi / 2!r} 0"/></joint></robot>',
     )
     assert text.count('link="plane"') == 2
     peer = pin.buildModelFromXML(text)
@@ -177,6 +176,19 @@ def test_pinocchios_planar_joint_agrees_with_the_plane_written_out(crawler):
         for link in crawler.link_names:
             want = data.oMf[peer.getFrameId(link, pin.BODY)].homogeneous
             np.testing.assert_allclose(poses[link].matrix, want, atol=ATOL)
+
+
+def test_the_body_inertias_follow_the_turned_plane(crawler):
+    # Pinocchio's centre of mass (its inertias, the lidar's merged into the chassis body,
+    # re-expressed in the turned joint frame) against the URDF inertials placed by fk
+    masses = {"chassis": (3.0, (0.02, -0.03, 0.04)), "lidar": (0.5, (0.01, 0, 0.02))}
+    masses["upper_arm"] = (1.0, (0.0, 0.15, 0.0))
+    data = crawler.model.createData()
+    for v in _configs(crawler, 10):
+        poses = crawler.fk(v, check_limits=False)
+        total = sum(m * (poses[link].matrix @ [*c, 1.0])[:3] for link, (m, c) in masses.items())
+        com = pin.centerOfMass(crawler.model, data, crawler.q(v, check_limits=False))
+        np.testing.assert_allclose(com, total / 4.5, atol=ATOL)
 
 
 def test_fk_batch_backends_and_the_compiled_engine_agree_with_the_oracle(crawler):
