@@ -4,8 +4,10 @@
 and of ``python -m kinechain``. The package: :mod:`~kinechain.cli.args` (argument
 types), :mod:`~kinechain.cli.output` (stdout guarding, JSON), :mod:`~kinechain.cli.errors`
 (library messages in the CLI's words), :mod:`~kinechain.cli.joints` (robots and joint
-values), ``commands_*`` (one function per subcommand, with its parser), and
-:mod:`~kinechain.cli.parser`.
+values), :mod:`~kinechain.cli.report` (warnings in full or summarised),
+:mod:`~kinechain.cli.sensors` (the sensor of a call), :mod:`~kinechain.cli.robot_info`
+(``kinechain robots ROBOT``), ``commands_*`` (one function per subcommand, with its
+parser), and :mod:`~kinechain.cli.parser`.
 
 Its promise: every user error prints exactly one line on stderr,
 ``kinechain COMMAND: error: MESSAGE``, and exits 2 (:data:`EXIT_USAGE`). User errors
