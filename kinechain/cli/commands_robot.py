@@ -53,7 +53,7 @@ def _cmd_robot(args: argparse.Namespace) -> int:
     """``kinechain robots ROBOT``: one robot inspected (:mod:`kinechain.cli.robot_info`)."""
     from kinechain.cli.robot_info import print_robot, robot_json
 
-    info = robot_json(load_robot(args.robot, args))
+    info = robot_json(load_robot(args.robot, args), args.robot)
     if args.json:
         print_json(info)
     else:

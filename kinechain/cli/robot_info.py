@@ -36,9 +36,10 @@ def _value_unit(robot: Any, name: str) -> str:
     return "m" if slot is not None and slot.type == "prismatic" else "rad"
 
 
-def _files(robot: Any) -> dict[str, str | None]:
-    """Where the robot came from: its URDF, its SRDF and (registry robots declaring
-    sensors) the sensors file; ``None`` for what it has not."""
+def _files(robot: Any, given: str | None) -> dict[str, str | None]:
+    """Where the robot came from: its URDF (the file ``given`` on the command line for a
+    xacro file, whose expansion is text), its SRDF and (registry robots declaring sensors)
+    the sensors file; ``None`` for what it has not."""
     from kinechain.robot.registry import kinechain_robots_dir
 
     entry = robot.entry
@@ -47,6 +48,8 @@ def _files(robot: Any) -> dict[str, str | None]:
     if entry is not None and entry.sensors:
         sensors = str(kinechain_robots_dir() / "sensors.json")
     urdf = str(entry.urdf) if entry is not None else robot.urdf.source
+    if entry is None and urdf.startswith("<") and given is not None:
+        urdf = given  # expanded xacro: the file it was expanded from
     return {"urdf": urdf, "srdf": None if srdf is None else str(srdf), "sensors": sensors}
 
 
@@ -98,8 +101,9 @@ def _intrinsics(intrinsics: Any) -> dict[str, Any]:
     return out
 
 
-def robot_json(robot: Any) -> dict[str, Any]:
-    """The inspection of ``robot`` as plain JSON values (see the module docstring)."""
+def robot_json(robot: Any, given: str | None = None) -> dict[str, Any]:
+    """The inspection of ``robot`` as plain JSON values (see the module docstring);
+    ``given``: the robot as named on the command line."""
     entry = robot.entry
     frames = [{"name": f.name, "kind": f.kind} for f in robot.layout.frames]
     return {
@@ -117,7 +121,7 @@ def robot_json(robot: Any) -> dict[str, Any]:
         "frames": frames,
         "sensors": [_sensor_row(s) for s in robot.sensors.values()],
         "named_configurations": {k: dict(v) for k, v in robot.named_configurations.items()},
-        "files": _files(robot),
+        "files": _files(robot, given),
         "warnings": len(robot.warnings),
     }
 

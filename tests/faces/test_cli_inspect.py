@@ -158,3 +158,20 @@ def test_load_options_without_a_robot_are_refused(capsys, tmp_path):
         "kinechain robots: error: --srdf, --xacro-arg and --package-dir go with a robot to "
         "inspect: kinechain robots ROBOT --srdf FILE"
     ]
+
+
+def test_a_xacro_file_names_the_file_it_was_expanded_from(capsys, tmp_path):
+    path = tmp_path / "arm.urdf.xacro"
+    path.write_text(
+        '<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+        '<xacro:property name="l" value="0.5"/><link name="base"/><link name="b"/>'
+        '<joint name="j" type="prismatic"><parent link="base"/><child link="b"/>'
+        '<origin xyz="${l} 0 0"/><limit lower="-0.1" upper="0.2" effort="1" velocity="1"/>'
+        "</joint></robot>"
+    )
+    out = run_json(capsys, ["robots", str(path), "--json"])
+    assert out["files"]["urdf"] == str(path)
+    assert out["joints"] == [
+        {"name": "j", "type": "prismatic", "unit": "m", "lower": -0.1, "upper": 0.2,
+         "mimic": None, "parent": "base", "child": "b"}
+    ]  # fmt: skip
