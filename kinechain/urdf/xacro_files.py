@@ -269,14 +269,16 @@ def _check_args(source: str, xacro_args: Mapping[str, Any] | None) -> dict[str, 
     for k, v in xacro_args.items():
         if not isinstance(k, str) or not re.fullmatch(r"[A-Za-z_][\w.-]*", k):
             raise URDFError(f"{source}: xacro argument name {k!r} is not a valid xacro name")
-        out[k] = (
-            v
-            if isinstance(v, str)
-            else ("true" if v else "false")
-            if isinstance(v, bool)
-            else str(v)
-        )
+        out[k] = _xacro_value(v)
     return out
+
+
+def _xacro_value(value: Any) -> str:
+    """An argument value as xacro reads it: a bool as ``"true"``/``"false"`` (xacro's
+    spelling; Python's ``"True"`` would be another string), a str as it is, else ``str``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return value if isinstance(value, str) else str(value)
 
 
 def _read(path: str | os.PathLike[str]) -> tuple[str, str | None]:
@@ -322,14 +324,21 @@ def xacro_expansion(
                "mapping": mapping, "roots": roots, "allowed": allowed}  # fmt: skip
     bounds = _bounds()
     report, out = run_child(request, bounds, source)
-    if not report.get("ok"):
-        raise _error(source, report, _known(mapping, roots), bounds, allowed) from None
-    warnings = [
-        f"{where or source}: xacro: {str(m).removeprefix('warning: ')}"
-        for where, m in report["warnings"]
-    ]
-    warnings += _unused_args(source, args, report.get("names", []))
-    includes = tuple(str(f) for f in report["includes"])
+    try:
+        if not report.get("ok"):
+            raise _error(source, report, _known(mapping, roots), bounds, allowed)
+        warnings = [
+            f"{where or source}: xacro: {str(m).removeprefix('warning: ')}"
+            for where, m in report["warnings"]
+        ]
+        warnings += _unused_args(source, args, [str(n) for n in report.get("names", [])])
+        includes = tuple(str(f) for f in report["includes"])
+    except XacroError:
+        raise
+    except (KeyError, TypeError, ValueError):  # a report the file's code wrote itself
+        raise XacroError(
+            f"{source}: xacro: the expansion process sent a malformed report"
+        ) from None
     return XacroExpansion(out, source, tuple(warnings), includes, package_search_dirs(package_dirs))
 
 

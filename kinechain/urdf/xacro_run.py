@@ -94,13 +94,16 @@ def _crash(source: str, proc: subprocess.Popen[bytes], err: bytes, bounds: Xacro
         except ValueError:
             name = f"signal {-code}"
         why = {
-            "SIGXFSZ": f"it wrote more than {bounds.max_output_bytes + bounds.max_report_bytes} "
-            "bytes (the output bound, MAX_URDF_BYTES + XACRO_MAX_REPORT_BYTES)",
             "SIGXCPU": "it used more CPU time than the wall-time bound XACRO_TIMEOUT_S",
         }.get(name, f"it was killed by {name}")
     else:
         why = f"it exited with status {code}"
     tail = " ".join(err.decode("utf-8", "replace").split())[-300:]
+    if "File too large" in tail:  # EFBIG: Python ignores SIGXFSZ, so RLIMIT_FSIZE fails writes
+        why += (
+            f": it wrote more than {bounds.max_output_bytes + bounds.max_report_bytes} bytes "
+            "(the output bound, MAX_URDF_BYTES + XACRO_MAX_REPORT_BYTES)"
+        )
     return f"{source}: xacro: the expansion process ended without a result: {why}" + (
         f" ({tail})" if tail else ""
     )

@@ -13,7 +13,7 @@ import pytest
 import kinechain.urdf.xacro_files as xs
 from kinechain.cli import main
 from kinechain.errors import XacroError
-from kinechain.urdf import read_urdf
+from kinechain.urdf import read_urdf, xacro_run
 from kinechain.urdf.xacro_files import expand_xacro
 
 pytest.importorskip("xacro")
@@ -202,3 +202,43 @@ def test_text_reads_only_under_the_current_directory(tmp_path, monkeypatch):
     outside = f'<robot name="t" {NS}><xacro:include filename="../other.xacro"/></robot>'
     with pytest.raises(XacroError, match=f'reads "{tmp_path / "other.xacro"}"'):
         expand_xacro(outside)
+
+
+# --------------------------------------------------------------------------- the child itself
+
+#: Stand-ins for a child whose file's code escaped: it writes past the output bound (under
+#: the real child's limits), is killed, or forges its report.
+_CHILDREN = {
+    "writes-too-much": (
+        "import json, sys\n"
+        f"sys.path.insert(0, {str(xacro_run.CHILD_SCRIPT.parent)!r})\n"
+        "import xacro_child\n"
+        "xacro_child.limit(json.loads(sys.stdin.buffer.read()))\n"
+        "sys.stdout.buffer.write(b'x' * 5000)\n",
+        ": it wrote more than 3000 bytes (the output bound, MAX_URDF_BYTES + "
+        "XACRO_MAX_REPORT_BYTES)",
+    ),
+    "killed": (
+        "import os, signal\nos.kill(os.getpid(), signal.SIGKILL)\n",
+        "the expansion process ended without a result: it was killed by SIGKILL",
+    ),
+    "forged-report": (
+        'import sys\nsys.stdin.read()\nprint(\'{"ok": true, "warnings": 5}\')\n',
+        "xacro: the expansion process sent a malformed report",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(_CHILDREN))
+def test_a_child_that_breaks_its_protocol_is_a_xacro_error(tmp_path, monkeypatch, case):
+    script, fragment = _CHILDREN[case]
+    child = tmp_path / "child.py"
+    child.write_text(script)
+    monkeypatch.setattr(xacro_run, "CHILD_SCRIPT", child)
+    monkeypatch.setattr(xs, "MAX_URDF_BYTES", 2000)
+    monkeypatch.setattr(xs, "XACRO_MAX_REPORT_BYTES", 1000)
+    path = _write(tmp_path / "r.xacro", '<link name="a"/>')
+    with pytest.raises(XacroError) as info:
+        expand_xacro(path)
+    assert str(info.value).startswith(f"{path}: xacro: ")
+    assert fragment in str(info.value), str(info.value)
