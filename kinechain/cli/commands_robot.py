@@ -68,9 +68,9 @@ def cmd_robots(args: argparse.Namespace) -> int:
 
     if args.robot is not None:
         return _cmd_robot(args)
-    if args.srdf or args.xacro_arg or args.package_dir:
+    if args.srdf or args.xacro_arg or args.package_dir or getattr(args, "xacro", False):
         raise ConfigurationError(
-            "--srdf, --xacro-arg and --package-dir go with a robot to inspect: "
+            "--srdf, --xacro, --xacro-arg and --package-dir go with a robot to inspect: "
             "kinechain robots ROBOT --srdf FILE"
         )
 

@@ -152,12 +152,13 @@ def test_a_floating_base_robot_and_a_robot_file(capsys, tmp_path):
 
 
 def test_load_options_without_a_robot_are_refused(capsys, tmp_path):
-    assert main(["robots", "--srdf", str(ROBOTS / "sensors.json")]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert err == [
-        "kinechain robots: error: --srdf, --xacro-arg and --package-dir go with a robot to "
-        "inspect: kinechain robots ROBOT --srdf FILE"
-    ]
+    for flag in (["--srdf", str(ROBOTS / "sensors.json")], ["--xacro"], ["--xacro-arg", "a=1"]):
+        assert main(["robots", *flag]) == 2
+        err = capsys.readouterr().err.splitlines()
+        assert err == [
+            "kinechain robots: error: --srdf, --xacro, --xacro-arg and --package-dir go with a "
+            "robot to inspect: kinechain robots ROBOT --srdf FILE"
+        ]
 
 
 def test_a_xacro_file_names_the_file_it_was_expanded_from(capsys, tmp_path):
