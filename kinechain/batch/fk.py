@@ -99,9 +99,8 @@ def fk_batch(
         ConfigurationError: Q of the wrong shape, not real numbers (complex, boolean,
             string, object), a NaN/inf or a value beyond ``MAX_MAGNITUDE`` even with
             ``check_limits=False`` (the first bad row and joint named), base_poses of the
-            wrong shape or on a fixed base, an unknown backend, or a robot with a joint
-            no column of ``Q`` drives (none a Robot builds: a planar joint's coordinates
-            are three columns).
+            wrong shape or on a fixed base, an unknown backend, or a joint no column of
+            ``Q`` drives (none a Robot builds: a planar joint has three).
         JointLimitError: a value outside its limits (the first bad row and joint named).
         NotRigidError: a base pose that is not a rigid transform (its row named).
         FrameNotFoundError: an unknown frame (with suggestions).
