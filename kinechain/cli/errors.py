@@ -45,6 +45,8 @@ def within_limits_only(command: str | None) -> str:
 #: (pattern, replacement, commands it applies to or None for all).
 _RULES: tuple[tuple[re.Pattern[str], str, frozenset[str] | None], ...] = (
     (re.compile(r"unit=[\"'](\w+)[\"']"), r"--unit \1", _ANY),
+    (re.compile(r"convention=[\"'](optical|body)[\"']"), r"--camera-convention \1", _ANY),
+    (re.compile(r"T_parent_sensor places"), "--sensor-rpy places", _ANY),
     (re.compile(r"meshes=[\"'](\w+)[\"']"), r"--meshes \1", _ANY),
     (
         re.compile(r"Pass allow_untrusted=True to get the result with trusted=False"),

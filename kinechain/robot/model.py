@@ -223,19 +223,25 @@ class Robot(RobotCore):
         *,
         intrinsics: Any = None,
         max_range: float | None = None,
+        convention: str | None = None,
     ) -> Any:
         """Attach a sensor frame ``name`` to frame ``parent`` by ``T_parent_sensor`` [m]
         (labelled ``to_frame=parent, from_frame=name``), optionally with camera
         ``intrinsics`` (:class:`~kinechain.sensing.cameras.CameraIntrinsics`) and the
-        largest plausible detection distance ``max_range`` [m] (cameras: 20 m). Returns the
+        largest plausible detection distance ``max_range`` [m] (cameras: 20 m). A camera's
+        frame is its optical frame (z forward, x right, y down): ``convention="optical"``
+        says ``T_parent_sensor`` places it, ``convention="body"`` that it places the
+        camera's ROS body frame (x forward; R_BODY_OPTICAL is appended). Returns the
         :class:`~kinechain.sensing.sensors.Sensor`. Thread-safe. Raises
-        :class:`SensorError` (name taken), :class:`FrameNotFoundError` (unknown parent),
-        :class:`FrameMismatchError` (labels). See :func:`kinechain.sensing.sensors.attach_sensor`."""
+        :class:`SensorError` (name taken, a camera on a body frame), :class:`FrameNotFoundError`
+        (unknown parent), :class:`FrameMismatchError` (labels). See
+        :func:`kinechain.sensing.sensors.attach_sensor`."""
         from kinechain.sensing.sensors import attach_sensor
 
         return attach_sensor(
-            self, name, parent, T_parent_sensor, intrinsics=intrinsics, max_range=max_range
-        )
+            self, name, parent, T_parent_sensor, intrinsics=intrinsics, max_range=max_range,
+            convention=convention,
+        )  # fmt: skip
 
     def resolve(
         self,

@@ -1,16 +1,19 @@
 """Small array helpers shared by the sensing modules: read-only results (the ground's
-:func:`kinechain.arrays.readonly`), row lists in messages, the real-dtype check, and the quiet error state of the vectorised kernels."""
+:func:`kinechain.arrays.readonly`), row lists in messages, the real-dtype check, the quiet error state of the vectorised
+kernels, and warnings issued at the caller's line (:func:`issue_warnings`)."""
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from kinechain.arrays import MAX_LISTED_ROWS, readonly
-from kinechain.errors import ShapeError
+from kinechain.errors import ShapeError, warn
 
-__all__ = ["readonly", "frozen", "rows_message", "check_real", "quiet"]
+__all__ = ["readonly", "frozen", "rows_message", "check_real", "quiet", "issue_warnings"]
 
 
 def frozen(a: np.ndarray) -> np.ndarray:
@@ -35,3 +38,21 @@ def check_real(a: np.ndarray, what: str) -> None:
 def quiet() -> Any:
     """Silence numpy's NaN/overflow warnings: the kernels detect non-finite results."""
     return np.errstate(invalid="ignore", over="ignore")
+
+
+def _ours(module: str) -> bool:
+    return module == "kinechain" or module.startswith("kinechain.")
+
+
+def issue_warnings(messages: Sequence[str]) -> None:
+    """Issue each message as a :class:`~kinechain.errors.KinechainWarning` attributed to
+    the first caller outside kinechain (so the user's line is shown, and Python's "once
+    per location" filter counts the user's calls, not one line of ours)."""
+    if not messages:
+        return
+    frame = sys._getframe(1)  # our caller; for warnings.warn: 1 is warn, 2 this function
+    level = 3
+    while frame.f_back is not None and _ours(frame.f_globals.get("__name__", "")):
+        frame = frame.f_back
+        level += 1
+    warn(messages, stacklevel=level)

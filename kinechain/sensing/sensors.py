@@ -3,8 +3,15 @@
 A sensor is a frame rigidly attached to a parent link by ``T_parent_sensor``; once
 attached, ``fk``, ``transform`` and the CLI see it like any link. The Robot stores the
 record as it is (``robot.sensors``) and reads only its ``name``, ``parent`` and
-``T_parent_sensor``. Camera frames are *optical* frames: z forward, x right, y down
-(OpenCV, ROS ``*_optical_frame``).
+``T_parent_sensor``.
+
+A camera's frame (a sensor with intrinsics) is its *optical* frame: z forward, x right,
+y down (OpenCV, ROS ``*_optical_frame``), never a ROS body frame such as ``camera_link``
+(x forward). The convention is part of the sensor: ``attach_sensor(..., convention=...)``
+says what ``T_parent_sensor`` places (``"optical"``, or ``"body"``: kinechain appends
+:data:`R_BODY_OPTICAL`); without it, a camera on a frame known to be a body frame is
+refused, and one whose names say nothing is taken as optical with a warning
+(:mod:`kinechain.sensing.optical` has the rules).
 
 Detections are resolved out of sensor frames by :mod:`kinechain.sensing.resolve`
 (re-exported here: ``resolve``, ``resolve_batch``, ``resolve_pixels``, ``Resolution``).
@@ -20,7 +27,9 @@ import numpy as np
 
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import FrameMismatchError, SensorError, UnitMismatchError
+from kinechain.sensing.arrays import issue_warnings
 from kinechain.sensing.cameras import CameraIntrinsics
+from kinechain.sensing.optical import R_BODY_OPTICAL, camera_convention
 from kinechain.sensing.resolution import Resolution
 from kinechain.sensing.resolve import resolve, resolve_batch, resolve_pixels
 from kinechain.transform import Transform
@@ -38,11 +47,6 @@ __all__ = [
     "CAMERA_MAX_RANGE_M",
 ]
 
-#: Rotation from a camera's optical frame (z forward, x right, y down) into the ROS body
-#: frame of its link (x forward, y left, z up): rpy (-pi/2, 0, -pi/2). ``R_body_optical``.
-R_BODY_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-R_BODY_OPTICAL.flags.writeable = False
-
 #: A camera's maximum range when none is declared [m]: detections farther from the camera
 #: are flagged in ``Resolution.warnings`` (typically millimetres given as metres).
 CAMERA_MAX_RANGE_M = 20.0
@@ -56,6 +60,12 @@ class Sensor:
         intrinsics: the camera model of a camera (:class:`CameraIntrinsics`), else None.
         max_range: the largest plausible distance of a detection from the sensor [m];
             default :data:`CAMERA_MAX_RANGE_M` for cameras, None (no check) otherwise.
+        convention: ``"optical"`` when the sensor frame is known to be a camera optical
+            frame (z forward, x right, y down), None when nothing says so. Given
+            ``"body"``, ``T_parent_sensor`` is taken as the camera's body frame and
+            :data:`R_BODY_OPTICAL` is appended, so the record holds the optical frame and
+            ``"optical"``. A camera on a frame known to be a body frame is refused
+            (:func:`~kinechain.sensing.optical.camera_convention`).
     """
 
     name: str
@@ -63,9 +73,16 @@ class Sensor:
     T_parent_sensor: Transform
     intrinsics: CameraIntrinsics | None = None
     max_range: float | None = None
+    convention: str | None = None
 
     def __post_init__(self) -> None:
         check_record(self.name, self.parent, self.T_parent_sensor)
+        camera = self.intrinsics is not None
+        T, conv, _ = camera_convention(
+            self.name, self.parent, self.T_parent_sensor, self.convention, camera
+        )  # its warning is attach_sensor's to issue
+        object.__setattr__(self, "T_parent_sensor", T)
+        object.__setattr__(self, "convention", conv)
         r = self.max_range
         if r is None:
             if self.intrinsics is not None:
@@ -139,6 +156,7 @@ def attach_sensor(
     *,
     intrinsics: CameraIntrinsics | None = None,
     max_range: float | None = None,
+    convention: str | None = None,
 ) -> Sensor:
     """Attach a sensor frame ``name`` to link ``parent`` of ``robot``.
 
@@ -146,9 +164,18 @@ def attach_sensor(
         T_parent_sensor: labelled ``to_frame=parent, from_frame=name``, in metres.
         intrinsics: a camera's model (lens distortion included), or None.
         max_range: the largest plausible detection distance [m] (default 20 m for a camera).
+        convention: what ``T_parent_sensor`` places: ``"optical"``, the camera's optical
+            frame (z forward, x right, y down); ``"body"``, its ROS body frame (x forward,
+            y left, z up), to which :data:`R_BODY_OPTICAL` is appended (``T_parent_sensor
+            @ [R_BODY_OPTICAL | 0]``: the sensor frame is then the optical frame). None:
+            a camera on a frame whose name (``*_link``, ``*_frame``), or whose parent's
+            with no rotation of its own, says body frame is refused; a name ending in
+            ``_optical_frame`` / ``_optical`` is optical; any other camera frame is taken
+            as optical with a :class:`~kinechain.errors.KinechainWarning`.
 
     Raises :class:`SensorError` when ``name`` collides with an existing frame (or
-    ``max_range`` is not positive), :class:`FrameNotFoundError` when ``parent`` does not
+    ``max_range`` is not positive, or a camera frame is a body frame, or ``convention``
+    is not one of those), :class:`FrameNotFoundError` when ``parent`` does not
     exist, and :class:`FrameMismatchError` when ``T_parent_sensor`` is not labelled
     ``to_frame=parent, from_frame=name``.
 
@@ -158,9 +185,13 @@ def attach_sensor(
     _check_attachment(robot, name, parent, T_parent_sensor)
     if intrinsics is not None and not isinstance(intrinsics, CameraIntrinsics):
         raise SensorError(f'sensor "{name}": intrinsics must be CameraIntrinsics or None')
-    sensor = Sensor(name, parent, T_parent_sensor, intrinsics, max_range)
+    T, conv, warnings = camera_convention(
+        name, parent, T_parent_sensor, convention, intrinsics is not None
+    )
+    sensor = Sensor(name, parent, T, intrinsics, max_range, conv)
     # the robot checks the name again under its lock, and publishes the frame and the
     # sensor together: threads computing meanwhile never see half of it
+    issue_warnings(warnings)  # first: a warning raised as an error attaches nothing
     robot.add_sensor(sensor)
     return sensor
 
@@ -169,7 +200,11 @@ def attach_declared_sensors(robot: Any, entry: Any) -> None:
     """Attach the sensors ``robots/sensors.json`` declares for registry ``entry`` (its
     ``sensors``: dicts with ``name``, ``parent``, ``xyz`` [m], ``rpy`` [rad],
     ``optical_from_body``, ``intrinsics`` (``CameraIntrinsics`` keywords, distortion
-    included) and ``max_range`` [m])."""
+    included) and ``max_range`` [m]).
+
+    The file declares its cameras' frames optical: a camera's ``xyz`` / ``rpy`` place its
+    optical frame (``convention="optical"``), or with ``optical_from_body`` its body frame
+    (``convention="body"``: R_BODY_OPTICAL appended)."""
     for decl in entry.sensors:
         d: dict[str, Any] = dict(decl)
         T = Transform.from_xyz_rpy(
@@ -178,10 +213,14 @@ def attach_declared_sensors(robot: Any, entry: Any) -> None:
             to_frame=d["parent"],
             from_frame=d["name"],
         )
-        if d.get("optical_from_body"):
-            R_opt = Transform(R_BODY_OPTICAL, (0, 0, 0), to_frame=d["name"], from_frame=d["name"])
-            T = Transform.from_rigid(np.array(T.matrix @ R_opt.matrix), d["parent"], d["name"], "m")
         intr = CameraIntrinsics(**d["intrinsics"]) if "intrinsics" in d else None
+        conv = "body" if d.get("optical_from_body") else ("optical" if intr else None)
         attach_sensor(
-            robot, d["name"], d["parent"], T, intrinsics=intr, max_range=d.get("max_range")
+            robot,
+            d["name"],
+            d["parent"],
+            T,
+            intrinsics=intr,
+            max_range=d.get("max_range"),
+            convention=conv,
         )
