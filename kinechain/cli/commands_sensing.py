@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -28,7 +29,7 @@ from kinechain.cli.joints import (
 )
 from kinechain.cli.output import print_json, say
 from kinechain.cli.sensors import add_sensor_args, sensor_for_call, user_names
-from kinechain.errors import ConfigurationError
+from kinechain.errors import ConfigurationError, KinechainWarning
 
 __all__ = ["add_sensing_commands", "cmd_project", "cmd_resolve"]
 
@@ -143,7 +144,10 @@ def cmd_resolve(args: argparse.Namespace) -> int:
     """``kinechain resolve``: exit 0, or 1 for an untrusted result with ``--allow-untrusted``."""
     robot = load_robot(args.robot, args)
     joints = joint_values(robot, args)
-    res = _resolve(robot, args, joints)
+    with warnings.catch_warnings():
+        # the library issues res.warnings through Python's warnings too: printed once, below
+        warnings.simplefilter("ignore", KinechainWarning)
+        res = _resolve(robot, args, joints)
     for warning in res.warnings:
         say(f"warning: {user_names(cli_message(warning, 'resolve'), args)}")
     if args.json:

@@ -40,7 +40,9 @@ class Resolution:
             shape (3, 3) for one point or (N, 3, 3), when noise was given (see
             :mod:`kinechain.sensing.covariance`), else ``None``.
         warnings: plausibility warnings, one line each (e.g. a detection farther from the
-            sensor than its ``max_range``, with the unit that would make it plausible).
+            sensor than its ``max_range``, with the unit that would make it plausible);
+            ``resolve``, ``resolve_batch`` and ``resolve_pixels`` also issue each one as a
+            :class:`~kinechain.errors.KinechainWarning` (filter it, or raise on it).
         pixel_round_trip_error: for pixel detections, the largest pixel round trip
             ``|project(back_project(uv)) - uv|`` [px] over every pixel (the undistortion's
             part of the epsilon gate); ``None`` for points.

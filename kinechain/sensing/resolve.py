@@ -35,7 +35,7 @@ import numpy as np
 
 from kinechain.batch.fk import fk_batch
 from kinechain.errors import FrameNotFoundError, SensorError, ShapeError, UntrustedTransformError
-from kinechain.sensing.arrays import quiet, readonly, rows_message
+from kinechain.sensing.arrays import issue_warnings, quiet, readonly, rows_message
 from kinechain.sensing.lookup import check_declared_frame, check_target, find_sensor, relative_batch
 from kinechain.sensing.options import Noise, Request, StateSource, grouped
 from kinechain.sensing.propagation import pixel_point_covariance, resolved_covariance
@@ -90,7 +90,8 @@ def resolve(
         noise, state: the groups whole, instead of their keywords.
 
     Returns:
-        A :class:`Resolution` (points in metres; ``warnings`` for implausible distances).
+        A :class:`Resolution` (points in metres; ``warnings`` for implausible distances,
+        each also issued as a :class:`~kinechain.errors.KinechainWarning`).
 
     Raises:
         SensorError: unknown sensor. FrameMismatchError: ``frame`` not the sensor's, a
@@ -111,7 +112,8 @@ def resolve(
 def resolve_request(
     robot: Any, points: Any, req: Request, state: StateSource, noise: Noise
 ) -> Resolution:
-    """:func:`resolve` on its grouped values."""
+    """:func:`resolve` on its grouped values; its warnings are kept on the result and issued
+    as :class:`~kinechain.errors.KinechainWarning` at the caller's line."""
     s = find_sensor(robot, req.sensor)
     check_declared_frame(req.frame, s.name)
     scale = unit_scale(req.unit)
@@ -135,6 +137,7 @@ def resolve_request(
             robot, where, p * scale, single, scale, noise, state, index
         )
     extra["warnings"] = range_warnings(s, p, scale, req.unit)
+    issue_warnings(extra["warnings"])
     return Resolution(pts, chain.target, s.name, eps, trusted, T, row, **extra)
 
 
@@ -206,7 +209,7 @@ def resolve_batch(
     with quiet():
         rt = apply_many(Ms, index, p, scale)
     pts, eps, row, trusted = gate(p, False, rt, (target, s.name), allow_untrusted)
-    return Resolution(
+    res = Resolution(
         pts,
         target,
         s.name,
@@ -218,6 +221,8 @@ def resolve_batch(
         transform_index=readonly(index),
         warnings=range_warnings(s, p, scale, unit),
     )
+    issue_warnings(res.warnings)
+    return res
 
 
 def _batch_transforms(

@@ -4,10 +4,14 @@ grouped values of ``resolve`` (Noise, StateSource) stand in for their keywords."
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import warnings
+
 import numpy as np
 import pytest
 
-from kinechain.errors import ConfigurationError, SensorError
+from kinechain.errors import ConfigurationError, KinechainWarning, SensorError
 from kinechain.sensing.options import Noise, StateSource
 from kinechain.sensing.resolve import resolve
 from kinechain.sensing.sensors import CAMERA_MAX_RANGE_M, attach_sensor
@@ -83,3 +87,43 @@ def test_grouped_values_equal_their_keywords(ur5):
         resolve(ur5, p, sensor="wrist_camera", joint_sigma=0.1, noise=Noise(joint_sigma=0.002))
     with pytest.raises(ConfigurationError, match=r"state= must be a StateSource"):
         resolve(ur5, p, sensor="wrist_camera", state={"joints": TOUR_JOINTS})
+
+
+# ------------------------------------------------ the same warnings through Python's warnings
+MM_AS_M = [120, -50, 310]  # millimetres given as metres: 336.2 m from the camera
+
+
+def test_plausibility_warnings_are_python_warnings_too(ur5):
+    """Each line of ``Resolution.warnings`` is also a KinechainWarning, attributed to the
+    caller's line (this file), from resolve, resolve_batch and resolve_pixels."""
+    calls = {
+        "resolve": lambda: ur5.resolve(MM_AS_M, sensor="wrist_camera", joints=TOUR_JOINTS),
+        "resolve_batch": lambda: ur5.resolve_batch(
+            [MM_AS_M], [list(TOUR_JOINTS.values())], sensor="wrist_camera"
+        ),
+        # the principal point 336.2 m deep: (0, 0, 336.2) in the optical frame
+        "resolve_pixels": lambda: ur5.resolve_pixels([320.0, 240.0], 336.2, sensor="wrist_camera"),
+    }
+    for name, call in calls.items():
+        with pytest.warns(KinechainWarning) as record:
+            res = call()
+        assert [str(w.message) for w in record] == list(res.warnings), name
+        assert "lie up to 336.2 m" in res.warnings[0], name
+        assert record[0].filename == __file__, name
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", KinechainWarning)
+        with pytest.raises(KinechainWarning, match="were they given in millimetres"):
+            ur5.resolve(MM_AS_M, sensor="wrist_camera", joints=TOUR_JOINTS)
+        ur5.resolve([0.1, 0.0, 1.0], sensor="wrist_camera")  # a plausible point: no warning
+
+
+def test_the_cli_prints_a_sensing_warning_once():
+    """The CLI prints ``res.warnings`` itself, in its words; Python's copy is silenced."""
+    argv = ["resolve", "ur5_camera", "--sensor", "wrist_camera", "--point", "120,-50,310"]
+    run = subprocess.run(
+        [sys.executable, "-m", "kinechain", *argv], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 0, run.stderr
+    lines = [line for line in run.stderr.splitlines() if "336.2 m" in line]
+    assert len(lines) == 1 and lines[0].startswith("warning: 1 detection(s)"), run.stderr
+    assert "pass --unit mm" in lines[0] and "KinechainWarning" not in run.stderr
