@@ -62,7 +62,9 @@ def _joint_rows(robot: Any) -> list[dict[str, Any]]:
         if info.mimic is not None:
             leader, multiplier, offset = info.mimic
             mimic = {"joint": leader, "multiplier": multiplier, "offset": offset}
-        parent, child = links.get(name, (None, None))
+        parent, child = links.get(
+            info.planar or name, (None, None)
+        )  # a planar coordinate: its joint
         rows.append(
             {
                 "name": name,

@@ -279,3 +279,11 @@ def test_cli_fk_takes_the_coordinates(capsys):
     assert [out["joints"][n] for n in COORDINATES] == [0.4, 0.1, pytest.approx(math.pi / 2)]
     want = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0.1], [0, 1, 0, 0.1], [0, 0, 0, 1]])
     np.testing.assert_allclose(out["frames"]["chassis"]["matrix"], want, atol=ATOL)
+
+
+def test_cli_robots_names_the_planar_joints_links(capsys):
+    assert main(["robots", str(WALL_CRAWLER), "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)["joints"]}
+    for n in COORDINATES:  # each coordinate moves the planar joint's child in its parent
+        assert (rows[n]["parent"], rows[n]["child"]) == ("world", "chassis")
+    assert [rows[n]["unit"] for n in COORDINATES] == ["m", "m", "rad"]
