@@ -62,9 +62,8 @@ def _joint_rows(robot: Any) -> list[dict[str, Any]]:
         if info.mimic is not None:
             leader, multiplier, offset = info.mimic
             mimic = {"joint": leader, "multiplier": multiplier, "offset": offset}
-        parent, child = links.get(
-            info.planar or name, (None, None)
-        )  # a planar coordinate: its joint
+        # a planar joint's coordinate moves that joint's child
+        parent, child = links.get(info.planar or name, (None, None))
         rows.append(
             {
                 "name": name,
