@@ -99,6 +99,11 @@ def test_the_caller_s_environment_does_not_reach_the_file(tmp_path, monkeypatch)
     path = _write(tmp_path / "env2.xacro", '<link name="$(env KC_XACRO_SECRET)"/>')
     with pytest.raises(XacroError, match="environment variable 'KC_XACRO_SECRET' is not set"):
         expand_xacro(path)
+    # the one variable the interpreter may need to start is passed, then emptied too
+    start = os.environ.get("LD_LIBRARY_PATH", "")
+    monkeypatch.setenv("LD_LIBRARY_PATH", f"{start}:/kc-xacro-test" if start else "/kc-xacro-test")
+    path = _write(tmp_path / "env3.xacro", '<link name="$(optenv LD_LIBRARY_PATH unset)"/>')
+    assert _link_names(expand_xacro(path)) == ("unset",)
 
 
 # --------------------------------------------------------------------------- namespaces
