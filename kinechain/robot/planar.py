@@ -8,7 +8,9 @@ gives it three values, in this order (:data:`~kinechain.robot.joint_types.PLANAR
 * ``NAME:x`` [m] and ``NAME:y`` [m]: the translation ``x u + y v`` along the plane's axes;
 * ``NAME:yaw`` [rad]: the rotation about n (unlimited, and wrapping, like a continuous joint),
 
-so ``T_joint_child = [R(n, yaw) | x u + y v]``. The URDF does not say which in-plane axes
+so ``T_joint_child = [R(n, yaw) | x u + y v]``. The coordinates are unlimited: a ``<limit>`` on
+a planar joint is not read (one pair of bounds means nothing for three coordinates, and
+Pinocchio's parser does not read it either). The URDF does not say which in-plane axes
 ``(u, v)`` to use; kinechain's (and its oracle's) are the images of x and y under the
 shortest rotation ``R_n`` taking z onto n (:func:`plane_rotation`): for n = z they are x and
 y, so the coordinates are Pinocchio's own ``(x, y, yaw)``; for n = -z, ``R_n`` is the half
