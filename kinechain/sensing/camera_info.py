@@ -24,7 +24,7 @@ from kinechain.sensing.calibration import (
 from kinechain.sensing.lens import DISTORTION_MODELS
 from kinechain.sensing.pixels import shown
 
-__all__ = ["camera_info_fields", "opencv_fields", "camera_info_dict"]
+__all__ = ["camera_info_fields", "opencv_fields", "camera_info_dict", "MAX_CAMERA_INFO_BYTES"]
 
 _YAML_KEYS = {
     "K": "camera_matrix",
@@ -35,6 +35,45 @@ _YAML_KEYS = {
 _YAML_SHAPES = {"K": (3, 3), "R": (3, 3), "P": (3, 4)}
 #: Largest rows or cols of a calibration YAML matrix read (D has at most 14 coefficients).
 _MAX_MATRIX_SIDE = 64
+#: Largest camera_info YAML file read [bytes]. A real one, comments included, is under
+#: 10 kB (examples/wrist_camera.yaml: 0.9 kB); parsing is linear in the text, so this bounds
+#: the work (YAML aliases, whose expansion is not, are refused).
+MAX_CAMERA_INFO_BYTES = 64 * 1024
+
+
+def _loader(yaml: Any, src: Path) -> type:
+    """PyYAML's SafeLoader refusing aliases (``*name``, ``<<: *name``): a few lines of them
+    stand for billions of values ("billion laughs"), and no camera_info uses them."""
+
+    class NoAliasLoader(yaml.SafeLoader):  # type: ignore[misc, name-defined]
+        def compose_node(self, parent: Any, index: Any) -> Any:
+            if self.check_event(yaml.AliasEvent):
+                event = self.peek_event()
+                raise SensorError(
+                    f"camera_info file {src} uses the YAML alias *{event.anchor} (line "
+                    f"{event.start_mark.line + 1}): aliases are refused, since a few of them "
+                    "can stand for billions of values; write the values out"
+                )
+            return super().compose_node(parent, index)
+
+    return NoAliasLoader
+
+
+def _read_text(p: Path) -> str:
+    """The file's text, at most MAX_CAMERA_INFO_BYTES (checked before and while reading)."""
+    try:
+        with p.open("rb") as f:
+            size = os.fstat(f.fileno()).st_size
+            data = f.read(MAX_CAMERA_INFO_BYTES + 1) if size <= MAX_CAMERA_INFO_BYTES else b""
+    except OSError as exc:
+        raise SensorError(f"camera_info file {p} cannot be read: {exc.strerror or exc}") from None
+    if size > MAX_CAMERA_INFO_BYTES or len(data) > MAX_CAMERA_INFO_BYTES:
+        raise SensorError(
+            f"camera_info file {p} is {max(size, len(data))} bytes, more than the "
+            f"MAX_CAMERA_INFO_BYTES = {MAX_CAMERA_INFO_BYTES} bytes read (a camera_info file "
+            "is under 10 kB): is it the right file?"
+        )
+    return data.decode("utf-8", errors="replace")
 
 
 def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
@@ -49,17 +88,16 @@ def _read_yaml(path: str | os.PathLike) -> dict[str, Any]:
         is_file = False
     if not is_file:
         raise SensorError(f"camera_info file {p} does not exist or is not a file")
-    try:
-        text = p.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise SensorError(f"camera_info file {p} cannot be read: {exc.strerror or exc}") from None
+    text = _read_text(p)
     if text.lstrip().startswith("%YAML:1.0"):
         raise SensorError(
             f"camera_info file {p} is an OpenCV FileStorage file, not ROS camera_info YAML; "
             "read it with cv2.FileStorage and use CameraIntrinsics.from_opencv(K, D, ...)"
         )
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_loader(yaml, p))  # a SafeLoader without aliases
+    except SensorError:
+        raise  # an alias, refused
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
