@@ -129,25 +129,44 @@ def test_untrusted_far_point(capsys):
     assert out["trusted"] is False and out["round_trip_error"] > 1e-6
 
 
+#: R_body_optical by hand: the columns are the optical axes (z forward = body x, x right =
+#: -body y, y down = -body z) in camera_link's body frame (robots/sensors.json's wrist_camera)
+R_BODY_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
+
+def _oracle_point(urdf, joints: dict, p_optical: np.ndarray) -> np.ndarray:
+    T = oracle.forward_kinematics(urdf, joints)["camera_link"]
+    return T[:3, :3] @ (R_BODY_OPTICAL @ p_optical) + T[:3, 3]
+
+
 def test_joint_sigma_with_degrees_is_in_degrees(capsys):
-    """``--degrees`` applies to ``--joint-sigma`` too: 1 deg of joint noise is the covariance of
-    ``joint_sigma=radians(1)`` (the library, with the angle converted here by hand), not 1 rad."""
+    """``--degrees`` applies to ``--joint-sigma`` too: 1 deg of noise on every joint gives
+    ``sigma^2 J J^T`` with sigma = radians(1) and J = d p_world / d q, here by central
+    differences of the oracle's chain (no kinechain code), not 1 rad (3283 times more)."""
     import json
     import math
 
     from kinechain.cli import main
-    from kinechain.loading import load
 
     argv = ["resolve", "ur5_camera", "--sensor", "wrist_camera", "--point", "0.1,0,0.5"]
     argv += ["--degrees", "--joint", "shoulder_pan_joint=10", "--joint-sigma", "1", "--json"]
     assert main(argv) == 0
     got = np.array(json.loads(capsys.readouterr().out)["covariance"])
-    robot = load("ur5_camera")
-    joints = {"shoulder_pan_joint": math.radians(10)}
-    want = robot.resolve(
-        [0.1, 0, 0.5], sensor="wrist_camera", joints=joints, joint_sigma=math.radians(1)
-    ).covariance
-    np.testing.assert_allclose(got[0], want, rtol=1e-12, atol=0)
+    urdf = get_entry("ur5_camera").urdf
+    names = list(oracle.parse(urdf).independent_joint_names)
+    q = {n: 0.0 for n in names} | {"shoulder_pan_joint": math.radians(10)}
+    p, h = np.array([0.1, 0.0, 0.5]), 1e-6  # [m] in the optical frame, [rad]
+    J = np.stack(
+        [
+            (_oracle_point(urdf, q | {n: q[n] + h}, p) - _oracle_point(urdf, q | {n: q[n] - h}, p))
+            / (2 * h)
+            for n in names
+        ],
+        axis=1,
+    )  # (3, 6)
+    assert J.shape == (3, 6)
+    want = math.radians(1) ** 2 * J @ J.T
+    np.testing.assert_allclose(got[0], want, rtol=1e-6, atol=1e-15)
     # a robot with a prismatic joint: the flag cannot mean one unit for all its joints
     assert (
         main(
