@@ -99,7 +99,7 @@ def _panda_with(cam: CameraIntrinsics):
     T = Transform.from_xyz_rpy(
         (0.05, 0.0, 0.04), (0.0, 0.0, -np.pi / 2), to_frame="panda_hand", from_frame="cam"
     )
-    robot.attach_sensor("cam", "panda_hand", T, intrinsics=cam)
+    robot.attach_sensor("cam", "panda_hand", T, intrinsics=cam, convention="optical")
     return robot
 
 

@@ -53,7 +53,10 @@ def main() -> None:
     mount = Transform.from_xyz_rpy(
         (0.05, 0.0, 0.04), (0.0, 0.0, -np.pi / 2), to_frame="panda_hand", from_frame="wrist_camera"
     )
-    robot.attach_sensor("wrist_camera", "panda_hand", mount, intrinsics=camera)
+    # the mount places the camera's optical frame (z forward, x right, y down)
+    robot.attach_sensor(
+        "wrist_camera", "panda_hand", mount, intrinsics=camera, convention="optical"
+    )
 
     res = resolve_pixels(robot, PIXELS, DEPTH, sensor="wrist_camera", joints=JOINTS)
     err = np.linalg.norm(res.points - MARKERS, axis=1)

@@ -3,7 +3,8 @@ robot frames, projection into images, the time buffer, and first-order covarianc
 
 Modules, one concept each: ``cameras`` (the one camera interface, ``CameraIntrinsics``) on
 ``lens``, ``undistort``, ``calibration``, ``camera_info``, ``pixels``, ``camera_results``;
-``sensors`` (``Sensor``, ``attach_sensor``); ``resolve`` (``resolve``, ``resolve_batch``,
+``sensors`` (``Sensor``, ``attach_sensor``) on ``optical`` (a camera's frame is its optical
+frame: the convention, ``R_BODY_OPTICAL``); ``resolve`` (``resolve``, ``resolve_batch``,
 ``resolve_pixels``) on ``options``, ``sources``, ``lookup``, ``roundtrip``, ``propagation``,
 ``resolution``; ``project``; ``timebuffer`` (``StateBuffer``) on ``samples`` and ``stamps``;
 ``covariance``.
