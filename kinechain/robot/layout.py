@@ -295,7 +295,7 @@ def build_layout(
     joint when ``floating_base``). Raises :class:`RobotLoadError` if Pinocchio dropped a
     joint or link."""
     joints = _joint_slots(urdf, model, robot)
-    names = tuple(n for n, s in joints.items() if not s.mimic)  # columns in order
+    names = tuple(n for n, s in joints.items() if not s.mimic)
     lower = frozen(np.array([joints[n].lower for n in names], float))
     upper = frozen(np.array([joints[n].upper for n in names], float))
     with np.errstate(invalid="ignore"):  # inf + -inf where unlimited; masked below
@@ -331,10 +331,8 @@ def _joint_slots(urdf: UrdfRobot, model: pin.Model, robot: str) -> dict[str, Joi
     document order, a mimic joint driven by its leader (value = multiplier x leader +
     offset; the URDF reader refuses mimic chains and planar mimics)."""
     moving = [j for j in urdf.joints if JOINT_TYPES.get(j.type) and JOINT_TYPES[j.type].nv]
-    columns: dict[str, int] = {}
-    for j in moving:
-        if j.mimic is None:
-            columns.update((n, len(columns)) for n in value_names(j.name, j.type))
+    independent = [n for j in moving if j.mimic is None for n in value_names(j.name, j.type)]
+    columns = {n: k for k, n in enumerate(independent)}
     slots: dict[str, JointSlot] = {}
     for j in moving:
         jid = model.getJointId(j.name)
