@@ -180,9 +180,9 @@ class ConfigurationMap:
         if not isinstance(joints, np.ndarray) and isinstance(joints, Mapping):
             v = self._mapping_values(joints, strict)
         else:
-            if not self.scalar:  # pragma: no cover - no registry robot has these
+            if not self.scalar:  # pragma: no cover - every value is one number (planar: three)
                 raise ConfigurationError(
-                    f"{self.name} has floating or planar joints; give joint values as a dict by name"
+                    f"{self.name} has a joint of several values; give joint values by name"
                 )
             if isinstance(joints, np.ndarray) and joints.dtype == np.float64:
                 v = joints
