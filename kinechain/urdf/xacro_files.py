@@ -37,9 +37,7 @@ is its own process, so expansions in threads do not share xacro's module globals
 
 from __future__ import annotations
 
-import bisect
 import contextlib
-import math
 import os
 import re
 from collections.abc import Mapping, Sequence
@@ -73,6 +71,7 @@ _STRING_SOURCE = "<string>"
 XACRO_MARKERS = ("$(", "${", "<xacro:")
 _COMMENT = re.compile(r"<!--.*?(?:-->|\Z)", re.S)
 _MARKER = re.compile(r"\$\(|\$\{|<xacro:")
+_NOT_READ = re.compile(r"<(gazebo|transmission)\b(?:[^>]*/>|.*?</\1\s*>)", re.S)
 
 PackageDirs = Mapping[str, "str | os.PathLike[str]"] | Sequence["str | os.PathLike[str]"]
 
@@ -113,15 +112,17 @@ def looks_like_xacro(text: str) -> bool:
 
 
 def xacro_sign(text: str) -> tuple[int, str] | None:
-    """The first sign of unexpanded xacro outside comments: ``(line, the text there)``
-    (``(3, '<xacro:macro name="arm"')``), or None where :func:`looks_like_xacro` is False."""
-    spans = [m.span() for m in _COMMENT.finditer(text)] if "<!--" in text else []
+    """The first sign of unexpanded xacro that touches the robot: ``(line, the text there)``
+    (``(3, '<xacro:macro name="arm"')``), or None. Comments never count, and a ``$(...)`` or
+    ``${...}`` inside ``<gazebo>`` or ``<transmission>`` does not either: simulator plugin
+    settings of real URDFs hold them, and kinechain reads neither element."""
+    skipped = [m.span() for m in _COMMENT.finditer(text)] if "<!--" in text else []
+    quiet = skipped + [m.span() for m in _NOT_READ.finditer(text)]
     for m in _MARKER.finditer(text):
         i = m.start()
-        k = bisect.bisect_right(spans, (i, math.inf)) - 1
-        if k >= 0 and spans[k][0] <= i < spans[k][1]:
-            continue  # inside a comment
-        return text.count("\n", 0, i) + 1, text[i : i + 40].split("\n")[0].strip()
+        inside = quiet if m.group() != "<xacro:" else skipped
+        if not any(a <= i < b for a, b in inside):
+            return text.count("\n", 0, i) + 1, text[i : i + 40].split("\n")[0].strip()
     return None
 
 

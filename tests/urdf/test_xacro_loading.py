@@ -53,6 +53,30 @@ def test_a_xacro_file_named_urdf_is_refused_not_loaded_as_an_empty_robot():
         kc.load(f'<robot name="t" {NS}><link name="${{n}}"/></robot>')
 
 
+def test_substitutions_in_elements_kinechain_does_not_read_do_not_refuse_a_urdf():
+    # Real URDFs keep $(...) in simulator plugin settings; kinechain reads neither <gazebo>
+    # nor <transmission>, so only a sign in what it reads (or a <xacro:...> element) refuses.
+    body = (
+        '<link name="a"/><link name="b"/>'
+        '<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+        '<origin xyz="0 0 0.25"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+    )
+    plugin = (
+        '<gazebo reference="b"/><gazebo><plugin name="p" filename="libp.so">'
+        "<ns>$(arg ns)</ns><yaml>${prefix}</yaml></plugin></gazebo>"
+        '<transmission name="t"><param>$(find pkg)</param></transmission>'
+    )
+    robot = kc.load(f'<robot name="t">{body}{plugin}</robot>')
+    assert robot.joint_names == ("j",)
+    assert np.allclose(robot.fk({"j": 0.0})["b"].translation, [0.0, 0.0, 0.25], atol=0)
+    mesh = '<link name="a"><visual><geometry><mesh filename="$(find pkg)/a.stl"/></geometry>'
+    in_a_mesh = body.replace('<link name="a"/>', mesh + "</visual></link>") + plugin
+    an_element = body + plugin + '<gazebo><xacro:if value="1"/></gazebo>'
+    for text in (in_a_mesh, an_element):
+        with pytest.raises(XacroError, match="holds unexpanded xacro"):
+            kc.load(f'<robot name="t" {NS}>{text}</robot>')
+
+
 def test_a_xacro_file_named_urdf_expands_when_asked():
     robot = kc.load(TWOLINK, xacro_args={})
     assert robot.joint_names == ("tl_joint1", "tl_joint2")
