@@ -464,7 +464,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "a camera on a ROS body frame (camera_link) is accepted"),
     Mutant("O4", "sensing/optical", "kinechain/sensing/optical.py",
            'if outer == "body" and _is(R, R_BODY_OPTICAL):', 'if outer == "body":',
-           ("tests/sensing/test_camera_convention.py",),
+           ("tests/sensing/test_camera_convention.py", "tests/sensing/test_sensing_campaign.py"),
            "any rotation from a body-named parent counts as its optical frame"),
     Mutant("PL1", "robot/planar", "kinechain/robot/planar.py",
            "        back = turn.inverse()\n", "        back = turn\n",

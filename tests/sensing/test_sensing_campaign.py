@@ -1,4 +1,5 @@
-"""Sensing inputs no other test used: a skewed pinhole (no lens) and unequal binning.
+"""Sensing inputs no other test used: a skewed pinhole (no lens), unequal binning, and a
+camera on a ROS body frame rotated by something other than R_BODY_OPTICAL.
 
 Each expected value is computed independently: the pinhole's ray is ``K^-1 (u, v, 1)`` by
 numpy's solver, binning follows REP-104 (row 0 of K divided by ``binning_x``, row 1 by
@@ -7,9 +8,17 @@ numpy's solver, binning follows REP-104 (row 0 of K divided by ``binning_x``, ro
 
 from __future__ import annotations
 
-import numpy as np
+import math
+import warnings
 
+import numpy as np
+import pytest
+
+from kinechain.errors import KinechainWarning
+from kinechain.loading import load
 from kinechain.sensing.cameras import CameraIntrinsics
+from kinechain.sensing.optical import R_BODY_OPTICAL
+from kinechain.transform import Transform
 
 #: A 640x480 pinhole with skew: fx != fy, an off-centre principal point [px].
 FX, FY, CX, CY, SKEW = 600.0, 630.0, 331.7, 252.3, 2.5
@@ -67,3 +76,26 @@ def test_unequal_binning_divides_each_row_by_its_own_factor():
     P = np.array([[0.05, 0.02, 1.0], [-0.1, 0.05, 2.0], [0.2, -0.1, 1.5]])
     np.testing.assert_allclose(cam.project(P), full.project(P) / [4.0, 1.0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(tall.project(P), full.project(P) / [1.0, 3.0], rtol=0, atol=1e-12)
+
+
+def test_a_camera_turned_arbitrarily_from_a_body_frame_is_not_known_optical():
+    """On ``camera_link`` (a body frame by its name) only the identity (its axes: refused)
+    and exactly R_BODY_OPTICAL say which way the camera looks; a quarter turn about z says
+    nothing, so the camera is taken as optical with the warning asking for convention=."""
+    robot = load("ur5_camera")
+    cam = CameraIntrinsics(600.0, 600.0, 320.0, 240.0, 640, 480)
+    T = Transform.from_xyz_rpy(
+        [0, 0, 0], [0, 0, math.pi / 2], to_frame="camera_link", from_frame="m"
+    )
+    assert np.linalg.norm(np.asarray(T.matrix)[:3, :3] - R_BODY_OPTICAL) > 1.0
+    with pytest.warns(KinechainWarning, match='camera sensor "m" on "camera_link" is taken as'):
+        s = robot.attach_sensor("m", "camera_link", T, intrinsics=cam)
+    assert s.convention is None and s.T_parent_sensor == T
+    turned = Transform.from_xyz_rpy(
+        [0, 0, 0], [-math.pi / 2, 0, -math.pi / 2], to_frame="camera_link", from_frame="n"
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", KinechainWarning)
+        assert robot.attach_sensor("n", "camera_link", turned, intrinsics=cam).convention == (
+            "optical"
+        )
