@@ -315,3 +315,16 @@ def test_every_file_and_test_the_docs_name_exists():
             if not source.exists() or not re.search(rf"^def {name}\(", source.read_text(), re.M):
                 missing.append(f"{doc.name}: {path}::{name}")
     assert not missing
+
+
+def test_the_agreement_the_readme_says_is_tested_is_the_tests():
+    """ "(9e-16 here, tested at 4e-15)": the bound tests/batch/test_single_engine.py holds
+    the compiled single queries to against Pinocchio."""
+    stated = float(one(r"to float64 rounding \([\de.-]+ here, tested at ([\de.-]+)\)", readme())[1])
+    source = ast.parse((ROOT / "tests" / "batch" / "test_single_engine.py").read_text())
+    bound = next(
+        ast.literal_eval(n.value)
+        for n in source.body
+        if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", None) == "AGREEMENT"
+    )
+    assert bound == stated
