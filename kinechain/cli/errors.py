@@ -44,6 +44,11 @@ def within_limits_only(command: str | None) -> str:
 
 #: (pattern, replacement, commands it applies to or None for all).
 _RULES: tuple[tuple[re.Pattern[str], str, frozenset[str] | None], ...] = (
+    (
+        re.compile(r"pass unit=[\"'](\w+)[\"'] \(now unit=[\"']\w+[\"']\)"),
+        r"give --point in metres (kinechain snapshot has no --unit)",
+        frozenset({"snapshot"}),
+    ),
     (re.compile(r"unit=[\"'](\w+)[\"']"), r"--unit \1", _ANY),
     (re.compile(r"convention=[\"'](optical|body)[\"']"), r"--camera-convention \1", _ANY),
     (re.compile(r"T_parent_sensor places"), "--sensor-rpy places", _ANY),

@@ -101,3 +101,18 @@ def test_each_warning_is_printed_once_even_with_python_warnings_shown():
     assert run.returncode == 0, run.stderr
     lines = run.stderr.splitlines()
     assert len(lines) == 4 and all(line.startswith("warning: ") for line in lines), run.stderr
+
+
+def test_snapshot_prints_a_far_detections_warning_once_in_its_own_flags(tmp_path, capsys):
+    # (120, -50, 310) given as metres is |p| = sqrt(113000) = 336.15 m from the camera: far
+    # beyond its 20 m range, and the snapshot command (which has no --unit) says so once.
+    page = tmp_path / "page.html"
+    argv = ["snapshot", "ur5_camera", "--sensor", "wrist_camera", "--point", "120,-50,310"]
+    assert main([*argv, "-o", str(page)]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning")]
+    assert lines == [
+        'warning: 1 detection(s) (row(s) [0]) lie up to 336.2 m from sensor "wrist_camera", '
+        "beyond its max_range of 20 m; were they given in millimetres? give --point in metres "
+        "(kinechain snapshot has no --unit)"
+    ]
+    assert page.is_file()
