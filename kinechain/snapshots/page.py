@@ -50,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.errors import warn
 from kinechain.snapshots.geometry import add_robot
 from kinechain.snapshots.ghost import GHOST_BUGS, wrong_order_ghost
 from kinechain.snapshots.html_page import page_chunks
@@ -307,7 +308,8 @@ def snapshot(
         check_limits: for :meth:`Robot.values`/:meth:`Robot.fk` (``False``: any values).
 
     Returns:
-        The :class:`Snapshot`; its ``warnings`` name every shape that was not embedded.
+        The :class:`Snapshot`; its ``warnings`` name every shape that was not embedded (each
+        issued as a :class:`~kinechain.errors.KinechainWarning` too).
 
     Raises:
         UnsafeMeshError, MeshNotFoundError, URDFError: with ``strict=True``, a refused,
@@ -326,7 +328,9 @@ def snapshot(
         robot, path, frames=frames, sensors=sensors, points=points, ghost=ghost,
         meshes=meshes, covariance=covariance, mesh_roots=mesh_roots, strict=strict,
     )  # fmt: skip
-    return _make(req, joints, check_title(title), check_limits, t0)
+    snap = _make(req, joints, check_title(title), check_limits, t0)
+    warn(snap.warnings)  # 3 levels up: the caller of snapshot()
+    return snap
 
 
 def _make(req: _Request, joints: Any, title: str | None, check_limits: bool, t0: float) -> Snapshot:

@@ -288,9 +288,14 @@ def racecar(tmp_path):
 
 def test_malformed_visual_is_a_stand_in_a_warning_and_a_legend_entry(racecar, tmp_path):
     assert racecar.urdf.links[0].dropped_visuals == (4,)
-    snap = snapshot(racecar, {"axle": 0.4}, tmp_path / "r.html")
+    with pytest.warns(kinechain.KinechainWarning) as issued:
+        snap = snapshot(racecar, {"axle": 0.4}, tmp_path / "r.html")
     assert len(snap.warnings) == 1
     w = snap.warnings[0]
+    # the page's warning is issued through Python's warnings too, at the caller's line
+    page_warnings = [x for x in issued if "malformed <visual>" in str(x.message)]
+    assert [str(x.message) for x in page_warnings] == [w]
+    assert page_warnings[0].filename == __file__
     assert w.startswith(f'{racecar.urdf.source}:4: link "base": malformed <visual>')
     assert 'scale="1 1 1 1"' in w and "stand-in box" in w and "\n" not in w
     cmds = commands(snap.path)
