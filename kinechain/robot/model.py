@@ -234,8 +234,8 @@ class Robot(RobotCore):
         camera's ROS body frame (x forward; R_BODY_OPTICAL is appended). Returns the
         :class:`~kinechain.sensing.sensors.Sensor`. Thread-safe. Raises
         :class:`SensorError` (name taken, a camera on a body frame), :class:`FrameNotFoundError`
-        (unknown parent), :class:`FrameMismatchError` (labels). See
-        :func:`kinechain.sensing.sensors.attach_sensor`."""
+        (unknown parent), :class:`FrameMismatchError` (labels).
+        See :func:`kinechain.sensing.sensors.attach_sensor`."""
         from kinechain.sensing.sensors import attach_sensor
 
         return attach_sensor(
