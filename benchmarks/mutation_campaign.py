@@ -484,6 +484,23 @@ MUTANTS: tuple[Mutant, ...] = (
            "return homogeneous(rotation_axis_angle(axis, yaw), x * v + y * u)",
            ("tests/robot/test_planar_joints.py", "tests/verify/test_oracle.py"),
            "the oracle's planar joint swaps its in-plane coordinates"),
+    Mutant("C1", "sensing/camera_info", "kinechain/sensing/camera_info.py",
+           "if size > MAX_CAMERA_INFO_BYTES or len(data) > MAX_CAMERA_INFO_BYTES:",
+           "if False:",
+           ("tests/sensing/test_camera_info_bounds.py",),
+           "a camera_info file over MAX_CAMERA_INFO_BYTES is not refused by its size"),
+    Mutant("J1", "snapshots/page", "kinechain/snapshots/html_page.py",
+           '_SCRIPT_ESCAPES = str.maketrans({"<": "\\\\u003c", ">": "\\\\u003e", "&": "\\\\u0026"})',
+           '_SCRIPT_ESCAPES = str.maketrans({">": "\\\\u003e", "&": "\\\\u0026"})',
+           ("tests/snapshots/test_snapshot_names.py",),
+           "the page's facts JSON leaves '<' unescaped ('<!--' in a name)"),
+    Mutant("W1", "sensing/resolve", "kinechain/sensing/resolve.py",
+           "    issue_warnings(res.warnings)\n    return res\n", "    return res\n",
+           ("tests/sensing/test_sensing_warnings.py",),
+           "resolve's warnings kept on the result only, not issued"),
+    Mutant("K1", "faces/cli", "kinechain/cli/joints.py",
+           "    return dict(zip(names, values))\n", "    return dict(zip(names, reversed(values)))\n",
+           ("tests/faces/test_cli_joints.py",), "--joints read in reverse joint order"),
 )
 # fmt: on
 
