@@ -501,6 +501,15 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("K1", "faces/cli", "kinechain/cli/joints.py",
            "    return dict(zip(names, values))\n", "    return dict(zip(names, reversed(values)))\n",
            ("tests/faces/test_cli_joints.py",), "--joints read in reverse joint order"),
+    Mutant("T1", "records/writing", "kinechain/dataset/writing.py",
+           "if m is None or m.group(1) != host or _alive(int(m.group(2))):",
+           "if m is None or m.group(1) != host:",
+           ("tests/faces/test_records_temporaries.py",),
+           "a live writer's temporary is removed as stale"),
+    Mutant("T2", "records/writing", "kinechain/dataset/writing.py",
+           "            os.unlink(tmp)\n", "            pass\n",
+           ("tests/faces/test_records_temporaries.py",),
+           "a failed write leaves its temporary behind"),
 )
 # fmt: on
 
