@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain import constants
+import kinechain.constants as constants
 from kinechain.batch.plan import LayoutCache
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import ConfigurationError, JointLimitError, NotRigidError, ShapeError

@@ -44,9 +44,9 @@ from typing import Any
 
 import numpy as np
 
-from kinechain import constants
-from kinechain.batch import backend as backend_module
-from kinechain.batch import plan as plan_module
+import kinechain.batch.backend as backend_module
+import kinechain.batch.plan as plan_module
+import kinechain.constants as constants
 from kinechain.batch.backend import numba_available, resolve_backend
 from kinechain.batch.checks import bounds, check_base, check_dtype, check_out, check_q
 from kinechain.batch.numpy_backend import fk_numpy

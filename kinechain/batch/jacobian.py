@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain import constants
+import kinechain.constants as constants
 from kinechain.batch.backend import resolve_backend
 from kinechain.batch.checks import check_base, check_out, check_q
 from kinechain.batch.numpy_backend import Scratch, chunk_size, program, slot_poses

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from kinechain.batch import notice
+import kinechain.batch.notice as notice
 from kinechain.batch.kernel_math import CHUNK, FLAGS
 from kinechain.batch.kernels import chunk_poses, scratch
 from kinechain.batch.threads import parallel_region

@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit, prange
 
-from kinechain.batch import notice
+import kinechain.batch.notice as notice
 from kinechain.batch.kernel_math import (
     CHUNK,
     FLAGS,

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from kinechain.batch import notice
+import kinechain.batch.notice as notice
 from kinechain.batch.kernel_math import FLAGS, SINCOS_FAST_LIMIT, mul34, put44, row12, sincos1
 from kinechain.batch.plan import BatchPlan
 

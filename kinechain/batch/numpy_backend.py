@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain import constants
+import kinechain.constants as constants
 from kinechain.batch.plan import BatchPlan
 from kinechain.robot.joint_types import FREE, PU, PX, PY, PZ, REVOLUTE_KINDS, RU, RX, RY, RZ
 from kinechain.transform import reproject_rotation

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from kinechain import constants
+import kinechain.constants as constants
 from kinechain.errors import FrameNotFoundError
 from kinechain.robot.joint_types import (
     AXIS_OF_KIND,

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from kinechain.batch import notice
+import kinechain.batch.notice as notice
 from kinechain.batch.kernel_math import FLAGS
 from kinechain.errors import ShapeError
 from kinechain.rotation import quaternion_from_entries

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.batch import plan as plan_module
+import kinechain.batch.plan as plan_module
 from kinechain.batch.checks import bounds
 from kinechain.batch.fk import SMALL_N, fk_batch
 from kinechain.batch.kernels_small import (

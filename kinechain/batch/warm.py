@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from kinechain.batch import backend
+import kinechain.batch.backend as backend
 from kinechain.errors import MissingDependencyError
 
 __all__ = ["warm_up"]

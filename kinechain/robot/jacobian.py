@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+import kinechain.robot.engines as engines
 from kinechain.arrays import array_protocol, real_floats
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import (
@@ -45,7 +46,6 @@ from kinechain.errors import (
     JointNotFoundError,
     ShapeError,
 )
-from kinechain.robot import engines
 from kinechain.robot.chain import frame_matrices
 from kinechain.robot.planar import turn_planar_columns
 from kinechain.transform import Transform

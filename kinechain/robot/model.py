@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.robot import engines
+import kinechain.robot.engines as engines
 from kinechain.robot.building import captured_stderr
 from kinechain.robot.chain import Poses, forward_kinematics, relative_transform
 from kinechain.robot.configuration import JointInfo

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
+import kinechain.robot.engines as engines
 from kinechain.errors import FrameNotFoundError
-from kinechain.robot import engines
 from kinechain.robot.chain import Poses, frame_matrices
 from kinechain.transform import Transform
 

@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
+import kinechain.verify.oracle as oracle
 from kinechain.arrays import real_floats
 from kinechain.errors import ConfigurationError
 from kinechain.transform import Transform
-from kinechain.verify import oracle
 from kinechain.verify.inputs import MAX_SAMPLES, flag, seed_value, whole_number
 from kinechain.verify.oracle_jacobian import TWIST_LABELS
 from kinechain.verify.report import CheckReport, JacobianError, LinkError
