@@ -13,8 +13,11 @@ site hooks) and bounds it from outside (wall time) and from inside, before xacro
 Within xacro it narrows what the file's code can reach: ``$(find pkg)`` and ``package://``
 resolve through the declared package directories only; every file xacro opens (includes,
 ``xacro.load_yaml``) must lie inside the allowed directories (symlinks resolved);
-``$(eval ...)`` sees the few builtins ``${...}`` offers instead of all of Python's; and
-``python.type`` / ``python.vars``, the known ways out of ``${...}``'s namespace, are removed.
+``$(eval ...)`` sees the few builtins ``${...}`` offers instead of all of Python's;
+``python.type`` / ``python.vars`` are removed; and every expression is refused before it runs
+if it names Python's internals anywhere in it, nested comprehensions included (a double
+underscore, a generator's frame, ``mro``, ``str.format``'s attribute reads: see
+:data:`INTERNALS`), the known ways from xacro's namespaces to ``os``.
 None of this is a sandbox: other ways out may exist, and code that finds one runs with the
 user's rights (inside the limits above).
 
@@ -24,6 +27,7 @@ success by the expanded URDF text (UTF-8). Only the standard library and xacro a
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import re
@@ -45,6 +49,15 @@ SAFE_BUILTINS = (
     "isinstance issubclass len list map max min ord range repr reversed round set slice "
     "sorted str sum tuple zip"
 ).split()
+#: Attribute names that lead from an expression's values to frames, code objects and
+#: classes, and so to module globals (``os``): generator, coroutine and traceback frames, a
+#: class's ``mro``, and ``format`` / ``format_map``, whose format strings read attributes
+#: (``'{0.__class__}'``) from text built at run time. Any name starting with ``__`` too.
+INTERNALS = frozenset(
+    "gi_frame gi_code gi_yieldfrom cr_frame cr_code cr_await cr_origin ag_frame ag_code "
+    "ag_await f_back f_globals f_locals f_builtins f_code tb_frame tb_next mro format "
+    "format_map".split()
+)
 _DECLARED_ARG = re.compile(r"""<xacro:arg\b[^>]*\bname\s*=\s*["']([^"']+)["']""")
 _USED_ARG = re.compile(r"""\$\(\s*arg\s+([^\s)]+)|\barg\(\s*["']([^"']+)["']""")
 
@@ -120,6 +133,48 @@ class Resolver:
         return self.check(self.original_abs(spec))
 
 
+def internal_name(expr: str) -> str | None:
+    """The first name in ``expr`` that reaches Python's internals (:data:`INTERNALS`, or a
+    double underscore), anywhere in the expression; None if there is none, or if it is not
+    Python (xacro's own compile then reports it)."""
+    try:
+        tree = ast.parse(expr.strip(), mode="eval")
+    except (SyntaxError, ValueError):
+        return None
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute):
+            name = node.attr
+        elif isinstance(node, ast.Name):
+            name = node.id
+        else:
+            continue
+        if name.startswith("__") or (isinstance(node, ast.Attribute) and name in INTERNALS):
+            return name
+    return None
+
+
+def refuse_internals(expr: str, error: type[Exception]) -> None:
+    """Raise ``error`` naming the first name of ``expr`` that reaches Python's internals."""
+    name = internal_name(expr)
+    if name is not None:
+        hint = " (use % to format)" if name in ("format", "format_map") else ""
+        raise error(
+            f'the expression uses "{name}", which reaches Python\'s internals (double '
+            f"underscores, frames, code, classes); kinechain refuses it in ${{...}} and "
+            f"$(eval ...){hint}"
+        )
+
+
+def checked_safe_eval(original: Any, error: type[Exception]) -> Any:
+    """xacro's ``safe_eval`` (``${...}``, YAML unit tags) after :func:`refuse_internals`."""
+
+    def safe_eval(expr: str, globals: Any, locals: Any = None) -> Any:  # noqa: A002
+        refuse_internals(expr, error)
+        return original(expr, globals, locals)
+
+    return safe_eval
+
+
 def restricted_eval(sub: Any) -> Any:
     """xacro's ``$(eval ...)`` evaluator with SAFE_BUILTINS instead of all of Python's."""
     import builtins
@@ -145,6 +200,7 @@ def restricted_eval(sub: Any) -> Any:
         context.setdefault("arg", {})
         if "__" in s:
             raise sub.SubstitutionException("$(eval ...) may not contain double underscores")
+        refuse_internals(s, sub.SubstitutionException)
         return str(eval(s, {"__builtins__": safe}, Names(context)))  # noqa: S307 - xacro's own
 
     return evaluate
@@ -160,6 +216,7 @@ def install(xacro: Any, resolver: Resolver, messages: list[tuple[Any, str]]) -> 
     for name in ("type", "vars"):
         dict.pop(symbols["python"], name, None)
     xacro._global_symbols = symbols
+    xacro.safe_eval = checked_safe_eval(xacro.safe_eval, xacro.XacroException)
     xacro.abs_filename_spec = resolver.filename
     original_parse = xacro.parse
 

@@ -247,3 +247,68 @@ def test_a_child_that_breaks_its_protocol_is_a_xacro_error(tmp_path, monkeypatch
         expand_xacro(path)
     assert str(info.value).startswith(f"{path}: xacro: ")
     assert fragment in str(info.value), str(info.value)
+
+
+#: Ways out of ``${...}`` that need no double underscore at the top level of an expression:
+#: a generator's running frame leads to xacro's module globals (``os``, so any file, the
+#: caller's environment through /proc/<ppid>/environ, processes); a double underscore
+#: inside a comprehension is in a nested code object, which xacro's own name check skips;
+#: str.format reads attributes named in its format string.
+FRAME_ESCAPE = "list(q := (q.gi_frame.f_back.f_back.f_globals for x in [1]))[0]['os'].getppid()"
+
+
+@pytest.mark.parametrize(
+    "expression, names",
+    [
+        (FRAME_ESCAPE, ("gi_frame", "f_back", "f_globals")),
+        ("[c.__name__ for c in [x.__class__ for x in [1]]][0]", ("__name__", "__class__")),
+        ("len([x.__class__.__base__.__subclasses__() for x in [1]][0])", ("__subclasses__",)),
+        ("xacro.dotify.mro()[-1]", ("mro",)),
+        ("fs.replace('|', '_').format(1)", ("format",)),  # fs = {0._|_class_|_}
+    ],
+    ids=["generator-frame", "dunder-in-comprehension", "subclasses", "mro", "format"],
+)
+def test_introspection_in_expressions_is_refused(tmp_path, monkeypatch, expression, names):
+    monkeypatch.setenv("KC_XACRO_SECRET", "hunter2")
+    fs = '<xacro:property name="fs" value="{0._|_class_|_}"/>'
+    path = _write(tmp_path / "frames.xacro", f'{fs}<link name="${{{expression}}}"/>')
+    pattern = '"(' + "|".join(names) + ")\", which reaches Python's internals"
+    with pytest.raises(XacroError, match=pattern):
+        expand_xacro(path)
+    # the same code arriving through an argument
+    path = _write(
+        tmp_path / "arg.xacro",
+        f'{fs}<xacro:arg name="x" default="1"/><link name="${{$(arg x)}}"/>',
+    )
+    with pytest.raises(XacroError, match=pattern):
+        expand_xacro(path, {"x": expression})
+
+
+def test_the_caller_s_environment_is_not_read_through_proc(tmp_path, monkeypatch):
+    """The escape above, carried to its end: the parent's /proc/<pid>/environ."""
+    monkeypatch.setenv("KC_XACRO_SECRET", "hunter2")
+    os_ = "list(q := (q.gi_frame.f_back.f_back.f_globals for x in [1]))[0]['os']"
+    read = "o.read(o.open('/proc/' + str(o.getppid()) + '/environ', 0), 10**6)"
+    body = (
+        f'<xacro:property name="o" value="${{{os_}}}"/>'
+        f"<link name=\"${{[e for e in {read}.split(b'\\0') if b'KC_XACRO' in e][0].decode()}}\"/>"
+    )
+    path = _write(tmp_path / "proc.xacro", body)
+    with pytest.raises(XacroError, match="reaches Python's internals"):
+        expand_xacro(path)
+
+
+def test_expressions_robot_files_write_still_evaluate(tmp_path):
+    body = (
+        '<xacro:property name="f_len" value="0.5"/>'
+        "<link name=\"a${'%.2f' % (f_len * 3)}\"/>"
+        "<link name=\"b${'%.1f' % f_len}_${[i * 2 for i in python.range(3)][-1]}\"/>"
+        "<link name=\"c${''.join(['x', 'y'])}\"/>"
+    )
+    text = expand_xacro(_write(tmp_path / "fine.xacro", body))
+    # by hand: 1.50; 0.5 and (2 * 2); "xy"
+    assert [line.strip() for line in text.splitlines() if "<link" in line] == [
+        '<link name="a1.50"/>',
+        '<link name="b0.5_4"/>',
+        '<link name="cxy"/>',
+    ]
