@@ -40,9 +40,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from kinechain.batch import bench as batch_bench  # noqa: E402
 from kinechain.batch.backend import numba_available  # noqa: E402
 from kinechain.batch.fk import fk_batch  # noqa: E402
+from kinechain.bench import batch as batch_bench  # noqa: E402
 from kinechain.loading import load  # noqa: E402
 
 COLUMNS = [

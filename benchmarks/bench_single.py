@@ -4,7 +4,7 @@
 
 Prints each kinechain call next to its raw Pinocchio baseline (timed alternately in the
 same process), the ratio and the target, twice: with Pinocchio serving single queries, and
-after ``robot.warm_up()`` with the compiled engine serving them (:func:`kinechain.robot.bench_single.run`), and
+after ``robot.warm_up()`` with the compiled engine serving them (:func:`kinechain.bench.single.run`), and
 the N at which one ``fk_batch`` of N configurations beats N ``fk`` calls.
 
 ``--before DIR``: also time the checkout in DIR (``git worktree add DIR <commit>``), in
@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parents[1]
-BENCH = HERE / "kinechain" / "robot" / "bench_single.py"
+BENCH = HERE / "kinechain" / "bench" / "single.py"
 
 _CHILD = """
 import importlib.util, json, sys
@@ -80,13 +80,13 @@ def main() -> None:
     )
     args = parser.parse_args()
     sys.path.insert(0, str(HERE))
-    from kinechain.robot.bench_single import crossover, format_rows
+    from kinechain.bench.single import crossover, format_rows
 
     if args.before is None:
         import kinechain
 
         robot = kinechain.load(args.robot)
-        from kinechain.robot.bench_single import run
+        from kinechain.bench.single import run
 
         plain = run(args.robot, robot=robot, compiled=False)
         rows = run(args.robot, robot=robot)

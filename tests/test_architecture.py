@@ -38,6 +38,8 @@ LAYER_OF = {
     "snapshots": "snapshots",
     "dataset": "records",
     "logs": "records",
+    "cli": "faces",
+    "bench": "faces",  # timings of every layer below: only cli's bench and benchmarks/ use it
 }
 GROUND = (
     "errors",
@@ -49,6 +51,8 @@ GROUND = (
     "transform_interop",
     "composition",
 )
+#: The modules of kinechain/ outside kinechain.bench that may import it.
+BENCH_IMPORTERS = {"kinechain.cli.commands_verify"}
 #: verify stands beside the stack: it imports only the ground; any layer above may use it.
 BESIDE = "verify"
 #: Largest module [lines] and function [lines]; the one exception is the unrolled kernel.
@@ -174,6 +178,42 @@ def test_every_import_points_down_or_is_a_sanctioned_facade():
                 bad.append(f"{module}:{node.lineno} (ground) imports {target}")
             elif rank(b) > rank(a) and not is_facade(module, func):
                 bad.append(f"{module}:{node.lineno} ({a}) imports {target} ({b}) upwards")
+    assert not bad, "\n".join(bad)
+
+
+def test_every_package_has_a_layer():
+    """A new package folder must say where it sits (``LAYER_OF``), not fall into the faces."""
+    packages = {m.split(".")[1] for m, p in MODULES.items() if p.name == "__init__.py" and "." in m}
+    missing = packages - set(LAYER_OF) - {BESIDE}
+    assert not missing, f"packages without a layer in LAYER_OF: {sorted(missing)}"
+
+
+def test_only_the_bench_command_imports_the_bench_package():
+    """Timing code stays out of the library: of kinechain's own modules, only the CLI's
+    ``bench`` command imports ``kinechain.bench`` (the scripts in benchmarks/ do too)."""
+    bad = sorted(
+        f"{module}:{node.lineno} imports {target}"
+        for module in MODULES
+        if module.split(".")[:2] != ["kinechain", "bench"] and module not in BENCH_IMPORTERS
+        for target, node, _ in imports(module)
+        if target.split(".")[:2] == ["kinechain", "bench"]
+    )
+    assert not bad, "\n".join(bad)
+
+
+def test_timing_code_lives_in_the_bench_package():
+    """No benchmark module in the layers it measures: none is named ``bench*`` outside
+    ``kinechain.bench``, and no module below the faces imports :mod:`timeit`."""
+    bad = [
+        m for m in MODULES if "bench" in m.split(".")[-1] and not m.startswith("kinechain.bench")
+    ]
+    for module, tree in TREES.items():
+        if rank(layer(module)) < rank("faces"):
+            for node in ast.walk(tree):
+                names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+                if isinstance(node, ast.ImportFrom):
+                    names = [node.module or ""]
+                bad += [f"{module}:{node.lineno} imports timeit" for n in names if n == "timeit"]
     assert not bad, "\n".join(bad)
 
 

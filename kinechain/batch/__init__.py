@@ -5,9 +5,9 @@ layout), :mod:`~kinechain.batch.checks` (input validation), the backends
 (:mod:`~kinechain.batch.numpy_backend`; numba: :mod:`~kinechain.batch.kernels`,
 :mod:`~kinechain.batch.kernels_small`, :mod:`~kinechain.batch.jacobian_kernels`, with
 :mod:`~kinechain.batch.kernel_math`, :mod:`~kinechain.batch.threads`,
-:mod:`~kinechain.batch.notice`), :mod:`~kinechain.batch.fk` (``fk_batch``),
-:mod:`~kinechain.batch.jacobian` (``jacobian_batch``) and :mod:`~kinechain.batch.bench`
-(``bench``, not re-exported here: the name is its module's).
+:mod:`~kinechain.batch.notice`), :mod:`~kinechain.batch.fk` (``fk_batch``) and
+:mod:`~kinechain.batch.jacobian` (``jacobian_batch``). Their timings are
+:mod:`kinechain.bench`'s.
 """
 
 from kinechain.batch.backend import BACKENDS, numba_available

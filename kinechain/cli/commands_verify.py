@@ -136,7 +136,7 @@ def cmd_drift(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_single(args: argparse.Namespace) -> int:
-    from kinechain.robot.bench_single import format_rows, run
+    from kinechain.bench.single import format_rows, run
 
     rows = run(args.robot)
     if args.json:
@@ -154,7 +154,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """``kinechain bench``: batched FK against Pinocchio's loop (``--single``: one query)."""
     if args.single:
         return _cmd_bench_single(args)
-    from kinechain.batch.bench import bench
+    from kinechain.bench.batch import bench
 
     result = bench(load_robot(args.robot, args), args.n)
     if args.json:

@@ -14,7 +14,6 @@ import pytest
 
 from kinechain import constants
 from kinechain.batch import backend as batch_backend
-from kinechain.batch import bench as batch_bench
 from kinechain.batch import fk as batch
 from kinechain.batch import numpy_backend
 from kinechain.batch import plan as batch_plan_module
@@ -505,38 +504,6 @@ def test_huge_angles_use_libm() -> None:
     Q = np.array([[1e7, -3e6], [0.5, 1.0]])
     Y = fk_batch(robot, Q, backend="numba")
     np.testing.assert_allclose(Y, fk_batch(robot, Q, backend="numpy"), atol=ATOL)
-
-
-# ----------------------------------------------------------------------- bench
-
-
-def test_bench_smoke() -> None:
-    """(Its run time is a benchmark's business: benchmarks/bench_batch.py times bench.)"""
-    result = batch_bench.bench(load("ur5"), n=64, budget_s=0.01)
-    us = result["us_per_config"]
-    assert result["robot"] == "ur5" and result["n"] == 64 and result["links"] == 11
-    assert us["kinechain[numpy]"] > 0 and us["pinocchio loop compute"] > 0
-    assert ("kinechain[numba]" in us) == HAVE_NUMBA
-    assert "pinocchio loop + extract / kinechain" in result["ratios"]
-    with pytest.raises(ConfigurationError):
-        batch_bench.bench(load("ur5"), n=0)
-
-
-def test_cli_bench(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    import json
-
-    from kinechain.cli import main
-
-    monkeypatch.setattr(batch_bench, "BENCH_BUDGET_S", 0.005)
-    assert main(["bench", "ur5", "--n", "40", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
-    assert result["robot"] == "ur5" and result["n"] == 40
-    assert result["us_per_config"]["kinechain[numpy]"] > 0
-    assert main(["bench", "ur5", "--n", "40"]) == 0
-    text = capsys.readouterr().out
-    assert "µs per configuration" in text and "pinocchio loop + extract" in text
-    assert main(["bench", "no_such_robot"]) == 2
-    assert main(["bench", "ur5", "--n", "0"]) == 2
 
 
 def test_dtype_frames_and_base_poses_that_were_taken_silently(panda) -> None:

@@ -13,9 +13,9 @@ import zlib
 import numpy as np
 import pinocchio as pin
 import pytest
+from scipy.spatial.transform import Rotation
 
 from kinechain.batch.backend import numba_available
-from kinechain.batch.bench import base_matrix, random_base
 from kinechain.batch.jacobian import jacobian_batch
 from kinechain.errors import (
     ConfigurationError,
@@ -47,6 +47,23 @@ def robot_or_skip(name: str):
     if isinstance(robot, Exception):
         pytest.skip(f"{name} does not load: {type(robot).__name__}")
     return robot
+
+
+def random_base(rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n, 7) base poses: xyz in [-1, 1] m and a uniformly random unit quaternion xyzw."""
+    base = np.zeros((n, 7))
+    base[:, :3] = rng.uniform(-1, 1, (n, 3))
+    quat = rng.normal(size=(n, 4))
+    base[:, 3:] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    return base
+
+
+def base_matrix(xyzquat: np.ndarray) -> np.ndarray:
+    """One (7,) ``(x, y, z, qx, qy, qz, qw)`` as a 4x4 pose [m], by scipy (an outside peer)."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(xyzquat[3:]).as_matrix()
+    T[:3, 3] = xyzquat[:3]
+    return T
 
 
 def sample(robot, n: int, seed: int):

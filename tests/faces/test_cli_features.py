@@ -1,6 +1,6 @@
 """CLI commands and flags for the features of issues 15, 16, 17 and 19: ``jacobian``,
 ``check --jacobians``, ``project``, ``resolve --camera-info``, ``--config``, xacro
-arguments, robot warnings, ``snapshot --no-check-limits`` and ``bench --single``.
+arguments, robot warnings and ``snapshot --no-check-limits`` (``bench --single``: tests/bench).
 
 Expected values: by hand, from the oracle, or from OpenCV (an outside peer)."""
 
@@ -274,28 +274,6 @@ def test_snapshot_takes_no_check_limits(capsys, tmp_path):
     assert "check_limits=" not in line and not page.exists()
     out = run_json(capsys, [*argv, "--no-check-limits", "--json"])
     assert out["path"] == str(page) and page.stat().st_size == out["size_bytes"]
-
-
-# --------------------------------------------------------------------- issue 19
-def test_bench_single_prints_each_call_next_to_pinocchio(capsys):
-    out = run_json(capsys, ["bench", "--single", "--json"])
-    rows = out["single"]
-    calls = [r["call"] for r in rows]
-    assert "transform('panda_hand', 'panda_link0', array)" in calls
-    assert any(c.startswith("fk(") for c in calls) and any(c.startswith("fk_batch(") for c in calls)
-    for r in rows:
-        assert r["kinechain_us"] > 0 and r["baseline_us"] > 0
-        assert r["ratio"] == pytest.approx(r["kinechain_us"] / r["baseline_us"], rel=1e-12)
-        assert r["engine"] == "compiled"  # the CLI times the calls after robot.warm_up()
-    assert any(c.endswith("1st of pair") for c in calls)
-
-
-def test_bench_single_times_the_pinocchio_path_too():
-    from kinechain.robot import engines
-    from kinechain.robot.bench_single import run
-
-    rows = run("worked_example_arm", rounds=1, compiled=False)
-    assert {r["engine"] for r in rows} == {"pinocchio"} and engines.current() is None
 
 
 def test_project_and_camera_info_refusals(capsys, tmp_path):

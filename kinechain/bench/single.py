@@ -3,7 +3,7 @@
 :func:`run` times each kinechain call and the Pinocchio code a user would write instead,
 interleaved (kinechain, baseline, kinechain, ...) so that both see the same machine load,
 and keeps the best of several rounds of each (the least-disturbed estimate of a call's
-cost). Each row gives the ratio kinechain / baseline and the target of issue 19. Used by
+cost). Each row gives the ratio kinechain / baseline and the largest ratio wanted. Used by
 ``benchmarks/bench_single.py`` and ``kinechain bench --single``.
 
 Baselines (Pinocchio 3 Python API, one ``Data`` made beforehand, ``q`` prepared):
@@ -165,12 +165,12 @@ def run(
         ``"pinocchio"``).
     """
     robot = _robot(robot_name) if robot is None else robot
-    if compiled and hasattr(robot, "warm_up"):  # (older versions have no engine)
+    if compiled and hasattr(robot, "warm_up"):  # a checkout without an engine times Pinocchio
         robot.warm_up()
         return _run(robot, target, source, rounds, seed, "compiled")
     try:
         from kinechain.robot import engines
-    except ImportError:  # an older version (benchmarks/bench_single.py --before): Pinocchio
+    except ImportError:  # a checkout timed by bench_single.py --before may lack the engines
         return _run(robot, target, source, rounds, seed, "pinocchio")
     with engines.using(None):
         return _run(robot, target, source, rounds, seed, "pinocchio")
