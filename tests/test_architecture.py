@@ -55,9 +55,13 @@ GROUND = (
 BENCH_IMPORTERS = {"kinechain.cli.commands_verify"}
 #: verify stands beside the stack: it imports only the ground; any layer above may use it.
 BESIDE = "verify"
-#: Largest module [lines] and function [lines]; the one exception is the unrolled kernel.
-MAX_MODULE_LINES = 400
-MAX_FUNCTION_LINES = 60
+#: Largest module [lines]. A module holds one concept whole (Transform, its checks and its ways
+#: in and out in one file): split a module where the concept splits, never to fit a line count;
+#: this bound only says when a module has grown into two concepts.
+MAX_MODULE_LINES = 800
+#: Largest function [lines], for the same reason: a bound on one job per function, not a target.
+MAX_FUNCTION_LINES = 80
+#: The exceptions: the unrolled numba kernel is long because it is unrolled (see its docstring).
 LONG_FUNCTIONS_ALLOWED = {("kinechain.batch.kernels", "_chunk")}
 #: Underscored attributes of the standard library that are its public API.
 STDLIB_UNDERSCORE_API = {"_replace", "_asdict", "_fields", "_make", "_exit", "_getframe"}

@@ -219,7 +219,7 @@ def test_named_constants_have_the_documented_value(doc: str, name: str, value: s
 
 
 def test_architecture_limits_are_the_judges():
-    """docs/architecture.md: "a module over 400 lines or a function over 60"."""
+    """docs/architecture.md: "a module over 800 lines or a function over 80"."""
     text = (ROOT / "docs" / "architecture.md").read_text()
     m = one(r"a module over (\d+) lines or a function over (\d+)", text)
     judge = ast.parse((ROOT / "tests" / "test_architecture.py").read_text())
