@@ -301,6 +301,13 @@ def _read(path: str | os.PathLike[str]) -> tuple[str, str | None]:
     return str(p.absolute()), None
 
 
+def _own_dirs(source: str, text: str | None) -> list[str]:
+    """A file's own directory; for text, the current one (none where it was deleted)."""
+    with contextlib.suppress(OSError):
+        return [os.path.dirname(source) if text is None else os.getcwd()]
+    return []
+
+
 def _bounds() -> XacroBounds:
     """The bounds in force (read at each call, so they can be changed for one process)."""
     return XacroBounds(
@@ -319,8 +326,7 @@ def xacro_expansion(
     args = _check_args(source, xacro_args)
     _import_xacro(source)
     mapping, roots = _split_dirs(package_dirs)
-    own = os.path.dirname(source) if text is None else os.getcwd()  # text: the cwd
-    allowed = [own, *mapping.values(), *roots]
+    allowed = [*_own_dirs(source, text), *mapping.values(), *roots]
     request = {"source": None if text is not None else source, "text": text, "args": args,
                "mapping": mapping, "roots": roots, "allowed": allowed}  # fmt: skip
     bounds = _bounds()

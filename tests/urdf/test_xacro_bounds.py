@@ -312,3 +312,15 @@ def test_expressions_robot_files_write_still_evaluate(tmp_path):
         '<link name="b0.5_4"/>',
         '<link name="cxy"/>',
     ]
+
+
+def test_text_expands_where_the_current_directory_is_gone(tmp_path, monkeypatch):
+    gone = tmp_path / "gone"
+    gone.mkdir()
+    monkeypatch.chdir(gone)
+    gone.rmdir()  # os.getcwd() now raises FileNotFoundError
+    text = f'<robot name="t" {NS}><link name="l${{1 + 1}}"/></robot>'
+    assert _link_names(expand_xacro(text)) == ("l2",)
+    include = f'<robot name="t" {NS}><xacro:include filename="/etc/hostname"/></robot>'
+    with pytest.raises(XacroError, match='reads "/etc/hostname", outside the directories'):
+        expand_xacro(include)
