@@ -204,7 +204,9 @@ def attach_declared_sensors(robot: Any, entry: Any) -> None:
 
     The file declares its cameras' frames optical: a camera's ``xyz`` / ``rpy`` place its
     optical frame (``convention="optical"``), or with ``optical_from_body`` its body frame
-    (``convention="body"``: R_BODY_OPTICAL appended)."""
+    (``convention="body"``: R_BODY_OPTICAL appended); a sensor declared without intrinsics
+    is optical where it says ``"convention": "optical"`` (a camera whose intrinsics come
+    later, as the worked example's ``wrist_camera`` with ``--camera-info``)."""
     for decl in entry.sensors:
         d: dict[str, Any] = dict(decl)
         T = Transform.from_xyz_rpy(
@@ -214,7 +216,8 @@ def attach_declared_sensors(robot: Any, entry: Any) -> None:
             from_frame=d["name"],
         )
         intr = CameraIntrinsics(**d["intrinsics"]) if "intrinsics" in d else None
-        conv = "body" if d.get("optical_from_body") else ("optical" if intr else None)
+        conv = "body" if d.get("optical_from_body") else d.get("convention")
+        conv = "optical" if conv is None and intr else conv
         attach_sensor(
             robot,
             d["name"],

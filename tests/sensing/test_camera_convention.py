@@ -188,7 +188,22 @@ def test_how_a_camera_frame_is_known_optical(ur5):
 
 def test_declared_registry_cameras_are_optical(panda, arm):
     assert panda.sensors["hand_camera"].convention == "optical"
-    assert arm.sensors["wrist_camera"].convention is None  # no intrinsics
+    # the worked example's camera: no intrinsics declared, its frame optical all the same
+    # (sensors.json's "convention": "optical"), so --camera-info on it warns of nothing
+    assert arm.sensors["wrist_camera"].convention == "optical"
+
+
+def test_the_worked_example_camera_reads_camera_info_without_a_warning(arm, capsys):
+    argv = ["resolve", "worked_example_arm", "--sensor", "wrist_camera", "--camera-info", YAML]
+    assert main([*argv, "--pixel", "320,240", "--depth", "0.5", "--json"]) == 0
+    out = capsys.readouterr()
+    assert out.err == ""
+    # by hand: the base -> wrist -> camera chain at the neutral pose is a pure translation
+    # with identity rotations (tests/conftest.py), so the point is the optical point moved
+    T = oracle.forward_kinematics(arm.entry.urdf, arm.neutral())["camera"]
+    np.testing.assert_allclose(T[:3, :3], np.eye(3), atol=1e-15)
+    want = point_in_optical_frame() + T[:3, 3]
+    np.testing.assert_allclose(json.loads(out.out)["points"], [want], rtol=0, atol=1e-12)
 
 
 def test_a_camera_whose_names_say_nothing_is_taken_as_optical_with_a_warning(panda):
