@@ -11,17 +11,27 @@ inner frames cancel: ``T_A_C = T_A_B @ T_B_C``. Anything else raises
 also carries the length unit of its translation; mixing units raises
 :class:`~kinechain.errors.UnitMismatchError` and conversion is explicit
 (:meth:`Transform.to_unit`).
+
+The checks a transform makes of what it is built from live here with it: frame labels, the
+length unit, and a homogeneous matrix that is finite, within ``MAX_MAGNITUDE``, a proper
+rotation (det R > 0) and orthonormal to ``ORTHOGONALITY_TOLERANCE`` (unless drift is allowed);
+tolerances given by callers; and what the constructor says when it is handed a 4x4 instead of
+a rotation and a translation. So do the ways in and out: URDF ``xyz``/``rpy``, quaternions,
+``pinocchio.SE3`` and ``scipy.spatial.transform.Rotation``.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from kinechain.arrays import array_protocol, as_points, readonly, real_floats
+from kinechain.arrays import array_protocol, as_points, readonly, real_floats, real_scalar
 from kinechain.constants import (
     IDENTITY_TOLERANCE,
+    MAX_MAGNITUDE,
     ORTHOGONALITY_TOLERANCE,
     UNIT_SCALE_M,
 )
@@ -31,29 +41,102 @@ from kinechain.rotation import (
     quaternion_wxyz,
     quaternion_xyzw,
     reproject_rotation,
+    rotation_from_quaternion,
+    rotation_from_rpy,
     rpy_from_rotation,
 )
-from kinechain.transform_checks import (
-    FROM_MATRIX_HINT,
-    check_label,
-    check_rigid,
-    check_tolerance,
-    check_unit,
-    no_translation_message,
-)
-from kinechain.transform_interop import TransformInterop
 
 if TYPE_CHECKING:  # pragma: no cover
-    pass
+    import pinocchio
+    from scipy.spatial.transform import Rotation
 
 __all__ = ["Transform"]
 
-_EYE3 = np.eye(3)
 _EYE4 = np.eye(4)
 _BOTTOM = np.array([0.0, 0.0, 0.0, 1.0])
 
+# ------------------------------------------------------ what a Transform is built from
+#: Where a homogeneous 4x4 goes: the builder the constructor's messages point to.
+FROM_MATRIX_HINT = "Transform.from_matrix(M, to_frame=..., from_frame=...)"
 
-class Transform(TransformInterop):
+
+def no_translation_message(given: Any) -> str:
+    """What ``Transform(...)`` without a translation says: the 4x4 builder, or the signature."""
+    try:
+        shape = np.shape(given)
+    except ValueError:  # a ragged list
+        shape = None
+    signature = "Transform(rotation, translation, to_frame=..., from_frame=...)"
+    if shape == (4, 4):
+        return (
+            f"Transform(M) with a homogeneous 4x4 M: use {FROM_MATRIX_HINT}; {signature} takes "
+            "a (3, 3) rotation and a (3,) translation"
+        )
+    return (
+        f"{signature} needs a translation of shape (3,); for a homogeneous 4x4 use "
+        f"{FROM_MATRIX_HINT}"
+    )
+
+
+def check_unit(unit: Any) -> str:
+    """``unit`` if it is one of ``UNIT_SCALE_M``'s names, else :class:`UnitMismatchError`."""
+    if not isinstance(unit, str) or unit not in UNIT_SCALE_M:
+        shown = f'"{unit}"' if isinstance(unit, str) else repr(unit)
+        raise UnitMismatchError(f"Unknown length unit {shown}; valid units: {sorted(UNIT_SCALE_M)}")
+    return unit
+
+
+def check_label(label: object, what: str) -> str:
+    """A non-empty frame name, else :class:`FrameMismatchError` naming ``what``."""
+    if not isinstance(label, str) or not label:
+        raise FrameMismatchError(f"{what} must be a non-empty frame name, got {label!r}")
+    return label
+
+
+def check_tolerance(value: Any, what: str) -> float:
+    """A tolerance: one finite real number >= 0 (ShapeError otherwise, naming ``what``)."""
+    x = real_scalar(value, what)
+    if not (math.isfinite(x) and x >= 0.0):
+        raise ShapeError(f"{what} must be a finite number >= 0, got {x}")
+    return x
+
+
+def check_rigid(
+    m: np.ndarray, to_frame: Any, from_frame: Any, unit: Any, allow_drift: bool
+) -> None:
+    """Labels, unit and the 4x4 ``m`` of ``T_to_from``: finite, translation within
+    ``MAX_MAGNITUDE`` [unit], ``det R > 0``, ``||R^T R - I||_F <= ORTHOGONALITY_TOLERANCE``
+    unless ``allow_drift``. Raises FrameMismatchError, UnitMismatchError, NotRigidError
+    (carrying the measured error) or ShapeError."""
+    check_label(to_frame, "to_frame")
+    check_label(from_frame, "from_frame")
+    check_unit(unit)
+    name = f"T_{to_frame}_{from_frame}"
+    if not np.isfinite(m).all():
+        raise NotRigidError(f"{name} contains NaN or inf: {m.tolist()}")
+    reach = float(np.abs(m[:3, 3]).max())
+    if reach > MAX_MAGNITUDE:
+        raise ShapeError(
+            f"{name}: translation {reach:.3g} {unit} is beyond MAX_MAGNITUDE = "
+            f"{MAX_MAGNITUDE:g}; products of such transforms would overflow"
+        )
+    R = m[:3, :3]
+    err = orthogonality_error(R)
+    det = float(np.linalg.det(R))
+    if det <= 0.0:
+        raise NotRigidError(
+            f"{name} is not a rotation: det R = {det:.3g} (a reflection or singular)", err
+        )
+    if err > ORTHOGONALITY_TOLERANCE and not allow_drift:
+        raise NotRigidError(
+            f"{name} is not rigid: ||R^T R - I||_F = {err:.3e} > "
+            f"{ORTHOGONALITY_TOLERANCE:g}; pass allow_drift=True to measure it and "
+            "reprojected() to repair it",
+            err,
+        )
+
+
+class Transform:
     """An immutable rigid transform ``T_to_from`` with frame labels and a length unit.
 
     Attributes:
@@ -180,6 +263,61 @@ class Transform(TransformInterop):
         check_unit(unit)
         return cls.from_rigid(_EYE4.copy(), frame, frame, unit)
 
+    @classmethod
+    def from_xyz_rpy(
+        cls,
+        xyz: Sequence[float],
+        rpy: Sequence[float],
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+    ) -> Transform:
+        """URDF ``<origin xyz rpy>``: fixed-axis roll, pitch, yaw, ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+
+        ``xyz`` in ``unit``, ``rpy`` [rad].
+        """
+        R = rotation_from_rpy(rpy)
+        return cls(R, xyz, to_frame=to_frame, from_frame=from_frame, unit=unit)
+
+    @classmethod
+    def from_xyz_quat(
+        cls,
+        xyz: Sequence[float],
+        quat_xyzw: Sequence[float],
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+    ) -> Transform:
+        """From a translation and a quaternion ``(x, y, z, w)`` (normalised; must be nonzero)."""
+        R = rotation_from_quaternion(quat_xyzw, f"T_{to_frame}_{from_frame}: quaternion")
+        return cls(R, xyz, to_frame=to_frame, from_frame=from_frame, unit=unit)
+
+    @classmethod
+    def from_se3(
+        cls, se3: pinocchio.SE3, *, to_frame: str, from_frame: str, unit: str = "m"
+    ) -> Transform:
+        """From a ``pinocchio.SE3`` (copied: Pinocchio's objects are mutable references)."""
+        return cls.from_matrix(
+            np.array(se3.homogeneous), to_frame=to_frame, from_frame=from_frame, unit=unit
+        )
+
+    @classmethod
+    def from_rotation(
+        cls,
+        rotation: Rotation,
+        translation: Sequence[float] = (0.0, 0.0, 0.0),
+        *,
+        to_frame: str,
+        from_frame: str,
+        unit: str = "m",
+    ) -> Transform:
+        """From a single ``scipy.spatial.transform.Rotation`` and a translation."""
+        return cls(
+            rotation.as_matrix(), translation, to_frame=to_frame, from_frame=from_frame, unit=unit
+        )
+
     def to_unit(self, unit: str) -> Transform:
         """The same transform with its translation expressed in ``unit``."""
         check_unit(unit)
@@ -203,6 +341,19 @@ class Transform(TransformInterop):
         pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi], rebuilding the rotation to
         ``RPY_RECONSTRUCTION_TOLERANCE`` near gimbal lock too (:func:`rpy_from_rotation`)."""
         return rpy_from_rotation(self.rotation)
+
+    def to_se3(self) -> pinocchio.SE3:
+        """A new ``pinocchio.SE3`` in metres (converted from ``unit`` if needed)."""
+        import pinocchio
+
+        m = self.to_unit("m").matrix
+        return pinocchio.SE3(m[:3, :3].copy(), m[:3, 3].copy())
+
+    def to_rotation(self) -> Rotation:
+        """The rotation block as a ``scipy.spatial.transform.Rotation``."""
+        from scipy.spatial.transform import Rotation
+
+        return Rotation.from_matrix(self.rotation)
 
     def __array__(self, dtype: Any = None, copy: bool | None = None) -> np.ndarray:
         """``np.asarray(T)``: the homogeneous 4x4 as a read-only copy (labels are lost);

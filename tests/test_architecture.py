@@ -47,8 +47,6 @@ GROUND = (
     "arrays",
     "rotation",
     "transform",
-    "transform_checks",
-    "transform_interop",
     "composition",
 )
 #: The modules of kinechain/ outside kinechain.bench that may import it.
