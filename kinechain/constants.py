@@ -30,8 +30,8 @@ REPROJECT_THRESHOLD = 1e-12
 #: Largest URDF kinechain reads [bytes]; the largest example-robot-data URDF is far smaller.
 MAX_URDF_BYTES = 16 * 1024 * 1024
 
-#: Wall-time bound of one xacro expansion [s], the child process's start included
-#: (about 0.1 s); real robot files expand in well under a second to a few seconds.
+#: Wall-time bound of one xacro expansion [s], the child process's start included; real
+#: robot files expand in a few seconds at most.
 XACRO_TIMEOUT_S = 60.0
 
 #: Address-space bound of the process that expands xacro [bytes] (RLIMIT_AS).

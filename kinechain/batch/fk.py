@@ -15,7 +15,7 @@ float64 rounding:
 * ``"numpy"`` (:mod:`kinechain.batch.numpy_backend`), always available;
 * ``"numba"`` (:mod:`kinechain.batch.kernels`), when numba is installed: chunks of 128
   configurations vectorized, chunks in parallel, each frame's 4x4 written straight into
-  ``out``; about 5x faster than numpy for all links. A few configurations (N <=
+  ``out``; much faster than numpy for all links. A few configurations (N <=
   :data:`SMALL_N`) take a one-call kernel (:mod:`kinechain.batch.kernels_small`) with the
   same arithmetic, so a single configuration costs about what Pinocchio's
   ``framesForwardKinematics`` alone does (``benchmarks/bench_batch.py``).
@@ -88,12 +88,8 @@ def fk_batch(
         check_limits: reject values outside the URDF limits (``JointLimitError``).
         backend: ``"auto"`` (numba when installed, else numpy), ``"numpy"`` or ``"numba"``.
 
-    Cost (Panda, every link, ``benchmarks/bench_batch.py``, one run on a shared, loaded
-    2-core machine): at N = 1 about 2.4 µs through ``robot.fk_batch(q[None])``, 4.3x
-    Pinocchio's ``framesForwardKinematics`` alone (0.56 µs, which extracts no pose) and 4x
-    faster than :meth:`Robot.fk` (9.8 µs; ``benchmarks/bench_single.py``), so ``fk_batch``
-    beats a loop of ``robot.fk`` from N = 1 on (the crossover N is 1); at
-    N = 100,000 about 0.5 µs per configuration on that machine.
+    ``benchmarks/bench_batch.py`` times it against Pinocchio's loop and :meth:`Robot.fk`,
+    and finds the N from which one call beats a loop of ``robot.fk``.
 
     Raises:
         ConfigurationError: Q of the wrong shape, not real numbers (complex, boolean,
@@ -125,8 +121,8 @@ def fk_batch(
 
 def frame_sequence(frames: Any) -> Any:
     """``frames`` that are not a list or tuple: a string as it is (refused later with its
-    fix), any other iterable of names as a list, read once (a generator was read twice
-    before, the second time empty); a set, a dict or a non-iterable is refused."""
+    fix), any other iterable of names as a list, read once (a generator read twice is
+    empty the second time); a set, a dict or a non-iterable is refused."""
     if isinstance(frames, str):
         return frames
     if isinstance(frames, (set, frozenset, dict)):

@@ -1,4 +1,4 @@
-"""Batched geometric Jacobians: ``J`` of one frame for N configurations at once (issue 16).
+"""Batched geometric Jacobians: ``J`` of one frame for N configurations at once.
 
 :func:`jacobian_batch` returns an (N, 6, dof) array. Rows ``(vx, vy, vz, wx, wy, wz)``: the
 velocity [m/s] of the *origin* of ``frame`` and its angular velocity [rad/s], per unit
@@ -110,9 +110,8 @@ def jacobian_batch(
     Rows ``(vx, vy, vz, wx, wy, wz)`` [m/s, rad/s per unit joint rate]; columns in
     ``joint_names`` order, mimic joints folded into their leaders with their multipliers.
 
-    Cost (Panda hand, N = 100,000, ``benchmarks/bench_batch.py``, one run on a loaded
-    2-core machine): 0.22-0.24 µs per configuration, against 0.70 µs for one Pinocchio
-    ``computeFrameJacobian`` call in a loop (3x; the kernel runs on every core).
+    ``benchmarks/bench_batch.py`` times it against a loop of Pinocchio's
+    ``computeFrameJacobian`` (the kernel runs on every core).
 
     Raises:
         FrameNotFoundError: an unknown ``frame`` or ``expressed_in`` (with suggestions).

@@ -1,7 +1,7 @@
-"""The compiled path for a handful of configurations (issue 19: ``fk_batch`` at N = 1).
+"""The compiled path for a handful of configurations (``fk_batch`` at N = 1, single queries).
 
 For a few configurations the chunked kernel of :mod:`kinechain.batch.kernels` is dominated
-by its call: numba checks the type of each of its twenty arguments (about 1.8 µs). This
+by its call: numba checks the type of each of its twenty arguments on every call. This
 kernel takes the plan packed into two arrays (:func:`pack`), checks the values against
 their bounds itself (reporting the first bad one; the caller then raises the usual error),
 and evaluates the configurations one after another with the same arithmetic, in the same

@@ -1,4 +1,4 @@
-"""The compiled engine for single queries (issue 19): ``Robot.fk``, ``transform``, ``at``,
+"""The compiled engine for single queries: ``Robot.fk``, ``transform``, ``at``,
 ``jacobian`` and small ``fk_batch`` calls through the one-call kernels of
 :mod:`kinechain.batch.kernels_small`, installed by :func:`warm_up` (``Robot.warm_up``) in
 :mod:`kinechain.robot.engines`. Per layout the plan of every frame is packed once; plans
@@ -307,7 +307,7 @@ _ITEMS: dict[int, Any] = {}
 
 def _entry(kernel: Any, argtypes: tuple[Any, ...]) -> Any:
     """The compiled entry of ``kernel`` for exactly ``argtypes``: a call without numba's
-    per-call type dispatch (0.2 us of a 2 us query). Callers pass exactly these types
+    per-call type dispatch (a large share of a single query). Callers pass exactly these types
     (float64 joint values of any strides, the read-only program, the output array); the
     values are typed read-only, so writeable ones take the same entry (never written)."""
     kernel.compile(argtypes)

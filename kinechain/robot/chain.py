@@ -130,7 +130,7 @@ def joint_placements(robot: Any, q: np.ndarray) -> np.ndarray:
     layout = robot.layout
     data = layout.pinocchio_data()  # this thread's own data: Pinocchio writes into it
     pin.forwardKinematics(layout.model, data, q)
-    # tolist() hands over every SE3 in one call (indexing costs ~0.5 us per element);
+    # tolist() hands over every SE3 in one call (indexing is a Python call per element);
     # .homogeneous copies each one out of Pinocchio's data
     return np.array([M.homogeneous for M in data.oMi.tolist()])
 

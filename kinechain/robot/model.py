@@ -136,11 +136,11 @@ class Robot(RobotCore):
         """Compile (or load from numba's on-disk cache) the compiled kernels, and let them
         serve :meth:`fk`, :meth:`transform`, :meth:`at`, :meth:`jacobian` and small
         :meth:`fk_batch` calls in this process (every robot): a float64 array or a complete
-        dict of joint values then costs one kernel call, 2-5x less than Pinocchio plus
+        dict of joint values then costs one kernel call instead of Pinocchio plus
         validation. Also loads :meth:`fk_batch`'s kernels.
         Until then Pinocchio serves those calls (nothing to compile). Both paths agree to
-        float64 rounding and raise the same errors. Returns the seconds it took [s]
-        (about 0.5 s from the cache, 10-20 s on a first run). See
+        float64 rounding and raise the same errors. Returns the seconds it took [s] (the
+        README's "Single queries in a loop" gives measured ones). See
         :func:`kinechain.batch.single.warm_up`. Raises :class:`MissingDependencyError`
         without numba."""
         from kinechain.batch.warm import warm_up

@@ -25,7 +25,7 @@ __all__ = ["MAX_XML_ATTRIBUTES", "MAX_XML_DEPTH", "Node", "parse_xml", "space_af
 MAX_XML_DEPTH = 256
 
 #: The most attributes one element may carry. URDF elements have at most a handful;
-#: Pinocchio's XML reading is quadratic in them (100,000 took 30 s in one 1 MB file).
+#: Pinocchio's XML reading is quadratic in them (100,000 in one 1 MB file stall it).
 MAX_XML_ATTRIBUTES = 64
 
 #: A start tag and its attributes, in the raw bytes (to see attribute values as TinyXML2

@@ -38,7 +38,7 @@ MAX_SAMPLES = 100_000
 #: Seeds are whole numbers from 0 to this (numpy's 64-bit seed range); ``--seed``.
 MAX_SEED = 2**64 - 1
 #: ``run_drift(iterations=...)``, each of ``run_lab(iterations=...)``: most iterations of
-#: one run (a Python loop of 4x4 products, about 20 us each); ``drift --iterations``.
+#: one run (a Python loop of 4x4 products); ``drift --iterations``.
 MAX_DRIFT_ITERATIONS = 1_000_000
 #: ``run_lab``: most iterations in all, ``len(dtypes) * len(cadences) * max(iterations)``
 #: (what ``kinechain drift`` runs at most: 2 dtypes x 3 cadences x MAX_DRIFT_ITERATIONS).
