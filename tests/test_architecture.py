@@ -1,6 +1,6 @@
 """The architecture holds: layers import only downwards, no import cycle (function-level and
-TYPE_CHECKING imports included), no module reads another module's underscored names, and the
-size limits of docs/architecture.md.
+TYPE_CHECKING imports included), no module imports its own package's ``__init__``, no module
+reads another module's underscored names, and the size limits of docs/architecture.md.
 
 The import graph is read from the source with :mod:`ast`, never by importing the package, so
 an import that only runs in a rarely used branch is seen too."""
@@ -51,6 +51,9 @@ GROUND = (
 )
 #: The modules of kinechain/ outside kinechain.bench that may import it.
 BENCH_IMPORTERS = {"kinechain.cli.commands_verify"}
+#: The one read of a package's own ``__init__``: ``kinechain --version`` prints
+#: ``kinechain.__version__``, which the package root itself defines.
+OWN_PACKAGE_IMPORTS_ALLOWED = {("kinechain.cli.parser", "kinechain")}
 #: verify stands beside the stack: it imports only the ground; any layer above may use it.
 BESIDE = "verify"
 #: Largest module [lines]. A module holds one concept whole (Transform, its checks and its ways
@@ -104,13 +107,7 @@ def resolve(module: str, node: ast.ImportFrom | ast.Import) -> Iterator[str]:
             if alias.name.split(".")[0] == "kinechain":
                 yield from _existing(alias.name)
         return
-    base = node.module or ""
-    if node.level:
-        pkg = module.split(".")
-        if not MODULES[module].name == "__init__.py":
-            pkg = pkg[:-1]
-        pkg = pkg[: len(pkg) - (node.level - 1)]
-        base = ".".join(pkg + ([base] if base else []))
+    base = from_base(module, node)
     if base.split(".")[0] != "kinechain":
         return
     for alias in node.names:
@@ -119,6 +116,18 @@ def resolve(module: str, node: ast.ImportFrom | ast.Import) -> Iterator[str]:
             yield full
         else:
             yield from _existing(base)
+
+
+def from_base(module: str, node: ast.ImportFrom) -> str:
+    """The absolute name of the module ``from X import ...`` reads, relative imports resolved."""
+    base = node.module or ""
+    if node.level:
+        pkg = module.split(".")
+        if not MODULES[module].name == "__init__.py":
+            pkg = pkg[:-1]
+        pkg = pkg[: len(pkg) - (node.level - 1)]
+        base = ".".join(pkg + ([base] if base else []))
+    return base
 
 
 def _existing(name: str) -> Iterator[str]:
@@ -238,6 +247,63 @@ def test_no_import_cycle():
         if m not in state:
             visit(m, [])
     assert not cycles, "\n".join(cycles)
+
+
+def own_package_imports(module: str, tree: ast.AST | None = None) -> Iterator[tuple[str, int]]:
+    """(package, line) for each import in ``module``, at any depth (in functions, under
+    ``TYPE_CHECKING``), that reads a package containing ``module`` through its ``__init__``:
+    ``from kinechain.batch import notice`` in kinechain/batch/fk.py, ``from kinechain import
+    constants`` or ``import kinechain`` anywhere. ``import kinechain.batch.notice as notice``
+    names the defining module and is not one."""
+    parts = module.split(".")
+    containing = {".".join(parts[:i]) for i in range(1, len(parts))}
+    for node in ast.walk(TREES[module] if tree is None else tree):
+        if isinstance(node, ast.ImportFrom):
+            read = [from_base(module, node)]
+        elif isinstance(node, ast.Import):
+            read = [alias.name for alias in node.names]
+        else:
+            continue
+        for name in read:
+            if name in containing:
+                yield name, node.lineno
+
+
+def test_no_module_imports_its_own_package():
+    """A module imports the module that defines what it uses, never the ``__init__`` of a
+    package it sits in: a name read through that ``__init__`` ties the module to everything the
+    ``__init__`` imports, a package-level cycle when it imports the module back (as
+    kinechain/batch/__init__.py imports fk), which the module graph above does not show."""
+    bad = [
+        f"{module}:{line} imports its own package {package}"
+        for module in MODULES
+        for package, line in own_package_imports(module)
+        if (module, package) not in OWN_PACKAGE_IMPORTS_ALLOWED
+    ]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_own_package_rule_reads_every_form_of_import():
+    """Function-level, ``TYPE_CHECKING`` and relative imports are read; importing a module by
+    its full name, or a sibling package, is not reading one's own package."""
+    source = """
+import kinechain.batch.notice as notice
+from kinechain.batch.plan import BatchPlan
+from kinechain.robot import engines
+from kinechain.batch import plan
+if TYPE_CHECKING:
+    from kinechain import Robot
+def f():
+    from . import backend
+    import kinechain
+"""
+    found = sorted(own_package_imports("kinechain.batch.fk", ast.parse(source)), key=lambda f: f[1])
+    assert found == [
+        ("kinechain.batch", 5),
+        ("kinechain", 7),
+        ("kinechain.batch", 9),
+        ("kinechain", 10),
+    ]
 
 
 def _own_underscored(tree: ast.Module) -> set[str]:
