@@ -269,6 +269,7 @@ class ConfigurationMap:
             if k is not None:
                 v[k] = self.scalar_value(name, value)
             elif isinstance(name, str) and name in self.planar:
+                self._whole_and_coordinate(name, joints)
                 v[[self.index[n] for n in self.planar[name]]] = planar_value(
                     self.name, name, self.planar[name], value
                 )
@@ -279,6 +280,16 @@ class ConfigurationMap:
             if len(given) < len(self.index):
                 raise self._missing([n for n in self.layout.joint_names if n not in given])
         return v
+
+    def _whole_and_coordinate(self, name: str, joints: Mapping[Any, Any]) -> None:
+        """Refuse planar joint ``name`` given whole beside one of its coordinates (one of
+        the two would silently win)."""
+        both = [c for c in self.planar[name] if c in joints]
+        if both:
+            raise ConfigurationError(
+                f'{self.name}: joint "{name}" (planar) is given both whole and as "{both[0]}"; '
+                "give one of them"
+            )
 
     def _missing(self, names: Any) -> ConfigurationError:
         names = list(names)

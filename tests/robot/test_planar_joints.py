@@ -116,6 +116,20 @@ def test_bad_planar_values_are_refused(crawler):
         crawler.values({"wall:x": 1.0, "shoulder": 0.0, "slide": 0.0, "wrist": 0.0}, strict=True)
 
 
+def test_a_planar_joint_given_whole_and_by_a_coordinate_is_refused(crawler):
+    """As the oracle refuses it: either order of the dict, never one silently winning."""
+    for joints in (
+        {"wall": (5.0, 2.0, 3.0), "wall:x": 1.0},
+        {"wall:x": 1.0, "wall": (5.0, 2.0, 3.0)},
+    ):
+        with pytest.raises(ConfigurationError) as info:
+            crawler.fk(joints)
+        assert str(info.value) == (
+            'wall_crawler: joint "wall" (planar) is given both whole and as "wall:x"; '
+            "give one of them"
+        )
+
+
 def test_a_coordinate_name_another_joint_has_is_refused():
     text = WALL_CRAWLER.read_text().replace('name="shoulder"', 'name="wall:x"')
     with pytest.raises(URDFError, match='coordinate "wall:x" is also the name of another joint'):
