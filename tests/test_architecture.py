@@ -274,13 +274,15 @@ def test_no_module_imports_its_own_package():
     package it sits in: a name read through that ``__init__`` ties the module to everything the
     ``__init__`` imports, a package-level cycle when it imports the module back (as
     kinechain/batch/__init__.py imports fk), which the module graph above does not show."""
+    found = {(m, package, line) for m in MODULES for package, line in own_package_imports(m)}
     bad = [
         f"{module}:{line} imports its own package {package}"
-        for module in MODULES
-        for package, line in own_package_imports(module)
+        for module, package, line in sorted(found)
         if (module, package) not in OWN_PACKAGE_IMPORTS_ALLOWED
     ]
     assert not bad, "\n".join(bad)
+    stale = OWN_PACKAGE_IMPORTS_ALLOWED - {(module, package) for module, package, _ in found}
+    assert not stale, f"exceptions no module needs any more: {sorted(stale)}"
 
 
 def test_the_own_package_rule_reads_every_form_of_import():
