@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from kinechain.errors import RobotNotFoundError, URDFError, XacroError, suggest, warn
+from kinechain.robot.joint_types import value_names
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
 from kinechain.urdf.reader import UrdfRobot, read_urdf
@@ -159,7 +160,8 @@ def _srdf(
     except Exception as exc:  # noqa: BLE001 - any failure of an SRDF nobody asked for
         line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         return None, (f"{found}: SRDF not read ({line}); named configurations unavailable",)
-    if read.group_states and not urdf_named_configurations(read, urdf)[0]:
+    planar = {j.name: value_names(j.name, j.type) for j in urdf.joints if j.type == "planar"}
+    if read.group_states and not urdf_named_configurations(read, urdf, planar)[0]:
         return None, (
             f"{found}: SRDF not used: none of its {len(read.group_states)} states fits the "
             f"joints of {urdf.name} (an SRDF for another robot, found by its file name); "

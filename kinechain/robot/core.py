@@ -97,6 +97,7 @@ class RobotCore:
                 limits=config.limits.as_mapping(),
                 fixed_joints=sorted(config.fixed),
                 robot_name=name,
+                planar=config.planar,
             )
             config = ConfigurationMap(urdf, self._layout, named)
         self._config = config

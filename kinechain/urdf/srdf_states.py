@@ -101,6 +101,7 @@ def named_configurations(
     limits: Mapping[str, tuple[float, float]] | None = None,
     fixed_joints: Iterable[str] = (),
     robot_name: str = "",
+    planar: Mapping[str, tuple[str, ...]] | None = None,
 ) -> tuple[dict[str, dict[str, float]], tuple[str, ...]]:
     """The SRDF's states as joint values by name for one robot, and warnings.
 
@@ -114,6 +115,9 @@ def named_configurations(
             state value outside them draws a warning and is kept (never clamped).
         fixed_joints: joints of the URDF that take no value; dropped, with a warning.
         robot_name: for messages.
+        planar: planar joint -> the names of its three values (``("P:x", "P:y", "P:yaw")``,
+            among ``joint_names``); a state's ``<joint name="P" value="x y yaw"/>`` sets
+            them (three numbers, or the state is left out with a warning).
 
     Returns:
         ``(configurations, warnings)``: state name -> independent joint -> value
@@ -130,7 +134,7 @@ def named_configurations(
         if isinstance(mimic_followers, Mapping)
         else {n: None for n in mimic_followers}
     )
-    robot = _RobotJoints(names, followers, set(fixed_joints), limits or {})
+    robot = _RobotJoints(names, followers, set(fixed_joints), limits or {}, dict(planar or {}))
     owner = robot_name or srdf.robot or "the robot"
     warnings = list(srdf.warnings)
     out: dict[str, dict[str, float]] = {}
@@ -149,6 +153,7 @@ class _RobotJoints:
     followers: Mapping[str, Any]
     fixed: set[str]
     limits: Mapping[str, tuple[float, float]]
+    planar: Mapping[str, tuple[str, ...]]
 
 
 def _state_values(
@@ -161,6 +166,8 @@ def _state_values(
         warnings.append(several)
         return None
     kept: dict[str, float] = {}
+    for joint, numbers in srdf.base_states.get(state, {}).items():
+        kept.update(zip(robot.planar.get(joint, ()), numbers))  # counts checked above
     unknown: list[str] = []
     ignored_fixed: list[str] = []
     for joint, value in values.items():
@@ -203,6 +210,14 @@ def _several_values(srdf: Srdf, state: str, robot: _RobotJoints, owner: str) -> 
     """The warning for a state that gives a one-number joint several numbers (``value="0.1
     0.2"`` for a revolute joint): the state is left out rather than read half."""
     for joint, numbers in srdf.base_states.get(state, {}).items():
+        coordinates = robot.planar.get(joint)
+        if coordinates is not None and len(numbers) != len(coordinates):
+            return (
+                f'{srdf.source}:{srdf.joint_lines[state][joint]}: state "{state}": planar '
+                f'joint "{joint}" of {owner} takes three values (x [m], y [m], yaw [rad]), '
+                f'the SRDF gives {len(numbers)} (value="{" ".join(f"{v:g}" for v in numbers)}"),'
+                " so the state is left out"
+            )
         if joint in robot.names or joint in robot.followers:
             shown = " ".join(f"{v:g}" for v in numbers)
             return (
@@ -316,16 +331,19 @@ def robot_named_configurations(
 
 
 def urdf_named_configurations(
-    srdf: Srdf, urdf: Any
+    srdf: Srdf, urdf: Any, planar: Mapping[str, tuple[str, ...]] | None = None
 ) -> tuple[dict[str, dict[str, float]], tuple[str, ...]]:
     """:func:`named_configurations` for a URDF before a robot is built from it (read by duck
     typing: ``urdf.joints``, each with ``name``, ``type`` and ``mimic``; ``urdf.name``): moving
-    joints without a mimic are the independent ones. No limits are checked here."""
-    joints = list(urdf.joints)
+    joints without a mimic are the independent ones (a planar joint's three values named by
+    ``planar``, as :func:`named_configurations` takes it). No limits are checked here."""
+    joints, planar = list(urdf.joints), dict(planar or {})
+    independent = [j.name for j in joints if j.type != "fixed" and j.mimic is None]
     return named_configurations(
         srdf,
-        [j.name for j in joints if j.type != "fixed" and j.mimic is None],
+        [n for j in independent for n in planar.get(j, (j,))],
         [j.name for j in joints if j.type != "fixed" and j.mimic is not None],
         fixed_joints=[j.name for j in joints if j.type == "fixed"],
         robot_name=urdf.name,
+        planar=planar,
     )

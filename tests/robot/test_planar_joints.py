@@ -130,6 +130,42 @@ def test_a_planar_joint_given_whole_and_by_a_coordinate_is_refused(crawler):
         )
 
 
+PLANAR_SRDF = """<robot name="wall_crawler">
+  <group name="all"><chain base_link="world" tip_link="tool"/></group>
+  <group_state name="up" group="all">
+    <joint name="wall" value="0.1 0.2 0.3"/><joint name="shoulder" value="0.5"/>
+  </group_state>
+  <group_state name="by_coordinate" group="all"><joint name="wall:x" value="0.4"/></group_state>
+  <group_state name="two_values" group="all"><joint name="wall" value="0.1 0.2"/></group_state>
+</robot>
+"""
+
+
+def test_an_srdf_state_sets_a_planar_joint_by_its_three_values_or_a_coordinate(crawler):
+    """MoveIt writes a planar joint's state as its three values; 'up' lost them (it was
+    {'shoulder': 0.5}, no warning)."""
+    robot = kc.load(WALL_CRAWLER, srdf=PLANAR_SRDF)
+    assert {k: dict(v) for k, v in robot.named_configurations.items()} == {
+        "up": {"wall:x": 0.1, "wall:y": 0.2, "wall:yaw": 0.3, "shoulder": 0.5},
+        "by_coordinate": {"wall:x": 0.4},
+    }
+    (note,) = [w for w in robot.warnings if "two_values" in w]
+    assert note.endswith(
+        'state "two_values": planar joint "wall" of wall_crawler takes three values (x [m], '
+        'y [m], yaw [rad]), the SRDF gives 2 (value="0.1 0.2"), so the state is left out'
+    )
+
+
+def test_an_srdf_beside_a_planar_robot_is_paired_by_its_file_name(tmp_path):
+    urdf = tmp_path / "wall_crawler.urdf"
+    urdf.write_text(WALL_CRAWLER.read_text())
+    only_planar = PLANAR_SRDF.replace('<joint name="shoulder" value="0.5"/>', "")
+    (tmp_path / "wall_crawler.srdf").write_text(only_planar)
+    robot = kc.load(urdf)
+    assert robot.named_configurations["up"] == {"wall:x": 0.1, "wall:y": 0.2, "wall:yaw": 0.3}
+    assert dict(robot.named_configurations["by_coordinate"]) == {"wall:x": 0.4}
+
+
 def test_a_coordinate_name_another_joint_has_is_refused():
     text = WALL_CRAWLER.read_text().replace('name="shoulder"', 'name="wall:x"')
     with pytest.raises(URDFError, match='coordinate "wall:x" is also the name of another joint'):
