@@ -71,8 +71,9 @@ def _stem_fits(temp: str, stem: str, name: str) -> bool:
 def remove_stale(outputs: Iterable[str | os.PathLike[str]]) -> list[Path]:
     """Remove the temporaries of ``outputs`` left by killed writers; the paths removed.
 
-    A temporary is removed when its name is one of the outputs' with :data:`TEMP_MARK`,
-    its host token is this machine's and its process is gone. Each output directory is
+    A temporary is removed when it is a regular file, its name is one of the outputs' with
+    :data:`TEMP_MARK`, its host token is this machine's and its process is gone; one that
+    cannot be removed (another user's) is left, never an error. Each output directory is
     listed once; a directory that does not exist holds nothing to remove.
     """
     by_dir: dict[Path, set[str]] = {}
@@ -92,8 +93,10 @@ def remove_stale(outputs: Iterable[str | os.PathLike[str]]) -> list[Path]:
             stem = entry.name[: m.start()]
             if any(_stem_fits(entry.name, stem, n) for n in names):
                 try:
+                    if not entry.is_file(follow_symlinks=False):
+                        continue  # a directory or link so named is nothing kinechain wrote
                     os.unlink(entry.path)
-                except FileNotFoundError:  # another run removed it first
+                except OSError:  # removed first by another run, or not ours to remove
                     continue
                 removed.append(Path(entry.path))
     return removed

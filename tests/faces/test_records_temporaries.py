@@ -132,6 +132,25 @@ def test_a_killed_log_writer_is_cleaned_up_by_the_next_run(tmp_path, capsys):
     assert remove_stale([tmp_path / "notes.txt"]) == [unrelated]
 
 
+def test_what_is_not_a_stale_temporary_file_does_not_stop_the_write(tmp_path, capsys):
+    """A directory bearing a dead writer's temporary name is not a temporary kinechain
+    wrote: left alone, and the output is written all the same (was: 'cannot write ...:
+    [Errno 21] Is a directory', exit 2)."""
+    log = tmp_path / "sample.mcap"
+    _load("sample_log").write_log(log)
+    out = tmp_path / "det.parquet"
+    stale = _killed_writer_temporary(out)
+    stale.unlink()
+    stale.mkdir()
+    (stale / "keep.txt").write_text("not kinechain's")
+    rc = main(["log", "resolve", str(log), "--robot", "ur5_camera", "--sensor", "wrist_camera",
+               "--detections", "/detections", "-o", str(out)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert "error" not in err and "removed" not in err, err
+    assert rc == 0 and out.is_file() and (stale / "keep.txt").is_file()
+    assert remove_stale([out]) == []
+
+
 #: The child: resolve the log once (compiles), then write the table with files limited
 #: to argv[2] bytes (SIGXFSZ ignored, so the write fails with EFBIG, as on a full disk).
 LIMITED_WRITER = """
