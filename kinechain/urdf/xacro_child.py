@@ -303,7 +303,7 @@ def expand(xacro: Any, request: dict[str, Any]) -> tuple[dict[str, Any], str]:
         doc = xacro.parse(request["text"])
         xacro.process_doc(doc, mappings=args, verbosity=0)
     text = doc.toprettyxml(indent="  ")
-    size = len(text.encode("utf-8"))
+    size = len(text.encode("utf-8", "surrogateescape"))  # a path's undecodable bytes as they are
     if size > int(request["max_output_bytes"]):
         return {"ok": False, "kind": "too_big", "size": size, "where": None}, ""
     includes = list(dict.fromkeys(str(f) for f in xacro.all_includes))
@@ -333,7 +333,7 @@ def main() -> int:
         except Exception as exc:  # noqa: BLE001 - xacro raises anything
             report = classify(exc, xacro)
     sys.stdout.buffer.write(json.dumps(report).encode("utf-8") + b"\n")
-    sys.stdout.buffer.write(text.encode("utf-8"))
+    sys.stdout.buffer.write(text.encode("utf-8", "surrogateescape"))
     sys.stdout.buffer.flush()
     return 0
 

@@ -324,3 +324,13 @@ def test_text_expands_where_the_current_directory_is_gone(tmp_path, monkeypatch)
     include = f'<robot name="t" {NS}><xacro:include filename="/etc/hostname"/></robot>'
     with pytest.raises(XacroError, match='reads "/etc/hostname", outside the directories'):
         expand_xacro(include)
+
+
+def test_a_path_that_is_not_utf_8_expands(tmp_path):
+    """xacro writes the file's path into a comment; a byte that is not UTF-8 in it (POSIX
+    paths are bytes) made the expansion fail ("surrogates not allowed")."""
+    folder = os.fsdecode(os.fsencode(tmp_path) + b"/\xffdir")
+    os.mkdir(folder)
+    _write(Path(folder) / "part.xacro", '<link name="p"/>')
+    main_file = _write(Path(folder) / "r.xacro", '<xacro:include filename="part.xacro"/>')
+    assert _link_names(expand_xacro(main_file)) == ("p",)
