@@ -39,8 +39,6 @@ try:
 except ImportError:  # Windows: no resource limits; the parent's time bound still holds
     resource = None  # type: ignore[assignment]
 
-#: Largest request read from stdin [bytes] (paths, arguments, directories).
-MAX_REQUEST_BYTES = 4 * 1024 * 1024
 #: xacro warnings reported at most [count]; more are summarised in one line.
 MAX_WARNINGS = 200
 #: The builtins ``$(eval ...)`` may use: those xacro's ``${...}`` offers, less type and vars.
@@ -315,7 +313,8 @@ def expand(xacro: Any, request: dict[str, Any]) -> tuple[dict[str, Any], str]:
 
 
 def main() -> int:
-    request = json.loads(sys.stdin.buffer.read(MAX_REQUEST_BYTES))
+    # read whole: the parent wrote it (xacro text up to MAX_URDF_BYTES, JSON-escaped)
+    request = json.loads(sys.stdin.buffer.read())
     limit(request)
     os.environ.clear()
     sys.path[:] = list(request["sys_path"])

@@ -334,3 +334,13 @@ def test_a_path_that_is_not_utf_8_expands(tmp_path):
     _write(Path(folder) / "part.xacro", '<link name="p"/>')
     main_file = _write(Path(folder) / "r.xacro", '<xacro:include filename="part.xacro"/>')
     assert _link_names(expand_xacro(main_file)) == ("p",)
+
+
+def test_xacro_text_up_to_the_input_bound_expands(monkeypatch):
+    """Text the input bound (MAX_URDF_BYTES) accepts reaches the child whole: a 5 MiB
+    string crashed it (its request was read only up to 4 MiB: a JSONDecodeError)."""
+    links = "".join(f'<link name="l{i:07d}_{"x" * 40}"/>' for i in range(90_000))
+    text = f'<robot name="big" {NS}><xacro:property name="a" value="1"/>{links}</robot>'
+    assert 5 * 2**20 < len(text) < xs.MAX_URDF_BYTES
+    out = expand_xacro(text)
+    assert out.count("<link ") == 90_000 and 'name="l0089999_' in out
