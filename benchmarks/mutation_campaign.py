@@ -366,7 +366,7 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/urdf/test_srdf.py", "tests/urdf/test_srdf_pairing.py"),
            "an SRDF state naming mostly another robot's joints is kept"),
     Mutant("U7", "urdf/srdf", "kinechain/loading.py",
-           "if read.group_states and not urdf_named_configurations(read, urdf)[0]:",
+           "if read.group_states and not urdf_named_configurations(read, urdf, planar)[0]:",
            "if False:",
            ("tests/urdf/test_srdf_pairing.py", "tests/robot/test_loading.py"),
            "an SRDF found by file name is paired though none of its states fits"),
