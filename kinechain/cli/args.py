@@ -326,5 +326,8 @@ def input_file(text: str) -> str:
     if path.is_dir():
         raise argparse.ArgumentTypeError(f'"{shown}" is a directory; give a file')
     if not path.is_file():
+        if path.is_fifo() or path.is_socket() or path.is_char_device() or path.is_block_device():
+            what = "a FIFO (named pipe)" if path.is_fifo() else "a socket or device"
+            raise argparse.ArgumentTypeError(f'"{shown}" is {what}, not a file; give a file')
         raise argparse.ArgumentTypeError(f'file "{shown}" does not exist')
     return text

@@ -130,3 +130,16 @@ def test_srdf_flag_reads_an_srdf_that_is_not_beside_the_robot_file(capsys, tmp_p
     assert (
         line.startswith("kinechain fk: error: argument --srdf: file ") and "does not exist" in line
     )
+
+
+def test_srdf_flag_names_a_fifo_for_what_it_is(capsys, tmp_path):
+    """A FIFO exists: it is refused as one (without opening it), not as a missing file."""
+    import os
+
+    fifo = tmp_path / "states.srdf"
+    os.mkfifo(fifo)
+    assert main(["fk", "panda", "--srdf", str(fifo)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(
+        f'argument --srdf: "{fifo}" is a FIFO (named pipe), not a file; give a file'
+    )
