@@ -121,8 +121,14 @@ def _convention(robot: Any, args: argparse.Namespace, sensor: Any) -> str | None
 
     flag = getattr(args, "camera_convention", None)
     if sensor is None:  # a frame of the robot, its URDF link's axes
-        if flag is None and name_convention(args.sensor) != "optical":
+        named = name_convention(args.sensor)
+        if flag is None and named != "optical":
             raise _body_frame_refusal(robot, args.sensor, f"a frame of {robot.name}")
+        if flag == "body" and named == "optical":
+            raise SensorError(
+                f"--camera-convention body: {args.sensor} of {robot.name} is an optical frame "
+                "already (its name ends in _optical_frame or _optical); leave out --camera-convention"
+            )
         return flag or "optical"
     known = sensor.convention or frame_convention(
         sensor.name, sensor.parent, sensor.T_parent_sensor

@@ -115,6 +115,40 @@ def test_camera_convention_flag_refusals(capsys):
         assert len(err) == 1 and fragment in err[0], err
 
 
+def test_a_link_named_optical_cannot_be_turned_again_by_the_body_flag(capsys, tmp_path):
+    """A robot link whose name ends in _optical_frame is optical (as attach_sensor takes
+    it): --camera-convention body would append R_BODY_OPTICAL to it, and read every pixel
+    along its x axis, as it is refused for an optical sensor. Without the flag it reads."""
+    urdf = (Path(__file__).resolve().parents[2] / "robots" / "ur5_camera.urdf").read_text()
+    joint = (
+        '<link name="cam_optical_frame"/><joint name="cam_joint" type="fixed">'
+        '<parent link="camera_link"/><child link="cam_optical_frame"/>'
+        '<origin xyz="0 0 0" rpy="-1.5707963267948966 0 -1.5707963267948966"/></joint></robot>'
+    )
+    path = tmp_path / "ur5_optical.urdf"
+    path.write_text(urdf.replace("</robot>", joint))
+    argv = ["resolve", str(path), "--sensor", "cam_optical_frame", "--camera-info", YAML]
+    argv += ["--pixel", "320,240", "--depth", "0.5"]
+    assert main([*argv, "--camera-convention", "body"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith(
+        "--camera-convention body: cam_optical_frame of ur5_camera is an optical frame "
+        "already (its name ends in _optical_frame or _optical); leave out --camera-convention"
+    ), err
+    assert main([*argv, "--json"]) == 0
+    # by hand: the optical frame is camera_link turned by R_BODY_OPTICAL, as wrist_camera
+    T = T_world_camera_link(kc_load_ur5())
+    want = T[:3, :3] @ R_BODY_OPTICAL_BY_HAND @ point_in_optical_frame() + T[:3, 3]
+    got = json.loads(capsys.readouterr().out)["points"]
+    np.testing.assert_allclose(got, [want], rtol=0, atol=1e-12)
+
+
+def kc_load_ur5():
+    from kinechain.loading import load
+
+    return load("ur5_camera")
+
+
 def test_a_camera_whose_names_say_nothing_is_warned_once_on_the_cli(capsys):
     argv = [*ISSUE_ARGV[:2], "--sensor", "cam", "--sensor-at", "tool0", *ISSUE_ARGV[4:]]
     assert main(argv) == 0
