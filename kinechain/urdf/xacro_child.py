@@ -69,11 +69,12 @@ class UnknownPackage(LookupError):
 
 
 class Outside(PermissionError):
-    """A file xacro would open outside the allowed directories."""
+    """A file xacro would open outside the allowed directories: ``path`` as named, ``real``
+    with symlinks resolved (what lies outside)."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, real: str) -> None:
         super().__init__(path)
-        self.path = path
+        self.path, self.real = path, real
 
 
 def limit(request: dict[str, Any]) -> None:
@@ -121,7 +122,7 @@ class Resolver:
 
     def check(self, path: str) -> str:
         if not inside(path, self.allowed):
-            raise Outside(os.path.abspath(path))
+            raise Outside(os.path.abspath(path), os.path.realpath(path))
         return path
 
     def filename(self, spec: Any) -> str:
@@ -256,7 +257,7 @@ def classify(exc: BaseException, xacro: Any) -> dict[str, Any]:
         if isinstance(e, UnknownPackage):
             return {**report, "kind": "unknown_package", "package": e.package}
         if isinstance(e, Outside):
-            return {**report, "kind": "outside", "path": e.path}
+            return {**report, "kind": "outside", "path": e.path, "real": e.real}
     if type(arg_exc).__name__ == "ArgException":
         return {**report, "kind": "missing_arg", "name": str(arg_exc)}
     if isinstance(arg_exc, OSError):

@@ -180,10 +180,13 @@ def _import_xacro(source: str) -> None:
     optional_import("xacro", f"{source}: expanding xacro")  # only whether it imports
 
 
-def _outside(source: str, path: str, allowed: Sequence[str]) -> XacroError:
-    folder = os.path.dirname(path)
+def _outside(source: str, path: str, real: str, allowed: Sequence[str]) -> XacroError:
+    """The refusal of a read outside; a symlink is named with its target, whose folder is
+    the one to declare (containment compares targets)."""
+    folder = os.path.dirname(real)
+    shown = f'"{path}"' + (f' (a link to "{real}")' if real != path else "")
     return XacroError(
-        f'{source}: xacro: the file reads "{path}", outside the directories it may read '
+        f"{source}: xacro: the file reads {shown}, outside the directories it may read "
         f"(its own directory tree and package_dirs: {', '.join(allowed)}); if you trust it, "
         f'declare the folder: package_dirs={{"{os.path.basename(folder)}": "{folder}"}}'
     )
@@ -204,7 +207,7 @@ def _error(source: str, report: Mapping[str, Any], known: list[str], bounds: Xac
             f'package_dirs; pass package_dirs={{"{pkg}": "/path/to/{pkg}"}}{hint}{where}'
         )
     if kind == "outside":
-        return _outside(source, report["path"], allowed)
+        return _outside(source, report["path"], report.get("real", report["path"]), allowed)
     if kind == "missing_arg":
         name = report["name"]
         return XacroError(
@@ -302,9 +305,14 @@ def _read(path: str | os.PathLike[str]) -> tuple[str, str | None]:
 
 
 def _own_dirs(source: str, text: str | None) -> list[str]:
-    """A file's own directory; for text, the current one (none where it was deleted)."""
+    """A file's own directory and, for a symlink, its target's; for text, the current one
+    (none where it was deleted)."""
+    if text is None:
+        return list(
+            dict.fromkeys([os.path.dirname(source), os.path.dirname(os.path.realpath(source))])
+        )
     with contextlib.suppress(OSError):
-        return [os.path.dirname(source) if text is None else os.getcwd()]
+        return [os.getcwd()]
     return []
 
 

@@ -344,3 +344,48 @@ def test_xacro_text_up_to_the_input_bound_expands(monkeypatch):
     assert 5 * 2**20 < len(text) < xs.MAX_URDF_BYTES
     out = expand_xacro(text)
     assert out.count("<link ") == 90_000 and 'name="l0089999_' in out
+
+
+def _symlink_install(tmp_path: Path) -> tuple[Path, Path, Path]:
+    """A colcon --symlink-install layout: ``install/share/pkg/...`` holds a link to each file
+    of ``src/pkg/...``. The robot includes its macro and reads a YAML file by $(find pkg)."""
+    src, share = tmp_path / "src" / "pkg", tmp_path / "install" / "share" / "pkg"
+    body = (
+        '<xacro:include filename="$(find pkg)/urdf/parts.xacro"/>'
+        '<xacro:property name="c" value="${xacro.load_yaml(\'$(find pkg)/config/c.yaml\')}"/>'
+        '<link name="base_${c.side}"/><joint name="j" type="fixed"><parent link="part"/>'
+        '<child link="base_${c.side}"/></joint>'
+    )
+    _write(src / "urdf" / "robot.urdf.xacro", body)
+    _write(src / "urdf" / "parts.xacro", '<link name="part"/>')
+    (src / "config").mkdir()
+    (src / "config" / "c.yaml").write_text("side: left\n")
+    for rel in ("urdf/robot.urdf.xacro", "urdf/parts.xacro", "config/c.yaml"):
+        (share / rel).parent.mkdir(parents=True, exist_ok=True)
+        os.symlink(src / rel, share / rel)
+    return src, share, share / "urdf" / "robot.urdf.xacro"
+
+
+def test_a_symlinked_xacro_file_may_read_itself_and_its_real_folder(tmp_path):
+    """The file the user names is read whatever it links to (it was refused as 'outside'
+    its own folder, with a fix that changed nothing), and so is its real folder."""
+    src, share, robot = _symlink_install(tmp_path)
+    (src / "config" / "c.yaml").unlink()
+    (src / "urdf" / "c.yaml").write_text("side: right\n")
+    text = robot.read_text().replace("config/c.yaml", "urdf/c.yaml")
+    (src / "urdf" / "robot.urdf.xacro").write_text(text)  # through the link too
+    os.symlink(src / "urdf" / "c.yaml", share / "urdf" / "c.yaml")
+    assert _link_names(expand_xacro(robot, package_dirs={"pkg": share})) == ("part", "base_right")
+
+
+def test_a_link_leading_outside_names_its_target_and_a_fix_that_works(tmp_path):
+    src, share, robot = _symlink_install(tmp_path)
+    with pytest.raises(XacroError) as info:
+        expand_xacro(robot, package_dirs={"pkg": share})
+    message = str(info.value)
+    linked = share / "config" / "c.yaml"
+    assert f'reads "{linked}" (a link to "{src / "config" / "c.yaml"}"), outside' in message
+    fix = f'package_dirs={{"config": "{src / "config"}"}}'
+    assert message.endswith(f"if you trust it, declare the folder: {fix}")
+    dirs = {"pkg": share, "config": src / "config"}
+    assert _link_names(expand_xacro(robot, package_dirs=dirs)) == ("part", "base_left")
