@@ -120,10 +120,17 @@ def run_child(request: dict[str, Any], bounds: XacroBounds, source: str) -> tupl
     argv = [sys.executable, "-I", "-S", "-X", "utf8", str(CHILD_SCRIPT)]
     limit = bounds.max_output_bytes + bounds.max_report_bytes
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
-        proc = subprocess.Popen(
-            argv, stdin=subprocess.PIPE, stdout=out, stderr=err, env=env,
-            start_new_session=True, close_fds=True,
-        )  # fmt: skip
+        try:
+            proc = subprocess.Popen(
+                argv, stdin=subprocess.PIPE, stdout=out, stderr=err, env=env,
+                start_new_session=True, close_fds=True,
+            )  # fmt: skip
+        except OSError as exc:  # no interpreter at sys.executable, no process left to start
+            raise XacroError(
+                f"{source}: xacro: cannot start the expansion process ({argv[0] or '<empty>'}, "
+                f"sys.executable): {exc.strerror or exc}; expanding xacro needs a Python "
+                "interpreter to run it in"
+            ) from None
         try:
             proc.communicate(_request(request, bounds), timeout=bounds.timeout_s)
         except subprocess.TimeoutExpired:

@@ -389,3 +389,18 @@ def test_a_link_leading_outside_names_its_target_and_a_fix_that_works(tmp_path):
     assert message.endswith(f"if you trust it, declare the folder: {fix}")
     dirs = {"pkg": share, "config": src / "config"}
     assert _link_names(expand_xacro(robot, package_dirs=dirs)) == ("part", "base_left")
+
+
+@pytest.mark.parametrize("executable", ["/nonexistent/python3", ""])
+def test_no_interpreter_to_run_the_child_is_a_xacro_error(tmp_path, monkeypatch, executable):
+    """sys.executable missing (a deleted venv) or empty (an embedding application)."""
+    import sys
+
+    path = _write(tmp_path / "ok.xacro", '<link name="a"/>')
+    monkeypatch.setattr(sys, "executable", executable)
+    with pytest.raises(XacroError) as info:
+        expand_xacro(path)
+    assert str(info.value).startswith(
+        f"{path}: xacro: cannot start the expansion process ({executable or '<empty>'}, "
+        "sys.executable): "
+    )
