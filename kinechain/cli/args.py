@@ -190,7 +190,13 @@ def joint_item(text: str) -> tuple[str, float]:
     try:
         return name.strip(), number(value)
     except argparse.ArgumentTypeError as exc:
-        raise argparse.ArgumentTypeError(f"{name.strip()}: {exc}") from None
+        hint = (
+            "; --joint takes one number (a planar joint P's three: --joint P:x=X --joint P:y=Y "
+            "--joint P:yaw=YAW; every joint: --joints V1,V2,...)"
+            if "," in value
+            else ""
+        )
+        raise argparse.ArgumentTypeError(f"{name.strip()}: {exc}{hint}") from None
 
 
 def key_value(text: str) -> tuple[str, str]:

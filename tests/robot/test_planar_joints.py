@@ -337,3 +337,13 @@ def test_cli_robots_names_the_planar_joints_links(capsys):
     for n in COORDINATES:  # each coordinate moves the planar joint's child in its parent
         assert (rows[n]["parent"], rows[n]["child"]) == ("world", "chassis")
     assert [rows[n]["unit"] for n in COORDINATES] == ["m", "m", "rad"]
+
+
+def test_cli_joint_with_the_three_values_names_the_coordinates(capsys):
+    assert main(["fk", str(WALL_CRAWLER), "--joint", "wall=1,2,3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(
+        "argument --joint: wall: '1,2,3' is not a number; --joint takes one number (a planar "
+        "joint P's three: --joint P:x=X --joint P:y=Y --joint P:yaw=YAW; every joint: "
+        "--joints V1,V2,...)"
+    )
