@@ -149,7 +149,7 @@ def run_child(request: dict[str, Any], bounds: XacroBounds, source: str) -> tupl
         report = json.loads(header) if newline else None
     except ValueError:
         report = None
-    if not isinstance(report, dict):
+    if not isinstance(report, dict) or proc.returncode != 0:  # a report, then a failed write
         raise XacroError(_crash(source, proc, errors, bounds))
     if report.get("kind") == "no_xacro":
         reason = f" in the child process ({report.get('message')})"

@@ -404,3 +404,23 @@ def test_no_interpreter_to_run_the_child_is_a_xacro_error(tmp_path, monkeypatch,
         f"{path}: xacro: cannot start the expansion process ({executable or '<empty>'}, "
         "sys.executable): "
     )
+
+
+def test_a_text_cut_by_the_output_bound_is_never_returned(tmp_path, monkeypatch):
+    """The report fits, the text after it does not (xacro's warnings are part of what the
+    child writes): the child's write fails part-way, and its cut text was returned as the
+    expansion (82830 of 91 kB here, ending inside an attribute)."""
+    monkeypatch.setattr(xs, "MAX_URDF_BYTES", 100_000)
+    monkeypatch.setattr(xs, "XACRO_MAX_REPORT_BYTES", 10_000)
+    loud = "".join(f"<link name=\"w{i}${{xacro.warning('{'w' * 9000}')}}\"/>" for i in range(3))
+    twelve = "".join(f'<link name="l${{p}}_{k}_{"x" * 60}"/>' for k in range(12))
+    ten = "".join(f'<xacro:m1 p="${{p}}{k}"/>' for k in range(10))
+    body = (
+        f'<xacro:macro name="m1" params="p">{twelve}</xacro:macro>'
+        f'<xacro:macro name="m2" params="p">{ten}</xacro:macro>'
+        + loud
+        + "".join(f'<xacro:m2 p="{k}"/>' for k in range(9))  # 1080 links, about 91 kB
+    )
+    path = _write(tmp_path / "cut.xacro", body)
+    with pytest.raises(XacroError, match="it wrote more than 110000 bytes"):
+        expand_xacro(path)
