@@ -190,14 +190,34 @@ class ReadContext:
         return self.floats(node, attr, 1, what)[0]
 
 
+#: Control characters (C0, DEL, C1): a name holding one would reach terminals and labels as
+#: a line break or an escape sequence (``&#10;``, ``&#x9b;``: XML normalises literal ones).
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f]")
+
+
+def refuse_control_characters(ctx: ReadContext, node: Node, name: str) -> None:
+    """Refuse a ``name`` attribute holding a control character, naming it and its position."""
+    m = _CONTROL.search(name)
+    if m is not None:
+        raise ctx.error(
+            node.line,
+            None,
+            f"<{node.tag} name={ascii(name)}>: the name holds the control character "
+            f"U+{ord(m.group()):04X} at position {m.start()}; names are frame labels printed "
+            "on terminals and in files: write it without control characters",
+        )
+
+
 def element_name(ctx: ReadContext, node: Node) -> str:
-    """The non-empty ``name`` attribute of a ``<link>``/``<joint>``."""
+    """The non-empty ``name`` attribute of a ``<link>``/``<joint>``, without control
+    characters."""
     name = node.attrib.get("name")
     if name is None or not name.strip():
         state = "has no name attribute" if name is None else "has an empty name"
         raise ctx.error(
             node.line, None, f'<{node.tag}> {state}; every {node.tag} needs a unique name="..."'
         )
+    refuse_control_characters(ctx, node, name)
     return name
 
 

@@ -79,7 +79,7 @@ import re
 
 from kinechain.constants import MAX_URDF_BYTES
 from kinechain.errors import URDFError
-from kinechain.urdf.attributes import XACRO_HINT, ReadContext
+from kinechain.urdf.attributes import XACRO_HINT, ReadContext, refuse_control_characters
 from kinechain.urdf.document import UrdfRobot
 from kinechain.urdf.elements import JOINT_DOF, UrdfJoint, UrdfLink
 from kinechain.urdf.joints import read_joint
@@ -183,6 +183,7 @@ def _robot_element(ctx: ReadContext, root: Node) -> str:
     if name is None or not name.strip():
         state = "has no name attribute" if name is None else "has an empty name"
         raise ctx.error(root.line, None, f'<robot> {state}; URDF requires <robot name="...">')
+    refuse_control_characters(ctx, root, name)
     version = root.attrib.get("version")
     if version is not None:
         m = re.fullmatch(r"(\d+)\.(\d+)", version)

@@ -40,3 +40,33 @@ def test_a_mimic_overflowing_only_at_the_leaders_upper_limit_is_refused(multipli
 def test_the_same_mimic_within_the_bound_at_both_limits_loads():
     robot = kc.load(_mimic("1e60", "-1", "1e40"))  # reaches 1e100 at the upper limit: at it
     assert robot.joint_names == ("j",)
+
+
+@pytest.mark.parametrize(
+    "where, text, shown, code, at",
+    [
+        ("joint", 'joint name="j&#10;k"', "'j\\nk'", "000A", 1),  # a forged output line
+        ("link", 'link name="a&#x9b;2J"', "'a\\x9b2J'", "009B", 1),  # C1 CSI: a terminal escape
+        ("robot", 'robot name="r&#x85;x"', "'r\\x85x'", "0085", 1),  # C1 next line (XML forbids C0)
+    ],
+    ids=["newline-in-a-joint", "csi-in-a-link", "escape-in-the-robot"],
+)
+def test_a_name_with_a_control_character_is_refused(where, text, shown, code, at):
+    """XML normalises literal line breaks in attributes, but character references survive:
+    such names were printed raw by kinechain robots, fk and every other command."""
+    urdf = (
+        '<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute">'
+        '<parent link="a"/><child link="b"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    if where == "link":
+        urdf = urdf.replace('link name="a"', text).replace(
+            'parent link="a"', 'parent link="a&#x9b;2J"'
+        )
+    else:
+        urdf = urdf.replace(f'{where} name="{"j" if where == "joint" else "r"}"', text)
+    with pytest.raises(URDFError) as info:
+        kc.load(urdf)
+    assert f"name={shown}>: the name holds the control character U+{code} at position {at}" in (
+        str(info.value)
+    )
