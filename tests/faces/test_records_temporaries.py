@@ -143,11 +143,17 @@ def test_what_is_not_a_stale_temporary_file_does_not_stop_the_write(tmp_path, ca
     stale.unlink()
     stale.mkdir()
     (stale / "keep.txt").write_text("not kinechain's")
+    # a link bearing such a name is no temporary kinechain wrote either (it writes files)
+    target = tmp_path / "target.txt"
+    target.write_text("linked to")
+    link = stale.with_name(stale.name.rsplit("-", 1)[0] + "-7")  # the same dead writer
+    os.symlink(target, link)
     rc = main(["log", "resolve", str(log), "--robot", "ur5_camera", "--sensor", "wrist_camera",
                "--detections", "/detections", "-o", str(out)])  # fmt: skip
     err = capsys.readouterr().err
     assert "error" not in err and "removed" not in err, err
     assert rc == 0 and out.is_file() and (stale / "keep.txt").is_file()
+    assert link.is_symlink() and target.read_text() == "linked to"
     assert remove_stale([out]) == []
 
 
