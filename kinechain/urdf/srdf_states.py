@@ -211,6 +211,13 @@ def _several_values(srdf: Srdf, state: str, robot: _RobotJoints, owner: str) -> 
     0.2"`` for a revolute joint): the state is left out rather than read half."""
     for joint, numbers in srdf.base_states.get(state, {}).items():
         coordinates = robot.planar.get(joint)
+        both = [c for c in coordinates or () if c in srdf.group_states[state]]
+        if both:
+            return (
+                f'{srdf.source}:{srdf.joint_lines[state][joint]}: state "{state}": planar '
+                f'joint "{joint}" of {owner} is given both whole and as "{both[0]}", so the '
+                "state is left out; give one of them"
+            )
         if coordinates is not None and len(numbers) != len(coordinates):
             return (
                 f'{srdf.source}:{srdf.joint_lines[state][joint]}: state "{state}": planar '

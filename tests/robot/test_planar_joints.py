@@ -137,6 +137,9 @@ PLANAR_SRDF = """<robot name="wall_crawler">
   </group_state>
   <group_state name="by_coordinate" group="all"><joint name="wall:x" value="0.4"/></group_state>
   <group_state name="two_values" group="all"><joint name="wall" value="0.1 0.2"/></group_state>
+  <group_state name="both" group="all">
+    <joint name="wall" value="0.1 0.2 0.3"/><joint name="wall:x" value="0.9"/>
+  </group_state>
 </robot>
 """
 
@@ -153,6 +156,11 @@ def test_an_srdf_state_sets_a_planar_joint_by_its_three_values_or_a_coordinate(c
     assert note.endswith(
         'state "two_values": planar joint "wall" of wall_crawler takes three values (x [m], '
         'y [m], yaw [rad]), the SRDF gives 2 (value="0.1 0.2"), so the state is left out'
+    )
+    (note,) = [w for w in robot.warnings if '"both"' in w]  # was {..., "wall:x": 0.9}
+    assert note.endswith(
+        'state "both": planar joint "wall" of wall_crawler is given both whole and as '
+        '"wall:x", so the state is left out; give one of them'
     )
 
 
