@@ -90,10 +90,11 @@ def panda() -> kc.Robot:
 
 
 def test_pickled_panda_size_is_the_readmes():
-    """ "(a Panda: 4.4 kB)": the pickle the README describes, to the 0.1 kB it is rounded to."""
-    stated_kb = float(one(r"\(a Panda: ([\d.]+) kB\)", readme())[1])
+    """ "(a Panda: about 4.4 kB)": the pickle the README describes, within 0.1 kB (it holds
+    the files' paths, so an install deeper in the file system pickles a few bytes larger)."""
+    stated_kb = float(one(r"\(a Panda: about ([\d.]+) kB\)", readme())[1])
     size = len(pickle.dumps(panda()))
-    assert abs(size / 1000 - stated_kb) <= 0.05, size
+    assert abs(size / 1000 - stated_kb) <= 0.1, size
 
 
 def test_panda_frame_count_is_the_readmes():

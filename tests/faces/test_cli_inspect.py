@@ -64,8 +64,9 @@ def test_the_tour_arm_against_its_urdf_and_sensors_file(capsys):
     assert out["files"] == {
         "urdf": str(urdf),
         "srdf": None,
-        "sensors": str(ROBOTS / "sensors.json"),
+        "sensors": str(urdf.parent / "sensors.json"),  # installed beside the URDF
     }
+    assert (urdf.parent / "sensors.json").read_bytes() == (ROBOTS / "sensors.json").read_bytes()
     links = [link.get("name") for link in ET.parse(urdf).getroot().findall("link")]
     frames = {f["name"]: f["kind"] for f in out["frames"]}
     assert {n for n, k in frames.items() if k == "link"} == set(links)
