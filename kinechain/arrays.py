@@ -1,4 +1,7 @@
-"""Array conventions shared by every layer: read-only results and point arrays of shape (N, 3)."""
+"""Array conventions shared by every layer: read-only results and point arrays of shape (N, 3).
+
+The real-number converters live in :mod:`kinechain.checks`; ``real_floats`` and
+``real_scalar`` are importable from here too for the modules that read them here."""
 
 from __future__ import annotations
 
@@ -6,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.checks import real_floats, real_scalar
 from kinechain.errors import ShapeError
 
 __all__ = ["array_protocol", "as_points", "readonly", "real_floats", "real_scalar"]
@@ -37,44 +41,6 @@ def array_protocol(held: np.ndarray, dtype: Any, copy: bool | None, what: str) -
     if copy is None:
         out.flags.writeable = False
     return out
-
-
-def _holds_bool(values: Any) -> bool:
-    """Whether a (nested) list or tuple holds a ``bool`` or ``np.bool_`` item: numpy turns
-    ``[True, 0.5]`` into ``[1.0, 0.5]`` without a word."""
-    if isinstance(values, (bool, np.bool_)):
-        return True
-    if isinstance(values, (list, tuple)):
-        return any(_holds_bool(v) for v in values)
-    return isinstance(values, np.ndarray) and values.dtype.kind == "b"
-
-
-def real_floats(values: Any, what: str, error: type[Exception] = ShapeError) -> np.ndarray:
-    """``values`` as a new float64 array; a clear ``error`` (ShapeError by default), naming
-    ``what``, for anything that is not real numbers: strings (never parsed), complex numbers
-    (whose imaginary part a plain conversion drops silently), booleans (also inside a
-    list), objects (such as an int beyond float64), ragged sequences. Shape and finiteness
-    are the caller's to check."""
-    try:
-        a = np.asarray(values)
-    except (TypeError, ValueError) as exc:
-        raise error(f"{what} must be real numbers: {exc}") from None
-    if a.dtype.kind not in "fiu":
-        raise error(f"{what} must be real numbers (int or float), got dtype {a.dtype}")
-    if not isinstance(values, np.ndarray) and _holds_bool(values):
-        raise error(f"{what} must be real numbers, not True/False")
-    return np.array(a, dtype=np.float64)
-
-
-def real_scalar(value: Any, what: str, error: type[Exception] = ShapeError) -> float:
-    """One real number as a float: an int, a float or a numpy integer/float scalar (or a
-    0-d array of one). Refused with ``error`` naming ``what``: booleans, strings (never
-    parsed), complex numbers, None, arrays of another size, ints beyond float64.
-    Finiteness and range are the caller's to check."""
-    a = real_floats(value, what, error)
-    if a.shape != ():
-        raise error(f"{what} must be one number, got shape {a.shape}")
-    return float(a)
 
 
 def as_points(points: Any, what: str = "points") -> np.ndarray:

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from kinechain.checks import path_text
 from kinechain.errors import RobotNotFoundError, URDFError, XacroError, suggest, warn
 from kinechain.robot.joint_types import value_names
 from kinechain.robot.model import Robot
@@ -127,13 +128,11 @@ def _read(
 def _name_or_path(name_or_path: Any) -> str:
     """``name_or_path`` as a string: a str or an ``os.PathLike`` giving one; else
     :class:`RobotNotFoundError` naming what was given (``None``, bytes, a number ...)."""
-    if isinstance(name_or_path, (str, os.PathLike)):
-        path = os.fspath(name_or_path)
-        if isinstance(path, str):
-            return path
-    raise RobotNotFoundError(
-        f"load takes a registry name, a URDF or xacro path or URDF text (a str or a path), "
-        f"got {type(name_or_path).__name__} {name_or_path!r:.60}; names: kinechain robots"
+    return path_text(
+        name_or_path,
+        RobotNotFoundError,
+        "load takes a registry name, a URDF or xacro path or URDF text (a str or a path), "
+        "got {type} {value}; names: kinechain robots",
     )
 
 

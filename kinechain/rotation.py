@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats
+from kinechain.checks import real_floats
 from kinechain.errors import NotRigidError, ShapeError
 
 __all__ = [

@@ -28,7 +28,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from kinechain.arrays import array_protocol, as_points, readonly, real_floats, real_scalar
+from kinechain.arrays import array_protocol, as_points, readonly
+from kinechain.checks import real_floats, real_scalar
 from kinechain.constants import (
     IDENTITY_TOLERANCE,
     MAX_MAGNITUDE,

@@ -44,6 +44,7 @@ LAYER_OF = {
 GROUND = (
     "errors",
     "constants",
+    "checks",
     "arrays",
     "rotation",
     "transform",

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.checks import holds_bool
 from kinechain.errors import ConfigurationError, KinechainError
 
 __all__ = [
@@ -141,13 +142,6 @@ def real_column(
     return out
 
 
-def _holds_bool(row: Any) -> bool:
-    """Whether one list row holds a boolean: numpy reads ``[True, 0.5]`` as ``[1.0, 0.5]``."""
-    if isinstance(row, np.ndarray):
-        return row.dtype.kind == "b"
-    return isinstance(row, (list, tuple)) and any(isinstance(x, (bool, np.bool_)) for x in row)
-
-
 def real_rows(seq: list[Any], what: str, width: int, index: Any = None) -> np.ndarray:
     """Rows of a list column (each a list or array of ``width`` entries) as float64
     (N, width); missing entries are NaN. A row holding a string, a boolean, a complex
@@ -158,7 +152,7 @@ def real_rows(seq: list[Any], what: str, width: int, index: Any = None) -> np.nd
     except (TypeError, ValueError):  # rows nesting lists unevenly
         a = np.empty(0, dtype=object)
     if a.dtype.kind in "fiu" and a.shape == (len(seq), width):
-        if not any(_holds_bool(row) for row in seq):
+        if not holds_bool(seq):
             return np.array(a, dtype=np.float64)
     out = np.empty((len(seq), width), np.float64)
     for r, row in enumerate(seq):

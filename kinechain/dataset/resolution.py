@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats
+from kinechain.checks import real_floats
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from kinechain.dataset.columns import check_table, in_context, real_column, row_name
 from kinechain.dataset.deps import need

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.checks import path_text
 from kinechain.dataset.deps import need
 from kinechain.errors import ConfigurationError, KinechainError, TimestampError
 from kinechain.logs.shapes import check_message
@@ -44,9 +45,7 @@ POINT = "geometry_msgs/msg/PointStamped"
 
 def log_path(path: Any) -> str:
     """``path`` as a string; a ConfigurationError for what is not a path or not a file."""
-    if not isinstance(path, (str, os.PathLike)):
-        raise ConfigurationError(f"the MCAP log must be a path, got {type(path).__name__} {path!r}")
-    p = os.fspath(path)
+    p = path_text(path, ConfigurationError, "the MCAP log must be a path, got {type} {value}")
     if not os.path.isfile(p):
         raise ConfigurationError(f'MCAP log "{p}" does not exist or is not a file')
     return p

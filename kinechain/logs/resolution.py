@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.checks import path_text
 from kinechain.dataset.deps import need
 from kinechain.dataset.resolution import resolve_rows
 from kinechain.dataset.writing import remove_stale, write_atomically
@@ -77,9 +78,7 @@ class LogResolution:
         are removed first (:func:`~kinechain.dataset.writing.remove_stale`)."""
         pq = need("pyarrow.parquet", "logs")
         pa = need("pyarrow", "logs")
-        if not isinstance(path, (str, os.PathLike)):
-            raise OutputPathError(f"the output must be a path, got {type(path).__name__}")
-        p = os.fspath(path)
+        p = path_text(path, OutputPathError, "the output must be a path, got {type}")
         if not p:
             raise OutputPathError("the output path is empty; give a file path such as out.parquet")
         table = self.to_arrow()

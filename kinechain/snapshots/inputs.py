@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats
+from kinechain.checks import real_floats
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import (
     ConfigurationError,

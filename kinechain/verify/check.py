@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 
 import kinechain.verify.oracle as oracle
-from kinechain.arrays import real_floats
+from kinechain.checks import flag, real_floats, whole_number
 from kinechain.errors import ConfigurationError
 from kinechain.transform import Transform
-from kinechain.verify.inputs import MAX_SAMPLES, flag, seed_value, whole_number
+from kinechain.verify.inputs import MAX_SAMPLES, seed_value
 from kinechain.verify.oracle_jacobian import TWIST_LABELS
 from kinechain.verify.report import CheckReport, JacobianError, LinkError
 from kinechain.verify.tally import JacobianTally, PoseTally, rotation_angle
@@ -137,7 +137,7 @@ def oracle_tree(robot: Any) -> oracle.OracleTree:
 def configurations(robot: Any, samples: int, rng: np.random.Generator) -> list[np.ndarray]:
     """Neutral, four limit corners (all lower, all upper, alternating both ways), then
     ``samples`` uniform draws within ``robot.sampling_bounds()``; each (dof,) [rad or m]."""
-    samples = whole_number(samples, "samples", 0, MAX_SAMPLES)
+    samples = whole_number(samples, "samples", 0, MAX_SAMPLES, "MAX_SAMPLES")
     lo, hi = robot.sampling_bounds()
     configs = [robot.values(None)]
     alt = np.arange(len(lo)) % 2 == 0
@@ -262,7 +262,7 @@ def check(
         jacobian: the Jacobian under test (a :data:`JacobianFunction`; implies
             ``jacobians=True``); default: :meth:`Robot.jacobian`.
     """
-    samples = whole_number(samples, "samples", 0, MAX_SAMPLES)
+    samples = whole_number(samples, "samples", 0, MAX_SAMPLES, "MAX_SAMPLES")
     rng = np.random.default_rng(_check_seed(seed))
     jacobians = flag(jacobians, "jacobians") or jacobian is not None
     _check_function(chain, "chain", "Chain")

@@ -32,7 +32,8 @@ from os import PathLike
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from kinechain.arrays import readonly, real_floats
+from kinechain.arrays import readonly
+from kinechain.checks import bounded_float, output_file, real_floats
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import ConfigurationError, OutputPathError, ShapeError, optional_import
 from kinechain.rotation import reproject_rotation
@@ -43,11 +44,10 @@ from kinechain.verify.drift_inputs import (
     check_cadence,
     check_choices,
     check_dtype,
-    check_finite_float,
     check_positive_int,
     check_transform,
 )
-from kinechain.verify.inputs import MAX_DRIFT_LAB_ITERATIONS, output_file, seed_value
+from kinechain.verify.inputs import MAX_DRIFT_LAB_ITERATIONS, seed_value
 
 __all__ = [
     "DriftRun",
@@ -225,10 +225,8 @@ def initial_transform(
     random unit axis, and a translation drawn uniformly from
     ``[-translation_scale_m, translation_scale_m]^3`` [m]."""
     seed = seed_value(seed)
-    angle_deg = check_finite_float(angle_deg, "angle_deg", MAX_DRIFT_ANGLE_DEG, " deg")
-    scale = check_finite_float(
-        translation_scale_m, "translation_scale_m", MAX_DRIFT_TRANSLATION_M, " m"
-    )
+    angle_deg = bounded_float(angle_deg, "angle_deg", MAX_DRIFT_ANGLE_DEG, " deg")
+    scale = bounded_float(translation_scale_m, "translation_scale_m", MAX_DRIFT_TRANSLATION_M, " m")
     if scale < 0:
         raise ConfigurationError(f"translation_scale_m must be >= 0, got {scale}")
     rng = np.random.default_rng(seed)
@@ -291,7 +289,7 @@ def run_lab(
     ``|angle_deg| <= MAX_DRIFT_ANGLE_DEG`` (a real number, never a string).
     """
     seed = seed_value(seed)
-    angle_deg = check_finite_float(angle_deg, "angle_deg", MAX_DRIFT_ANGLE_DEG, " deg")
+    angle_deg = bounded_float(angle_deg, "angle_deg", MAX_DRIFT_ANGLE_DEG, " deg")
     lengths = check_choices(iterations, "iterations", lambda n: check_positive_int(n, "iterations"))
     dtype_names = check_choices(dtypes, "dtypes", lambda d: check_dtype(d)[0])
     cadence_values = check_choices(cadences, "cadences", check_cadence)

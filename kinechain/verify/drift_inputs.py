@@ -14,15 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats
-from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE
+from kinechain.checks import real_floats, whole_number
+from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import ConfigurationError, NotRigidError, ShapeError
-from kinechain.verify.inputs import (
-    MAX_DRIFT_CHOICES,
-    MAX_DRIFT_ITERATIONS,
-    real_number,
-    whole_number,
-)
+from kinechain.verify.inputs import MAX_DRIFT_CHOICES, MAX_DRIFT_ITERATIONS
 
 __all__ = [
     "DTYPES",
@@ -31,7 +26,6 @@ __all__ = [
     "check_cadence",
     "check_choices",
     "check_dtype",
-    "check_finite_float",
     "check_positive_int",
     "check_transform",
 ]
@@ -65,7 +59,8 @@ def check_dtype(dtype: Any) -> tuple[str, np.dtype]:
 def check_positive_int(value: Any, name: str, bound: int = MAX_DRIFT_ITERATIONS) -> int:
     """``value`` as an int from 1 to ``bound`` (a bool, a float or a string is refused);
     ``name`` names it in messages."""
-    return whole_number(value, name, 1, bound)
+    hi_name = "MAX_DRIFT_ITERATIONS" if bound == MAX_DRIFT_ITERATIONS else ""
+    return whole_number(value, name, 1, bound, hi_name)
 
 
 def check_cadence(reproject_every: Any) -> int | None:
@@ -73,14 +68,6 @@ def check_cadence(reproject_every: Any) -> int | None:
     if reproject_every is None:
         return None
     return check_positive_int(reproject_every, "reproject_every (or None for never)")
-
-
-def check_finite_float(
-    value: Any, name: str, bound: float = MAX_MAGNITUDE, unit: str = ""
-) -> float:
-    """``value`` as a finite float with ``|value| <= bound``; never a string (not parsed),
-    a bool, a complex number or None; ``name`` names it in messages."""
-    return real_number(value, name, bound, unit)
 
 
 def check_transform(T0: Any) -> np.ndarray:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats
+from kinechain.checks import real_floats
 from kinechain.constants import CHECK_ROTATION_TOLERANCE_RAD, CHECK_TRANSLATION_TOLERANCE_M
 from kinechain.errors import ShapeError
 from kinechain.verify.report import CHECK_JACOBIAN_TOLERANCE, JacobianError, LinkError

@@ -1,0 +1,227 @@
+"""The one module of input converters: what a caller passes, checked once where it enters the
+public API and converted to what the code below trusts.
+
+Each converter returns the checked value or raises the error class its caller names
+(``error``), with a message naming the argument as the caller knows it (``what``: a Python
+keyword, ``"snapshot: covariance"``, ...) and what would be valid. None converts silently:
+strings are never parsed as numbers, booleans are not 0 and 1, a complex number is not its
+real part, an int beyond float64 is not ``inf``, ``NaN`` is not a number to compute with.
+Inputs are never written: a converter returns a new value (or, where it says so, the
+caller's read-only view of it).
+
+- real numbers: :func:`real_floats` (an array of any shape), :func:`real_scalar` (one),
+  :func:`bounded_float` (one, finite and within a bound), with :func:`holds_bool` and
+  :func:`not_real` (the words for why a value is not real numbers);
+- whole numbers and flags: :func:`whole_number`, :func:`flag`;
+- paths: :func:`path_text` (a ``str`` or ``os.PathLike`` naming a file), :func:`output_file`
+  (a regular file or a new path to write);
+- text for messages: :func:`shown`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import stat
+from typing import Any
+
+import numpy as np
+
+from kinechain.constants import MAX_MAGNITUDE
+from kinechain.errors import ConfigurationError, OutputPathError, ShapeError
+
+__all__ = [
+    "bounded_float",
+    "flag",
+    "holds_bool",
+    "not_real",
+    "output_file",
+    "path_text",
+    "real_floats",
+    "real_scalar",
+    "shown",
+    "whole_number",
+]
+
+#: numpy dtype kinds that are real numbers: signed and unsigned integers, floats.
+REAL_KINDS = "iuf"
+
+
+def shown(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` on one line, cut to about ``limit`` characters with its length (an int
+    of thousands of digits, a long array), for messages."""
+    text = " ".join(repr(value).split())
+    if len(text) <= limit:
+        return text
+    return f"{text[: limit // 2]}...{text[-8:]} ({len(text)} characters)"
+
+
+def holds_bool(values: Any) -> bool:
+    """Whether ``values`` is a ``bool`` or ``np.bool_``, a boolean array, or a (nested) list
+    or tuple holding one: numpy turns ``[True, 0.5]`` into ``[1.0, 0.5]`` without a word."""
+    if isinstance(values, (bool, np.bool_)):
+        return True
+    if isinstance(values, (list, tuple)):
+        return any(holds_bool(v) for v in values)
+    return isinstance(values, np.ndarray) and values.dtype.kind == "b"
+
+
+def not_real(value: Any) -> str:
+    """What makes ``value`` not real numbers (or not one), in words for a message:
+    ``"a complex number"``, ``"True/False"``, ``"a string"``, ``"an int beyond float64"``,
+    ``"None"``, ``"nested lists of unequal length"``, ``"an array of shape (2, 3)"`` ..."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):
+        return "nested lists of unequal length"
+    kinds = {"c": "a complex number", "U": "a string", "S": "a string", "b": "True/False"}
+    if a.dtype.kind in kinds or holds_bool(value):
+        return kinds.get(a.dtype.kind, "True/False")
+    if a.dtype.kind in REAL_KINDS:
+        return f"an array of shape {a.shape}"
+    for x in a.ravel():
+        if isinstance(x, int):
+            try:
+                float(x)
+            except OverflowError:
+                return "an int beyond float64"
+        elif not isinstance(x, (float, np.number)):
+            name = type(x).__name__
+            return "None" if x is None else f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
+    return f"dtype {a.dtype}"
+
+
+def real_floats(values: Any, what: str, error: type[Exception] = ShapeError) -> np.ndarray:
+    """``values`` as a new float64 array (never the caller's, so never written through):
+    ``error`` (ShapeError by default), naming ``what``, for anything that is not real
+    numbers: strings (never parsed), complex numbers (whose imaginary part a plain
+    conversion drops silently), booleans (also inside a list), objects (such as None or an
+    int beyond float64), ragged sequences. Shape and finiteness are the caller's to check."""
+    try:
+        a = np.asarray(values)
+    except (TypeError, ValueError) as exc:
+        raise error(f"{what} must be real numbers: {exc}") from None
+    if a.dtype.kind not in REAL_KINDS:
+        raise error(f"{what} must be real numbers (int or float), got dtype {a.dtype}")
+    if not isinstance(values, np.ndarray) and holds_bool(values):
+        raise error(f"{what} must be real numbers, not True/False")
+    return np.array(a, dtype=np.float64)
+
+
+def real_scalar(value: Any, what: str, error: type[Exception] = ShapeError) -> float:
+    """One real number as a float: an int, a float or a numpy integer/float scalar (or a
+    0-d array of one). Refused with ``error`` naming ``what``: booleans, strings (never
+    parsed), complex numbers, None, arrays of another size, ints beyond float64.
+    Finiteness and range are the caller's to check."""
+    a = real_floats(value, what, error)
+    if a.shape != ():
+        raise error(f"{what} must be one number, got shape {a.shape}")
+    return float(a)
+
+
+def bounded_float(
+    value: Any,
+    what: str,
+    bound: float = MAX_MAGNITUDE,
+    unit: str = "",
+    error: type[Exception] = ConfigurationError,
+) -> float:
+    """``value`` as a finite float with ``|value| <= bound`` [``unit``]: an int, a float or
+    a numpy real scalar; never a string (not parsed), a bool, a complex number or None."""
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_, complex)):
+        raise error(f"{what} must be a number (an int or a float), got {shown(value)}")
+    if isinstance(value, int) and abs(value) > bound:  # also an int beyond float64
+        raise error(f"{what} = {shown(value)} is out of range: give |{what}| <= {bound:g}{unit}")
+    number = real_scalar(value, what, error)
+    if not math.isfinite(number):
+        raise error(f"{what} must be a finite number, got {number}")
+    if abs(number) > bound:
+        raise error(f"{what} = {number:g} is out of range: give |{what}| <= {bound:g}{unit}")
+    return number
+
+
+def _bound_text(hi: int) -> str:
+    """``hi`` for a message: ``2**64 - 1`` for a power of two less one beyond 2**32."""
+    bits = (hi + 1).bit_length() - 1
+    return f"2**{bits} - 1" if hi > 2**32 and hi + 1 == 2**bits else str(hi)
+
+
+def whole_number(
+    value: Any,
+    what: str,
+    lo: int,
+    hi: int,
+    hi_name: str = "",
+    error: type[Exception] = ConfigurationError,
+) -> int:
+    """``value`` as an int from ``lo`` to ``hi`` (``hi_name``: the bound's name, shown after
+    it): an int or numpy integer, never a bool, a float (even ``3.0``), a string or None."""
+    span = f"from {lo} to {_bound_text(hi)}" + (f" ({hi_name})" if hi_name else "")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        hint = ""
+        if isinstance(value, float) and math.isfinite(value) and value == int(value):
+            hint = f" (write {int(value)})"
+        raise error(f"{what} must be a whole number {span}, got {shown(value)}{hint}")
+    number = int(value)
+    if not lo <= number <= hi:
+        raise error(f"{what} = {shown(number)} is out of range: give a whole number {span}")
+    return number
+
+
+def flag(value: Any, what: str, error: type[Exception] = ConfigurationError) -> bool:
+    """``value`` as a bool: True or False (or a numpy bool), nothing merely truthy."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise error(f"{what} must be True or False, got {shown(value)}")
+    return bool(value)
+
+
+def path_text(value: Any, error: type[Exception], message: str) -> str:
+    """``value`` as the text of a path: a ``str``, or an ``os.PathLike`` giving one. Anything
+    else (None, bytes, a number, a list) is refused with ``error(message)``, where ``{type}``
+    in ``message`` becomes the value's type name and ``{value}`` its :func:`shown` text."""
+    if isinstance(value, (str, os.PathLike)):
+        text = os.fspath(value)
+        if isinstance(text, str):
+            return text
+    text = message.replace("{type}", type(value).__name__)
+    raise error(text.replace("{value}", shown(value)))
+
+
+def output_file(path: Any, what: str, example: str) -> pathlib.Path:
+    """``path`` as the regular file (or new path) to write; refused with OutputPathError,
+    before anything is written: not a str or os.PathLike, a directory, FIFO, device or
+    socket, a missing or non-directory parent, an existing file that is not writable."""
+    text = path_text(
+        path,
+        OutputPathError,
+        f'{what}: path must be a file path (a str or pathlib.Path) such as "{example}", '
+        "got {value}",
+    )
+    out = pathlib.Path(text)
+    if not text or not out.name:
+        raise OutputPathError(f'{what}: path "{path}" names no file; give e.g. "{example}"')
+    target = pathlib.Path(os.path.realpath(out))
+    if not target.parent.is_dir():
+        state = "is not a directory" if target.parent.exists() else "does not exist"
+        raise OutputPathError(
+            f'{what}: directory "{target.parent}" {state}; create it or choose another path'
+        )
+    try:
+        mode = os.stat(target).st_mode
+    except FileNotFoundError:
+        return out
+    except OSError as exc:
+        raise OutputPathError(f'{what}: cannot use "{out}": {exc.strerror}') from None
+    if stat.S_ISDIR(mode):
+        raise OutputPathError(
+            f'{what}: "{out}" is a directory; give a file path such as "{out / example}"'
+        )
+    if not stat.S_ISREG(mode):
+        raise OutputPathError(
+            f'{what}: "{out}" is not a regular file (a FIFO, device or socket); '
+            "give a new path or a regular file"
+        )
+    if not os.access(target, os.W_OK):
+        raise OutputPathError(f'{what}: "{out}" is not writable; choose another path')
+    return out
