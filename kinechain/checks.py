@@ -14,7 +14,8 @@ caller's read-only view of it).
   :func:`not_real` (the words for why a value is not real numbers);
 - whole numbers and flags: :func:`whole_number`, :func:`flag`;
 - paths: :func:`path_text` (a ``str`` or ``os.PathLike`` naming a file), :func:`output_file`
-  (a regular file or a new path to write);
+  (a regular file or a new path to write), :func:`file_kind` (what a path that is not a
+  regular file is);
 - text for messages: :func:`shown`.
 """
 
@@ -32,7 +33,9 @@ from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ConfigurationError, OutputPathError, ShapeError
 
 __all__ = [
+    "FILE_KINDS",
     "bounded_float",
+    "file_kind",
     "flag",
     "holds_bool",
     "not_real",
@@ -174,6 +177,25 @@ def flag(value: Any, what: str, error: type[Exception] = ConfigurationError) -> 
     if not isinstance(value, (bool, np.bool_)):
         raise error(f"{what} must be True or False, got {shown(value)}")
     return bool(value)
+
+
+#: What a path that is not a regular file is, by the ``stat`` test that recognises it.
+FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``stat`` mode ``mode`` that is not a regular file is, for messages:
+    ``"a directory"``, ``"a FIFO (named pipe)"``, ``"a socket"``, ..."""
+    for test, kind in FILE_KINDS:
+        if test(mode):
+            return kind
+    return f"a special file (mode {stat.filemode(mode)})"
 
 
 def path_text(value: Any, error: type[Exception], message: str) -> str:

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from kinechain.checks import path_text
+from kinechain.checks import file_kind, path_text
 from kinechain.errors import RobotNotFoundError, URDFError, XacroError, suggest, warn
 from kinechain.robot.joint_types import value_names
 from kinechain.robot.model import Robot
@@ -36,15 +36,6 @@ __all__ = ["load"]
 #: The source name of a URDF read from text (kinechain.urdf.reader).
 _TEXT_SOURCE = "<string>"
 
-#: What a path that exists but is not a regular file is, by ``stat`` file type.
-_NOT_REGULAR = (
-    (stat.S_ISDIR, "a directory"),
-    (stat.S_ISFIFO, "a FIFO (named pipe)"),
-    (stat.S_ISSOCK, "a socket"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-)
-
 
 def _path_kind(text: str) -> str | None:
     """``"file"`` for a regular file (symlinks followed), what else it is for another
@@ -60,7 +51,7 @@ def _path_kind(text: str) -> str | None:
             return None
     if stat.S_ISREG(mode):
         return "file"
-    return next((what for test, what in _NOT_REGULAR if test(mode)), "not a regular file")
+    return file_kind(mode)
 
 
 def _not_found(text: str) -> RobotNotFoundError:

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from kinechain.checks import (
     bounded_float,
+    file_kind,
     flag,
     holds_bool,
     not_real,
@@ -227,3 +228,12 @@ def test_shown_cuts_long_values_and_keeps_short_ones():
     assert shown(np.array([[1, 2], [3, 4]])) == "array([[1, 2], [3, 4]])"  # one line
     text = shown(10**100)
     assert text.endswith("(101 characters)") and len(text) < 60
+
+
+def test_file_kind_names_what_is_not_a_regular_file(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert file_kind(os.stat(fifo).st_mode) == "a FIFO (named pipe)"
+    assert file_kind(os.stat(tmp_path).st_mode) == "a directory"
+    assert file_kind(os.stat("/dev/null").st_mode) == "a character device"
+    assert file_kind(0o170000).startswith("a special file (mode ")  # no known file type

@@ -20,6 +20,7 @@ import stat as stat_module
 from collections.abc import Iterable
 from pathlib import Path
 
+from kinechain.checks import file_kind
 from kinechain.errors import KinechainError, OutputPathError
 
 __all__ = [
@@ -152,20 +153,6 @@ def output_target(path: Path) -> tuple[Path, int]:
             f'snapshot: "{target}" is not writable; change its permissions or choose another path'
         )
     return target, stat_module.S_IMODE(st.st_mode)
-
-
-def file_kind(mode: int) -> str:
-    s = stat_module
-    for test, name in (
-        (s.S_ISDIR, "a directory"),
-        (s.S_ISCHR, "a character device"),
-        (s.S_ISBLK, "a block device"),
-        (s.S_ISFIFO, "a FIFO (named pipe)"),
-        (s.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return name
-    return "not a regular file"  # pragma: no cover - doors, whiteouts
 
 
 def pid_running(pid: int) -> bool:

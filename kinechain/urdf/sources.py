@@ -15,6 +15,7 @@ import pathlib
 import re
 import stat
 
+from kinechain.checks import file_kind
 from kinechain.errors import URDFError, suggest
 from kinechain.urdf.attributes import STRING_SOURCE, listing, quoted_choices
 
@@ -53,20 +54,6 @@ def _missing_file_message(path: str, looks_like_text: bool) -> str:
     return msg
 
 
-def _file_kind(mode: int) -> str:
-    """What a file that is not a regular file is, for messages (``"a FIFO (named pipe)"``)."""
-    for test, kind in (
-        (stat.S_ISDIR, "a directory"),
-        (stat.S_ISFIFO, "a FIFO (named pipe)"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-        (stat.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return kind
-    return f"a special file (mode {stat.filemode(mode)})"
-
-
 def _too_big(src: str, size: int, max_bytes: int) -> URDFError:
     return URDFError(
         f"{src}: {size} bytes is larger than the limit of {max_bytes} bytes "
@@ -97,7 +84,7 @@ def _refuse_non_regular(path: str, mode: int) -> None:
         raise URDFError(f"{path}: is a directory, not a URDF file.{hint}")
     if not stat.S_ISREG(mode):  # never open it: a FIFO would block, a device stream
         raise URDFError(
-            f"{path}: is {_file_kind(mode)}, not a regular file; "
+            f"{path}: is {file_kind(mode)}, not a regular file; "
             "read_urdf reads URDF files (or XML text) only"
         )
 
@@ -148,7 +135,7 @@ def _read_regular(path: str, limit: int) -> bytes:
     with os.fdopen(fd, "rb") as f:
         mode = os.fstat(f.fileno()).st_mode
         if not stat.S_ISREG(mode):
-            raise URDFError(f"{path}: is {_file_kind(mode)}, not a regular file")
+            raise URDFError(f"{path}: is {file_kind(mode)}, not a regular file")
         return f.read(limit)
 
 

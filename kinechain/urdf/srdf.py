@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import Any
 from xml.parsers import expat
 
+from kinechain.checks import file_kind
 from kinechain.constants import MAX_MAGNITUDE, MAX_URDF_BYTES
 from kinechain.errors import URDFError
 from kinechain.urdf.srdf_document import FrozenMapping, Srdf
@@ -125,22 +126,12 @@ def _read_source(path_or_text: str | os.PathLike[str]) -> tuple[str, str]:
         raise URDFError(f"{path}: the SRDF is not valid UTF-8 text") from None
 
 
-#: What a path that is neither a regular file nor a directory is, by ``stat`` file type.
-_SPECIAL_FILES = (
-    (stat.S_ISFIFO, "a FIFO (named pipe)"),
-    (stat.S_ISSOCK, "a socket"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-)
-
-
 def _refuse_special(path: str, mode: int) -> None:
     """A FIFO, socket or device is refused before it is read (a FIFO would block)."""
     if stat.S_ISREG(mode) or stat.S_ISDIR(mode):  # a directory: IsADirectoryError below
         return
-    what = next((w for test, w in _SPECIAL_FILES if test(mode)), "not a regular file")
     raise URDFError(
-        f"{path}: is {what}, not an SRDF file; kinechain reads an SRDF only from a regular "
+        f"{path}: is {file_kind(mode)}, not an SRDF file; kinechain reads an SRDF only from a regular "
         "file (or pass the XML text as srdf=...)"
     )
 
