@@ -44,18 +44,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from kinechain.cli.args import UsageError
-from kinechain.cli.bounds import (
-    EXIT_BROKEN_PIPE,
-    EXIT_FAILED,
-    EXIT_OK,
-    EXIT_USAGE,
-    MAX_BENCH_N,
-    MAX_DRIFT_ITERATIONS,
-    MAX_SAMPLES,
-    MAX_SEED,
-    MAX_SIGMA,
-    MAX_WORKERS,
-)
+from kinechain.cli.bounds import EXIT_BROKEN_PIPE, EXIT_USAGE
 from kinechain.cli.errors import kinechain_message, os_message
 from kinechain.cli.output import GuardedStdout, StdoutError, say, silence
 from kinechain.cli.parser import build_parser
@@ -64,19 +53,7 @@ from kinechain.cli.sensors import user_names
 from kinechain.cli.text import printable
 from kinechain.errors import KinechainError, KinechainWarning
 
-__all__ = [
-    "EXIT_BROKEN_PIPE",
-    "EXIT_FAILED",
-    "EXIT_OK",
-    "EXIT_USAGE",
-    "MAX_BENCH_N",
-    "MAX_DRIFT_ITERATIONS",
-    "MAX_SAMPLES",
-    "MAX_SEED",
-    "MAX_SIGMA",
-    "MAX_WORKERS",
-    "main",
-]
+__all__ = ["main"]
 
 
 #: The global flags taken anywhere before a ``--``, before or after the subcommand.

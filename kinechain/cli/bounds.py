@@ -1,6 +1,12 @@
-"""Exit codes and the named bounds of the CLI's numeric arguments."""
+"""Exit codes and the named bounds of the CLI's numeric arguments.
+
+``check --samples``, ``--seed`` and ``drift --iterations`` take the library's own bounds
+(:data:`~kinechain.verify.inputs.MAX_SAMPLES`, ``MAX_SEED``, ``MAX_DRIFT_ITERATIONS``), so a
+call the command line accepts is accepted by ``check`` and ``run_lab`` too."""
 
 from __future__ import annotations
+
+from kinechain.verify.inputs import MAX_DRIFT_ITERATIONS, MAX_SAMPLES, MAX_SEED
 
 __all__ = [
     "EXIT_BROKEN_PIPE",
@@ -20,16 +26,6 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 #: Exit code when standard output is a pipe its reader closed (128 + SIGPIPE).
 EXIT_BROKEN_PIPE = 141
-
-#: ``check --samples``: most random configurations per robot (the oracle is pure
-#: Python: about a second per 1000 configurations of a 7-dof arm).
-MAX_SAMPLES = 100_000
-
-#: ``--seed``: seeds are whole numbers from 0 to this (numpy's 64-bit seed range).
-MAX_SEED = 2**64 - 1
-
-#: ``drift --iterations``: most iterations of one run (a Python loop of 4x4 products).
-MAX_DRIFT_ITERATIONS = 1_000_000
 
 #: ``bench --n``: most configurations (output memory is N x links x 128 bytes, twice:
 #: 330 MB for Panda at this bound; N = 10^4 already amortises every per-call cost).

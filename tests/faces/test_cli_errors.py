@@ -17,13 +17,13 @@ import numpy as np
 import pytest
 
 from kinechain import JointLimitError, RobotNotFoundError
-from kinechain.cli import (
+from kinechain.cli import main
+from kinechain.cli.bounds import (
     EXIT_BROKEN_PIPE,
     MAX_BENCH_N,
     MAX_DRIFT_ITERATIONS,
     MAX_SAMPLES,
     MAX_SIGMA,
-    main,
 )
 from kinechain.robot.registry import get_entry
 from kinechain.verify import oracle
