@@ -108,16 +108,17 @@ def _axis(ctx: ReadContext, node: Node, jtype: str, what: str) -> tuple[float, f
     return (raw[0] / norm, raw[1] / norm, raw[2] / norm)
 
 
+def _require(ctx: ReadContext, limit: Node, what: str, needs: dict[str, str]) -> None:
+    """Each attribute of ``needs`` is on ``<limit>``, else an error ending in its text."""
+    for attr, why in needs.items():
+        if attr not in limit.attrib:
+            raise ctx.error(limit.line, what, f"<limit> has no {attr} attribute; {why}")
+
+
 def _magnitudes(ctx: ReadContext, limit: Node, jtype: str, what: str) -> tuple[float, float]:
     """``(effort, velocity)``, both required; the magnitudes urdfdom checks are >= 0."""
-    for attr in ("effort", "velocity"):
-        if attr not in limit.attrib:
-            raise ctx.error(
-                limit.line,
-                what,
-                f'<limit> has no {attr} attribute; URDF requires {attr}="..." '
-                + ("[N m or N]" if attr == "effort" else "[rad/s or m/s]"),
-            )
+    units = {"effort": "[N m or N]", "velocity": "[rad/s or m/s]"}
+    _require(ctx, limit, what, {a: f'URDF requires {a}="..." {u}' for a, u in units.items()})
     effort = ctx.required_number(limit, "effort", what)
     velocity = ctx.required_number(limit, "velocity", what)
     magnitudes = ["effort", "velocity"]
@@ -145,14 +146,8 @@ def _position_limits(
 ) -> tuple[float | None, float | None]:
     """``(lower, upper)`` of a revolute/prismatic joint; ``(None, None)`` when unlimited."""
     if ctx.version >= (1, 2) and jtype in LIMITED_TYPES:
-        for attr in ("lower", "upper"):
-            if attr not in limit.attrib:
-                raise ctx.error(
-                    limit.line,
-                    what,
-                    f"<limit> has no {attr} attribute; from URDF 1.2 on, revolute and "
-                    "prismatic joints need both lower and upper",
-                )
+        why = "from URDF 1.2 on, revolute and prismatic joints need both lower and upper"
+        _require(ctx, limit, what, {"lower": why, "upper": why})
     given = "lower" in limit.attrib or "upper" in limit.attrib
     both = "lower" in limit.attrib and "upper" in limit.attrib
     shown = (
