@@ -12,7 +12,7 @@ caller's read-only view of it).
 - real numbers: :func:`real_floats` (an array of any shape), :func:`real_scalar` (one),
   :func:`bounded_float` (one, finite and within a bound), with :func:`holds_bool` and
   :func:`not_real` (the words for why a value is not real numbers);
-- whole numbers and flags: :func:`whole_number`, :func:`flag`;
+- whole numbers, flags and names: :func:`whole_number`, :func:`flag`, :func:`name_list`;
 - paths: :func:`path_text` (a ``str`` or ``os.PathLike`` naming a file), :func:`output_file`
   (a regular file or a new path to write), :func:`file_kind` (what a path that is not a
   regular file is);
@@ -38,6 +38,7 @@ __all__ = [
     "file_kind",
     "flag",
     "holds_bool",
+    "name_list",
     "not_real",
     "output_file",
     "path_text",
@@ -196,6 +197,24 @@ def file_kind(mode: int) -> str:
         if test(mode):
             return kind
     return f"a special file (mode {stat.filemode(mode)})"
+
+
+def name_list(
+    value: Any, what: str, example: str = "", error: type[Exception] = ConfigurationError
+) -> tuple[Any, ...]:
+    """``value`` as a tuple of names; a string (one name, not a list of its characters) or
+    a non-sequence is refused (``example``: the fix to print; default ``[value]``)."""
+    if isinstance(value, (str, bytes)):
+        raise error(
+            f"{what} must be a sequence of names, got the string {value!r}; "
+            f"pass {example or repr([value])}"
+        )
+    try:
+        return tuple(value)
+    except TypeError:
+        raise error(
+            f"{what} must be a sequence of names, got {type(value).__name__} {value!r}"
+        ) from None
 
 
 def path_text(value: Any, error: type[Exception], message: str) -> str:

@@ -20,6 +20,7 @@ from kinechain.checks import (
     file_kind,
     flag,
     holds_bool,
+    name_list,
     not_real,
     output_file,
     path_text,
@@ -237,3 +238,20 @@ def test_file_kind_names_what_is_not_a_regular_file(tmp_path):
     assert file_kind(os.stat(tmp_path).st_mode) == "a directory"
     assert file_kind(os.stat("/dev/null").st_mode) == "a character device"
     assert file_kind(0o170000).startswith("a special file (mode ")  # no known file type
+
+
+def test_name_list_takes_a_sequence_of_names_never_one_string():
+    assert name_list(["a", "b"], "frames") == ("a", "b") and name_list(iter("ab"), "f") == (
+        "a",
+        "b",
+    )
+    with pytest.raises(ConfigurationError) as info:
+        name_list("tool", "frames")
+    assert (
+        str(info.value)
+        == "frames must be a sequence of names, got the string 'tool'; pass ['tool']"
+    )
+    with pytest.raises(Custom, match="^cols must be a sequence of names, got int 3$"):
+        name_list(3, "cols", error=Custom)
+    with pytest.raises(ConfigurationError, match=r"pass \['x', 'y', 'z'\]$"):
+        name_list(b"xyz", "point_columns", "['x', 'y', 'z']")

@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.checks import real_floats
+from kinechain.checks import name_list, real_floats
 from kinechain.dataset.columns import check_table
 from kinechain.dataset.deps import check_threads, kernel_threads, need
-from kinechain.dataset.states import StateSpec, check_columns, name_list, state_matrix
+from kinechain.dataset.states import StateSpec, check_columns, state_matrix
 from kinechain.errors import ConfigurationError, ShapeError
 
 __all__ = [

@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.checks import real_floats
+from kinechain.checks import name_list, real_floats
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from kinechain.dataset.columns import check_table, in_context, real_column, row_name
 from kinechain.dataset.deps import need
-from kinechain.dataset.states import StateSpec, check_columns, name_list, state_matrix
+from kinechain.dataset.states import StateSpec, check_columns, state_matrix
 from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,

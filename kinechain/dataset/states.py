@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.checks import name_list
 from kinechain.dataset.columns import (
     TO_NUMERIC,
     check_table,
@@ -27,7 +28,7 @@ from kinechain.dataset.columns import (
 from kinechain.dataset.deps import need
 from kinechain.errors import ConfigurationError
 
-__all__ = ["StateSpec", "check_columns", "column_names", "name_list", "state_matrix"]
+__all__ = ["StateSpec", "check_columns", "column_names", "state_matrix"]
 
 
 def check_columns(columns: Sequence[str], wanted: Sequence[str], what: str) -> None:
@@ -110,22 +111,6 @@ class StateSpec:
             return cls(str(state_column), (), pos, width, scale)
         cols = _joint_columns(robot, joint_columns)
         return cls(None, cols, tuple(range(robot.dof)), robot.dof, scale)
-
-
-def name_list(value: Any, what: str, example: str = "") -> tuple[Any, ...]:
-    """``value`` as a tuple of names; a string or a non-sequence is refused (``example``:
-    the fix to print; default ``[value]``)."""
-    if isinstance(value, (str, bytes)):
-        raise ConfigurationError(
-            f"{what} must be a sequence of names, got the string {value!r}; "
-            f"pass {example or repr([value])}"
-        )
-    try:
-        return tuple(value)
-    except TypeError:
-        raise ConfigurationError(
-            f"{what} must be a sequence of names, got {type(value).__name__} {value!r}"
-        ) from None
 
 
 def _list_positions(robot: Any, state_names: Sequence[str] | None) -> tuple[tuple[int, ...], int]:
