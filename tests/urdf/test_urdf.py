@@ -966,7 +966,7 @@ def test_example_robot_data_agrees_with_pinocchio() -> None:
 
 def test_no_pinocchio_import() -> None:
     """No module of kinechain.urdf imports Pinocchio (function-level imports included), and
-    of kinechain only the ground it stands on (errors, constants) and its own modules."""
+    of kinechain only the ground it stands on (errors, constants, checks) and its own modules."""
     import ast
 
     package = pathlib.Path(__file__).parents[2] / "kinechain" / "urdf"
@@ -982,6 +982,7 @@ def test_no_pinocchio_import() -> None:
         assert not {i for i in imported if i.split(".")[0] == "pinocchio"}, path.name
         ours = {i for i in imported if i.split(".")[0] == "kinechain"}
         assert all(
-            i in ("kinechain.errors", "kinechain.constants") or i.startswith("kinechain.urdf.")
+            i in ("kinechain.errors", "kinechain.constants", "kinechain.checks")
+            or i.startswith("kinechain.urdf.")
             for i in ours
         ), (path.name, ours)
