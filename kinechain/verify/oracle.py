@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kinechain.checks import flag
 from kinechain.errors import ConfigurationError, FrameNotFoundError
 from kinechain.verify.oracle_geometry import (
     JOINT_TYPES,
@@ -205,7 +206,7 @@ class OracleTree:
         """
         self._check_link("frame", frame, required=True)
         self._check_link("expressed_in", expressed_in)
-        include_base = _flag(include_base, "include_base")
+        include_base = flag(include_base, "include_base")
         values = joint_values(self.name, self.joints, self._by_name, joints)
         poses, joint_frames = self._compose(values, base_pose, "base_pose")
         return self._jacobian_at(frame, poses, joint_frames, include_base, expressed_in)
@@ -230,7 +231,7 @@ class OracleTree:
         frames = self.links if frames is None else tuple(frames)
         for frame in frames:
             self._check_link("frame", frame, required=True)
-        body, include_base = _flag(body, "body"), _flag(include_base, "include_base")
+        body, include_base = flag(body, "body"), flag(include_base, "include_base")
         values = joint_values(self.name, self.joints, self._by_name, joints)
         poses, joint_frames = self._compose(values, base_pose, "base_pose")
         return {
@@ -284,13 +285,6 @@ class OracleTree:
             multiplier *= joint.mimic.multiplier
             joint = self._by_name[joint.mimic.leader]
         return joint, multiplier
-
-
-def _flag(value: object, name: str) -> bool:
-    """``value`` as a bool: True or False (or a numpy bool), nothing merely truthy."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise ConfigurationError(f"{name} must be True or False, got {value!r:.40}")
-    return bool(value)
 
 
 def _iterable(value: object) -> bool:

@@ -21,6 +21,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from kinechain.checks import holds_bool, not_real, real_floats, shown
 from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE
 from kinechain.errors import ConfigurationError, JointNotFoundError
 from kinechain.verify.oracle_geometry import JointValue, rotation_drift
@@ -133,20 +134,13 @@ def _mimic_value(
     return value
 
 
-def _holds_bool(value: object) -> bool:
-    """Whether ``value`` is, or a (nested) list or tuple holds, a bool (numpy would read
-    ``True`` as 1.0 without a word)."""
-    if isinstance(value, (bool, np.bool_)):
+def _ragged(value: object) -> bool:
+    """Whether numpy cannot make one array of ``value`` (nested lists of unequal length)."""
+    try:
+        np.asarray(value)
+    except (TypeError, ValueError):
         return True
-    if isinstance(value, (list, tuple)):
-        return any(_holds_bool(v) for v in value)
-    return isinstance(value, np.ndarray) and value.dtype.kind == "b"
-
-
-def _short(value: object) -> str:
-    """``repr(value)`` on one line, cut short."""
-    text = " ".join(repr(value).split())
-    return text if len(text) <= 60 else text[:40] + "..."
+    return False
 
 
 def real_array(value: object, what: str, kind: str = "a number") -> np.ndarray:
@@ -155,24 +149,19 @@ def real_array(value: object, what: str, kind: str = "a number") -> np.ndarray:
     string (never parsed), a bool (also in a list), a complex number, None, a ragged list."""
 
     def error(problem: str) -> ConfigurationError:
-        return ConfigurationError(f"{what} {_short(value)} {problem}")
+        return ConfigurationError(f"{what} {shown(value, 60)} {problem}")
 
     beyond = f"is beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g}; forward kinematics would overflow"
-    if isinstance(value, (str, bytes)) or _holds_bool(value):
-        raise error(f"is not {kind}")
     try:
-        array = np.asarray(value)
-        if array.dtype.kind == "O":  # None, or a Python int beyond float64 (OverflowError)
-            if not all(isinstance(x, (int, float)) for x in array.flat):
-                raise TypeError
-            array = np.array(value, dtype=float)
-    except OverflowError:
-        raise error(beyond) from None
-    except (TypeError, ValueError):
-        raise error(f"is not {kind}") from None
-    if array.dtype.kind not in "fiu":
-        raise error(f"is not {kind} (dtype {array.dtype})")
-    array = array.astype(float)
+        array = real_floats(value, what, ConfigurationError)
+    except ConfigurationError:
+        if isinstance(value, (str, bytes)) or holds_bool(value):
+            raise error(f"is not {kind}") from None
+        if not_real(value) == "an int beyond float64":
+            raise error(beyond) from None
+        dtype = np.asarray(value, dtype=object if _ragged(value) else None).dtype
+        detail = "" if dtype.kind == "O" else f" (dtype {dtype})"
+        raise error(f"is not {kind}{detail}") from None
     if not np.all(np.isfinite(array)):
         raise error("is NaN or inf")
     if np.any(np.abs(array) > MAX_MAGNITUDE):

@@ -23,6 +23,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from kinechain.checks import file_kind
 from kinechain.constants import MAX_MAGNITUDE, MAX_URDF_BYTES
 from kinechain.errors import URDFError
 from kinechain.verify.oracle_geometry import (
@@ -175,16 +176,6 @@ def _read_xml(urdf: str | os.PathLike[str]) -> tuple[ET.Element, str]:
     return root, where
 
 
-#: What a file that is not a regular file is, by the ``stat`` test that recognises it.
-_SPECIAL_FILES = (
-    (stat.S_ISDIR, "a directory"),
-    (stat.S_ISFIFO, "a FIFO (named pipe)"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-    (stat.S_ISSOCK, "a socket"),
-)
-
-
 def _read_file(path: str | bytes, where: str) -> bytes:
     """The bytes of a regular file; anything else (directory, FIFO, device) is refused
     from ``os.stat`` alone, before it is opened (opening a FIFO blocks)."""
@@ -194,8 +185,9 @@ def _read_file(path: str | bytes, where: str) -> bytes:
         reason = getattr(exc, "strerror", None) or exc
         raise URDFError(f"{where}: cannot read URDF file: {reason}") from None
     if not stat.S_ISREG(mode):
-        kind = next((k for test, k in _SPECIAL_FILES if test(mode)), "a special file")
-        raise URDFError(f"{where}: is {kind}, not a regular file; give the path of a URDF file")
+        raise URDFError(
+            f"{where}: is {file_kind(mode)}, not a regular file; give the path of a URDF file"
+        )
     try:
         with open(path, "rb") as handle:
             return handle.read(MAX_URDF_BYTES + 1)

@@ -559,6 +559,7 @@ ORACLE_MODULES = sorted(ORACLE_PATH.parent.glob("oracle*.py"))
 ORACLE_ALLOWED_IMPORTS = {
     "__future__", "math", "os", "stat", "xml.etree.ElementTree", "collections.abc",
     "dataclasses", "typing", "numpy", "kinechain.errors", "kinechain.constants",
+    "kinechain.checks",
 } | {f"kinechain.verify.{path.stem}" for path in ORACLE_MODULES}  # fmt: skip
 
 
@@ -573,7 +574,7 @@ def _imported_modules(path: Path) -> set[str]:
     return modules
 
 
-def test_oracle_imports_nothing_but_stdlib_numpy_errors_constants() -> None:
+def test_oracle_imports_nothing_but_stdlib_numpy_and_the_grounds_errors_constants_checks() -> None:
     names = {path.stem for path in ORACLE_MODULES}
     assert {"oracle", "oracle_geometry", "oracle_xml", "oracle_values"} <= names, names
     for path in ORACLE_MODULES:
@@ -583,7 +584,7 @@ def test_oracle_imports_nothing_but_stdlib_numpy_errors_constants() -> None:
             top = module.split(".")[0]
             assert top not in {"pinocchio", "pin", "urdfdom", "urdf_parser_py", "hppfcl", "coal"}
             if top == "kinechain":
-                allowed = {"kinechain.errors", "kinechain.constants"}
+                allowed = {"kinechain.errors", "kinechain.constants", "kinechain.checks"}
                 assert module in allowed or module.startswith("kinechain.verify.oracle"), module
         assert modules <= ORACLE_ALLOWED_IMPORTS, (path.name, modules - ORACLE_ALLOWED_IMPORTS)
     # the entry point pulls in its pieces, and they are the only kinechain.verify it reads
