@@ -2,9 +2,9 @@
 
 It reads URDF itself (``xml.etree.ElementTree``) and composes plain 4x4
 homogeneous matrices with numpy. It never imports Pinocchio, urdfdom or any
-kinechain module except :mod:`kinechain.errors`, :mod:`kinechain.constants` and its own
-``kinechain.verify.oracle_*`` modules, so that a bug in the main engine cannot hide in the
-check. Clarity beats speed. This module is the entry point (:func:`parse`,
+kinechain module except the ground's :mod:`kinechain.errors`, :mod:`kinechain.constants` and
+:mod:`kinechain.checks` (the input converters) and its own ``kinechain.verify.oracle_*``
+modules, so that a bug in the main engine cannot hide in the check. Clarity beats speed. This module is the entry point (:func:`parse`,
 :func:`forward_kinematics`, :class:`OracleTree`); the pieces live beside it:
 
 * :mod:`kinechain.verify.oracle_geometry`: rotations, joint motions, the oracle's own

@@ -1,7 +1,8 @@
 """The oracle's own joint values: checked user input, mimic joints derived.
 
 Part of the independent forward-kinematics oracle (:mod:`kinechain.verify.oracle`), sharing no
-code with :mod:`kinechain.robot` (its own value checks, its own mimic resolution).
+code with :mod:`kinechain.robot` (its own mimic resolution; its inputs checked by the ground's
+converters, :mod:`kinechain.checks`).
 
 Joint values (the ``joints`` mapping, by joint name)
 ----------------------------------------------------
