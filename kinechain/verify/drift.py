@@ -229,6 +229,11 @@ def initial_transform(
     scale = bounded_float(translation_scale_m, "translation_scale_m", MAX_DRIFT_TRANSLATION_M, " m")
     if scale < 0:
         raise ConfigurationError(f"translation_scale_m must be >= 0, got {scale}")
+    return _transform(seed, angle_deg, scale)
+
+
+def _transform(seed: int, angle_deg: float, scale: float) -> np.ndarray:
+    """:func:`initial_transform` of checked arguments."""
     rng = np.random.default_rng(seed)
     axis = rng.normal(size=3)
     axis /= np.linalg.norm(axis)
@@ -249,8 +254,12 @@ def run_drift(T0, *, iterations: int, dtype, reproject_every: int | None) -> Dri
     T_start = check_transform(T0)
     iterations = check_positive_int(iterations, "iterations")
     dtype_name, dt = check_dtype(dtype)
-    cadence = check_cadence(reproject_every)
+    return _drift(T_start, iterations, dtype_name, check_cadence(reproject_every))
 
+
+def _drift(T_start: np.ndarray, iterations: int, dtype_name: str, cadence: int | None) -> DriftRun:
+    """:func:`run_drift` of checked arguments: ``T_start`` rigid (4, 4) float64."""
+    dt = DTYPES[dtype_name]
     T = T_start.astype(dt)
     eye3 = np.eye(3)
     eye4 = np.eye(4)
@@ -259,7 +268,7 @@ def run_drift(T0, *, iterations: int, dtype, reproject_every: int | None) -> Dri
     for i in range(1, iterations + 1):
         T = T @ T @ np.linalg.inv(T)
         if cadence is not None and i % cadence == 0:
-            T[:3, :3] = reproject(T[:3, :3])
+            T[:3, :3] = reproject_rotation(T[:3, :3])
         R = T[:3, :3].astype(np.float64)
         ortho[i - 1] = np.linalg.norm(R.T @ R - eye3)
         ident[i - 1] = np.linalg.norm((T @ np.linalg.inv(T)).astype(np.float64) - eye4)
@@ -302,12 +311,12 @@ def run_lab(
             "dtypes or iterations"
         )
 
-    T0 = initial_transform(seed, angle_deg)
+    T0 = _transform(seed, angle_deg, 1.0)
     longest = max(lengths)
     runs = []
     for dtype_name in dtype_names:
         for cadence in cadence_values:
-            full = run_drift(T0, iterations=longest, dtype=dtype_name, reproject_every=cadence)
+            full = _drift(T0, longest, dtype_name, cadence)
             runs.extend(full if n == longest else full._prefix(n) for n in lengths)
     return DriftReport(seed=seed, angle_deg=angle_deg, runs=tuple(runs))
 
