@@ -17,7 +17,7 @@ from typing import Any
 
 from kinechain.cli.args import UsageError, int_in, names
 from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK, MAX_WORKERS
-from kinechain.cli.help import add_command
+from kinechain.cli.help import add_command, add_flag
 from kinechain.cli.joints import load_robot
 from kinechain.cli.text import quote
 from kinechain.errors import ConfigurationError
@@ -299,8 +299,8 @@ def _add_dataset(subparsers: Any, common: argparse.ArgumentParser) -> None:
     q.add_argument(
         "--frames", required=True, type=names, help="comma-separated frames, e.g. gripper"
     )
-    q.add_argument("--degrees", action="store_true", help="angles in the table are degrees")
-    q.add_argument("--no-check-limits", action="store_true", help="accept values past limits")
+    add_flag(q, "--degrees", "angles in the table are degrees")
+    add_flag(q, "--no-check-limits", "accept values past limits")
     q.add_argument(
         "-o",
         "--output",

@@ -13,7 +13,7 @@ import numpy as np
 
 from kinechain.cli.args import names
 from kinechain.cli.bounds import EXIT_OK
-from kinechain.cli.help import add_command, add_json
+from kinechain.cli.help import add_command, add_flag, add_json
 from kinechain.cli.joints import (
     add_joint_args,
     add_load_args,
@@ -246,10 +246,10 @@ def _add_jacobian(sub: Any, common: argparse.ArgumentParser) -> None:
         help="the frame the rows are expressed in (default: the robot's base frame; "
         "FRAME itself gives the body Jacobian)",
     )
-    p.add_argument(
+    add_flag(
+        p,
         "--include-base",
-        action="store_true",
-        help="a floating-base robot: six base columns first (base twist, linear then angular)",
+        "a floating-base robot: six base columns first (base twist, linear then angular)",
     )
     add_json(p, "the matrix with its frames and column names")
     p.set_defaults(func=cmd_jacobian)

@@ -18,7 +18,7 @@ import numpy as np
 from kinechain.cli.args import finite, sigma, unit, vector
 from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK
 from kinechain.cli.errors import cli_message, within_limits_only
-from kinechain.cli.help import add_command, add_json
+from kinechain.cli.help import add_command, add_flag, add_json
 from kinechain.cli.joints import (
     add_joint_args,
     check_limits,
@@ -253,11 +253,7 @@ def _add_resolve(sub: Any, common: argparse.ArgumentParser) -> None:
         "lists: 'world' for ur5_camera, not its link 'base')",
     )
     add_joint_args(p)
-    p.add_argument(
-        "--allow-untrusted",
-        action="store_true",
-        help="print an untrusted result (exit 1) instead of failing",
-    )
+    add_flag(p, "--allow-untrusted", "print an untrusted result (exit 1) instead of failing")
     _add_noise(p)
     add_json(p, "the points, with the covariance when noise is given")
     p.set_defaults(func=cmd_resolve)

@@ -11,7 +11,7 @@ import numpy as np
 from kinechain.cli.args import directory, names, output_html, utf8, vector
 from kinechain.cli.bounds import EXIT_OK
 from kinechain.cli.errors import cli_message, within_limits_only
-from kinechain.cli.help import add_command, add_json
+from kinechain.cli.help import add_command, add_flag, add_json
 from kinechain.cli.joints import add_joint_args, check_limits, joint_values, load_robot
 from kinechain.cli.output import print_json, say
 from kinechain.errors import ConfigurationError
@@ -107,9 +107,7 @@ def _add_drawing(p: argparse.ArgumentParser) -> None:
         help="a detection [m], in --sensor's frame (else in the base frame); repeatable",
     )
     p.add_argument("--sensor", help="the frame the --point detections are given in")
-    p.add_argument(
-        "--ghost", action="store_true", help="also draw the detections composed in the wrong order"
-    )
+    add_flag(p, "--ghost", "also draw the detections composed in the wrong order")
 
 
 def add_snapshot_command(sub: Any, common: argparse.ArgumentParser) -> None:
@@ -133,11 +131,7 @@ def add_snapshot_command(sub: Any, common: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="a directory meshes may also be read from (besides the robot's own); repeatable",
     )
-    p.add_argument(
-        "--strict",
-        action="store_true",
-        help="refuse a mesh that cannot be embedded instead of drawing a stand-in",
-    )
+    add_flag(p, "--strict", "refuse a mesh that cannot be embedded instead of drawing a stand-in")
     p.add_argument("--title", type=utf8, help="page title (default: the robot's name)")
     p.add_argument(
         "-o",

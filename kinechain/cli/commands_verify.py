@@ -14,7 +14,7 @@ from kinechain.cli.bounds import (
     MAX_SAMPLES,
     MAX_SEED,
 )
-from kinechain.cli.help import add_command, add_json
+from kinechain.cli.help import add_command, add_flag, add_json
 from kinechain.cli.joints import load_robot
 from kinechain.cli.output import print_json, say
 from kinechain.errors import ConfigurationError, KinechainError, optional_import
@@ -182,7 +182,7 @@ def cmd_tour(args: argparse.Namespace) -> int:
 def _add_check(sub: Any, common: argparse.ArgumentParser) -> None:
     p = add_command(sub, "check", "cross-check robots against the independent oracle", common)
     p.add_argument("robot", nargs="*", metavar="ROBOT", help="registry robots or URDF files")
-    p.add_argument("--all", action="store_true", help="every registry robot")
+    add_flag(p, "--all", "every registry robot")
     p.add_argument(
         "--samples",
         type=int_in(0, MAX_SAMPLES),
@@ -196,10 +196,10 @@ def _add_check(sub: Any, common: argparse.ArgumentParser) -> None:
         default=0,
         help="seed of the configurations, 0 to 2^64-1",
     )
-    p.add_argument(
+    add_flag(
+        p,
         "--jacobians",
-        action="store_true",
-        help="also compare every link's Jacobian with the oracle's; prints the largest error",
+        "also compare every link's Jacobian with the oracle's; prints the largest error",
     )
     add_json(p, "every report")
     p.set_defaults(func=cmd_check)
@@ -237,11 +237,7 @@ def _add_bench(sub: Any, common: argparse.ArgumentParser) -> None:
         default=10_000,
         help=f"configurations, 1 to {MAX_BENCH_N} (default 10000)",
     )
-    p.add_argument(
-        "--single",
-        action="store_true",
-        help="time single queries (transform, fk, at) next to raw Pinocchio instead",
-    )
+    add_flag(p, "--single", "time single queries (transform, fk, at) next to raw Pinocchio instead")
     add_json(p, "the timings")
     p.set_defaults(func=cmd_bench)
 

@@ -7,7 +7,7 @@ from typing import Any
 
 from kinechain.cli.args import Parser
 
-__all__ = ["HelpFormatter", "add_command", "add_json"]
+__all__ = ["HelpFormatter", "add_command", "add_flag", "add_json"]
 
 
 class HelpFormatter(argparse.HelpFormatter):
@@ -33,6 +33,11 @@ def add_command(sub: Any, name: str, help_text: str, common: argparse.ArgumentPa
     )
 
 
+def add_flag(p: argparse.ArgumentParser, flag: str, help_text: str) -> None:
+    """An option without a value (``--json``, ``--degrees``): False unless given."""
+    p.add_argument(flag, action="store_true", help=help_text)
+
+
 def add_json(p: argparse.ArgumentParser, what: str = "the result") -> None:
     """``--json``: print ``what`` as JSON on stdout instead of the text table."""
-    p.add_argument("--json", action="store_true", help=f"print {what} as JSON instead of text")
+    add_flag(p, "--json", f"print {what} as JSON instead of text")

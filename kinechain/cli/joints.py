@@ -19,6 +19,7 @@ from typing import Any
 
 from kinechain.cli.args import input_file, joint_item, key_value, numbers
 from kinechain.cli.errors import cli_message, within_limits_only
+from kinechain.cli.help import add_flag
 from kinechain.cli.report import report_robot_warnings
 from kinechain.errors import ConfigurationError, JointLimitError
 
@@ -47,10 +48,10 @@ def add_load_args(p: argparse.ArgumentParser) -> None:
         "variables, reads only under the file's folder and --package-dir) but it is no "
         "sandbox (docs/xacro.md)",
     )
-    p.add_argument(
+    add_flag(
+        p,
         "--xacro",
-        action="store_true",
-        help="expand ROBOT with xacro though it is not named .xacro (it runs the file's code)",
+        "expand ROBOT with xacro though it is not named .xacro (it runs the file's code)",
     )
     p.add_argument(
         "--package-dir",
@@ -94,16 +95,8 @@ def add_joint_args(p: argparse.ArgumentParser) -> None:
         "(robot.joint_names), [rad] or [m] (degrees with --degrees); instead of --config "
         "and --joint",
     )
-    p.add_argument(
-        "--degrees",
-        action="store_true",
-        help="--joint and --joints angles are in degrees (prismatic: m)",
-    )
-    p.add_argument(
-        "--no-check-limits",
-        action="store_true",
-        help="accept joint values outside the URDF limits",
-    )
+    add_flag(p, "--degrees", "--joint and --joints angles are in degrees (prismatic: m)")
+    add_flag(p, "--no-check-limits", "accept joint values outside the URDF limits")
     p.set_defaults(limits_flag=True)
     add_load_args(p)
 
