@@ -12,7 +12,8 @@ caller's read-only view of it).
 - real numbers: :func:`real_floats` (an array of any shape), :func:`real_scalar` (one),
   :func:`bounded_float` (one, finite and within a bound), with :func:`holds_bool` and
   :func:`not_real` (the words for why a value is not real numbers);
-- whole numbers, flags and names: :func:`whole_number`, :func:`flag`, :func:`name_list`;
+- whole numbers, flags and names: :func:`whole_number`, :func:`flag`, :func:`name_list`,
+  :func:`lookup` (a name in a table, or the error that suggests the nearest names);
 - paths: :func:`path_text` (a ``str`` or ``os.PathLike`` naming a file), :func:`output_file`
   (a regular file or a new path to write), :func:`file_kind` (what a path that is not a
   regular file is);
@@ -25,12 +26,13 @@ import math
 import os
 import pathlib
 import stat
-from typing import Any
+from collections.abc import Iterable, Mapping
+from typing import Any, TypeVar
 
 import numpy as np
 
 from kinechain.constants import MAX_MAGNITUDE
-from kinechain.errors import ConfigurationError, OutputPathError, ShapeError
+from kinechain.errors import ConfigurationError, KinechainError, OutputPathError, ShapeError
 
 __all__ = [
     "FILE_KINDS",
@@ -38,6 +40,7 @@ __all__ = [
     "file_kind",
     "flag",
     "holds_bool",
+    "lookup",
     "name_list",
     "not_real",
     "output_file",
@@ -47,6 +50,8 @@ __all__ = [
     "shown",
     "whole_number",
 ]
+
+V = TypeVar("V")
 
 #: numpy dtype kinds that are real numbers: signed and unsigned integers, floats.
 REAL_KINDS = "iuf"
@@ -215,6 +220,22 @@ def name_list(
         raise error(
             f"{what} must be a sequence of names, got {type(value).__name__} {value!r}"
         ) from None
+
+
+def lookup(
+    table: Mapping[Any, V],
+    name: Any,
+    error: type[KinechainError],
+    owner: str,
+    choices: Iterable[str],
+    kind: str | None = None,
+) -> V:
+    """``table[name]``: an unknown (or unhashable) ``name`` is ``error.for_name(...)``, the
+    message naming ``owner``'s ``choices`` with the nearest first ("did you mean")."""
+    try:
+        return table[name]
+    except (KeyError, TypeError):
+        raise error.for_name(name, owner, choices, kind=kind) from None
 
 
 def path_text(value: Any, error: type[Exception], message: str) -> str:

@@ -20,6 +20,7 @@ from kinechain.checks import (
     file_kind,
     flag,
     holds_bool,
+    lookup,
     name_list,
     not_real,
     output_file,
@@ -30,7 +31,13 @@ from kinechain.checks import (
     whole_number,
 )
 from kinechain.constants import MAX_MAGNITUDE
-from kinechain.errors import ConfigurationError, OutputPathError, SensorError, ShapeError
+from kinechain.errors import (
+    ConfigurationError,
+    FrameNotFoundError,
+    OutputPathError,
+    SensorError,
+    ShapeError,
+)
 
 BIG = 10**400  # a Python int beyond float64
 
@@ -255,3 +262,13 @@ def test_name_list_takes_a_sequence_of_names_never_one_string():
         name_list(3, "cols", error=Custom)
     with pytest.raises(ConfigurationError, match=r"pass \['x', 'y', 'z'\]$"):
         name_list(b"xyz", "point_columns", "['x', 'y', 'z']")
+
+
+def test_lookup_finds_a_name_or_suggests_the_nearest():
+    table = {"panda_hand": 1, "panda_link8": 2}
+    assert lookup(table, "panda_hand", FrameNotFoundError, "panda", table) == 1
+    with pytest.raises(FrameNotFoundError, match='did you mean "panda_hand"') as info:
+        lookup(table, "panda_hnd", FrameNotFoundError, "panda", table)
+    assert info.value.name == "panda_hnd" and info.value.choices == ("panda_hand", "panda_link8")
+    with pytest.raises(FrameNotFoundError, match='^Link "\\[1\\]" is not a link of panda'):
+        lookup(table, [1], FrameNotFoundError, "panda", table, "link")  # unhashable: not found

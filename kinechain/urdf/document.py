@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from kinechain.checks import lookup
 from kinechain.errors import FrameNotFoundError, JointNotFoundError
 from kinechain.urdf.elements import UrdfJoint, UrdfLink
 from kinechain.urdf.tree import tree_order
@@ -59,19 +60,13 @@ class UrdfRobot:
 
     def joint(self, name: str) -> UrdfJoint:
         """The joint called ``name``; :class:`JointNotFoundError` (with suggestions) if none."""
-        try:
-            return self._joint_index[name]
-        except (KeyError, TypeError):
-            raise JointNotFoundError.for_name(name, self.name, self.joint_names) from None
+        return lookup(self._joint_index, name, JointNotFoundError, self.name, self.joint_names)
 
     def link(self, name: str) -> UrdfLink:
         """The link called ``name``; :class:`FrameNotFoundError` (with suggestions) if none."""
-        try:
-            return self._link_index[name]
-        except (KeyError, TypeError):
-            raise FrameNotFoundError.for_name(
-                name, self.name, self.link_names, kind="link"
-            ) from None
+        return lookup(
+            self._link_index, name, FrameNotFoundError, self.name, self.link_names, "link"
+        )
 
     def tree_order(self, *, siblings: str = "document") -> tuple[str, ...]:
         """Link names root first, every parent before its children.
