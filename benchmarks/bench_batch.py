@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     if numba_available():  # compile (or load the cache) outside any timing
         r = load(args.robots[0])
-        fk_batch(r, r.random_values(np.random.default_rng(0), 4096))
+        fk_batch(r, r.random_configuration(4096, seed=np.random.default_rng(0)))
     print(
         f"kinechain batch FK, µs per configuration (best of repeats); "
         f"numba: {'yes' if numba_available() else 'NOT INSTALLED'}; "
@@ -132,22 +132,19 @@ def single_and_jacobian(name: str, budget: float) -> dict:
     """Print and return the N = 1, crossover, Jacobian and bench-smoke figures."""
     import pinocchio as pin
 
+    from kinechain.batch.compiled_single import compile_kernels
     from kinechain.batch.jacobian import jacobian_batch
 
     robot = load(name)
     rng = np.random.default_rng(1)
-    model, data = robot.model, robot.model.createData()
+    model, data = robot.layout.model, robot.layout.model.createData()
     res: dict = {"robot": name}
-    Q1 = robot.random_values(rng, 1)
-    q = robot.q_from_values(Q1[0])
+    Q1 = robot.random_configuration(1, seed=rng)
+    q = robot.q(Q1[0], check_limits=False)
     res["framesForwardKinematics us"] = _us(
         lambda: pin.framesForwardKinematics(model, data, q), budget
     )
-    res["fk_batch N=1 us, Pinocchio serving single queries"] = _us(
-        lambda: robot.fk_batch(Q1), budget
-    )
-    res["robot.fk us, Pinocchio serving"] = _us(lambda: robot.fk(Q1[0]), budget)
-    robot.warm_up()  # the compiled engine serves fk and small fk_batch calls from here on
+    compile_kernels(robot.layout)  # no timing below includes a compile
     res["fk_batch N=1 us"] = _us(lambda: robot.fk_batch(Q1), budget)
     res["fk_batch N=1 / framesForwardKinematics"] = (
         res["fk_batch N=1 us"] / res["framesForwardKinematics us"]
@@ -156,7 +153,7 @@ def single_and_jacobian(name: str, budget: float) -> dict:
     res["robot.fk us"] = fk_us
     crossover = None
     for n in (1, 2, 4, 8, 16, 32, 64):
-        Qn = robot.random_values(rng, n)
+        Qn = robot.random_configuration(n, seed=rng)
         batch_us = _us(lambda Qn=Qn: robot.fk_batch(Qn), budget) * n
         if batch_us < fk_us * n and crossover is None:
             crossover = n
@@ -164,9 +161,9 @@ def single_and_jacobian(name: str, budget: float) -> dict:
     frame = robot.link_names[-1]
     fid = robot.layout.pin_frame_ids[robot.layout.index(frame)]
     N = 100_000
-    QN = robot.random_values(rng, N)
+    QN = robot.random_configuration(N, seed=rng)
     out = np.empty((N, 6, robot.dof))
-    qs = [robot.q_from_values(x) for x in QN[:2000]]
+    qs = [robot.q(x, check_limits=False) for x in QN[:2000]]
     ref = pin.LOCAL_WORLD_ALIGNED
 
     def pin_loop() -> None:
@@ -189,7 +186,7 @@ def single_and_jacobian(name: str, budget: float) -> dict:
         if key != "robot":
             print(f"  {key:52s} {value if not isinstance(value, float) else round(value, 4)}")
     print(
-        "  (after robot.warm_up() unless marked) targets: fk_batch N=1 <= 3x "
+        "  (the robot's kernels compiled first) targets: fk_batch N=1 <= 3x "
         "framesForwardKinematics; jacobian_batch >= 20x the computeFrameJacobian loop; "
         "bench(ur5, n=64) < 60 s"
     )

@@ -31,7 +31,7 @@ N = 10_000
 def aggregate_rate(robot, threads: int, seconds: float, backend: str) -> dict[str, float]:
     """Configurations/s over all threads, and calls made, for ``seconds`` of wall time."""
     rng = np.random.default_rng(threads)
-    Qs = [robot.random_values(rng, N) for _ in range(threads)]
+    Qs = [robot.random_configuration(N, seed=rng) for _ in range(threads)]
     outs = [np.empty((N, len(robot.link_names), 4, 4)) for _ in range(threads)]
     for Q, out in zip(Qs, outs):
         fk_batch(robot, Q, out=out, backend=backend)  # warm: compile, plan, pages
@@ -75,7 +75,7 @@ def main() -> None:
     if numba_available() and args.backend != "numpy":
         import numba
 
-        fk_batch(robot, robot.random_values(np.random.default_rng(0), N))
+        fk_batch(robot, robot.random_configuration(N, seed=np.random.default_rng(0)))
         info["numba_threads"] = numba.get_num_threads()
         info["threading_layer"] = numba.threading_layer()
     info["backend"] = args.backend

@@ -53,7 +53,7 @@ def write_dataset(root: Path, robot: kc.Robot, rows: int, files: int) -> list[Pa
     per = rows // files
     paths = []
     for e in range(files):
-        Q = robot.random_values(rng, per).astype(np.float32)
+        Q = robot.random_configuration(per, seed=rng).astype(np.float32)
         table = pa.table(
             {
                 "episode_index": np.full(per, e, np.int64),

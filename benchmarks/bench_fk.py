@@ -20,7 +20,7 @@ def best(fn, number: int = 5000, repeat: int = 7) -> float:
 
 def main(name: str = "panda") -> None:
     robot = load(name)
-    model, data = robot.model, robot.model.createData()
+    model, data = robot.layout.model, robot.layout.model.createData()
     values = np.array(list(robot.random_configuration(seed=0).values()))
     q = robot.q(values)
     hand = "panda_hand" if name == "panda" else robot.link_names[-1]

@@ -1,15 +1,16 @@
-"""Single queries next to raw Pinocchio (issue 19), in one process per code version.
+"""Single queries next to raw Pinocchio (issues 19 and 26), in one process per code version.
 
     python benchmarks/bench_single.py [--robot panda] [--before /tmp/old] [--json]
 
 Prints each kinechain call next to its raw Pinocchio baseline (timed alternately in the
-same process), the ratio and the target, twice: with Pinocchio serving single queries, and
-after ``robot.warm_up()`` with the compiled engine serving them (:func:`kinechain.bench.single.run`), and
-the N at which one ``fk_batch`` of N configurations beats N ``fk`` calls.
+same process), the ratio and the target, with the robot's kernels serving every query
+(:func:`kinechain.bench.single.run`), and the N at which one ``fk_batch`` of N
+configurations beats N ``fk`` calls.
 
 ``--before DIR``: also time the checkout in DIR (``git worktree add DIR <commit>``), in
 a child process with ``PYTHONPATH=DIR``, alternating with this checkout (two rounds
-each, ``--alternations``), and print both side by side. The timing module is read from this checkout, so
+each, ``--alternations``), and print them side by side: an older checkout is timed twice,
+with Pinocchio serving single queries (its default) and after its ``robot.warm_up()``. The timing module is read from this checkout, so
 both versions are timed by the same code, on the registry robot built without its declared
 sensors (older checkouts read the sensor file differently).
 """
@@ -31,13 +32,13 @@ import importlib.util, json, sys
 spec = importlib.util.spec_from_file_location("bench_single", sys.argv[1])
 bench = importlib.util.module_from_spec(spec); spec.loader.exec_module(bench)
 import kinechain
-rows = bench.run(sys.argv[2])  # the registry robot without declared sensors: both versions
-
-print(json.dumps({"rows": rows, "kinechain": kinechain.__file__}))
+plain = bench.run(sys.argv[2], compiled=False)  # the registry robot, no declared sensors
+rows = bench.run(sys.argv[2])
+print(json.dumps({"rows": rows, "plain": plain, "kinechain": kinechain.__file__}))
 """
 
 
-def _child(root: Path, robot: str) -> list[dict]:
+def _child(root: Path, robot: str) -> tuple[list[dict], list[dict]]:
     env = dict(os.environ, PYTHONPATH=str(root))
     out = subprocess.run(
         [sys.executable, "-c", _CHILD, str(BENCH), robot],
@@ -45,7 +46,7 @@ def _child(root: Path, robot: str) -> list[dict]:
     )  # fmt: skip
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["kinechain"].startswith(str(root)), result["kinechain"]
-    return result["rows"]
+    return result["rows"], result["plain"]
 
 
 def _best(runs: list[list[dict]]) -> list[dict]:
@@ -88,27 +89,28 @@ def main() -> None:
         robot = kinechain.load(args.robot)
         from kinechain.bench.single import run
 
-        plain = run(args.robot, robot=robot, compiled=False)
         rows = run(args.robot, robot=robot)
         if args.json:
-            print(json.dumps({"pinocchio": plain, "compiled": rows}, indent=1))
+            print(json.dumps({"compiled": rows}, indent=1))
             return
-        print("Pinocchio serving (no robot.warm_up()):")
-        print(format_rows(plain))
-        print("\nthe compiled engine serving fk, transform and at (after robot.warm_up()):")
+        print("the robot's kernels serving fk, transform, at, jacobian and fk_batch:")
         print(format_rows(rows))
         print(f"fk_batch beats a loop of fk from N = {crossover(robot)}")
         return
-    before, after = [], []
+    before, plain, after = [], [], []
     for _ in range(args.alternations):  # alternate, so both see the same machine load
-        before.append(_child(args.before.resolve(), args.robot))
-        after.append(_child(HERE, args.robot))
-    b, a = _best(before), _best(after)
+        rows, old_default = _child(args.before.resolve(), args.robot)
+        before.append(rows)
+        plain.append(old_default)
+        after.append(_child(HERE, args.robot)[0])
+    b, p, a = _best(before), _best(plain), _best(after)
     if args.json:
-        print(json.dumps({"before": b, "after": a}, indent=1))
+        print(json.dumps({"before": b, "before_pinocchio": p, "after": a}, indent=1))
         return
-    print(f"before: {args.before}\n{format_rows(b)}\n\nafter: {HERE}\n{format_rows(a)}\n")
-    print(_compare(b, a))
+    print(f"before (Pinocchio serving): {args.before}\n{format_rows(p)}\n")
+    print(f"before (after warm_up): {args.before}\n{format_rows(b)}\n\nafter: {HERE}")
+    print(f"{format_rows(a)}\n\nbefore's default (Pinocchio) -> after:\n{_compare(p, a)}")
+    print(f"\nbefore after warm_up -> after:\n{_compare(b, a)}")
 
 
 if __name__ == "__main__":

@@ -65,7 +65,7 @@ def run(robot_name: str, mode: str, repeats: int, out_dir: Path) -> dict:
     cold_s, size = _time(robot, None, out_dir / f"{robot_name}_{mode}_cold.html", mode)
     warm = []
     for k in range(repeats):
-        joints = robot.random_values(rng)
+        joints = robot.random_configuration(1, seed=rng)[0]
         warm.append(_time(robot, joints, out_dir / f"{robot_name}_{mode}_{k}.html", mode)[0])
     target = TARGETS_S.get((robot_name, mode))
     row = {"robot": robot_name, "mode": mode, "cold_s": cold_s, "warm_s": min(warm)}

@@ -46,7 +46,7 @@ def main() -> None:
     args = parser.parse_args()
     robot = load("panda")
     rng = np.random.default_rng(0)
-    Q = robot.random_values(rng, args.calls)
+    Q = robot.random_configuration(args.calls, seed=rng)
     robot.transform("panda_hand", "panda_link0", Q[0])  # this thread's data, imports
     for n in (1, 2, 4):
         configs = [list(Q[k::n]) for k in range(n)]

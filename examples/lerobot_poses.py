@@ -36,11 +36,14 @@ def build_dataset(root: Path, episodes: int, per_episode: int, seed: int = 0) ->
     import pyarrow.parquet as pq
 
     robot = kc.load("so100")
-    lo, hi = robot.sampling_bounds()
+    lo, hi = robot.layout.sampling_bounds()
     rng = np.random.default_rng(seed)
     index = 0
     for e in range(episodes):
-        a, b = robot.random_values(rng), robot.random_values(rng)
+        a, b = (
+            robot.random_configuration(1, seed=rng)[0],
+            robot.random_configuration(1, seed=rng)[0],
+        )
         s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, per_episode))[:, None]
         Q = np.clip((1 - s) * a + s * b, lo, hi)  # a smooth move from a to b [rad]
         state = np.degrees(Q).astype(np.float32)

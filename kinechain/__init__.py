@@ -8,7 +8,7 @@ and the module's dunders only: the helpers this module imports carry private ali
 import importlib as _importlib
 from typing import TYPE_CHECKING as _TYPE_CHECKING
 
-__version__ = "0.1.0"
+from kinechain.version import __version__
 
 # public name -> module that defines it
 _EXPORTS: dict[str, str] = {
@@ -16,7 +16,7 @@ _EXPORTS: dict[str, str] = {
     "compose": "composition",
     "load": "loading",
     "Robot": "robot.model",
-    "RobotLayout": "robot.layout",
+    "RobotLayout": "layout.robot_layout",
     "Poses": "robot.chain",
     "RobotState": "robot.state",
     "Jacobian": "robot.jacobian",
@@ -90,10 +90,10 @@ if _TYPE_CHECKING:  # pragma: no cover
         URDFError,
         XacroError,
     )
+    from kinechain.layout.robot_layout import RobotLayout  # noqa: F401
     from kinechain.loading import load  # noqa: F401
     from kinechain.robot.chain import Poses  # noqa: F401
     from kinechain.robot.jacobian import Jacobian, Twist  # noqa: F401
-    from kinechain.robot.layout import RobotLayout  # noqa: F401
     from kinechain.robot.model import Robot  # noqa: F401
     from kinechain.robot.registry import RobotEntry, registry  # noqa: F401
     from kinechain.robot.state import RobotState  # noqa: F401

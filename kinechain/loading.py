@@ -17,7 +17,7 @@ from typing import Any
 
 from kinechain.checks import file_kind, path_text
 from kinechain.errors import RobotNotFoundError, URDFError, XacroError, suggest, warn
-from kinechain.robot.joint_types import value_names
+from kinechain.layout.joint_types import value_names
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
 from kinechain.urdf.reader import UrdfRobot, read_urdf

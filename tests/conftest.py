@@ -2,8 +2,6 @@
 
 Each fixture loads a fresh robot for every test (function scope): tests attach sensors to
 them, so no test sees another's. Loading from the registry takes a few milliseconds.
-Single queries are served by Pinocchio unless a test calls ``Robot.warm_up`` (undone after
-it).
 """
 
 from __future__ import annotations
@@ -11,16 +9,6 @@ from __future__ import annotations
 import pytest
 
 from kinechain import Robot, load
-from kinechain.robot import engines
-
-
-@pytest.fixture(autouse=True)
-def _single_query_engine_restored():
-    """``Robot.warm_up`` installs the compiled engine for the whole process: each test
-    gets the engine it started with back, so no test's result depends on another's."""
-    before = engines.current()
-    yield
-    engines.install(before)
 
 
 @pytest.fixture

@@ -1,6 +1,7 @@
-"""The architecture holds: layers import only downwards, no import cycle (function-level and
-TYPE_CHECKING imports included), no module imports its own package's ``__init__``, no module
-reads another module's underscored names, and the size limits of docs/architecture.md.
+"""The architecture holds: layers import only downwards (no sanctioned exception), no import
+cycle (function-level and TYPE_CHECKING imports included), no module imports its own
+package's ``__init__`` (no exception), no module reads another module's underscored names,
+and the size limits of docs/architecture.md.
 
 The import graph is read from the source with :mod:`ast`, never by importing the package, so
 an import that only runs in a rarely used branch is seen too."""
@@ -20,8 +21,10 @@ PACKAGE = Path(__file__).resolve().parents[1] / "kinechain"
 LAYERS = (
     "ground",
     "urdf",
+    "camera",
+    "layout",
+    "kernels",
     "robot",
-    "batch",
     "sensing",
     "loading",
     "snapshots",
@@ -31,8 +34,10 @@ LAYERS = (
 #: The packages (or flat modules) of each layer above the ground.
 LAYER_OF = {
     "urdf": "urdf",
+    "camera": "camera",  # the camera model: depends on the ground only
+    "layout": "layout",  # joints, frames, Pinocchio's model, joint values <-> q, limits
+    "batch": "kernels",  # the compiled and numpy kernels and their plan, taking a layout
     "robot": "robot",
-    "batch": "batch",
     "sensing": "sensing",
     "loading": "loading",  # kinechain.load: builds a Robot and attaches its declared sensors
     "snapshots": "snapshots",
@@ -44,7 +49,8 @@ LAYER_OF = {
 GROUND = (
     "errors",
     "constants",
-    "checks",
+    "checks",  # the one module of input converters
+    "version",
     "arrays",
     "rotation",
     "transform",
@@ -52,9 +58,6 @@ GROUND = (
 )
 #: The modules of kinechain/ outside kinechain.bench that may import it.
 BENCH_IMPORTERS = {"kinechain.cli.commands_verify"}
-#: The one read of a package's own ``__init__``: ``kinechain --version`` prints
-#: ``kinechain.__version__``, which the package root itself defines.
-OWN_PACKAGE_IMPORTS_ALLOWED = {("kinechain.cli.parser", "kinechain")}
 #: verify stands beside the stack: it imports only the ground; any layer above may use it.
 BESIDE = "verify"
 #: Largest module [lines]. A module holds one concept whole (Transform, its checks and its ways
@@ -153,18 +156,25 @@ def imports(module: str) -> Iterator[tuple[str, ast.AST, ast.FunctionDef | None]
     yield from walk(TREES[module], None)
 
 
-def is_facade(module: str, func: ast.FunctionDef | None) -> bool:
-    """A method of ``Robot`` whose body is a docstring, one import and one return."""
-    if func is None or module != ROBOT_MODULE:
+#: Until the sensing branch (r26-sensing) lands: ``Robot``'s sensing methods, each a docstring,
+#: one import of ``kinechain.sensing`` and one return. That branch removes these methods and
+#: this set; nothing else may point up.
+SENSING_METHODS_PENDING = {"attach_sensor", "resolve", "resolve_batch", "resolve_pixels", "project"}
+
+
+def pending_sensing_method(module: str, target: str, func: ast.FunctionDef | None) -> bool:
+    """An import of ``kinechain.sensing`` in one of :data:`SENSING_METHODS_PENDING`."""
+    if func is None or module != ROBOT_MODULE or func not in ROBOT_METHODS:
         return False
     body = [
         s for s in func.body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant))
     ]
     return (
-        len(body) == 2
+        func.name in SENSING_METHODS_PENDING
+        and target.startswith("kinechain.sensing.")
+        and len(body) == 2
         and isinstance(body[0], ast.ImportFrom)
         and isinstance(body[1], ast.Return)
-        and func in ROBOT_METHODS
     )
 
 
@@ -179,7 +189,7 @@ def _robot_class() -> tuple[str, set]:
 ROBOT_MODULE, ROBOT_METHODS = _robot_class()
 
 
-def test_every_import_points_down_or_is_a_sanctioned_facade():
+def test_every_import_points_down():
     bad = []
     for module in MODULES:
         for target, node, func in imports(module):
@@ -188,9 +198,22 @@ def test_every_import_points_down_or_is_a_sanctioned_facade():
                 bad.append(f"{module}:{node.lineno} (verify) imports {target}")
             elif a == "ground" and b != "ground":
                 bad.append(f"{module}:{node.lineno} (ground) imports {target}")
-            elif rank(b) > rank(a) and not is_facade(module, func):
+            elif rank(b) > rank(a) and not pending_sensing_method(module, target, func):
                 bad.append(f"{module}:{node.lineno} ({a}) imports {target} ({b}) upwards")
     assert not bad, "\n".join(bad)
+
+
+def test_the_robot_layer_imports_nothing_above_it_but_the_pending_sensing_methods():
+    """Robot's kinematics call down (the layout, the kernels): ``fk_batch`` and
+    ``jacobian_batch`` import the kernels layer at module level, never inside a method."""
+    upward = [
+        (target, func.name if func else None)
+        for module in MODULES
+        if layer(module) == "robot"
+        for target, _, func in imports(module)
+        if rank(layer(target)) > rank("robot")
+    ]
+    assert all(f in SENSING_METHODS_PENDING for _, f in upward), upward
 
 
 def test_every_package_has_a_layer():
@@ -279,11 +302,8 @@ def test_no_module_imports_its_own_package():
     bad = [
         f"{module}:{line} imports its own package {package}"
         for module, package, line in sorted(found)
-        if (module, package) not in OWN_PACKAGE_IMPORTS_ALLOWED
     ]
     assert not bad, "\n".join(bad)
-    stale = OWN_PACKAGE_IMPORTS_ALLOWED - {(module, package) for module, package, _ in found}
-    assert not stale, f"exceptions no module needs any more: {sorted(stale)}"
 
 
 def test_the_own_package_rule_reads_every_form_of_import():
@@ -292,7 +312,7 @@ def test_the_own_package_rule_reads_every_form_of_import():
     source = """
 import kinechain.batch.notice as notice
 from kinechain.batch.plan import BatchPlan
-from kinechain.robot import engines
+from kinechain.layout import planar
 from kinechain.batch import plan
 if TYPE_CHECKING:
     from kinechain import Robot
@@ -389,3 +409,81 @@ def test_every_package_folder_is_installed():
     listed = set(re.findall(r'"([\w.]+)"', block))
     folders = {m for m, p in MODULES.items() if p.name == "__init__.py"}
     assert folders <= listed, sorted(folders - listed)
+
+
+#: Most parameters of a public function, method or constructor (``self`` / ``cls`` not
+#: counted; ``*args`` and ``**kwargs`` one each): a call with more wants an options object.
+MAX_PARAMETERS = 8
+#: Not yet held to :data:`MAX_PARAMETERS`: the sensing layer, whose signatures the sensing
+#: branch (r26-sensing) rewrites around a state; it removes this exception. Robot's pending
+#: sensing methods (:data:`SENSING_METHODS_PENDING`) are skipped for the same reason.
+PARAMETERS_PENDING_PACKAGES = ("kinechain.sensing",)
+#: Callables outside it still over the bound, each to be given an options object by the
+#: change that owns it: the records' resolve wrappers take resolve's options (the sensing
+#: branch), the snapshot's options and add_poses' columns, and the nine entries of a rotation
+#: matrix. A callable that comes within the bound must leave this set (checked below).
+PARAMETERS_PENDING = {
+    "kinechain.dataset.resolution.resolve_table",
+    "kinechain.logs.resolution.resolve_log",
+    "kinechain.snapshots.page.snapshot",
+    "kinechain.dataset.poses.add_poses",
+    "kinechain.rotation.quaternion_from_entries",
+}
+
+
+def _parameter_count(node: ast.FunctionDef, method: bool) -> int:
+    a = node.args
+    names = [*a.posonlyargs, *a.args, *a.kwonlyargs]
+    n = len(names) + (a.vararg is not None) + (a.kwarg is not None)
+    return n - 1 if method and names and names[0].arg in ("self", "cls") else n
+
+
+def _public_callables(tree: ast.Module) -> Iterator[tuple[str, ast.FunctionDef, bool]]:
+    """(qualified name, node, is a method) of each public function and each public method
+    (constructors included) of each public class at module level."""
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+            yield node.name, node, False
+        elif isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
+            for item in node.body:
+                if isinstance(item, ast.FunctionDef) and (
+                    item.name == "__init__" or not item.name.startswith("_")
+                ):
+                    yield f"{node.name}.{item.name}", item, True
+
+
+def test_no_public_callable_takes_more_than_eight_parameters():
+    bad, over = [], set()
+    for module, tree in TREES.items():
+        if module.startswith(PARAMETERS_PENDING_PACKAGES):
+            continue
+        for name, node, method in _public_callables(tree):
+            if module == ROBOT_MODULE and node.name in SENSING_METHODS_PENDING:
+                continue
+            n = _parameter_count(node, method)
+            if n > MAX_PARAMETERS:
+                over.add(f"{module}.{name}")
+                if f"{module}.{name}" not in PARAMETERS_PENDING:
+                    bad.append(f"{module}.{name}: {n} parameters")
+    assert not bad, "\n".join(bad)
+    assert not PARAMETERS_PENDING - over, f"within the bound now: {PARAMETERS_PENDING - over}"
+
+
+#: Robot's public members: the model (names, frames, layout, sensors as data), one map each
+#: way between joint values and q, and the kinematics.
+ROBOT_MEMBERS = {
+    "name", "urdf", "srdf", "entry", "package_dirs", "layout", "base_frame", "joint_names",
+    "link_names", "frame_names", "dof", "joints", "sensors", "named_configurations",
+    "warnings", "values", "q", "at", "fk", "transform", "jacobian", "fk_batch",
+    "jacobian_batch", "attach_sensor", "random_configuration",
+}  # fmt: skip
+#: Robot's sensing members until the sensing branch moves them to the sensing layer.
+ROBOT_MEMBERS_PENDING = {"add_sensor", "resolve", "resolve_batch", "resolve_pixels", "project"}
+
+
+def test_robot_has_at_most_twenty_five_public_members():
+    from kinechain import load
+
+    robot = load("worked_example_arm")
+    public = {n for n in dir(robot) if not n.startswith("_")} - ROBOT_MEMBERS_PENDING
+    assert public == ROBOT_MEMBERS and len(public) <= 25, sorted(public ^ ROBOT_MEMBERS)

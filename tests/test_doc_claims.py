@@ -101,7 +101,7 @@ def test_panda_frame_count_is_the_readmes():
     """ "all 14 frames (13 links, the `hand_camera` sensor)": what fk returns."""
     m = one(r"all (\d+) frames \((\d+) links, the `(\w+)` sensor\)", readme())
     robot = panda()
-    poses = robot.fk(robot.neutral())
+    poses = robot.fk(dict(robot.at().joints))
     assert len(poses) == int(m[1]) == len(robot.link_names) + 1
     assert len(robot.link_names) == int(m[2])
     assert m[3] in robot.sensors and m[3] in poses.names
@@ -319,10 +319,10 @@ def test_every_file_and_test_the_docs_name_exists():
 
 
 def test_the_agreement_the_readme_says_is_tested_is_the_tests():
-    """ "(9e-16 here, tested at 4e-15)": the bound tests/batch/test_single_engine.py holds
+    """ "(9e-16 here, tested at 4e-15)": the bound tests/batch/test_single_kernels.py holds
     the compiled single queries to against Pinocchio."""
     stated = float(one(r"to float64 rounding \([\de.-]+ here, tested at ([\de.-]+)\)", readme())[1])
-    source = ast.parse((ROOT / "tests" / "batch" / "test_single_engine.py").read_text())
+    source = ast.parse((ROOT / "tests" / "batch" / "test_single_kernels.py").read_text())
     bound = next(
         ast.literal_eval(n.value)
         for n in source.body

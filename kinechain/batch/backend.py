@@ -1,11 +1,15 @@
-"""Which backend a batch call runs on: ``"numba"`` (compiled, :mod:`kinechain.batch.kernels`)
-when numba imports, else ``"numpy"`` (:mod:`kinechain.batch.numpy_backend`)."""
+"""The one place the backend is chosen: ``"numba"`` (compiled, :mod:`kinechain.batch.kernels`)
+when numba imports, else ``"numpy"`` (:mod:`kinechain.batch.numpy_backend`).
+
+A robot's kernels are chosen once, when it is built (:func:`choose` through
+:func:`kinechain.batch.robot_kernels.kernels_for`); the batch calls' ``backend=`` argument
+goes through the same function."""
 
 from __future__ import annotations
 
 from kinechain.errors import ConfigurationError, MissingDependencyError
 
-__all__ = ["BACKENDS", "numba_available", "resolve_backend"]
+__all__ = ["BACKENDS", "choose", "numba_available"]
 
 #: Backends the batch calls accept.
 BACKENDS = ("auto", "numpy", "numba")
@@ -25,7 +29,7 @@ def numba_available() -> bool:
     return _NUMBA[0]
 
 
-def resolve_backend(backend: str, call: str = "fk_batch") -> str:
+def choose(backend: str = "auto", call: str = "fk_batch") -> str:
     """``"numba"`` or ``"numpy"`` for the ``backend`` argument of ``call``:
     ``"auto"`` takes numba when installed. Raises :class:`ConfigurationError` for an
     unknown name, :class:`MissingDependencyError` for ``"numba"`` without numba."""

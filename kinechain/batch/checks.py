@@ -2,7 +2,7 @@
 
 Every check names the robot, the first bad row and joint, and the fix; none converts a
 value silently (complex, boolean, string and object values are refused). Checks read the
-robot's :class:`~kinechain.robot.layout.RobotLayout` only.
+robot's :class:`~kinechain.layout.robot_layout.RobotLayout` only.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import kinechain.constants as constants
 from kinechain.batch.plan import LayoutCache
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import ConfigurationError, JointLimitError, NotRigidError, ShapeError
-from kinechain.robot.joint_types import JOINT_TYPES
-from kinechain.robot.layout import RobotLayout
-from kinechain.robot.limits import LIMIT_SLACK
+from kinechain.layout.joint_types import JOINT_TYPES
+from kinechain.layout.limits import LIMIT_SLACK
+from kinechain.layout.robot_layout import RobotLayout
 from kinechain.transform import reproject_rotation
 
 __all__ = [

@@ -47,11 +47,12 @@ import numpy as np
 import kinechain.batch.backend as backend_module
 import kinechain.batch.plan as plan_module
 import kinechain.constants as constants
-from kinechain.batch.backend import numba_available, resolve_backend
+from kinechain.batch.backend import choose, numba_available
 from kinechain.batch.checks import bounds, check_base, check_dtype, check_out, check_q
 from kinechain.batch.numpy_backend import fk_numpy
 from kinechain.batch.plan import PLANS, BatchPlan, batch_plan
 from kinechain.errors import ConfigurationError, ShapeError
+from kinechain.layout.robot_layout import RobotLayout
 
 __all__ = ["SMALL_N", "fk_batch", "numba_available", "sensor_poses_batch"]
 
@@ -74,7 +75,8 @@ def fk_batch(
     """Poses ``T_base_frame`` of ``frames`` for N configurations, shape (N, len(frames), 4, 4).
 
     Args:
-        robot: a loaded :class:`~kinechain.robot.model.Robot`.
+        robot: a loaded :class:`~kinechain.robot.model.Robot`, or its
+            :class:`~kinechain.layout.robot_layout.RobotLayout` (read once).
         Q: joint values, shape (N, dof), in :attr:`Robot.joint_names` order [rad or m];
             continuous joints an angle, mimic joints derived, as :meth:`Robot.fk`.
         frames: frame names (links, sensors, the base), in the order wanted. ``None``
@@ -103,7 +105,7 @@ def fk_batch(
         ShapeError: ``out`` of the wrong shape, dtype, layout, or an unknown ``dtype``.
         MissingDependencyError: ``backend="numba"`` without numba installed.
     """
-    layout = robot.layout
+    layout = robot if isinstance(robot, RobotLayout) else robot.layout
     frames = frames if frames is None or type(frames) in (list, tuple) else frame_sequence(frames)
     if (
         type(Q) is np.ndarray
@@ -194,7 +196,7 @@ def _general(
             f"{layout.robot} has joints fk_batch cannot drive from Q: "
             f"{', '.join(plan.unsupported)}; use robot.fk with a dict of joint values"
         )
-    which = resolve_backend(backend)
+    which = choose(backend)
     A = check_q(layout, Q, check_limits, compiled=which == "numba")
     n = A.shape[0]
     base = check_base(layout, base_poses, n)

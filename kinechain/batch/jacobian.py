@@ -25,12 +25,13 @@ from typing import Any
 import numpy as np
 
 import kinechain.constants as constants
-from kinechain.batch.backend import resolve_backend
+from kinechain.batch.backend import choose
 from kinechain.batch.checks import check_base, check_out, check_q
 from kinechain.batch.numpy_backend import Scratch, chunk_size, program, slot_poses
 from kinechain.batch.plan import BatchPlan, batch_plan, check_frame_name, frame_chain
 from kinechain.errors import ConfigurationError
-from kinechain.robot.joint_types import AXIS_OF_KIND, PRISMATIC_KINDS, REVOLUTE_KINDS
+from kinechain.layout.joint_types import AXIS_OF_KIND, PRISMATIC_KINDS, REVOLUTE_KINDS
+from kinechain.layout.robot_layout import RobotLayout
 
 __all__ = ["JacobianProgram", "jacobian_batch"]
 
@@ -97,7 +98,8 @@ def jacobian_batch(
     """Geometric Jacobians of ``frame`` for N configurations, shape (N, 6, dof), float64.
 
     Args:
-        robot: a loaded :class:`~kinechain.robot.model.Robot`.
+        robot: a loaded :class:`~kinechain.robot.model.Robot`, or its
+            :class:`~kinechain.layout.robot_layout.RobotLayout` (read once).
         Q: joint values, shape (N, dof), :attr:`Robot.joint_names` order [rad or m].
         frame: the frame whose origin's velocity is wanted (link, sensor or base).
         expressed_in: ``None`` or the base frame: base-frame axes (Pinocchio's
@@ -120,9 +122,9 @@ def jacobian_batch(
         ShapeError: ``out`` of the wrong shape, dtype or layout.
         MissingDependencyError: ``backend="numba"`` without numba installed.
     """
-    layout = robot.layout
+    layout = robot if isinstance(robot, RobotLayout) else robot.layout
     plan, rotate = _plan(layout, frame, expressed_in)
-    which = resolve_backend(backend, "jacobian_batch")
+    which = choose(backend, "jacobian_batch")
     A = check_q(layout, Q, check_limits, compiled=which == "numba")
     n, dof = A.shape
     base = check_base(layout, base_poses, n)

@@ -17,7 +17,7 @@ Then each requested frame's 4x4 (the slot pose, times the frame's placement unle
 that is the identity) is written straight into ``out`` (float64 or float32).
 
 The motion kinds are those of the one joint-type table
-(:mod:`kinechain.robot.joint_types`: ``RX, RY, RZ, RU, PX, PY, PZ, PU, FREE`` = 0..8);
+(:mod:`kinechain.layout.joint_types`: ``RX, RY, RZ, RU, PX, PY, PZ, PU, FREE`` = 0..8);
 :func:`_chunk` holds the per-kind code, the one other place that knows them.
 
 Threads and processes: the threading layer, the one-parallel-region guard and the fork

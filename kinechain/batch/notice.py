@@ -22,8 +22,8 @@ __all__ = ["MESSAGE", "install", "notice_printed"]
 
 #: The line printed (on stderr) before the first compile of the batch kernels.
 MESSAGE = (
-    "kinechain: compiling batch kernels on first use (3-15 s per kernel, about a minute for "
-    "warm_up() on a 2-core machine); they are cached on disk for later runs"
+    "kinechain: compiling batch kernels on first use (3-15 s per kernel); they are cached on "
+    "disk for later runs"
 )
 #: Modules whose numba kernels the notice is about.
 _PREFIX = "kinechain.batch."

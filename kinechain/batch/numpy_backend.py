@@ -20,7 +20,7 @@ import numpy as np
 
 import kinechain.constants as constants
 from kinechain.batch.plan import BatchPlan
-from kinechain.robot.joint_types import FREE, PU, PX, PY, PZ, REVOLUTE_KINDS, RU, RX, RY, RZ
+from kinechain.layout.joint_types import FREE, PU, PX, PY, PZ, REVOLUTE_KINDS, RU, RX, RY, RZ
 from kinechain.transform import reproject_rotation
 
 __all__ = ["NUMPY_CHUNK", "NUMPY_MIN_CHUNK", "NumpyProgram", "Scratch", "fk_numpy", "slot_poses"]

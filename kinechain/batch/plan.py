@@ -1,13 +1,13 @@
 """The batch plan: what :func:`~kinechain.batch.fk.fk_batch` evaluates for one robot layout
-and frame selection, read once from :attr:`Robot.layout` (:class:`~kinechain.robot.layout.
+and frame selection, read once from :attr:`Robot.layout` (:class:`~kinechain.layout.robot_layout.
 RobotLayout`) and its Pinocchio model.
 
 A :class:`BatchPlan` lists the joints the requested frames need ("slots", parents before
 children), each with its parent slot, placement ``jointPlacements[j]``, motion kind and
-axis (from the one joint-type table, :mod:`kinechain.robot.joint_types`), and the column
+axis (from the one joint-type table, :mod:`kinechain.layout.joint_types`), and the column
 of ``Q`` (or the mimic leader's column with multiplier and offset) that drives it. A
 planar joint takes three slots, the motions it is made of in its (turned, see
-:mod:`kinechain.robot.planar`) joint frame: ``PX`` by its ``x`` column (at the joint's
+:mod:`kinechain.layout.planar`) joint frame: ``PX`` by its ``x`` column (at the joint's
 placement), ``PY`` by ``y`` and ``RZ`` by ``yaw`` (at the identity): ``[Rz(yaw) | (x, y,
 0)]``, Pinocchio's planar motion, and each slot's derivative is its coordinate's column.
 
@@ -38,7 +38,7 @@ import pinocchio as pin
 
 import kinechain.constants as constants
 from kinechain.errors import FrameNotFoundError
-from kinechain.robot.joint_types import (
+from kinechain.layout.joint_types import (
     AXIS_OF_KIND,
     FREE,
     PLANAR,
@@ -50,7 +50,7 @@ from kinechain.robot.joint_types import (
     SHORTNAME_KIND,
     value_names,
 )
-from kinechain.robot.layout import RobotLayout
+from kinechain.layout.robot_layout import RobotLayout
 from kinechain.transform import reproject_rotation
 
 __all__ = [
@@ -86,7 +86,7 @@ class BatchPlan:
         joint_ids: Pinocchio joint id of each slot (a planar joint's three slots share it).
         joint_names: Pinocchio joint name of each slot (a planar joint's: its coordinates).
         parent: slot of each joint's parent, -1 for the universe (the base frame).
-        kind: motion kind (``RX``..``PU``, ``FREE`` of :mod:`kinechain.robot.joint_types`).
+        kind: motion kind (``RX``..``PU``, ``FREE`` of :mod:`kinechain.layout.joint_types`).
         placement: ``T_parent_joint`` of each slot, rows of its 3x4, shape (nj, 12) [m].
         axis: unit motion axis of each slot in its joint frame, shape (nj, 3).
         column: column of ``Q`` driving each slot (the leader's for a mimic joint),
@@ -204,7 +204,7 @@ def batch_plan(robot: Any, frames: Sequence[str] | None = None) -> BatchPlan:
     """The (cached) :class:`BatchPlan` of ``robot`` for ``frames`` (default: its links).
 
     ``robot``: a :class:`~kinechain.robot.model.Robot` (its :attr:`layout` is read once)
-    or a :class:`~kinechain.robot.layout.RobotLayout`. Raises :class:`FrameNotFoundError`
+    or a :class:`~kinechain.layout.robot_layout.RobotLayout`. Raises :class:`FrameNotFoundError`
     for an unknown frame, with suggestions.
     """
     layout = robot if isinstance(robot, RobotLayout) else robot.layout

@@ -1,396 +1,120 @@
-"""The compiled engine for single queries: ``Robot.fk``, ``transform``, ``at``,
-``jacobian`` and small ``fk_batch`` calls through the one-call kernels of
-:mod:`kinechain.batch.kernels_small`, installed by :func:`warm_up` (``Robot.warm_up``) in
-:mod:`kinechain.robot.engines`. Per layout the plan of every frame is packed once; plans
-with drift checks or joints the kernels do not evaluate, base poses and out-of-bounds
-values are left to Pinocchio, which raises the usual errors. Poses equal ``fk_batch``'s.
+"""One configuration as a batch of one: the kernels that serve a robot's single queries.
+
+:meth:`Robot.fk`, :meth:`~Robot.transform`, :meth:`~Robot.at`, :meth:`~Robot.jacobian`
+and small :meth:`~Robot.fk_batch` calls all go through the :class:`SingleKernels` their
+robot was given when it was built (:func:`kinechain.batch.robot_kernels.kernels_for`, with the backend
+:func:`kinechain.batch.backend.choose` picks: numba when it imports, else numpy). Nothing
+is process-global: two robots may hold different backends, and any number of threads may
+share one robot's kernels (each call has its own output).
+
+Every query has two steps. The *fast* step (:meth:`SingleKernels.poses`, ``relative``,
+``poses_and_inverses``, ``jacobian``, ``batch``) takes what the caller passed, checks the
+common inputs itself (a float64 array of shape (dof,), a dict of every joint by name) and
+returns the result, or ``None`` where it does not apply (another input form, a value out of
+bounds, an unknown frame, drift checks, a joint of several values): the numpy kernels always
+return ``None`` here. The robot then validates the input (and raises its usual error) and
+calls the *validated* step (:meth:`SingleKernels.all_poses`, ``frame_jacobian``), which
+runs the same kernels on the validated values, or the batch path of one
+(:func:`kinechain.batch.fk.fk_batch` and :func:`kinechain.batch.jacobian.jacobian_batch`
+with N = 1) for a base pose, drift checks or a planar joint. Both steps give the bits of
+``fk_batch``.
 """
 
 from __future__ import annotations
 
-import operator
-import time
-import weakref
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-import kinechain.batch.plan as plan_module
-from kinechain.batch.checks import bounds
-from kinechain.batch.fk import SMALL_N, fk_batch
-from kinechain.batch.kernels_small import (
-    SmallProgram,
-    fk_small,
-    jacobian_small,
-    pack,
-    poses_inverses_small,
-    poses_small,
-    relative_items,
-    relative_small,
-)
-from kinechain.batch.plan import BatchPlan, LayoutCache, batch_plan, frame_chain
-from kinechain.errors import KinechainError
-from kinechain.robot import engines
-from kinechain.robot.joint_types import PRISMATIC_KINDS, REVOLUTE_KINDS
-from kinechain.robot.layout import RobotLayout
+from kinechain.batch.fk import fk_batch
+from kinechain.batch.jacobian import jacobian_batch
+from kinechain.layout.robot_layout import RobotLayout
 
-__all__ = ["ENGINE", "CompiledSingle", "SingleProgram", "joint_vector", "program_for", "warm_up"]
+__all__ = ["SingleKernels", "base_columns"]
 
 
-@dataclass(frozen=True)
-class SingleProgram:
-    """A layout's plan of every frame, packed; its frames' positions by name; the shape of
-    its joint values; and a getter of every joint's value from a dict, in order."""
+class SingleKernels:
+    """The numpy kernels of single queries (see the module docstring): no fast step, and
+    the validated step through the numpy batch path of one;
+    :class:`~kinechain.batch.compiled_single.CompiledSingle` is the compiled one.
 
-    program: SmallProgram
-    index: dict[str, int]
-    shape: tuple[int]
-    dof: int
-    getter: Any
-    plan: BatchPlan
-    #: frame position -> the slots of the driven joints between the base and the frame
-    #: (filled on first use; each entry stored once, never changed)
-    chains: dict[int, np.ndarray]
+    Attributes:
+        backend: ``"numpy"`` or ``"numba"``, what every call of these kernels runs on.
+    """
 
-    def chain(self, f: int) -> np.ndarray:
-        """The Jacobian's joints of output frame ``f``: driven revolute or prismatic slots."""
-        c = self.chains.get(f)
-        if c is None:
-            plan = self.plan
-            moving = REVOLUTE_KINDS + PRISMATIC_KINDS
-            slots = [
-                s for s in frame_chain(plan, f).tolist()
-                if plan.column[s] >= 0 and plan.kind[s] in moving
-            ]  # fmt: skip
-            c = self.chains.setdefault(f, np.array(slots, np.int64))
-        return c
+    backend = "numpy"
 
-
-#: Python types a dict's joint values may have (``bool`` is not one: True is no angle).
-_PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
-_F64 = np.dtype(np.float64)
-
-
-def _dead() -> None:
-    """A weak reference that is always dead (the memos' initial layout)."""
-    return None
-
-
-#: layout -> (DRIFT_CHECK_DEPTH, SingleProgram or False where the kernels do not apply).
-_PROGRAMS = LayoutCache()
-
-
-def _build(layout: RobotLayout) -> SingleProgram | bool:
-    names = layout.joint_names
-    plan = batch_plan(layout, layout.frame_names)
-    if plan.unsupported or plan.check.any() or plan.frame_check.any() or plan.dof != len(names):
-        return False  # drift checks, or a joint no column drives (planar: three columns)
-    program = pack(plan, bounds(layout, True), bounds(layout, False))
-    getter = operator.itemgetter(*names) if len(names) >= 2 else None
-    index = {n: k for k, n in enumerate(plan.frames)}
-    return SingleProgram(program, index, (plan.dof,), plan.dof, getter, plan, {})
-
-
-def program_for(layout: RobotLayout) -> SingleProgram | None:
-    """The packed program of ``layout`` (built once per ``DRIFT_CHECK_DEPTH``), or ``None``
-    where it does not apply."""
-    depth = plan_module.DRIFT_CHECK_DEPTH
-    entry = _PROGRAMS.get_or_build(
-        layout, lambda c: c[0] == depth, lambda: (depth, _build(layout))
-    )  # fmt: skip
-    return entry[1] or None
-
-
-def joint_vector(p: SingleProgram, joints: Any, items: bool = False) -> Any:
-    """``joints`` as a float64 vector (dof,), NOT checked (the kernels check), for the two
-    common inputs: a float64 array of shape (dof,) (itself, any strides) and a dict of
-    every joint's plain int or float (a new array; with ``items``, the tuple of values in
-    ``joint_names`` order when a kernel for tuples of this length is compiled); anything
-    else ``None``."""
-    kind = type(joints)
-    if kind is np.ndarray:
-        return joints if joints.dtype is _F64 and joints.shape == p.shape else None
-    if kind is dict and len(joints) == p.dof and p.getter is not None:
-        try:
-            values = p.getter(joints)
-        except (KeyError, TypeError):
-            return None
-        if _PLAIN_REALS.issuperset(map(type, values)):
-            if items and p.dof in _ITEMS:
-                return values
-            try:
-                return np.array(values, _F64)
-            except OverflowError:  # an int beyond float64: the full path says so
-                return None
-    return None
-
-
-#: What :func:`_frame_key` gives for frames the engine leaves to the full path.
-_NOT_SERVED = ("",)
-_STR = frozenset({str})
-
-
-def _frame_key(frames: Any) -> tuple[str, ...] | None:
-    """``frames`` as a tuple of names (``None`` stays ``None``: the links), or
-    :data:`_NOT_SERVED` for anything but a non-empty list or tuple of ``str`` (the full
-    path then names the problem)."""
-    if frames is None:
-        return None
-    if type(frames) in (list, tuple) and frames and _STR.issuperset(map(type, frames)):
-        return tuple(frames)
-    return _NOT_SERVED
-
-
-def _small_program(layout: RobotLayout, key: tuple[str, ...] | None) -> SmallProgram | None:
-    """The packed one-call program of ``fk_batch(Q, frames=key)``, or ``None`` where the
-    one-call kernel does not apply (drift checks, an unsupported joint, an unknown frame)."""
-    try:
-        plan = batch_plan(layout, key)
-    except KinechainError:
-        return None
-    if plan.unsupported or plan.check.any() or plan.frame_check.any():
-        return None
-    return plan.derived("small", lambda: pack(plan, bounds(layout, True), bounds(layout, False)))
-
-
-class CompiledSingle:
-    """A :class:`kinechain.robot.engines.SingleEngine` over the compiled kernels."""
-
-    def __init__(self) -> None:
-        #: (a weak reference to the last layout served, its program, the DRIFT_CHECK_DEPTH
-        #: it was built under): one tuple, read lock-free, replaced in one assignment
-        self._last: tuple[Any, Any, int] = (_dead, None, -1)
-        #: (layout, frames key, packed program, dof, frames, one row's output shape) of the
-        #: last small batch served
-        self._batch_last: tuple[Any, ...] = (_dead, None, None, -1, 0, (), -1)
-
-    def _program(self, layout: RobotLayout) -> SingleProgram | None:
-        """``layout``'s program (the memo's when it is still the one to use)."""
-        last = self._last
-        depth = plan_module.DRIFT_CHECK_DEPTH
-        if last[0]() is layout and last[2] == depth:
-            return last[1]
-        p = program_for(layout)
-        self._last = (weakref.ref(layout), p, depth)
-        return p
-
-    def _all_frames(
-        self, layout: RobotLayout, joints: Any, check_limits: bool, kernel: int, lead: tuple
-    ) -> np.ndarray | None:
-        """Every frame's result of ``_KERNELS[kernel]``, shape ``lead + (F, 4, 4)``."""
-        p = self._program(layout)
-        v = None if p is None else joint_vector(p, joints)
-        if v is None:
-            return None
-        prog = p.program
-        out = np.empty(lead + (prog.frames, 4, 4))
-        if _KERNELS[kernel](v, prog.limited if check_limits else prog.finite, out) >= 0:
-            return None
-        return out
-
+    # -------------------------------------------- the fast step: None where it does not apply
     def poses(self, layout: RobotLayout, joints: Any, check_limits: bool) -> np.ndarray | None:
-        """``T_base_frame`` of every frame (F, 4, 4) [m], or ``None`` (Pinocchio's turn)."""
-        return self._all_frames(layout, joints, check_limits, 0, ())
+        """``T_base_frame`` of every frame, (F, 4, 4) [m], or ``None``."""
+        return None
 
     def poses_and_inverses(
         self, layout: RobotLayout, joints: Any, check_limits: bool
     ) -> np.ndarray | None:
-        """``T_base_frame`` of every frame and their inverses, (2, F, 4, 4) [m], or ``None``."""
-        return self._all_frames(layout, joints, check_limits, 4, (2,))
+        """Every frame's ``T_base_frame`` and its inverse, (2, F, 4, 4) [m], or ``None``."""
+        return None
 
     def relative(
         self, layout: RobotLayout, joints: Any, target: str, source: str, check_limits: bool
     ) -> np.ndarray | None:
-        """``T_target_source`` (4, 4) [m], or ``None`` (Pinocchio's turn)."""
-        last = self._last  # (memo and array checks here, not in calls: the hottest path)
-        if last[0]() is layout and last[2] == plan_module.DRIFT_CHECK_DEPTH:
-            p = last[1]
-        else:
-            p = self._program(layout)
-        if p is None:
-            return None
-        if type(joints) is np.ndarray and joints.dtype is _F64 and joints.shape == p.shape:
-            v = joints
-        else:
-            v = joint_vector(p, joints, True)
-        if v is None:
-            return None
-        try:
-            ft, fs = p.index[target], p.index[source]
-        except (KeyError, TypeError):
-            return None  # Pinocchio's path names the frame
-        prog = p.program
-        out = np.empty((4, 4))
-        bounds_ = prog.limited if check_limits else prog.finite
-        if type(v) is np.ndarray:
-            bad = _KERNELS[1](v, bounds_, ft, fs, out)
-        else:
-            try:
-                bad = _ITEMS[p.dof](v, bounds_, ft, fs, out)
-            except (TypeError, OverflowError):  # numpy scalars, or an int beyond float64
-                try:
-                    a = np.array(v, _F64)
-                except OverflowError:  # the full path names the joint
-                    return None
-                bad = _KERNELS[1](a, bounds_, ft, fs, out)
-        return None if bad >= 0 else out
+        """``T_target_source``, (4, 4) [m], or ``None``."""
+        return None
 
     def jacobian(
         self, layout: RobotLayout, joints: Any, frame: str, expressed_in: str, check_limits: bool
     ) -> tuple[np.ndarray, np.ndarray] | None:
-        """``(J, poses)``: the (6, dof) Jacobian of ``frame``'s origin expressed in
-        ``expressed_in`` and every frame's pose (F, 4, 4) [m], or ``None``."""
-        p = self._program(layout)
-        v = None if p is None else joint_vector(p, joints)
-        if v is None:
-            return None
-        try:
-            f, e = p.index[frame], p.index[expressed_in]
-        except (KeyError, TypeError):
-            return None
-        prog = p.program
-        if expressed_in == layout.base_frame:
-            e = -1
-        poses, J = np.empty((prog.frames, 4, 4)), np.empty((6, p.dof))
-        bounds_ = prog.limited if check_limits else prog.finite
-        if _KERNELS[3](v, bounds_, p.chain(f), f, e, poses, J) >= 0:
-            return None
-        return J, poses
+        """``(J, poses)``: the (6, dof) Jacobian of ``frame``'s origin in ``expressed_in``'s
+        axes and every frame's pose (F, 4, 4) [m], or ``None``."""
+        return None
 
     def batch(
         self, layout: RobotLayout, Q: Any, frames: Any, check_limits: bool
     ) -> np.ndarray | None:
-        """``fk_batch`` of at most ``SMALL_N`` float64 rows (N, dof), shape
-        (N, len(frames), 4, 4) [m], or ``None`` (the batch layer's full path)."""
-        if type(Q) is not np.ndarray or Q.dtype is not _F64:
-            return None
-        shape = Q.shape
-        if len(shape) != 2 or shape[0] > SMALL_N:
-            return None
-        key = _frame_key(frames)
-        if key is _NOT_SERVED:
-            return None
-        memo = self._batch_last  # (layout ref, key, program, dof, frames, a row's shape, depth)
-        if memo[0]() is not layout or memo[1] != key or memo[6] != plan_module.DRIFT_CHECK_DEPTH:
-            small = _small_program(layout, key)
-            depth = plan_module.DRIFT_CHECK_DEPTH
-            ref = weakref.ref(layout)
-            memo = (ref, key, small, -1, 0, (), depth) if small is None else (
-                ref, key, small, int(small.limited[2]), small.frames, (1, small.frames, 4, 4),
-                depth,
-            )  # fmt: skip
-            self._batch_last = memo
-        if shape[1] != memo[3]:
-            return None
-        small = memo[2]
-        out = np.empty(memo[5] if shape[0] == 1 else (shape[0], memo[4], 4, 4))
-        if _KERNELS[2](Q, small.limited if check_limits else small.finite, out) >= 0:
-            return None
-        return out
+        """``fk_batch(Q, frames)`` of a small float64 batch, or ``None``."""
+        return None
+
+    # ------------------------------------------- the validated step: always an answer
+    def all_poses(self, layout: RobotLayout, v: np.ndarray, base: np.ndarray | None) -> np.ndarray:
+        """``T_base_frame`` of every frame, a new (F, 4, 4) [m], at validated joint values
+        ``v`` (dof,) float64 and ``base`` (the floating base's ``(x, y, z, qx, qy, qz, qw)``,
+        or ``None``: the identity)."""
+        if base is None:
+            M = self.poses(layout, v, False)
+            if M is not None:
+                return M
+        bases = None if base is None else base[None, :]
+        frames = layout.frame_names
+        return fk_batch(layout, v[None, :], frames, None, np.float64, bases, False, self.backend)[0]
+
+    def frame_jacobian(
+        self, layout: RobotLayout, v: np.ndarray, frame: str, expressed_in: str,
+        base: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """``(J, poses)`` as :meth:`jacobian`, at validated joint values ``v`` (dof,) and
+        ``base`` (as :meth:`all_poses`)."""
+        if base is None:
+            got = self.jacobian(layout, v, frame, expressed_in, False)
+            if got is not None:
+                return got
+        bases = None if base is None else base[None, :]
+        J = jacobian_batch(
+            layout, v[None, :], frame, expressed_in=expressed_in, check_limits=False,
+            base_poses=bases, backend=self.backend,
+        )[0]  # fmt: skip
+        return J, self.all_poses(layout, v, base)
 
 
-#: The engine :func:`warm_up` installs.
-ENGINE = CompiledSingle()
-
-
-#: (poses, relative, fk_small, jacobian, poses and inverses): the kernels' compiled entries
-#: once :func:`warm_up` has checked them, else the numba dispatchers.
-_DISPATCHERS = (poses_small, relative_small, fk_small, jacobian_small, poses_inverses_small)
-_KERNELS: list[Any] = list(_DISPATCHERS)
-
-
-#: dof -> the compiled entry of ``relative_items`` for tuples of dof floats (a dict's
-#: values), compiled by :func:`warm_up` for each robot's dof.
-_ITEMS: dict[int, Any] = {}
-
-
-def _entry(kernel: Any, argtypes: tuple[Any, ...]) -> Any:
-    """The compiled entry of ``kernel`` for exactly ``argtypes``: a call without numba's
-    per-call type dispatch (a large share of a single query). Callers pass exactly these types
-    (float64 joint values of any strides, the read-only program, the output array); the
-    values are typed read-only, so writeable ones take the same entry (never written)."""
-    kernel.compile(argtypes)
-    return kernel.overloads[argtypes].entry_point
-
-
-def _kernels(v: np.ndarray, prog: np.ndarray, frames: int, chain: np.ndarray) -> list[Any]:
-    """Entries checked against the dispatchers on one input; the dispatchers if numba
-    lacks (or changed) ``compile`` / ``overloads`` / ``entry_point``."""
-    from numba import types
-
-    f64 = types.float64
-    vec, rows = types.Array(f64, 1, "A", readonly=True), types.Array(f64, 2, "A", readonly=True)
-    prg, i64 = types.Array(f64, 1, "C", readonly=True), types.int64
-    cases = (  # kernel, its argument types, a call's arguments (out last)
-        (poses_small, (vec, prg, types.Array(f64, 3, "C")), lambda: (v, prog, np.empty((frames, 4, 4)))),
-        (relative_small, (vec, prg, i64, i64, types.Array(f64, 2, "C")),
-         lambda: (v, prog, 0, frames - 1, np.empty((4, 4)))),
-        (fk_small, (rows, prg, types.Array(f64, 4, "C")),
-         lambda: (v[None, :], prog, np.empty((1, frames, 4, 4)))),
-        (jacobian_small, (vec, prg, types.Array(types.int64, 1, "C"), i64, i64,
-                          types.Array(f64, 3, "C"), types.Array(f64, 2, "C")),
-         lambda: (v, prog, chain, frames - 1, 0, np.empty((frames, 4, 4)),
-                  np.empty((6, len(v))))),
-        (poses_inverses_small, (vec, prg, types.Array(f64, 4, "C")),
-         lambda: (v, prog, np.empty((2, frames, 4, 4)))),
-    )  # fmt: skip
-    try:
-        entries = []
-        for kernel, argtypes, call in cases:
-            entry = _entry(kernel, argtypes)
-            a, b = call(), call()
-            if kernel(*a) != entry(*b) or not np.array_equal(a[-1], b[-1]):
-                raise TypeError(f"{kernel.__name__}: its entry differs")  # pragma: no cover
-            entries.append(entry)
-        return entries
-    except (AttributeError, KeyError, TypeError):  # pragma: no cover - another numba
-        return list(_DISPATCHERS)
-
-
-def _items_entry(v: np.ndarray, prog: np.ndarray, frames: int) -> None:
-    """Compile ``relative_items`` for tuples of ``len(v)`` floats, checked against the
-    array kernel on one input (left out if numba lacks the entry API)."""
-    from numba import types
-
-    f64 = types.float64
-    argtypes = (
-        types.UniTuple(f64, len(v)), types.Array(f64, 1, "C", readonly=True), types.int64,
-        types.int64, types.Array(f64, 2, "C"),
-    )  # fmt: skip
-    try:
-        entry = _entry(relative_items, argtypes)
-    except (AttributeError, KeyError, TypeError):  # pragma: no cover - another numba
-        return
-    a, b = np.empty((4, 4)), np.empty((4, 4))
-    if entry(tuple(v.tolist()), prog, 0, frames - 1, a) == relative_small(
-        v, prog, 0, frames - 1, b
-    ):
-        if np.array_equal(a, b):
-            _ITEMS[len(v)] = entry
-
-
-def warm_up(robot: Any) -> float:
-    """Compile (or load from numba's cache) the single-query kernels, pack ``robot``'s
-    program, install :data:`ENGINE` for this process, and load ``fk_batch``'s kernels;
-    the seconds it took [s]."""
-    t0 = time.perf_counter()
-    p = program_for(robot.layout)
-    if p is not None:
-        prog, frames = p.program.limited, p.program.frames
-        v = np.array(robot.values(), np.float64)
-        chain = p.chain(frames - 1)
-    else:  # a one-frame program (the universe, no slot, dof = 1 within [-1, 1]), so
-        # another robot's first query does not compile
-        prog, frames, v = np.zeros(5 + 2 + 14), 1, np.zeros(1)
-        chain = np.zeros(0, np.int64)
-        prog[1], prog[2], prog[5], prog[6], prog[7], prog[8] = 1, 1, -1.0, 1.0, -1, 1.0
-        prog.setflags(write=False)
-    _KERNELS[:] = _kernels(v, prog, frames, chain)
-    _items_entry(v, prog, frames)
-    engines.install(ENGINE)
-    if p is not None:  # fk_batch's kernels too: the one-call kernel and the chunked one
-        rows = np.repeat(v[None, :], SMALL_N + 1, axis=0)
-        fk_batch(robot, rows[:1])
-        fk_batch(robot, rows)
-    return time.perf_counter() - t0
+def base_columns(poses: np.ndarray, k: int, root: int) -> np.ndarray:
+    """The six base columns of frame ``k``'s Jacobian in the base frame's axes, (6, 6):
+    the velocity of its origin and its angular velocity per unit base twist ``(v_b, w_b)``,
+    both given in the root link ``root``'s frame (Pinocchio's free-flyer velocity):
+    ``v = R_r v_b - [p_k - p_r]x R_r w_b`` and ``w = R_r w_b``. ``poses``: (F, 4, 4) [m]."""
+    R = poses[root, :3, :3]
+    d = poses[k, :3, 3] - poses[root, :3, 3]
+    cross = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+    out = np.zeros((6, 6))
+    out[:3, :3] = R
+    out[:3, 3:] = -cross @ R
+    out[3:, 3:] = R
+    return out

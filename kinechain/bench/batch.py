@@ -80,8 +80,8 @@ def bench(robot: Any, n: int = 10_000, *, budget_s: float | None = None) -> dict
         raise ConfigurationError(f"bench needs n >= 1 configurations, got {n}")
     budget = BENCH_BUDGET_S if budget_s is None else budget_s
     rng = np.random.default_rng(0)
-    Q = robot.random_values(rng, n)
-    base = random_base(rng, n) if robot.floating_base else None
+    Q = robot.random_configuration(n, seed=rng)
+    base = random_base(rng, n) if robot.layout.floating_base else None
     have_numba = numba_available()
     result: dict[str, Any] = {
         "robot": robot.name,
@@ -124,10 +124,11 @@ def _time_kinechain(robot: Any, Q: np.ndarray, base: Any, budget: float, numba: 
 def _time_pinocchio(robot: Any, Q: np.ndarray, base: Any, budget: float) -> dict:
     import pinocchio as pin
 
-    model, data = robot.model, robot.model.createData()
+    model, data = robot.layout.model, robot.layout.model.createData()
     m = min(len(Q), BENCH_LOOP_MAX)
     qs = [
-        robot.q_from_values(Q[i], None if base is None else base_matrix(base[i])) for i in range(m)
+        robot.q(Q[i], base_pose=None if base is None else base_matrix(base[i]), check_limits=False)
+        for i in range(m)
     ]
     fids = [model.getFrameId(link, pin.BODY) for link in robot.link_names]
 

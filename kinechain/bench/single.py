@@ -67,9 +67,9 @@ def _robot(robot_name: str) -> Any:
 
 def _cases(robot: Any, target: str, source: str, seed: int) -> list[tuple[Any, ...]]:
     """``(call, target ratio or None, kinechain callable, baseline name, baseline callable)``."""
-    v = robot.random_values(np.random.default_rng(seed))
-    joints = dict(zip(robot.joint_names, v.tolist()))
-    model = robot.model
+    joints = robot.random_configuration(None, seed=seed)
+    v = np.array([joints[n] for n in robot.joint_names], np.float64)
+    model = robot.layout.model
     data = model.createData()
     q = robot.q(v)
     ft = model.getFrameId(target)
@@ -154,24 +154,42 @@ def run(
             and the base frame; for panda, ``panda_hand`` and ``panda_link0``).
         rounds: measurement rounds; the best of each is kept.
         seed: seeds the configuration.
-        compiled: call ``robot.warm_up()`` first, so the compiled engine serves ``fk``,
-            ``transform`` and ``at`` (:mod:`kinechain.robot.engines`); ``False`` times
-            the Pinocchio path (the engine is set aside for the run).
+        compiled: compile the robot's kernels before timing (no row includes a compile:
+            :func:`kinechain.batch.compiled_single.compile_kernels`). An older checkout
+            timed by ``benchmarks/bench_single.py --before`` has ``Robot.warm_up`` and a
+            Pinocchio path instead: ``True`` times it after ``warm_up()``, ``False`` with
+            Pinocchio serving.
 
     Returns:
         One dict per call: ``call``, ``kinechain_us``, ``baseline``, ``baseline_us``,
         ``ratio`` (kinechain / baseline), ``target`` (largest ratio wanted, or None),
-        ``ok`` (ratio within target, or None), ``engine`` (``"compiled"`` or
-        ``"pinocchio"``).
+        ``ok`` (ratio within target, or None), ``engine`` (``"compiled"``, ``"numpy"`` or,
+        for an older checkout, ``"pinocchio"``).
     """
     robot = _robot(robot_name) if robot is None else robot
-    if compiled and hasattr(robot, "warm_up"):  # a checkout without an engine times Pinocchio
+    if hasattr(robot, "warm_up"):  # an older checkout: a process-wide engine or Pinocchio
+        return _run_older(robot, target, source, rounds, seed, compiled)
+    import kinechain.batch.backend as backend
+
+    if not backend.numba_available():
+        return _run(robot, target, source, rounds, seed, "numpy")
+    if compiled:
+        from kinechain.batch.compiled_single import compile_kernels
+
+        compile_kernels(robot.layout)
+    return _run(robot, target, source, rounds, seed, "compiled")
+
+
+def _run_older(
+    robot: Any, target: str | None, source: str | None, rounds: int, seed: int, compiled: bool
+) -> list[dict[str, Any]]:
+    """:func:`run` on a checkout whose single queries Pinocchio served until ``warm_up``."""
+    if compiled:
         robot.warm_up()
         return _run(robot, target, source, rounds, seed, "compiled")
-    try:
-        from kinechain.robot import engines
-    except ImportError:  # a checkout timed by bench_single.py --before may lack the engines
-        return _run(robot, target, source, rounds, seed, "pinocchio")
+    import importlib
+
+    engines = importlib.import_module("kinechain.robot.engines")  # that checkout's slot
     with engines.using(None):
         return _run(robot, target, source, rounds, seed, "pinocchio")
 
@@ -208,9 +226,8 @@ def crossover(
 ) -> int | None:
     """The smallest N of ``sizes`` at which one ``fk_batch`` of N configurations beats N
     ``fk`` calls (None when none does)."""
-    rng = np.random.default_rng(seed)
     for n in sizes:
-        Q = robot.random_values(rng, n)
+        Q = robot.random_configuration(n, seed=seed + n)
         t_batch, t_loop = _pair(
             lambda Q=Q: robot.fk_batch(Q), lambda Q=Q: [robot.fk(x) for x in Q], 3
         )

@@ -41,7 +41,7 @@ def _robot_row(name: str, entry: Any, robot: Any) -> dict[str, Any]:
         "name": name,
         "dof": robot.dof,
         "links": len(robot.link_names),
-        "floating_base": robot.floating_base,
+        "floating_base": robot.layout.floating_base,
         "source": entry.source,
         "description": entry.description,
         "base_frame": robot.base_frame,

@@ -86,7 +86,7 @@ def _resolve_kwargs(
 def _resolve(robot: Any, args: argparse.Namespace, joints: dict) -> Any:
     _check_detections(args)
     if args.target is not None:
-        robot.frame_index(args.target)  # FrameNotFoundError, before a sensor is attached
+        robot.layout.index(args.target)  # FrameNotFoundError, before a sensor is attached
     kwargs = _resolve_kwargs(robot, args, sensor_for_call(robot, args), joints)
     if args.point:
         return robot.resolve(np.array(args.point, dtype=float), **kwargs)

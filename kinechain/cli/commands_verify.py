@@ -79,6 +79,9 @@ def _check_table(rows: list[Any], skipped: list[dict[str, str]], jacobians: bool
             f"{r.max_translation_error:>12.2e}  {r.max_rotation_error:>14.2e}{cell}  "
             f"{'pass' if r.passed else 'FAIL'}"
         )
+    for r in rows:
+        if getattr(r, "paths", None):
+            print(f"{r.robot}: {r.path_summary()}")
     for s in skipped:
         print(f"{s['robot']}: not checked, cannot be loaded: {s['reason']}")
     for r in rows:
@@ -143,8 +146,8 @@ def _cmd_bench_single(args: argparse.Namespace) -> int:
         print_json({"robot": args.robot, "single": rows})
         return EXIT_OK
     print(
-        f"{args.robot}: single queries after robot.warm_up() (the compiled engine serves fk, "
-        "transform, at), each next to raw Pinocchio in this process [µs]"
+        f"{args.robot}: single queries through the robot's kernels (fk, transform, at, "
+        "jacobian; compiled before timing), each next to raw Pinocchio in this process [µs]"
     )
     print(format_rows(rows))
     return EXIT_OK

@@ -197,7 +197,7 @@ def _is_angle(robot: Any, name: str) -> bool:
 
 def _limit_error(robot: Any, name: str, given: float, rad: float, args: Any) -> None:
     """Raise the CLI's own limit message for a ``--joint`` value, when it applies."""
-    lo, hi = robot.limits.get(name, (-math.inf, math.inf))
+    lo, hi = robot.layout.limits.get(name, (-math.inf, math.inf))
     if lo <= rad <= hi or not math.isfinite(rad):
         return
     flag = getattr(args, "limits_flag", True)
@@ -232,7 +232,7 @@ def joint_values(robot: Any, args: argparse.Namespace) -> dict[str, float]:
         rad = value
         if getattr(args, "degrees", False) and _is_angle(robot, name):
             rad = math.radians(value)
-        if name in robot.limits and check_limits(args):
+        if name in robot.layout.limits and check_limits(args):
             _limit_error(robot, name, value, rad, args)
         joints[name] = rad
     return joints

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+import kinechain.version as version
 from kinechain.cli.args import Parser
 from kinechain.cli.commands_data import add_data_commands
 from kinechain.cli.commands_robot import add_robot_commands
@@ -35,9 +36,7 @@ GLOBAL_HELP = {
 
 
 def _version() -> str:
-    import kinechain
-
-    return f"kinechain {kinechain.__version__}"
+    return f"kinechain {version.__version__}"
 
 
 def build_parser() -> Parser:

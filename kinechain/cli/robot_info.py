@@ -112,11 +112,11 @@ def robot_json(robot: Any, given: str | None = None) -> dict[str, Any]:
         "source": entry.source if entry is not None else "file",
         "description": entry.description if entry is not None else None,
         "base_frame": robot.base_frame,
-        "floating_base": robot.floating_base,
+        "floating_base": robot.layout.floating_base,
         "dof": robot.dof,
         "joint_names": [
             {"name": n, "unit": _value_unit(robot, n), "neutral": v}
-            for n, v in robot.neutral().items()
+            for n, v in zip(robot.joint_names, robot.values().tolist())
         ],
         "joints": _joint_rows(robot),
         "frames": frames,

@@ -52,7 +52,7 @@ def check_frames(robot: Any, frames: Any) -> tuple[str, ...]:
         )
     out = name_list(frames, "frames")
     for f in out:
-        robot.frame_index(f)  # FrameNotFoundError with suggestions
+        robot.layout.index(f)  # FrameNotFoundError with suggestions
     if not out:
         raise ConfigurationError("frames is empty; name at least one frame, e.g. frames=['tool']")
     return out
@@ -66,7 +66,9 @@ def _robot_token(robot: Any) -> str:
         (s.name, s.parent, np.asarray(s.T_parent_sensor.matrix).tobytes())
         for s in robot.sensors.values()
     ]
-    return tokenize(robot.name, robot.urdf.text, robot.floating_base, robot.frame_names, sensors)
+    return tokenize(
+        robot.name, robot.urdf.text, robot.layout.floating_base, robot.frame_names, sensors
+    )
 
 
 def _fk_block(

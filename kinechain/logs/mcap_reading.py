@@ -234,7 +234,7 @@ def joint_samples(
     or one contradicting another at its stamp, is skipped with a line in ``dropped``;
     messages setting no joint are counted in one line."""
     index = {n: k for k, n in enumerate(robot.joint_names)}
-    mimics = set(robot.mimic_joint_names)
+    mimics = set(robot.layout.mimic_joint_names)
     current = np.asarray(robot.values(), dtype=float).copy()
     seen: dict[str, float] = {}
     extra: set[str] = set()

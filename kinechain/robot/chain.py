@@ -5,7 +5,7 @@ rigidly attached to a joint ``j`` with a fixed placement ``T_joint_frame``, so
 ``T_base_frame = T_base_joint @ T_joint_frame``. Every pose leaving this module is a copy
 (Pinocchio's ``SE3`` objects are references into mutable data).
 
-Each call reads the robot's :class:`~kinechain.robot.layout.RobotLayout` once (names,
+Each call reads the robot's :class:`~kinechain.layout.robot_layout.RobotLayout` once (names,
 Pinocchio frame ids and the model that belong together, even while a sensor is being
 attached) and computes in the calling thread's own Pinocchio ``Data``
 (:meth:`RobotLayout.pinocchio_data`), so any number of threads may share one robot.
@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from kinechain.errors import FrameNotFoundError
+from kinechain.layout.reference import frame_matrices, joint_placements
 from kinechain.transform import Transform
 
 __all__ = [
@@ -122,28 +123,6 @@ def _poses_from_names(
 ) -> Poses:
     """Rebuild a pickled :class:`Poses`."""
     return Poses(_NameTable(robot, names), base_frame, matrices)
-
-
-def joint_placements(robot: Any, q: np.ndarray) -> np.ndarray:
-    """``T_base_joint`` of every Pinocchio joint (universe first), shape (njoints, 4, 4) [m],
-    at Pinocchio configuration ``q`` (shape ``(model.nq,)``)."""
-    layout = robot.layout
-    data = layout.pinocchio_data()  # this thread's own data: Pinocchio writes into it
-    pin.forwardKinematics(layout.model, data, q)
-    # tolist() hands over every SE3 in one call (indexing is a Python call per element);
-    # .homogeneous copies each one out of Pinocchio's data
-    return np.array([M.homogeneous for M in data.oMi.tolist()])
-
-
-def frame_matrices(layout: Any, q: np.ndarray) -> np.ndarray:
-    """``T_base_frame`` of every frame of ``layout`` (``frame_names`` order), a new
-    array of shape (F, 4, 4) [m], at Pinocchio configuration ``q``."""
-    data = layout.pinocchio_data()
-    pin.framesForwardKinematics(layout.model, data, q)
-    # no overflow check: URDF origins, joint values and base poses are bounded by
-    # MAX_MAGNITUDE when they come in, so no pose can leave float64's range
-    oMf = data.oMf.tolist()
-    return np.array([oMf[i].homogeneous for i in layout.pin_frame_ids])
 
 
 def forward_kinematics(robot: Any, q: np.ndarray) -> Poses:

@@ -16,15 +16,15 @@ Columns: one per independent joint in ``robot.joint_names`` order; a mimic joint
 ``multiplier`` times its own column to its leader's (Pinocchio's velocity map
 of the layout, :attr:`RobotLayout.velocity_map`); a continuous joint's column is its angle
 rate; a planar joint's three columns are the rates of its coordinates ``x``, ``y`` [m/s]
-and ``yaw`` [rad/s] (:mod:`kinechain.robot.planar`). For a floating base,
+and ``yaw`` [rad/s] (:mod:`kinechain.layout.planar`). For a floating base,
 ``include_base=True`` puts six columns first, :data:`BASE_COLUMNS`: the base twist
 ``(v_b, w_b)``, the linear velocity of the root link's origin and its angular velocity,
 both expressed in the root link's frame, i.e. Pinocchio's free-flyer velocity ``v[:6]``
 (the convention of :meth:`kinechain.verify.oracle.OracleTree.jacobian`).
 
-The robot is a duck-typed argument (this module does not import the Robot class): it
-needs ``robot.layout``, ``robot.q(joints, base_pose=..., check_limits=...)`` and
-``robot.name``.
+``Robot.jacobian`` computes with the robot's kernels (:mod:`kinechain.batch.single`) and
+labels the result with :func:`labelled_jacobian`; the Pinocchio reference is
+:func:`kinechain.layout.reference.frame_jacobian`.
 """
 
 from __future__ import annotations
@@ -34,9 +34,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-import kinechain.robot.engines as engines
 from kinechain.arrays import array_protocol, real_floats
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import (
@@ -46,11 +44,9 @@ from kinechain.errors import (
     JointNotFoundError,
     ShapeError,
 )
-from kinechain.robot.chain import frame_matrices
-from kinechain.robot.planar import turn_planar_columns
 from kinechain.transform import Transform
 
-__all__ = ["BASE_COLUMNS", "TWIST_ROWS", "Jacobian", "Twist", "jacobian"]
+__all__ = ["BASE_COLUMNS", "TWIST_ROWS", "Jacobian", "Twist", "labelled_jacobian"]
 
 #: Row labels: linear velocity [unit/s], then angular velocity [rad/s].
 TWIST_ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
@@ -249,23 +245,12 @@ class Jacobian:
         )
 
 
-def _compiled(
-    layout: Any, joints: Any, frame: str, out: str, check_limits: bool
-) -> Jacobian | None:
-    """The installed engine's Jacobian (``Robot.warm_up``), or ``None``: Pinocchio's turn."""
-    engine = engines.INSTALLED[0]
-    got = None if engine is None else engine.jacobian(layout, joints, frame, out, check_limits)
-    if got is None:
-        return None
-    J, poses = got
-    return _computed(J, frame, out, layout, False, poses[:, :3, :3])
-
-
-def _computed(
+def labelled_jacobian(
     matrix: np.ndarray, frame: str, out: str, layout: Any, include_base: bool, rotations: Any
 ) -> Jacobian:
-    """A Jacobian this module computed (float64, finite, of the right shapes): built
-    without the public constructor's checks, its arrays read-only copies all the same."""
+    """A Jacobian the kernels computed (float64, finite, of the right shapes): built
+    without the public constructor's checks, its arrays read-only copies all the same.
+    ``out``: the frame it is expressed in; ``rotations``: (F, 3, 3) ``R_base_f``."""
     J = object.__new__(Jacobian)
     fields = {
         "matrix": np.array(matrix), "frame": frame, "expressed_in": out,
@@ -278,63 +263,3 @@ def _computed(
             value.flags.writeable = False
         object.__setattr__(J, key, value)
     return J
-
-
-def jacobian(
-    robot: Any,
-    frame: str,
-    joints: Any = None,
-    *,
-    expressed_in: str | None = None,
-    include_base: bool = False,
-    base_pose: Any = None,
-    check_limits: bool = True,
-) -> Jacobian:
-    """The :class:`Jacobian` of the origin of ``frame`` at these joint values.
-
-    Args:
-        robot: a Robot (duck-typed: ``layout``, ``q``, ``name``).
-        frame: any frame of the robot (link, sensor, or a floating base's ``"world"``).
-        joints: joint values as ``Robot.values`` takes them (None: neutral).
-        expressed_in: the frame both halves are expressed in; None: the base frame
-            (``robot.base_frame``, Pinocchio's LOCAL_WORLD_ALIGNED); ``frame``: LOCAL.
-        include_base: a floating base only: six base-twist columns first
-            (:data:`BASE_COLUMNS`, see the module docstring).
-        base_pose: ``T_base_root`` of a floating base (as ``Robot.fk`` takes it).
-        check_limits: refuse joint values outside their limits.
-
-    Raises:
-        FrameNotFoundError: ``frame`` or ``expressed_in`` is not a frame of the robot.
-        ConfigurationError: ``include_base=True`` on a fixed base; bad joint values (and
-            :class:`JointLimitError`, :class:`JointNotFoundError` as ``Robot.values``).
-    """
-    layout = robot.layout  # read once: ids, velocity map and model that belong together
-    k = layout.index(frame)
-    base = layout.base_frame
-    out = base if expressed_in is None else expressed_in
-    ke = layout.index(out)
-    if include_base and not layout.floating_base:
-        raise ConfigurationError(
-            f"{layout.robot} has a fixed base, so its Jacobian has no base columns; pass "
-            "include_base=False (or load it with floating_base=True)"
-        )
-    if base_pose is None and not include_base and engines.INSTALLED[0] is not None:
-        compiled = _compiled(layout, joints, frame, out, check_limits)
-        if compiled is not None:
-            return compiled
-    q = robot.q(joints, base_pose=base_pose, check_limits=check_limits)
-    model, data = layout.model, layout.pinocchio_data()
-    fid = layout.pin_frame_ids[k]
-    # every frame's placement first (computeFrameJacobian moves only the frame's own
-    # branch of the tree), then the Jacobian, which recomputes that branch identically
-    rotations = frame_matrices(layout, q)[:, :3, :3]
-    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
-    J = np.asarray(J).reshape(6, model.nv)  # Pinocchio gives (6,) when nv == 1
-    folded = J @ layout.velocity_map
-    if layout.planar_blocks:  # Pinocchio's planar (vx, vy) turn with yaw
-        turn_planar_columns(folded, q, layout.planar_blocks)
-    if include_base:
-        folded = np.hstack((J[:, :6], folded))
-    R = rotations[ke].T @ rotations[k]  # R_out_frame
-    matrix = np.vstack((R @ folded[:3], R @ folded[3:]))
-    return _computed(matrix, frame, out, layout, include_base, rotations)

@@ -1,48 +1,233 @@
-"""The Robot: a Pinocchio model with URDF names on top, and its convenience methods.
+"""The Robot: the model (names, limits, frames, layout, sensors as data, one map each way
+between joint values and ``q``) and its kinematics through the kernels below it.
 
-:class:`Robot` is :class:`~kinechain.robot.core.RobotCore` (model, layout, joint values
-by name, sensors, pickling) plus the single-configuration kinematics of this layer
-(:meth:`Robot.fk`, :meth:`Robot.transform`, :meth:`Robot.jacobian`, :meth:`Robot.at`) and
-the one sanctioned upward link: convenience methods that delegate, lazily and in one
-line, to the layers above (:meth:`Robot.fk_batch`, :meth:`Robot.jacobian_batch`,
-:meth:`Robot.attach_sensor`, :meth:`Robot.resolve`, :meth:`Robot.resolve_batch`,
-:meth:`Robot.resolve_pixels`, :meth:`Robot.project`). Robots are built by
+A Robot hides Pinocchio's configuration layout: users give joint values by name (or as
+a sequence in :attr:`Robot.joint_names` order); continuous joints take an angle [rad]
+although Pinocchio stores (cos, sin); mimic joints follow their leader (value =
+multiplier x leader + offset) and are not set by the user; a planar joint takes its three
+coordinates ``NAME:x`` [m], ``NAME:y`` [m], ``NAME:yaw`` [rad] although Pinocchio stores
+(x, y, cos, sin); a floating base is set by a pose (``base_pose``).
+
+Every query (:meth:`Robot.fk`, :meth:`~Robot.transform`, :meth:`~Robot.at`,
+:meth:`~Robot.jacobian`, :meth:`~Robot.fk_batch`, :meth:`~Robot.jacobian_batch`) runs on the
+kernels chosen once for the robot when it is built (:mod:`kinechain.batch.robot_kernels`):
+a configuration is a batch of one. Pinocchio's model stays the reference
+(``robot.layout.reference_poses``, :func:`kinechain.check`). Robots are built by
 :func:`kinechain.loading.load` (``kinechain.load``).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import threading
+import zlib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-import kinechain.robot.engines as engines
-from kinechain.robot.building import captured_stderr
-from kinechain.robot.chain import Poses, forward_kinematics, relative_transform
-from kinechain.robot.configuration import JointInfo
-from kinechain.robot.core import RobotCore
-from kinechain.robot.joint_types import SUPPORTED_JOINT_TYPES
-from kinechain.robot.limits import LIMIT_SLACK
+from kinechain.batch.fk import fk_batch
+from kinechain.batch.jacobian import jacobian_batch
+from kinechain.batch.robot_kernels import kernels_for
+from kinechain.batch.single import base_columns
+from kinechain.errors import ConfigurationError, RobotLoadError, SensorError
+from kinechain.layout.building import build_model, captured_stderr
+from kinechain.layout.configuration import ConfigurationMap, JointInfo
+from kinechain.layout.joint_types import SUPPORTED_JOINT_TYPES
+from kinechain.layout.limits import LIMIT_SLACK
+from kinechain.layout.robot_layout import RobotLayout, build_layout
+from kinechain.layout.sampling import draw
+from kinechain.robot.chain import Poses
+from kinechain.robot.jacobian import Jacobian, labelled_jacobian
+from kinechain.robot.registry import RobotEntry
+from kinechain.robot.state import RobotState, state_of
 from kinechain.transform import Transform
+from kinechain.urdf.reader import UrdfRobot, read_urdf
+from kinechain.urdf.srdf import Srdf, named_configurations
 
 __all__ = [
     "Robot",
     "JointInfo",
     "LIMIT_SLACK",
+    "PICKLE_VERSION",
     "SUPPORTED_JOINT_TYPES",
     "captured_stderr",
+    "unpickle_robot",
 ]
 
+#: Layout of a pickled Robot (see :meth:`Robot.__reduce__`).
+PICKLE_VERSION = 2
 
-class Robot(RobotCore):
-    """A robot model: Pinocchio underneath, URDF names on top.
 
-    See :class:`~kinechain.robot.core.RobotCore` for construction, attributes, joint
-    values, threads and pickling. Joint values (``joints``) are given as
-    :meth:`~kinechain.robot.core.RobotCore.values` takes them: ``None`` (neutral), a
+class Robot:
+    """A robot model: URDF names on top, Pinocchio's model and the kernels underneath.
+
+    Joint values (``joints``) are given as :meth:`values` takes them: ``None`` (neutral), a
     mapping by joint name, a sequence in :attr:`joint_names` order [rad or m], or an SRDF
     state name such as ``"half_sitting"``.
+
+    Every method may be called from any number of threads at once: the kernels give each
+    call its own output (the Pinocchio reference computes in each thread's own ``Data``),
+    and :meth:`add_sensor` publishes a new :attr:`layout` in one assignment (readers see
+    the old or the new one, never a mix). A Robot pickles and deep-copies as its URDF text,
+    options, SRDF and sensors; Pinocchio and the kernels are rebuilt on the other side.
+
+    Attributes:
+        name: registry name, or the URDF robot name.
+        urdf: the validated URDF (:class:`kinechain.urdf.reader.UrdfRobot`).
+        entry: the registry entry, or ``None`` for a file or text.
+        package_dirs: directories ``package://`` URIs resolve against.
+        srdf: the SRDF read at load (:class:`kinechain.urdf.srdf.Srdf`), or ``None``.
+        joints: :class:`JointInfo` of every moving joint by name (read-only): type, limits
+            ``lower`` / ``upper`` [rad or m], mimic relation.
     """
+
+    def __init__(
+        self,
+        urdf: UrdfRobot,
+        *,
+        name: str,
+        floating_base: bool,
+        entry: RobotEntry | None = None,
+        package_dirs: Sequence[Path] = (),
+        srdf: Srdf | None = None,
+        warnings: Sequence[str] = (),
+    ) -> None:
+        self.urdf = urdf
+        self.name = name
+        self.entry = entry
+        self.package_dirs = tuple(Path(p) for p in package_dirs)
+        self.srdf = srdf
+        self._extra_warnings = tuple(warnings)
+        self._attach_lock = threading.Lock()  # serialises add_sensor only
+        floating = bool(floating_base)
+        model = build_model(urdf, floating)
+        self._layout = build_layout(urdf, model, robot=name, floating_base=floating)
+        config = ConfigurationMap(urdf, self._layout)
+        named: Mapping[str, Mapping[str, float]] = {}
+        srdf_warnings: tuple[str, ...] = ()
+        if srdf is not None:
+            named, srdf_warnings = named_configurations(
+                srdf,
+                self._layout.joint_names,
+                {n: config.joints[n].mimic for n in self._layout.mimic_joint_names},
+                limits=config.limits.as_mapping(),
+                fixed_joints=sorted(config.fixed),
+                robot_name=name,
+                planar=config.planar,
+            )
+            config = ConfigurationMap(urdf, self._layout, named)
+        self._config = config
+        #: the kernels of every query, chosen once for this robot (numba, else numpy)
+        self._kernels = kernels_for("auto")
+        self.joints: Mapping[str, JointInfo] = config.joints
+        self._warnings = tuple(urdf.warnings) + self._extra_warnings + srdf_warnings
+
+    @property
+    def layout(self) -> RobotLayout:
+        """The current :class:`~kinechain.layout.robot_layout.RobotLayout` (replaced, never
+        changed, when a sensor is attached: read it once per computation)."""
+        return self._layout
+
+    @property
+    def base_frame(self) -> str:
+        """Frame every ``fk`` pose is expressed in: the URDF root link, or ``"world"``
+        for a floating-base robot (whose root link pose is ``base_pose``)."""
+        return self._layout.base_frame
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The independent joints a user sets, in URDF document order (a planar joint ``P``
+        as its coordinates ``P:x`` [m], ``P:y`` [m], ``P:yaw`` [rad])."""
+        return self._layout.joint_names
+
+    @property
+    def link_names(self) -> tuple[str, ...]:
+        """URDF links, root first, parents before children."""
+        return self._layout.link_names
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Links, then sensors (and the base frame first for a floating base)."""
+        return self._layout.frame_names
+
+    @property
+    def dof(self) -> int:
+        """Number of independent joints a user sets (a floating base adds 6 more)."""
+        return self._layout.dof
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """One-line warnings from loading: the URDF's (file:line), xacro's and the SRDF's."""
+        return self._warnings
+
+    @property
+    def named_configurations(self) -> Mapping[str, Mapping[str, float]]:
+        """SRDF named configurations: name -> {joint: value [rad or m]} (read-only;
+        joints a state does not set take their neutral value). Empty without an SRDF."""
+        return self._config.named
+
+    def values(
+        self, joints: Any = None, *, check_limits: bool = True, strict: bool = False
+    ) -> np.ndarray:
+        """Joint values as a vector in :attr:`joint_names` order [rad or m], validated.
+
+        Args:
+            joints: ``None`` (every joint at its neutral value: 0 where a joint's limits
+                contain 0, else the middle of its limits; ``robot.at().joints``), a
+                mapping by joint name (missing joints at neutral), a sequence of ``dof``
+                numbers, or the name of an SRDF state (:attr:`named_configurations`).
+                Continuous joints take an angle [rad]; mimic joints are derived. A planar
+                joint ``P`` takes three values, ``P:x`` [m], ``P:y`` [m] (in its plane) and
+                ``P:yaw`` [rad] (about its axis), by name one by one or together as
+                ``{"P": (x, y, yaw)}`` (:mod:`kinechain.layout.planar`).
+            check_limits: refuse values outside the URDF limits (+ ``LIMIT_SLACK``).
+            strict: refuse a mapping (or ``None``) that leaves a joint unset.
+
+        Raises:
+            JointNotFoundError: an unknown joint name (with the nearest names).
+            ConfigurationError: a mimic or fixed joint set, a missing joint with
+                ``strict=True``, wrong length, non-numeric, NaN/inf, beyond
+                ``MAX_MAGNITUDE``, or an unknown configuration name ("did you mean").
+            JointLimitError: a value outside its limits.
+        """
+        return self._config.values(joints, check_limits=check_limits, strict=strict)
+
+    def q(
+        self,
+        joints: Any = None,
+        *,
+        base_pose: Any = None,
+        check_limits: bool = True,
+        strict: bool = False,
+    ) -> np.ndarray:
+        """Pinocchio's configuration vector, shape ``(layout.model.nq,)``, for these joint
+        values (as :meth:`values`, or a :class:`RobotState`: its values) and ``base_pose``
+        (floating base: ``T_base_root``, a Transform or a 4x4 matrix [m]; ``None`` is the
+        identity): the one map from joint values to ``q``."""
+        if isinstance(joints, RobotState):
+            joints = joints.values
+        return self._config.q(joints, base_pose, check_limits, strict)
+
+    def random_configuration(self, n: Any = None, seed: Any = None) -> Any:
+        """Uniform joint values within limits [rad or m].
+
+        A joint without finite limits, or with limits wider than ``WIDE_ANGLE_SPAN`` (four
+        turns; iris's rotors write +-1e16 rad) or ``WIDE_LENGTH_SPAN_M`` (100 m), is drawn
+        from one turn (``[-pi, pi]`` where its limits allow) or 2 m (``[-1, 1]`` m) inside
+        its limits: :meth:`RobotLayout.sampling_bounds`.
+
+        Args:
+            n: ``None`` for one configuration (a dict by joint name), or how many, up to
+                ``MAX_RANDOM_ROWS``: then an array of shape (n, dof) in :attr:`joint_names`
+                order [rad or m]. (A ``numpy.random.Generator`` passed here is taken as
+                ``seed``.)
+            seed: an int seed, a ``numpy.random.Generator``, or ``None`` (fresh entropy).
+        """
+        one = n is None or isinstance(n, np.random.Generator)
+        v = draw(self._config.limits.sampling, n, seed)
+        return dict(zip(self.joint_names, v.tolist())) if one else v
 
     # -------------------------------------------------------------- kinematics
     def fk(
@@ -66,14 +251,14 @@ class Robot(RobotCore):
             An immutable mapping ``frame name -> Transform`` over :attr:`frame_names`
             (links, sensors, and the base).
         """
-        engine = engines.INSTALLED[0]
-        if engine is not None and base_pose is None:
-            layout = self.layout
-            M = engine.poses(layout, joints, check_limits)
+        layout = self._layout  # read once: names and plan that belong together
+        if base_pose is None:
+            M = self._kernels.poses(layout, joints, check_limits)
             if M is not None:
                 return Poses(layout, layout.base_frame, M)
-        q = self.q(joints, base_pose=base_pose, check_limits=check_limits, strict=strict)
-        return forward_kinematics(self, q)
+        v = self._config.values(joints, check_limits=check_limits, strict=strict)
+        M = self._kernels.all_poses(layout, v, self._config.base_row(base_pose))
+        return Poses(layout, layout.base_frame, M)
 
     def transform(
         self,
@@ -88,13 +273,22 @@ class Robot(RobotCore):
         """``T_target_source`` [m]: maps points given in ``source`` into ``target`` (tf2's
         lookup). ``joints``, ``base_pose``, ``check_limits``, ``strict`` as :meth:`fk`.
         Raises :class:`FrameNotFoundError` for an unknown frame (with the nearest names)."""
-        engine = engines.INSTALLED[0]
-        if engine is not None and base_pose is None:
-            M = engine.relative(self.layout, joints, target, source, check_limits)
+        layout, kernels = self._layout, self._kernels
+        if base_pose is None:
+            M = kernels.relative(layout, joints, target, source, check_limits)
             if M is not None:
                 return Transform.from_rigid(M, target, source, "m")
-        q = self.q(joints, base_pose=base_pose, check_limits=check_limits, strict=strict)
-        return relative_transform(self, target, source, q)
+        v = self._config.values(joints, check_limits=check_limits, strict=strict)
+        base = self._config.base_row(base_pose)
+        kt, ks = layout.index(target), layout.index(source)
+        M = kernels.relative(layout, v, target, source, False) if base is None else None
+        if M is None:
+            P = kernels.all_poses(layout, v, base)
+            R = P[kt, :3, :3].T
+            M = np.eye(4)
+            M[:3, :3] = R @ P[ks, :3, :3]
+            M[:3, 3] = R @ (P[ks, :3, 3] - P[kt, :3, 3])
+        return Transform.from_rigid(M, target, source, "m")
 
     def jacobian(
         self,
@@ -105,47 +299,59 @@ class Robot(RobotCore):
         include_base: bool = False,
         base_pose: Any = None,
         check_limits: bool = True,
-    ) -> Any:
+    ) -> Jacobian:
         """The geometric Jacobian of ``frame`` at one configuration, shape (6, dof)
         (linear [m/rad or m/m] first, then angular), columns in :attr:`joint_names` order
         (mimic joints folded into their leader's column); ``include_base`` adds the
         floating base's 6 columns first. ``expressed_in``: the frame whose axes express
-        the twist (default: :attr:`base_frame`). See :func:`kinechain.robot.jacobian.jacobian`."""
-        from kinechain.robot.jacobian import jacobian
+        the twist (default: :attr:`base_frame`). See :mod:`kinechain.robot.jacobian`.
 
-        return jacobian(
-            self,
-            frame,
-            joints,
-            expressed_in=expressed_in,
-            include_base=include_base,
-            base_pose=base_pose,
-            check_limits=check_limits,
-        )
+        Raises:
+            FrameNotFoundError: ``frame`` or ``expressed_in`` is not a frame of the robot.
+            ConfigurationError: ``include_base=True`` on a fixed base; bad joint values (and
+                :class:`JointLimitError`, :class:`JointNotFoundError` as :meth:`values`).
+        """
+        layout, kernels = self._layout, self._kernels  # read once: plan and names together
+        k = layout.index(frame)
+        out = layout.base_frame if expressed_in is None else expressed_in
+        ke = layout.index(out)
+        if include_base and not layout.floating_base:
+            raise ConfigurationError(
+                f"{layout.robot} has a fixed base, so its Jacobian has no base columns; pass "
+                "include_base=False (or load it with floating_base=True)"
+            )
+        if base_pose is None and not include_base:
+            got = kernels.jacobian(layout, joints, frame, out, check_limits)
+            if got is not None:
+                return labelled_jacobian(got[0], frame, out, layout, False, got[1][:, :3, :3])
+        v = self._config.values(joints, check_limits=check_limits)
+        J, poses = kernels.frame_jacobian(layout, v, frame, out, self._config.base_row(base_pose))
+        if include_base:  # the base twist (v_b, w_b) in the root link's frame, then the joints
+            base = base_columns(poses, k, layout.index(self.urdf.root))
+            if frame in layout.identity_frames:  # the base frame does not move with the base
+                base[:] = 0.0
+            R = poses[ke, :3, :3].T  # R_out_base
+            J = np.hstack((np.vstack((R @ base[:3], R @ base[3:])), J))
+        return labelled_jacobian(J, frame, out, layout, include_base, poses[:, :3, :3])
 
-    def at(self, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True) -> Any:
+    def at(
+        self, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True
+    ) -> RobotState:
         """This robot at one configuration: a frozen state whose poses, transforms and
         Jacobians all use ``joints`` (validated once, as :meth:`fk`).
-        See :func:`kinechain.robot.state.at`."""
-        from kinechain.robot.state import at
-
-        return at(self, joints, base_pose=base_pose, check_limits=check_limits)
-
-    # ------------------------------------------- convenience: the layers above
-    def warm_up(self) -> float:
-        """Compile (or load from numba's on-disk cache) the compiled kernels, and let them
-        serve :meth:`fk`, :meth:`transform`, :meth:`at`, :meth:`jacobian` and small
-        :meth:`fk_batch` calls in this process (every robot): a float64 array or a complete
-        dict of joint values then costs one kernel call instead of Pinocchio plus
-        validation. Also loads :meth:`fk_batch`'s kernels.
-        Until then Pinocchio serves those calls (nothing to compile). Both paths agree to
-        float64 rounding and raise the same errors. Returns the seconds it took [s] (the
-        README's "Single queries in a loop" gives measured ones). See
-        :func:`kinechain.batch.single.warm_up`. Raises :class:`MissingDependencyError`
-        without numba."""
-        from kinechain.batch.warm import warm_up
-
-        return warm_up(self)
+        See :class:`kinechain.robot.state.RobotState`."""
+        layout, kernels = self._layout, self._kernels
+        both = None
+        if base_pose is None:
+            both = kernels.poses_and_inverses(layout, joints, check_limits)
+        v = self._config.values(joints, check_limits=check_limits)
+        base = self._config.base_row(base_pose)
+        if both is None and base is None:
+            both = kernels.poses_and_inverses(layout, v, False)
+        if both is None:
+            return state_of(layout, v, kernels.all_poses(layout, v, base), None)
+        both.setflags(write=False)  # frozen before the views are taken: read-only for good
+        return state_of(layout, v, both[0], both[1])
 
     def fk_batch(
         self,
@@ -169,29 +375,22 @@ class Robot(RobotCore):
             base_poses: floating base only: (N, 4, 4) ``T_base_root`` or (N, 7) xyz + xyzw.
             check_limits: refuse values outside the URDF limits (``JointLimitError``).
             dtype: ``np.float64`` or ``np.float32`` (computed in float64).
-            backend: ``"auto"``, ``"numpy"`` or ``"numba"``.
+            backend: ``"auto"`` (this robot's kernels), ``"numpy"`` or ``"numba"``.
 
         Returns:
             Shape (N, len(frames), 4, 4), ``dtype``; in ``link_names`` order by default.
-            See :func:`kinechain.batch.fk.fk_batch`. After :meth:`warm_up` a small float64
-            batch (no ``out``, no base poses) is served by the compiled engine directly.
+            See :func:`kinechain.batch.fk.fk_batch`; a small float64 batch (no ``out``, no
+            base poses) takes the one-call kernel directly.
         """
-        engine = engines.INSTALLED[0]
-        if engine is not None and out is None and base_poses is None and dtype is np.float64:
-            if backend == "auto" or backend == "numba":
-                M = engine.batch(self.layout, Q, frames, check_limits)
+        layout = self._layout
+        if out is None and base_poses is None and dtype is np.float64:
+            if backend == "auto" or backend == self._kernels.backend:
+                M = self._kernels.batch(layout, Q, frames, check_limits)
                 if M is not None:
                     return M
-        return self._fk_batch(Q, frames, out, dtype, base_poses, check_limits, backend)
-
-    def _fk_batch(
-        self, Q: Any, frames: Any, out: Any, dtype: Any, base_poses: Any, check_limits: bool,
-        backend: str,
-    ) -> np.ndarray:  # fmt: skip
-        """:meth:`fk_batch` through the batch layer: every check, every backend."""
-        from kinechain.batch import fk  # (a module import: cheaper per call than its function)
-
-        return fk.fk_batch(self, Q, frames, out, dtype, base_poses, check_limits, backend)
+        if backend == "auto":
+            backend = self._kernels.backend
+        return fk_batch(layout, Q, frames, out, dtype, base_poses, check_limits, backend)
 
     def jacobian_batch(
         self,
@@ -208,11 +407,10 @@ class Robot(RobotCore):
         (linear first), ``Q`` of shape (N, dof) in :attr:`joint_names` order [rad or m];
         ``expressed_in`` as :meth:`jacobian`; ``base_poses`` and ``backend`` as
         :meth:`fk_batch`. See :func:`kinechain.batch.jacobian.jacobian_batch`."""
-        from kinechain.batch.jacobian import jacobian_batch
-
         return jacobian_batch(
-            self, Q, frame, expressed_in=expressed_in, out=out, check_limits=check_limits,
-            base_poses=base_poses, backend=backend,
+            self._layout, Q, frame, expressed_in=expressed_in, out=out,
+            check_limits=check_limits, base_poses=base_poses,
+            backend=self._kernels.backend if backend == "auto" else backend,
         )  # fmt: skip
 
     def attach_sensor(
@@ -373,3 +571,98 @@ class Robot(RobotCore):
         from kinechain.sensing.project import project
 
         return project(self, points, sensor=sensor, joints=joints, frame=frame, base_pose=base_pose)
+
+    # ---------------------------------------------------------------- sensors
+    @property
+    def sensors(self) -> Mapping[str, Any]:
+        """Attached sensors by name, attach order (read-only; :meth:`add_sensor` adds one)."""
+        return self._layout.sensors
+
+    def add_sensor(self, sensor: Any) -> None:
+        """Add the frame of ``sensor`` and store the record, atomically (thread-safe).
+
+        ``sensor``: a record with ``name``, ``parent`` (an existing frame) and
+        ``T_parent_sensor`` (a Transform [m]; the caller validated it:
+        :func:`kinechain.sensing.sensors.attach_sensor`). The frame goes into a copy of the
+        Pinocchio model and a new layout, published in one assignment under the robot's
+        lock: callers computing meanwhile keep the layout they started with.
+
+        Raises :class:`SensorError` when the name is taken, :class:`FrameNotFoundError`
+        for an unknown parent.
+        """
+        name, parent = getattr(sensor, "name", None), getattr(sensor, "parent", None)
+        T_record = getattr(sensor, "T_parent_sensor", None)
+        if not (
+            isinstance(name, str) and isinstance(parent, str) and isinstance(T_record, Transform)
+        ):
+            raise SensorError(
+                "add_sensor takes a sensor record (name, parent, T_parent_sensor: a "
+                f"Transform), got {type(sensor).__name__}; use robot.attach_sensor(...)"
+            )
+        T = np.array(T_record.matrix, float)
+        with self._attach_lock:
+            old = self._layout
+            if old.has_frame(name):
+                kind = "sensor" if name in old.sensors else "frame"
+                raise SensorError(
+                    f'sensor "{name}" collides with an existing {kind} of {self.name}; '
+                    "choose another name"
+                )
+            self._layout = old.attach_frame(name, sensor.parent, T, record=sensor)
+
+    # ------------------------------------------------------ pickle and copy
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle (and deep-copy) as the URDF text, the options, the SRDF and the sensors.
+
+        The URDF text travels zlib-compressed; the Pinocchio model, its data and every
+        derived table are rebuilt by :func:`unpickle_robot`, which validates the text
+        again. Sensor records pickle by value. The copy computes exactly what the
+        original does.
+        """
+        state = {
+            "version": PICKLE_VERSION,
+            "urdf": zlib.compress(self.urdf.text.encode("utf-8")),
+            "source": self.urdf.source,
+            "urdf_warnings": self.urdf.warnings,
+            "name": self.name,
+            "floating_base": self._layout.floating_base,
+            "package_dirs": tuple(str(p) for p in self.package_dirs),
+            "entry": self.entry,
+            "srdf": self.srdf,
+            "warnings": self._extra_warnings,
+            "sensors": tuple(self._layout.sensors.values()),
+            "class": type(self),  # by reference: Robot
+        }
+        return (unpickle_robot, (state,))
+
+    def __repr__(self) -> str:
+        return (
+            f"Robot({self.name!r}, dof={self.dof}, links={len(self.link_names)}, "
+            f"base_frame={self.base_frame!r}, floating_base={self._layout.floating_base})"
+        )
+
+
+def unpickle_robot(state: Mapping[str, Any]) -> Robot:
+    """Rebuild a pickled Robot: validate its URDF text, build Pinocchio, re-add sensors."""
+    if state.get("version") != PICKLE_VERSION:
+        raise RobotLoadError(
+            f"cannot unpickle a Robot of pickle layout {state.get('version')!r}; this kinechain "
+            f"reads layout {PICKLE_VERSION} (pickle and unpickle with the same kinechain)"
+        )
+    urdf = read_urdf(zlib.decompress(state["urdf"]).decode("utf-8"))
+    if state["source"] != urdf.source:  # keep the file name in messages
+        urdf = dataclasses.replace(urdf, source=state["source"])
+    if state["urdf_warnings"] != urdf.warnings:  # warnings name the file too
+        urdf = dataclasses.replace(urdf, warnings=tuple(state["urdf_warnings"]))
+    robot = state["class"](
+        urdf,
+        name=state["name"],
+        floating_base=state["floating_base"],
+        entry=state["entry"],
+        package_dirs=[Path(p) for p in state["package_dirs"]],
+        srdf=state["srdf"],
+        warnings=state["warnings"],
+    )
+    for sensor in state["sensors"]:
+        robot.add_sensor(sensor)
+    return robot

@@ -8,9 +8,8 @@ next lookup of the same pair (up to :data:`PRODUCTS_KEPT` pairs). A :class:`Robo
 never changes once built (the kept products are values derived from it, each stored in one
 step), so any number of threads may share one; it pickles by value, without them.
 
-The robot is a duck-typed argument (this module does not import the Robot class): it
-needs ``robot.layout``, ``robot.values(joints, check_limits=...)`` and
-``robot.q_from_values(values, base_pose)``.
+``Robot.at`` computes the poses with the robot's kernels and builds the state with
+:func:`state_of` (this module does not import the Robot class).
 """
 
 from __future__ import annotations
@@ -22,12 +21,11 @@ from typing import Any
 
 import numpy as np
 
-import kinechain.robot.engines as engines
 from kinechain.errors import FrameNotFoundError
-from kinechain.robot.chain import Poses, frame_matrices
+from kinechain.robot.chain import Poses
 from kinechain.transform import Transform
 
-__all__ = ["PRODUCTS_KEPT", "RobotState", "at"]
+__all__ = ["PRODUCTS_KEPT", "RobotState", "state_of"]
 
 _EYE16 = np.eye(4).reshape(16)
 
@@ -214,27 +212,17 @@ def _index_of(names: tuple[str, ...]) -> dict[str, int]:
     return index
 
 
-def at(
-    robot: Any, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True
+def state_of(
+    layout: Any, values: np.ndarray, matrices: np.ndarray, inverses: np.ndarray | None
 ) -> RobotState:
-    """The :class:`RobotState` of ``robot`` at these joint values (see ``Robot.at``).
-
-    ``joints`` as ``Robot.values`` takes them (None: neutral); ``base_pose``:
-    ``T_base_root`` of a floating base. Raises what ``Robot.values`` raises.
-    """
-    layout = robot.layout  # read once: names, ids and model that belong together
-    engine = engines.INSTALLED[0]
-    both = None
-    if engine is not None and base_pose is None:
-        both = engine.poses_and_inverses(layout, joints, check_limits)  # None: Pinocchio's
-    v = robot.values(joints, check_limits=check_limits)
-    if both is None:
-        M = _owned_view(frame_matrices(layout, robot.q_from_values(v, base_pose)))
-        inverses = None
-    else:  # frozen first: the views are then read-only for good
-        both = _owned_view(both)
-        M, inverses = both[0], both[1]
+    """The :class:`RobotState` of ``layout`` (a :class:`~kinechain.layout.robot_layout.
+    RobotLayout`) at validated joint values ``values`` (dof,) [rad or m], from every frame's
+    pose ``matrices`` (F, 4, 4) [m] and their inverses (F, 4, 4), or ``None`` (computed
+    here), which the state takes over (frozen, never copied): what ``Robot.at`` computed
+    with its kernels."""
+    M = _owned_view(matrices)  # frozen first: the views are then read-only for good
+    inv = None if inverses is None else _owned_view(inverses)
     state = RobotState.__new__(RobotState)
     names = layout.frame_names
-    _fill(state, layout.robot, layout.base_frame, names, M, layout.joint_names, v, inverses)
+    _fill(state, layout.robot, layout.base_frame, names, M, layout.joint_names, values, inv)
     return state

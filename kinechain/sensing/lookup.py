@@ -72,12 +72,12 @@ def classify_base_pose(robot: Any, base_pose: Any) -> tuple[str, Transform]:
         )
     T = base_pose.to_unit("m")
     root = robot.urdf.root
-    if robot.floating_base and T.to_frame == robot.base_frame and T.from_frame == root:
+    if robot.layout.floating_base and T.to_frame == robot.base_frame and T.from_frame == root:
         return "floating", T
     if T.from_frame == robot.base_frame and T.to_frame not in robot.frame_names:
         return "outer", T
     want = f"T_<outer>_{robot.base_frame} (e.g. T_odom_{robot.base_frame})"
-    if robot.floating_base:
+    if robot.layout.floating_base:
         want += f" or T_{robot.base_frame}_{root} (the free-flyer pose)"
     why = ""
     if T.from_frame == robot.base_frame:
@@ -104,7 +104,7 @@ def lookup(
 ) -> np.ndarray:
     """``T_target_sensor`` (4, 4) [m] for validated joint values (``joint_names`` order) and
     a classified base pose (``kind`` and ``B`` from :func:`classify_base_pose`, or None)."""
-    q = robot.q_from_values(values, B if kind == "floating" else None)
+    q = robot.q(values, base_pose=B if kind == "floating" else None, check_limits=False)
     if kind == "outer" and target == B.to_frame:
         T_bs = relative_transform(robot, robot.base_frame, sensor, q)
         return np.asarray(B.matrix) @ np.asarray(T_bs.matrix)

@@ -139,7 +139,7 @@ def _check_attachment(robot: Any, name: Any, parent: str, T: Any) -> None:
         raise SensorError(
             f'sensor "{name}" collides with an existing {kind} of {robot.name}; choose another name'
         )
-    robot.frame_index(parent)  # raises FrameNotFoundError with suggestions
+    robot.layout.index(parent)  # raises FrameNotFoundError with suggestions
     check_record(name, parent, T)  # the labels, a name UTF-8 can encode, a rigid T
     if T.unit != "m":
         raise UnitMismatchError(

@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from kinechain.errors import KinechainError, RobotLoadError
-from kinechain.robot.building import captured_stderr
+from kinechain.layout.building import captured_stderr
 from kinechain.snapshots.mesh_objects import (
     placeholders,
     urdf_with_placeholders,
@@ -86,7 +86,7 @@ def _key(robot: Any, mode: str, roots: mf.MeshRoots, located: dict[str, Any]) ->
         (ref, loc.real, loc.signature) if isinstance(loc, mf.Located) else (ref, loc.describe())
         for ref, loc in sorted(located.items())
     )
-    names = (robot.model.nq, *robot.model.names)
+    names = (robot.layout.model.nq, *robot.layout.model.names)
     dirs = tuple(str(p) for p in robot.package_dirs)
     return (robot.urdf.text, str(robot.urdf.source), dirs, roots.extra, names, mode, files)
 
@@ -141,7 +141,7 @@ def _pinocchio_geometry(robot: Any, mode: str, text: str) -> Any:
     with captured_stderr() as err:
         try:
             model = pin.GeometryModel()
-            pin.buildGeomFromUrdfString(robot.model, text, gtype, model, dirs)
+            pin.buildGeomFromUrdfString(robot.layout.model, text, gtype, model, dirs)
         except (RuntimeError, ValueError, OSError) as exc:
             failure = exc
     if failure is not None:
@@ -171,7 +171,7 @@ def _take_refused(robot: Any, model: Any, refused: dict[str, mf.Refusal]) -> lis
         refusal = refused.get(g.meshPath)
         if refusal is None:
             continue
-        frame = robot.model.frames[g.parentFrame]
+        frame = robot.layout.model.frames[g.parentFrame]
         name = refusal.reference.rstrip("/").rsplit("/", 1)[-1] or refusal.reference
         T = np.linalg.solve(frame.placement.homogeneous, g.placement.homogeneous)
         T.setflags(write=False)
@@ -220,7 +220,7 @@ def _build(robot: Any, mode: str, loaded: dict[str, Any]) -> RobotGeometry:
     refused = {str(stand_ins[r]): m for r, m in loaded.items() if isinstance(m, mf.Refusal)}
     boxes = _take_refused(robot, model, refused)
     recorder = Recorder()
-    viz = visualizer_class()(robot.model, None, model)
+    viz = visualizer_class()(robot.layout.model, None, model)
     viz.checked = {str(stand_ins[r]): m for r, m in loaded.items() if isinstance(m, mf.LoadedMesh)}
     _record(robot, mode, viz, recorder)
     for node in meshcat_modules().walk(recorder.tree):  # transforms are per configuration

@@ -19,7 +19,7 @@ GHOST_BUGS: tuple[str, ...] = ("reversed", "inverted")
 def chain_to(robot: Any, frame: str, poses: Any) -> list[np.ndarray]:
     """The transforms ``T_base_l1, T_l1_l2, ..., T_ln_frame`` (each 4x4 [m]) along the
     tree from the base frame to ``frame``, at ``poses`` (the robot's :class:`Poses`)."""
-    robot.frame_index(frame)  # FrameNotFoundError with suggestions
+    robot.layout.index(frame)  # FrameNotFoundError with suggestions
     sensors = robot.sensors
     parent_of = {j.child: j.parent for j in robot.urdf.joints}
     names = [frame]
@@ -81,7 +81,7 @@ def wrong_order_ghost(
         for T in reversed(chain_to(robot, sensor, poses)):
             M = M @ T
     else:
-        robot.frame_index(sensor)
+        robot.layout.index(sensor)
         M = np.linalg.inv(np.asarray(poses[sensor].matrix))
     out = P @ M[:3, :3].T + M[:3, 3]
     return out[0] if single else out

@@ -86,7 +86,7 @@ def frame_names(robot: Any, frames: Iterable[str] | str) -> list[str]:
         return []
     names = [frames] if isinstance(frames, str) else _names(frames, "frames")
     for f in names:
-        robot.frame_index(f)
+        robot.layout.index(f)
     return names
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import html
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,7 @@ from kinechain.snapshots.scene import (
 )
 from kinechain.snapshots.view import CAMERA_FOV_DEG
 
-__all__ = ["PageContent", "display_name", "page_title", "caption", "facts"]
+__all__ = ["GENERIC_ROBOT_NAMES", "PageContent", "display_name", "page_title", "caption", "facts"]
 
 
 @dataclass(frozen=True)
@@ -54,10 +55,19 @@ class PageContent:
     check_limits: bool = True
 
 
+#: URDF robot names too generic to title a robot by (pybullet's r2d2.urdf is "physics").
+GENERIC_ROBOT_NAMES = frozenset({"", "physics", "plane", "robot", "model", "urdf", "default"})
+
+
 def display_name(robot: Any) -> str:
-    """The robot's name for people: ``robot.display_name`` (the file stem where the URDF's
-    robot name is generic, such as r2d2.urdf's "physics"; else its name)."""
-    return str(robot.display_name)
+    """The robot's name for people: ``robot.name``, or the URDF file's stem when the name is
+    generic (``"physics"`` for pybullet's ``r2d2.urdf``) and differs from the stem."""
+    source = robot.urdf.source
+    if robot.entry is not None or source.startswith("<"):  # a registry name, or text
+        return str(robot.name)
+    stem = Path(source).name.split(".")[0]
+    generic = robot.name.strip().lower() in GENERIC_ROBOT_NAMES
+    return stem if generic and stem and stem != robot.name else str(robot.name)
 
 
 def page_title(c: PageContent) -> str:

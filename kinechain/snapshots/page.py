@@ -340,7 +340,8 @@ def _make(req: _Request, joints: Any, title: str | None, check_limits: bool, t0:
     poses = robot.fk(dict(zip(robot.joint_names, values.tolist())), check_limits=check_limits)
     s = _scale(req, poses)
     rec = Recorder()
-    drawn, problems, stand_in_paths = _draw_robot(req, robot.q_from_values(values), poses, rec, s)
+    q = robot.q(values, check_limits=False)
+    drawn, problems, stand_in_paths = _draw_robot(req, q, poses, rec, s)
     sensor_facts = _draw_sensors(req, poses, rec, s)
     _draw_markers(req, poses, rec, s)
     content = PageContent(

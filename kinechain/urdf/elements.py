@@ -3,7 +3,7 @@ and the URDF specification's own lists of joint types and geometry shapes.
 
 The URDF layer keeps the specification's list of joint type names (:data:`JOINT_TYPES`);
 which of them a :class:`kinechain.Robot` supports, and how they map to Pinocchio, is the
-robot layer's joint-type table (``kinechain.robot.joint_types``).
+robot layer's joint-type table (``kinechain.layout.joint_types``).
 
 Units: lengths [m], angles [rad], velocities [m/s] or [rad/s], efforts [N] or [N m],
 exactly as the URDF states them.

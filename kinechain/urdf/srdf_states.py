@@ -330,8 +330,8 @@ def robot_named_configurations(
     return named_configurations(
         srdf,
         robot.joint_names,
-        {n: robot.joints[n].mimic for n in robot.mimic_joint_names},
-        limits=robot.limits,
+        {n: robot.joints[n].mimic for n in robot.layout.mimic_joint_names},
+        limits=robot.layout.limits,
         fixed_joints=[j.name for j in robot.urdf.joints if j.type == "fixed"],
         robot_name=robot.name,
     )

@@ -1,12 +1,14 @@
-"""Cross-check the Pinocchio-based chain against the independent oracle.
+"""Cross-check the robot's two kinematics paths against the independent oracle.
 
-For a robot, :func:`check` evaluates every link's pose with the chain under test
-(by default :meth:`Robot.fk`, i.e. Pinocchio plus kinechain's conversion code)
-and with :mod:`kinechain.verify.oracle` (plain 4x4 products from the URDF XML, sharing
-no code), at the neutral configuration, four limit corners and ``samples``
-random configurations within limits, and reports the largest translation [m]
-and rotation [rad] disagreement per link against
-``CHECK_TRANSLATION_TOLERANCE_M`` and ``CHECK_ROTATION_TOLERANCE_RAD``.
+For a robot, :func:`check` evaluates every link's pose with each path under test and with
+:mod:`kinechain.verify.oracle` (plain 4x4 products from the URDF XML, sharing no code), at
+the neutral configuration, four limit corners and ``samples`` random configurations within
+limits, and reports the largest translation [m] and rotation [rad] disagreement per link
+against ``CHECK_TRANSLATION_TOLERANCE_M`` and ``CHECK_ROTATION_TOLERANCE_RAD``. The paths
+(:data:`PATHS`): ``"compiled"``, :meth:`Robot.fk` and :meth:`Robot.jacobian` (the kernels
+that serve every query), and ``"pinocchio"``, the reference (Pinocchio on the robot's ``q``:
+``robot.layout.reference_poses`` / ``reference_jacobian``). The report's maxima are the
+worst of both; ``CheckReport.paths`` gives each path's own.
 
 With ``jacobians=True`` it also compares, at the same configurations, the robot's
 :meth:`Robot.jacobian` of every link with the oracle's geometric Jacobian
@@ -16,16 +18,19 @@ largest entry of the difference per link, with the column and frame where it occ
 against :data:`~kinechain.verify.report.CHECK_JACOBIAN_TOLERANCE`.
 
 The robot is taken duck-typed (this module imports nothing of kinechain above the ground):
-it needs ``name``, ``dof``, ``joint_names``, ``link_names``, ``base_frame``,
-``floating_base``, ``urdf`` (``.source``, ``.text``, ``.root``), ``values(None)`` (the
-neutral values), ``sampling_bounds()``, ``fk(joints, base_pose=, check_limits=)`` returning
-poses with public ``names`` and ``matrices``, and for Jacobians ``jacobian(frame, joints, *,
-expressed_in=, include_base=, base_pose=, check_limits=)`` returning a value with ``.matrix``.
+it needs ``name``, ``dof``, ``joint_names``, ``link_names``, ``base_frame``, ``urdf``
+(``.source``, ``.text``, ``.root``), ``layout`` (``floating_base``, ``sampling_bounds()``,
+``reference_poses(q)``, ``reference_jacobian(q, frame, expressed_in, include_base)``,
+``index(frame)``), ``values(None)`` (the neutral values), ``q(joints, base_pose=,
+check_limits=)``, ``fk(joints, base_pose=, check_limits=)`` returning poses with public
+``names`` and ``matrices``, and for Jacobians ``jacobian(frame, joints, *, expressed_in=,
+include_base=, base_pose=, check_limits=)`` returning a value with ``.matrix``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -45,9 +50,12 @@ __all__ = [
     "JacobianError",
     "JacobianFunction",
     "LinkError",
+    "PATHS",
     "check",
     "configurations",
     "oracle_tree",
+    "reference_chain",
+    "reference_jacobian",
     "robot_chain",
     "robot_jacobian",
     "rotation_angle",
@@ -70,11 +78,14 @@ ROBOT_ATTRIBUTES = (
     "joint_names",
     "link_names",
     "base_frame",
-    "floating_base",
     "urdf",
+    "layout",
     "values",
-    "sampling_bounds",
+    "q",
 )
+#: The paths :func:`check` compares with the oracle by default: the kernels that serve every
+#: query of a robot, and the Pinocchio reference.
+PATHS = ("compiled", "pinocchio")
 URDF_ATTRIBUTES = ("source", "text", "root")
 
 
@@ -136,9 +147,9 @@ def oracle_tree(robot: Any) -> oracle.OracleTree:
 
 def configurations(robot: Any, samples: int, rng: np.random.Generator) -> list[np.ndarray]:
     """Neutral, four limit corners (all lower, all upper, alternating both ways), then
-    ``samples`` uniform draws within ``robot.sampling_bounds()``; each (dof,) [rad or m]."""
+    ``samples`` uniform draws within ``robot.layout.sampling_bounds()``; each (dof,) [rad or m]."""
     samples = whole_number(samples, "samples", 0, MAX_SAMPLES, "MAX_SAMPLES")
-    lo, hi = robot.sampling_bounds()
+    lo, hi = robot.layout.sampling_bounds()
     configs = [robot.values(None)]
     alt = np.arange(len(lo)) % 2 == 0
     configs += [lo.copy(), hi.copy(), np.where(alt, lo, hi), np.where(alt, hi, lo)]
@@ -177,6 +188,39 @@ def robot_chain(robot: Any) -> Chain:
     return chain
 
 
+def reference_chain(robot: Any) -> Chain:
+    """The Pinocchio reference path as a :data:`Chain` (``robot.layout.reference_poses`` at
+    the robot's ``q``; limits not checked)."""
+
+    def chain(
+        joints: Mapping[str, float], base_pose: np.ndarray | None
+    ) -> Mapping[str, np.ndarray]:
+        base = _base_transform(robot, base_pose)
+        layout = robot.layout
+        P = layout.reference_poses(robot.q(joints, base_pose=base, check_limits=False))
+        return {n: P[layout.index(n)] for n in robot.link_names}
+
+    return chain
+
+
+def reference_jacobian(robot: Any) -> JacobianFunction:
+    """The Pinocchio reference Jacobian as a :data:`JacobianFunction` (the six base columns
+    included for a floating base)."""
+
+    def jacobian(
+        frame: str,
+        joints: Mapping[str, float],
+        base_pose: np.ndarray | None,
+        expressed_in: str | None,
+    ) -> np.ndarray:
+        layout = robot.layout
+        q = robot.q(joints, base_pose=_base_transform(robot, base_pose), check_limits=False)
+        out = robot.base_frame if expressed_in is None else expressed_in
+        return layout.reference_jacobian(q, frame, out, bool(layout.floating_base))
+
+    return jacobian
+
+
 def robot_jacobian(robot: Any) -> JacobianFunction:
     """The robot's own :meth:`jacobian` as a :data:`JacobianFunction` (limits not checked;
     the six base columns included for a floating base)."""
@@ -191,7 +235,7 @@ def robot_jacobian(robot: Any) -> JacobianFunction:
             frame,
             joints,
             expressed_in=expressed_in,
-            include_base=bool(robot.floating_base),
+            include_base=bool(robot.layout.floating_base),
             base_pose=_base_transform(robot, base_pose),
             check_limits=False,
         )
@@ -201,12 +245,14 @@ def robot_jacobian(robot: Any) -> JacobianFunction:
 
 
 class _JacobianCheck:
-    """Compares a :data:`JacobianFunction` with the oracle's Jacobians, link by link,
-    expressed in the base frame and in each link; columns in the robot's order."""
+    """Compares :data:`JacobianFunction` s (by path name) with the oracle's Jacobians, link by
+    link, expressed in the base frame and in each link; columns in the robot's order."""
 
-    def __init__(self, robot: Any, tree: oracle.OracleTree, under_test: JacobianFunction):
-        self.robot, self.tree, self.under_test = robot, tree, under_test
-        self.floating = bool(robot.floating_base)
+    def __init__(
+        self, robot: Any, tree: oracle.OracleTree, under_test: Mapping[str, JacobianFunction]
+    ) -> None:
+        self.robot, self.tree, self.under_test = robot, tree, dict(under_test)
+        self.floating = bool(robot.layout.floating_base)
         base = tuple(f"base:{c}" for c in TWIST_LABELS) if self.floating else ()
         columns = base + tuple(robot.joint_names)
         theirs = tree.jacobian_columns(include_base=self.floating)
@@ -216,7 +262,8 @@ class _JacobianCheck:
                 f"robot's {list(columns)}; check(..., jacobians=True) needs the same joints"
             )
         self.order = [theirs.index(c) for c in columns]
-        self.tally = JacobianTally(robot.link_names, columns)
+        self.tally = JacobianTally(robot.link_names, columns)  # every path
+        self.tallies = {p: JacobianTally(robot.link_names, columns) for p in self.under_test}
 
     def add(self, joints: Mapping[str, float], base_pose: np.ndarray | None) -> None:
         """Every link's Jacobians at one configuration."""
@@ -228,12 +275,15 @@ class _JacobianCheck:
                 (None, self.robot.base_frame, world),
                 (link, link, body),
             ):
-                got = real_floats(
-                    self.under_test(link, joints, base_pose, expressed_in),
-                    f'the Jacobian under test of link "{link}"',
-                    ConfigurationError,
-                )
-                self.tally.add(joints, link, label, got, ref[link][:, self.order])
+                for path, under_test in self.under_test.items():
+                    got = real_floats(
+                        under_test(link, joints, base_pose, expressed_in),
+                        f'the Jacobian under test of link "{link}"',
+                        ConfigurationError,
+                    )
+                    want = ref[link][:, self.order]
+                    self.tally.add(joints, link, label, got, want)
+                    self.tallies[path].add(joints, link, label, got, want)
 
 
 def check(
@@ -255,12 +305,18 @@ def check(
         seed: seeds the configurations (and base poses of a floating base): a whole number
             from 0 to :data:`~kinechain.verify.inputs.MAX_SEED`, or a numpy Generator.
         chain: the implementation under test, ``(joints, base_pose) -> {link: T_base_link}``;
-            default: the Pinocchio-based :meth:`Robot.fk`. Tests feed deliberately
-            broken chains here to prove the check can fail.
+            default: both :data:`PATHS`, the robot's :meth:`Robot.fk` (its kernels) and
+            the Pinocchio reference. Tests feed deliberately broken chains here to prove
+            the check can fail.
         jacobians: also compare every link's Jacobian with the oracle's, in the base frame
             and in the link itself, at the same configurations.
         jacobian: the Jacobian under test (a :data:`JacobianFunction`; implies
-            ``jacobians=True``); default: :meth:`Robot.jacobian`.
+            ``jacobians=True``); default: both :data:`PATHS` (:meth:`Robot.jacobian` and
+            the Pinocchio reference).
+
+    Returns:
+        A :class:`CheckReport`: the worst of every path under test, and in
+        ``paths`` each path's own maxima (``"chain"`` / ``"jacobian"`` for those given).
     """
     samples = whole_number(samples, "samples", 0, MAX_SAMPLES, "MAX_SAMPLES")
     rng = np.random.default_rng(_check_seed(seed))
@@ -271,17 +327,29 @@ def check(
     check_robot(robot, *needs, *(("jacobian",) if jacobians and jacobian is None else ()))
     tree = oracle_tree(robot)
     configs = configurations(robot, samples, rng)
-    bases = [_random_base_pose(rng) if robot.floating_base else None for _ in configs]
-    under_test = chain or robot_chain(robot)
+    floating = robot.layout.floating_base
+    bases = [_random_base_pose(rng) if floating else None for _ in configs]
+    chains = (
+        {"chain": chain}
+        if chain
+        else dict(zip(PATHS, (robot_chain(robot), reference_chain(robot))))
+    )
     links = tuple(robot.link_names)
-    poses = PoseTally(links)
+    poses = PoseTally(links)  # every path
+    per_path = {p: PoseTally(links) for p in chains}
     jacobian_check = None
     if jacobians:
-        jacobian_check = _JacobianCheck(robot, tree, jacobian or robot_jacobian(robot))
+        functions = {"jacobian": jacobian} if jacobian else dict(
+            zip(PATHS, (robot_jacobian(robot), reference_jacobian(robot)))
+        )  # fmt: skip
+        jacobian_check = _JacobianCheck(robot, tree, functions)
     for v, base in zip(configs, bases):
         joints = dict(zip(robot.joint_names, v.tolist()))
-        got = _checked_poses(under_test(joints, base), links)
-        poses.add(joints, got, tree.forward_kinematics(joints, root_pose=base))
+        want = tree.forward_kinematics(joints, root_pose=base)
+        for path, under_test in chains.items():
+            got = _checked_poses(under_test(joints, base), links)
+            poses.add(joints, got, want)
+            per_path[path].add(joints, got, want)
         if jacobian_check is not None:
             jacobian_check.add(joints, base)
     extra = jacobian_check.tally.fields() if jacobian_check is not None else {}
@@ -292,4 +360,18 @@ def check(
         samples=len(configs),
         **poses.fields(),
         **extra,
+        paths=_path_maxima(per_path, jacobian_check),
     )
+
+
+def _path_maxima(
+    poses: Mapping[str, PoseTally], jacobians: _JacobianCheck | None
+) -> Mapping[str, Mapping[str, float]]:
+    """Each path's largest errors (read-only): translation [m], rotation [rad], Jacobian entry."""
+    out: dict[str, dict[str, float]] = {}
+    for path, tally in poses.items():
+        f = tally.fields()
+        out[path] = {k: f[k] for k in ("max_translation_error", "max_rotation_error")}
+    for path, tally in (jacobians.tallies if jacobians is not None else {}).items():
+        out.setdefault(path, {})["max_jacobian_error"] = tally.fields()["max_jacobian_error"]
+    return MappingProxyType({p: MappingProxyType(v) for p, v in out.items()})

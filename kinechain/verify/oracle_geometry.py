@@ -2,7 +2,7 @@
 
 Part of the independent forward-kinematics oracle (:mod:`kinechain.verify.oracle`). It imports
 nothing of kinechain but the constants and errors, and on purpose shares no code with the
-library's :mod:`kinechain.rotation` or :mod:`kinechain.robot.joint_types`: a bug there cannot
+library's :mod:`kinechain.rotation` or :mod:`kinechain.layout.joint_types`: a bug there cannot
 hide here. ``T_A_B`` (4, 4) maps a point given in frame B into frame A; lengths in metres
 [m], angles in radians [rad].
 """

@@ -27,6 +27,7 @@ _MAPPING_FIELDS = (
     "worst_configuration",
     "jacobian_per_link",
     "worst_jacobian_configuration",
+    "paths",
 )
 
 
@@ -76,6 +77,10 @@ class CheckReport:
             worst_jacobian_configuration: the joint values there.
         first_failing_jacobian_link: the first link in tree order over
             :data:`CHECK_JACOBIAN_TOLERANCE`, or ``None``.
+        paths: path name -> its own ``max_translation_error`` [m], ``max_rotation_error``
+            [rad] (and ``max_jacobian_error`` when checked): ``"compiled"`` (the robot's
+            kernels) and ``"pinocchio"`` (the reference) by default, whose worst are the
+            maxima above.
         passed: every maximum within its tolerance.
     """
 
@@ -100,6 +105,7 @@ class CheckReport:
     worst_jacobian_configuration: Mapping[str, float] | None = None
     first_failing_jacobian_link: str | None = None
     jacobian_tolerance: float = CHECK_JACOBIAN_TOLERANCE
+    paths: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -133,10 +139,13 @@ class CheckReport:
         for key in _MAPPING_FIELDS:
             if state.get(key) is not None:
                 state[key] = dict(state[key])
+        state["paths"] = {p: dict(v) for p, v in state.get("paths", {}).items()}
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         for key, value in state.items():
+            if key == "paths":
+                value = {p: MappingProxyType(dict(v)) for p, v in value.items()}
             if key in _MAPPING_FIELDS and value is not None:
                 value = MappingProxyType(dict(value))
             object.__setattr__(self, key, value)
@@ -162,4 +171,18 @@ class CheckReport:
             row["worst_jacobian_expressed_in"] = self.worst_jacobian_expressed_in
             row["worst_jacobian_configuration"] = dict(self.worst_jacobian_configuration or {})
             row["first_failing_jacobian_link"] = self.first_failing_jacobian_link
+        row["paths"] = {p: dict(v) for p, v in self.paths.items()}
         return row
+
+    def path_summary(self) -> str:
+        """One line: each path's largest errors (``pinocchio |dt| 1.1e-16 m ...``)."""
+        parts = []
+        for path, e in self.paths.items():
+            text = (
+                f"{path} |dt| {e['max_translation_error']:.2e} m, "
+                f"|dR| {e['max_rotation_error']:.2e} rad"
+            )
+            if "max_jacobian_error" in e:
+                text += f", |dJ| {e['max_jacobian_error']:.2e}"
+            parts.append(text)
+        return "; ".join(parts)

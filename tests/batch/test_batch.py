@@ -95,8 +95,8 @@ def drift(Y: np.ndarray) -> float:
 def test_every_robot_matches_fk_and_oracle(name: str) -> None:
     robot = robot_or_skip(name)
     rng = np.random.default_rng(seed_of(name))
-    Q = robot.random_values(rng, N)
-    base = random_base(rng, N) if robot.floating_base else None
+    Q = robot.random_configuration(N, seed=rng)
+    base = random_base(rng, N) if robot.layout.floating_base else None
     frames = list(robot.frame_names)
     results = {b: fk_batch(robot, Q, frames=frames, base_poses=base, backend=b) for b in BACKENDS}
     tree = parse(robot.urdf.text)
@@ -129,7 +129,7 @@ def test_registry_robots_all_supported() -> None:
 
 def test_default_frames_are_links() -> None:
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(0), 3)
+    Q = robot.random_configuration(3, seed=np.random.default_rng(0))
     Y = fk_batch(robot, Q)
     assert Y.shape == (3, len(robot.link_names), 4, 4)
     for i in range(3):
@@ -142,12 +142,12 @@ def test_default_frames_are_links() -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_frames_order_subset_and_repeats(backend: str) -> None:
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(1), 5)
+    Q = robot.random_configuration(5, seed=np.random.default_rng(1))
     frames = ["panda_hand", "panda_link0", "panda_link3", "panda_hand"]
     Y = fk_batch(robot, Q, frames=frames, backend=backend)
     full = fk_batch(robot, Q, frames=robot.frame_names, backend=backend)
     for k, f in enumerate(frames):
-        np.testing.assert_array_equal(Y[:, k], full[:, robot.frame_index(f)])
+        np.testing.assert_array_equal(Y[:, k], full[:, robot.layout.index(f)])
     assert fk_batch(robot, Q, frames=[], backend=backend).shape == (5, 0, 4, 4)
 
 
@@ -156,7 +156,7 @@ def test_sensor_frame(backend: str) -> None:
     robot = robot_or_skip("ur5_camera")
     assert "wrist_camera" in robot.sensors
     rng = np.random.default_rng(2)
-    Q = robot.random_values(rng, 6)
+    Q = robot.random_configuration(6, seed=rng)
     Y = sensor_poses_batch(robot, Q, "wrist_camera", backend=backend)
     assert Y.shape == (6, 4, 4)
     for i in range(6):
@@ -172,7 +172,7 @@ def test_sensor_frame(backend: str) -> None:
 
 def test_sensor_attached_later_invalidates_the_plan() -> None:
     robot = load("ur5")
-    Q = robot.random_values(np.random.default_rng(3), 4)
+    Q = robot.random_configuration(4, seed=np.random.default_rng(3))
     fk_batch(robot, Q)
     T = Transform.from_xyz_rpy((0.0, 0.1, 0.2), (0.3, 0.0, 0.1), to_frame="tool0", from_frame="cam")
     robot.attach_sensor("cam", "tool0", T)
@@ -187,9 +187,9 @@ def test_sensor_attached_later_invalidates_the_plan() -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_floating_base_matrix_and_xyzquat(backend: str) -> None:
     robot = robot_or_skip("talos")
-    assert robot.floating_base
+    assert robot.layout.floating_base
     rng = np.random.default_rng(4)
-    Q = robot.random_values(rng, 5)
+    Q = robot.random_configuration(5, seed=rng)
     b7 = random_base(rng, 5)
     b44 = np.array([as_matrix(b) for b in b7])
     frames = [robot.base_frame, robot.urdf.root, robot.link_names[-1]]
@@ -212,7 +212,7 @@ def test_floating_base_matrix_and_xyzquat(backend: str) -> None:
 
 def test_base_pose_errors() -> None:
     robot = robot_or_skip("talos")
-    Q = robot.random_values(np.random.default_rng(5), 3)
+    Q = robot.random_configuration(3, seed=np.random.default_rng(5))
     good = np.broadcast_to(np.eye(4), (3, 4, 4)).copy()
     with pytest.raises(ConfigurationError, match=r"\(3, 4, 4\)"):
         fk_batch(robot, Q, base_poses=np.eye(4))
@@ -235,7 +235,9 @@ def test_base_pose_errors() -> None:
         fk_batch(robot, Q, base_poses=b7)
     fixed = robot_or_skip("panda")
     with pytest.raises(ConfigurationError, match="fixed base"):
-        fk_batch(fixed, fixed.random_values(np.random.default_rng(0), 3), base_poses=good)
+        fk_batch(
+            fixed, fixed.random_configuration(3, seed=np.random.default_rng(0)), base_poses=good
+        )
 
 
 # ---------------------------------------------------------------- bad input
@@ -244,7 +246,7 @@ def test_base_pose_errors() -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_nan_row_named(backend: str) -> None:
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(6), 10)
+    Q = robot.random_configuration(10, seed=np.random.default_rng(6))
     Q[7, 2] = np.nan
     Q[9, 0] = np.inf
     with pytest.raises(ConfigurationError, match=r'row 7: joint "panda_joint3".*rows with bad'):
@@ -256,7 +258,7 @@ def test_nan_row_named(backend: str) -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_limit_row_named(backend: str) -> None:
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(7), 10)
+    Q = robot.random_configuration(10, seed=np.random.default_rng(7))
     Q[4, 1] = 10.0
     with pytest.raises(JointLimitError, match=r'row 4: joint "panda_joint2" = 10 is outside'):
         fk_batch(robot, Q, backend=backend)
@@ -271,7 +273,7 @@ def test_magnitude_bound_without_limits(backend: str, check_limits: bool) -> Non
     """A value beyond MAX_MAGNITUDE is refused as Robot.fk refuses it (no inf poses),
     with limits checked or not, on a revolute arm and on continuous joints (no limits)."""
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(7), 3)
+    Q = robot.random_configuration(3, seed=np.random.default_rng(7))
     Q[1, 2] = 1e308
     with pytest.raises(
         ConfigurationError, match=r'row 1: joint "panda_joint3" = 1e\+308 is beyond'
@@ -292,7 +294,7 @@ def test_magnitude_bound_without_limits(backend: str, check_limits: bool) -> Non
 def test_non_real_q_refused(backend: str) -> None:
     """Complex, boolean, string and object Q are refused, never converted."""
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(8), 2)
+    Q = robot.random_configuration(2, seed=np.random.default_rng(8))
     cases = [
         (Q.astype(complex), "complex numbers"),
         (Q + 1e-3j, "values.real"),
@@ -314,7 +316,7 @@ def test_q_aliasing_out(backend: str) -> None:
     """Q a view into out: the poses are those of Q as passed (Q is copied first)."""
     robot = robot_or_skip("panda")
     n, F = 300, len(robot.link_names)
-    Q = robot.random_values(np.random.default_rng(9), n)
+    Q = robot.random_configuration(n, seed=np.random.default_rng(9))
     expected = [robot.fk(Q[i]) for i in (0, 150, 299)]
     out = np.zeros((n, F, 4, 4))
     view = out.reshape(-1)[: n * robot.dof].reshape(n, robot.dof)  # Q inside out's first rows
@@ -328,7 +330,7 @@ def test_q_aliasing_out(backend: str) -> None:
 
 def test_shape_and_type_errors() -> None:
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(8), 4)
+    Q = robot.random_configuration(4, seed=np.random.default_rng(8))
     with pytest.raises(ConfigurationError, match=r"Q\[None, :\]"):
         fk_batch(robot, Q[0])
     with pytest.raises(ConfigurationError, match=r"shape \(N, 8\)"):
@@ -353,7 +355,7 @@ def test_shape_and_type_errors() -> None:
 
 def test_out_errors() -> None:
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(9), 4)
+    Q = robot.random_configuration(4, seed=np.random.default_rng(9))
     F = len(robot.link_names)
     with pytest.raises(ShapeError, match=r"shape \(4, 13, 4, 4\)"):
         fk_batch(robot, Q, out=np.empty((4, F, 4)))
@@ -375,7 +377,7 @@ def test_out_errors() -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_out_path(backend: str) -> None:
     robot = robot_or_skip("ur5")
-    Q = robot.random_values(np.random.default_rng(10), 300)
+    Q = robot.random_configuration(300, seed=np.random.default_rng(10))
     out = np.full((300, len(robot.link_names), 4, 4), np.nan)
     assert fk_batch(robot, Q, out=out, backend=backend) is out
     np.testing.assert_array_equal(out, fk_batch(robot, Q, backend=backend))
@@ -387,8 +389,8 @@ def test_backends_agree(name: str) -> None:
     robot = robot_or_skip(name)
     rng = np.random.default_rng(11)
     n = numpy_backend.NUMPY_CHUNK + 37  # more than one numpy chunk, several numba chunks
-    Q = robot.random_values(rng, n)
-    base = random_base(rng, n) if robot.floating_base else None
+    Q = robot.random_configuration(n, seed=rng)
+    base = random_base(rng, n) if robot.layout.floating_base else None
     Y = fk_batch(robot, Q, frames=robot.frame_names, base_poses=base, backend="numpy")
     for i in (0, n // 2, n - 1):
         T = None if base is None else as_matrix(base[i])
@@ -400,7 +402,7 @@ def test_backends_agree(name: str) -> None:
 
 def test_auto_falls_back_to_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
     robot = robot_or_skip("panda")
-    Q = robot.random_values(np.random.default_rng(12), 3)
+    Q = robot.random_configuration(3, seed=np.random.default_rng(12))
     called = []
     real = batch.fk_numpy
     monkeypatch.setattr(batch_backend, "numba_available", lambda: False)
@@ -418,7 +420,7 @@ def test_float32_error_bound(backend: str) -> None:
     """float32 output is the float64 result rounded once: |error| <= 2^-24 |x|."""
     robot = robot_or_skip("talos")
     rng = np.random.default_rng(13)
-    Q = robot.random_values(rng, 200)
+    Q = robot.random_configuration(200, seed=rng)
     base = random_base(rng, 200)
     Y64 = fk_batch(robot, Q, base_poses=base, backend=backend)
     out = np.empty(Y64.shape, np.float32)
@@ -459,7 +461,7 @@ def test_long_chain_stays_orthogonal(backend: str) -> None:
     assert plan.max_depth == 120 and plan.check.sum() == 120 // batch_plan_module.DRIFT_CHECK_DEPTH
     assert plan.frame_check.sum() == 121 - batch_plan_module.DRIFT_CHECK_DEPTH
     rng = np.random.default_rng(14)
-    Q = robot.random_values(rng, 16)
+    Q = robot.random_configuration(16, seed=rng)
     Y = fk_batch(robot, Q, backend=backend)
     assert drift(Y) <= constants.REPROJECT_THRESHOLD
     tree = parse(robot.urdf.text)
@@ -478,7 +480,7 @@ def test_reprojection_runs(backend: str, monkeypatch: pytest.MonkeyPatch) -> Non
     robot = load(long_chain_urdf(40, seed=1))
     plan = batch_plan(robot)
     assert plan.check.all() and plan.frame_check[1:].all()
-    Q = robot.random_values(np.random.default_rng(15), 9)
+    Q = robot.random_configuration(9, seed=np.random.default_rng(15))
     Y = fk_batch(robot, Q, backend=backend)
     assert drift(Y) <= 1e-14
     for i in range(0, 9, 4):
@@ -507,7 +509,7 @@ def test_huge_angles_use_libm() -> None:
 
 
 def test_dtype_frames_and_base_poses_that_were_taken_silently(panda) -> None:
-    Q = panda.random_values(np.random.default_rng(40), 3)
+    Q = panda.random_configuration(3, seed=np.random.default_rng(40))
     for dtype in (None, "foo", np.dtype(">f8"), np.int64):  # None and "foo" gave float64
         with pytest.raises(ShapeError, match="dtype must be float64 or float32"):
             panda.fk_batch(Q, dtype=dtype)
@@ -523,7 +525,7 @@ def test_dtype_frames_and_base_poses_that_were_taken_silently(panda) -> None:
     with pytest.raises(
         ConfigurationError, match=r"base_poses row 1: translation .* beyond MAX_MAGNITUDE"
     ):
-        solo.fk_batch(solo.random_values(np.random.default_rng(1), 2), base_poses=B)
+        solo.fk_batch(solo.random_configuration(2, seed=np.random.default_rng(1)), base_poses=B)
     with pytest.raises(ConfigurationError, match=r"row 0: translation .* beyond MAX_MAGNITUDE"):
         solo.fk_batch(solo.values()[None], base_poses=[[1e308, 0, 0, 0, 0, 0, 1]])
     J = panda.jacobian("panda_hand", panda.values())
@@ -532,7 +534,7 @@ def test_dtype_frames_and_base_poses_that_were_taken_silently(panda) -> None:
 
 
 def test_a_masked_array_of_configurations_is_refused(panda) -> None:
-    Q = panda.random_values(np.random.default_rng(41), 3)
+    Q = panda.random_configuration(3, seed=np.random.default_rng(41))
     M = np.ma.masked_array(Q, mask=np.eye(3, panda.dof, dtype=bool))
     for call in (lambda: panda.fk_batch(M), lambda: panda.jacobian_batch(M, "panda_hand")):
         with pytest.raises(ConfigurationError, match="Q is a masked array"):

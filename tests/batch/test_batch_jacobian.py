@@ -68,8 +68,8 @@ def base_matrix(xyzquat: np.ndarray) -> np.ndarray:
 
 def sample(robot, n: int, seed: int):
     rng = np.random.default_rng(seed)
-    Q = robot.random_values(rng, n)
-    base = random_base(rng, n) if robot.floating_base else None
+    Q = robot.random_configuration(n, seed=rng)
+    base = random_base(rng, n) if robot.layout.floating_base else None
     return Q, base
 
 
@@ -77,7 +77,7 @@ def pinocchio_jacobian(robot, q_values, base7, frame: str, ref) -> np.ndarray:
     """Pinocchio's frame Jacobian in joint-value columns (6, dof)."""
     layout = robot.layout
     T = None if base7 is None else base_matrix(base7)
-    q = robot.q_from_values(q_values, T)
+    q = robot.q(q_values, base_pose=T, check_limits=False)
     fid = layout.pin_frame_ids[layout.index(frame)]
     J = pin.computeFrameJacobian(layout.model, layout.model.createData(), q, fid, ref)
     return J @ layout.velocity_map

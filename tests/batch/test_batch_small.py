@@ -30,7 +30,7 @@ def test_small_batches_are_bit_identical_to_the_chunk_kernel(name: str) -> None:
     """N <= SMALL_N (the one-call kernel, first call and cached fast path) gives the
     very bits the chunked kernel gives for the same rows of a larger batch."""
     robot = load(name)
-    Q = robot.random_values(np.random.default_rng(20), SMALL_N + 5)
+    Q = robot.random_configuration(SMALL_N + 5, seed=np.random.default_rng(20))
     frames = robot.frame_names
     big = fk_batch(robot, Q, frames=frames)  # N > SMALL_N: the chunked kernel
     for n in (1, 2, SMALL_N):
@@ -46,7 +46,7 @@ def test_fast_path_keeps_every_check() -> None:
     """Once a plan is cached, a bad row still raises the same errors (limits, NaN, huge)
     and check_limits=False still accepts an out-of-limit value."""
     robot = load("panda")
-    Q = robot.random_values(np.random.default_rng(21), 1)
+    Q = robot.random_configuration(1, seed=np.random.default_rng(21))
     fk_batch(robot, Q)
     fk_batch(robot, Q)  # cached and packed: the next calls take the fast path
     bad = Q.copy()
@@ -69,7 +69,7 @@ def test_frames_frame_names_includes_sensors(backend: str) -> None:
     order; the default is link_names."""
     robot = load("ur5_camera")
     assert "wrist_camera" in robot.frame_names and "wrist_camera" not in robot.link_names
-    Q = robot.random_values(np.random.default_rng(22), 4)
+    Q = robot.random_configuration(4, seed=np.random.default_rng(22))
     Y = fk_batch(robot, Q, frames=robot.frame_names, backend=backend)
     assert Y.shape == (4, len(robot.frame_names), 4, 4)
     for i in range(4):
@@ -92,7 +92,7 @@ def test_mimic_offsets_against_the_oracle(backend: str, n: int) -> None:
     text = robot.urdf.text
     tree = parse(text)
     no_offsets = parse(text.replace('offset="', 'offset="0" dropped="'))
-    Q = robot.random_values(np.random.default_rng(23), n)
+    Q = robot.random_configuration(n, seed=np.random.default_rng(23))
     Y = fk_batch(robot, Q, backend=backend)
     Y = fk_batch(robot, Q, backend=backend)  # again: the fast path when small
     followers = ["finger_right", "thumb", "turret_follower", "slider"]

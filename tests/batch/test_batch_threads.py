@@ -47,7 +47,7 @@ def _stress(robot, backend: str) -> int:
     rng = np.random.default_rng(11)
     big = _parallel_min()
     sizes = [big if k % 2 == 0 else 100 for k in range(THREADS)]
-    Qs = [robot.random_values(rng, n) for n in sizes]
+    Qs = [robot.random_configuration(n, seed=rng) for n in sizes]
     frames = [None, ["panda_hand"], ["panda_link3", "panda_link7"]]
     jobs = [(Qs[k], frames[k % 3]) for k in range(THREADS)]
     expected = [fk_batch(robot, Q, frames=f, backend=backend) for Q, f in jobs]

@@ -49,7 +49,7 @@ SCRIPT = textwrap.dedent(
 
     def main(how):
         robot = load("panda")
-        Q = robot.random_values(np.random.default_rng(5), N)
+        Q = robot.random_configuration(N, seed=np.random.default_rng(5))
         ref = fk_batch(robot, Q)  # parallel: N >= PARALLEL_MIN
         layer = numba.threading_layer()
         if how == "os.fork":

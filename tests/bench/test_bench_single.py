@@ -24,13 +24,13 @@ def test_bench_single_prints_each_call_next_to_pinocchio(capsys):
     for r in rows:
         assert r["kinechain_us"] > 0 and r["baseline_us"] > 0
         assert r["ratio"] == pytest.approx(r["kinechain_us"] / r["baseline_us"], rel=1e-12)
-        assert r["engine"] == "compiled"  # the CLI times the calls after robot.warm_up()
+        assert r["engine"] == "compiled"  # the robot's kernels, compiled before timing
     assert any(c.endswith("1st of pair") for c in calls)
 
 
-def test_bench_single_times_the_pinocchio_path_too():
+def test_bench_single_times_the_robot_kernels_with_or_without_compiling_first():
     from kinechain.bench.single import run
-    from kinechain.robot import engines
 
     rows = run("worked_example_arm", rounds=1, compiled=False)
-    assert {r["engine"] for r in rows} == {"pinocchio"} and engines.current() is None
+    assert {r["engine"] for r in rows} == {"compiled"}
+    assert all(r["kinechain_us"] > 0 and r["baseline_us"] > 0 for r in rows)

@@ -59,7 +59,7 @@ def so100():
 
 
 def _states(robot, n: int, seed: int = 0) -> np.ndarray:
-    return robot.random_values(np.random.default_rng(seed), n)
+    return robot.random_configuration(n, seed=np.random.default_rng(seed))
 
 
 def test_fk_dask_is_fk_batch(so100, run):
@@ -95,7 +95,7 @@ def _episodes_table(robot, per_episode=(400, 700, 900), seed=1) -> pd.DataFrame:
     rows = []
     rng = np.random.default_rng(seed)
     for e, n in enumerate(per_episode):
-        Q = robot.random_values(rng, n)
+        Q = robot.random_configuration(n, seed=rng)
         for i in range(n):
             rows.append(
                 {"episode_index": e, "frame_index": i, "timestamp": i / 30.0,
@@ -184,7 +184,7 @@ def _resolve_tables(robot, seed=5):
     rng = np.random.default_rng(seed)
     states, dets = [], []
     for e in range(2):
-        q0, w = robot.random_values(rng) * 0.5, rng.uniform(-0.5, 0.5, robot.dof)
+        q0, w = robot.random_configuration(1, seed=rng)[0] * 0.5, rng.uniform(-0.5, 0.5, robot.dof)
         for i in range(51):
             t = i / 50.0
             states.append(

@@ -20,8 +20,6 @@ DELEGATIONS = {
     "resolve_batch": ("kinechain.sensing.resolve", "resolve_batch"),
     "resolve_pixels": ("kinechain.sensing.resolve", "resolve_pixels"),
     "project": ("kinechain.sensing.project", "project"),
-    "jacobian": ("kinechain.robot.jacobian", "jacobian"),
-    "at": ("kinechain.robot.state", "at"),
 }
 
 
@@ -54,12 +52,11 @@ def test_fk_batch_returns_link_names_by_default_and_takes_frame_names(panda):
         np.testing.assert_allclose(every[i], panda.fk(Q[i]).matrices, rtol=0, atol=1e-12)
 
 
-def test_the_same_layer_delegations_compute_what_their_functions_do(panda):
-    from kinechain.robot.jacobian import jacobian
-    from kinechain.robot.state import at
-
+def test_jacobian_and_at_compute_what_the_pinocchio_reference_does(panda):
     j = panda.random_configuration(seed=2)
+    q = panda.q(j)
     J = panda.jacobian("panda_hand", j)
-    np.testing.assert_array_equal(J.matrix, jacobian(panda, "panda_hand", j).matrix)
-    assert np.array_equal(panda.at(j).matrices, at(panda, j).matrices)
+    ref = panda.layout.reference_jacobian(q, "panda_hand", panda.base_frame)
+    np.testing.assert_allclose(J.matrix, ref, rtol=0, atol=1e-14)
     assert np.array_equal(panda.at(j).matrices, panda.fk(j).matrices)
+    np.testing.assert_allclose(panda.at(j).matrices, panda.layout.reference_poses(q), atol=1e-14)

@@ -19,7 +19,7 @@ from kinechain.errors import ConfigurationError, JointLimitError
 def _affine_q(robot, v):
     """Pinocchio q from the layout's slots, written out (no fast path): a joint's value is
     multiplier x its leader's + offset; a continuous joint stores (cos, sin) of it."""
-    q = np.array(pin.neutral(robot.model), float)
+    q = np.array(pin.neutral(robot.layout.model), float)
     for s in robot.layout.joints.values():
         a = s.multiplier * v[s.column] + s.offset
         if s.type == "continuous":
@@ -31,7 +31,7 @@ def _affine_q(robot, v):
 
 def _pinocchio_T(robot, target, source, q):
     """``T_target_source`` from Pinocchio's frame placements, inverted here in numpy."""
-    model = robot.model
+    model = robot.layout.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     ids = robot.layout.frame_ids
@@ -44,9 +44,9 @@ def _pinocchio_T(robot, target, source, q):
 
 def test_panda_q_is_the_values_gathered_finger_mimic_included(panda):
     # panda_finger_joint2 mimics panda_finger_joint1 (x 1 + 0): q has 9 rows for 8 values
-    assert panda.model.nq == 9 and panda.dof == 8
+    assert panda.layout.model.nq == 9 and panda.dof == 8
     gather = panda.layout.joints["panda_finger_joint2"].column
-    v = panda.random_values(np.random.default_rng(3))
+    v = panda.random_configuration(1, seed=np.random.default_rng(3))[0]
     q_array = panda.q(v)
     q_dict = panda.q(dict(zip(panda.joint_names, v.tolist())))
     np.testing.assert_array_equal(q_array, _affine_q(panda, v))
@@ -56,14 +56,14 @@ def test_panda_q_is_the_values_gathered_finger_mimic_included(panda):
 
 def test_mimic_multipliers_and_offsets_take_the_affine_map():
     robot = load("parallel_gripper")  # mimics with multipliers and offsets: no gather
-    v = robot.random_values(np.random.default_rng(5))
+    v = robot.random_configuration(1, seed=np.random.default_rng(5))[0]
     for joints in (v, dict(zip(robot.joint_names, v.tolist()))):
         np.testing.assert_allclose(robot.q(joints), _affine_q(robot, v), rtol=0, atol=1e-15)
 
 
 def test_fast_values_takes_only_complete_plain_inputs(panda):
     config_values = panda.values
-    v = panda.random_values(np.random.default_rng(4))
+    v = panda.random_configuration(1, seed=np.random.default_rng(4))[0]
     full = dict(zip(panda.joint_names, v.tolist()))
     got = config_values(v)  # a valid float64 array is taken as it is, and handed back copied
     np.testing.assert_array_equal(got, v)
@@ -118,7 +118,7 @@ def test_a_bad_array_value_raises_the_full_paths_error(panda):
 def test_layout_frame_ids_and_identity_frames(panda, ur5):
     layout = panda.layout
     assert dict(layout.frame_ids) == dict(zip(layout.frame_names, layout.pin_frame_ids))
-    assert layout.frame_ids["panda_hand"] == panda.model.getFrameId("panda_hand")
+    assert layout.frame_ids["panda_hand"] == panda.layout.model.getFrameId("panda_hand")
     assert layout.identity_frames == {"panda_link0"}
     floating = load("panda", floating_base=True)
     assert floating.layout.identity_frames == {floating.base_frame}
@@ -135,7 +135,7 @@ def test_layout_frame_ids_and_identity_frames(panda, ur5):
     ],
 )
 def test_transform_matches_pinocchio_frame_placements(panda, target, source):
-    v = panda.random_values(np.random.default_rng(11))
+    v = panda.random_configuration(1, seed=np.random.default_rng(11))[0]
     T = panda.transform(target, source, v)
     assert (T.to_frame, T.from_frame) == (target, source)
     expected = _pinocchio_T(panda, target, source, _affine_q(panda, v))
@@ -146,7 +146,7 @@ def test_transform_with_a_floating_base_matches_pinocchio():
     robot = load("panda", floating_base=True)
     pose = np.eye(4)
     pose[:3, 3] = [0.5, -0.2, 0.1]
-    v = robot.random_values(np.random.default_rng(12))
+    v = robot.random_configuration(1, seed=np.random.default_rng(12))[0]
     q = robot.q(v, base_pose=pose)
     for target, source in ((robot.base_frame, "panda_hand"), ("panda_hand", robot.base_frame)):
         T = robot.transform(target, source, v, base_pose=pose)
@@ -158,7 +158,7 @@ def test_transform_with_a_floating_base_matches_pinocchio():
     [("panda_hand", "panda_link0"), ("panda_link0", "panda_hand"), ("panda_hand", "panda_link3")],
 )
 def test_state_transform_from_or_to_the_base_matches_pinocchio(panda, target, source):
-    v = panda.random_values(np.random.default_rng(13))
+    v = panda.random_configuration(1, seed=np.random.default_rng(13))[0]
     state = panda.at(v)
     T = state.transform(target, source)
     assert (T.to_frame, T.from_frame) == (target, source) and not T.matrix.flags.writeable

@@ -19,7 +19,7 @@ from kinechain.errors import (
     JointNotFoundError,
     ShapeError,
 )
-from kinechain.robot.jacobian import BASE_COLUMNS, Jacobian, Twist, jacobian
+from kinechain.robot.jacobian import BASE_COLUMNS, Jacobian, Twist
 from kinechain.transform import Transform
 from kinechain.verify import oracle
 
@@ -60,7 +60,7 @@ PLANAR = _urdf(
 def test_planar_two_link_arm_in_closed_form():
     robot = load(PLANAR)
     q1, q2 = 0.3, -1.1
-    J = jacobian(robot, "tip", {"shoulder": q1, "elbow": q2})
+    J = robot.jacobian("tip", {"shoulder": q1, "elbow": q2})
     s1, c1, s12, c12 = math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2)
     expected = np.array(
         [
@@ -77,7 +77,7 @@ def test_planar_two_link_arm_in_closed_form():
     assert J.joint_names == ("shoulder", "elbow") == J.columns
     # body frame (Pinocchio LOCAL): the tip is rotated by q1 + q2 about z
     R_tip_base = Rotation.from_euler("z", q1 + q2).as_matrix().T
-    body = jacobian(robot, "tip", [q1, q2], expressed_in="tip").matrix
+    body = robot.jacobian("tip", [q1, q2], expressed_in="tip").matrix
     np.testing.assert_allclose(body[:3], R_tip_base @ expected[:3], atol=ORACLE_ATOL)
     np.testing.assert_allclose(body[3:], expected[3:], atol=ORACLE_ATOL)  # z is shared
 
@@ -125,7 +125,7 @@ def test_prismatic_joint_gives_its_axis():
         )
     )
     theta, d = 0.8, 0.5
-    J = jacobian(robot, "boom", {"turn": theta, "reach": d}).matrix
+    J = robot.jacobian("boom", {"turn": theta, "reach": d}).matrix
     r, s, c = 0.2 + d, math.sin(theta), math.cos(theta)
     expected = np.array([[-r * s, c], [r * c, s], [0, 0], [0, 0], [0, 0], [1, 0]])
     np.testing.assert_allclose(J, expected, atol=ORACLE_ATOL)
@@ -143,9 +143,9 @@ def test_continuous_joint_by_its_angle_rate():
     a = 2.5
     # rim at R_y(a) (0, 0, 0.3) = 0.3 (sin a, 0, cos a); d/da = 0.3 (cos a, 0, -sin a)
     expected = np.array([[0.3 * math.cos(a)], [0], [-0.3 * math.sin(a)], [0], [1], [0]])
-    J = jacobian(robot, "rim", {"spin": a}).matrix
+    J = robot.jacobian("rim", {"spin": a}).matrix
     np.testing.assert_allclose(J, expected, atol=ORACLE_ATOL)
-    wrapped = jacobian(robot, "rim", {"spin": a + 2 * math.pi}).matrix  # stored as (cos, sin)
+    wrapped = robot.jacobian("rim", {"spin": a + 2 * math.pi}).matrix  # stored as (cos, sin)
     np.testing.assert_allclose(wrapped, expected, atol=1e-12)
 
 
@@ -168,16 +168,16 @@ def test_mimic_gripper_folds_followers_into_their_leader():
     robot = load(GRIPPER)
     assert robot.joint_names == ("lead",)
     lead = 0.015
-    left = jacobian(robot, "left", {"lead": lead}).matrix
-    right = jacobian(robot, "right", {"lead": lead}).matrix
-    thumb = jacobian(robot, "thumb", {"lead": lead}).matrix
+    left = robot.jacobian("left", {"lead": lead}).matrix
+    right = robot.jacobian("right", {"lead": lead}).matrix
+    thumb = robot.jacobian("thumb", {"lead": lead}).matrix
     np.testing.assert_allclose(left[:, 0], [0, 1, 0, 0, 0, 0], atol=ORACLE_ATOL)
     np.testing.assert_allclose(right[:, 0], [0, -1, 0, 0, 0, 0], atol=ORACLE_ATOL)
     # the thumb turns at twice the lead's rate, about its own origin: no linear velocity
     np.testing.assert_allclose(thumb[:, 0], [0, 0, 0, 0, 0, 2], atol=ORACLE_ATOL)
     tree = oracle.parse(GRIPPER)
     for frame in ("left", "right", "thumb"):
-        J = jacobian(robot, frame, {"lead": lead}, expressed_in="thumb").matrix
+        J = robot.jacobian(frame, {"lead": lead}, expressed_in="thumb").matrix
         want = tree.jacobian(frame, {"lead": lead}, expressed_in="thumb")
         np.testing.assert_allclose(J, want, atol=ORACLE_ATOL)
 
@@ -191,19 +191,19 @@ def test_floating_base_columns_are_the_root_link_twist():
     robot = load(FLOATING, floating_base=True)
     R = Rotation.from_euler("xyz", [0.3, -0.2, 1.1]).as_matrix()
     B = Transform(R, [1.0, 2.0, -0.5], to_frame="world", from_frame="body")
-    J = jacobian(robot, "nose", None, include_base=True, base_pose=B)
+    J = robot.jacobian("nose", None, include_base=True, base_pose=B)
     assert J.columns == BASE_COLUMNS and J.matrix.shape == (6, 6)
     # v_nose = R (v_b + w_b x p), w = R w_b with p = (0.5, 0, 0) in the body frame
     p = np.array([0.5, 0.0, 0.0])
     cross = np.array([[0, p[2], -p[1]], [-p[2], 0, p[0]], [p[1], -p[0], 0]])  # w -> w x p
     expected = np.block([[R, R @ cross], [np.zeros((3, 3)), R]])
     np.testing.assert_allclose(J.matrix, expected, atol=ORACLE_ATOL)
-    body = jacobian(robot, "nose", include_base=True, base_pose=B, expressed_in="body").matrix
+    body = robot.jacobian("nose", include_base=True, base_pose=B, expressed_in="body").matrix
     np.testing.assert_allclose(
         body, np.block([[np.eye(3), cross], [np.zeros((3, 3)), np.eye(3)]]), atol=ORACLE_ATOL
     )
     with pytest.raises(ConfigurationError, match="fixed base.*include_base=False"):
-        jacobian(load(PLANAR), "tip", include_base=True)
+        load(PLANAR).jacobian("tip", include_base=True)
 
 
 @pytest.mark.parametrize("name", ["panda", "solo12"])
@@ -211,10 +211,10 @@ def test_matches_the_oracle_at_random_configurations(name):
     robot = load(name)
     tree = oracle.parse(robot.urdf.text)
     rng = np.random.default_rng(16)
-    floating = robot.floating_base
+    floating = robot.layout.floating_base
     worst = 0.0
     for _ in range(5):
-        v = robot.random_values(rng)
+        v = robot.random_configuration(1, seed=rng)[0]
         joints = dict(zip(robot.joint_names, v.tolist()))
         B = None
         if floating:
@@ -223,13 +223,13 @@ def test_matches_the_oracle_at_random_configurations(name):
             B[:3, 3] = rng.uniform(-1, 1, 3)
         for frame in robot.link_names:
             for expressed_in in (None, frame, robot.link_names[1]):
-                J = jacobian(robot, frame, v, expressed_in=expressed_in, base_pose=B,
+                J = robot.jacobian(frame, v, expressed_in=expressed_in, base_pose=B,
                              include_base=floating)  # fmt: skip
                 want = tree.jacobian(frame, joints, expressed_in=expressed_in, base_pose=B,
                                      include_base=floating)  # fmt: skip
                 worst = max(worst, float(np.abs(J.matrix - want).max()))
     assert worst <= ORACLE_ATOL, worst
-    labels = jacobian(robot, robot.link_names[-1], include_base=floating).columns
+    labels = robot.jacobian(robot.link_names[-1], include_base=floating).columns
     assert labels == tree.jacobian_columns(include_base=floating)
 
 
@@ -239,10 +239,12 @@ def _rotation_log(R: np.ndarray) -> np.ndarray:
 
 def test_twist_matches_central_differences_of_fk(panda):
     rng = np.random.default_rng(3)
-    v = panda.random_values(rng) * 0.9  # away from the limits, so v +- h stays inside
+    v = (
+        panda.random_configuration(1, seed=rng)[0] * 0.9
+    )  # away from the limits, so v +- h stays inside
     qdot = rng.normal(size=panda.dof)
     for frame, expressed_in in (("panda_hand", None), ("hand_camera", "hand_camera")):
-        twist = jacobian(panda, frame, v, expressed_in=expressed_in) @ qdot
+        twist = panda.jacobian(frame, v, expressed_in=expressed_in) @ qdot
         assert isinstance(twist, Twist)
         assert (twist.frame, twist.expressed_in) == (frame, expressed_in or "panda_link0")
         plus = panda.fk(v + FD_STEP * qdot)[frame].matrix
@@ -252,7 +254,7 @@ def test_twist_matches_central_differences_of_fk(panda):
         R = panda.fk(v)[expressed_in].rotation.T if expressed_in else np.eye(3)
         np.testing.assert_allclose(twist.linear, R @ lin, atol=FD_ATOL)
         np.testing.assert_allclose(twist.angular, R @ ang, atol=FD_ATOL)
-    J = jacobian(panda, "panda_hand", v)
+    J = panda.jacobian("panda_hand", v)
     by_name = J @ {"panda_joint2": 0.5, "panda_finger_joint1": -0.1}
     rates = np.zeros(panda.dof)
     rates[1], rates[7] = 0.5, -0.1
@@ -260,10 +262,10 @@ def test_twist_matches_central_differences_of_fk(panda):
 
 
 def test_to_re_expresses_with_the_stored_rotations(panda):
-    v = panda.random_values(np.random.default_rng(5))
-    J = jacobian(panda, "panda_hand", v)
+    v = panda.random_configuration(1, seed=np.random.default_rng(5))[0]
+    J = panda.jacobian("panda_hand", v)
     for frame in ("panda_link4", "hand_camera", "panda_hand"):
-        direct = jacobian(panda, "panda_hand", v, expressed_in=frame)
+        direct = panda.jacobian("panda_hand", v, expressed_in=frame)
         moved = J.to(frame)
         assert moved.expressed_in == frame
         np.testing.assert_allclose(moved.matrix, direct.matrix, atol=ORACLE_ATOL)
@@ -278,10 +280,10 @@ def test_to_re_expresses_with_the_stored_rotations(panda):
 
 def test_refusals_and_immutability(panda):
     with pytest.raises(FrameNotFoundError, match='did you mean "panda_hand"'):
-        jacobian(panda, "panda_hnd")
+        panda.jacobian("panda_hnd")
     with pytest.raises(FrameNotFoundError, match="panda_lnk4"):
-        jacobian(panda, "panda_hand", expressed_in="panda_lnk4")
-    J = jacobian(panda, "panda_hand")
+        panda.jacobian("panda_hand", expressed_in="panda_lnk4")
+    J = panda.jacobian("panda_hand")
     with pytest.raises(ShapeError, match="takes 8 joint rates"):
         J @ np.zeros(7)
     with pytest.raises(JointNotFoundError, match='did you mean "panda_joint1"'):
@@ -291,7 +293,7 @@ def test_refusals_and_immutability(panda):
     with pytest.raises(AttributeError):
         J.frame = "panda_link0"  # type: ignore[misc]
     solo = load("solo12")
-    Jb = jacobian(solo, "FL_FOOT", include_base=True)
+    Jb = solo.jacobian("FL_FOOT", include_base=True)
     with pytest.raises(ConfigurationError, match="include_base=True takes qdot as an array"):
         Jb @ {"FL_HAA": 1.0}
     twin = pickle.loads(pickle.dumps(J))

@@ -16,6 +16,7 @@ import kinechain as kc
 from kinechain.errors import ConfigurationError, JointLimitError, RobotNotFoundError, URDFError
 from kinechain.loading import load
 from kinechain.robot.registry import get_entry
+from kinechain.snapshots.legend import display_name
 from kinechain.urdf.srdf import find_srdf
 
 DATA = Path(__file__).resolve().parents[1] / "urdf" / "data" / "xacro"
@@ -140,7 +141,7 @@ def test_a_xacro_file_loads_with_args_and_package_dirs_and_passes_check():
     robot = kc.load(DEMO, xacro_args={"prefix": "left_", "tool_length": 0.05}, package_dirs=PKGS)
     assert robot.joint_names == ("left_shoulder_joint", "left_elbow_joint")
     assert robot.warnings == ()
-    assert robot.display_name == robot.name
+    assert display_name(robot) == robot.name
     assert kc.check(robot).passed
     for q1, q2 in [(0.0, 0.0), (0.4, -1.1), (-1.2, 2.3)]:
         T = robot.fk({"left_shoulder_joint": q1, "left_elbow_joint": q2})["left_tool"]
@@ -199,7 +200,7 @@ def test_random_configuration_one_or_n_and_seeded():
     )
     Q = robot.random_configuration(10000, seed=1)
     assert Q.shape == (10000, robot.dof)
-    lo, hi = robot.sampling_bounds()
+    lo, hi = robot.layout.sampling_bounds()
     assert (Q >= lo).all() and (Q <= hi).all() and np.ptp(Q[:, 0]) > 0.9 * (hi[0] - lo[0])
     np.testing.assert_array_equal(Q, robot.random_configuration(n=10000, seed=1))
     assert robot.random_configuration(0, seed=1).shape == (0, robot.dof)
@@ -212,11 +213,11 @@ def test_random_configuration_one_or_n_and_seeded():
 def test_display_name_prefers_the_file_stem_over_a_generic_robot_name(tmp_path):
     (tmp_path / "r2d2.urdf").write_text(TWO.format(name="physics"))
     (tmp_path / "arm.urdf").write_text(TWO.format(name="my_arm"))
-    assert load(tmp_path / "r2d2.urdf").display_name == "r2d2"
+    assert display_name(load(tmp_path / "r2d2.urdf")) == "r2d2"
     assert load(tmp_path / "r2d2.urdf").name == "physics"  # unchanged
-    assert load(tmp_path / "arm.urdf").display_name == "my_arm"
-    assert load(TWO.format(name="plane")).display_name == "plane"  # text: no file stem
-    assert load("laikago").display_name == "laikago"
+    assert display_name(load(tmp_path / "arm.urdf")) == "my_arm"
+    assert display_name(load(TWO.format(name="plane"))) == "plane"  # text: no file stem
+    assert display_name(load("laikago")) == "laikago"
 
 
 @pytest.mark.skipif(not hasattr(os, "symlink"), reason="no symlinks on this platform")

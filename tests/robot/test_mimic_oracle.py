@@ -53,7 +53,9 @@ def test_the_gripper_is_a_kinechain_registry_robot_with_its_mimics(gripper):
         slot = gripper.layout.joints[follower]
         assert slot.column == gripper.joint_names.index(leader)
         assert (slot.multiplier, slot.offset) == (mul, off)
-    kinds = {gripper.model.joints[s.pin_id].shortname() for s in gripper.layout.joints.values()}
+    kinds = {
+        gripper.layout.model.joints[s.pin_id].shortname() for s in gripper.layout.joints.values()
+    }
     # aligned and unaligned revolute, prismatic and continuous joints all carry a mimic
     assert {
         "JointModelRevoluteUnaligned",
@@ -83,7 +85,7 @@ def test_transform_between_mimic_driven_frames_matches_the_oracle(gripper, tree,
 
 
 def test_batch_fk_matches_the_oracle_too(gripper, tree):
-    Q = gripper.random_values(np.random.default_rng(7), 16)
+    Q = gripper.random_configuration(16, seed=np.random.default_rng(7))
     out = gripper.fk_batch(Q)
     for i, row in enumerate(Q):
         want = tree.forward_kinematics(dict(zip(gripper.joint_names, row)))

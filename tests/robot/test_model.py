@@ -43,7 +43,7 @@ def test_load_from_text_and_path(tmp_path):
     path = tmp_path / "two.urdf"
     path.write_text(TWO_JOINTS)
     assert load(path).joint_names == ("j1", "j2")
-    assert load(str(path)).limits["j1"] == (0.5, 1.5)
+    assert load(str(path)).layout.limits["j1"] == (0.5, 1.5)
 
 
 def test_unknown_robot_suggests_nearest_names():
@@ -56,8 +56,8 @@ def test_unknown_robot_suggests_nearest_names():
 def test_neutral_inside_limits_even_when_zero_is_excluded():
     robot = load(TWO_JOINTS)
     # j1's range [0.5, 1.5] excludes 0: neutral is its midpoint; j2 includes 0
-    assert robot.neutral() == {"j1": 1.0, "j2": 0.0}
-    robot.fk(robot.neutral())  # and it is accepted by the limit check
+    assert dict(robot.at().joints) == {"j1": 1.0, "j2": 0.0}
+    robot.fk(dict(robot.at().joints))  # and it is accepted by the limit check
 
 
 def test_random_configuration_within_limits_and_seeded():
@@ -65,7 +65,7 @@ def test_random_configuration_within_limits_and_seeded():
     a, b = robot.random_configuration(seed=3), robot.random_configuration(seed=3)
     assert a == b and a != robot.random_configuration(seed=4)
     for name, value in a.items():
-        lo, hi = robot.limits[name]
+        lo, hi = robot.layout.limits[name]
         assert lo <= value <= hi
 
 
@@ -115,7 +115,7 @@ def test_every_registry_entry_loads_or_is_the_documented_exception():
             failures[name] = str(exc)
             continue
         # hector (a quadrotor body) is a single link on a floating base
-        assert robot.dof + 6 * robot.floating_base >= 1 and len(robot.link_names) >= 1
+        assert robot.dof + 6 * robot.layout.floating_base >= 1 and len(robot.link_names) >= 1
     assert set(failures) == expected_failures
     assert "has no name" in failures["ur_ur3"]
     assert 'mimics joint "index_q1", which does not exist' in failures["alex_psyonic_hands"]
@@ -126,7 +126,7 @@ def test_continuous_joint_theta_and_theta_plus_two_pi_agree():
         robot = load(name)
         cont = [n for n in robot.joint_names if robot.joints[n].type == "continuous"]
         assert cont, name
-        j = robot.neutral()
+        j = dict(robot.at().joints)
         j[cont[0]] = 0.7
         k = dict(j)
         k[cont[0]] = 0.7 + 2 * math.pi
@@ -135,7 +135,8 @@ def test_continuous_joint_theta_and_theta_plus_two_pi_agree():
             np.testing.assert_allclose(a[link].matrix, b[link].matrix, atol=1e-12)
         # and it really moved: 0.7 differs from 0
         assert not np.allclose(
-            robot.fk(robot.neutral())[robot.link_names[-1]].matrix, a[robot.link_names[-1]].matrix
+            robot.fk(dict(robot.at().joints))[robot.link_names[-1]].matrix,
+            a[robot.link_names[-1]].matrix,
         )
 
 
@@ -175,7 +176,7 @@ def test_a_continuous_joint_is_cos_then_sin_in_q_and_turns_by_its_angle():
 
 def test_mimic_joint_follows_its_leader():
     robot = load("panda")
-    assert robot.mimic_joint_names == ("panda_finger_joint2",)
+    assert robot.layout.mimic_joint_names == ("panda_finger_joint2",)
     leader, mul, off = robot.joints["panda_finger_joint2"].mimic
     assert (leader, mul, off) == ("panda_finger_joint1", 1.0, 0.0)
     poses = robot.fk({"panda_finger_joint1": 0.03})
@@ -195,14 +196,14 @@ def test_mimic_joint_follows_its_leader():
 
 def test_floating_base_talos_with_a_base_pose():
     robot = load("talos")
-    assert robot.floating_base and robot.base_frame == "world"
+    assert robot.layout.floating_base and robot.base_frame == "world"
     T_world_base = Transform.from_xyz_rpy(
         [1.0, -2.0, 0.9], [0.0, 0.0, math.pi / 2], to_frame="world", from_frame=robot.urdf.root
     )
     at_origin = robot.fk()
     moved = robot.fk(base_pose=T_world_base)
     tree = oracle.parse(get_entry("talos").urdf)
-    want = tree.forward_kinematics(robot.neutral(), root_pose=T_world_base.matrix)
+    want = tree.forward_kinematics(dict(robot.at().joints), root_pose=T_world_base.matrix)
     for link in ("base_link", "arm_left_7_link", "leg_right_6_link"):
         expected = T_world_base.matrix @ at_origin[link].matrix
         np.testing.assert_allclose(moved[link].matrix, expected, rtol=0, atol=1e-12)

@@ -53,8 +53,12 @@ def ur5() -> Robot:
 
 
 def _same_robot(a: Robot, b: Robot, seed: int) -> None:
-    assert b is not a and b.model is not a.model
-    assert (b.name, b.floating_base, b.base_frame) == (a.name, a.floating_base, a.base_frame)
+    assert b is not a and b.layout.model is not a.layout.model
+    assert (b.name, b.layout.floating_base, b.base_frame) == (
+        a.name,
+        a.layout.floating_base,
+        a.base_frame,
+    )
     assert b.joint_names == a.joint_names and b.frame_names == a.frame_names
     assert b.entry == a.entry and b.package_dirs == a.package_dirs
     assert b.urdf.source == a.urdf.source and b.urdf.text == a.urdf.text
@@ -65,7 +69,7 @@ def _same_robot(a: Robot, b: Robot, seed: int) -> None:
         assert np.array_equal(t.T_parent_sensor.matrix, s.T_parent_sensor.matrix)
     rng = np.random.default_rng(seed)
     for _ in range(3):
-        q = a.random_values(rng)
+        q = a.random_configuration(1, seed=rng)[0]
         assert np.array_equal(b.fk(q).matrices, a.fk(q).matrices)
         last = a.frame_names[-1]
         assert np.array_equal(
@@ -78,7 +82,7 @@ def _same_robot(a: Robot, b: Robot, seed: int) -> None:
 def test_robot_with_sensors_round_trips(ur5, copier):
     twin = copier(ur5)
     _same_robot(ur5, twin, seed=1)
-    q = ur5.random_values(np.random.default_rng(2))
+    q = ur5.random_configuration(1, seed=np.random.default_rng(2))[0]
     pts = np.array([[0.1, -0.2, 1.5], [0.0, 0.0, 0.4]])
     for sensor in ("wrist_camera", "tool_cam"):
         want = ur5.resolve(pts, sensor=sensor, joints=q, joint_sigma=0.01)
@@ -133,7 +137,7 @@ def test_transforms_round_trip_also_when_drifted(copier):
 @pytest.mark.parametrize("copier", COPIES)
 def test_poses_round_trip_read_only(copier):
     panda = load("panda")
-    poses = panda.fk(panda.random_values(np.random.default_rng(6)))
+    poses = panda.fk(panda.random_configuration(1, seed=np.random.default_rng(6))[0])
     c = copier(poses)
     assert c.names == poses.names and c.base_frame == poses.base_frame
     assert np.array_equal(c.matrices, poses.matrices) and not c.matrices.flags.writeable
@@ -142,12 +146,12 @@ def test_poses_round_trip_read_only(copier):
 
 @pytest.mark.parametrize("copier", COPIES)
 def test_resolutions_round_trip_read_only(ur5, copier):
-    q = ur5.random_values(np.random.default_rng(7))
+    q = ur5.random_configuration(1, seed=np.random.default_rng(7))[0]
     uv = np.array([[320.0, 240.0], [10.0, 400.0]])
     res = ur5.resolve_pixels(uv, [1.5, 0.8], sensor="wrist_camera", joints=q, pixel_sigma=1.0)
     batch = ur5.resolve_batch(
         np.array([[0.1, 0.2, 1.0], [0.0, 0.1, 2.0]]),
-        ur5.random_values(np.random.default_rng(8), 2),
+        ur5.random_configuration(2, seed=np.random.default_rng(8)),
         sensor="tool_cam",
     )
     for r in (res, batch):
@@ -198,7 +202,7 @@ def test_robots_travel_to_worker_processes(ur5, method):
     if method not in multiprocessing.get_all_start_methods():
         pytest.skip(f"no {method} start method on this platform")
     rng = np.random.default_rng(9)
-    Q = ur5.random_values(rng, 4)
+    Q = ur5.random_configuration(4, seed=rng)
     want = _worker_fk(ur5, Q)  # also leaves this process's thread data in use before a fork
     ctx = multiprocessing.get_context(method)
     with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:

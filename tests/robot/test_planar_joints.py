@@ -2,8 +2,8 @@
 
 Poses by hand (translation in the plane, rotation about the axis), the independent oracle,
 Pinocchio's own planar joint (on the same robot with the plane written out as an origin
-rotation), ``fk`` against ``fk_batch`` (both backends) and the compiled engine after
-``warm_up``, Jacobians against central differences, pickling, the value forms and their
+rotation), ``fk`` against ``fk_batch`` (both backends) and the one-call kernels,
+Jacobians against central differences, pickling, the value forms and their
 errors, and ``kinechain fk`` with the joint's coordinates.
 """
 
@@ -20,10 +20,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import kinechain as kc
-from kinechain.batch import single
+from kinechain.batch import compiled_single as single
 from kinechain.cli import main
 from kinechain.errors import ConfigurationError, URDFError
-from kinechain.robot.planar import plane_rotation
+from kinechain.layout.planar import plane_rotation
 from kinechain.verify import oracle
 
 WALL_CRAWLER = Path(__file__).parents[1] / "urdf" / "data" / "planar" / "wall_crawler.urdf"
@@ -65,8 +65,8 @@ def test_the_coordinates_are_the_joint_values(crawler):
     ]
     assert crawler.joints["shoulder"].planar is None
     for n in COORDINATES:  # unlimited: sampled from 1 m and one turn
-        assert crawler.limits[n] == (-math.inf, math.inf)
-    lo, hi = crawler.sampling_bounds()
+        assert crawler.layout.limits[n] == (-math.inf, math.inf)
+    lo, hi = crawler.layout.sampling_bounds()
     np.testing.assert_array_equal(lo[:3], [-1.0, -1.0, -math.pi])
     np.testing.assert_array_equal(hi[:3], [1.0, 1.0, math.pi])
     # far outside the sampling range is no limit violation
@@ -241,11 +241,11 @@ def test_the_body_inertias_follow_the_turned_plane(crawler):
     # re-expressed in the turned joint frame) against the URDF inertials placed by fk
     masses = {"chassis": (3.0, (0.02, -0.03, 0.04)), "lidar": (0.5, (0.01, 0, 0.02))}
     masses["upper_arm"] = (1.0, (0.0, 0.15, 0.0))
-    data = crawler.model.createData()
+    data = crawler.layout.model.createData()
     for v in _configs(crawler, 10):
         poses = crawler.fk(v, check_limits=False)
         total = sum(m * (poses[link].matrix @ [*c, 1.0])[:3] for link, (m, c) in masses.items())
-        com = pin.centerOfMass(crawler.model, data, crawler.q(v, check_limits=False))
+        com = pin.centerOfMass(crawler.layout.model, data, crawler.q(v, check_limits=False))
         np.testing.assert_allclose(com, total / 4.5, atol=ATOL)
 
 
@@ -265,8 +265,7 @@ def test_fk_batch_backends_and_the_compiled_engine_agree_with_the_oracle(crawler
     np.testing.assert_allclose(one, want, atol=ATOL)
     for backend in ("numba", "numpy"):
         np.testing.assert_allclose(crawler.fk_batch(Q, backend=backend), want, atol=ATOL)
-    crawler.warm_up()
-    assert single.program_for(crawler.layout) is not None  # the engine serves this robot
+    assert single.program_for(crawler.layout) is not None  # the one-call kernels serve it
     served = np.array([[p.matrix for p in crawler.fk(v).values()] for v in Q])
     np.testing.assert_allclose(served, want, atol=ATOL)
     np.testing.assert_allclose(crawler.fk_batch(Q[:3]), want[:3], atol=ATOL)
@@ -296,9 +295,9 @@ def test_jacobians_agree_with_central_differences(crawler):
             R = crawler.fk(v)[frame].rotation
             np.testing.assert_allclose(local, np.vstack((R.T @ J[:3], R.T @ J[3:])), atol=ATOL)
             Js[frame, i] = J
-    crawler.warm_up()  # the compiled engine's Jacobians
-    for (frame, i), J in Js.items():
-        np.testing.assert_allclose(crawler.jacobian(frame, Q[i]).matrix, J, atol=ATOL)
+    for (frame, i), J in Js.items():  # Pinocchio's planar joint, its columns turned
+        ref = crawler.layout.reference_jacobian(crawler.q(Q[i]), frame, crawler.base_frame)
+        np.testing.assert_allclose(ref, J, atol=ATOL)
     assert crawler.jacobian("tool", Q[0]).columns == crawler.joint_names
 
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 import kinechain as kc
-from kinechain.robot import limits
+from kinechain.layout import limits
 
 #: (name, type, lower, upper) of the joints of the chain below; None: no <limit> bounds.
 JOINTS = [
@@ -41,7 +41,7 @@ def _chain() -> str:
 def test_wide_and_unlimited_joints_are_sampled_from_a_sane_window():
     assert limits.WIDE_ANGLE_SPAN == 8 * math.pi and limits.WIDE_LENGTH_SPAN_M == 100.0
     robot = kc.load(_chain())
-    lo, hi = robot.sampling_bounds()
+    lo, hi = robot.layout.sampling_bounds()
     pi = math.pi
     np.testing.assert_array_equal(lo, [5.0, -pi, -10.0, -pi, -1.0, 200.0, -50.0])
     np.testing.assert_array_equal(hi, [5.0 + 2 * pi, pi, 10.0, pi, 1.0, 202.0, 50.0])
@@ -56,7 +56,7 @@ def test_wide_and_unlimited_joints_are_sampled_from_a_sane_window():
 
 def test_iris_rotors_are_drawn_within_one_turn():
     robot = kc.load("iris_iris")
-    rotors = [n for n in robot.joint_names if robot.limits[n] == (-1e16, 1e16)]
+    rotors = [n for n in robot.joint_names if robot.layout.limits[n] == (-1e16, 1e16)]
     assert len(rotors) == 4
     Q = robot.random_configuration(500, seed=0)
     columns = [robot.joint_names.index(n) for n in rotors]

@@ -1,4 +1,4 @@
-"""Hostile arguments of load, random_values and q_from_values: KinechainErrors naming the
+"""Hostile arguments of load, random_configuration and q: KinechainErrors naming the
 input (raw TypeError/AttributeError/MemoryError before, a complex q silently)."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 
 import kinechain as kc
 from kinechain.errors import ConfigurationError, RobotNotFoundError, URDFError
-from kinechain.robot.core import MAX_RANDOM_ROWS
+from kinechain.layout.sampling import MAX_RANDOM_ROWS
 
 
 @pytest.mark.parametrize("what", [None, b"ur5", 5, ["ur5"]])
@@ -22,23 +22,29 @@ def test_an_srdf_that_is_not_a_path():
         kc.load("panda", srdf=1)
 
 
-def test_random_values_arguments(ur5):
+def test_random_configuration_counts(ur5):
     rng = np.random.default_rng(0)
-    assert ur5.random_values(rng, 0).shape == (0, ur5.dof)
-    assert ur5.random_values(rng, np.int64(3)).shape == (3, ur5.dof)
-    with pytest.raises(ConfigurationError, match="takes a numpy.random.Generator"):
-        ur5.random_values(None)
-    for n in (-1, 2.5, True, "3", MAX_RANDOM_ROWS + 1, 10**12):
+    assert ur5.random_configuration(0, seed=rng).shape == (0, ur5.dof)
+    assert ur5.random_configuration(np.int64(3), seed=rng).shape == (3, ur5.dof)
+    lo, hi = ur5.layout.sampling_bounds()
+    Q = ur5.random_configuration(50, seed=1)
+    assert ((Q >= lo) & (Q <= hi)).all()
+    for n in (-1, 2.5, True, "3"):
+        with pytest.raises(ConfigurationError, match="takes a count >= 0 or None"):
+            ur5.random_configuration(n, seed=rng)
+    for n in (MAX_RANDOM_ROWS + 1, 10**12):
         with pytest.raises(ConfigurationError, match=r"n must be a whole number .*MAX_RANDOM_ROWS"):
-            ur5.random_values(rng, n)
+            ur5.random_configuration(n, seed=rng)
 
 
-def test_q_from_values_refuses_values_that_are_not_real(ur5):
-    with pytest.raises(ConfigurationError, match="q_from_values values must be real numbers"):
-        ur5.q_from_values(np.zeros(ur5.dof) + 1j)  # a complex q before
-    with pytest.raises(ConfigurationError, match="must be real numbers"):
-        ur5.q_from_values(["a"] * ur5.dof)
-    np.testing.assert_array_equal(ur5.q_from_values([0] * ur5.dof), ur5.q(np.zeros(ur5.dof)))
+def test_q_refuses_values_that_are_not_real(ur5):
+    with pytest.raises(ConfigurationError, match="must be real numbers|complex"):
+        ur5.q(np.zeros(ur5.dof) + 1j, check_limits=False)  # a complex q before
+    with pytest.raises(ConfigurationError, match="must be a real number|string"):
+        ur5.q(["a"] * ur5.dof, check_limits=False)
+    np.testing.assert_array_equal(ur5.q([0] * ur5.dof), ur5.q(np.zeros(ur5.dof)))
+    state = ur5.at(np.full(ur5.dof, 0.1))
+    np.testing.assert_array_equal(ur5.q(state), ur5.q(np.full(ur5.dof, 0.1)))
 
 
 def test_a_masked_array_is_not_joint_values(ur5):
@@ -63,7 +69,7 @@ def test_a_float32_inf_in_a_dict_is_not_a_pose_of_nan():
     """Comparing np.float32(inf) with the 1e100 bound cast the bound to float32 inf."""
     r = kc.load("double_pendulum_continuous")
     joints = {"joint1": np.float32("inf"), "joint2": 0.0}
-    for _ in range(2):  # Pinocchio serving, then the compiled engine
+    for _ in range(2):  # the first call, then the kernels' memo of this layout
         with pytest.raises(ConfigurationError, match='joint "joint1" has value inf'):
             r.fk(joints)
         with pytest.raises(ConfigurationError, match='joint "joint1" has value inf'):
@@ -72,7 +78,6 @@ def test_a_float32_inf_in_a_dict_is_not_a_pose_of_nan():
         np.testing.assert_allclose(
             ok.matrices, r.fk({"joint1": 0.5, "joint2": 0.0}).matrices, atol=1e-7
         )
-        r.warm_up()
 
 
 def test_twists_and_jacobians_hold_finite_real_numbers():

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from kinechain import load
 from kinechain.errors import FrameNotFoundError, JointLimitError, JointNotFoundError
-from kinechain.robot.state import RobotState, at
+from kinechain.robot.state import RobotState
 from kinechain.transform import Transform
 from kinechain.verify import oracle
 
@@ -21,7 +21,7 @@ ORACLE_ATOL = 1e-12
 
 
 def test_poses_and_lookups_match_the_oracle(panda):
-    v = panda.random_values(np.random.default_rng(19))
+    v = panda.random_configuration(1, seed=np.random.default_rng(19))[0]
     state = panda.at(v)
     assert isinstance(state, RobotState)
     links = oracle.parse(panda.urdf.text).forward_kinematics(dict(zip(panda.joint_names, v)))
@@ -46,8 +46,8 @@ def test_floating_base_state():
     rng = np.random.default_rng(7)
     R = Rotation.random(random_state=rng).as_matrix()
     B = Transform(R, [0.2, -0.4, 0.3], to_frame="world", from_frame="base_link")
-    v = solo.random_values(rng)
-    state = at(solo, v, base_pose=B)
+    v = solo.random_configuration(1, seed=rng)[0]
+    state = solo.at(v, base_pose=B)
     assert state.base_frame == "world"
     assert state["base_link"].allclose(B, 1e-12)
     assert state["world"].allclose(Transform.identity("world"), 0.0)
@@ -58,7 +58,7 @@ def test_floating_base_state():
 
 
 def test_values_used_are_a_frozen_copy(panda):
-    v = panda.random_values(np.random.default_rng(2))
+    v = panda.random_configuration(1, seed=np.random.default_rng(2))[0]
     state = panda.at(v)
     v[0] = 0.0  # the caller's array changes afterwards ...
     assert state.values[0] != 0.0  # ... the state does not
@@ -92,7 +92,7 @@ def test_errors_are_those_of_fk(panda):
 
 
 def test_pickles_by_value(panda):
-    state = panda.at(panda.random_values(np.random.default_rng(4)))
+    state = panda.at(panda.random_configuration(1, seed=np.random.default_rng(4))[0])
     twin = pickle.loads(pickle.dumps(state))
     np.testing.assert_array_equal(twin.matrices, state.matrices)
     np.testing.assert_array_equal(twin.values, state.values)
@@ -103,7 +103,7 @@ def test_pickles_by_value(panda):
 
 
 def test_one_state_shared_by_threads(panda):
-    state = panda.at(panda.random_values(np.random.default_rng(8)))
+    state = panda.at(panda.random_configuration(1, seed=np.random.default_rng(8))[0])
     pairs = [(a, b) for a in panda.frame_names for b in panda.frame_names]
     expected = [state.transform(a, b).matrix.copy() for a, b in pairs]
     wrong: list[int] = []
@@ -126,7 +126,7 @@ def test_kept_products_repeat_the_first_answer_and_are_bounded(panda, monkeypatc
     from kinechain.robot import state as state_module
 
     monkeypatch.setattr(state_module, "PRODUCTS_KEPT", 5)
-    v = panda.random_values(np.random.default_rng(21))
+    v = panda.random_configuration(1, seed=np.random.default_rng(21))[0]
     state = panda.at(v)
     size = len(pickle.dumps(state))
     moving = [n for n in panda.frame_names if n != panda.base_frame]

@@ -44,11 +44,11 @@ def _tasks(seed: int) -> list[tuple[Callable[[], Any], np.ndarray]]:
     panda, solo, ur5 = load("panda"), load("solo12"), load("ur5_camera")
     calls: list[Callable[[], Any]] = []
     for _ in range(CALLS_PER_KIND):
-        qp = panda.random_values(rng)
+        qp = panda.random_configuration(1, seed=rng)[0]
         qd = panda.random_configuration(rng)
         qs = solo.random_configuration(rng)
         Bs = _base_pose(solo, rng)
-        qu = ur5.random_values(rng)
+        qu = ur5.random_configuration(1, seed=rng)[0]
         pts = rng.uniform(-1, 1, (5, 3)) + (0, 0, 2)
         calls += [
             lambda q=qp: panda.fk(q).matrices,
@@ -108,7 +108,7 @@ def test_shared_robots_give_serial_results_from_eight_threads():
 def test_attach_sensor_while_other_threads_compute():
     robot = load("panda")
     rng = np.random.default_rng(3)
-    configs = [robot.random_values(rng) for _ in range(64)]
+    configs = [robot.random_configuration(1, seed=rng)[0] for _ in range(64)]
     links = robot.link_names
     expected = [robot.fk(q).matrices[: len(links)].copy() for q in configs]
     expected_rel = [robot.transform("panda_hand", "panda_link2", q).matrix for q in configs]
@@ -199,5 +199,5 @@ def test_racing_attachers_of_one_name_get_one_sensor_and_sensor_errors():
     assert all(w == 1 for w in wins.values()), wins
     assert robot.frame_names[-len(names) :] == tuple(names)
     assert len(set(robot.frame_names)) == len(robot.frame_names)
-    pin_names = [f.name for f in robot.model.frames]
+    pin_names = [f.name for f in robot.layout.model.frames]
     assert all(pin_names.count(n) == 1 for n in names)

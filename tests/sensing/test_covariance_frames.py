@@ -134,7 +134,7 @@ def test_resolve_batch_uses_its_base_poses():
     rng = np.random.default_rng(2)
     names = robot.joint_names
     n = 5
-    lo, hi = robot.sampling_bounds()
+    lo, hi = robot.layout.sampling_bounds()
     Q = rng.uniform(lo, hi, (n, robot.dof))
     poses = np.stack(
         [

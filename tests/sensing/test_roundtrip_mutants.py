@@ -23,7 +23,7 @@ def _single_row_epsilon(robot, p, q) -> float:
 def case():
     robot = load("ur5_camera")
     rng = np.random.default_rng(21)
-    Q = robot.random_values(rng, N)
+    Q = robot.random_configuration(N, seed=rng)
     p = rng.uniform(-1.0, 1.0, size=(N, 3))  # robot scale: round trips to ~1e-16 m
     far = rng.uniform(-1.0, 1.0, size=3) * 1e12  # ulp(1e12 m) ~ 1.2e-4 m
     return robot, Q, p, far

@@ -376,7 +376,7 @@ def test_resolve_batch_each_detection_with_its_own_configuration():
     robot = load("ur5_camera")
     rng = np.random.default_rng(5)
     n = 500
-    Q = robot.random_values(rng, n)
+    Q = robot.random_configuration(n, seed=rng)
     p = rng.uniform(-0.3, 0.3, (n, 3)) + [0, 0, 0.6]
     res = robot.resolve_batch(p, Q, sensor="wrist_camera")
     assert res.points.shape == (n, 3) and res.trusted and res.round_trip_error < 1e-12

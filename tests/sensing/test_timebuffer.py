@@ -327,7 +327,7 @@ def test_per_point_stamps_ur5_against_the_oracle(ur5):
     rng = np.random.default_rng(21)
     q0 = ur5.values(ur5.random_configuration(rng))
     w = rng.uniform(-0.5, 0.5, size=ur5.dof)  # rad/s
-    lo, hi = ur5.sampling_bounds()
+    lo, hi = ur5.layout.sampling_bounds()
     q0 = np.clip(q0, lo + 1.0, hi - 1.0)
     buf = StateBuffer(ur5)
     for k in range(51):  # 50 Hz over [0, 1] s
@@ -478,7 +478,7 @@ def test_one_writer_many_readers_are_exact():
 
     robot = load("panda")
     K, window, readers, queries = 20_000, 4.0, 4, 400
-    V = robot.random_values(np.random.default_rng(21), K)
+    V = robot.random_configuration(K, seed=np.random.default_rng(21))
     buf = StateBuffer(robot, window=window)
     added = [0]
     for k in range(12):
@@ -539,7 +539,7 @@ def test_one_writer_many_readers_are_exact():
 def test_add_copies_the_callers_array(arm):
     robot = load("panda")
     buf = StateBuffer(robot)
-    q = robot.random_values(np.random.default_rng(3))
+    q = robot.random_configuration(1, seed=np.random.default_rng(3))[0]
     kept = q.copy()
     buf.add(1.0, q)
     assert q.flags.writeable  # the caller's array and its flags are untouched
@@ -591,7 +591,7 @@ def test_stamp_arrays_validated(arm):
 def test_joint_values_must_be_real(arm):
     robot = load("panda")
     buf = StateBuffer(robot)
-    q = robot.random_values(np.random.default_rng(4))
+    q = robot.random_configuration(1, seed=np.random.default_rng(4))[0]
     with pytest.raises(ConfigurationError, match="complex"):
         buf.add(0.0, q + 0.5j)
     with pytest.raises(ConfigurationError, match="booleans"):
@@ -612,7 +612,7 @@ def test_state_buffer_pickles_and_deep_copies():
     rng = np.random.default_rng(6)
     for k in range(8):
         pose = _pose(_rz(0.1 * k), [0.2 * k, 0.0, 0.0], frm=buf.robot.base_frame)
-        buf.add(0.5 * k, buf.robot.random_values(rng), base_pose=pose)
+        buf.add(0.5 * k, buf.robot.random_configuration(1, seed=rng)[0], base_pose=pose)
     stamps = [0.0, 0.3, 1.75, 3.5]
     want = [buf.configuration_at(s) for s in stamps]
     p = np.array([[0.1, 0.2, 0.3]] * len(stamps))
@@ -627,7 +627,11 @@ def test_state_buffer_pickles_and_deep_copies():
             assert not got.values.flags.writeable
         r2 = other.robot.resolve(p, sensor="cam", stamp=stamps, buffer=other, target="odom")
         np.testing.assert_array_equal(r2.points, res.points)
-        other.add(4.0, other.robot.random_values(rng), base_pose=_pose(np.eye(3), [0, 0, 0]))
+        other.add(
+            4.0,
+            other.robot.random_configuration(1, seed=rng)[0],
+            base_pose=_pose(np.eye(3), [0, 0, 0]),
+        )
         assert len(buf) == 8  # the copy is independent
     st = want[1]
     for back in (pickle.loads(pickle.dumps(st)), copy.deepcopy(st)):

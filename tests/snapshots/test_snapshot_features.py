@@ -31,6 +31,7 @@ from kinechain.cli import main
 from kinechain.errors import JointLimitError, OutputPathError, URDFError
 from kinechain.loading import load
 from kinechain.sensing.cameras import CameraIntrinsics
+from kinechain.snapshots.legend import display_name
 from kinechain.snapshots.mesh_objects import without_elements
 from kinechain.snapshots.page import snapshot
 from kinechain.transform import Transform
@@ -368,10 +369,12 @@ def test_without_elements_cuts_only_the_named_elements():
 def test_path_keyword_alone_draws_the_neutral_configuration(panda, tmp_path):
     snap = kinechain.snapshot(panda, path=tmp_path / "n.html", meshes="shapes")
     assert snap.path == (tmp_path / "n.html").absolute()
-    assert facts(snap.path)["joints"] == pytest.approx(panda.neutral())
+    assert facts(snap.path)["joints"] == pytest.approx(dict(panda.at().joints))
     # the call the issue reports: the page path given where the joints go
     snap = kinechain.snapshot(panda, str(tmp_path / "p.html"), meshes="shapes")
-    assert snap.path.is_file() and facts(snap.path)["joints"] == pytest.approx(panda.neutral())
+    assert snap.path.is_file() and facts(snap.path)["joints"] == pytest.approx(
+        dict(panda.at().joints)
+    )
     snap = snapshot(panda, {"panda_joint1": 0.3}, tmp_path / "q.html", meshes="shapes")
     assert facts(snap.path)["joints"]["panda_joint1"] == 0.3  # positional form still works
 
@@ -401,7 +404,7 @@ def test_title_uses_the_display_name_and_legend_names_the_base_frame(tmp_path):
     urdf = tmp_path / "r2d2.urdf"
     urdf.write_text(MALFORMED.replace('name="racecar"', 'name="physics"'))
     robot = load(str(urdf))
-    assert robot.name == "physics" and robot.display_name == "r2d2"
+    assert robot.name == "physics" and display_name(robot) == "r2d2"
     page = snapshot(robot, None, urdf.with_suffix(".html"), meshes="shapes").path.read_text()
     assert "<title>r2d2 - kinechain snapshot</title>" in page
     head = page.split("var commands = [")[0]

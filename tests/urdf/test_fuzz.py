@@ -1008,11 +1008,11 @@ def compare_fk(
     multi = {
         n: robot.joints[n].type for n in robot.joint_names if robot.joints[n].type not in MOVING
     }
-    model = robot.model
+    model = robot.layout.model
     for k in range(samples):
-        v = robot.random_values(rng)
+        v = robot.random_configuration(1, seed=rng)[0]
         scalar = {n: float(x) for n, x in zip(robot.joint_names, v) if n not in multi}
-        base = _random_pose(rng) if robot.floating_base else None
+        base = _random_pose(rng) if robot.layout.floating_base else None
         wanted: dict[str, Any] = dict(scalar)
         if k == 0:
             poses = robot.fk(scalar, base_pose=base, check_limits=False)
@@ -1051,7 +1051,7 @@ def compare_fk(
                 raise PropertyViolation(
                     f'link "{link}": Pinocchio and the oracle differ by {te:.3g} m, {re:.3g} rad '
                     f"(tolerance {tol_t:.3g} m, {CHECK_ROTATION_TOLERANCE_RAD:g} rad) at joints "
-                    f"{wanted} (floating_base={robot.floating_base})"
+                    f"{wanted} (floating_base={robot.layout.floating_base})"
                 )
         if k == 0 and run_check and (not multi or known_bugs) and scale <= 1e4 and not overflow:
             report = check(robot, samples=1, seed=seed)

@@ -117,7 +117,7 @@ def test_every_registry_state_validates_or_warns():
 def test_kinova_arm_up_is_outside_its_limits_a_warning_not_a_clamp():
     robot = kc.load("kinova")
     srdf = read_srdf(find_srdf(robot.entry.urdf))
-    confs, warnings = named_configurations(srdf, robot.joint_names, limits=robot.limits)
+    confs, warnings = named_configurations(srdf, robot.joint_names, limits=robot.layout.limits)
     assert confs["arm_up"]["j2s6s200_joint_3"] == -1.5707  # kept as written
     (w,) = warnings
     assert 'kinova.srdf:19: state "arm_up": joint "j2s6s200_joint_3" = -1.5707' in w
@@ -134,17 +134,17 @@ def test_states_agree_with_pinocchios_srdf_reader():
         if robot is None:
             continue
         srdf = read_srdf(path)
-        confs, _ = named_configurations(srdf, robot.joint_names, robot.mimic_joint_names)
-        model = pin.Model(robot.model)
+        confs, _ = named_configurations(srdf, robot.joint_names, robot.layout.mimic_joint_names)
+        model = pin.Model(robot.layout.model)
         pin.loadReferenceConfigurations(model, str(path), False)
         # Pinocchio (built without mimics) leaves mimic followers where the SRDF puts
         # them; kinechain derives them from their leader: compare independent joints.
         idx = [i for n in robot.joint_names for i in _q_indices(model, n)]
-        if robot.floating_base:
+        if robot.layout.floating_base:
             idx = list(range(7)) + idx
         for state, values in confs.items():
             q_pin = np.asarray(model.referenceConfigurations[state])
-            T = base_pose(srdf, state) if robot.floating_base else None
+            T = base_pose(srdf, state) if robot.layout.floating_base else None
             q = robot.q(values, base_pose=T, check_limits=False)
             np.testing.assert_allclose(q[idx], q_pin[idx], rtol=0, atol=1e-12)
             compared += 1

@@ -146,7 +146,10 @@ def test_cube_lower_above_upper_means_no_limit() -> None:
         for line, name in ((10, "x_joint"), (17, "y_joint"))
     )
     robot = kc.load(CUBE_NO_ROTATION)
-    assert robot.limits == {"x_joint": (-math.inf, math.inf), "y_joint": (-math.inf, math.inf)}
+    assert robot.layout.limits == {
+        "x_joint": (-math.inf, math.inf),
+        "y_joint": (-math.inf, math.inf),
+    }
     # 7 m and -3 m: outside both [1, -1] readings, checked (check_limits defaults to True)
     poses = agree(CUBE_NO_ROTATION, {"x_joint": 7.0, "y_joint": -3.0})
     np.testing.assert_allclose(poses["cube"], pose(np.eye(3), (7.0, -3.0, 0.5)), atol=ATOL)
@@ -238,8 +241,8 @@ def test_revolute_limit_without_lower_and_upper_is_unlimited() -> None:
         "limit it",
     )
     robot = kc.load(MINITAUR)
-    assert robot.limits["motor_front_leftL_joint"] == (-math.inf, math.inf)
-    assert robot.limits["knee_front_leftL_link"] == (0.0, 0.5)
+    assert robot.layout.limits["motor_front_leftL_joint"] == (-math.inf, math.inf)
+    assert robot.layout.limits["knee_front_leftL_link"] == (0.0, 0.5)
     a, b = 2.5, 0.25
     poses = agree(MINITAUR, {"motor_front_leftL_joint": a, "knee_front_leftL_link": b})
     # by hand: about y, Ry(a) Ry(b) = Ry(a + b); the knee sits 0.1 m down the motor's -z

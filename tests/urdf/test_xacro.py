@@ -62,7 +62,7 @@ def test_demo_expands_loads_and_matches_the_hand_computed_pose():
     assert not looks_like_xacro(exp.text)
     robot = kc.load(exp.text)
     assert robot.joint_names == ("left_shoulder_joint", "left_elbow_joint")
-    assert robot.limits["left_shoulder_joint"] == (-math.pi / 2, math.pi / 2)  # ${-pi/2}
+    assert robot.layout.limits["left_shoulder_joint"] == (-math.pi / 2, math.pi / 2)  # ${-pi/2}
     assert robot.joints["left_elbow_joint"].upper == 2.5
     assert kc.check(robot).passed
     for q1, q2 in [(0.0, 0.0), (0.4, -1.1), (-1.2, 2.3)]:

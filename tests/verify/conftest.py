@@ -22,7 +22,7 @@ def pinocchio_jacobian(
     swap_frames: bool = False,
     drop_multipliers: bool = False,
 ) -> Callable[..., np.ndarray]:
-    """A ``check(..., jacobian=...)`` function: Pinocchio's frame Jacobian of ``robot.model``
+    """A ``check(..., jacobian=...)`` function: Pinocchio's frame Jacobian of ``robot.layout.model``
     at ``robot.q(...)``, mimic followers folded into their leaders by the URDF multipliers
     (read from the XML by the oracle's parser), the free-flyer's six columns first.
 
@@ -31,7 +31,7 @@ def pinocchio_jacobian(
     ``drop_multipliers`` folds every follower with multiplier 1.
     """
     pin = pytest.importorskip("pinocchio")
-    model = robot.model
+    model = robot.layout.model
     data = model.createData()
     tree = parse(robot.urdf.text)
     followers: dict[str, list[tuple[str, float]]] = {}
@@ -61,7 +61,7 @@ def pinocchio_jacobian(
         reference = pin.LOCAL if body else pin.LOCAL_WORLD_ALIGNED
         fid = model.getFrameId(frame, pin.BODY)
         J = pin.computeFrameJacobian(model, data, q, fid, reference).reshape(6, model.nv)
-        columns = [J[:, :6]] if robot.floating_base else []
+        columns = [J[:, :6]] if robot.layout.floating_base else []
         for name in robot.joint_names:
             column = J[:, idx_v(name)].copy()
             for follower, multiplier in followers.get(name, ()):

@@ -44,13 +44,18 @@ def test_every_registry_robot_passes_the_jacobian_check(name):
 
 
 @pytest.mark.parametrize("name", sorted(set(registry()) - UNLOADABLE))
-def test_the_compiled_engine_passes_the_oracle_check_too(name):
-    """After ``warm_up`` the one-call kernels serve ``fk`` and ``jacobian``: the same check."""
+def test_both_paths_pass_the_oracle_check_and_are_reported(name):
+    """The kernels (``fk``, ``jacobian``) and the Pinocchio reference, each against the oracle."""
     robot = load(name)
-    robot.warm_up()
     report = check(robot, samples=1, seed=17, jacobians=True)
     assert report.passed, (report.worst_link, report.worst_jacobian_link)
     assert report.max_jacobian_error <= CHECK_JACOBIAN_TOLERANCE
+    assert set(report.paths) == {"compiled", "pinocchio"}
+    for errors in report.paths.values():
+        assert errors["max_translation_error"] <= report.max_translation_error
+        assert errors["max_jacobian_error"] <= report.max_jacobian_error
+    worst = max(e["max_jacobian_error"] for e in report.paths.values())
+    assert worst == report.max_jacobian_error  # the report's maximum is the worse path's
 
 
 def test_without_jacobians_nothing_is_reported():
@@ -159,7 +164,7 @@ def finite_difference_jacobian(robot, tree, frame, joints, base):
     floating base first the six base coordinates: a body twist of the root link
     (``T_base @ exp(+-h e_k)``, linear then angular)."""
     columns = []
-    if robot.floating_base:
+    if robot.layout.floating_base:
         for k in range(6):
 
             def moved(sign, k=k):
@@ -193,11 +198,11 @@ def test_robot_and_oracle_jacobians_match_central_differences(name):
     robot = load(name)
     tree = oracle_tree(robot)
     rng = np.random.default_rng(21)
-    lo, hi = robot.sampling_bounds()
+    lo, hi = robot.layout.sampling_bounds()
     # stay inside the limits by more than the step, so that +-h is still a valid value
     joints = dict(zip(robot.joint_names, rng.uniform(lo + 1e-3, hi - 1e-3).tolist()))
     base = None
-    if robot.floating_base:
+    if robot.layout.floating_base:
         base = np.eye(4)
         base[:3, :3] = Rotation.random(random_state=rng).as_matrix()
         base[:3, 3] = (0.3, -0.2, 0.5)
@@ -206,7 +211,7 @@ def test_robot_and_oracle_jacobians_match_central_differences(name):
         if base is not None
         else None
     )
-    kw = {"include_base": robot.floating_base}
+    kw = {"include_base": robot.layout.floating_base}
     poses = tree.forward_kinematics(joints, root_pose=base)
     worst = 0.0
     for link in robot.link_names:

@@ -19,7 +19,7 @@ as the three motions it is, ``PX``, ``PY`` then ``RZ`` in its (turned) joint fra
 
 A planar joint takes three values, its coordinates (:data:`PLANAR_COORDINATES`): each
 is presented as the one-value joint type it moves like (``x``, ``y``: prismatic [m];
-``yaw``: continuous [rad]); :mod:`kinechain.robot.planar` says how the plane is placed.
+``yaw``: continuous [rad]); :mod:`kinechain.layout.planar` says how the plane is placed.
 
 To add a joint type: add its row here (and its per-kind code in the kernel and its
 motion in the oracle, which keeps its own table by design).

@@ -1,6 +1,6 @@
 """One joint value, checked: what is a real number, a planar joint's three values.
 
-Shared by :class:`~kinechain.robot.configuration.ConfigurationMap` (every joint value a
+Shared by :class:`~kinechain.layout.configuration.ConfigurationMap` (every joint value a
 user gives passes here on the full path) and its messages.
 """
 

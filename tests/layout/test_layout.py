@@ -12,8 +12,7 @@ import pinocchio as pin
 import pytest
 
 from kinechain.errors import FrameNotFoundError, SensorError, URDFError
-from kinechain.loading import load
-from kinechain.robot.joint_types import (
+from kinechain.layout.joint_types import (
     AXIS_OF_KIND,
     FREE,
     JOINT_TYPES,
@@ -29,7 +28,8 @@ from kinechain.robot.joint_types import (
     SHORTNAME_KIND,
     SUPPORTED_JOINT_TYPES,
 )
-from kinechain.robot.layout import FrameSlot, JointSlot, RobotLayout
+from kinechain.layout.robot_layout import FrameSlot, JointSlot, RobotLayout
+from kinechain.loading import load
 from kinechain.robot.registry import registry
 from kinechain.transform import Transform
 
@@ -54,7 +54,7 @@ def test_panda_joint_slots_match_pinocchio_and_the_urdf_mimic():
     assert isinstance(layout, RobotLayout) and layout is robot.layout
     assert layout.joint_names == robot.joint_names and layout.dof == 8
     assert layout.mimic_joint_names == ("panda_finger_joint2",)
-    model = robot.model
+    model = robot.layout.model
     for name, slot in layout.joints.items():
         assert isinstance(slot, JointSlot)
         jid = model.getJointId(name)
@@ -70,14 +70,14 @@ def test_panda_joint_slots_match_pinocchio_and_the_urdf_mimic():
     assert (finger.lower, finger.upper) == (0.0, 0.04)
     j4 = layout.joints["panda_joint4"]
     assert (j4.lower, j4.upper) == (-3.0718, -0.0698) and not j4.mimic
-    np.testing.assert_array_equal(layout.neutral, list(robot.neutral().values()))
+    np.testing.assert_array_equal(layout.neutral, list(dict(robot.at().joints).values()))
     assert layout.neutral[3] == pytest.approx((-3.0718 - 0.0698) / 2, abs=1e-15)
 
 
 def test_frame_slots_are_pinocchio_frames_and_read_only(panda):
     layout = panda.layout
     assert layout.frame_names == panda.frame_names and len(layout.frames) == len(layout.frame_names)
-    model = panda.model
+    model = panda.layout.model
     for k, slot in enumerate(layout.frames):
         assert isinstance(slot, FrameSlot) and layout.index(slot.name) == k
         frame = model.frames[slot.pin_frame_id]
@@ -110,14 +110,14 @@ def test_velocity_map_is_pinocchios_difference_per_unit_joint_rate(name):
     # independent of how the map is built: pin.difference of q at v and v + h e_k
     robot = load(name)
     M = robot.layout.velocity_map
-    assert M.shape == (robot.model.nv, robot.dof)
-    v0 = robot.random_values(np.random.default_rng(0))
+    assert M.shape == (robot.layout.model.nv, robot.dof)
+    v0 = robot.random_configuration(1, seed=np.random.default_rng(0))[0]
     for k in range(robot.dof):
         dv = np.zeros(robot.dof)
         dv[k] = FD_STEP
-        q0 = robot.q_from_values(v0)
-        q1 = robot.q_from_values(v0 + dv)
-        col = pin.difference(robot.model, q0, q1) / FD_STEP
+        q0 = robot.q(v0, check_limits=False)
+        q1 = robot.q(v0 + dv, check_limits=False)
+        col = pin.difference(robot.layout.model, q0, q1) / FD_STEP
         np.testing.assert_allclose(col, M[:, k], atol=FD_TOL)
 
 
@@ -162,10 +162,10 @@ def test_sensor_records_survive_pickling_by_value(arm):
 
 
 def test_each_thread_has_its_own_pinocchio_data(panda):
-    mine = panda.pinocchio_data()
-    assert panda.pinocchio_data() is mine
+    mine = panda.layout.pinocchio_data()
+    assert panda.layout.pinocchio_data() is mine
     seen = []
-    t = threading.Thread(target=lambda: seen.append(panda.pinocchio_data()))
+    t = threading.Thread(target=lambda: seen.append(panda.layout.pinocchio_data()))
     t.start()
     t.join()
     assert seen[0] is not mine and isinstance(seen[0], pin.Data)
@@ -197,11 +197,11 @@ def test_every_registry_joint_is_in_the_table_with_pinocchios_sizes():
         except URDFError:  # the two documented failures (test_model)
             continue
         for slot in robot.layout.joints.values():
-            jm = robot.model.joints[slot.pin_id]
+            jm = robot.layout.model.joints[slot.pin_id]
             short = jm.shortname()
             assert short in JOINT_TYPES[slot.type].pinocchio_models, (name, slot.name, short)
             assert (jm.nq, jm.nv) == (JOINT_TYPES[slot.type].nq, JOINT_TYPES[slot.type].nv)
             seen.add(short)
-        if robot.floating_base:
-            assert robot.model.joints[1].shortname() in SHORTNAME_KIND
+        if robot.layout.floating_base:
+            assert robot.layout.model.joints[1].shortname() in SHORTNAME_KIND
     assert {"JointModelRZ", "JointModelRUBZ", "JointModelPY"} <= seen

@@ -3,7 +3,7 @@
 A URDF planar joint moves its child in the plane through the joint origin whose normal is
 the joint's unit ``<axis>`` n (in the joint frame, after ``<origin>``; the URDF default
 (1, 0, 0) when absent): two translations in the plane and a rotation about n. kinechain
-gives it three values, in this order (:data:`~kinechain.robot.joint_types.PLANAR_COORDINATES`):
+gives it three values, in this order (:data:`~kinechain.layout.joint_types.PLANAR_COORDINATES`):
 
 * ``NAME:x`` [m] and ``NAME:y`` [m]: the translation ``x u + y v`` along the plane's axes;
 * ``NAME:yaw`` [rad]: the rotation about n (unlimited, and wrapping, like a continuous joint),
@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from kinechain.robot.joint_types import PLANAR_COORDINATES, value_names
+from kinechain.layout.joint_types import PLANAR_COORDINATES, value_names
 
 __all__ = ["plane_rotation", "orient_planar_joints", "planar_slot_fields", "turn_planar_columns"]
 

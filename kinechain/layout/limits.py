@@ -8,7 +8,6 @@ without limits are unlimited (``-inf``, ``inf``). A value is accepted up to
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
@@ -17,8 +16,15 @@ import numpy as np
 
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ConfigurationError, JointLimitError
-from kinechain.robot.joint_types import JOINT_TYPES
-from kinechain.robot.layout import RobotLayout, frozen
+from kinechain.layout.joint_types import JOINT_TYPES
+from kinechain.layout.robot_layout import RobotLayout, frozen
+from kinechain.layout.sampling import (
+    UNBOUNDED_ANGLE,
+    UNBOUNDED_LENGTH_M,
+    WIDE_ANGLE_SPAN,
+    WIDE_LENGTH_SPAN_M,
+    sampling_bounds,
+)
 
 __all__ = [
     "LIMIT_SLACK",
@@ -32,43 +38,6 @@ __all__ = [
 
 #: Joint values this far outside a URDF limit are still accepted [rad or m].
 LIMIT_SLACK = 1e-9
-
-#: Sampling half-range for joints without finite limits, or with absurdly wide ones
-#: (:data:`WIDE_ANGLE_SPAN`, :data:`WIDE_LENGTH_SPAN_M`): one turn for angles [rad], a
-#: metre either way for lengths [m].
-UNBOUNDED_ANGLE = math.pi
-UNBOUNDED_LENGTH_M = 1.0
-
-#: An angle joint whose limits span more than this is sampled over one turn
-#: (``2 UNBOUNDED_ANGLE``) inside its limits [rad]: four turns, wider than any registry
-#: robot's real limits (anymal's +-9.42, solo's +-10 rad), far narrower than the +-1e16 rad
-#: that iris's rotors write for "unlimited".
-WIDE_ANGLE_SPAN = 8 * math.pi
-
-#: A length joint whose limits span more than this is sampled over ``2 UNBOUNDED_LENGTH_M``
-#: inside its limits [m].
-WIDE_LENGTH_SPAN_M = 100.0
-
-
-def sampling_bounds(
-    lower: np.ndarray, upper: np.ndarray, units: tuple[str, ...]
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(lower, upper)`` to sample uniformly from, read-only, (dof,) [rad or m]: the limits,
-    except for a joint without finite limits or with limits wider than
-    :data:`WIDE_ANGLE_SPAN` / :data:`WIDE_LENGTH_SPAN_M`, sampled over a window of
-    ``2 UNBOUNDED_ANGLE`` (one turn) or ``2 UNBOUNDED_LENGTH_M`` inside its limits, as
-    nearly centred on 0 as they allow (``[-pi, pi]`` for an unlimited joint)."""
-    metres = np.array([u == "m" for u in units], bool).reshape(-1)
-    half = np.where(metres, UNBOUNDED_LENGTH_M, UNBOUNDED_ANGLE)
-    with np.errstate(invalid="ignore"):  # inf - inf for an unlimited joint: NaN, not wide
-        span = upper - lower
-    wide = ~(span <= np.where(metres, WIDE_LENGTH_SPAN_M, WIDE_ANGLE_SPAN))  # NaN too
-    start = np.clip(-half, np.where(np.isfinite(lower), lower, -np.inf), upper - 2 * half)
-    start = np.where(np.isfinite(start), start, -half)
-    return (
-        frozen(np.where(wide, start, lower).astype(float)),
-        frozen(np.where(wide, start + 2 * half, upper).astype(float)),
-    )
 
 
 class LimitCheck:

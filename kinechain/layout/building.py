@@ -7,7 +7,7 @@ mimic joints as ordinary joints and kinechain derives their values itself, which
 presents the URDF's semantics for every mimic relation (and works on Pinocchio
 versions without mimic support). Pinocchio's planar joint ignores the URDF axis, so each
 planar joint's frame is turned to the URDF's plane once the model is built
-(:mod:`kinechain.robot.planar`). Whatever Pinocchio prints goes into the error
+(:mod:`kinechain.layout.planar`). Whatever Pinocchio prints goes into the error
 message, never to the user's terminal.
 """
 
@@ -22,8 +22,8 @@ import pinocchio as pin
 
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import RobotLoadError, URDFError
-from kinechain.robot.joint_types import SUPPORTED_JOINT_TYPES, value_names
-from kinechain.robot.planar import orient_planar_joints
+from kinechain.layout.joint_types import SUPPORTED_JOINT_TYPES, value_names
+from kinechain.layout.planar import orient_planar_joints
 from kinechain.urdf.reader import UrdfRobot
 
 __all__ = ["captured_stderr", "check_for_pinocchio", "build_model", "RESERVED_NAMES"]

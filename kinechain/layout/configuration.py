@@ -31,16 +31,16 @@ import pinocchio as pin
 
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ConfigurationError, FrameMismatchError, JointNotFoundError, ShapeError
-from kinechain.robot.joint_types import JOINT_TYPES, value_names
-from kinechain.robot.joint_values import (
+from kinechain.layout.joint_types import JOINT_TYPES, value_names
+from kinechain.layout.joint_values import (
     PLAIN_REALS,
     not_real,
     planar_value,
     scalar_value,
     shape_of,
 )
-from kinechain.robot.layout import RobotLayout, frozen
-from kinechain.robot.limits import LimitCheck
+from kinechain.layout.limits import LimitCheck
+from kinechain.layout.robot_layout import RobotLayout, frozen
 from kinechain.transform import Transform
 from kinechain.urdf.reader import UrdfRobot
 
@@ -361,6 +361,17 @@ class ConfigurationMap:
                 f"{self.name} has a fixed base; load it with floating_base=True to set base_pose"
             )
         return q
+
+    def base_row(self, base_pose: Any) -> np.ndarray | None:
+        """``base_pose`` as the kernels take it: ``None`` stays ``None`` (the identity), a
+        floating base's pose becomes :meth:`base_xyzquat`; a fixed base refuses one."""
+        if base_pose is None:
+            return None
+        if not self.layout.floating_base:
+            raise ConfigurationError(
+                f"{self.name} has a fixed base; load it with floating_base=True to set base_pose"
+            )
+        return self.base_xyzquat(base_pose)
 
     def base_xyzquat(self, base_pose: Any) -> np.ndarray:
         """``(x, y, z, qx, qy, qz, qw)`` of ``base_pose`` (``T_base_root``; None: identity)."""

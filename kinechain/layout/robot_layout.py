@@ -28,9 +28,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+import kinechain.layout.reference as reference
 from kinechain.errors import FrameNotFoundError, RobotLoadError
-from kinechain.robot.joint_types import JOINT_TYPES, value_names
-from kinechain.robot.planar import planar_slot_fields
+from kinechain.layout.joint_types import JOINT_TYPES, value_names
+from kinechain.layout.planar import planar_slot_fields
+from kinechain.layout.sampling import sampling_bounds
 from kinechain.urdf.reader import UrdfRobot
 
 __all__ = ["JointSlot", "FrameSlot", "RobotLayout", "build_layout", "frozen"]
@@ -129,7 +131,7 @@ class RobotLayout:
         velocity_map: (nv, dof): Pinocchio velocity ``v`` per unit rate of each joint value
             (mimic joints get their multiplier in their leader's column), read-only; a planar
             joint's block is the identity, which holds at yaw = 0 only (its ``(vx, vy)`` turn
-            with yaw: :func:`kinechain.robot.planar.turn_planar_columns`).
+            with yaw: :func:`kinechain.layout.planar.turn_planar_columns`).
         model: the ``pinocchio.Model`` with every frame (never mutated once shared).
         sensors: sensor name -> the sensor record, attach order (opaque here: the robot
             layer reads only ``name``, ``parent`` and ``T_parent_sensor``).
@@ -213,6 +215,34 @@ class RobotLayout:
         except AttributeError:
             data = self._local.data = self.model.createData()
             return data
+
+    @property
+    def limits(self) -> Mapping[str, tuple[float, float]]:
+        """``joint -> (lower, upper)`` [rad] or [m] of every independent joint (read-only);
+        ``(-inf, inf)`` where unlimited."""
+        pairs = zip(self.joint_names, self.lower.tolist(), self.upper.tolist())
+        return MappingProxyType({n: (lo, hi) for n, lo, hi in pairs})
+
+    def sampling_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` joint values are sampled from, (dof,) each [rad or m]: the
+        limits, and where a joint is unlimited or absurdly wide, one turn or 2 m inside
+        them (:func:`kinechain.layout.sampling.sampling_bounds`). Fresh, writeable copies."""
+        units = tuple(JOINT_TYPES[self.joints[n].type].unit for n in self.joint_names)
+        lo, hi = sampling_bounds(self.lower, self.upper, units)
+        return lo.copy(), hi.copy()
+
+    def reference_poses(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio's ``T_base_frame`` of every frame, (F, 4, 4) [m], at Pinocchio's ``q``
+        (the reference path: :func:`kinechain.layout.reference.frame_matrices`)."""
+        return reference.frame_matrices(self, q)
+
+    def reference_jacobian(
+        self, q: np.ndarray, frame: str, expressed_in: str, include_base: bool = False
+    ) -> np.ndarray:
+        """Pinocchio's geometric Jacobian of ``frame``'s origin in ``expressed_in``'s axes,
+        (6, dof) or with ``include_base`` (6, 6 + dof), at ``q`` (the reference path:
+        :func:`kinechain.layout.reference.frame_jacobian`)."""
+        return reference.frame_jacobian(self, q, frame, expressed_in, include_base)[0]
 
     # ----------------------------------------------------------------- new frames
     def with_frame(
