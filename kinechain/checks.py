@@ -57,13 +57,13 @@ V = TypeVar("V")
 REAL_KINDS = "iuf"
 
 
-def shown(value: Any, limit: int = 40) -> str:
+def shown(value: Any, limit: int = 60) -> str:
     """``repr(value)`` on one line, cut to about ``limit`` characters with its length (an int
     of thousands of digits, a long array), for messages."""
     text = " ".join(repr(value).split())
     if len(text) <= limit:
         return text
-    return f"{text[: limit // 2]}...{text[-8:]} ({len(text)} characters)"
+    return f"{text[: limit - 15]}...{text[-10:]} ({len(text)} characters)"
 
 
 def holds_bool(values: Any) -> bool:

@@ -235,7 +235,8 @@ def test_shown_cuts_long_values_and_keeps_short_ones():
     assert shown("abc") == "'abc'" and shown([1, 2]) == "[1, 2]"
     assert shown(np.array([[1, 2], [3, 4]])) == "array([[1, 2], [3, 4]])"  # one line
     text = shown(10**100)
-    assert text.endswith("(101 characters)") and len(text) < 60
+    assert text == f"{'1' + '0' * 44}...{'0' * 10} (101 characters)"
+    assert shown(10**100, 40) == f"{'1' + '0' * 24}...{'0' * 10} (101 characters)"
 
 
 def test_file_kind_names_what_is_not_a_regular_file(tmp_path):

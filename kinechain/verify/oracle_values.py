@@ -150,7 +150,7 @@ def real_array(value: object, what: str, kind: str = "a number") -> np.ndarray:
     string (never parsed), a bool (also in a list), a complex number, None, a ragged list."""
 
     def error(problem: str) -> ConfigurationError:
-        return ConfigurationError(f"{what} {shown(value, 60)} {problem}")
+        return ConfigurationError(f"{what} {shown(value)} {problem}")
 
     beyond = f"is beyond MAX_MAGNITUDE = {MAX_MAGNITUDE:g}; forward kinematics would overflow"
     try:
