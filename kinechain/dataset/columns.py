@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.checks import holds_bool
+from kinechain.checks import real_floats
 from kinechain.errors import ConfigurationError, KinechainError
 
 __all__ = [
@@ -148,12 +148,11 @@ def real_rows(seq: list[Any], what: str, width: int, index: Any = None) -> np.nd
     number, an int beyond float64 or a nested list is refused (:class:`ConfigurationError`)
     naming ``what``, the row and the entry; lengths are the caller's to check first."""
     try:
-        a = np.asarray(seq)
-    except (TypeError, ValueError):  # rows nesting lists unevenly
-        a = np.empty(0, dtype=object)
-    if a.dtype.kind in "fiu" and a.shape == (len(seq), width):
-        if not holds_bool(seq):
-            return np.array(a, dtype=np.float64)
+        a = real_floats(seq, what, ConfigurationError)
+    except ConfigurationError:  # named row by row below
+        a = None
+    if a is not None and a.shape == (len(seq), width):
+        return a
     out = np.empty((len(seq), width), np.float64)
     for r, row in enumerate(seq):
         items = row.tolist() if isinstance(row, np.ndarray) else row
