@@ -7,9 +7,10 @@ keyword, ``"snapshot: covariance"``, ...) and what would be valid. None converts
 strings are never parsed as numbers, booleans are not 0 and 1, a complex number is not its
 real part, an int beyond float64 is not ``inf``, ``NaN`` is not a number to compute with.
 Inputs are never written: a converter returns a new value (or, where it says so, the
-caller's read-only view of it).
+caller's own array, for the caller not to write either).
 
-- real numbers: :func:`real_floats` (an array of any shape), :func:`real_scalar` (one),
+- real numbers: :func:`real_array` (an array of any shape, the one test of what is real
+  numbers), :func:`real_floats` (the same as a new float64 array), :func:`real_scalar` (one),
   :func:`bounded_float` (one, finite and within a bound), with :func:`holds_bool` and
   :func:`not_real` (the words for why a value is not real numbers);
 - whole numbers, flags and names: :func:`whole_number`, :func:`flag`, :func:`name_list`,
@@ -45,6 +46,7 @@ __all__ = [
     "not_real",
     "output_file",
     "path_text",
+    "real_array",
     "real_floats",
     "real_scalar",
     "shown",
@@ -55,6 +57,8 @@ V = TypeVar("V")
 
 #: numpy dtype kinds that are real numbers: signed and unsigned integers, floats.
 REAL_KINDS = "iuf"
+#: What an array of another dtype kind holds, for messages.
+KIND_WORDS = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
 
 
 def shown(value: Any, limit: int = 60) -> str:
@@ -101,21 +105,45 @@ def not_real(value: Any) -> str:
     return f"dtype {a.dtype}"
 
 
-def real_floats(values: Any, what: str, error: type[Exception] = ShapeError) -> np.ndarray:
-    """``values`` as a new float64 array (never the caller's, so never written through):
-    ``error`` (ShapeError by default), naming ``what``, for anything that is not real
-    numbers: strings (never parsed), complex numbers (whose imaginary part a plain
-    conversion drops silently), booleans (also inside a list), objects (such as None or an
-    int beyond float64), ragged sequences. Shape and finiteness are the caller's to check."""
+def real_array(
+    values: Any, what: str, error: type[Exception] = ShapeError, want: str | None = None
+) -> np.ndarray:
+    """``values`` as an array of real numbers (an int or float dtype), not converted: it may
+    be the caller's own array (never write to it). Refused with ``error`` naming ``what``
+    (and ``want``, what is wanted, e.g. ``"shape (N, 7) in joint_names order"``): strings
+    (never parsed), complex numbers (whose imaginary part a conversion drops silently),
+    booleans (also inside a list), objects (such as None or an int beyond float64), ragged
+    sequences, masked arrays (their masked entries have no value). Shape and finiteness are
+    the caller's to check."""
+    context = "" if want is None else f", {want}"
+    if isinstance(values, np.ma.MaskedArray):  # np.asarray would read the masked entries
+        raise error(
+            f"{what} is a masked array{'' if want is None else f' ({want})'}; masked entries "
+            "have no value: pass values.filled(x), or only the rows you know"
+        )
     try:
         a = np.asarray(values)
     except (TypeError, ValueError) as exc:
-        raise error(f"{what} must be real numbers: {exc}") from None
+        start = "must be real numbers" if want is None else "must be numbers"
+        raise error(f"{what} {start}{context}: {exc}") from None
     if a.dtype.kind not in REAL_KINDS:
-        raise error(f"{what} must be real numbers (int or float), got dtype {a.dtype}")
+        if want is None:
+            raise error(f"{what} must be real numbers (int or float), got dtype {a.dtype}")
+        kind = KIND_WORDS.get(a.dtype.kind, f"{a.dtype} values")
+        fix = "; pass values.real if the imaginary parts are zero" if a.dtype.kind == "c" else ""
+        raise error(
+            f"{what} must be real numbers (int or float){context}; got {kind} (dtype {a.dtype})"
+            f"{fix}"
+        )
     if not isinstance(values, np.ndarray) and holds_bool(values):
         raise error(f"{what} must be real numbers, not True/False")
-    return np.array(a, dtype=np.float64)
+    return a
+
+
+def real_floats(values: Any, what: str, error: type[Exception] = ShapeError) -> np.ndarray:
+    """:func:`real_array` as a new float64 array (never the caller's, so never written
+    through)."""
+    return np.array(real_array(values, what, error), dtype=np.float64)
 
 
 def real_scalar(value: Any, what: str, error: type[Exception] = ShapeError) -> float:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import re
 from decimal import Decimal
 from fractions import Fraction
 
@@ -25,6 +26,7 @@ from kinechain.checks import (
     not_real,
     output_file,
     path_text,
+    real_array,
     real_floats,
     real_scalar,
     shown,
@@ -273,3 +275,33 @@ def test_lookup_finds_a_name_or_suggests_the_nearest():
     assert info.value.name == "panda_hnd" and info.value.choices == ("panda_hand", "panda_link8")
     with pytest.raises(FrameNotFoundError, match='^Link "\\[1\\]" is not a link of panda'):
         lookup(table, [1], FrameNotFoundError, "panda", table, "link")  # unhashable: not found
+
+
+def test_real_array_returns_a_real_ndarray_itself_and_names_what_is_wanted():
+    a = np.arange(3.0)
+    a.flags.writeable = False
+    assert real_array(a, "a") is a and not a.flags.writeable
+    assert real_array([1, 2], "a").dtype.kind == "i"  # not converted
+    want = "shape (N, 7) in joint_names order"
+    with pytest.raises(ConfigurationError) as info:
+        real_array(np.zeros(2, complex), "panda: Q", ConfigurationError, want)
+    assert str(info.value) == (
+        f"panda: Q must be real numbers (int or float), {want}; got complex numbers "
+        "(dtype complex128); pass values.real if the imaginary parts are zero"
+    )
+    for value, kind in ((np.zeros(2, bool), "booleans"), (np.array(["a"]), "strings")):
+        with pytest.raises(ConfigurationError, match=re.escape(f"{want}; got {kind} (dtype")):
+            real_array(value, "Q", ConfigurationError, want)
+    with pytest.raises(
+        ConfigurationError, match="^" + re.escape(f"Q must be numbers, {want}: setting an")
+    ):
+        real_array([[1, 2], [3]], "Q", ConfigurationError, want)
+
+
+def test_masked_arrays_are_refused_their_masked_entries_have_no_value():
+    m = np.ma.masked_array([1.0, 2.0], mask=[False, True])
+    for check in (real_array, real_floats, real_scalar):
+        with pytest.raises(ShapeError, match="^p is a masked array; masked entries have no"):
+            check(m, "p")
+    with pytest.raises(ShapeError, match=r"^Q is a masked array \(shape \(N, 2\)\); masked"):
+        real_array(m, "Q", ShapeError, "shape (N, 2)")
