@@ -11,8 +11,8 @@ caller's own array, for the caller not to write either).
 
 - real numbers: :func:`real_array` (an array of any shape, the one test of what is real
   numbers), :func:`real_floats` (the same as a new float64 array), :func:`real_scalar` (one),
-  :func:`bounded_float` (one, finite and within a bound), with :func:`holds_bool` and
-  :func:`not_real` (the words for why a value is not real numbers);
+  :func:`bounded_float` (one, finite and within a bound), with :func:`holds_bool`,
+  :func:`first_bool` and :func:`not_real` (the words for why a value is not real numbers);
 - whole numbers, flags and names: :func:`whole_number`, :func:`flag`, :func:`name_list`,
   :func:`lookup` (a name in a table, or the error that suggests the nearest names);
 - paths: :func:`path_text` (a ``str`` or ``os.PathLike`` naming a file), :func:`output_file`
@@ -39,6 +39,7 @@ __all__ = [
     "FILE_KINDS",
     "bounded_float",
     "file_kind",
+    "first_bool",
     "flag",
     "holds_bool",
     "lookup",
@@ -80,6 +81,18 @@ def holds_bool(values: Any) -> bool:
     return isinstance(values, np.ndarray) and values.dtype.kind == "b"
 
 
+def first_bool(values: Any) -> tuple[int, Any] | None:
+    """``(k, item)`` of the first ``bool`` or ``np.bool_`` in a regular (nested) list or
+    tuple, ``k`` its position in row-major order (as ``np.asarray`` lays it out), or None;
+    for a message naming the entry (an array is None: its dtype says it)."""
+    if isinstance(values, np.ndarray) or not isinstance(values, (list, tuple)):
+        return None
+    for k, x in enumerate(np.asarray(values, dtype=object).reshape(-1).tolist()):
+        if isinstance(x, (bool, np.bool_)):
+            return k, x
+    return None
+
+
 def not_real(value: Any) -> str:
     """What makes ``value`` not real numbers (or not one), in words for a message:
     ``"a complex number"``, ``"True/False"``, ``"a string"``, ``"an int beyond float64"``,
@@ -106,15 +119,20 @@ def not_real(value: Any) -> str:
 
 
 def real_array(
-    values: Any, what: str, error: type[Exception] = ShapeError, want: str | None = None
+    values: Any,
+    what: str,
+    error: type[Exception] = ShapeError,
+    want: str | None = None,
+    nested_bools: bool = True,
 ) -> np.ndarray:
     """``values`` as an array of real numbers (an int or float dtype), not converted: it may
     be the caller's own array (never write to it). Refused with ``error`` naming ``what``
     (and ``want``, what is wanted, e.g. ``"shape (N, 7) in joint_names order"``): strings
     (never parsed), complex numbers (whose imaginary part a conversion drops silently),
     booleans (also inside a list), objects (such as None or an int beyond float64), ragged
-    sequences, masked arrays (their masked entries have no value). Shape and finiteness are
-    the caller's to check."""
+    sequences, masked arrays (their masked entries have no value). ``nested_bools=False``
+    leaves a boolean inside a list of numbers to the caller, to name its entry
+    (:func:`first_bool`). Shape and finiteness are the caller's to check."""
     context = "" if want is None else f", {want}"
     if isinstance(values, np.ma.MaskedArray):  # np.asarray would read the masked entries
         raise error(
@@ -135,7 +153,7 @@ def real_array(
             f"{what} must be real numbers (int or float){context}; got {kind} (dtype {a.dtype})"
             f"{fix}"
         )
-    if not isinstance(values, np.ndarray) and holds_bool(values):
+    if nested_bools and not isinstance(values, np.ndarray) and holds_bool(values):
         raise error(f"{what} must be real numbers, not True/False")
     return a
 

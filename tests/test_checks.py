@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from kinechain.checks import (
     bounded_float,
     file_kind,
+    first_bool,
     flag,
     holds_bool,
     lookup,
@@ -305,3 +306,12 @@ def test_masked_arrays_are_refused_their_masked_entries_have_no_value():
             check(m, "p")
     with pytest.raises(ShapeError, match=r"^Q is a masked array \(shape \(N, 2\)\); masked"):
         real_array(m, "Q", ShapeError, "shape (N, 2)")
+
+
+def test_first_bool_names_the_entry_and_nested_bools_can_be_left_to_the_caller():
+    assert first_bool([[0.0, 1.0], [2.0, True]]) == (3, True)
+    assert first_bool([0.5, np.bool_(False)]) == (1, np.bool_(False))
+    assert first_bool([[0, 1], [2, 3]]) is None and first_bool(np.zeros(2, bool)) is None
+    assert real_array([[0.0, True]], "Q", nested_bools=False).tolist() == [[0.0, 1.0]]
+    with pytest.raises(ShapeError, match="^Q must be real numbers, not True/False$"):
+        real_array([[0.0, True]], "Q")

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+import kinechain.checks as checks
 import kinechain.constants as constants
 from kinechain.batch.plan import LayoutCache
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
@@ -35,10 +36,6 @@ __all__ = [
 
 #: Output dtypes the batch calls write.
 DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
-
-#: numpy dtype kinds accepted as joint values: signed and unsigned integers, floats.
-_REAL_KINDS = "iuf"
-_KIND_NAMES = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
 
 #: layout -> (lower, upper with LIMIT_SLACK, -MAX_MAGNITUDE, +MAX_MAGNITUDE) per joint.
 BOUNDS = LayoutCache()
@@ -75,42 +72,20 @@ def check_q(layout: RobotLayout, Q: Any, check_limits: bool, compiled: bool = Fa
 
 
 def real_array(values: Any, what: str, want: str) -> np.ndarray:
-    """``values`` as an array of real numbers (int or float dtype), not yet converted.
-
-    Refuses (:class:`ConfigurationError`, naming ``what``) booleans, complex numbers,
-    strings, objects and ragged sequences: none is silently converted (complex would
-    lose its imaginary part, ``True`` would be 1.0, ``"0.5"`` parsed).
-    """
-    if isinstance(values, np.ma.MaskedArray):  # np.asarray would use the masked values
-        raise ConfigurationError(
-            f"{what} is a masked array ({want}); masked entries have no value: pass "
-            "values.filled(x), or only the rows you know"
-        )
-    try:
-        A = np.asarray(values)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(f"{what} must be numbers, {want}: {exc}") from None
-    if A.dtype.kind not in _REAL_KINDS:
-        kind = _KIND_NAMES.get(A.dtype.kind, f"{A.dtype} values")
-        fix = "; pass values.real if the imaginary parts are zero" if A.dtype.kind == "c" else ""
-        raise ConfigurationError(
-            f"{what} must be real numbers (int or float), {want}; got {kind} (dtype {A.dtype}){fix}"
-        )
-    return A
+    """:func:`kinechain.checks.real_array` refusing with :class:`ConfigurationError` and
+    naming ``want``; a boolean inside a list of numbers is left to the caller to name."""
+    return checks.real_array(values, what, ConfigurationError, want, nested_bools=False)
 
 
 def _refuse_bool_items(layout: RobotLayout, Q: Any, A: np.ndarray) -> None:
     """A nested sequence mixing booleans with numbers converts them silently: refuse."""
-    if isinstance(Q, np.ndarray) or A.size == 0:
-        return
-    items = np.asarray(Q, dtype=object).reshape(A.shape)
-    for k, x in enumerate(items.reshape(-1).tolist()):
-        if isinstance(x, (bool, np.bool_)):
-            i, j = divmod(k, A.shape[1])
-            raise ConfigurationError(
-                f'{layout.robot}: Q row {i}: joint "{layout.joint_names[j]}" is the boolean {x}; '
-                "joint values must be numbers [rad or m], not True/False"
-            )
+    hit = checks.first_bool(Q) if A.size else None
+    if hit is not None:
+        (i, j), x = divmod(hit[0], A.shape[1]), hit[1]
+        raise ConfigurationError(
+            f'{layout.robot}: Q row {i}: joint "{layout.joint_names[j]}" is the boolean {x}; '
+            "joint values must be numbers [rad or m], not True/False"
+        )
 
 
 def bounds(layout: RobotLayout, check_limits: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -188,7 +163,7 @@ def check_base(layout: RobotLayout, base_poses: Any, n: int) -> np.ndarray | Non
         )
     what = f"{layout.robot}: base_poses"
     want = f"shape ({n}, 4, 4) or ({n}, 7)"
-    B = np.asarray(real_array(base_poses, what, want), dtype=np.float64)
+    B = np.asarray(checks.real_array(base_poses, what, ConfigurationError, want), np.float64)
     if B.shape == (n, 7):
         return base_from_xyzquat(B, what)
     if B.shape != (n, 4, 4):

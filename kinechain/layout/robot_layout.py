@@ -29,6 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 import kinechain.layout.reference as reference
+from kinechain.checks import lookup
 from kinechain.errors import FrameNotFoundError, RobotLoadError
 from kinechain.layout.joint_types import JOINT_TYPES, value_names
 from kinechain.layout.planar import planar_slot_fields
@@ -192,10 +193,7 @@ class RobotLayout:
 
     def index(self, frame: str) -> int:
         """Position of ``frame`` in :attr:`frame_names`; :class:`FrameNotFoundError` suggests."""
-        try:
-            return self._index[frame]
-        except (KeyError, TypeError):
-            raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
+        return lookup(self._index, frame, FrameNotFoundError, self.robot, self.frame_names)
 
     def has_frame(self, frame: object) -> bool:
         """Whether ``frame`` is one of :attr:`frame_names`."""

@@ -23,6 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
+from kinechain.checks import lookup
 from kinechain.errors import FrameNotFoundError
 from kinechain.layout.reference import frame_matrices, joint_placements
 from kinechain.transform import Transform
@@ -61,10 +62,7 @@ class _NameTable:
         self._index = {n: k for k, n in enumerate(self.frame_names)}
 
     def index(self, frame: str) -> int:
-        try:
-            return self._index[frame]
-        except (KeyError, TypeError):
-            raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
+        return lookup(self._index, frame, FrameNotFoundError, self.robot, self.frame_names)
 
     def has_frame(self, frame: object) -> bool:
         try:

@@ -35,7 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import array_protocol, real_floats
+from kinechain.arrays import array_protocol
+from kinechain.checks import real_floats
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import (
     ConfigurationError,

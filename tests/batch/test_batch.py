@@ -233,6 +233,9 @@ def test_base_pose_errors() -> None:
     b7[1, 3:] = 0.0
     with pytest.raises(NotRigidError, match="row 1"):
         fk_batch(robot, Q, base_poses=b7)
+    qw_true = [[0, 0, 0, 0, 0, 0, True]] * 3  # numpy read True as qw = 1.0: the identity
+    with pytest.raises(ConfigurationError, match="base_poses must be real numbers, not True"):
+        fk_batch(robot, Q, base_poses=qw_true)
     fixed = robot_or_skip("panda")
     with pytest.raises(ConfigurationError, match="fixed base"):
         fk_batch(
