@@ -14,7 +14,8 @@ caller's own array, for the caller not to write either).
   :func:`bounded_float` (one, finite and within a bound), with :func:`holds_bool`,
   :func:`first_bool` and :func:`not_real` (the words for why a value is not real numbers);
 - whole numbers, flags and names: :func:`whole_number`, :func:`flag`, :func:`name_list`,
-  :func:`lookup` (a name in a table, or the error that suggests the nearest names);
+  :func:`lookup` (a name in a table, or the error that suggests the nearest names),
+  :func:`has_name`;
 - paths: :func:`path_text` (a ``str`` or ``os.PathLike`` naming a file), :func:`output_file`
   (a regular file or a new path to write), :func:`file_kind` (what a path that is not a
   regular file is);
@@ -41,6 +42,7 @@ __all__ = [
     "file_kind",
     "first_bool",
     "flag",
+    "has_name",
     "holds_bool",
     "lookup",
     "name_list",
@@ -282,6 +284,14 @@ def lookup(
         return table[name]
     except (KeyError, TypeError):
         raise error.for_name(name, owner, choices, kind=kind) from None
+
+
+def has_name(table: Mapping[Any, Any], name: object) -> bool:
+    """Whether ``name`` is a key of ``table`` (an unhashable ``name`` is not one)."""
+    try:
+        return name in table
+    except TypeError:
+        return False
 
 
 def path_text(value: Any, error: type[Exception], message: str) -> str:

@@ -21,6 +21,7 @@ from kinechain.checks import (
     file_kind,
     first_bool,
     flag,
+    has_name,
     holds_bool,
     lookup,
     name_list,
@@ -276,6 +277,7 @@ def test_lookup_finds_a_name_or_suggests_the_nearest():
     assert info.value.name == "panda_hnd" and info.value.choices == ("panda_hand", "panda_link8")
     with pytest.raises(FrameNotFoundError, match='^Link "\\[1\\]" is not a link of panda'):
         lookup(table, [1], FrameNotFoundError, "panda", table, "link")  # unhashable: not found
+    assert has_name(table, "panda_hand") and not has_name(table, "x") and not has_name(table, [1])
 
 
 def test_real_array_returns_a_real_ndarray_itself_and_names_what_is_wanted():

@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 import kinechain.layout.reference as reference
-from kinechain.checks import lookup
+from kinechain.checks import has_name, lookup
 from kinechain.errors import FrameNotFoundError, RobotLoadError
 from kinechain.layout.joint_types import JOINT_TYPES, value_names
 from kinechain.layout.planar import planar_slot_fields
@@ -197,10 +197,7 @@ class RobotLayout:
 
     def has_frame(self, frame: object) -> bool:
         """Whether ``frame`` is one of :attr:`frame_names`."""
-        try:
-            return frame in self._index
-        except TypeError:  # unhashable
-            return False
+        return has_name(self._index, frame)
 
     def slot(self, frame: str) -> FrameSlot:
         """The :class:`FrameSlot` of ``frame``; :class:`FrameNotFoundError` suggests."""

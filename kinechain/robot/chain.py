@@ -23,7 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
-from kinechain.checks import lookup
+from kinechain.checks import has_name, lookup
 from kinechain.errors import FrameNotFoundError
 from kinechain.layout.reference import frame_matrices, joint_placements
 from kinechain.transform import Transform
@@ -65,10 +65,7 @@ class _NameTable:
         return lookup(self._index, frame, FrameNotFoundError, self.robot, self.frame_names)
 
     def has_frame(self, frame: object) -> bool:
-        try:
-            return frame in self._index
-        except TypeError:  # unhashable
-            return False
+        return has_name(self._index, frame)
 
 
 class Poses(Mapping[str, Transform]):
