@@ -8,7 +8,7 @@ uniform random pixels over the whole image are undistorted to normalised coordin
 - ``kinechain``: ``CameraIntrinsics.undistort`` (validation, damped Newton per pixel until
   the pixel round trip is within UNDISTORT_TOLERANCE_PX, the round-trip residual and the
   convergence mask, read-only results), ``back_project`` (the same, then points), and
-  ``resolve_pixels`` end to end (a camera with that lens on Panda's hand: validation,
+  ``kinechain.resolve`` of ``Pixels`` end to end (a camera with that lens on Panda's hand: validation,
   undistortion, back-projection at 1 m depth, the chain, the epsilon gate over every point
   and the pixel gate, points in the base frame);
 - ``cv2``: ``cv2.undistortPoints`` / ``cv2.fisheye.undistortPoints`` with a termination
@@ -33,9 +33,9 @@ import time
 import cv2
 import numpy as np
 
+import kinechain
 from kinechain import load
-from kinechain.sensing.cameras import UNDISTORT_TOLERANCE_PX, CameraIntrinsics
-from kinechain.sensing.resolve import resolve_pixels
+from kinechain.camera.cameras import UNDISTORT_TOLERANCE_PX, CameraIntrinsics
 from kinechain.transform import Transform
 
 CAMERAS = {
@@ -128,12 +128,12 @@ def bench(name: str, cam: CameraIntrinsics, n: int, repeats: int, cv2_iterations
     robot = _panda_with(cam)
 
     def resolve() -> None:
-        resolve_pixels(robot, uv, 1.0, sensor="cam", allow_untrusted=True)
+        kinechain.resolve(robot.at(), kinechain.Pixels(uv, 1.0), sensor="cam", allow_untrusted=True)
 
     runs = {
         "kinechain undistort": lambda: cam.undistort(uv),
         "kinechain back_project": lambda: cam.back_project_report(uv, 1.0),
-        "kinechain resolve_pixels (base frame)": resolve,
+        "kinechain resolve(Pixels) (base frame)": resolve,
         f"cv2 (eps {eps:.1e}, <= {cv2_iterations} it)": lambda: _cv2_undistort(cam, uv, crit),
         "cv2 default criterion": lambda: _cv2_undistort(cam, uv, None),
     }

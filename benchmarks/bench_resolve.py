@@ -2,8 +2,8 @@
 
     PYTHONPATH=. python benchmarks/bench_resolve.py [--points 1000000] [--repeats 15]
 
-``robot.resolve`` does everything a caller gets: validation, the chain lookup
-(forward kinematics), the forward pass, the round trip through the inverse
+``kinechain.resolve(robot.at(joints), ...)`` does everything a caller gets: validation, the
+state (forward kinematics, timed with it), the chain lookup, the forward pass, the round trip through the inverse
 transform on every point (epsilon), and the read-only result. The bare baseline
 is only the forward pass with the same ``R`` and ``t``. Both are timed
 interleaved, ``--repeats`` times each; the best and the median are printed [ms].
@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+import kinechain
 from kinechain.loading import load
 
 
@@ -35,7 +36,7 @@ def main() -> None:
     T = robot.transform(robot.base_frame, args.sensor, joints)
     R, t = np.array(T.rotation), np.array(T.translation)
 
-    res = robot.resolve(p, sensor=args.sensor, joints=joints)
+    res = kinechain.resolve(robot.at(joints), p, sensor=args.sensor)
     bare = p @ R.T + t
     assert np.allclose(res.points, bare, rtol=0.0, atol=1e-12), "resolve disagrees with numpy"
 
@@ -45,13 +46,13 @@ def main() -> None:
         p @ R.T + t
         t_bare.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        robot.resolve(p, sensor=args.sensor, joints=joints)
+        kinechain.resolve(robot.at(joints), p, sensor=args.sensor)
         t_res.append(time.perf_counter() - t0)
     b_min, r_min = 1e3 * min(t_bare), 1e3 * min(t_res)
     b_med, r_med = 1e3 * float(np.median(t_bare)), 1e3 * float(np.median(t_res))
     print(f"{args.points} points, {args.robot}/{args.sensor}, {args.repeats} interleaved repeats")
     print(f"bare numpy p @ R.T + t : best {b_min:8.2f} ms   median {b_med:8.2f} ms")
-    print(f"robot.resolve          : best {r_min:8.2f} ms   median {r_med:8.2f} ms")
+    print(f"kinechain.resolve      : best {r_min:8.2f} ms   median {r_med:8.2f} ms")
     print(f"ratio resolve / bare   : best {r_min / b_min:8.2f}      median {r_med / b_med:8.2f}")
     print(f"round_trip_error       : {res.round_trip_error:.3e} m (trusted={res.trusted})")
 

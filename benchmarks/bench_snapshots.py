@@ -30,8 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+from kinechain.camera.cameras import CameraIntrinsics  # noqa: E402
 from kinechain.loading import load  # noqa: E402
-from kinechain.sensing.cameras import CameraIntrinsics  # noqa: E402
 from kinechain.snapshots.geometry import clear_cache  # noqa: E402
 from kinechain.snapshots.page import snapshot  # noqa: E402
 

@@ -4,7 +4,7 @@ raw pixels, points in the robot's base frame.
 The camera on Panda's hand (examples/wrist_camera.yaml, the format ROS's camera calibrator
 writes) has a wide lens (plumb_bob, k1 = -0.28). Four markers lie on the table at known
 base-frame positions; a detector reported their raw (distorted) pixels and the depth image
-their depth along the optical axis (REP-118). ``resolve_pixels`` undistorts (to convergence),
+their depth along the optical axis (REP-118). ``kinechain.resolve`` of ``Pixels`` undistorts (to convergence),
 back-projects and resolves them; ``project`` maps the markers back into the image. Treating
 the raw pixels as an ideal pinhole's misplaces them by centimetres.
 
@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+import kinechain
 import kinechain as kc
-from kinechain.sensing.cameras import CameraIntrinsics
-from kinechain.sensing.resolve import resolve_pixels
+from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.transform import Transform
 
 YAML = Path(__file__).with_name("wrist_camera.yaml")
@@ -58,7 +58,9 @@ def main() -> None:
         "wrist_camera", "panda_hand", mount, intrinsics=camera, convention="optical"
     )
 
-    res = resolve_pixels(robot, PIXELS, DEPTH, sensor="wrist_camera", joints=JOINTS)
+    res = kinechain.resolve(
+        robot.at(JOINTS), kinechain.Pixels(PIXELS, DEPTH), sensor="wrist_camera"
+    )
     err = np.linalg.norm(res.points - MARKERS, axis=1)
     print(f"markers in {res.frame} [m]:")
     for p in res.points:
@@ -69,7 +71,7 @@ def main() -> None:
         f"pixel round trip {res.pixel_round_trip_error:.1e} px"
     )
 
-    uv, visible = robot.project(MARKERS, sensor="wrist_camera", joints=JOINTS)
+    uv, visible = kinechain.project(robot.at(JOINTS), MARKERS, sensor="wrist_camera")
     print(
         f"markers projected back: largest pixel error {np.abs(uv - PIXELS).max():.1e} px, "
         f"all visible: {bool(np.all(visible))}"

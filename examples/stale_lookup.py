@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+import kinechain
 from kinechain import load
 from kinechain.sensing.timebuffer import StateBuffer
 from kinechain.transform import Transform
@@ -40,12 +41,8 @@ def main() -> None:
     # (0.80, 0.10, 1.45)) from where the base was when the image was taken
     truth = odom_from_base(t_detection).apply([0.80, 0.10, 1.45])
 
-    fixed = robot.resolve(
-        p_camera, sensor="wrist_camera", stamp=t_detection, buffer=buf, target="odom"
-    )
-    stale = robot.resolve(
-        p_camera, sensor="wrist_camera", stamp=buf.latest, buffer=buf, target="odom"
-    )
+    fixed = kinechain.resolve(buf.at(t_detection), p_camera, sensor="wrist_camera", target="odom")
+    stale = kinechain.resolve(buf.at(buf.latest), p_camera, sensor="wrist_camera", target="odom")
     err_fixed = float(np.linalg.norm(fixed.points - truth))
     err_stale = float(np.linalg.norm(stale.points - truth))
 

@@ -25,11 +25,17 @@ _EXPORTS: dict[str, str] = {
     "registry": "robot.registry",
     "fk_batch": "batch.fk",
     "jacobian_batch": "batch.jacobian",
-    "CameraIntrinsics": "sensing.cameras",
-    "Sensor": "sensing.sensors",
-    "R_BODY_OPTICAL": "sensing.sensors",
-    "Resolution": "sensing.resolution",
-    "Noise": "sensing.options",
+    "CameraIntrinsics": "camera.cameras",
+    "Sensor": "camera.sensor",
+    "R_BODY_OPTICAL": "camera.sensor",
+    "resolve": "sensing.resolve",
+    "Pixels": "sensing.resolve",
+    "project": "sensing.project",
+    "Projection": "sensing.project",
+    "States": "sensing.states",
+    "states": "sensing.states",
+    "Resolution": "sensing.result",
+    "Noise": "sensing.noise",
     "StateBuffer": "sensing.timebuffer",
     "check": "verify.check",
     "CheckReport": "verify.report",
@@ -65,6 +71,8 @@ __all__ = sorted(_EXPORTS) + ["__version__"]
 if _TYPE_CHECKING:  # pragma: no cover
     from kinechain.batch.fk import fk_batch  # noqa: F401
     from kinechain.batch.jacobian import jacobian_batch  # noqa: F401
+    from kinechain.camera.cameras import CameraIntrinsics  # noqa: F401
+    from kinechain.camera.sensor import R_BODY_OPTICAL, Sensor  # noqa: F401
     from kinechain.composition import compose  # noqa: F401
     from kinechain.errors import (  # noqa: F401
         ConfigurationError,
@@ -97,10 +105,11 @@ if _TYPE_CHECKING:  # pragma: no cover
     from kinechain.robot.model import Robot  # noqa: F401
     from kinechain.robot.registry import RobotEntry, registry  # noqa: F401
     from kinechain.robot.state import RobotState  # noqa: F401
-    from kinechain.sensing.cameras import CameraIntrinsics  # noqa: F401
-    from kinechain.sensing.options import Noise  # noqa: F401
-    from kinechain.sensing.resolution import Resolution  # noqa: F401
-    from kinechain.sensing.sensors import R_BODY_OPTICAL, Sensor  # noqa: F401
+    from kinechain.sensing.noise import Noise  # noqa: F401
+    from kinechain.sensing.project import Projection, project  # noqa: F401
+    from kinechain.sensing.resolve import Pixels, resolve  # noqa: F401
+    from kinechain.sensing.result import Resolution  # noqa: F401
+    from kinechain.sensing.states import States, states  # noqa: F401
     from kinechain.sensing.timebuffer import StateBuffer  # noqa: F401
     from kinechain.snapshots.ghost import wrong_order_ghost  # noqa: F401
     from kinechain.snapshots.page import Snapshot, snapshot  # noqa: F401

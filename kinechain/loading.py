@@ -3,7 +3,7 @@
 This face may use every layer: it reads the URDF (:mod:`kinechain.urdf.reader`), expands
 xacro (:mod:`kinechain.urdf.xacro_files`), reads the SRDF (:mod:`kinechain.urdf.srdf`),
 builds the :class:`~kinechain.robot.model.Robot`, and attaches a registry robot's declared
-sensors (:mod:`kinechain.sensing.sensors`).
+sensors (``robots/sensors.json``: :func:`attach_declared_sensors`).
 """
 
 from __future__ import annotations
@@ -15,11 +15,13 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.checks import file_kind, path_text
 from kinechain.errors import RobotNotFoundError, URDFError, XacroError, suggest, warn
 from kinechain.layout.joint_types import value_names
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
+from kinechain.transform import Transform
 from kinechain.urdf.reader import UrdfRobot, read_urdf
 from kinechain.urdf.srdf import Srdf, find_srdf, read_srdf
 from kinechain.urdf.srdf_states import urdf_named_configurations
@@ -180,8 +182,6 @@ def _robot(
             srdf=srdf, warnings=warnings,
         )  # fmt: skip
         if entry.sensors:
-            from kinechain.sensing.sensors import attach_declared_sensors
-
             attach_declared_sensors(robot, entry)
         return robot
     here = (Path(source).resolve().parent,) if isinstance(source, Path) else ()
@@ -250,3 +250,35 @@ def load(
     )
     warn(robot.warnings, stacklevel=3)  # 3: the line that called load
     return robot
+
+
+def attach_declared_sensors(robot: Any, entry: Any) -> None:
+    """Attach the sensors ``robots/sensors.json`` declares for registry ``entry`` (its
+    ``sensors``: dicts with ``name``, ``parent``, ``xyz`` [m], ``rpy`` [rad],
+    ``optical_from_body``, ``intrinsics`` (``CameraIntrinsics`` keywords, distortion
+    included) and ``max_range`` [m]).
+
+    The file declares its cameras' frames optical: a camera's ``xyz`` / ``rpy`` place its
+    optical frame (``convention="optical"``), or with ``optical_from_body`` its body frame
+    (``convention="body"``: R_BODY_OPTICAL appended); a sensor declared without intrinsics
+    is optical where it says ``"convention": "optical"`` (a camera whose intrinsics come
+    later, as the worked example's ``wrist_camera`` with ``--camera-info``)."""
+    for decl in entry.sensors:
+        d: dict[str, Any] = dict(decl)
+        T = Transform.from_xyz_rpy(
+            d.get("xyz", (0, 0, 0)),
+            d.get("rpy", (0, 0, 0)),
+            to_frame=d["parent"],
+            from_frame=d["name"],
+        )
+        intr = CameraIntrinsics(**d["intrinsics"]) if "intrinsics" in d else None
+        conv = "body" if d.get("optical_from_body") else d.get("convention")
+        conv = "optical" if conv is None and intr else conv
+        robot.attach_sensor(
+            d["name"],
+            d["parent"],
+            T,
+            intrinsics=intr,
+            max_range=d.get("max_range"),
+            convention=conv,
+        )

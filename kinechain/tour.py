@@ -186,13 +186,17 @@ def _step_oracle(ctx: dict[str, Any]) -> None:
 
 
 def _step_resolve(ctx: dict[str, Any]) -> None:
+    from kinechain.sensing.noise import Noise
+    from kinechain.sensing.resolve import resolve
+
     robot = ctx["robot"]
     print()
     if not robot.sensors:
         print(f"4. {robot.name} declares no sensor; skipping the detection step")
         return
     sensor = next(iter(robot.sensors))
-    res = robot.resolve(TOUR_DETECTION_M, sensor=sensor, joints=ctx["joints"], joint_sigma=0.002)
+    state = robot.at(ctx["joints"])
+    res = resolve(state, TOUR_DETECTION_M, sensor=sensor, noise=Noise(joint_sigma=0.002))
     ctx["detection_sensor"], ctx["detection"] = sensor, res
     sigma = np.sqrt(np.diag(res.covariance))
     print(f"4. The mug seen by {sensor} at {_fmt(TOUR_DETECTION_M)} m (optical frame: z forward,")

@@ -156,28 +156,6 @@ def imports(module: str) -> Iterator[tuple[str, ast.AST, ast.FunctionDef | None]
     yield from walk(TREES[module], None)
 
 
-#: Until the sensing branch (r26-sensing) lands: ``Robot``'s sensing methods, each a docstring,
-#: one import of ``kinechain.sensing`` and one return. That branch removes these methods and
-#: this set; nothing else may point up.
-SENSING_METHODS_PENDING = {"attach_sensor", "resolve", "resolve_batch", "resolve_pixels", "project"}
-
-
-def pending_sensing_method(module: str, target: str, func: ast.FunctionDef | None) -> bool:
-    """An import of ``kinechain.sensing`` in one of :data:`SENSING_METHODS_PENDING`."""
-    if func is None or module != ROBOT_MODULE or func not in ROBOT_METHODS:
-        return False
-    body = [
-        s for s in func.body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant))
-    ]
-    return (
-        func.name in SENSING_METHODS_PENDING
-        and target.startswith("kinechain.sensing.")
-        and len(body) == 2
-        and isinstance(body[0], ast.ImportFrom)
-        and isinstance(body[1], ast.Return)
-    )
-
-
 def _robot_class() -> tuple[str, set]:
     for name, tree in TREES.items():
         for node in tree.body:
@@ -192,18 +170,18 @@ ROBOT_MODULE, ROBOT_METHODS = _robot_class()
 def test_every_import_points_down():
     bad = []
     for module in MODULES:
-        for target, node, func in imports(module):
+        for target, node, _func in imports(module):
             a, b = layer(module), layer(target)
             if a == BESIDE and b not in ("ground", BESIDE):
                 bad.append(f"{module}:{node.lineno} (verify) imports {target}")
             elif a == "ground" and b != "ground":
                 bad.append(f"{module}:{node.lineno} (ground) imports {target}")
-            elif rank(b) > rank(a) and not pending_sensing_method(module, target, func):
+            elif rank(b) > rank(a):
                 bad.append(f"{module}:{node.lineno} ({a}) imports {target} ({b}) upwards")
     assert not bad, "\n".join(bad)
 
 
-def test_the_robot_layer_imports_nothing_above_it_but_the_pending_sensing_methods():
+def test_the_robot_layer_imports_nothing_above_it():
     """Robot's kinematics call down (the layout, the kernels): ``fk_batch`` and
     ``jacobian_batch`` import the kernels layer at module level, never inside a method."""
     upward = [
@@ -213,7 +191,7 @@ def test_the_robot_layer_imports_nothing_above_it_but_the_pending_sensing_method
         for target, _, func in imports(module)
         if rank(layer(target)) > rank("robot")
     ]
-    assert all(f in SENSING_METHODS_PENDING for _, f in upward), upward
+    assert not upward, upward
 
 
 def test_every_package_has_a_layer():
@@ -414,17 +392,13 @@ def test_every_package_folder_is_installed():
 #: Most parameters of a public function, method or constructor (``self`` / ``cls`` not
 #: counted; ``*args`` and ``**kwargs`` one each): a call with more wants an options object.
 MAX_PARAMETERS = 8
-#: Not yet held to :data:`MAX_PARAMETERS`: the sensing layer, whose signatures the sensing
-#: branch (r26-sensing) rewrites around a state; it removes this exception. Robot's pending
-#: sensing methods (:data:`SENSING_METHODS_PENDING`) are skipped for the same reason.
-PARAMETERS_PENDING_PACKAGES = ("kinechain.sensing",)
 #: Callables outside it still over the bound, each to be given an options object by the
 #: change that owns it: the records' resolve wrappers take resolve's options (the sensing
 #: branch), the snapshot's options and add_poses' columns, and the nine entries of a rotation
 #: matrix. A callable that comes within the bound must leave this set (checked below).
 PARAMETERS_PENDING = {
-    "kinechain.dataset.resolution.resolve_table",
-    "kinechain.logs.resolution.resolve_log",
+    "kinechain.dataset.detections.resolve_table",
+    "kinechain.logs.detections.resolve_log",
     "kinechain.snapshots.page.snapshot",
     "kinechain.dataset.poses.add_poses",
     "kinechain.rotation.quaternion_from_entries",
@@ -455,11 +429,7 @@ def _public_callables(tree: ast.Module) -> Iterator[tuple[str, ast.FunctionDef, 
 def test_no_public_callable_takes_more_than_eight_parameters():
     bad, over = [], set()
     for module, tree in TREES.items():
-        if module.startswith(PARAMETERS_PENDING_PACKAGES):
-            continue
         for name, node, method in _public_callables(tree):
-            if module == ROBOT_MODULE and node.name in SENSING_METHODS_PENDING:
-                continue
             n = _parameter_count(node, method)
             if n > MAX_PARAMETERS:
                 over.add(f"{module}.{name}")
@@ -477,13 +447,11 @@ ROBOT_MEMBERS = {
     "warnings", "values", "q", "at", "fk", "transform", "jacobian", "fk_batch",
     "jacobian_batch", "attach_sensor", "random_configuration",
 }  # fmt: skip
-#: Robot's sensing members until the sensing branch moves them to the sensing layer.
-ROBOT_MEMBERS_PENDING = {"add_sensor", "resolve", "resolve_batch", "resolve_pixels", "project"}
 
 
 def test_robot_has_at_most_twenty_five_public_members():
     from kinechain import load
 
     robot = load("worked_example_arm")
-    public = {n for n in dir(robot) if not n.startswith("_")} - ROBOT_MEMBERS_PENDING
+    public = {n for n in dir(robot) if not n.startswith("_")}
     assert public == ROBOT_MEMBERS and len(public) <= 25, sorted(public ^ ROBOT_MEMBERS)

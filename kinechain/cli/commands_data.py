@@ -246,7 +246,8 @@ def cmd_log_resolve(args: argparse.Namespace) -> int:
 
     from kinechain.dataset.deps import need
     from kinechain.errors import OutputPathError
-    from kinechain.logs.resolution import resolve_log
+    from kinechain.logs.detections import resolve_log
+    from kinechain.sensing.lookup import find_sensor
 
     for module in ("mcap.reader", "mcap_ros2.decoder", "pyarrow.parquet"):
         need(module, "logs")  # every optional module first: one line, before any reading
@@ -255,7 +256,7 @@ def cmd_log_resolve(args: argparse.Namespace) -> int:
         raise OutputPathError(f'output "{out}" is not a regular file path; give -o OUT.parquet')
     robot = load_robot(args.robot)
     if args.sensor not in robot.sensors:
-        robot.resolve([0.0, 0.0, 0.0], sensor=args.sensor)  # SensorError with suggestions
+        find_sensor(robot, args.sensor)  # SensorError with suggestions
     if not Path(args.log).is_file():
         raise ConfigurationError(f'MCAP log "{args.log}" does not exist or is not a file')
     print(f"reading {args.log} ...", file=sys.stderr, flush=True)

@@ -30,6 +30,9 @@ from kinechain.cli.joints import (
 from kinechain.cli.output import print_json, say
 from kinechain.cli.sensors import add_sensor_args, sensor_for_call, user_names
 from kinechain.errors import ConfigurationError, KinechainWarning
+from kinechain.sensing.noise import Noise
+from kinechain.sensing.project import project
+from kinechain.sensing.resolve import Pixels, resolve
 
 __all__ = ["add_sensing_commands", "cmd_project", "cmd_resolve"]
 
@@ -64,22 +67,21 @@ def _joint_sigma(robot: Any, args: argparse.Namespace) -> float | dict[str, floa
     )
 
 
-def _resolve_kwargs(
-    robot: Any, args: argparse.Namespace, sensor: str, joints: dict
-) -> dict[str, Any]:
+def _resolve_kwargs(robot: Any, args: argparse.Namespace, sensor: str) -> dict[str, Any]:
     kwargs: dict[str, Any] = {
         "sensor": sensor,
-        "joints": joints,
         "target": args.target,
         "unit": args.unit,
         "allow_untrusted": args.allow_untrusted,
-        "check_limits": check_limits(args),
     }
+    noise: dict[str, Any] = {}
     if args.joint_sigma is not None:
-        kwargs["joint_sigma"] = _joint_sigma(robot, args)
+        noise["joint_sigma"] = _joint_sigma(robot, args)
     if args.pixel and (args.depth_sigma is not None or args.pixel_sigma is not None):
-        kwargs["depth_sigma"] = args.depth_sigma or 0.0
-        kwargs["pixel_sigma"] = args.pixel_sigma or 0.0
+        noise["depth_sigma"] = args.depth_sigma or 0.0
+        noise["pixel_sigma"] = args.pixel_sigma or 0.0
+    if noise:
+        kwargs["noise"] = Noise(**noise)
     return kwargs
 
 
@@ -87,9 +89,10 @@ def _resolve(robot: Any, args: argparse.Namespace, joints: dict) -> Any:
     _check_detections(args)
     if args.target is not None:
         robot.layout.index(args.target)  # FrameNotFoundError, before a sensor is attached
-    kwargs = _resolve_kwargs(robot, args, sensor_for_call(robot, args), joints)
+    kwargs = _resolve_kwargs(robot, args, sensor_for_call(robot, args))
+    state = robot.at(joints, check_limits=check_limits(args))
     if args.point:
-        return robot.resolve(np.array(args.point, dtype=float), **kwargs)
+        return resolve(state, np.array(args.point, dtype=float), **kwargs)
     uv = np.array(args.pixel, dtype=float)
     depths = list(args.depth or ())
     if len(depths) not in (1, len(uv)):
@@ -98,7 +101,7 @@ def _resolve(robot: Any, args: argparse.Namespace, joints: dict) -> Any:
             f"pixel(s) and {len(depths)} depth(s)"
         )
     depth = np.array(depths) if len(depths) == len(uv) else depths[0]
-    return robot.resolve_pixels(uv, depth, **kwargs)
+    return resolve(state, Pixels(uv, depth), **kwargs)
 
 
 def _resolve_json(robot: Any, res: Any, joints: dict, args: argparse.Namespace) -> dict:
@@ -175,7 +178,7 @@ def cmd_project(args: argparse.Namespace) -> int:
     joints = joint_values(robot, args)
     sensor = sensor_for_call(robot, args)
     frame = args.frame or robot.base_frame
-    p = robot.project(np.array(args.point, dtype=float), sensor=sensor, joints=joints, frame=frame)
+    p = project(robot.at(joints), np.array(args.point, dtype=float), sensor=sensor, frame=frame)
     uv = np.atleast_2d(p.pixels).tolist()
     visible = np.atleast_1d(p.visible).tolist()
     front = np.atleast_1d(p.in_front).tolist()

@@ -22,6 +22,7 @@ __all__ = ["add_snapshot_command", "cmd_snapshot"]
 def _points(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> Any:
     """The detections in the base frame [m] (``None`` without ``--point``) and the ghost;
     a resolution's warnings (a detection beyond the sensor's range) are printed here."""
+    from kinechain.sensing.resolve import resolve
     from kinechain.snapshots.page import wrong_order_ghost
 
     given = np.array(args.point or (), dtype=float).reshape(-1, 3)
@@ -31,7 +32,7 @@ def _points(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> A
         raise ConfigurationError("--sensor needs at least one --point X,Y,Z (in the sensor frame)")
     points = ghost = None
     if args.sensor and args.sensor in robot.sensors:
-        res = robot.resolve(given, sensor=args.sensor, joints=joints)
+        res = resolve(robot.at(joints), given, sensor=args.sensor)
         for warning in res.warnings:
             say(f"warning: {cli_message(warning, 'snapshot')}")
         points = res.points

@@ -75,7 +75,7 @@ def add_sensor_args(p: argparse.ArgumentParser, required: bool = True) -> None:
 def _intrinsics(args: argparse.Namespace) -> Any:
     if not getattr(args, "camera_info", None):
         return None
-    from kinechain.sensing.cameras import CameraIntrinsics
+    from kinechain.camera.cameras import CameraIntrinsics
 
     return CameraIntrinsics.from_camera_info(args.camera_info)
 
@@ -117,7 +117,7 @@ def _body_frame_refusal(robot: Any, name: str, what: str) -> SensorError:
 
 def _convention(robot: Any, args: argparse.Namespace, sensor: Any) -> str | None:
     """The convention of the twin that carries ``--camera-info`` for ``--sensor``."""
-    from kinechain.sensing.optical import frame_convention, name_convention
+    from kinechain.camera.optical import frame_convention, name_convention
 
     flag = getattr(args, "camera_convention", None)
     if sensor is None:  # a frame of the robot, its URDF link's axes

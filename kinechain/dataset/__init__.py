@@ -8,7 +8,7 @@ this package needs none of them.
   (N, dof) to poses (N, len(frames), 4, 4) [m], one ``fk_batch`` call per chunk.
 * :func:`add_poses`: a pandas or dask DataFrame of joint states gets seven float64
   columns per frame, ``{frame}.x/.y/.z`` [m, base frame] and ``{frame}.qx/.qy/.qz/.qw``.
-* :func:`resolve_table` (:mod:`~kinechain.dataset.resolution`): detections resolved into
+* :func:`resolve_table` (:mod:`~kinechain.dataset.detections`): detections resolved into
   the base frame at their own stamps, one StateBuffer per episode.
 * :func:`resolve_rows`: the per-row resolution :mod:`kinechain.logs` uses too.
 * :mod:`~kinechain.dataset.states`: where a row keeps its joint state (:class:`StateSpec`);
@@ -26,6 +26,7 @@ thread); ``kernel_threads=None`` leaves numba's own setting.
 from __future__ import annotations
 
 from kinechain.dataset.deps import kernel_threads, need
+from kinechain.dataset.detections import RESOLVED_FIELDS, resolve_rows, resolve_table
 from kinechain.dataset.files import plan_files, poses_file
 from kinechain.dataset.poses import (
     POSE_FIELDS,
@@ -35,7 +36,6 @@ from kinechain.dataset.poses import (
     pose_columns,
     warm_workers,
 )
-from kinechain.dataset.resolution import RESOLVED_FIELDS, resolve_rows, resolve_table
 from kinechain.dataset.states import StateSpec, state_matrix
 
 __all__ = [

@@ -10,14 +10,14 @@ imported inside the functions.
   reported), and optionally a moving base from ``tf2_msgs/msg/TFMessage`` (``/tf``) or
   ``nav_msgs/msg/Odometry``: the base pose ``T_<odom>_<base_frame>`` is interpolated
   (SLERP and linear) at each joint-state stamp.
-* :func:`resolve_log` (:mod:`~kinechain.logs.resolution`) resolves every
+* :func:`resolve_log` (:mod:`~kinechain.logs.detections`) resolves every
   ``geometry_msgs/msg/PointStamped`` of a detection topic at its own ``header.stamp``.
 * :mod:`~kinechain.logs.mcap_reading`: the messages, stamps and samples themselves.
 """
 
 from __future__ import annotations
 
-from kinechain.logs.resolution import LOG_COLUMNS, LogResolution, resolve_log
+from kinechain.logs.detections import LOG_COLUMNS, LogResolution, resolve_log
 from kinechain.logs.states import JointStateLog, read_joint_states
 
 __all__ = ["LOG_COLUMNS", "JointStateLog", "LogResolution", "read_joint_states", "resolve_log"]

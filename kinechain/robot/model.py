@@ -31,6 +31,7 @@ from kinechain.batch.fk import fk_batch
 from kinechain.batch.jacobian import jacobian_batch
 from kinechain.batch.robot_kernels import kernels_for
 from kinechain.batch.single import base_columns
+from kinechain.camera.sensor import Sensor
 from kinechain.errors import ConfigurationError, RobotLoadError, SensorError
 from kinechain.layout.building import build_model, captured_stderr
 from kinechain.layout.configuration import ConfigurationMap, JointInfo
@@ -41,7 +42,7 @@ from kinechain.layout.sampling import draw
 from kinechain.robot.chain import Poses
 from kinechain.robot.jacobian import Jacobian, labelled_jacobian
 from kinechain.robot.registry import RobotEntry
-from kinechain.robot.state import RobotState, state_of
+from kinechain.robot.state import RobotState, classify_base_pose, is_outer, state_of
 from kinechain.transform import Transform
 from kinechain.urdf.reader import UrdfRobot, read_urdf
 from kinechain.urdf.srdf import Srdf, named_configurations
@@ -69,7 +70,7 @@ class Robot:
 
     Every method may be called from any number of threads at once: the kernels give each
     call its own output (the Pinocchio reference computes in each thread's own ``Data``),
-    and :meth:`add_sensor` publishes a new :attr:`layout` in one assignment (readers see
+    and :meth:`attach_sensor` publishes a new :attr:`layout` in one assignment (readers see
     the old or the new one, never a mix). A Robot pickles and deep-copies as its URDF text,
     options, SRDF and sensors; Pinocchio and the kernels are rebuilt on the other side.
 
@@ -100,7 +101,7 @@ class Robot:
         self.package_dirs = tuple(Path(p) for p in package_dirs)
         self.srdf = srdf
         self._extra_warnings = tuple(warnings)
-        self._attach_lock = threading.Lock()  # serialises add_sensor only
+        self._attach_lock = threading.Lock()  # serialises attach_sensor only
         floating = bool(floating_base)
         model = build_model(urdf, floating)
         self._layout = build_layout(urdf, model, robot=name, floating_base=floating)
@@ -338,9 +339,16 @@ class Robot:
         self, joints: Any = None, *, base_pose: Any = None, check_limits: bool = True
     ) -> RobotState:
         """This robot at one configuration: a frozen state whose poses, transforms and
-        Jacobians all use ``joints`` (validated once, as :meth:`fk`).
-        See :class:`kinechain.robot.state.RobotState`."""
+        Jacobians all use ``joints`` (validated once, as :meth:`fk`), the configuration every
+        sensing function takes (``kinechain.resolve``, ``kinechain.project``). ``base_pose``:
+        a floating base's ``T_base_root``, or an outer ``T_<outer>_<base_frame>`` Transform
+        (e.g. ``T_odom_base``: the state keeps it, the poses stay in the base frame, and
+        ``"odom"`` becomes a target). See :class:`kinechain.robot.state.RobotState`."""
         layout, kernels = self._layout, self._kernels
+        given, outer = base_pose, None
+        if base_pose is not None and (not layout.floating_base or is_outer(self, base_pose)):
+            kind, given = classify_base_pose(self, base_pose)
+            outer, base_pose = (given.to_frame, None) if kind == "outer" else (None, given)
         both = None
         if base_pose is None:
             both = kernels.poses_and_inverses(layout, joints, check_limits)
@@ -349,9 +357,10 @@ class Robot:
         if both is None and base is None:
             both = kernels.poses_and_inverses(layout, v, False)
         if both is None:
-            return state_of(layout, v, kernels.all_poses(layout, v, base), None)
+            poses = (kernels.all_poses(layout, v, base), None)
+            return state_of(self, layout, v, poses, (given, outer))
         both.setflags(write=False)  # frozen before the views are taken: read-only for good
-        return state_of(layout, v, both[0], both[1])
+        return state_of(self, layout, v, (both[0], both[1]), (given, outer))
 
     def fk_batch(
         self,
@@ -413,202 +422,72 @@ class Robot:
             backend=self._kernels.backend if backend == "auto" else backend,
         )  # fmt: skip
 
+    # ---------------------------------------------------------------- sensors
+    @property
+    def sensors(self) -> Mapping[str, Any]:
+        """Attached sensors by name, attach order (read-only; :meth:`attach_sensor` adds one)."""
+        return self._layout.sensors
+
     def attach_sensor(
         self,
-        name: str,
-        parent: str,
-        T_parent_sensor: Transform,
+        name: Any,
+        parent: str | None = None,
+        T_parent_sensor: Transform | None = None,
         *,
         intrinsics: Any = None,
         max_range: float | None = None,
         convention: str | None = None,
-    ) -> Any:
+    ) -> Sensor:
         """Attach a sensor frame ``name`` to frame ``parent`` by ``T_parent_sensor`` [m]
-        (labelled ``to_frame=parent, from_frame=name``), optionally with camera
-        ``intrinsics`` (:class:`~kinechain.sensing.cameras.CameraIntrinsics`) and the
-        largest plausible detection distance ``max_range`` [m] (cameras: 20 m). A camera's
-        frame is its optical frame (z forward, x right, y down): ``convention="optical"``
-        says ``T_parent_sensor`` places it, ``convention="body"`` that it places the
-        camera's ROS body frame (x forward; R_BODY_OPTICAL is appended). Returns the
-        :class:`~kinechain.sensing.sensors.Sensor`. Thread-safe. Raises
-        :class:`SensorError` (name taken, a camera on a body frame), :class:`FrameNotFoundError`
-        (unknown parent), :class:`FrameMismatchError` (labels).
-        See :func:`kinechain.sensing.sensors.attach_sensor`."""
-        from kinechain.sensing.sensors import attach_sensor
-
-        return attach_sensor(
-            self, name, parent, T_parent_sensor, intrinsics=intrinsics, max_range=max_range,
-            convention=convention,
-        )  # fmt: skip
-
-    def resolve(
-        self,
-        points: Any,
-        *,
-        sensor: str,
-        joints: Any = None,
-        target: str | None = None,
-        unit: str = "m",
-        frame: str | None = None,
-        stamp: Any = None,
-        buffer: Any = None,
-        allow_untrusted: bool = False,
-        check_limits: bool = True,
-        base_pose: Transform | None = None,
-        joint_sigma: Any = None,
-        extrinsic_covariance: Any = None,
-        point_covariance: Any = None,
-        noise: Any = None,
-        state: Any = None,
-    ) -> Any:
-        """Map detections given in sensor frame ``sensor`` into ``target``.
+        (labelled ``to_frame=parent, from_frame=name``), or attach a
+        :class:`~kinechain.camera.sensor.Sensor` record given whole as ``name``.
 
         Args:
-            points: shape (3,) or (N, 3), in ``unit`` (``"m"``, ``"mm"``, ...).
-            sensor: an attached sensor (:attr:`sensors`); ``frame``: the frame the points
-                are declared in, checked against it.
-            joints: joint values (as :meth:`values`); not with ``buffer``.
-            target: a robot frame (default :attr:`base_frame`) or a frame ``base_pose``
-                or the ``buffer`` knows.
-            stamp, buffer: look the configuration up at ``stamp`` in a ``StateBuffer``.
-            allow_untrusted: accept a chain whose round trip exceeds the tolerance.
-            base_pose: ``T_target_base`` for a target outside the robot.
-            joint_sigma, extrinsic_covariance, point_covariance: noise, giving
-                ``Resolution.covariance`` [m^2]; or grouped: ``noise`` (a
-                :class:`~kinechain.sensing.options.Noise`) and ``state`` (a
-                :class:`~kinechain.sensing.options.StateSource`: stamp and buffer).
+            name: the sensor's frame name, or a ``Sensor`` record (then nothing else).
+            parent, T_parent_sensor: an existing frame and the sensor's placement on it.
+            intrinsics: a camera's :class:`~kinechain.camera.cameras.CameraIntrinsics`.
+            max_range: the largest plausible detection distance [m] (cameras: 20 m).
+            convention: ``"optical"`` (``T_parent_sensor`` places the camera's optical
+                frame: z forward, x right, y down) or ``"body"`` (its ROS body frame;
+                ``R_BODY_OPTICAL`` is appended); see ``Sensor``.
 
         Returns:
-            A :class:`~kinechain.sensing.sensors.Resolution` (points [m], transform,
-            round-trip error). See :func:`kinechain.sensing.resolve.resolve`.
+            The attached ``Sensor`` (``robot.sensors[name]``).
+
+        The record is validated once (``Sensor``); here only the name must be free and the
+        parent exist. The frame goes into a copy of the Pinocchio model and a new layout,
+        published with the record in one assignment under the robot's lock: threads
+        computing meanwhile see the robot without the sensor or with it, never half.
+
+        Raises:
+            SensorError: the name is taken, a bad record (see ``Sensor``), a record with
+            other arguments. FrameNotFoundError: unknown parent. FrameMismatchError: labels.
         """
-        from kinechain.sensing.resolve import resolve
+        if isinstance(name, Sensor):
+            given = (parent, T_parent_sensor, intrinsics, max_range, convention)
+            if any(v is not None for v in given):
+                raise SensorError(
+                    f'attach_sensor takes a Sensor record alone; sensor "{name.name}" already '
+                    "holds its parent, placement, intrinsics, range and convention"
+                )
+            sensor = name
+        else:
+            sensor = Sensor(name, parent, T_parent_sensor, intrinsics, max_range, convention)  # type: ignore[arg-type]
+        self._publish(sensor)
+        return sensor
 
-        return resolve(
-            self, points, sensor=sensor, joints=joints, target=target, unit=unit, frame=frame,
-            stamp=stamp, buffer=buffer, allow_untrusted=allow_untrusted,
-            check_limits=check_limits, base_pose=base_pose, joint_sigma=joint_sigma,
-            extrinsic_covariance=extrinsic_covariance, point_covariance=point_covariance,
-            noise=noise, state=state,
-        )  # fmt: skip
-
-    def resolve_batch(
-        self,
-        points: Any,
-        Q: Any,
-        *,
-        sensor: str,
-        target: str | None = None,
-        unit: str = "m",
-        frame: str | None = None,
-        allow_untrusted: bool = False,
-        check_limits: bool = True,
-        base_poses: Any = None,
-    ) -> Any:
-        """N detections (N, 3) in ``unit``, each with its own configuration: row ``i`` of
-        ``Q`` (N, dof), :attr:`joint_names` order [rad or m]; ``base_poses`` as
-        :meth:`fk_batch`; the rest as :meth:`resolve`. Returns a ``Resolution`` whose
-        ``transforms`` are (N, 4, 4). See :func:`kinechain.sensing.resolve.resolve_batch`."""
-        from kinechain.sensing.resolve import resolve_batch
-
-        return resolve_batch(
-            self, points, Q, sensor=sensor, target=target, unit=unit, frame=frame,
-            allow_untrusted=allow_untrusted, check_limits=check_limits, base_poses=base_poses,
-        )  # fmt: skip
-
-    def resolve_pixels(
-        self,
-        uv: Any,
-        depth: Any,
-        *,
-        sensor: str,
-        unit: str = "m",
-        frame: str | None = None,
-        pixel_sigma: float | None = None,
-        depth_sigma: float | None = None,
-        depth_kind: str = "z",
-        joints: Any = None,
-        target: str | None = None,
-        stamp: Any = None,
-        buffer: Any = None,
-        allow_untrusted: bool = False,
-        check_limits: bool = True,
-        base_pose: Transform | None = None,
-        joint_sigma: Any = None,
-        extrinsic_covariance: Any = None,
-        point_covariance: Any = None,
-        noise: Any = None,
-        state: Any = None,
-    ) -> Any:
-        """Pixel detections ``uv`` [px], (2,) or (N, 2), with ``depth`` along the optical
-        axis (``depth_kind="z"``) or along the ray (``"range"``) in ``unit``
-        (scalar or (N,)), back-projected through the camera sensor's
-        intrinsics and resolved into ``target``; ``pixel_sigma`` [px] and ``depth_sigma``
-        [unit] give a covariance; the rest as :meth:`resolve`.
-        See :func:`kinechain.sensing.resolve.resolve_pixels`."""
-        from kinechain.sensing.resolve import resolve_pixels
-
-        return resolve_pixels(
-            self, uv, depth, sensor=sensor, unit=unit, frame=frame, pixel_sigma=pixel_sigma,
-            depth_sigma=depth_sigma, depth_kind=depth_kind, joints=joints, target=target, stamp=stamp, buffer=buffer,
-            allow_untrusted=allow_untrusted, check_limits=check_limits, base_pose=base_pose,
-            joint_sigma=joint_sigma, extrinsic_covariance=extrinsic_covariance,
-            point_covariance=point_covariance, noise=noise, state=state,
-        )  # fmt: skip
-
-    def project(
-        self,
-        points: Any,
-        *,
-        sensor: str,
-        joints: Any = None,
-        frame: str | None = None,
-        base_pose: Any = None,
-    ) -> Any:
-        """Project points given in ``frame`` (default :attr:`base_frame`) [m], (3,) or
-        (N, 3), into camera sensor ``sensor``'s image at ``joints``: pixels [px].
-        See :func:`kinechain.sensing.project.project`."""
-        from kinechain.sensing.project import project
-
-        return project(self, points, sensor=sensor, joints=joints, frame=frame, base_pose=base_pose)
-
-    # ---------------------------------------------------------------- sensors
-    @property
-    def sensors(self) -> Mapping[str, Any]:
-        """Attached sensors by name, attach order (read-only; :meth:`add_sensor` adds one)."""
-        return self._layout.sensors
-
-    def add_sensor(self, sensor: Any) -> None:
-        """Add the frame of ``sensor`` and store the record, atomically (thread-safe).
-
-        ``sensor``: a record with ``name``, ``parent`` (an existing frame) and
-        ``T_parent_sensor`` (a Transform [m]; the caller validated it:
-        :func:`kinechain.sensing.sensors.attach_sensor`). The frame goes into a copy of the
-        Pinocchio model and a new layout, published in one assignment under the robot's
-        lock: callers computing meanwhile keep the layout they started with.
-
-        Raises :class:`SensorError` when the name is taken, :class:`FrameNotFoundError`
-        for an unknown parent.
-        """
-        name, parent = getattr(sensor, "name", None), getattr(sensor, "parent", None)
-        T_record = getattr(sensor, "T_parent_sensor", None)
-        if not (
-            isinstance(name, str) and isinstance(parent, str) and isinstance(T_record, Transform)
-        ):
-            raise SensorError(
-                "add_sensor takes a sensor record (name, parent, T_parent_sensor: a "
-                f"Transform), got {type(sensor).__name__}; use robot.attach_sensor(...)"
-            )
-        T = np.array(T_record.matrix, float)
+    def _publish(self, sensor: Sensor) -> None:
+        """Add the frame of a validated record and store it, atomically."""
+        T = np.array(sensor.T_parent_sensor.matrix, float)
         with self._attach_lock:
             old = self._layout
-            if old.has_frame(name):
-                kind = "sensor" if name in old.sensors else "frame"
+            if old.has_frame(sensor.name):
+                kind = "sensor" if sensor.name in old.sensors else "frame"
                 raise SensorError(
-                    f'sensor "{name}" collides with an existing {kind} of {self.name}; '
+                    f'sensor "{sensor.name}" collides with an existing {kind} of {self.name}; '
                     "choose another name"
                 )
-            self._layout = old.attach_frame(name, sensor.parent, T, record=sensor)
+            self._layout = old.attach_frame(sensor.name, sensor.parent, T, record=sensor)
 
     # ------------------------------------------------------ pickle and copy
     def __reduce__(self) -> tuple[Any, ...]:
@@ -664,5 +543,5 @@ def unpickle_robot(state: Mapping[str, Any]) -> Robot:
         warnings=state["warnings"],
     )
     for sensor in state["sensors"]:
-        robot.add_sensor(sensor)
+        robot._publish(sensor)
     return robot

@@ -63,7 +63,7 @@ class RobotEntry:
         description: one line.
         source: "example-robot-data" or "kinechain".
         sensors: sensor declarations from ``robots/sensors.json`` (raw dicts; see
-            :mod:`kinechain.sensing.sensors`), empty when it declares none.
+            :func:`kinechain.loading.attach_declared_sensors`), empty when it declares none.
     """
 
     name: str

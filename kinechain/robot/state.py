@@ -10,6 +10,12 @@ step), so any number of threads may share one; it pickles by value, without them
 
 ``Robot.at`` computes the poses with the robot's kernels and builds the state with
 :func:`state_of` (this module does not import the Robot class).
+
+A state carries what the sensing layer needs of its configuration: the Robot itself
+(sensors, intrinsics, Jacobians), the base pose it was taken with (a floating base's
+``T_base_root``, or an *outer* ``T_<outer>_<base_frame>`` placing the robot in ``odom`` or
+``map``: :func:`classify_base_pose`) and, for a state read from a ``StateBuffer``, its stamp
+and the gaps to the buffer's samples (:func:`stamped`).
 """
 
 from __future__ import annotations
@@ -21,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.errors import FrameNotFoundError
+from kinechain.errors import ConfigurationError, FrameMismatchError, FrameNotFoundError
 from kinechain.robot.chain import Poses
 from kinechain.transform import Transform
 
-__all__ = ["PRODUCTS_KEPT", "RobotState", "state_of"]
+__all__ = ["PRODUCTS_KEPT", "RobotState", "state_of", "stamped", "classify_base_pose", "is_outer"]
 
 _EYE16 = np.eye(4).reshape(16)
 
@@ -38,12 +44,18 @@ class RobotState(Mapping[str, Transform]):
     """Every frame's pose at one configuration (immutable; a mapping frame -> ``T_base_frame``).
 
     Attributes:
-        robot: the robot's name.
+        robot: the :class:`~kinechain.robot.model.Robot` (its sensors, intrinsics, Jacobians).
         base_frame: the frame every pose is expressed in.
         frame_names: the frames, ``robot.frame_names`` order (as the robot had them).
         matrices: (F, 4, 4) ``T_base_frame`` [m], read-only, ``frame_names`` order.
         joint_names: the independent joints.
         values: (dof,) the joint values used [rad or m], read-only, ``joint_names`` order.
+        base_pose: the base pose given (a floating base's ``T_base_root``, as given, or an
+            outer ``T_<outer>_<base_frame>`` Transform [m]), else None.
+        outer_frame: the outer frame of an outer base pose (``"odom"``), else None.
+        stamp, gap_before, gap_after: for a state read from a ``StateBuffer``, its stamp [s]
+            and the seconds from the sample at or before it and to the sample at or after
+            it; else None.
 
     Arrays handed out (``matrices``, poses, lookups) are read-only views of frozen arrays
     this state owns, so no caller can turn writing back on and change a shared state.
@@ -51,6 +63,7 @@ class RobotState(Mapping[str, Transform]):
 
     __slots__ = (
         "robot", "base_frame", "frame_names", "matrices", "joint_names", "values",
+        "base_pose", "outer_frame", "stamp", "gap_before", "gap_after",
         "_index", "_poses", "_inverses", "_identity", "_products",
     )  # fmt: skip
 
@@ -77,7 +90,7 @@ class RobotState(Mapping[str, Transform]):
         try:
             return self._index[frame]
         except (KeyError, TypeError):
-            raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
+            raise FrameNotFoundError.for_name(frame, self.robot.name, self.frame_names) from None
 
     def __getitem__(self, frame: str) -> Transform:
         """``T_base_frame`` [m] (a read-only view of the stored pose)."""
@@ -134,14 +147,27 @@ class RobotState(Mapping[str, Transform]):
         return len(self.frame_names)
 
     def __reduce__(self) -> tuple[Any, ...]:
-        """Pickle and copy by value (arrays read-only again on the other side)."""
+        """Pickle and copy by value (arrays read-only again on the other side; the robot
+        pickles as itself)."""
         args = (self.robot, self.base_frame, self.frame_names, np.array(self.matrices))
-        return (RobotState, (*args, self.joint_names, np.array(self.values)))
+        extra = tuple(getattr(self, k) for k in _EXTRA)
+        return (_restore, ((*args, self.joint_names, np.array(self.values)), extra))
 
     def __repr__(self) -> str:
-        return f"RobotState({self.robot}, base_frame={self.base_frame!r}, frames={len(self)})"
+        return f"RobotState({self.robot.name}, base_frame={self.base_frame!r}, frames={len(self)})"
 
     __hash__ = None  # type: ignore[assignment]
+
+
+#: The slots a state carries beside its poses: its base pose and its stamp.
+_EXTRA = ("base_pose", "outer_frame", "stamp", "gap_before", "gap_after")
+
+
+def _restore(args: tuple[Any, ...], extra: tuple[Any, ...]) -> RobotState:
+    state = RobotState(*args)
+    for key, value in zip(_EXTRA, extra):
+        object.__setattr__(state, key, value)
+    return state
 
 
 def _owned_view(a: np.ndarray) -> np.ndarray:
@@ -165,6 +191,8 @@ def _fill(
     set_(state, "matrices", matrices)
     set_(state, "joint_names", tuple(joint_names))
     set_(state, "values", _owned_view(np.array(values, dtype=np.float64)))
+    for key in _EXTRA:
+        set_(state, key, None)
     set_(state, "_index", _index_of(state.frame_names))
     # one read-only (4, 4) per frame, in plain lists: a list item is cheaper to reach
     # than an ndarray slice, and each lookup then costs one 4x4 product
@@ -213,16 +241,78 @@ def _index_of(names: tuple[str, ...]) -> dict[str, int]:
 
 
 def state_of(
-    layout: Any, values: np.ndarray, matrices: np.ndarray, inverses: np.ndarray | None
+    robot: Any,
+    layout: Any,
+    values: np.ndarray,
+    poses: tuple[np.ndarray, np.ndarray | None],
+    base: tuple[Any, str | None] = (None, None),
 ) -> RobotState:
-    """The :class:`RobotState` of ``layout`` (a :class:`~kinechain.layout.robot_layout.
-    RobotLayout`) at validated joint values ``values`` (dof,) [rad or m], from every frame's
-    pose ``matrices`` (F, 4, 4) [m] and their inverses (F, 4, 4), or ``None`` (computed
-    here), which the state takes over (frozen, never copied): what ``Robot.at`` computed
-    with its kernels."""
+    """The :class:`RobotState` of ``robot`` and its ``layout`` (a
+    :class:`~kinechain.layout.robot_layout.RobotLayout`) at validated joint values ``values``
+    (dof,) [rad or m], from ``poses``: every frame's pose (F, 4, 4) [m] and their inverses
+    (F, 4, 4), or ``None`` (computed here), which the state takes over (frozen, never
+    copied): what ``Robot.at`` computed with its kernels. ``base``: the base pose given and
+    its outer frame (None unless outer)."""
+    matrices, inverses = poses
     M = _owned_view(matrices)  # frozen first: the views are then read-only for good
     inv = None if inverses is None else _owned_view(inverses)
     state = RobotState.__new__(RobotState)
     names = layout.frame_names
-    _fill(state, layout.robot, layout.base_frame, names, M, layout.joint_names, values, inv)
+    _fill(state, robot, layout.base_frame, names, M, layout.joint_names, values, inv)
+    object.__setattr__(state, "base_pose", base[0])
+    object.__setattr__(state, "outer_frame", base[1])
     return state
+
+
+def stamped(state: RobotState, stamp: float, gap_before: float, gap_after: float) -> RobotState:
+    """``state`` read from a state buffer at ``stamp`` [s], with the gaps [s] to the samples
+    at or before it and at or after it (a new state; ``state`` is unchanged)."""
+    args = (state.robot, state.base_frame, state.frame_names, state.matrices)
+    new = RobotState.__new__(RobotState)
+    _fill(new, *args, state.joint_names, state.values, None)
+    given = (state.base_pose, state.outer_frame, float(stamp), float(gap_before), float(gap_after))
+    for key, value in zip(_EXTRA, given):
+        object.__setattr__(new, key, value)
+    return new
+
+
+def is_outer(robot: Any, T: Any) -> bool:
+    """Whether ``T`` is labelled as an outer base pose ``T_<outer>_<base_frame>``."""
+    return (
+        isinstance(T, Transform)
+        and T.from_frame == robot.base_frame
+        and T.to_frame not in robot.frame_names
+    )
+
+
+def classify_base_pose(robot: Any, base_pose: Any) -> tuple[str, Transform]:
+    """``("outer", T_outer_base)`` or, for a floating base, ``("floating", T_base_root)``; in m.
+
+    An *outer* base pose places the robot's ``base_frame`` in a frame outside the robot
+    (``odom``, ``map``): ``to_frame`` is that frame and ``from_frame`` is ``base_frame``;
+    points can then be resolved into ``to_frame``. For a robot loaded with
+    ``floating_base=True`` a pose labelled ``T_<base_frame>_<root link>`` sets the
+    free-flyer joint instead.
+
+    Raises:
+        ConfigurationError: not a Transform. FrameMismatchError: labels of neither kind.
+    """
+    if not isinstance(base_pose, Transform):
+        raise ConfigurationError(
+            f"base_pose must be a Transform T_<outer>_{robot.base_frame} (e.g. "
+            f'to_frame="odom", from_frame="{robot.base_frame}"), got {type(base_pose).__name__}'
+        )
+    T = base_pose.to_unit("m")
+    root = robot.urdf.root
+    floating = robot.layout.floating_base
+    if floating and T.to_frame == robot.base_frame and T.from_frame == root:
+        return "floating", T
+    if T.from_frame == robot.base_frame and T.to_frame not in robot.frame_names:
+        return "outer", T
+    want = f"T_<outer>_{robot.base_frame} (e.g. T_odom_{robot.base_frame})"
+    if floating:
+        want += f" or T_{robot.base_frame}_{root} (the free-flyer pose)"
+    why = ""
+    if T.from_frame == robot.base_frame:
+        why = f'; "{T.to_frame}" is a frame of {robot.name}, not an outer frame'
+    raise FrameMismatchError(f"base_pose of {robot.name} must be {want}, got {T.name}{why}")

@@ -1,47 +1,14 @@
-"""kinechain.sensing: cameras (with lens distortion), sensor frames, detections resolved into
-robot frames, projection into images, the time buffer, and first-order covariance.
+"""kinechain.sensing: detections resolved into robot frames, projection into images, the
+time buffer, and first-order covariance, all taking the configuration as a state.
 
-Modules, one concept each: ``cameras`` (the one camera interface, ``CameraIntrinsics``) on
-``lens``, ``undistort``, ``calibration``, ``camera_info``, ``pixels``, ``camera_results``;
-``sensors`` (``Sensor``, ``attach_sensor``) on ``optical`` (a camera's frame is its optical
-frame: the convention, ``R_BODY_OPTICAL``); ``resolve`` (``resolve``, ``resolve_batch``,
-``resolve_pixels``) on ``options``, ``sources``, ``lookup``, ``roundtrip``, ``propagation``,
-``resolution``; ``project``; ``timebuffer`` (``StateBuffer``) on ``samples`` and ``stamps``;
-``covariance``.
+Modules, one concept each: ``resolve`` (:func:`~kinechain.sensing.resolve.resolve`, one
+function for points and :class:`~kinechain.sensing.resolve.Pixels`) on ``lookup``,
+``roundtrip``, ``propagation``, ``noise`` (``Noise``) and ``result`` (``Resolution``);
+``project`` (``project``, ``Projection``); ``states`` (``States``: one configuration per
+detection); ``timebuffer`` (``StateBuffer``, whose ``at(stamp)`` is a state) on ``samples``
+and ``stamps``; ``covariance``. The camera model and the sensor record are
+:mod:`kinechain.camera`, below.
 
-The functions ``resolve`` and ``project`` are ``robot.resolve`` / ``robot.project`` (or
-``kinechain.sensing.resolve.resolve``): ``kinechain.sensing.resolve`` and
-``kinechain.sensing.project`` stay the modules.
+The functions are re-exported as ``kinechain.resolve`` and ``kinechain.project``
+(``kinechain.sensing.resolve`` and ``kinechain.sensing.project`` stay the modules).
 """
-
-from kinechain.sensing.cameras import CameraIntrinsics
-from kinechain.sensing.options import Noise, StateSource
-from kinechain.sensing.project import Projection
-from kinechain.sensing.resolution import Resolution
-from kinechain.sensing.resolve import resolve_batch, resolve_pixels
-from kinechain.sensing.samples import State
-from kinechain.sensing.sensors import (
-    CAMERA_MAX_RANGE_M,
-    R_BODY_OPTICAL,
-    Sensor,
-    attach_declared_sensors,
-    attach_sensor,
-)
-from kinechain.sensing.timebuffer import StateBuffer
-
-__all__ = [
-    "CameraIntrinsics",
-    "Sensor",
-    "attach_sensor",
-    "attach_declared_sensors",
-    "R_BODY_OPTICAL",
-    "CAMERA_MAX_RANGE_M",
-    "Resolution",
-    "resolve_batch",
-    "resolve_pixels",
-    "Noise",
-    "StateSource",
-    "Projection",
-    "StateBuffer",
-    "State",
-]

@@ -36,9 +36,9 @@ from typing import Any
 import numpy as np
 
 from kinechain.arrays import real_floats
+from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ShapeError
-from kinechain.sensing.cameras import CameraIntrinsics
 
 __all__ = [
     "check_sigma",
@@ -146,8 +146,7 @@ def relative_jacobian(
 
 
 def point_covariance(
-    robot: Any,
-    joints: Any,
+    state: Any,
     sensor: str,
     target: str,
     p_sensor: np.ndarray,
@@ -155,20 +154,22 @@ def point_covariance(
     joint_cov: np.ndarray | None = None,
     extrinsic_cov: np.ndarray | None = None,
     point_cov: np.ndarray | None = None,
-    base_pose: Any = None,
 ) -> np.ndarray:
-    """Covariance [m^2] of each resolved point in ``target``, shape (N, 3, 3).
+    """Covariance [m^2] of each resolved point in ``target`` (a robot frame), shape (N, 3, 3).
 
     Args:
-        joints: joint values as :meth:`Robot.values` takes them (validated by the caller:
-            limits are not checked here); ``base_pose``: a floating base's ``T_base_root``.
+        state: the configuration, a ``RobotState`` (``robot.at(joints, base_pose=...)``: its
+            joint values and a floating base's ``T_base_root``; an outer base pose is exact
+            and plays no part here).
         p_sensor: detections in the sensor frame [m], shape (N, 3).
         joint_cov: ``Sigma_q`` (dof, dof) over ``joint_names``, or None.
         extrinsic_cov: ``Sigma_xi`` (6, 6), local, translation first, or None.
         point_cov: ``Sigma_p`` in the sensor frame [m^2], (3, 3) or (N, 3, 3), or None.
     """
     p = np.asarray(p_sensor, float).reshape(-1, 3)
-    J, T_t_s = relative_jacobian(robot, joints, sensor, target, base_pose)
+    robot = state.robot
+    base_pose = state.base_pose if state.outer_frame is None else None
+    J, T_t_s = relative_jacobian(robot, state.values, sensor, target, base_pose)
     S_xi = np.zeros((6, 6))
     C = None if point_cov is None else real_floats(point_cov, "point_covariance")
     if C is not None and (C.dtype.kind not in "fiu" or C.shape not in ((3, 3), (len(p), 3, 3))):
@@ -226,7 +227,7 @@ def pixel_covariance(
     ``p = ((u - cx) z / fx, (v - cy) z / fy, z)`` (depth along the optical axis); pixel
     noise ``pixel_sigma`` [px] on u and v, depth noise ``depth_sigma`` [m] on z,
     independent. Computed through the one camera model (a distortion-free
-    :class:`~kinechain.sensing.cameras.CameraIntrinsics` whose image holds the pixels);
+    :class:`~kinechain.camera.cameras.CameraIntrinsics` whose image holds the pixels);
     for a real lens use :func:`pixel_noise_covariance` with its ``back_project_jacobian``.
     """
     uv = np.asarray(uv, float).reshape(-1, 2)

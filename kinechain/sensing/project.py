@@ -1,5 +1,5 @@
-"""Where points appear in a camera's image: :func:`project`, the inverse of
-``resolve_pixels`` (what users compare detections against).
+"""Where points appear in a camera's image: :func:`project`, the inverse of resolving
+pixels (what users compare detections against).
 
 Points given in a frame of the robot (default its base frame), or in the outer frame of a
 base pose, are mapped into the camera's optical frame (z forward, x right, y down) with
@@ -20,10 +20,11 @@ from typing import Any
 import numpy as np
 
 from kinechain.arrays import as_points
-from kinechain.errors import SensorError
-from kinechain.sensing.arrays import readonly
-from kinechain.sensing.lookup import check_target, classify_base_pose, find_sensor, lookup
-from kinechain.sensing.pixels import in_image
+from kinechain.camera.arrays import readonly
+from kinechain.camera.pixels import in_image
+from kinechain.errors import ConfigurationError, SensorError
+from kinechain.robot.state import RobotState
+from kinechain.sensing.lookup import check_target, find_sensor, state_chain
 from kinechain.transform import Transform
 
 __all__ = ["Projection", "project"]
@@ -33,7 +34,7 @@ __all__ = ["Projection", "project"]
 class Projection:
     """Points projected into a camera image (immutable; arrays read-only).
 
-    Unpacks as ``pixels, visible = robot.project(...)``.
+    Unpacks as ``pixels, visible = kinechain.project(state, points, sensor=...)``.
 
     Attributes:
         pixels: distorted pixels ``(u, v)`` [px], shape (N, 2) or (2,) as the points; NaN
@@ -61,35 +62,31 @@ class Projection:
         return 1 if self.pixels.ndim == 1 else len(self.pixels)
 
 
-def project(
-    robot: Any,
-    points: Any,
-    *,
-    sensor: str,
-    joints: Any = None,
-    frame: str | None = None,
-    base_pose: Any = None,
-) -> Projection:
+def project(state: Any, points: Any, *, sensor: str, frame: str | None = None) -> Projection:
     """Project points given in ``frame`` [m] into the image of camera sensor ``sensor``.
 
     Args:
-        robot: the robot the camera is attached to.
+        state: the configuration, a ``RobotState`` (``robot.at(joints, base_pose=...)``,
+            ``buffer.at(stamp)``; joint limits are the state's to check).
         points: shape (3,) or (N, 3) [m], in ``frame``.
         sensor: an attached sensor with ``CameraIntrinsics``.
-        joints: joint values (as ``Robot.values``; limits checked).
-        frame: a robot frame (default ``robot.base_frame``), or the outer frame of an outer
-            ``base_pose`` (``T_<outer>_<base_frame>``, e.g. ``"odom"``).
-        base_pose: an outer base pose, or a floating base's ``T_<base_frame>_<root>``.
+        frame: a robot frame (default ``robot.base_frame``), or the outer frame of the
+            state's outer base pose (``T_<outer>_<base_frame>``, e.g. ``"odom"``).
 
     Returns:
         A :class:`Projection` (see the module docstring for points the camera cannot see).
 
     Raises:
         SensorError: unknown sensor or one without intrinsics. FrameNotFoundError: unknown
-        frame. FrameMismatchError, ConfigurationError: a bad base pose. ShapeError: bad
-        points (a (3, N) array gets the transpose hint). JointLimitError: joints outside
-        their limits.
+        frame. ShapeError: bad points (a (3, N) array gets the transpose hint).
+        ConfigurationError: not a ``RobotState``.
     """
+    if not isinstance(state, RobotState):
+        raise ConfigurationError(
+            "project takes one configuration: robot.at(joints, base_pose=...) or "
+            f"buffer.at(stamp); got {type(state).__name__}"
+        )
+    robot = state.robot
     s = find_sensor(robot, sensor)
     if s.intrinsics is None:
         raise SensorError(
@@ -97,11 +94,9 @@ def project(
             "projected (attach it with intrinsics=CameraIntrinsics(...))"
         )
     p = as_points(points)
-    kind, B = (None, None) if base_pose is None else classify_base_pose(robot, base_pose)
     frame = robot.base_frame if frame is None else frame
-    check_target(robot, frame, B.to_frame if kind == "outer" else None)
-    values = robot.values(joints)
-    T_fs = lookup(robot, frame, s.name, values, kind, B)  # T_frame_sensor
+    check_target(robot, frame, state.outer_frame)
+    T_fs = state_chain(state, frame, s.name)  # T_frame_sensor
     R, t = T_fs[:3, :3], T_fs[:3, 3]
     P = (np.atleast_2d(p).astype(float) - t) @ R  # R^T (p - t), row-wise
     cam = s.intrinsics

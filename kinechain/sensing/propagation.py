@@ -1,4 +1,4 @@
-"""Covariance of a resolve call: the :class:`~kinechain.sensing.options.Noise` of its
+"""Covariance of a resolve call: the :class:`~kinechain.sensing.noise.Noise` of its
 inputs propagated (first order, :mod:`kinechain.sensing.covariance`) at each distinct
 configuration the call used, into the target frame (an outer base pose is exact)."""
 
@@ -9,16 +9,15 @@ from typing import Any
 import numpy as np
 
 from kinechain.arrays import real_floats
+from kinechain.camera.arrays import check_real, readonly
 from kinechain.errors import ShapeError
-from kinechain.sensing.arrays import check_real, readonly
 from kinechain.sensing.covariance import (
     check_sigma,
     joint_covariance,
     pixel_noise_covariance,
     point_covariance,
 )
-from kinechain.sensing.lookup import classify_base_pose
-from kinechain.sensing.options import Noise, StateSource
+from kinechain.sensing.noise import Noise
 
 __all__ = ["resolved_covariance", "pixel_point_covariance", "validated_point_covariance"]
 
@@ -37,28 +36,6 @@ def validated_point_covariance(C: Any, n: int, scale: float) -> np.ndarray:
     return a.astype(np.float64) * scale**2
 
 
-def _configurations(
-    robot: Any, n: int, state: StateSource, index: np.ndarray | None
-) -> list[tuple[np.ndarray, str | None, Any, np.ndarray]]:
-    """``(values, base-pose kind, base pose, rows)`` for each distinct configuration: one
-    for joint values or a scalar stamp, one per distinct stamp for per-point stamps."""
-    if state.buffer is None:
-        B = state.base_pose
-        kind, B = (None, None) if B is None else classify_base_pose(robot, B)
-        values = robot.values(state.joints, check_limits=state.check_limits)
-        return [(values, kind, B, np.arange(n))]
-    buf, stamp = state.buffer, state.stamp
-    if np.ndim(stamp) == 0:
-        st = buf.configuration_at(stamp)
-        return [(st.values, buf.base_pose_kind, st.base_pose, np.arange(n))]
-    out = []
-    for k, t in enumerate(np.unique(np.asarray(stamp, float))):
-        st = buf.configuration_at(t)
-        rows = np.arange(n) if index is None else np.flatnonzero(index == k)
-        out.append((st.values, buf.base_pose_kind, st.base_pose, rows))
-    return out
-
-
 def resolved_covariance(
     robot: Any,
     where: tuple[str, str],
@@ -66,36 +43,34 @@ def resolved_covariance(
     single: bool,
     scale: float,
     noise: Noise,
-    state: StateSource,
-    index: np.ndarray | None,
+    configurations: list[tuple[Any, np.ndarray]],
 ) -> np.ndarray:
     """First-order covariance [m^2] of resolved points, (3, 3) for one point or (N, 3, 3).
 
     Args:
-        where: ``(sensor, target)``. p_m: detections in the sensor frame [m], (N, 3).
-        scale: metres per unit of ``noise.point_covariance``.
-        index: per-point stamps' row -> distinct stamp map (``Resolution.transform_index``).
+        robot: the robot. where: ``(sensor, target)``. p_m: detections in the sensor
+            frame [m], (N, 3). scale: metres per unit of ``noise.point_covariance``.
+        configurations: ``(state, rows)`` per distinct configuration: a one-configuration
+            ``RobotState`` (its joint values and base pose) and the point rows it serves.
     """
     sensor, target = where
     S_q = None if noise.joint_sigma is None else joint_covariance(robot, noise.joint_sigma)
     S_p = noise.point_covariance
     S_p = None if S_p is None else validated_point_covariance(S_p, len(p_m), scale)
     out = np.empty((len(p_m), 3, 3))
-    for values, kind, B, rows in _configurations(robot, len(p_m), state, index):
-        floating = B if kind == "floating" else None
-        outer = kind == "outer" and target == B.to_frame
+    for st, rows in configurations:
+        B = st.base_pose
+        outer = st.outer_frame is not None and target == st.outer_frame
         frame = robot.base_frame if outer else target
         S_rows = S_p[rows] if S_p is not None and S_p.ndim == 3 else S_p
         C = point_covariance(
-            robot,
-            values,
+            st,
             sensor,
             frame,
             p_m[rows],
             joint_cov=S_q,
             extrinsic_cov=noise.extrinsic_covariance,
             point_cov=S_rows,
-            base_pose=floating,
         )
         if outer:  # the outer base pose is exact: rotate into the outer frame
             R = np.asarray(B.rotation)

@@ -15,9 +15,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from kinechain.arrays import real_floats
+from kinechain.camera.arrays import check_real, readonly, rows_message
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from kinechain.errors import ShapeError, UnitMismatchError, UntrustedTransformError
-from kinechain.sensing.arrays import check_real, readonly, rows_message
 
 __all__ = ["RoundTrip", "unit_scale", "as_detections", "apply_one", "apply_many", "gate"]
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.sensing.arrays import readonly
+from kinechain.camera.arrays import readonly
 from kinechain.transform import Transform
 
 __all__ = [

@@ -6,7 +6,8 @@ it with the latest state misplaces it by 0.3 m/s x 0.065 s = 1.95 cm. tf2 keeps
 a time-buffered frame tree and answers lookups *at the sensor stamp*;
 :class:`StateBuffer` does the same for a kinechain robot: it stores time-stamped
 joint states (and optionally base poses) and interpolates them at any stamp
-inside the buffer, and ``robot.resolve(..., stamp=t, buffer=buf)`` uses them.
+inside the buffer: ``buffer.at(t)`` is the robot's state at ``t`` (``buffer.at(stamps)``,
+one state per detection), which ``kinechain.resolve`` takes.
 
 Stamps are seconds (float, any epoch, e.g. ROS time as ``sec + nanosec * 1e-9``).
 
@@ -21,8 +22,8 @@ Interpolation between the samples bracketing a stamp, with ``alpha`` in [0, 1]:
 A stamp equal to a sample returns that sample exactly.
 
 Threads: one writer (or several, serialised by a lock) may :meth:`~StateBuffer.add`
-while any number of threads read (:meth:`~StateBuffer.configuration_at`, stamped
-``resolve``). The samples live in an immutable snapshot (stamps, values, base
+while any number of threads read (:meth:`~StateBuffer.at`,
+:meth:`~StateBuffer.configuration_at`). The samples live in an immutable snapshot (stamps, values, base
 poses: read-only arrays) that ``add`` replaces with one assignment; every read
 takes one reference to it, so it interpolates between samples that were in the
 buffer together, exactly as a single-threaded read would.
@@ -38,10 +39,11 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_scalar
+from kinechain.arrays import real_floats, real_scalar
 from kinechain.batch.checks import real_array
 from kinechain.batch.fk import fk_batch
 from kinechain.batch.plan import batch_plan
+from kinechain.camera.arrays import readonly
 from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,
@@ -49,10 +51,11 @@ from kinechain.errors import (
     ShapeError,
     TimestampError,
 )
-from kinechain.sensing.arrays import readonly
-from kinechain.sensing.lookup import classify_base_pose, lookup, relative_batch
+from kinechain.robot.state import RobotState, classify_base_pose, stamped
+from kinechain.sensing.lookup import relative_batch, state_chain
 from kinechain.sensing.samples import Samples, State, empty_samples, interpolate
-from kinechain.sensing.stamps import MAX_STAMP_S, stamp_scalar
+from kinechain.sensing.stamps import MAX_STAMP_S, stamp_scalar, stamps_array
+from kinechain.sensing.states import States
 from kinechain.transform import Transform
 
 __all__ = ["StateBuffer", "State", "DEFAULT_WINDOW_S", "MAX_STAMP_S"]
@@ -333,6 +336,32 @@ class StateBuffer:
         self.check_range(s, snap)
         return interpolate(snap, s, self._continuous)
 
+    def at(self, stamp: Any) -> RobotState | States:
+        """The robot's state at ``stamp`` [s], interpolated: a
+        :class:`~kinechain.robot.state.RobotState` for one stamp (its ``stamp``,
+        ``gap_before`` and ``gap_after`` set; its base pose the interpolated one), or, for
+        one stamp per detection (a sequence or array (N,)), the
+        :class:`~kinechain.sensing.states.States` ``kinechain.resolve`` takes (checked
+        against the buffer's range when resolved).
+
+        Raises:
+            TimestampError: a NaN, infinite, non-real stamp or one beyond
+                :data:`MAX_STAMP_S` (per-point: the rows named).
+            ExtrapolationError: one stamp outside the buffer (see :meth:`configuration_at`).
+        """
+        if isinstance(stamp, (list, tuple)):  # strictly: ragged, bools, strings refused
+            stamp = real_floats(
+                stamp, "stamps: real numbers of seconds, one per point;", TimestampError
+            )
+        if np.ndim(stamp) == 0:
+            st = self.configuration_at(stamp)
+            state = self.robot.at(st.values, base_pose=st.base_pose, check_limits=False)
+            return stamped(state, st.stamp, st.gap_before, st.gap_after)
+        if not isinstance(stamp, np.ndarray):
+            stamp = real_floats(stamp, "stamps: real numbers of seconds;", TimestampError)
+        st = stamps_array(stamp).reshape(np.shape(stamp))
+        return States(self.robot, buffer=self, stamps=readonly(st.copy()))
+
     def configuration_at(self, stamp: Any) -> State:
         """The interpolated state at ``stamp`` [s] (a scalar).
 
@@ -348,8 +377,7 @@ class StateBuffer:
         """
         if np.ndim(stamp) != 0:
             raise ShapeError(
-                "configuration_at takes one stamp; resolve(..., stamp=array) handles one "
-                "stamp per point"
+                "configuration_at takes one stamp; at(stamps) gives one state per point"
             )
         t = stamp_scalar(stamp)
         snap = self._samples
@@ -378,7 +406,7 @@ class StateBuffer:
         ff = poses if kind == "floating" else None
         frames = [sensor] if outer else [target, sensor]
         plan = batch_plan(robot, frames)
-        if plan.unsupported:  # joints the batch path cannot drive: one lookup per stamp
+        if plan.unsupported:  # joints the batch path cannot drive: one state per stamp
             Ms = np.empty((len(stamps), 4, 4))
             lbl = snap.labels
             for i in range(len(stamps)):
@@ -386,7 +414,8 @@ class StateBuffer:
                 if poses is not None:
                     assert lbl is not None
                     B = Transform.from_rigid(np.array(poses[i]), lbl[0], lbl[1], "m")
-                Ms[i] = lookup(robot, target, sensor, vals[i], kind, B)
+                state = robot.at(vals[i], base_pose=B, check_limits=False)
+                Ms[i] = state_chain(state, target, sensor)
             return Ms, gb, ga
         mats = fk_batch(robot, vals, frames=frames, base_poses=ff, check_limits=False)
         T_bs = mats[:, -1]

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import kinechain
+
 pytest.importorskip("dask.dataframe")
 pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
@@ -219,10 +221,7 @@ def _reference(robot, states: pd.DataFrame, dets: pd.DataFrame, e: int):
     for _, row in st.iterrows():
         buf.add(row.timestamp, [row[f"j{k}"] for k in range(robot.dof)])
     d = dets[(dets.episode_index == e) & (dets.timestamp <= buf.latest)]
-    res = robot.resolve(
-        d[["x", "y", "z"]].to_numpy(), sensor="wrist_camera", stamp=d.timestamp.to_numpy(),
-        buffer=buf,
-    )  # fmt: skip
+    res = kinechain.resolve(buf.at(d.timestamp.to_numpy()), d[["x", "y", "z"]].to_numpy(), sensor="wrist_camera")  # fmt: skip
     return d.id.to_numpy(), res
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from kinechain.camera.sensor import Sensor
 from kinechain.errors import FrameNotFoundError, SensorError, URDFError
 from kinechain.layout.joint_types import (
     AXIS_OF_KIND,
@@ -38,14 +39,10 @@ FD_STEP = 1e-7
 FD_TOL = 1e-6
 
 
-@dataclasses.dataclass(frozen=True)
-class Record:
-    """An opaque sensor record, as the robot layer sees one (name, parent, T_parent_sensor)."""
-
-    name: str
-    parent: str
-    T_parent_sensor: Transform
-    note: str = ""
+def Record(name: str, parent: str, T: Transform, note: float | None = None) -> Sensor:
+    """A sensor record (``note``: its max_range [m], a field the robot keeps as given)."""
+    T = Transform.from_matrix(T.matrix, to_frame=parent, from_frame=name)
+    return Sensor(name, parent, T, max_range=note)
 
 
 def test_panda_joint_slots_match_pinocchio_and_the_urdf_mimic():
@@ -124,14 +121,14 @@ def test_velocity_map_is_pinocchios_difference_per_unit_joint_rate(name):
 def test_attaching_builds_a_new_layout_and_leaves_the_old_one_unchanged(arm):
     old = arm.layout
     T = Transform.from_xyz_rpy([0.1, 0, 0.2], [0, 0.3, 0], to_frame="wrist", from_frame="cam2")
-    arm.add_sensor(Record("cam2", "wrist", T, note="opaque"))
+    arm.attach_sensor(Record("cam2", "wrist", T, note=3.5))
     new = arm.layout
     assert (
         new is not old and "cam2" not in old.frame_names and old.model.nframes < new.model.nframes
     )
     assert new.frame_names == old.frame_names + ("cam2",)
     assert all(new.index(f) == old.index(f) for f in old.frame_names)  # append only
-    assert new.sensors["cam2"].note == "opaque" and arm.sensors["cam2"] is new.sensors["cam2"]
+    assert new.sensors["cam2"].max_range == 3.5 and arm.sensors["cam2"] is new.sensors["cam2"]
     slot = new.slot("cam2")
     assert slot.kind == "sensor"
     # its placement: T_joint_wrist @ T_wrist_cam2, and Pinocchio agrees at a configuration
@@ -142,19 +139,19 @@ def test_attaching_builds_a_new_layout_and_leaves_the_old_one_unchanged(arm):
     want = arm.fk(arm.random_configuration(seed=1))["wrist"].matrix @ T.matrix
     np.testing.assert_allclose(data.oMf[slot.pin_frame_id].homogeneous, want, atol=1e-12)
     with pytest.raises(SensorError, match='"cam2" collides with an existing sensor'):
-        arm.add_sensor(Record("cam2", "wrist", T))
+        arm.attach_sensor(Record("cam2", "wrist", T))
     with pytest.raises(SensorError, match='"wrist" collides with an existing frame'):
-        arm.add_sensor(Record("wrist", "camera", T))
+        arm.attach_sensor(Record("wrist", "camera", T))
     with pytest.raises(FrameNotFoundError, match='did you mean "wrist"'):
-        arm.add_sensor(Record("cam3", "wrst", T))
+        arm.attach_sensor(Record("cam3", "wrst", T))
     assert arm.layout is new  # the refusals changed nothing
 
 
 def test_sensor_records_survive_pickling_by_value(arm):
     T = Transform.from_xyz_rpy([0.1, 0, 0.2], [0, 0.3, 0], to_frame="wrist", from_frame="cam2")
-    arm.add_sensor(Record("cam2", "wrist", T, note="kept"))
+    arm.attach_sensor(Record("cam2", "wrist", T, note=4.5))
     copy = pickle.loads(pickle.dumps(arm))
-    assert copy.sensors["cam2"] == arm.sensors["cam2"] and copy.sensors["cam2"].note == "kept"
+    assert copy.sensors["cam2"] == arm.sensors["cam2"] and copy.sensors["cam2"].max_range == 4.5
     np.testing.assert_array_equal(copy.fk()["cam2"].matrix, arm.fk()["cam2"].matrix)
     layout = pickle.loads(pickle.dumps(arm.layout))
     assert layout.frame_names == arm.layout.frame_names

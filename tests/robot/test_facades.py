@@ -15,11 +15,6 @@ from kinechain.robot.model import Robot
 DELEGATIONS = {
     "fk_batch": ("kinechain.batch.fk", "fk_batch"),
     "jacobian_batch": ("kinechain.batch.jacobian", "jacobian_batch"),
-    "attach_sensor": ("kinechain.sensing.sensors", "attach_sensor"),
-    "resolve": ("kinechain.sensing.resolve", "resolve"),
-    "resolve_batch": ("kinechain.sensing.resolve", "resolve_batch"),
-    "resolve_pixels": ("kinechain.sensing.resolve", "resolve_pixels"),
-    "project": ("kinechain.sensing.project", "project"),
 }
 
 
@@ -60,3 +55,13 @@ def test_jacobian_and_at_compute_what_the_pinocchio_reference_does(panda):
     np.testing.assert_allclose(J.matrix, ref, rtol=0, atol=1e-14)
     assert np.array_equal(panda.at(j).matrices, panda.fk(j).matrices)
     np.testing.assert_allclose(panda.at(j).matrices, panda.layout.reference_poses(q), atol=1e-14)
+
+
+def test_the_sensing_operations_are_functions_of_a_state_not_robot_methods():
+    for gone in ("resolve", "resolve_batch", "resolve_pixels", "project", "add_sensor"):
+        assert not hasattr(Robot, gone), gone
+    import kinechain
+
+    for name in ("resolve", "project"):
+        params = inspect.signature(getattr(kinechain, name)).parameters
+        assert list(params)[0] == "state" and len(params) <= 8, name

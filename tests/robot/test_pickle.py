@@ -17,12 +17,13 @@ from typing import Any
 import numpy as np
 import pytest
 
+import kinechain
 from kinechain.constants import ORTHOGONALITY_TOLERANCE
 from kinechain.errors import RobotLoadError
 from kinechain.loading import load
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry
-from kinechain.sensing.sensors import Resolution
+from kinechain.sensing.result import Resolution
 from kinechain.transform import Transform
 from kinechain.verify.check import CheckReport, check
 from kinechain.verify.drift import DriftReport, run_lab
@@ -85,8 +86,12 @@ def test_robot_with_sensors_round_trips(ur5, copier):
     q = ur5.random_configuration(1, seed=np.random.default_rng(2))[0]
     pts = np.array([[0.1, -0.2, 1.5], [0.0, 0.0, 0.4]])
     for sensor in ("wrist_camera", "tool_cam"):
-        want = ur5.resolve(pts, sensor=sensor, joints=q, joint_sigma=0.01)
-        got = twin.resolve(pts, sensor=sensor, joints=q, joint_sigma=0.01)
+        want = kinechain.resolve(
+            ur5.at(q), pts, sensor=sensor, noise=kinechain.Noise(joint_sigma=0.01)
+        )
+        got = kinechain.resolve(
+            twin.at(q), pts, sensor=sensor, noise=kinechain.Noise(joint_sigma=0.01)
+        )
         assert np.array_equal(got.points, want.points)
         assert np.array_equal(got.covariance, want.covariance)
     # the copy is a robot of its own: a sensor attached to it stays there
@@ -148,10 +153,15 @@ def test_poses_round_trip_read_only(copier):
 def test_resolutions_round_trip_read_only(ur5, copier):
     q = ur5.random_configuration(1, seed=np.random.default_rng(7))[0]
     uv = np.array([[320.0, 240.0], [10.0, 400.0]])
-    res = ur5.resolve_pixels(uv, [1.5, 0.8], sensor="wrist_camera", joints=q, pixel_sigma=1.0)
-    batch = ur5.resolve_batch(
+    res = kinechain.resolve(
+        ur5.at(q),
+        kinechain.Pixels(uv, [1.5, 0.8]),
+        sensor="wrist_camera",
+        noise=kinechain.Noise(pixel_sigma=1.0),
+    )
+    batch = kinechain.resolve(
+        kinechain.states(ur5, ur5.random_configuration(2, seed=np.random.default_rng(8))),
         np.array([[0.1, 0.2, 1.0], [0.0, 0.1, 2.0]]),
-        ur5.random_configuration(2, seed=np.random.default_rng(8)),
         sensor="tool_cam",
     )
     for r in (res, batch):
@@ -192,7 +202,7 @@ def _worker_fk(robot: Robot, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """In a worker process: every frame's pose, and a camera detection resolved, per row."""
     poses = np.array([robot.fk(q).matrices for q in Q])
     points = np.array(
-        [robot.resolve([0.1, -0.1, 1.0], sensor="tool_cam", joints=q).points for q in Q]
+        [kinechain.resolve(robot.at(q), [0.1, -0.1, 1.0], sensor="tool_cam").points for q in Q]
     )
     return poses, points
 

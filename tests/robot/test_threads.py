@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+import kinechain
 from kinechain.errors import SensorError
 from kinechain.loading import load
 from kinechain.robot.model import Robot
@@ -56,9 +57,9 @@ def _tasks(seed: int) -> list[tuple[Callable[[], Any], np.ndarray]]:
             lambda q=qs, B=Bs: solo.fk(q, base_pose=B).matrices,
             lambda q=qs, B=Bs: solo.transform("FL_FOOT", "HR_FOOT", q, base_pose=B).matrix,
             lambda q=qs: solo.transform("world", "FR_FOOT", q).matrix,
-            lambda q=qu, p=pts: ur5.resolve(p, sensor="wrist_camera", joints=q).points,
+            lambda q=qu, p=pts: kinechain.resolve(ur5.at(q), p, sensor="wrist_camera").points,
             lambda q=qu, p=pts: (
-                ur5.resolve(p, sensor="wrist_camera", joints=q, target="wrist_1_link").points
+                kinechain.resolve(ur5.at(q), p, sensor="wrist_camera", target="wrist_1_link").points
             ),
             lambda q=qu: ur5.transform("base_link", "wrist_camera", q).matrix,
         ]

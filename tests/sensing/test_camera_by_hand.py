@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from kinechain.sensing.cameras import CameraIntrinsics
+from kinechain.camera.cameras import CameraIntrinsics
 
 FX, FY, CX, CY, SKEW = 600.0, 640.0, 330.0, 250.0, 3.7  # [px]
 UV = np.array([[320.0, 240.0], [10.0, 470.0], [630.0, 5.0], [0.0, 0.0]])  # [px]

@@ -17,10 +17,11 @@ import cv2
 import numpy as np
 import pytest
 
+import kinechain
+from kinechain.camera.cameras import CameraIntrinsics
+from kinechain.camera.sensor import Sensor
 from kinechain.cli import main
 from kinechain.errors import KinechainWarning, SensorError
-from kinechain.sensing.cameras import CameraIntrinsics
-from kinechain.sensing.sensors import Sensor
 from kinechain.transform import Transform
 from kinechain.verify import oracle
 
@@ -184,7 +185,7 @@ def test_convention_body_appends_r_body_optical(ur5):
     by_hand[:3, :3], by_hand[:3, 3] = R_BODY_OPTICAL_BY_HAND, [0.01, 0.02, 0.03]
     np.testing.assert_allclose(np.asarray(s.T_parent_sensor.matrix), by_hand, atol=1e-15)
     assert s.convention == "optical" and s.T_parent_sensor.name == "T_camera_link_cam"
-    res = ur5.resolve_pixels([320.0, 240.0], 0.5, sensor="cam")
+    res = kinechain.resolve(ur5.at(), kinechain.Pixels([320.0, 240.0], 0.5), sensor="cam")
     T = T_world_camera_link(ur5)
     p_opt = np.array([0.0, 0.0, 0.5])  # the principal point of CAM, 0.5 m out
     want = T[:3, :3] @ (R_BODY_OPTICAL_BY_HAND @ p_opt + [0.01, 0.02, 0.03]) + T[:3, 3]

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from kinechain.camera.camera_info import MAX_CAMERA_INFO_BYTES
+from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.cli import main
 from kinechain.errors import SensorError
-from kinechain.sensing.camera_info import MAX_CAMERA_INFO_BYTES
-from kinechain.sensing.cameras import CameraIntrinsics
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wrist_camera.yaml"
 CLI_CALLS = (

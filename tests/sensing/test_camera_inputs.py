@@ -9,15 +9,15 @@ import warnings
 import numpy as np
 import pytest
 
+from kinechain.camera import undistort
+from kinechain.camera.calibration import MAX_IMAGE_SIZE_PX, MAX_INTRINSIC_PX
+from kinechain.camera.camera_results import rays_to_points
+from kinechain.camera.cameras import CameraIntrinsics
+from kinechain.camera.lens import BrownConrady, Equidistant
+from kinechain.camera.pixels import MAX_BORDER_POINTS
+from kinechain.camera.undistort import undistort_rows
 from kinechain.cli import main
 from kinechain.errors import SensorError, ShapeError
-from kinechain.sensing import undistort
-from kinechain.sensing.calibration import MAX_IMAGE_SIZE_PX, MAX_INTRINSIC_PX
-from kinechain.sensing.camera_results import rays_to_points
-from kinechain.sensing.cameras import CameraIntrinsics
-from kinechain.sensing.lens import BrownConrady, Equidistant
-from kinechain.sensing.pixels import MAX_BORDER_POINTS
-from kinechain.sensing.undistort import undistort_rows
 
 BIG = 10**400  # an int beyond float64
 K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])

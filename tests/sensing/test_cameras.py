@@ -16,13 +16,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from kinechain.errors import MissingDependencyError, SensorError, ShapeError
-from kinechain.sensing import undistort
-from kinechain.sensing.cameras import (
+from kinechain.camera import undistort
+from kinechain.camera.cameras import (
     UNDISTORT_MAX_ITERATIONS,
     UNDISTORT_TOLERANCE_PX,
     CameraIntrinsics,
 )
+from kinechain.errors import MissingDependencyError, SensorError, ShapeError
 
 cv2 = pytest.importorskip("cv2")
 yaml = pytest.importorskip("yaml")

@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import kinechain
 from kinechain import ShapeError, load
 from kinechain.sensing.covariance import joint_covariance, pixel_covariance, point_covariance
 from kinechain.tour import TOUR_JOINTS
@@ -20,8 +21,7 @@ def test_joint_noise_on_the_worked_example_by_hand():
     sigma = 0.01
     q = {"wrist_joint": 0.0}  # joint values
     C = point_covariance(
-        WORKED,
-        q,
+        WORKED.at(q, check_limits=False),
         "wrist_camera",
         "base",
         np.array([[0.3, 0.1, 0.2]]),
@@ -38,15 +38,23 @@ def test_extrinsic_and_point_noise_rotate_into_the_target():
     ext = np.zeros((6, 6))
     ext[:3, :3] = S_rho  # translation-only extrinsic noise
     p = np.zeros((1, 3))  # at the sensor origin, the rotation part has no lever arm
-    C = point_covariance(WORKED, q, "wrist_camera", "base", p, extrinsic_cov=ext)[0]
+    C = point_covariance(
+        WORKED.at(q, check_limits=False), "wrist_camera", "base", p, extrinsic_cov=ext
+    )[0]
     np.testing.assert_allclose(C, np.diag([4.0, 1.0, 9.0]) * 1e-6, atol=1e-18)
-    C2 = point_covariance(WORKED, q, "wrist_camera", "base", p, point_cov=S_rho)[0]
+    C2 = point_covariance(
+        WORKED.at(q, check_limits=False), "wrist_camera", "base", p, point_cov=S_rho
+    )[0]
     np.testing.assert_allclose(C2, C, atol=1e-18)
     # rotation noise about the sensor z with a lever arm of 0.3 m along sensor x
     ext = np.zeros((6, 6))
     ext[5, 5] = 1e-4
     C3 = point_covariance(
-        WORKED, q, "wrist_camera", "base", np.array([[0.3, 0, 0]]), extrinsic_cov=ext
+        WORKED.at(q, check_limits=False),
+        "wrist_camera",
+        "base",
+        np.array([[0.3, 0, 0]]),
+        extrinsic_cov=ext,
     )[0]
     # d p_sensor = phi_z * (z x (0.3, 0, 0)) = phi_z * (0, 0.3, 0); in base: (-0.3, 0, 0) phi_z
     np.testing.assert_allclose(C3, np.diag([0.09e-4, 0, 0]), atol=1e-18)
@@ -103,8 +111,7 @@ def test_monte_carlo_agrees_within_5_percent(name, sensor, joints):
     S_p = np.diag([1e-3, 1e-3, 3e-3]) ** 2
     q = joints
     C = point_covariance(
-        robot,
-        q,
+        robot.at(q, check_limits=False),
         sensor,
         robot.base_frame,
         p[None],
@@ -129,7 +136,11 @@ def test_monte_carlo_with_a_moving_target_frame():
     S0 = np.zeros((6, 6))
     S_p0 = np.zeros((3, 3))
     C = point_covariance(
-        robot, TOUR_JOINTS, "wrist_camera", "upper_arm_link", p[None], joint_cov=S_q
+        robot.at(TOUR_JOINTS, check_limits=False),
+        "wrist_camera",
+        "upper_arm_link",
+        p[None],
+        joint_cov=S_q,
     )[0]
     C_mc = monte_carlo(
         robot,
@@ -146,8 +157,7 @@ def test_monte_carlo_with_a_moving_target_frame():
     assert np.linalg.norm(C_mc - C) / np.linalg.norm(C) < 0.05
     # shoulder_pan moves both frames rigidly together: its noise alone contributes nothing
     C_pan = point_covariance(
-        robot,
-        TOUR_JOINTS,
+        robot.at(TOUR_JOINTS, check_limits=False),
         "wrist_camera",
         "upper_arm_link",
         p[None],
@@ -160,19 +170,28 @@ def test_bad_covariances_are_refused():
     q = None  # neutral
     with pytest.raises(ShapeError, match="shape"):
         point_covariance(
-            WORKED, q, "wrist_camera", "base", np.zeros((1, 3)), extrinsic_cov=np.eye(3)
+            WORKED.at(q, check_limits=False),
+            "wrist_camera",
+            "base",
+            np.zeros((1, 3)),
+            extrinsic_cov=np.eye(3),
         )
     with pytest.raises(ShapeError, match="symmetric"):
         point_covariance(
-            WORKED,
-            q,
+            WORKED.at(q, check_limits=False),
             "wrist_camera",
             "base",
             np.zeros((1, 3)),
             extrinsic_cov=np.triu(np.ones((6, 6))),
         )
     with pytest.raises(ShapeError, match="semi-definite"):
-        point_covariance(WORKED, q, "wrist_camera", "base", np.zeros((1, 3)), point_cov=-np.eye(3))
+        point_covariance(
+            WORKED.at(q, check_limits=False),
+            "wrist_camera",
+            "base",
+            np.zeros((1, 3)),
+            point_cov=-np.eye(3),
+        )
     with pytest.raises(ShapeError, match='did you mean "wrist_joint"'):
         joint_covariance(WORKED, {"wrist_jont": 0.1})
     with pytest.raises(ShapeError, match=">= 0"):
@@ -184,8 +203,11 @@ def test_resolve_returns_the_propagated_covariance():
     robot = load("ur5_camera")
     p = np.array([[0.12, -0.05, 0.31], [0.0, 0.1, 0.5]])
     S_xi = np.diag([1e-3] * 3 + [2e-3] * 3) ** 2
-    res = robot.resolve(
-        p, sensor="wrist_camera", joints=TOUR_JOINTS, joint_sigma=0.002, extrinsic_covariance=S_xi
+    res = kinechain.resolve(
+        robot.at(TOUR_JOINTS),
+        p,
+        sensor="wrist_camera",
+        noise=kinechain.Noise(joint_sigma=0.002, extrinsic_covariance=S_xi),
     )
     # Monte Carlo through the exact chain, each row with its own lever arm
     S_q = joint_covariance(robot, 0.002)
@@ -196,17 +218,26 @@ def test_resolve_returns_the_propagated_covariance():
         )  # fmt: skip
         assert np.linalg.norm(C_mc - res.covariance[k]) / np.linalg.norm(C_mc) < 0.05, k
     assert res.covariance.shape == (2, 3, 3) and not res.covariance.flags.writeable
-    single = robot.resolve(p[0], sensor="wrist_camera", joints=TOUR_JOINTS, joint_sigma=0.002)
+    single = kinechain.resolve(
+        robot.at(TOUR_JOINTS), p[0], sensor="wrist_camera", noise=kinechain.Noise(joint_sigma=0.002)
+    )
     assert single.covariance.shape == (3, 3)
-    assert robot.resolve(p, sensor="wrist_camera", joints=TOUR_JOINTS).covariance is None
+    assert kinechain.resolve(robot.at(TOUR_JOINTS), p, sensor="wrist_camera").covariance is None
 
 
 def test_point_covariance_in_mm_is_converted():
-    res_m = WORKED.resolve(
-        [0.3, 0.1, 0.2], sensor="wrist_camera", point_covariance=np.eye(3) * 1e-6
+    res_m = kinechain.resolve(
+        WORKED.at(),
+        [0.3, 0.1, 0.2],
+        sensor="wrist_camera",
+        noise=kinechain.Noise(point_covariance=np.eye(3) * 1e-6),
     )
-    res_mm = WORKED.resolve(
-        [300, 100, 200], sensor="wrist_camera", unit="mm", point_covariance=np.eye(3)
+    res_mm = kinechain.resolve(
+        WORKED.at(),
+        [300, 100, 200],
+        sensor="wrist_camera",
+        unit="mm",
+        noise=kinechain.Noise(point_covariance=np.eye(3)),
     )  # 1 mm^2
     np.testing.assert_allclose(res_mm.covariance, res_m.covariance, atol=1e-18)
     np.testing.assert_allclose(res_m.covariance, np.eye(3) * 1e-6, atol=1e-18)  # R = I
@@ -215,13 +246,11 @@ def test_point_covariance_in_mm_is_converted():
 def test_resolve_pixels_propagates_pixel_and_depth_noise():
     robot = load("ur5_camera")
     k = robot.sensors["wrist_camera"].intrinsics
-    res = robot.resolve_pixels(
-        [330.0, 240.0],
-        0.5,
+    res = kinechain.resolve(
+        robot.at(TOUR_JOINTS),
+        kinechain.Pixels([330.0, 240.0], 0.5),
         sensor="wrist_camera",
-        joints=TOUR_JOINTS,
-        pixel_sigma=1.0,
-        depth_sigma=0.004,
+        noise=kinechain.Noise(pixel_sigma=1.0, depth_sigma=0.004),
     )
     # by hand, the pinhole (ur5's camera has no distortion): x = (u - cx) z / fx, y, z = z;
     # J = d(x, y, z)/d(u, v, z) = [[z/fx, 0, (u-cx)/fx], [0, z/fy, (v-cy)/fy], [0, 0, 1]]
@@ -258,13 +287,11 @@ def test_cli_resolve_json_carries_the_covariance(capsys):
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     robot = load("ur5_camera")
-    res = robot.resolve_pixels(
-        [330.0, 240.0],
-        0.5,
+    res = kinechain.resolve(
+        robot.at(),
+        kinechain.Pixels([330.0, 240.0], 0.5),
         sensor="wrist_camera",
-        pixel_sigma=1.0,
-        depth_sigma=0.004,
-        joint_sigma=0.002,
+        noise=kinechain.Noise(joint_sigma=0.002, pixel_sigma=1.0, depth_sigma=0.004),
     )
     np.testing.assert_allclose(out["covariance"][0], res.covariance, atol=1e-18)
 
@@ -274,32 +301,66 @@ def test_huge_noise_and_misshapen_point_covariance_are_kinechain_errors():
     p = [0.1, 0.2, 1.0]
     # 1e200 squared overflows float64 (OverflowError from Python's float power before)
     with pytest.raises(ShapeError, match=r"joint_sigma = 1e\+200 must be finite, >= 0"):
-        robot.resolve(p, sensor="wrist_camera", joint_sigma=1e200)
+        kinechain.resolve(
+            robot.at(), p, sensor="wrist_camera", noise=kinechain.Noise(joint_sigma=1e200)
+        )
     with pytest.raises(ShapeError, match=r"joint_sigma\['elbow_joint'\] = 1e\+200"):
-        robot.resolve(p, sensor="wrist_camera", joint_sigma={"elbow_joint": 1e200})
+        kinechain.resolve(
+            robot.at(),
+            p,
+            sensor="wrist_camera",
+            noise=kinechain.Noise(joint_sigma={"elbow_joint": 1e200}),
+        )
     with pytest.raises(ShapeError, match="joint_sigma must be a real number"):
-        robot.resolve(p, sensor="wrist_camera", joint_sigma=True)
+        kinechain.resolve(
+            robot.at(), p, sensor="wrist_camera", noise=kinechain.Noise(joint_sigma=True)
+        )
     # a (2, 2) covariance was reshaped to (3, 3) and failed with numpy's ValueError
     with pytest.raises(
         ShapeError, match=r"point_covariance must have shape \(3, 3\) or \(1, 3, 3\)"
     ):
-        robot.resolve(p, sensor="wrist_camera", point_covariance=np.eye(2))
+        kinechain.resolve(
+            robot.at(), p, sensor="wrist_camera", noise=kinechain.Noise(point_covariance=np.eye(2))
+        )
     with pytest.raises(
         ShapeError, match=r"point_covariance must have shape \(3, 3\) or \(2, 3, 3\)"
     ):
-        robot.resolve([p, p], sensor="wrist_camera", point_covariance=np.zeros((3, 3, 3)))
+        kinechain.resolve(
+            robot.at(),
+            [p, p],
+            sensor="wrist_camera",
+            noise=kinechain.Noise(point_covariance=np.zeros((3, 3, 3))),
+        )
     with pytest.raises(ShapeError, match="point_covariance must be real numbers"):
-        robot.resolve(p, sensor="wrist_camera", point_covariance=np.eye(3) * (1 + 1j))
+        kinechain.resolve(
+            robot.at(),
+            p,
+            sensor="wrist_camera",
+            noise=kinechain.Noise(point_covariance=np.eye(3) * (1 + 1j)),
+        )
     with pytest.raises(ShapeError, match=r"pixel_sigma = 1e\+200"):
-        robot.resolve_pixels([320, 240], 1.0, sensor="wrist_camera", pixel_sigma=1e200)
+        kinechain.resolve(
+            robot.at(),
+            kinechain.Pixels([320, 240], 1.0),
+            sensor="wrist_camera",
+            noise=kinechain.Noise(pixel_sigma=1e200),
+        )
     with pytest.raises(ShapeError, match=r"depth_sigma = -0.1 must be finite, >= 0"):
-        robot.resolve_pixels([320, 240], 1.0, sensor="wrist_camera", depth_sigma=-0.1)
+        kinechain.resolve(
+            robot.at(),
+            kinechain.Pixels([320, 240], 1.0),
+            sensor="wrist_camera",
+            noise=kinechain.Noise(depth_sigma=-0.1),
+        )
 
 
 def test_a_covariance_that_overflows_is_refused_not_returned_as_inf():
     # each entry finite, the propagated 3x3 not: 1e300 m^2 of extrinsic noise at a lever arm
     robot = load("ur5_camera")
     with pytest.raises(ShapeError, match="overflows float64"):
-        robot.resolve(
-            [1e5, 0.0, 1.0], sensor="wrist_camera", extrinsic_covariance=np.eye(6) * 1e300
+        kinechain.resolve(
+            robot.at(),
+            [1e5, 0.0, 1.0],
+            sensor="wrist_camera",
+            noise=kinechain.Noise(extrinsic_covariance=np.eye(6) * 1e300),
         )

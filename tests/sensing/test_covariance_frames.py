@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
+import kinechain
 from kinechain import load
-from kinechain.sensing.resolve import resolve_pixels
 from kinechain.sensing.roundtrip import BLOCK_ROWS, apply_many, apply_one, gate
 from kinechain.sensing.timebuffer import StateBuffer
 from kinechain.transform import Transform
@@ -57,16 +57,15 @@ def test_joint_noise_in_an_outer_frame_is_rotated_into_it(panda):
         (1.0, -2.0, 0.3), (0.5, 0.0, 1.2), to_frame="odom", from_frame="panda_link0"
     )
     p = np.array([0.05, -0.02, 0.6])
-    res = panda.resolve(
-        p, sensor="hand_camera", joints=PANDA_JOINTS, target="odom", base_pose=T_odom_base,
-        joint_sigma=0.003,
-    )  # fmt: skip
+    res = kinechain.resolve(panda.at(PANDA_JOINTS, base_pose=T_odom_base), p, sensor="hand_camera", target="odom", noise=kinechain.Noise(joint_sigma=0.003))  # fmt: skip
     pts = oracle_samples(
         panda, PANDA_JOINTS, "hand_camera", p, 0.003, 4000, np.random.default_rng(11),
         outer=np.array(T_odom_base.matrix),
     )  # fmt: skip
     assert rel(np.cov(pts.T), res.covariance) < 0.05
-    base = panda.resolve(p, sensor="hand_camera", joints=PANDA_JOINTS, joint_sigma=0.003)
+    base = kinechain.resolve(
+        panda.at(PANDA_JOINTS), p, sensor="hand_camera", noise=kinechain.Noise(joint_sigma=0.003)
+    )
     assert rel(base.covariance, res.covariance) > 0.3  # the unrotated one would fail
 
 
@@ -77,7 +76,7 @@ def test_floating_base_pose_and_a_target_beyond_the_base():
     )
     p = np.array([0.05, -0.02, 0.6])
     # without a buffer: the point itself, against the oracle with that root pose
-    res = robot.resolve(p, sensor="hand_camera", joints=PANDA_JOINTS, base_pose=T_w_root)
+    res = kinechain.resolve(robot.at(PANDA_JOINTS, base_pose=T_w_root), p, sensor="hand_camera")
     links = oracle.parse(robot.entry.urdf).forward_kinematics(
         PANDA_JOINTS, root_pose=np.array(T_w_root.matrix)
     )
@@ -86,10 +85,7 @@ def test_floating_base_pose_and_a_target_beyond_the_base():
     assert res.frame == "world"
     # covariance in world (the base frame) and in panda_link3 (a frame beyond the base)
     for target in ("world", "panda_link3"):
-        r = robot.resolve(
-            p, sensor="hand_camera", joints=PANDA_JOINTS, base_pose=T_w_root, target=target,
-            joint_sigma=0.003,
-        )  # fmt: skip
+        r = kinechain.resolve(robot.at(PANDA_JOINTS, base_pose=T_w_root), p, sensor="hand_camera", target=target, noise=kinechain.Noise(joint_sigma=0.003))  # fmt: skip
         rng = np.random.default_rng(5)
         tree = oracle.parse(robot.entry.urdf)
         names = robot.joint_names
@@ -116,7 +112,9 @@ def test_stamped_covariance_uses_every_stamp(arm):
     stamps = np.array([0.25, 0.75, 0.25, 1.0])
     p = np.tile([0.3, 0.1, 0.2], (4, 1))
     sigma = 0.01
-    res = arm.resolve(p, sensor="wrist_camera", stamp=stamps, buffer=buf, joint_sigma=sigma)
+    res = kinechain.resolve(
+        buf.at(stamps), p, sensor="wrist_camera", noise=kinechain.Noise(joint_sigma=sigma)
+    )
     for k, t in enumerate(stamps):
         th = 2.0 * t
         w = np.array(
@@ -150,7 +148,7 @@ def test_resolve_batch_uses_its_base_poses():
         ]
     )
     p = rng.uniform(-0.3, 0.3, (n, 3)) + [0, 0, 0.5]
-    res = robot.resolve_batch(p, Q, sensor="hand_camera", base_poses=poses)
+    res = kinechain.resolve(kinechain.states(robot, Q, base_poses=poses), p, sensor="hand_camera")
     tree = oracle.parse(robot.entry.urdf)
     T_ps = np.array(robot.sensors["hand_camera"].T_parent_sensor.matrix)
     for i in range(n):
@@ -163,8 +161,11 @@ def test_pixel_noise_goes_through_the_undistortion_jacobian(panda):
     # Jacobian is off by far more than 5 %, the undistortion's agrees with Monte Carlo
     cam = panda.sensors["hand_camera"].intrinsics
     uv, depth, sp, sd = np.array([600.0, 40.0]), 1.3, 0.8, 0.01
-    res = resolve_pixels(
-        panda, uv, depth, sensor="hand_camera", joints=PANDA_JOINTS, pixel_sigma=sp, depth_sigma=sd
+    res = kinechain.resolve(
+        panda.at(PANDA_JOINTS),
+        kinechain.Pixels(uv, depth),
+        sensor="hand_camera",
+        noise=kinechain.Noise(pixel_sigma=sp, depth_sigma=sd),
     )
     rng = np.random.default_rng(9)
     n = 20000

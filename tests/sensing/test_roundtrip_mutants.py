@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import kinechain
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M
 from kinechain.errors import UntrustedTransformError
 from kinechain.loading import load
@@ -15,7 +16,9 @@ N = 24
 
 def _single_row_epsilon(robot, p, q) -> float:
     """The round-trip error of one detection at one configuration, resolved alone."""
-    r = robot.resolve_batch(p[None], q[None], sensor="wrist_camera", allow_untrusted=True)
+    r = kinechain.resolve(
+        kinechain.states(robot, q[None]), p[None], sensor="wrist_camera", allow_untrusted=True
+    )
     return r.round_trip_error
 
 
@@ -40,8 +43,10 @@ def test_resolve_batch_epsilon_is_the_worst_row_wherever_it_is(case, k):
     want = [_single_row_epsilon(robot, p[i], Q[i]) for i in range(N)]
     assert int(np.argmax(want)) == k and want[k] > ROUND_TRIP_TOLERANCE_M
     with pytest.raises(UntrustedTransformError):
-        robot.resolve_batch(p, Q, sensor="wrist_camera")
-    res = robot.resolve_batch(p, Q, sensor="wrist_camera", allow_untrusted=True)
+        kinechain.resolve(kinechain.states(robot, Q), p, sensor="wrist_camera")
+    res = kinechain.resolve(
+        kinechain.states(robot, Q), p, sensor="wrist_camera", allow_untrusted=True
+    )
     assert res.worst_row == k and not res.trusted
     assert res.round_trip_error == pytest.approx(want[k], rel=1e-12)
 
@@ -54,5 +59,7 @@ def test_resolve_batch_epsilon_takes_the_larger_of_two_far_rows(case):
     p[17] = far * 10.0
     e3, e17 = (_single_row_epsilon(robot, p[i], Q[i]) for i in (3, 17))
     assert e17 > e3 > 0.0
-    res = robot.resolve_batch(p, Q, sensor="wrist_camera", allow_untrusted=True)
+    res = kinechain.resolve(
+        kinechain.states(robot, Q), p, sensor="wrist_camera", allow_untrusted=True
+    )
     assert res.worst_row == 17 and res.round_trip_error == pytest.approx(e17, rel=1e-12)

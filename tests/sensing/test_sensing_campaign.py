@@ -14,10 +14,10 @@ import warnings
 import numpy as np
 import pytest
 
+from kinechain.camera.cameras import CameraIntrinsics
+from kinechain.camera.optical import R_BODY_OPTICAL
 from kinechain.errors import KinechainWarning
 from kinechain.loading import load
-from kinechain.sensing.cameras import CameraIntrinsics
-from kinechain.sensing.optical import R_BODY_OPTICAL
 from kinechain.transform import Transform
 
 #: A 640x480 pinhole with skew: fx != fy, an off-centre principal point [px].

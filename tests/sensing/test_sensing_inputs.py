@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import kinechain
 from kinechain import ShapeError, StateBuffer, TimestampError, load
 from kinechain.errors import ConfigurationError
 
@@ -24,18 +25,24 @@ def test_detections_that_are_not_real_numbers(cam):
     for bad, match in (([[1, 2, 3], [4, 5]], "detections must be real numbers: setting an array"),
                        ([True, 0, 1], "detections must be real numbers, not True/False")):  # fmt: skip
         with pytest.raises(ShapeError, match=match):
-            robot.resolve(bad, sensor=S, joints=v)
+            kinechain.resolve(robot.at(v), bad, sensor=S)
     with pytest.raises(ShapeError, match="detections must be real numbers"):
-        robot.resolve_batch([[1, 2, 3], [4, 5]], np.tile(v, (2, 1)), sensor=S)
+        kinechain.resolve(
+            kinechain.states(robot, np.tile(v, (2, 1))), [[1, 2, 3], [4, 5]], sensor=S
+        )
     with pytest.raises(ShapeError, match="point_covariance must be real numbers"):
-        robot.resolve([0, 0, 1], sensor=S, joints=v, point_covariance=[[1, 0], [0]])
+        kinechain.resolve(
+            robot.at(v), [0, 0, 1], sensor=S, noise=kinechain.Noise(point_covariance=[[1, 0], [0]])
+        )
 
 
 @pytest.mark.parametrize("keyword", ["joint_sigma"])
 def test_an_int_beyond_float64_as_a_standard_deviation(cam, keyword):
     robot, v = cam
     with pytest.raises(ShapeError, match=rf"{keyword} = inf must be finite, >= 0 and at most"):
-        robot.resolve([0, 0, 1], sensor=S, joints=v, **{keyword: 10**400})
+        kinechain.resolve(
+            robot.at(v), [0, 0, 1], sensor=S, noise=kinechain.Noise(**{keyword: 10**400})
+        )
 
 
 def test_time_buffer_arguments(cam):
@@ -48,15 +55,15 @@ def test_time_buffer_arguments(cam):
     buf = StateBuffer(robot)
     buf.add(0.0, v)
     buf.add(1.0, v)
-    with pytest.raises(TimestampError, match="buffer must be a StateBuffer holding ur5_camera"):
-        robot.resolve([0, 0, 1], sensor=S, stamp=0.5, buffer="x")
+    with pytest.raises(ConfigurationError, match="the configuration is a state"):
+        kinechain.resolve(buf, [0, 0, 1], sensor=S)
     with pytest.raises(TimestampError, match="real numbers of seconds"):
-        robot.resolve([[0, 0, 1], [0, 0, 2]], sensor=S, stamp=[[0.5], [0.5, 0.6]], buffer=buf)
+        kinechain.resolve(buf.at([[0.5], [0.5, 0.6]]), [[0, 0, 1], [0, 0, 2]], sensor=S)
 
 
 def test_transform_for_takes_a_point_index(cam):
     robot, v = cam
-    res = robot.resolve([[0, 0, 1], [0, 0, 2]], sensor=S, joints=v)
+    res = kinechain.resolve(robot.at(v), [[0, 0, 1], [0, 0, 2]], sensor=S)
     assert res.transform_for(-1) == res.transform_for(1) == res.transform_for(0)
     for row in (2, -3, "x", None, 1.0, True):
         with pytest.raises(ShapeError, match=r"row must be a point index in \[-2, 2\)"):
@@ -65,7 +72,7 @@ def test_transform_for_takes_a_point_index(cam):
 
 def test_sensor_records_are_checked_wherever_they_are_made(cam):
     from kinechain import FrameMismatchError, SensorError, Transform
-    from kinechain.sensing.sensors import Sensor
+    from kinechain.camera.sensor import Sensor
 
     robot, _ = cam
 
@@ -80,8 +87,8 @@ def test_sensor_records_are_checked_wherever_they_are_made(cam):
     with pytest.raises(SensorError, match="max_range = 1000.* must be a positive finite number"):
         robot.attach_sensor("s", "tool0", T("s"), max_range=10**400)
     for record in (None, {"name": "x"}):
-        with pytest.raises(SensorError, match="add_sensor takes a sensor record"):
-            robot.add_sensor(record)
+        with pytest.raises(SensorError, match="sensor name must be a non-empty string"):
+            robot.attach_sensor(record)
     with pytest.raises(SensorError, match="T_parent_sensor must be a Transform"):
         Sensor("x", "tool0", np.eye(4))
     with pytest.raises(FrameMismatchError, match="needs T_world_x, got T_tool0_x"):

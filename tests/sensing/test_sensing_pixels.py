@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
+import kinechain
+from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.errors import SensorError, UntrustedTransformError
-from kinechain.sensing.cameras import CameraIntrinsics
-from kinechain.sensing.resolve import resolve_pixels
 from kinechain.transform import Transform
 from kinechain.verify import oracle
 
@@ -92,14 +92,19 @@ def test_distorted_pixels_resolve_to_the_known_base_points(panda, model, depth_k
     P_base = P_cam @ T[:3, :3].T + T[:3, 3]  # the known points, base frame
     uv = cv2_pixels(cam, P_cam)  # what the camera sees, by OpenCV
     depth = P_cam[:, 2] if depth_kind == "z" else np.linalg.norm(P_cam, axis=1)
-    res = resolve_pixels(panda, uv, depth, sensor=sensor, joints=JOINTS, depth_kind=depth_kind)
+    res = kinechain.resolve(
+        panda.at(JOINTS), kinechain.Pixels(uv, depth, depth_kind=depth_kind), sensor=sensor
+    )
     assert res.frame == "panda_link0" and res.trusted
     assert np.abs(res.points - P_base).max() <= 1e-9  # [m]
     # the pixel round trip is reported and within the undistortion tolerance
     assert 0.0 <= res.pixel_round_trip_error <= 1e-9
     # the same pixels in millimetres of depth give the same metres
-    mm = resolve_pixels(
-        panda, uv, depth * 1e3, sensor=sensor, joints=JOINTS, unit="mm", depth_kind=depth_kind
+    mm = kinechain.resolve(
+        panda.at(JOINTS),
+        kinechain.Pixels(uv, depth * 1e3, depth_kind=depth_kind),
+        sensor=sensor,
+        unit="mm",
     )
     assert np.abs(mm.points - P_base).max() <= 1e-9
 
@@ -132,18 +137,24 @@ def test_a_pixel_that_does_not_converge_is_refused(panda, bad_row):
     with pytest.raises(
         UntrustedTransformError, match=rf"row\(s\) \[{bad_row}\].*did not converge"
     ) as exc:
-        resolve_pixels(robot, uv, 1.0, sensor="cam", joints=JOINTS)
+        kinechain.resolve(robot.at(JOINTS), kinechain.Pixels(uv, 1.0), sensor="cam")
     assert math.isnan(exc.value.epsilon) and exc.value.pixel_round_trip_error > 1.0
     # allowed: an untrusted result that says how far the pixel round trip is off
-    res = resolve_pixels(robot, uv, 1.0, sensor="cam", joints=JOINTS, allow_untrusted=True)
+    res = kinechain.resolve(
+        robot.at(JOINTS), kinechain.Pixels(uv, 1.0), sensor="cam", allow_untrusted=True
+    )
     assert res.trusted is False and res.pixel_round_trip_error > 1.0
     assert res.round_trip_error <= 1e-12  # the chain itself is fine
     good = [k for k in range(3) if k != bad_row]
-    ok = resolve_pixels(robot, uv[good], 1.0, sensor="cam", joints=JOINTS)
+    ok = kinechain.resolve(robot.at(JOINTS), kinechain.Pixels(uv[good], 1.0), sensor="cam")
     np.testing.assert_array_equal(res.points[good], ok.points)
     # with noise, the refused row's covariance is NaN, the others are as without it
-    noisy = resolve_pixels(
-        robot, uv, 1.0, sensor="cam", joints=JOINTS, allow_untrusted=True, pixel_sigma=0.5
+    noisy = kinechain.resolve(
+        robot.at(JOINTS),
+        kinechain.Pixels(uv, 1.0),
+        sensor="cam",
+        allow_untrusted=True,
+        noise=kinechain.Noise(pixel_sigma=0.5),
     )
     assert np.isnan(noisy.covariance[bad_row]).all() and np.isfinite(noisy.covariance[good]).all()
 
@@ -153,14 +164,14 @@ def test_pixels_outside_the_image_are_refused_as_before(panda):
     from kinechain.errors import ShapeError
 
     with pytest.raises(ShapeError, match=r"lies outside the 640x480 image"):
-        resolve_pixels(robot, [700.0, 10.0], 1.0, sensor="cam", joints=JOINTS)
+        kinechain.resolve(robot.at(JOINTS), kinechain.Pixels([700.0, 10.0], 1.0), sensor="cam")
 
 
 def test_a_sensor_without_intrinsics_cannot_project(panda):
     T = Transform.from_rigid(np.eye(4), "panda_hand", "imu", "m")
     panda.attach_sensor("imu", "panda_hand", T)
     with pytest.raises(SensorError, match=r'sensor "imu" of panda has no camera intrinsics'):
-        panda.project([0.5, 0.0, 0.5], sensor="imu", joints=JOINTS)
+        kinechain.project(panda.at(JOINTS), [0.5, 0.0, 0.5], sensor="imu")
 
 
 @pytest.mark.parametrize("model", sorted(LENSES))
@@ -172,14 +183,14 @@ def test_project_is_the_inverse_of_resolve_pixels(panda, model):
     P_base = P_cam @ T[:3, :3].T + T[:3, 3]
     behind = T[:3, :3] @ np.array([0.1, 0.0, -1.0]) + T[:3, 3]  # 1 m behind the camera
     pts = np.vstack([P_base, behind])
-    proj = panda.project(pts, sensor=sensor, joints=JOINTS)
+    proj = kinechain.project(panda.at(JOINTS), pts, sensor=sensor)
     uv, visible = proj
     np.testing.assert_allclose(uv[:-1], cv2_pixels(cam, P_cam), rtol=0, atol=1e-9)
     assert visible[:-1].all() and not visible[-1] and not proj.in_front[-1]
     assert np.isnan(uv[-1]).all()  # documented: NaN rows for points the camera cannot see
     np.testing.assert_allclose(proj.points_sensor[:-1], P_cam, rtol=0, atol=1e-12)
     # one point: (2,) and a bool
-    one = panda.project(P_base[0], sensor=sensor, joints=JOINTS)
+    one = kinechain.project(panda.at(JOINTS), P_base[0], sensor=sensor)
     assert one.pixels.shape == (2,) and one.visible is True
 
 
@@ -192,7 +203,9 @@ def test_project_into_an_outer_frame_and_outside_the_image(panda):
     p_cam = np.array([[0.1, -0.05, 0.8], [0.9, 0.0, 1.0]])  # the second projects off the image
     p_base = p_cam @ T[:3, :3].T + T[:3, 3]
     p_odom = p_base @ np.asarray(T_odom_base.rotation).T + np.asarray(T_odom_base.translation)
-    proj = panda.project(p_odom, sensor=sensor, joints=JOINTS, frame="odom", base_pose=T_odom_base)
+    proj = kinechain.project(
+        panda.at(JOINTS, base_pose=T_odom_base), p_odom, sensor=sensor, frame="odom"
+    )
     cam = panda.sensors[sensor].intrinsics
     np.testing.assert_allclose(proj.pixels, cv2_pixels(cam, p_cam), rtol=0, atol=1e-9)
     assert proj.in_front.tolist() == [True, True] and proj.visible.tolist() == [True, False]
@@ -203,6 +216,8 @@ def test_the_declared_panda_hand_camera_is_distorted(panda):
     cam = panda.sensors["hand_camera"].intrinsics
     assert cam.distortion_model == "plumb_bob" and cam.distortion[0] == -0.28
     # a pixel resolved and projected back lands on itself
-    res = resolve_pixels(panda, [[600.0, 40.0]], [1.3], sensor="hand_camera", joints=JOINTS)
-    back = panda.project(res.points, sensor="hand_camera", joints=JOINTS)
+    res = kinechain.resolve(
+        panda.at(JOINTS), kinechain.Pixels([[600.0, 40.0]], [1.3]), sensor="hand_camera"
+    )
+    back = kinechain.project(panda.at(JOINTS), res.points, sensor="hand_camera")
     np.testing.assert_allclose(back.pixels, [[600.0, 40.0]], rtol=0, atol=1e-8)

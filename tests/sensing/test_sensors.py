@@ -13,6 +13,8 @@ import math
 import numpy as np
 import pytest
 
+import kinechain
+from kinechain import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M
 from kinechain.errors import (
     FrameMismatchError,
@@ -20,12 +22,10 @@ from kinechain.errors import (
     KinechainError,
     SensorError,
     ShapeError,
-    TimestampError,
     UnitMismatchError,
     UntrustedTransformError,
 )
 from kinechain.loading import load
-from kinechain.sensing.sensors import R_BODY_OPTICAL, CameraIntrinsics, Resolution, Sensor
 from kinechain.transform import Transform
 from kinechain.verify import oracle
 
@@ -47,7 +47,7 @@ def test_worked_example_end_to_end(arm):
     # Source document: T_base_wrist = translate(0, 0, 1.00), T_wrist_camera =
     # translate(0.50, 0, 0.25), identity rotations; x = 0.30 + 0.50, y = 0.10,
     # z = 0.20 + 0.25 + 1.00.
-    res = arm.resolve([0.30, 0.10, 0.20], sensor="wrist_camera")
+    res = kinechain.resolve(arm.at(), [0.30, 0.10, 0.20], sensor="wrist_camera")
     assert isinstance(res, Resolution)
     np.testing.assert_allclose(res.points, [0.80, 0.10, 1.45], rtol=0, atol=1e-12)
     assert res.points.shape == (3,)
@@ -62,14 +62,16 @@ def test_worked_example_end_to_end(arm):
 
 def test_worked_example_step_one_into_the_wrist(arm):
     # Step 1 of the step-through: camera -> wrist gives (0.80, 0.10, 0.45).
-    res = arm.resolve([0.30, 0.10, 0.20], sensor="wrist_camera", target="wrist")
+    res = kinechain.resolve(arm.at(), [0.30, 0.10, 0.20], sensor="wrist_camera", target="wrist")
     np.testing.assert_allclose(res.points, [0.80, 0.10, 0.45], rtol=0, atol=1e-12)
     assert res.frame == "wrist"
 
 
 def test_worked_example_in_millimetres_and_centimetres(arm):
-    mm = arm.resolve([300.0, 100.0, 200.0], sensor="wrist_camera", unit="mm")
-    cm = arm.resolve([30, 10, 20], sensor="wrist_camera", unit="cm")  # integer dtype too
+    mm = kinechain.resolve(arm.at(), [300.0, 100.0, 200.0], sensor="wrist_camera", unit="mm")
+    cm = kinechain.resolve(
+        arm.at(), [30, 10, 20], sensor="wrist_camera", unit="cm"
+    )  # integer dtype too
     for res in (mm, cm):
         np.testing.assert_allclose(res.points, [0.80, 0.10, 1.45], rtol=0, atol=1e-12)
         assert res.unit == "m"
@@ -78,7 +80,9 @@ def test_worked_example_in_millimetres_and_centimetres(arm):
 
 def test_unknown_unit_lists_valid_units(arm):
     with pytest.raises(UnitMismatchError) as exc:
-        arm.resolve([300.0, 100.0, 200.0], sensor="wrist_camera", unit="millimetres")
+        kinechain.resolve(
+            arm.at(), [300.0, 100.0, 200.0], sensor="wrist_camera", unit="millimetres"
+        )
     msg = str(exc.value)
     assert "millimetres" in msg and "'cm'" in msg and "'m'" in msg and "'mm'" in msg
     assert msg.startswith("Unknown length unit 'millimetres'")
@@ -87,16 +91,18 @@ def test_unknown_unit_lists_valid_units(arm):
 
 def test_detection_declared_in_wrong_frame_raises(arm):
     with pytest.raises(FrameMismatchError, match='declared in frame "camera"'):
-        arm.resolve([0.30, 0.10, 0.20], sensor="wrist_camera", frame="camera")
-    ok = arm.resolve([0.30, 0.10, 0.20], sensor="wrist_camera", frame="wrist_camera")
+        kinechain.resolve(arm.at(), [0.30, 0.10, 0.20], sensor="wrist_camera", frame="camera")
+    ok = kinechain.resolve(
+        arm.at(), [0.30, 0.10, 0.20], sensor="wrist_camera", frame="wrist_camera"
+    )
     np.testing.assert_allclose(ok.points, [0.80, 0.10, 1.45], atol=1e-12)
 
 
 def test_joint_rotation_hand_computed(arm):
     # wrist_joint = +90 deg about base z: the wrist/camera offsets rotate with it.
     # p_wrist = (0.80, 0.10, 0.45); Rz(90) (x, y) = (-y, x) -> (-0.10, 0.80); z + 1.00.
-    res = arm.resolve(
-        [0.30, 0.10, 0.20], sensor="wrist_camera", joints={"wrist_joint": math.pi / 2}
+    res = kinechain.resolve(
+        arm.at({"wrist_joint": math.pi / 2}), [0.30, 0.10, 0.20], sensor="wrist_camera"
     )
     np.testing.assert_allclose(res.points, [-0.10, 0.80, 1.45], rtol=0, atol=1e-12)
 
@@ -107,20 +113,22 @@ def test_outer_base_pose_without_buffer(arm):
     T_odom_base = Transform(
         [[0, -1, 0], [1, 0, 0], [0, 0, 1]], [1, 2, 0], to_frame="odom", from_frame="base"
     )
-    res = arm.resolve(
-        [0.30, 0.10, 0.20], sensor="wrist_camera", target="odom", base_pose=T_odom_base
+    res = kinechain.resolve(
+        arm.at(base_pose=T_odom_base), [0.30, 0.10, 0.20], sensor="wrist_camera", target="odom"
     )
     np.testing.assert_allclose(res.points, [0.90, 2.80, 1.45], rtol=0, atol=1e-12)
     assert res.transform.name == "T_odom_wrist_camera"
     # the base frame is still the default target; the outer pose does not move it
-    res = arm.resolve([0.30, 0.10, 0.20], sensor="wrist_camera", base_pose=T_odom_base)
+    res = kinechain.resolve(
+        arm.at(base_pose=T_odom_base), [0.30, 0.10, 0.20], sensor="wrist_camera"
+    )
     np.testing.assert_allclose(res.points, [0.80, 0.10, 1.45], atol=1e-12)
     # a base pose in millimetres is converted, not guessed
-    res = arm.resolve(
+    res = kinechain.resolve(
+        arm.at(base_pose=T_odom_base.to_unit("mm")),
         [0.30, 0.10, 0.20],
         sensor="wrist_camera",
         target="odom",
-        base_pose=T_odom_base.to_unit("mm"),
     )
     np.testing.assert_allclose(res.points, [0.90, 2.80, 1.45], atol=1e-12)
 
@@ -128,49 +136,51 @@ def test_outer_base_pose_without_buffer(arm):
 def test_base_pose_labels_and_outer_target_checked(arm):
     wrong = Transform.identity("odom")  # T_odom_odom: not from the base frame
     with pytest.raises(FrameMismatchError, match="T_<outer>_base"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", base_pose=wrong)
+        kinechain.resolve(arm.at(base_pose=wrong), [0, 0, 0], sensor="wrist_camera")
     inner = Transform(np.eye(3), [0, 0, 0], to_frame="wrist", from_frame="base")
     with pytest.raises(FrameMismatchError, match="not an outer frame"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", base_pose=inner)
+        kinechain.resolve(arm.at(base_pose=inner), [0, 0, 0], sensor="wrist_camera")
     with pytest.raises(FrameNotFoundError, match="base_pose=T_odom_base"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", target="odom")
+        kinechain.resolve(arm.at(), [0, 0, 0], sensor="wrist_camera", target="odom")
     with pytest.raises(FrameNotFoundError, match='did you mean "wrist"'):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", target="wirst")
+        kinechain.resolve(arm.at(), [0, 0, 0], sensor="wrist_camera", target="wirst")
 
 
 # --------------------------------------------------------------- validation
 def test_unknown_sensor_suggests(arm):
     with pytest.raises(SensorError, match='did you mean "wrist_camera"'):
-        arm.resolve([0, 0, 0], sensor="wrist_cam")
+        kinechain.resolve(arm.at(), [0, 0, 0], sensor="wrist_cam")
     with pytest.raises(SensorError, match="not a sensor"):
-        arm.resolve([0, 0, 0], sensor="camera")  # a link, not a sensor
+        kinechain.resolve(arm.at(), [0, 0, 0], sensor="camera")  # a link, not a sensor
 
 
 def test_bad_detections_raise_shape_errors(arm):
     with pytest.raises(ShapeError, match="shape"):
-        arm.resolve([0.3, 0.1], sensor="wrist_camera")
+        kinechain.resolve(arm.at(), [0.3, 0.1], sensor="wrist_camera")
     with pytest.raises(ShapeError, match="shape"):
-        arm.resolve(np.zeros((2, 2, 3)), sensor="wrist_camera")
+        kinechain.resolve(arm.at(), np.zeros((2, 2, 3)), sensor="wrist_camera")
     with pytest.raises(ShapeError, match="real numbers"):
-        arm.resolve(["a", "b", "c"], sensor="wrist_camera")
+        kinechain.resolve(arm.at(), ["a", "b", "c"], sensor="wrist_camera")
     pts = np.zeros((5, 3))
     pts[3, 1] = np.nan
     pts[4, 0] = np.inf
     with pytest.raises(ShapeError, match=r"row\(s\) \[3, 4\]") as exc:
-        arm.resolve(pts, sensor="wrist_camera")
+        kinechain.resolve(arm.at(), pts, sensor="wrist_camera")
     assert "detections contain NaN or inf" in str(exc.value)
 
 
-def test_stamp_without_buffer_raises(arm):
-    with pytest.raises(TimestampError, match="buffer"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", stamp=1.0)
+def test_a_stamp_alone_is_not_a_state(arm):
+    with pytest.raises(
+        kinechain.ConfigurationError, match=r"a state: robot.at\(joints, base_pose=...\)"
+    ):
+        kinechain.resolve(1.0, [0, 0, 0], sensor="wrist_camera")
 
 
 def test_shapes_dtypes_and_readonly_result(arm):
-    empty = arm.resolve(np.empty((0, 3)), sensor="wrist_camera")
+    empty = kinechain.resolve(arm.at(), np.empty((0, 3)), sensor="wrist_camera")
     assert empty.points.shape == (0, 3) and empty.round_trip_error == 0.0 and empty.trusted
     pts32 = np.array([[0.30, 0.10, 0.20], [0.0, 0.0, 0.0]], np.float32)
-    res = arm.resolve(pts32, sensor="wrist_camera")
+    res = kinechain.resolve(arm.at(), pts32, sensor="wrist_camera")
     assert res.points.dtype == np.float64 and res.points.shape == (2, 3)
     np.testing.assert_allclose(res.points[1], [0.5, 0.0, 1.25], atol=1e-15)
     with pytest.raises(ValueError):
@@ -185,7 +195,7 @@ def test_one_million_points_against_the_oracle(ur5):
     rng = np.random.default_rng(7)
     joints = ur5.random_configuration(rng)
     p = rng.uniform(-3.0, 3.0, size=(1_000_000, 3))
-    res = ur5.resolve(p, sensor="wrist_camera", joints=joints)
+    res = kinechain.resolve(ur5.at(joints), p, sensor="wrist_camera")
     assert res.points.shape == (1_000_000, 3) and res.frame == "world"
     assert res.trusted and res.round_trip_error < 1e-12
     T = _oracle_T_world_optical(ur5, joints)
@@ -199,7 +209,7 @@ def test_one_million_points_in_millimetres(ur5):
     rng = np.random.default_rng(8)
     joints = ur5.random_configuration(rng)
     p_mm = rng.uniform(-3000.0, 3000.0, size=(1_000_000, 3)).astype(np.float32)
-    res = ur5.resolve(p_mm, sensor="wrist_camera", joints=joints, unit="mm")
+    res = kinechain.resolve(ur5.at(joints), p_mm, sensor="wrist_camera", unit="mm")
     T = _oracle_T_world_optical(ur5, joints)
     rows = rng.choice(len(p_mm), size=300, replace=False)
     p_m = p_mm[rows].astype(np.float64) / 1000.0
@@ -214,12 +224,12 @@ def test_untrusted_far_points(ur5):
     far = rng.uniform(-1.0, 1.0, size=(64, 3)) * 1e12  # ulp(1e12 m) ~ 1.2e-4 m
     far[5] = [0.3, 0.1, 0.2]  # one ordinary point among them
     with pytest.raises(UntrustedTransformError) as exc:
-        ur5.resolve(far, sensor="wrist_camera", joints=joints)
+        kinechain.resolve(ur5.at(joints), far, sensor="wrist_camera")
     eps = exc.value.epsilon
     assert eps > ROUND_TRIP_TOLERANCE_M
     assert f"{eps:.3e}" in str(exc.value) and "allow_untrusted=True" in str(exc.value)
 
-    res = ur5.resolve(far, sensor="wrist_camera", joints=joints, allow_untrusted=True)
+    res = kinechain.resolve(ur5.at(joints), far, sensor="wrist_camera", allow_untrusted=True)
     assert res.trusted is False
     assert res.round_trip_error == eps
     # the epsilon is real: recompute the round trip independently with the oracle's
@@ -233,14 +243,14 @@ def test_untrusted_far_points(ur5):
     assert 0.1 * eps_independent < eps < 10 * eps_independent
     assert res.worst_row != 5  # not the ordinary point
     # while points at robot scale round-trip to float64 precision
-    near = ur5.resolve(far[:, :] * 1e-12, sensor="wrist_camera", joints=joints)
+    near = kinechain.resolve(ur5.at(joints), far[:, :] * 1e-12, sensor="wrist_camera")
     assert near.trusted and near.round_trip_error < 1e-14
 
 
 def test_overflow_is_untrusted_not_nan(arm):
     huge = np.array([[1e308, 1e308, 1e308]])
     with pytest.raises(UntrustedTransformError) as exc:
-        arm.resolve(huge, sensor="wrist_camera", unit="m", joints={"wrist_joint": 0.7})
+        kinechain.resolve(arm.at({"wrist_joint": 0.7}), huge, sensor="wrist_camera", unit="m")
     assert math.isinf(exc.value.epsilon)
 
 
@@ -261,10 +271,14 @@ def test_back_projection_hand_computed(ur5):
     joints = ur5.random_configuration(rng)
     T = _oracle_T_world_optical(ur5, joints)
     expected = T[:3, :3] @ [0.246, -0.246, 1.23] + T[:3, 3]
-    res = ur5.resolve_pixels([443, 117], 1.23, sensor="wrist_camera", joints=joints)
+    res = kinechain.resolve(
+        ur5.at(joints), kinechain.Pixels([443, 117], 1.23), sensor="wrist_camera"
+    )
     np.testing.assert_allclose(res.points, expected, rtol=0, atol=1e-12)
     assert res.points.shape == (3,) and res.trusted
-    mm = ur5.resolve_pixels([[443, 117]], [1230.0], sensor="wrist_camera", joints=joints, unit="mm")
+    mm = kinechain.resolve(
+        ur5.at(joints), kinechain.Pixels([[443, 117]], [1230.0]), sensor="wrist_camera", unit="mm"
+    )
     np.testing.assert_allclose(mm.points, [expected], rtol=0, atol=1e-12)
 
 
@@ -284,23 +298,37 @@ def test_back_projection_many_pixels(ur5):
 
 def test_pixel_errors(arm, ur5):
     with pytest.raises(SensorError, match="no camera intrinsics"):
-        arm.resolve_pixels([1, 2], 1.0, sensor="wrist_camera")
+        kinechain.resolve(arm.at(), kinechain.Pixels([1, 2], 1.0), sensor="wrist_camera")
     with pytest.raises(ShapeError, match=r"row\(s\) \[1\]"):
-        ur5.resolve_pixels([[10, 10], [20, 20]], [1.0, 0.0], sensor="wrist_camera")
+        kinechain.resolve(
+            ur5.at(), kinechain.Pixels([[10, 10], [20, 20]], [1.0, 0.0]), sensor="wrist_camera"
+        )
     with pytest.raises(ShapeError, match=r"row\(s\) \[0, 2\]"):
-        ur5.resolve_pixels([[10, 10], [20, 20], [5, 5]], [-1.0, 1.0, np.nan], sensor="wrist_camera")
+        kinechain.resolve(
+            ur5.at(),
+            kinechain.Pixels([[10, 10], [20, 20], [5, 5]], [-1.0, 1.0, np.nan]),
+            sensor="wrist_camera",
+        )
     with pytest.raises(ShapeError, match="outside the 640x480 image"):
-        ur5.resolve_pixels([300, 600], 1.0, sensor="wrist_camera")  # (v, u) swapped
+        kinechain.resolve(
+            ur5.at(), kinechain.Pixels([300, 600], 1.0), sensor="wrist_camera"
+        )  # (v, u) swapped
     with pytest.raises(ShapeError, match=r"\(2,\) or \(N, 2\)"):
-        ur5.resolve_pixels([1, 2, 3], 1.0, sensor="wrist_camera")
+        kinechain.resolve(ur5.at(), kinechain.Pixels([1, 2, 3], 1.0), sensor="wrist_camera")
     with pytest.raises(ShapeError, match="depth must be"):
-        ur5.resolve_pixels([[1, 2], [3, 4]], [1.0, 2.0, 3.0], sensor="wrist_camera")
+        kinechain.resolve(
+            ur5.at(), kinechain.Pixels([[1, 2], [3, 4]], [1.0, 2.0, 3.0]), sensor="wrist_camera"
+        )
     with pytest.raises(ShapeError, match="NaN or inf"):
-        ur5.resolve_pixels([np.nan, 2], 1.0, sensor="wrist_camera")
+        kinechain.resolve(ur5.at(), kinechain.Pixels([np.nan, 2], 1.0), sensor="wrist_camera")
     with pytest.raises(FrameMismatchError):
-        ur5.resolve_pixels([1, 2], 1.0, sensor="wrist_camera", frame="camera_link")
+        kinechain.resolve(
+            ur5.at(), kinechain.Pixels([1, 2], 1.0), sensor="wrist_camera", frame="camera_link"
+        )
     with pytest.raises(UnitMismatchError):
-        ur5.resolve_pixels([1, 2], 1.0, sensor="wrist_camera", unit="inch")
+        kinechain.resolve(
+            ur5.at(), kinechain.Pixels([1, 2], 1.0), sensor="wrist_camera", unit="inch"
+        )
 
 
 def test_intrinsics_validation():
@@ -345,7 +373,7 @@ def test_attached_sensor_resolves():
     s = robot.attach_sensor("cam2", "camera", T)
     assert isinstance(s, Sensor) and robot.sensors["cam2"] is s
     # p_camera = (-0.10, 0.30, 0.20 + 0.10); + (0.50, 0, 1.25) -> (0.40, 0.30, 1.55)
-    res = robot.resolve([0.30, 0.10, 0.20], sensor="cam2")
+    res = kinechain.resolve(robot.at(), [0.30, 0.10, 0.20], sensor="cam2")
     np.testing.assert_allclose(res.points, [0.40, 0.30, 1.55], rtol=0, atol=1e-12)
 
 
@@ -366,7 +394,7 @@ def test_optical_frame_convention(ur5):
         links = oracle.forward_kinematics(ur5.entry.urdf, joints)
         np.testing.assert_allclose(R_opt[:, 2], links["camera_link"][:3, 0], atol=1e-12)
         # a point 1 m straight ahead of the camera lies 1 m along camera_link's x axis
-        res = ur5.resolve([0.0, 0.0, 1.0], sensor="wrist_camera", joints=joints)
+        res = kinechain.resolve(ur5.at(joints), [0.0, 0.0, 1.0], sensor="wrist_camera")
         T = links["camera_link"]
         np.testing.assert_allclose(res.points, T[:3, 3] + T[:3, 0], atol=1e-12)
 
@@ -378,17 +406,21 @@ def test_resolve_batch_each_detection_with_its_own_configuration():
     n = 500
     Q = robot.random_configuration(n, seed=rng)
     p = rng.uniform(-0.3, 0.3, (n, 3)) + [0, 0, 0.6]
-    res = robot.resolve_batch(p, Q, sensor="wrist_camera")
+    res = kinechain.resolve(kinechain.states(robot, Q), p, sensor="wrist_camera")
     assert res.points.shape == (n, 3) and res.trusted and res.round_trip_error < 1e-12
     for i in rng.integers(0, n, 25):  # each row equals a per-configuration resolve
-        one = robot.resolve(p[i], sensor="wrist_camera", joints=Q[i])
+        one = kinechain.resolve(robot.at(Q[i]), p[i], sensor="wrist_camera")
         np.testing.assert_allclose(res.points[i], one.points, atol=1e-12)
         np.testing.assert_allclose(
             res.transform_for(int(i)).matrix, one.transform.matrix, atol=1e-12
         )
     # into another robot frame, in mm
-    res_mm = robot.resolve_batch(
-        p * 1000, Q, sensor="wrist_camera", unit="mm", target="forearm_link"
+    res_mm = kinechain.resolve(
+        kinechain.states(robot, Q),
+        p * 1000,
+        sensor="wrist_camera",
+        unit="mm",
+        target="forearm_link",
     )
     i = 7
     expected = robot.transform("forearm_link", "wrist_camera", Q[i]).apply(p[i])
@@ -399,11 +431,11 @@ def test_resolve_batch_errors():
     robot = load("ur5_camera")
     Q = np.zeros((3, robot.dof))
     with pytest.raises(ShapeError, match="one configuration per point"):
-        robot.resolve_batch(np.zeros((2, 3)), Q, sensor="wrist_camera")
+        kinechain.resolve(kinechain.states(robot, Q), np.zeros((2, 3)), sensor="wrist_camera")
     with pytest.raises(ShapeError, match=r"\(N, 3\)"):
-        robot.resolve_batch(np.zeros(3), Q[:1], sensor="wrist_camera")
+        kinechain.resolve(kinechain.states(robot, Q[:1]), np.zeros(3), sensor="wrist_camera")
     with pytest.raises(SensorError):
-        robot.resolve_batch(np.zeros((3, 3)), Q, sensor="wrist_cam")
+        kinechain.resolve(kinechain.states(robot, Q), np.zeros((3, 3)), sensor="wrist_cam")
     Q[1, 2] = np.nan
     with pytest.raises(KinechainError, match="row 1"):
-        robot.resolve_batch(np.zeros((3, 3)), Q, sensor="wrist_camera")
+        kinechain.resolve(kinechain.states(robot, Q), np.zeros((3, 3)), sensor="wrist_camera")

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+import kinechain
 from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,
@@ -95,8 +96,8 @@ def test_stale_lookup_65_ms(arm):
     truth = _h(np.eye(3), [v * t_det, 0, 0]) @ T_base_cam @ np.array([*p_cam, 1.0])
     np.testing.assert_allclose(truth[:3], [0.80 + 0.3 * t_det, 0.10, 1.45], atol=1e-15)
 
-    at_stamp = arm.resolve(p_cam, sensor="wrist_camera", stamp=t_det, buffer=buf, target="odom")
-    latest = arm.resolve(p_cam, sensor="wrist_camera", stamp=buf.latest, buffer=buf, target="odom")
+    at_stamp = kinechain.resolve(buf.at(t_det), p_cam, sensor="wrist_camera", target="odom")
+    latest = kinechain.resolve(buf.at(buf.latest), p_cam, sensor="wrist_camera", target="odom")
     err_stamp = float(np.linalg.norm(at_stamp.points - truth[:3]))
     err_latest = float(np.linalg.norm(latest.points - truth[:3]))
     assert err_stamp < 1e-9
@@ -121,12 +122,12 @@ def test_moving_joint_and_turning_base_match_ground_truth(arm):
     for t_det in (0.0, 0.123, 0.5, 0.935, 1.0):
         T_b_c = tree.forward_kinematics({"wrist_joint": 0.4 * t_det})["camera"]
         truth = _h(_rz(0.2 * t_det), [0.3 * t_det, 0, 0]) @ T_b_c @ [0.3, 0.1, 0.2, 1.0]
-        res = arm.resolve(
-            [0.3, 0.1, 0.2], sensor="wrist_camera", stamp=t_det, buffer=buf, target="odom"
+        res = kinechain.resolve(
+            buf.at(t_det), [0.3, 0.1, 0.2], sensor="wrist_camera", target="odom"
         )
         np.testing.assert_allclose(res.points, truth[:3], rtol=0, atol=1e-9)
         # into the robot's own base frame the base pose does not matter
-        res = arm.resolve([0.3, 0.1, 0.2], sensor="wrist_camera", stamp=t_det, buffer=buf)
+        res = kinechain.resolve(buf.at(t_det), [0.3, 0.1, 0.2], sensor="wrist_camera")
         np.testing.assert_allclose(res.points, (T_b_c @ [0.3, 0.1, 0.2, 1.0])[:3], atol=1e-9)
 
 
@@ -167,7 +168,7 @@ def test_continuous_joint_takes_the_short_arc():
     tree = oracle.parse(TB_ARM)
     links = tree.forward_kinematics({"spin": math.pi, "tilt": 0.0})
     T = links["mount"] @ oracle.origin_matrix(CAM_XYZ, CAM_RPY)
-    res = robot.resolve([0.1, 0.2, 0.3], sensor="cam", stamp=0.5, buffer=buf)
+    res = kinechain.resolve(buf.at(0.5), [0.1, 0.2, 0.3], sensor="cam")
     np.testing.assert_allclose(res.points, (T @ [0.1, 0.2, 0.3, 1.0])[:3], atol=1e-12)
 
 
@@ -252,9 +253,9 @@ def test_extrapolation_past_and_future_in_milliseconds(arm):
         buf.configuration_at(2.0005)
     assert exc.value.direction == "future" and exc.value.offset_ms == pytest.approx(0.5)
     with pytest.raises(ExtrapolationError, match=r"65\.000 ms into the future"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", stamp=2.065, buffer=buf)
+        kinechain.resolve(buf.at(2.065), [0, 0, 0], sensor="wrist_camera")
     with pytest.raises(ExtrapolationError, match=r"into the past.*1 of 3 stamps; worst row 2"):
-        arm.resolve(np.zeros((3, 3)), sensor="wrist_camera", stamp=[1.5, 2.0, 0.5], buffer=buf)
+        kinechain.resolve(buf.at([1.5, 2.0, 0.5]), np.zeros((3, 3)), sensor="wrist_camera")
 
 
 def test_nan_and_bad_stamps(arm):
@@ -268,30 +269,28 @@ def test_nan_and_bad_stamps(arm):
     with pytest.raises(TimestampError, match="not finite"):
         buf.configuration_at(math.nan)
     with pytest.raises(TimestampError, match="not finite"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", stamp=math.nan, buffer=buf)
+        kinechain.resolve(buf.at(math.nan), [0, 0, 0], sensor="wrist_camera")
     with pytest.raises(TimestampError, match=r"row\(s\) \[1\]"):
-        arm.resolve(np.zeros((3, 3)), sensor="wrist_camera", stamp=[0.1, math.nan, 0.2], buffer=buf)
+        kinechain.resolve(buf.at([0.1, math.nan, 0.2]), np.zeros((3, 3)), sensor="wrist_camera")
     with pytest.raises(ShapeError, match="one stamp per point"):
-        arm.resolve(np.zeros((3, 3)), sensor="wrist_camera", stamp=[0.1, 0.2], buffer=buf)
+        kinechain.resolve(buf.at([0.1, 0.2]), np.zeros((3, 3)), sensor="wrist_camera")
     with pytest.raises(ShapeError, match="one stamp"):
         buf.configuration_at([0.1, 0.2])
 
 
-def test_resolve_buffer_argument_errors(arm):
+def test_a_state_from_the_buffer_is_one_object(arm):
     buf = StateBuffer(arm)
     buf.add(0.0)
     buf.add(1.0)
-    with pytest.raises(TimestampError, match="stamp=buffer.latest"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", buffer=buf)
-    with pytest.raises(ConfigurationError, match="do not pass joints"):
-        arm.resolve(
-            [0, 0, 0], sensor="wrist_camera", buffer=buf, stamp=0.5, joints={"wrist_joint": 0}
-        )
-    other = load("worked_example_arm")
-    with pytest.raises(ConfigurationError, match="not of this"):
-        other.resolve([0, 0, 0], sensor="wrist_camera", buffer=buf, stamp=0.5)
+    # the configuration is one object: no stamp, buffer and joints to combine or leave out
+    for not_a_state in (0.5, buf, {"wrist_joint": 0}, None):
+        with pytest.raises(ConfigurationError, match="the configuration is a state"):
+            kinechain.resolve(not_a_state, [0, 0, 0], sensor="wrist_camera")
+    st = buf.at(0.5)
+    assert st.robot is arm and st.stamp == 0.5 and st.gap_before == 0.5 == st.gap_after
+    np.testing.assert_array_equal(st.values, buf.configuration_at(0.5).values)
     with pytest.raises(FrameNotFoundError, match="outer frame"):
-        arm.resolve([0, 0, 0], sensor="wrist_camera", buffer=buf, stamp=0.5, target="odom")
+        kinechain.resolve(st, [0, 0, 0], sensor="wrist_camera", target="odom")
 
 
 def test_base_pose_consistency(arm):
@@ -337,7 +336,7 @@ def test_per_point_stamps_ur5_against_the_oracle(ur5):
     stamps = rng.uniform(0.2, 1.0, size=n)
     stamps[:50] = stamps[50]  # repeated stamps share a transform
     p = rng.uniform(-1.0, 1.0, size=(n, 3))
-    res = ur5.resolve(p, sensor="wrist_camera", stamp=stamps, buffer=buf, target="odom")
+    res = kinechain.resolve(buf.at(stamps), p, sensor="wrist_camera", target="odom")
     assert res.points.shape == (n, 3) and res.trusted and res.transform is None
     assert res.transforms.shape[0] == n - 50  # rows 0..50 share one stamp
     tree = oracle.parse(ur5.entry.urdf)
@@ -355,17 +354,17 @@ def test_per_point_stamps_ur5_against_the_oracle(ur5):
         np.testing.assert_allclose(res.transform_for(i).matrix, T @ T_link_opt, atol=1e-12)
     # the same rows one stamp at a time (the Pinocchio path) agree to float64 precision
     for i in (0, 1, 77, n - 1):
-        one = ur5.resolve(p[i], sensor="wrist_camera", stamp=stamps[i], buffer=buf, target="odom")
+        one = kinechain.resolve(buf.at(stamps[i]), p[i], sensor="wrist_camera", target="odom")
         np.testing.assert_allclose(res.points[i], one.points, rtol=0, atol=1e-12)
         assert res.gap_before[i] == pytest.approx(one.gap_before, abs=1e-15)
         assert res.gap_after[i] == pytest.approx(one.gap_after, abs=1e-15)
     # into a robot frame, the vectorised chain composes T_target^-1 T_sensor
-    res_w = ur5.resolve(
-        p[:300], sensor="wrist_camera", stamp=stamps[:300], buffer=buf, target="wrist_1_link"
+    res_w = kinechain.resolve(
+        buf.at(stamps[:300]), p[:300], sensor="wrist_camera", target="wrist_1_link"
     )
     for i in (0, 60, 299):
-        one = ur5.resolve(
-            p[i], sensor="wrist_camera", stamp=stamps[i], buffer=buf, target="wrist_1_link"
+        one = kinechain.resolve(
+            buf.at(stamps[i]), p[i], sensor="wrist_camera", target="wrist_1_link"
         )
         np.testing.assert_allclose(res_w.points[i], one.points, rtol=0, atol=1e-12)
 
@@ -378,7 +377,7 @@ def test_per_point_stamps_every_joint_kind():
     buf.add(2.0, {"spin": -2.0, "slide": 0.0, "tilt": 0.5})
     stamps = np.array([0.0, 0.25, 0.5, 1.0, 1.3, 2.0, 0.5])
     p = np.array([[0.1, 0.2, 0.3]] * len(stamps)) + np.arange(len(stamps))[:, None] * 0.01
-    res = robot.resolve(p, sensor="cam", stamp=stamps, buffer=buf, target="base")
+    res = kinechain.resolve(buf.at(stamps), p, sensor="cam", target="base")
     tree = oracle.parse(TB_ARM)
     arc = 2 * math.pi - 6.0
     for i, t in enumerate(stamps):
@@ -389,7 +388,7 @@ def test_per_point_stamps_every_joint_kind():
             v = {"spin": -3.0 + a, "slide": 0.4 - 0.4 * a, "tilt": 1.5 - a}
         T = tree.forward_kinematics(v)["mount"] @ oracle.origin_matrix(CAM_XYZ, CAM_RPY)
         np.testing.assert_allclose(res.points[i], (T @ [*p[i], 1.0])[:3], rtol=0, atol=1e-9)
-        one = robot.resolve(p[i], sensor="cam", stamp=t, buffer=buf, target="base")
+        one = kinechain.resolve(buf.at(t), p[i], sensor="cam", target="base")
         np.testing.assert_allclose(res.points[i], one.points, rtol=0, atol=1e-12)
     np.testing.assert_allclose(res.gap, [0, 0.25, 0.5, 0, 0.3, 0, 0.5], atol=1e-12)
 
@@ -415,14 +414,14 @@ def test_floating_base_buffer_against_the_oracle():
     assert buf.base_pose_kind == "floating" and buf.outer_frame is None
     stamps = np.array([0.11, 0.5, 0.77, 0.999])
     p = np.array([[0.1, -0.2, 0.3]] * 4)
-    res = robot.resolve(p, sensor="cam", stamp=stamps, buffer=buf)
+    res = kinechain.resolve(buf.at(stamps), p, sensor="cam")
     assert res.frame == "world"
     tree = oracle.parse(TB_ARM)
     for i, t in enumerate(stamps):
         links = tree.forward_kinematics({"tilt": 0.5 * t}, root_pose=root_pose(t))
         T = links["mount"] @ oracle.origin_matrix(CAM_XYZ, CAM_RPY)
         np.testing.assert_allclose(res.points[i], (T @ [*p[i], 1.0])[:3], rtol=0, atol=1e-9)
-        one = robot.resolve(p[i], sensor="cam", stamp=t, buffer=buf)
+        one = kinechain.resolve(buf.at(t), p[i], sensor="cam")
         np.testing.assert_allclose(res.points[i], one.points, rtol=0, atol=1e-12)
     # a fixed-base robot's base frame cannot take a free-flyer pose
     with pytest.raises(FrameMismatchError):
@@ -439,7 +438,7 @@ def test_per_point_stamps_many_detections_one_call(arm):
     n = 200_000
     stamps = rng.uniform(0.0, 1.0, size=n)
     p = np.tile([0.3, 0.1, 0.2], (n, 1))
-    res = arm.resolve(p, sensor="wrist_camera", stamp=stamps, buffer=buf, target="odom")
+    res = kinechain.resolve(buf.at(stamps), p, sensor="wrist_camera", target="odom")
     # by hand: wrist rotated by th = 0.4 t about z: p_wrist (0.8, 0.1) -> rotated, + x 0.3 t
     th = 0.4 * stamps
     x = 0.8 * np.cos(th) - 0.1 * np.sin(th) + 0.3 * stamps
@@ -579,10 +578,10 @@ def test_stamp_arrays_validated(arm):
     buf.add(0.0)
     buf.add(1.0)
     with pytest.raises(TimestampError, match=r"MAX_STAMP_S.*row\(s\) \[1\]"):
-        arm.resolve(np.zeros((2, 3)), sensor="wrist_camera", stamp=[0.5, 1e300], buffer=buf)
+        kinechain.resolve(buf.at([0.5, 1e300]), np.zeros((2, 3)), sensor="wrist_camera")
     for bad in (["0.5", "0.6"], [True, False], [0.5 + 0j, 0.6]):
         with pytest.raises(TimestampError, match="real numbers of seconds"):
-            arm.resolve(np.zeros((2, 3)), sensor="wrist_camera", stamp=bad, buffer=buf)
+            kinechain.resolve(buf.at(bad), np.zeros((2, 3)), sensor="wrist_camera")
     # real stamps of other types are accepted: numpy scalars, 0-d arrays, ints
     for ok in (np.float32(0.5), np.array(0.5), np.int64(1), 0):
         assert buf.configuration_at(ok).stamp == float(ok)
@@ -616,7 +615,7 @@ def test_state_buffer_pickles_and_deep_copies():
     stamps = [0.0, 0.3, 1.75, 3.5]
     want = [buf.configuration_at(s) for s in stamps]
     p = np.array([[0.1, 0.2, 0.3]] * len(stamps))
-    res = buf.robot.resolve(p, sensor="cam", stamp=stamps, buffer=buf, target="odom")
+    res = kinechain.resolve(buf.at(stamps), p, sensor="cam", target="odom")
     for other in (pickle.loads(pickle.dumps(buf)), copy.deepcopy(buf)):
         assert len(other) == len(buf) and other.window == 5.0
         assert other.outer_frame == "odom" and other.base_pose_kind == buf.base_pose_kind
@@ -625,7 +624,7 @@ def test_state_buffer_pickles_and_deep_copies():
             np.testing.assert_array_equal(got.values, st.values)
             np.testing.assert_array_equal(got.base_pose.matrix, st.base_pose.matrix)
             assert not got.values.flags.writeable
-        r2 = other.robot.resolve(p, sensor="cam", stamp=stamps, buffer=other, target="odom")
+        r2 = kinechain.resolve(other.at(stamps), p, sensor="cam", target="odom")
         np.testing.assert_array_equal(r2.points, res.points)
         other.add(
             4.0,

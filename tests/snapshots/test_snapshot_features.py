@@ -27,10 +27,10 @@ import numpy as np
 import pytest
 
 import kinechain
+from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.cli import main
 from kinechain.errors import JointLimitError, OutputPathError, URDFError
 from kinechain.loading import load
-from kinechain.sensing.cameras import CameraIntrinsics
 from kinechain.snapshots.legend import display_name
 from kinechain.snapshots.mesh_objects import without_elements
 from kinechain.snapshots.page import snapshot

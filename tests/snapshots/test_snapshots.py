@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 import umsgpack
 
+import kinechain
 import kinechain.snapshots.page as snapshot_module
 from kinechain.cli import main
 from kinechain.errors import (
@@ -516,7 +517,9 @@ def test_browser_negative_controls_report_not_drawn(panda, tmp_path, control):
 def test_browser_markers_where_fk_and_the_sensor_chain_put_them(ur5, tmp_path):
     T_base_cam = ur5.transform(ur5.base_frame, "wrist_camera", UR5_JOINTS)
     if hasattr(ur5, "resolve"):
-        p_base = np.asarray(ur5.resolve(P_CAMERA, sensor="wrist_camera", joints=UR5_JOINTS).points)
+        p_base = np.asarray(
+            kinechain.resolve(ur5.at(UR5_JOINTS), P_CAMERA, sensor="wrist_camera").points
+        )
         np.testing.assert_allclose(p_base, T_base_cam.apply(P_CAMERA), atol=1e-12)
     else:  # pragma: no cover
         p_base = T_base_cam.apply(P_CAMERA)
@@ -611,8 +614,11 @@ def test_many_points_become_one_cloud(panda, tmp_path):
 
 
 def test_covariance_draws_3_sigma_ellipsoids(ur5, tmp_path):
-    res = ur5.resolve(
-        [P_CAMERA, P_CAMERA + 0.1], sensor="wrist_camera", joints=UR5_JOINTS, joint_sigma=0.003
+    res = kinechain.resolve(
+        ur5.at(UR5_JOINTS),
+        [P_CAMERA, P_CAMERA + 0.1],
+        sensor="wrist_camera",
+        noise=kinechain.Noise(joint_sigma=0.003),
     )
     page = snapshot(
         ur5,
@@ -645,7 +651,9 @@ def test_browser_draws_the_tours_snapshot(tmp_path, capsys):
     capsys.readouterr()
     page = tmp_path / "kinechain-tour.html"
     robot = load("ur5_camera")
-    p_base = robot.resolve(TOUR_DETECTION_M, sensor="wrist_camera", joints=TOUR_JOINTS).points
+    p_base = kinechain.resolve(
+        robot.at(TOUR_JOINTS), TOUR_DETECTION_M, sensor="wrist_camera"
+    ).points
     paths = ["/meshcat/frames/tool0", "/meshcat/points/detections/0"]
     result = browser.probe(page, paths=paths, colors={"detection": DETECTION_COLOR})
     browser.assert_robot_drawn(result, meshes=robot_objects(page))

@@ -1,5 +1,5 @@
 """Result types of the camera model (undistorted pixels, back-projected points) and the
-point-array input check, shared by :mod:`kinechain.sensing.cameras` and its callers."""
+point-array input check, shared by :mod:`kinechain.camera.cameras` and its callers."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.camera.arrays import rows_message
+from kinechain.camera.pixels import check_depth_kind, real_array
 from kinechain.errors import SensorError, ShapeError
-from kinechain.sensing.arrays import rows_message
-from kinechain.sensing.pixels import check_depth_kind, real_array
 
 __all__ = ["Undistortion", "BackProjection", "rays_to_points", "point_rows", "refuse_unconverged"]
 

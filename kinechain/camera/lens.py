@@ -11,7 +11,7 @@ distortion map is one-to-one (before the first fold of the radial profile, a zer
 radial factor, or a pole of ``rational_polynomial``).
 
 Adding a model: a formula (arithmetic and ufuncs only, so numba compiles it), a
-:class:`LensModel` subclass, a branch in :mod:`kinechain.sensing.undistort`'s dispatch,
+:class:`LensModel` subclass, a branch in :mod:`kinechain.camera.undistort`'s dispatch,
 a :data:`DISTORTION_MODELS` row and a :data:`LENS_MODELS` entry.
 """
 
@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
+from kinechain.camera.pixels import real_list
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import SensorError
-from kinechain.sensing.pixels import real_list
 
 __all__ = [
     "DISTORTION_MODELS",
@@ -102,7 +102,7 @@ class LensModel(abc.ABC):
     arithmetic and ufuncs only, so numba can compile it), the kernel id the undistortion
     kernel dispatches on, and :meth:`_fold_radius`; everything else (projection,
     undistortion, Jacobians) is built on :meth:`distort` once, by
-    :class:`~kinechain.sensing.cameras.CameraIntrinsics`. Adding a model: see the module
+    :class:`~kinechain.camera.cameras.CameraIntrinsics`. Adding a model: see the module
     docstring.
     """
 

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.camera.arrays import readonly
 from kinechain.errors import ShapeError
-from kinechain.sensing.arrays import readonly
 from kinechain.transform import Transform
 
 __all__ = ["Resolution"]
@@ -41,7 +41,7 @@ class Resolution:
             :mod:`kinechain.sensing.covariance`), else ``None``.
         warnings: plausibility warnings, one line each (e.g. a detection farther from the
             sensor than its ``max_range``, with the unit that would make it plausible);
-            ``resolve``, ``resolve_batch`` and ``resolve_pixels`` also issue each one as a
+            ``kinechain.resolve`` also issues each one as a
             :class:`~kinechain.errors.KinechainWarning` (filter it, or raise on it).
         pixel_round_trip_error: for pixel detections, the largest pixel round trip
             ``|project(back_project(uv)) - uv|`` [px] over every pixel (the undistortion's

@@ -1,7 +1,7 @@
 """ROS ``CameraInfo`` and OpenCV calibration I/O: camera_info YAML files (the
 camera_calibration_parsers format), their parsed dicts, ``sensor_msgs/CameraInfo`` messages
 (REP-104 binning and ROI), and OpenCV's ``K`` and ``D``, as the keyword arguments of
-:class:`~kinechain.sensing.cameras.CameraIntrinsics` (this module does not import it)."""
+:class:`~kinechain.camera.cameras.CameraIntrinsics` (this module does not import it)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.errors import MissingDependencyError, SensorError, optional_import
-from kinechain.sensing.calibration import (
+from kinechain.camera.calibration import (
     MAX_IMAGE_SIZE_PX,
     camera_matrix,
     check_projection,
@@ -21,8 +20,9 @@ from kinechain.sensing.calibration import (
     known_model,
     numbers,
 )
-from kinechain.sensing.lens import DISTORTION_MODELS
-from kinechain.sensing.pixels import shown
+from kinechain.camera.lens import DISTORTION_MODELS
+from kinechain.camera.pixels import shown
+from kinechain.errors import MissingDependencyError, SensorError, optional_import
 
 __all__ = ["camera_info_fields", "opencv_fields", "camera_info_dict", "MAX_CAMERA_INFO_BYTES"]
 
@@ -297,7 +297,7 @@ def _apply_binning_roi(f: dict[str, Any], src: str) -> dict[str, Any]:
 
 def opencv_fields(K: Any, D: Any, width: int, height: int, model: str) -> dict[str, Any]:
     """Keyword arguments of ``CameraIntrinsics`` for OpenCV's ``K`` (3, 3) and ``D``; see
-    :meth:`~kinechain.sensing.cameras.CameraIntrinsics.from_opencv`."""
+    :meth:`~kinechain.camera.cameras.CameraIntrinsics.from_opencv`."""
     src = "from_opencv"
     known_model(model, f"{src}: model")
     Km = camera_matrix(numbers(K, f"{src}: K"), f"{src}: K")
@@ -327,7 +327,7 @@ def opencv_fields(K: Any, D: Any, width: int, height: int, model: str) -> dict[s
 
 def camera_info_dict(cam: Any, camera_name: str = "camera") -> dict[str, Any]:
     """``cam`` (a ``CameraIntrinsics``) as the dict of a ROS calibration YAML file; see
-    :meth:`~kinechain.sensing.cameras.CameraIntrinsics.to_camera_info`."""
+    :meth:`~kinechain.camera.cameras.CameraIntrinsics.to_camera_info`."""
 
     def mat(a: np.ndarray) -> dict[str, Any]:
         a = np.atleast_2d(a)

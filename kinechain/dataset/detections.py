@@ -29,6 +29,7 @@ from kinechain.errors import (
     ShapeError,
     TimestampError,
 )
+from kinechain.sensing.resolve import resolve
 from kinechain.sensing.stamps import MAX_STAMP_S
 
 __all__ = ["RESOLVED_FIELDS", "per_row_round_trip", "resolve_rows", "resolve_table"]
@@ -111,14 +112,14 @@ def resolve_rows(
         buffer: a :class:`~kinechain.sensing.timebuffer.StateBuffer`.
         points: detections in the sensor frame, (N, 3), in ``unit``.
         stamps: one stamp per detection, (N,) [s].
-        sensor, target, unit: as :func:`kinechain.sensing.sensors.resolve`.
+        sensor, target, unit: as :func:`kinechain.sensing.resolve.resolve`.
 
     Returns:
         Columns as arrays of length N: ``x, y, z`` [m, in ``target``; NaN where not
         resolved], ``round_trip_error`` [m] (per row), ``gap`` [s] (to the nearest
         buffer sample; outside the buffer, how far outside), ``trusted`` (bool) and
         ``error`` (``None``, or kinechain's message for that row). Rows inside are
-        resolved in one ``robot.resolve`` call; its checks (sensor, target, unit) raise,
+        resolved in one ``kinechain.resolve`` call; its checks (sensor, target, unit) raise,
         also when no row is inside.
 
     Raises:
@@ -138,10 +139,9 @@ def resolve_rows(
         else:
             errors[i], gap[i] = _outside_message(buffer, float(s[i]))
     # called with no row inside too: its checks of sensor, target and unit always run
-    res = robot.resolve(
-        p[ok], sensor=sensor, stamp=s[ok], buffer=buffer, target=target, unit=unit,
-        allow_untrusted=True,
-    )  # fmt: skip
+    res = resolve(
+        buffer.at(s[ok]), p[ok], sensor=sensor, target=target, unit=unit, allow_untrusted=True
+    )
     if ok.any():
         xyz[ok] = np.asarray(res.points)
         gap[ok] = np.asarray(res.gap)
@@ -357,10 +357,10 @@ def resolve_table(
     that is not a number, a state without an episode), ShapeError (a point column that is
     not numbers), TimestampError (a stamp column that is not numbers, a NaN state stamp,
     two states at one stamp of one episode), SensorError, FrameNotFoundError,
-    UnitMismatchError (as ``robot.resolve``, checked before any row is read).
+    UnitMismatchError (as ``kinechain.resolve``, checked before any row is read).
     """
     # SensorError, FrameNotFoundError, UnitMismatchError here, not when computed
-    robot.resolve(np.zeros(3), sensor=sensor, target=target, unit=unit)
+    resolve(robot.at(), np.zeros(3), sensor=sensor, target=target, unit=unit)
     pc = _point_columns(point_columns)
     state_spec = StateSpec.build(
         robot, state_column=state_column, joint_columns=joint_columns,

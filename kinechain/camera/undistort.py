@@ -3,7 +3,7 @@
 Damped Newton on ``project(x, y) = (u, v)``, per pixel, until the pixel residual is within
 :data:`UNDISTORT_TOLERANCE_PX`, for ``plumb_bob`` and ``rational_polynomial``; bracketed
 Newton in the angle off axis for ``equidistant`` (as ``cv2.fisheye``). A numba kernel (the
-lens formulas of :mod:`kinechain.sensing.lens` compiled, cached on disk, GIL released)
+lens formulas of :mod:`kinechain.camera.lens` compiled, cached on disk, GIL released)
 and a numpy fallback take the same steps (tests check both).
 
 Pixels ``(u, v)`` [px] map through ``lin = (fx, skew, fy, cx, cy)`` [px]:
@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.camera.arrays import frozen
+from kinechain.camera.camera_results import Undistortion
+from kinechain.camera.lens import LensModel, brown_conrady_map, equidistant_map
+from kinechain.camera.pixels import real_array
 from kinechain.errors import SensorError, ShapeError
-from kinechain.sensing.arrays import frozen
-from kinechain.sensing.camera_results import Undistortion
-from kinechain.sensing.lens import LensModel, brown_conrady_map, equidistant_map
-from kinechain.sensing.pixels import real_array
 
 __all__ = [
     "solve",

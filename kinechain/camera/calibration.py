@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.camera.lens import DISTORTION_MODELS
+from kinechain.camera.pixels import real_list, real_number, shown
 from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE
 from kinechain.errors import SensorError, suggest
-from kinechain.sensing.lens import DISTORTION_MODELS
-from kinechain.sensing.pixels import real_list, real_number, shown
 
 __all__ = [
     "CALIBRATION_MATRIX_TOLERANCE",

@@ -19,11 +19,12 @@ import numpy as np
 
 from kinechain.checks import path_text
 from kinechain.dataset.deps import need
-from kinechain.dataset.resolution import resolve_rows
+from kinechain.dataset.detections import resolve_rows
 from kinechain.dataset.writing import remove_stale, write_atomically
 from kinechain.errors import OutputPathError
 from kinechain.logs.mcap_reading import detections as read_detections
 from kinechain.logs.states import JointStateLog, read_joint_states
+from kinechain.sensing.lookup import find_sensor
 
 __all__ = ["LOG_COLUMNS", "LogResolution", "resolve_log"]
 
@@ -149,8 +150,7 @@ def resolve_log(
     detection topic of another type, or one that is not in the log: the message lists the
     log's topics, since a misspelt topic would otherwise read as no detections at all).
     """
-    if sensor not in robot.sensors:
-        robot.resolve(np.zeros(3), sensor=sensor)  # SensorError with suggestions
+    find_sensor(robot, sensor)  # SensorError with suggestions
     states = read_joint_states(
         path, robot, joint_topic, base_topic=base_topic, odom_frame=odom_frame,
         base_child_frame=base_child_frame, check_limits=check_limits,

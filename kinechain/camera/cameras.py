@@ -2,12 +2,12 @@
 ways, their Jacobians and the image border; and its result types.
 
 A camera carries its intrinsics (focal lengths, principal point, skew, image size) and its
-lens (:class:`~kinechain.sensing.lens.LensModel`). Everything built on the lens is written
+lens (:class:`~kinechain.camera.lens.LensModel`). Everything built on the lens is written
 once, here, in terms of a lens model's two operations (``distort`` with its Jacobian, and the
 radius of its valid field), in the manner of jaxlie's ``_base.py``: projection, its Jacobian,
-undistortion (:mod:`kinechain.sensing.undistort`, to convergence), back-projection with ``z``
+undistortion (:mod:`kinechain.camera.undistort`, to convergence), back-projection with ``z``
 or ``range`` depth, the undistortion and back-projection Jacobians, and the image border
-back-projected (frustums). ROS/OpenCV I/O is in :mod:`kinechain.sensing.camera_info`.
+back-projected (frustums). ROS/OpenCV I/O is in :mod:`kinechain.camera.camera_info`.
 
 Conventions (OpenCV, ROS REP-103/104/118):
 
@@ -17,7 +17,7 @@ Conventions (OpenCV, ROS REP-103/104/118):
   image covers ``[-0.5, width - 0.5] x [-0.5, height - 0.5]``.
 - ``u = fx xd + skew yd + cx``, ``v = fy yd + cy`` with ``(xd, yd)`` the distorted
   normalised coordinates, i.e. ``K = [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]``.
-- Coefficients in OpenCV/ROS order (:data:`~kinechain.sensing.lens.DISTORTION_MODELS`);
+- Coefficients in OpenCV/ROS order (:data:`~kinechain.camera.lens.DISTORTION_MODELS`);
   all zero: the ideal pinhole. Points beyond the lens's field project to NaN; pixels whose
   ray would lie beyond it do not converge (flagged).
 """
@@ -30,28 +30,28 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.sensing.arrays import frozen, quiet
-from kinechain.sensing.calibration import (
+from kinechain.camera.arrays import frozen, quiet
+from kinechain.camera.calibration import (
     CALIBRATION_MATRIX_TOLERANCE,
     IDENTITY9,
     normalised_intrinsics,
 )
-from kinechain.sensing.camera_info import camera_info_dict, camera_info_fields, opencv_fields
-from kinechain.sensing.camera_results import (
+from kinechain.camera.camera_info import camera_info_dict, camera_info_fields, opencv_fields
+from kinechain.camera.camera_results import (
     BackProjection,
     Undistortion,
     point_rows,
     rays_to_points,
     refuse_unconverged,
 )
-from kinechain.sensing.lens import (
+from kinechain.camera.lens import (
     DISTORTION_MODELS,
     LENS_MODELS,
     BrownConrady,
     Equidistant,
     LensModel,
 )
-from kinechain.sensing.pixels import (
+from kinechain.camera.pixels import (
     PIXEL_MARGIN_PX,
     border_pixels,
     in_image,
@@ -59,7 +59,7 @@ from kinechain.sensing.pixels import (
     pixels_and_depth,
     real_number,
 )
-from kinechain.sensing.undistort import (
+from kinechain.camera.undistort import (
     UNDISTORT_MAX_HALVINGS,
     UNDISTORT_MAX_ITERATIONS,
     UNDISTORT_TOLERANCE_PX,

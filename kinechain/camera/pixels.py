@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 
 from kinechain.arrays import real_floats, real_scalar
+from kinechain.camera.arrays import rows_message
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import SensorError, ShapeError
-from kinechain.sensing.arrays import rows_message
 
 __all__ = [
     "REAL_NUMBERS_HINT",
@@ -37,7 +37,7 @@ PIXEL_MARGIN_PX = 0.5
 #: What a depth measures: ``"z"`` along the optical axis (REP-118), ``"range"`` along the ray.
 DEPTH_KINDS = ("z", "range")
 
-#: Most points :meth:`~kinechain.sensing.cameras.CameraIntrinsics.border` returns
+#: Most points :meth:`~kinechain.camera.cameras.CameraIntrinsics.border` returns
 #: (4 per pixel along an edge) [count]: each is undistorted, so more would take minutes.
 MAX_BORDER_POINTS = 10**6
 
