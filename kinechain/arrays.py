@@ -1,7 +1,6 @@
 """Array conventions shared by every layer: read-only results and point arrays of shape (N, 3).
 
-The real-number converters live in :mod:`kinechain.checks`; ``real_floats`` and
-``real_scalar`` are importable from here too for the modules that read them here."""
+What is a real number is :mod:`kinechain.checks`'s to say (:func:`~kinechain.checks.real_array`)."""
 
 from __future__ import annotations
 
@@ -9,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.checks import real_floats, real_scalar
+from kinechain.checks import real_array
 from kinechain.errors import ShapeError
 
-__all__ = ["array_protocol", "as_points", "readonly", "real_floats", "real_scalar"]
+__all__ = ["array_protocol", "as_points", "readonly"]
 
 #: Rows listed by name in a message about bad rows before it abbreviates.
 MAX_LISTED_ROWS = 10
@@ -48,9 +47,9 @@ def as_points(points: Any, what: str = "points") -> np.ndarray:
 
     Points are rows: a (3, N) array is refused with the hint to transpose it.
     """
-    p = points if isinstance(points, np.ndarray) else real_floats(points, what)
-    if p.dtype == object or not np.issubdtype(p.dtype, np.number) or np.iscomplexobj(p):
-        raise ShapeError(f"{what} must be real numbers, got dtype {p.dtype}")
+    p = real_array(points, what)
+    if not isinstance(points, np.ndarray):  # a new array: float64, as numbers from a list
+        p = p.astype(np.float64)
     if p.shape[-1:] != (3,) or p.ndim not in (1, 2):
         hint = ""
         if p.ndim == 2 and p.shape[0] == 3:

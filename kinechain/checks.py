@@ -16,6 +16,8 @@ caller's own array, for the caller not to write either).
 - whole numbers, flags and names: :func:`whole_number`, :func:`flag`, :func:`name_list`,
   :func:`lookup` (a name in a table, or the error that suggests the nearest names),
   :func:`has_name`;
+- stamps [s]: :func:`stamp_scalar`, :func:`stamps_array` (finite, within
+  :data:`MAX_STAMP_S`);
 - paths: :func:`path_text` (a ``str`` or ``os.PathLike`` naming a file), :func:`output_file`
   (a regular file or a new path to write), :func:`file_kind` (what a path that is not a
   regular file is);
@@ -25,6 +27,7 @@ caller's own array, for the caller not to write either).
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import pathlib
 import stat
@@ -34,10 +37,17 @@ from typing import Any, TypeVar
 import numpy as np
 
 from kinechain.constants import MAX_MAGNITUDE
-from kinechain.errors import ConfigurationError, KinechainError, OutputPathError, ShapeError
+from kinechain.errors import (
+    ConfigurationError,
+    KinechainError,
+    OutputPathError,
+    ShapeError,
+    TimestampError,
+)
 
 __all__ = [
     "FILE_KINDS",
+    "MAX_STAMP_S",
     "bounded_float",
     "file_kind",
     "first_bool",
@@ -53,6 +63,8 @@ __all__ = [
     "real_floats",
     "real_scalar",
     "shown",
+    "stamp_scalar",
+    "stamps_array",
     "whole_number",
 ]
 
@@ -196,6 +208,57 @@ def bounded_float(
     if abs(number) > bound:
         raise error(f"{what} = {number:g} is out of range: give |{what}| <= {bound:g}{unit}")
     return number
+
+
+#: Largest stamp magnitude accepted [s]: 1e10 s is 317 years of Unix time, and float64
+#: stamps there are still spaced 1.9 µs apart; beyond it interpolation loses the
+#: sub-millisecond resolution a stamped lookup needs.
+MAX_STAMP_S = 1e10
+
+
+def stamp_scalar(stamp: Any) -> float:
+    """A stamp [s] as a float: a real number (not bool, str, complex), finite, within
+    :data:`MAX_STAMP_S`; else :class:`TimestampError` naming it."""
+    x = stamp[()] if isinstance(stamp, np.ndarray) and stamp.ndim == 0 else stamp
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+        raise TimestampError(
+            f"a stamp must be a real number of seconds (int or float), got {stamp!r} "
+            f"({type(stamp).__name__}); pass float(...) of the sensor time"
+        )
+    try:
+        t = float(x)
+    except OverflowError:  # an int beyond float64
+        t = MAX_STAMP_S * 2.0
+    except (TypeError, ValueError):  # pragma: no cover - a numbers.Real that float() refuses
+        raise TimestampError(f"a stamp must be a number of seconds, got {stamp!r}") from None
+    if not math.isfinite(t):
+        raise TimestampError(f"stamp {t} is not finite; stamps must be finite seconds")
+    if not abs(t) <= MAX_STAMP_S:
+        raise TimestampError(
+            f"stamp {stamp!r} s is beyond MAX_STAMP_S = {MAX_STAMP_S:g} s; stamps must be "
+            "finite seconds (e.g. ROS time sec + nanosec * 1e-9)"
+        )
+    return t
+
+
+def stamps_array(stamps: Any) -> np.ndarray:
+    """Validated float64 stamps, shape (N,); NaN/inf or beyond ``MAX_STAMP_S``, booleans,
+    strings, complex -> :class:`TimestampError` naming rows."""
+    a = stamps
+    if not isinstance(stamps, np.ndarray):
+        a = real_floats(stamps, "stamps: real numbers of seconds;", TimestampError)
+    if a.dtype == object or not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
+        raise TimestampError(f"stamps must be real numbers of seconds, got dtype {a.dtype}")
+    a = a.astype(np.float64, copy=False).reshape(-1)
+    bad = ~(np.abs(a) <= MAX_STAMP_S)  # NaN fails the comparison
+    if bad.any():
+        rows = np.flatnonzero(bad)
+        more = " ..." if len(rows) > 10 else ""
+        raise TimestampError(
+            f"stamps must be finite seconds within MAX_STAMP_S = {MAX_STAMP_S:g} s; "
+            f"row(s) {rows[:10].tolist()}{more} are {a[rows[0]]}"
+        )
+    return a
 
 
 def _bound_text(hi: int) -> str:

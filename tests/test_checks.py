@@ -17,6 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from kinechain.checks import (
+    MAX_STAMP_S,
     bounded_float,
     file_kind,
     first_bool,
@@ -32,6 +33,8 @@ from kinechain.checks import (
     real_floats,
     real_scalar,
     shown,
+    stamp_scalar,
+    stamps_array,
     whole_number,
 )
 from kinechain.constants import MAX_MAGNITUDE
@@ -41,6 +44,7 @@ from kinechain.errors import (
     OutputPathError,
     SensorError,
     ShapeError,
+    TimestampError,
 )
 
 BIG = 10**400  # a Python int beyond float64
@@ -317,3 +321,23 @@ def test_first_bool_names_the_entry_and_nested_bools_can_be_left_to_the_caller()
     assert real_array([[0.0, True]], "Q", nested_bools=False).tolist() == [[0.0, 1.0]]
     with pytest.raises(ShapeError, match="^Q must be real numbers, not True/False$"):
         real_array([[0.0, True]], "Q")
+
+
+@given(st.floats(-MAX_STAMP_S, MAX_STAMP_S) | st.integers(-(10**10), 10**10))
+def test_stamps_within_the_bound_are_their_seconds(t):
+    assert stamp_scalar(t) == float(t) and stamps_array([t]).tolist() == [float(t)]
+
+
+def test_stamps_that_are_not_finite_seconds_are_refused():
+    for bad in (True, "1.5", 1j, None):
+        with pytest.raises(TimestampError, match="a stamp must be a real number of seconds"):
+            stamp_scalar(bad)
+    with pytest.raises(TimestampError, match="stamp nan is not finite"):
+        stamp_scalar(float("nan"))
+    for bad in (2e10, 10**400):
+        with pytest.raises(TimestampError, match="is beyond MAX_STAMP_S = 1e\\+10 s"):
+            stamp_scalar(bad)
+    with pytest.raises(TimestampError, match=r"row\(s\) \[1\] are nan"):
+        stamps_array([0.0, float("nan")])
+    with pytest.raises(TimestampError, match="not True/False"):
+        stamps_array([0.0, True])

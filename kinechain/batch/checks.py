@@ -31,7 +31,6 @@ __all__ = [
     "check_q",
     "more_rows",
     "raise_bad_q",
-    "real_array",
 ]
 
 #: Output dtypes the batch calls write.
@@ -46,7 +45,8 @@ def check_q(layout: RobotLayout, Q: Any, check_limits: bool, compiled: bool = Fa
     ``MAX_MAGNITUDE`` and (with ``check_limits``) within limits; ``compiled`` scans it
     with the numba kernel. The result may be ``Q`` itself: never write to it."""
     dof = layout.dof
-    A = real_array(Q, f"{layout.robot}: Q", f"shape (N, {dof}) in joint_names order")
+    want = f"shape (N, {dof}) in joint_names order"
+    A = checks.real_array(Q, f"{layout.robot}: Q", ConfigurationError, want, nested_bools=False)
     if A.ndim != 2 or A.shape[1] != dof:
         hint = " (one configuration: pass Q[None, :])" if A.shape == (dof,) else ""
         raise ConfigurationError(
@@ -69,12 +69,6 @@ def check_q(layout: RobotLayout, Q: Any, check_limits: bool, compiled: bool = Fa
     if bad:
         raise_bad_q(layout, A, check_limits)
     return A
-
-
-def real_array(values: Any, what: str, want: str) -> np.ndarray:
-    """:func:`kinechain.checks.real_array` refusing with :class:`ConfigurationError` and
-    naming ``want``; a boolean inside a list of numbers is left to the caller to name."""
-    return checks.real_array(values, what, ConfigurationError, want, nested_bools=False)
 
 
 def _refuse_bool_items(layout: RobotLayout, Q: Any, A: np.ndarray) -> None:

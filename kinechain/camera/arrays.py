@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from kinechain.arrays import MAX_LISTED_ROWS, readonly
-from kinechain.errors import ShapeError, warn
+from kinechain.errors import warn
 
-__all__ = ["readonly", "frozen", "rows_message", "check_real", "quiet", "issue_warnings"]
+__all__ = ["readonly", "frozen", "rows_message", "quiet", "issue_warnings"]
 
 
 def frozen(a: np.ndarray) -> np.ndarray:
@@ -26,13 +26,6 @@ def rows_message(bad: np.ndarray) -> str:
     rows = np.flatnonzero(bad)
     more = " ..." if len(rows) > MAX_LISTED_ROWS else ""
     return f"row(s) {rows[:MAX_LISTED_ROWS].tolist()}{more}"
-
-
-def check_real(a: np.ndarray, what: str) -> None:
-    """:class:`ShapeError` naming ``what`` unless ``a`` holds real numbers (not object,
-    str or complex)."""
-    if a.dtype == object or not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
-        raise ShapeError(f"{what} must be real numbers, got dtype {a.dtype}")
 
 
 def quiet() -> Any:

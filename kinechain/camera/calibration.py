@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 
 from kinechain.camera.lens import DISTORTION_MODELS
-from kinechain.camera.pixels import real_list, real_number, shown
+from kinechain.camera.pixels import real_list, real_number
+from kinechain.checks import shown
 from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE
 from kinechain.errors import SensorError, suggest
 

@@ -21,7 +21,7 @@ from kinechain.camera.calibration import (
     numbers,
 )
 from kinechain.camera.lens import DISTORTION_MODELS
-from kinechain.camera.pixels import shown
+from kinechain.checks import shown
 from kinechain.errors import MissingDependencyError, SensorError, optional_import
 
 __all__ = ["camera_info_fields", "opencv_fields", "camera_info_dict", "MAX_CAMERA_INFO_BYTES"]

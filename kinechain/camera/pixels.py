@@ -1,6 +1,6 @@
 """Pixel and depth input of the camera model, validated: shapes, real dtypes, finite values,
-pixels inside the image rectangle, positive depths; messages name the rows. And the words
-the camera's input checks use for numbers that are not real (:func:`not_real`)."""
+pixels inside the image rectangle, positive depths; messages name the rows and say what is
+not a real number (:func:`kinechain.checks.not_real`)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,14 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats, real_scalar
+import kinechain.checks as checks
 from kinechain.camera.arrays import rows_message
+from kinechain.checks import not_real, real_floats, real_scalar, shown
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import SensorError, ShapeError
 
 __all__ = [
     "REAL_NUMBERS_HINT",
-    "not_real",
-    "shown",
     "PIXEL_MARGIN_PX",
     "DEPTH_KINDS",
     "MAX_BORDER_POINTS",
@@ -46,53 +45,13 @@ MAX_BORDER_POINTS = 10**6
 REAL_NUMBERS_HINT = "give real ints or floats (a string is never parsed as a number)"
 
 
-def not_real(v: Any) -> str:
-    """What makes ``v`` not real numbers, or not one (:func:`~kinechain.arrays.real_floats`,
-    :func:`~kinechain.arrays.real_scalar` refused it), for messages: ``"a complex number"``,
-    ``"True/False"``, ``"an int beyond float64"``, ..."""
-    try:
-        a = np.asarray(v)
-    except (TypeError, ValueError):
-        return "nested lists of unequal length"
-    kinds = {"c": "a complex number", "U": "a string", "S": "a string", "b": "True/False"}
-    if a.dtype.kind in kinds or _holds_bool(v):
-        return kinds.get(a.dtype.kind, "True/False")
-    if a.dtype.kind in "iuf":
-        return f"an array of shape {a.shape}"
-    for x in a.ravel():
-        if isinstance(x, int):
-            try:
-                float(x)
-            except OverflowError:
-                return "an int beyond float64"
-        elif not isinstance(x, (float, np.number)):
-            name = type(x).__name__
-            return "None" if x is None else f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
-    return f"dtype {a.dtype}"
-
-
-def _holds_bool(v: Any) -> bool:
-    if isinstance(v, (list, tuple)):
-        return any(_holds_bool(x) for x in v)
-    return isinstance(v, (bool, np.bool_))
-
-
-def shown(v: Any, limit: int = 60) -> str:
-    """``repr(v)`` on one line, cut to about ``limit`` characters, for messages (a
-    400-digit int, an array)."""
-    r = " ".join(repr(v).split())
-    return r if len(r) <= limit else f"{r[: limit - 15]}...{r[-10:]} ({len(r)} characters)"
-
-
 def real_array(values: Any, what: str) -> np.ndarray:
     """``values`` as float64; a real ndarray is not copied. A :class:`ShapeError` naming
-    ``what`` for what :func:`~kinechain.arrays.real_floats` refuses: strings, complex
+    ``what`` for what :func:`~kinechain.checks.real_floats` refuses: strings, complex
     numbers, booleans (also inside a list), objects such as ints beyond float64, ragged
     lists."""
-    if isinstance(values, np.ndarray) and values.dtype.kind in "fiu":
-        return values.astype(np.float64, copy=False)
     try:
-        return real_floats(values, what)
+        return checks.real_array(values, what).astype(np.float64, copy=False)
     except ShapeError:
         raise ShapeError(
             f"{what} must be real numbers, got {shown(values)}, which holds "
@@ -102,7 +61,7 @@ def real_array(values: Any, what: str) -> np.ndarray:
 
 def real_list(values: Any, what: str, error: type[Exception] = SensorError) -> np.ndarray:
     """``values`` (None: empty) as a flat new float64 array; ``error`` naming ``what`` for
-    what :func:`~kinechain.arrays.real_floats` refuses. Finiteness is the caller's."""
+    what :func:`~kinechain.checks.real_floats` refuses. Finiteness is the caller's."""
     try:
         return real_floats([] if values is None else values, what, error).ravel()
     except error:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.checks import name_list, real_floats
+from kinechain.checks import MAX_STAMP_S, name_list, real_floats
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from kinechain.dataset.columns import check_table, in_context, real_column, row_name
 from kinechain.dataset.deps import need
@@ -30,7 +30,6 @@ from kinechain.errors import (
     TimestampError,
 )
 from kinechain.sensing.resolve import resolve
-from kinechain.sensing.stamps import MAX_STAMP_S
 
 __all__ = ["RESOLVED_FIELDS", "per_row_round_trip", "resolve_rows", "resolve_table"]
 

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.checks import has_name, lookup
 from kinechain.errors import ConfigurationError, FrameMismatchError, FrameNotFoundError
 from kinechain.robot.chain import Poses
 from kinechain.transform import Transform
@@ -87,10 +88,7 @@ class RobotState(Mapping[str, Transform]):
 
     def index(self, frame: str) -> int:
         """Position of ``frame`` in :attr:`frame_names`; :class:`FrameNotFoundError` suggests."""
-        try:
-            return self._index[frame]
-        except (KeyError, TypeError):
-            raise FrameNotFoundError.for_name(frame, self.robot.name, self.frame_names) from None
+        return lookup(self._index, frame, FrameNotFoundError, self.robot.name, self.frame_names)
 
     def __getitem__(self, frame: str) -> Transform:
         """``T_base_frame`` [m] (a read-only view of the stored pose)."""
@@ -132,10 +130,7 @@ class RobotState(Mapping[str, Transform]):
 
     def has_frame(self, frame: object) -> bool:
         """Whether ``frame`` is one of :attr:`frame_names`."""
-        try:
-            return frame in self._index
-        except TypeError:  # unhashable
-            return False
+        return has_name(self._index, frame)
 
     def __contains__(self, frame: object) -> bool:
         return self.has_frame(frame)

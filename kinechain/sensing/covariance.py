@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats
 from kinechain.camera.cameras import CameraIntrinsics
+from kinechain.checks import real_floats
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ShapeError
 

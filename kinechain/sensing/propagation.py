@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats
-from kinechain.camera.arrays import check_real, readonly
+from kinechain.camera.arrays import readonly
+from kinechain.checks import real_array
 from kinechain.errors import ShapeError
 from kinechain.sensing.covariance import (
     check_sigma,
@@ -24,8 +24,7 @@ __all__ = ["resolved_covariance", "pixel_point_covariance", "validated_point_cov
 
 def validated_point_covariance(C: Any, n: int, scale: float) -> np.ndarray:
     """``point_covariance`` validated (real, (3, 3) or (n, 3, 3), finite) and converted to m^2."""
-    a = C if isinstance(C, np.ndarray) else real_floats(C, "point_covariance")
-    check_real(a, "point_covariance")
+    a = real_array(C, "point_covariance")
     if a.shape not in ((3, 3), (n, 3, 3)):
         raise ShapeError(
             f"point_covariance must have shape (3, 3) or ({n}, 3, 3) (the detection noise "

@@ -14,8 +14,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from kinechain.arrays import real_floats
-from kinechain.camera.arrays import check_real, readonly, rows_message
+from kinechain.camera.arrays import readonly, rows_message
+from kinechain.checks import real_array
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from kinechain.errors import ShapeError, UnitMismatchError, UntrustedTransformError
 
@@ -48,8 +48,7 @@ def unit_scale(unit: Any) -> float:
 
 def as_detections(points: Any) -> np.ndarray:
     """Validated dtype and shape, as float64 (N, 3); finiteness is checked after the pass."""
-    p = points if isinstance(points, np.ndarray) else real_floats(points, "detections")
-    check_real(p, "detections")
+    p = real_array(points, "detections")
     if p.shape[-1:] != (3,) or p.ndim not in (1, 2):
         raise ShapeError(f"detections must have shape (3,) or (N, 3), got {p.shape}")
     return np.atleast_2d(p).astype(np.float64, copy=False)

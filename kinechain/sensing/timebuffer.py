@@ -39,11 +39,11 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.arrays import real_floats, real_scalar
-from kinechain.batch.checks import real_array
+import kinechain.checks as checks
 from kinechain.batch.fk import fk_batch
 from kinechain.batch.plan import batch_plan
 from kinechain.camera.arrays import readonly
+from kinechain.checks import MAX_STAMP_S, real_floats, real_scalar, stamp_scalar, stamps_array
 from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,
@@ -54,7 +54,6 @@ from kinechain.errors import (
 from kinechain.robot.state import RobotState, classify_base_pose, stamped
 from kinechain.sensing.lookup import relative_batch, state_chain
 from kinechain.sensing.samples import Samples, State, empty_samples, interpolate
-from kinechain.sensing.stamps import MAX_STAMP_S, stamp_scalar, stamps_array
 from kinechain.sensing.states import States
 from kinechain.transform import Transform
 
@@ -214,15 +213,16 @@ class StateBuffer:
         """A read-only float64 copy of validated joint values (never the caller's array)."""
         robot = self.robot
         if joints is not None and not isinstance(joints, Mapping):
-            A = real_array(joints, f"{robot.name}: joint values", "in joint_names order")
-            if not isinstance(joints, np.ndarray) and A.size:
-                for k, x in enumerate(np.asarray(joints, dtype=object).reshape(-1).tolist()):
-                    if isinstance(x, (bool, np.bool_)):
-                        name = robot.joint_names[k] if k < robot.dof else f"#{k}"
-                        raise ConfigurationError(
-                            f'{robot.name}: joint "{name}" is the boolean {x}; joint values '
-                            "must be numbers [rad or m], not True/False"
-                        )
+            what = f"{robot.name}: joint values"
+            checks.real_array(joints, what, ConfigurationError, "in joint_names order", False)
+            hit = checks.first_bool(joints)
+            if hit is not None:
+                k, x = hit
+                name = robot.joint_names[k] if k < robot.dof else f"#{k}"
+                raise ConfigurationError(
+                    f'{robot.name}: joint "{name}" is the boolean {x}; joint values '
+                    "must be numbers [rad or m], not True/False"
+                )
         v = np.array(robot.values(joints, check_limits=self.check_limits), dtype=np.float64)
         return readonly(v)
 
