@@ -45,7 +45,8 @@ from kinechain.robot.registry import RobotEntry
 from kinechain.robot.state import RobotState, classify_base_pose, is_outer, state_of
 from kinechain.transform import Transform
 from kinechain.urdf.reader import UrdfRobot, read_urdf
-from kinechain.urdf.srdf import Srdf, named_configurations
+from kinechain.urdf.srdf import Srdf
+from kinechain.urdf.srdf_states import named_configurations
 
 __all__ = [
     "Robot",

@@ -51,26 +51,8 @@ from kinechain.checks import file_kind
 from kinechain.constants import MAX_MAGNITUDE, MAX_URDF_BYTES
 from kinechain.errors import URDFError
 from kinechain.urdf.srdf_document import FrozenMapping, Srdf
-from kinechain.urdf.srdf_states import (
-    QUATERNION_NORM_TOLERANCE,
-    SRDF_LIMIT_SLACK,
-    base_pose,
-    get_named_configuration,
-    named_configurations,
-    robot_named_configurations,
-)
 
-__all__ = [
-    "Srdf",
-    "read_srdf",
-    "find_srdf",
-    "named_configurations",
-    "robot_named_configurations",
-    "get_named_configuration",
-    "base_pose",
-    "SRDF_LIMIT_SLACK",
-    "QUATERNION_NORM_TOLERANCE",
-]
+__all__ = ["Srdf", "read_srdf", "find_srdf"]
 
 _STRING_SOURCE = "<string>"
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")

@@ -18,13 +18,12 @@ import pytest
 import kinechain as kc
 from kinechain.errors import ConfigurationError, JointLimitError, KinechainError, URDFError
 from kinechain.robot.registry import erd_robots_dir, registry
-from kinechain.urdf.srdf import (
+from kinechain.urdf.srdf import find_srdf, read_srdf
+from kinechain.urdf.srdf_states import (
     SRDF_LIMIT_SLACK,
     base_pose,
-    find_srdf,
     get_named_configuration,
     named_configurations,
-    read_srdf,
     robot_named_configurations,
 )
 
