@@ -17,7 +17,6 @@ _EXPORTS: dict[str, str] = {
     "load": "loading",
     "Robot": "robot.model",
     "RobotLayout": "layout.robot_layout",
-    "Poses": "robot.chain",
     "RobotState": "robot.state",
     "Jacobian": "robot.jacobian",
     "Twist": "robot.jacobian",
@@ -100,7 +99,6 @@ if _TYPE_CHECKING:  # pragma: no cover
     )
     from kinechain.layout.robot_layout import RobotLayout  # noqa: F401
     from kinechain.loading import load  # noqa: F401
-    from kinechain.robot.chain import Poses  # noqa: F401
     from kinechain.robot.jacobian import Jacobian, Twist  # noqa: F401
     from kinechain.robot.model import Robot  # noqa: F401
     from kinechain.robot.registry import RobotEntry, registry  # noqa: F401

@@ -104,7 +104,7 @@ def test_panda_frame_count_is_the_readmes():
     poses = robot.fk(dict(robot.at().joints))
     assert len(poses) == int(m[1]) == len(robot.link_names) + 1
     assert len(robot.link_names) == int(m[2])
-    assert m[3] in robot.sensors and m[3] in poses.names
+    assert m[3] in robot.sensors and m[3] in poses.frame_names
 
 
 # ---------------------------------------------------------------------- registry

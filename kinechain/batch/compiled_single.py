@@ -38,6 +38,7 @@ from kinechain.batch.plan import BatchPlan, LayoutCache, batch_plan, frame_chain
 from kinechain.batch.single import SingleKernels
 from kinechain.errors import KinechainError
 from kinechain.layout.joint_types import PRISMATIC_KINDS, REVOLUTE_KINDS
+from kinechain.layout.joint_values import common_values
 from kinechain.layout.robot_layout import RobotLayout
 
 __all__ = ["CompiledSingle", "SingleProgram", "compile_kernels", "joint_vector", "program_for"]
@@ -72,8 +73,6 @@ class SingleProgram:
         return c
 
 
-#: Python types a dict's joint values may have (``bool`` is not one: True is no angle).
-_PLAIN_REALS = frozenset({float, int, np.float64, np.float32, np.int64, np.int32})
 _F64 = np.dtype(np.float64)
 
 
@@ -113,22 +112,15 @@ def joint_vector(p: SingleProgram, joints: Any, items: bool = False) -> Any:
     every joint's plain int or float (a new array; with ``items``, the tuple of values in
     ``joint_names`` order when a kernel for tuples of this length is compiled); anything
     else ``None``."""
-    kind = type(joints)
-    if kind is np.ndarray:
-        return joints if joints.dtype is _F64 and joints.shape == p.shape else None
-    if kind is dict and len(joints) == p.dof and p.getter is not None:
-        try:
-            values = p.getter(joints)
-        except (KeyError, TypeError):
-            return None
-        if _PLAIN_REALS.issuperset(map(type, values)):
-            if items and p.dof in _ITEMS:
-                return values
-            try:
-                return np.array(values, _F64)
-            except OverflowError:  # an int beyond float64: the full path says so
-                return None
-    return None
+    got = common_values(joints, p.shape, p.getter, p.dof)
+    if got is None or type(got) is np.ndarray:
+        return got
+    if items and p.dof in _ITEMS:
+        return got
+    try:
+        return np.array(got, _F64)
+    except OverflowError:  # an int beyond float64: the full path says so
+        return None
 
 
 #: What :func:`_frame_key` gives for frames the engine leaves to the full path.

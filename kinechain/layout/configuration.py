@@ -34,6 +34,7 @@ from kinechain.errors import ConfigurationError, FrameMismatchError, JointNotFou
 from kinechain.layout.joint_types import JOINT_TYPES, value_names
 from kinechain.layout.joint_values import (
     PLAIN_REALS,
+    common_values,
     not_real,
     planar_value,
     scalar_value,
@@ -204,22 +205,11 @@ class ConfigurationMap:
         order. Anything else, and any value out of bounds, NaN or infinite, gives ``None``:
         :meth:`values` then takes the full path, which raises its usual error.
         """
-        kind = type(joints)
-        if kind is np.ndarray:
-            if joints.dtype is _F64 and joints.shape == self.shape:
-                if self.limits.within(joints.tolist(), check_limits):
-                    return joints
+        got = common_values(joints, self.shape, self._get, len(self.index))
+        if got is None:
             return None
-        if kind is dict and self._get is not None and len(joints) == len(self.index):
-            try:
-                items = self._get(joints)
-            except KeyError:
-                return None
-            if _PLAIN_REALS.issuperset(map(type, items)) and self.limits.within(
-                items, check_limits
-            ):
-                return items
-        return None
+        items = got.tolist() if type(got) is np.ndarray else got
+        return got if self.limits.within(items, check_limits) else None
 
     def q(
         self,

@@ -15,12 +15,35 @@ import numpy as np
 from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import ConfigurationError
 
-__all__ = ["PLAIN_REALS", "not_real", "planar_value", "scalar_value", "shape_of"]
+__all__ = ["PLAIN_REALS", "common_values", "not_real", "planar_value", "scalar_value", "shape_of"]
 
 #: Types taken as joint values without a closer look (bool is not among them).
 #: Scalars the fast paths compare as they are (np.float32 is not one: comparing it casts
 #: the 1e100 bound to float32 inf, so inf passed); others take the full path.
 PLAIN_REALS = frozenset({float, int, np.float64, np.int64})
+
+
+_F64 = np.dtype(np.float64)
+
+
+def common_values(joints: Any, shape: tuple[int, ...] | None, getter: Any, dof: int) -> Any:
+    """The two common inputs of joint values as they come, or ``None`` (not bounds-checked):
+    a float64 array of ``shape`` (``(dof,)``; ``None``: arrays not taken) is returned itself,
+    any strides; a dict giving every joint by name, each value one of :data:`PLAIN_REALS`,
+    as the tuple of its values in ``joint_names`` order (``getter``: an
+    ``operator.itemgetter`` of the names, ``None`` for fewer than two joints). The one test
+    of both the validation fast path and the kernels' (one set of accepted number types)."""
+    kind = type(joints)
+    if kind is np.ndarray:
+        return joints if joints.dtype is _F64 and joints.shape == shape else None
+    if kind is dict and getter is not None and len(joints) == dof:
+        try:
+            values = getter(joints)
+        except (KeyError, TypeError):
+            return None
+        if PLAIN_REALS.issuperset(map(type, values)):
+            return values
+    return None
 
 
 def not_real(value: Any) -> str:

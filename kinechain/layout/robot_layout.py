@@ -29,8 +29,8 @@ import numpy as np
 import pinocchio as pin
 
 import kinechain.layout.reference as reference
-from kinechain.checks import has_name, lookup
-from kinechain.errors import FrameNotFoundError, RobotLoadError
+from kinechain.errors import RobotLoadError
+from kinechain.layout.frames import FrameIndex, frame_index
 from kinechain.layout.joint_types import JOINT_TYPES, value_names
 from kinechain.layout.planar import planar_slot_fields
 from kinechain.layout.sampling import sampling_bounds
@@ -105,7 +105,7 @@ class FrameSlot:
 
 
 #: Fields :meth:`RobotLayout.__post_init__` derives (not pickled: rebuilt on load).
-_DERIVED = ("_index", "_local", "frame_ids", "identity_frames", "planar_blocks")
+_DERIVED = ("frame_table", "_local", "frame_ids", "identity_frames", "planar_blocks")
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,6 +138,8 @@ class RobotLayout:
             layer reads only ``name``, ``parent`` and ``T_parent_sensor``).
         frame_ids: frame name -> Pinocchio frame id (derived: ``pin_frame_ids`` by name,
             one dict lookup for the single-configuration calls), read-only.
+        frame_table: frame name -> position in ``frame_names``, with "did you mean" for a
+            name that is not one (derived: :class:`~kinechain.layout.frames.FrameIndex`).
         identity_frames: the frames whose pose in the base frame is the identity at every
             configuration (the fixed base's root link; the floating base's ``"world"``).
         planar_blocks: ``(idx_q, column)`` of each planar joint's ``x`` coordinate (derived).
@@ -164,11 +166,11 @@ class RobotLayout:
     frame_ids: Mapping[str, int] = field(init=False, repr=False)
     identity_frames: frozenset[str] = field(init=False, repr=False)
     planar_blocks: tuple[tuple[int, int], ...] = field(init=False, repr=False)
-    _index: dict[str, int] = field(init=False, repr=False)
+    frame_table: FrameIndex = field(init=False, repr=False)
     _local: threading.local = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_index", {n: k for k, n in enumerate(self.frame_names)})
+        object.__setattr__(self, "frame_table", frame_index(self.robot, self.frame_names))
         object.__setattr__(self, "_local", threading.local())
         ids = dict(zip(self.frame_names, self.pin_frame_ids))
         object.__setattr__(self, "frame_ids", MappingProxyType(ids))
@@ -193,11 +195,11 @@ class RobotLayout:
 
     def index(self, frame: str) -> int:
         """Position of ``frame`` in :attr:`frame_names`; :class:`FrameNotFoundError` suggests."""
-        return lookup(self._index, frame, FrameNotFoundError, self.robot, self.frame_names)
+        return self.frame_table.position(frame)
 
     def has_frame(self, frame: object) -> bool:
         """Whether ``frame`` is one of :attr:`frame_names`."""
-        return has_name(self._index, frame)
+        return self.frame_table.has(frame)
 
     def slot(self, frame: str) -> FrameSlot:
         """The :class:`FrameSlot` of ``frame``; :class:`FrameNotFoundError` suggests."""

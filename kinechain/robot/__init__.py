@@ -10,13 +10,11 @@ Siblings import each other by full module path (``from kinechain.layout.robot_la
 RobotLayout``), never through this package, so importing it creates no cycle.
 """
 
-from kinechain.robot.chain import Poses
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry
 
 __all__ = [
     "Robot",
-    "Poses",
     "RobotEntry",
     "get_entry",
 ]

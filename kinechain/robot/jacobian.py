@@ -41,10 +41,10 @@ from kinechain.constants import MAX_MAGNITUDE
 from kinechain.errors import (
     ConfigurationError,
     FrameMismatchError,
-    FrameNotFoundError,
     JointNotFoundError,
     ShapeError,
 )
+from kinechain.layout.frames import frame_index
 from kinechain.transform import Transform
 
 __all__ = ["BASE_COLUMNS", "TWIST_ROWS", "Jacobian", "Twist", "labelled_jacobian"]
@@ -219,10 +219,7 @@ class Jacobian:
         return self._R_base(to_frame).T @ self._R_base(from_frame)
 
     def _R_base(self, frame: str) -> np.ndarray:
-        try:
-            return self.rotations[self.frame_names.index(frame)]
-        except ValueError:
-            raise FrameNotFoundError.for_name(frame, self.robot, self.frame_names) from None
+        return self.rotations[frame_index(self.robot, self.frame_names).position(frame)]
 
     def __array__(self, dtype: Any = None, copy: bool | None = None) -> np.ndarray:
         """``np.asarray(J)``: :attr:`matrix`, (6, n), rows :data:`TWIST_ROWS`, as a read-only

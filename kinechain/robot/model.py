@@ -39,7 +39,6 @@ from kinechain.layout.joint_types import SUPPORTED_JOINT_TYPES
 from kinechain.layout.limits import LIMIT_SLACK
 from kinechain.layout.robot_layout import RobotLayout, build_layout
 from kinechain.layout.sampling import draw
-from kinechain.robot.chain import Poses
 from kinechain.robot.jacobian import Jacobian, labelled_jacobian
 from kinechain.robot.registry import RobotEntry
 from kinechain.robot.state import RobotState, classify_base_pose, is_outer, state_of
@@ -239,28 +238,35 @@ class Robot:
         base_pose: Any = None,
         check_limits: bool = True,
         strict: bool = False,
-    ) -> Poses:
-        """Every frame's pose ``T_base_frame`` (``to_frame=base_frame``, unit m).
+    ) -> RobotState:
+        """Every frame's pose ``T_base_frame`` (``to_frame=base_frame``, unit m): the
+        :class:`RobotState` at these joint values (what :meth:`at` gives; ``fk`` also takes
+        ``strict``).
 
         Args:
             joints: joint values (see the class docstring); joints not given take their
-                neutral value (:meth:`neutral`) unless ``strict``.
+                neutral value (as :meth:`values`) unless ``strict``.
             base_pose: floating base only: ``T_base_root`` (Transform or 4x4 [m]).
             check_limits: refuse values outside the URDF limits (``JointLimitError``).
             strict: refuse a configuration that leaves a joint unset (``ConfigurationError``).
 
         Returns:
             An immutable mapping ``frame name -> Transform`` over :attr:`frame_names`
-            (links, sensors, and the base).
+            (links, sensors, and the base), with the joint values used.
         """
         layout = self._layout  # read once: names and plan that belong together
         if base_pose is None:
             M = self._kernels.poses(layout, joints, check_limits)
             if M is not None:
-                return Poses(layout, layout.base_frame, M)
+                v = (
+                    joints
+                    if type(joints) is np.ndarray
+                    else self._config.fast_values(joints, False)
+                )
+                return state_of(self, layout, v, (M, None))
         v = self._config.values(joints, check_limits=check_limits, strict=strict)
         M = self._kernels.all_poses(layout, v, self._config.base_row(base_pose))
-        return Poses(layout, layout.base_frame, M)
+        return state_of(self, layout, v, (M, None), (base_pose, None))
 
     def transform(
         self,

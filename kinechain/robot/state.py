@@ -20,16 +20,14 @@ and the gaps to the buffer's samples (:func:`stamped`).
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Iterator, Mapping, Sequence
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
-from kinechain.checks import has_name, lookup
-from kinechain.errors import ConfigurationError, FrameMismatchError, FrameNotFoundError
-from kinechain.robot.chain import Poses
+from kinechain.errors import ConfigurationError, FrameMismatchError
+from kinechain.layout.frames import frame_index
 from kinechain.transform import Transform
 
 __all__ = ["PRODUCTS_KEPT", "RobotState", "state_of", "stamped", "classify_base_pose", "is_outer"]
@@ -42,7 +40,8 @@ PRODUCTS_KEPT = 256
 
 
 class RobotState(Mapping[str, Transform]):
-    """Every frame's pose at one configuration (immutable; a mapping frame -> ``T_base_frame``).
+    """Every frame's pose at one configuration (immutable; a mapping frame -> ``T_base_frame``):
+    what ``Robot.fk`` and ``Robot.at`` return.
 
     Attributes:
         robot: the :class:`~kinechain.robot.model.Robot` (its sensors, intrinsics, Jacobians).
@@ -65,7 +64,7 @@ class RobotState(Mapping[str, Transform]):
     __slots__ = (
         "robot", "base_frame", "frame_names", "matrices", "joint_names", "values",
         "base_pose", "outer_frame", "stamp", "gap_before", "gap_after",
-        "_index", "_poses", "_inverses", "_identity", "_products",
+        "_index", "_lookup",
     )  # fmt: skip
 
     def __init__(
@@ -88,7 +87,7 @@ class RobotState(Mapping[str, Transform]):
 
     def index(self, frame: str) -> int:
         """Position of ``frame`` in :attr:`frame_names`; :class:`FrameNotFoundError` suggests."""
-        return lookup(self._index, frame, FrameNotFoundError, self.robot.name, self.frame_names)
+        return self._index.position(frame)
 
     def __getitem__(self, frame: str) -> Transform:
         """``T_base_frame`` [m] (a read-only view of the stored pose)."""
@@ -102,19 +101,18 @@ class RobotState(Mapping[str, Transform]):
         try:
             kt, ks = index[target], index[source]
         except (KeyError, TypeError):
-            self.index(target)
-            self.index(source)
-            raise  # pragma: no cover - index raised
-        identity = self._identity
+            index.position(target)
+            index.position(source)
+            raise  # pragma: no cover - position raised
+        poses, inverses, identity, products = self._lookup or _build_lookup(self, None)
         if ks in identity:  # T_target_base = T_base_target^-1, stored (read-only)
-            return Transform.from_rigid(self._inverses[kt], target, source, "m", True)
+            return Transform.from_rigid(inverses[kt], target, source, "m", True)
         if kt in identity:
-            return Transform.from_rigid(self._poses[ks], target, source, "m", True)
-        products = self._products  # T_target_source of pairs looked up before (read-only)
-        key = (kt, ks)
+            return Transform.from_rigid(poses[ks], target, source, "m", True)
+        key = (kt, ks)  # products: T_target_source of pairs looked up before (read-only)
         m = products.get(key)
         if m is None:
-            m = _owned_view(self._inverses[kt].dot(self._poses[ks]))
+            m = _owned_view(inverses[kt].dot(poses[ks]))
             if len(products) < PRODUCTS_KEPT:
                 products[key] = m
         return Transform.from_rigid(m, target, source, "m", True)
@@ -124,13 +122,9 @@ class RobotState(Mapping[str, Transform]):
         """The joint values used, by name [rad or m] (read-only)."""
         return MappingProxyType(dict(zip(self.joint_names, self.values.tolist())))
 
-    def poses(self) -> Poses:
-        """The same poses as a :class:`~kinechain.robot.chain.Poses` (what ``Robot.fk`` returns)."""
-        return Poses(self, self.base_frame, self.matrices)
-
     def has_frame(self, frame: object) -> bool:
         """Whether ``frame`` is one of :attr:`frame_names`."""
-        return has_name(self._index, frame)
+        return self._index.has(frame)
 
     def __contains__(self, frame: object) -> bool:
         return self.has_frame(frame)
@@ -178,7 +172,8 @@ def _fill(
     inverses: np.ndarray | None,
 ) -> None:  # fmt: skip
     """Set every slot of ``state``. ``matrices`` (F, 4, 4) and ``inverses`` (the
-    ``T_frame_base``, or ``None``: computed here) are read-only views of frozen arrays."""
+    ``T_frame_base``, or ``None``: computed on the first :meth:`RobotState.transform`) are
+    read-only views of frozen arrays."""
     set_ = object.__setattr__
     set_(state, "robot", robot)
     set_(state, "base_frame", base_frame)
@@ -188,19 +183,27 @@ def _fill(
     set_(state, "values", _owned_view(np.array(values, dtype=np.float64)))
     for key in _EXTRA:
         set_(state, key, None)
-    set_(state, "_index", _index_of(state.frame_names))
-    # one read-only (4, 4) per frame, in plain lists: a list item is cheaper to reach
-    # than an ndarray slice, and each lookup then costs one 4x4 product
-    set_(state, "_poses", list(matrices))
+    set_(state, "_index", frame_index(getattr(robot, "name", robot), state.frame_names))
+    set_(state, "_lookup", None)
+    if inverses is not None:
+        _build_lookup(state, inverses)
+
+
+def _build_lookup(state: RobotState, inverses: np.ndarray | None) -> tuple[Any, ...]:
+    """What :meth:`RobotState.transform` reads, derived once from the stored poses (a value
+    stored in one step: threads that race build equal ones): every pose and its inverse as a
+    read-only (4, 4) in plain lists (a list item is cheaper to reach than an ndarray slice),
+    the frames at the identity (a lookup from or to one is no product), and the products
+    ``T_target_source`` looked up so far, by (target, source) position (a dict item is
+    stored in one step, never changed)."""
+    matrices = state.matrices
     if inverses is None:
         inverses = _owned_view(_inverses(matrices))
-    set_(state, "_inverses", list(inverses))
-    # frames at the identity (the base frame): a lookup from or to one is no product
     still = (matrices.reshape(-1, 16) == _EYE16).all(axis=1)
-    set_(state, "_identity", frozenset(np.flatnonzero(still).tolist()))
-    # products T_target_source already looked up, by (target, source) position: a
-    # value derived once, never changed (a dict item is stored in one step)
-    set_(state, "_products", {})
+    identity = frozenset(np.flatnonzero(still).tolist())
+    lookup = (list(matrices), list(inverses), identity, {})
+    object.__setattr__(state, "_lookup", lookup)
+    return lookup
 
 
 def _inverses(matrices: np.ndarray) -> np.ndarray:
@@ -211,28 +214,6 @@ def _inverses(matrices: np.ndarray) -> np.ndarray:
     inv[:, :3, 3:] = -np.matmul(Rt, matrices[:, :3, 3:])
     inv[:, 3, 3] = 1.0
     return inv
-
-
-#: frame names -> their positions, shared by every state of a layout (read-only use).
-_INDEXES: dict[tuple[str, ...], dict[str, int]] = {}
-#: Distinct frame lists remembered; past this the table starts afresh.
-_INDEXES_MAX = 256
-
-
-_INDEXES_LOCK = threading.Lock()
-
-
-def _index_of(names: tuple[str, ...]) -> dict[str, int]:
-    """``{name: position}`` for ``names`` (built once per distinct frame list; the table is
-    only changed under a lock, and a built index is never changed)."""
-    index = _INDEXES.get(names)
-    if index is None:
-        index = {n: k for k, n in enumerate(names)}
-        with _INDEXES_LOCK:
-            if len(_INDEXES) >= _INDEXES_MAX:
-                _INDEXES.clear()
-            index = _INDEXES.setdefault(names, index)
-    return index
 
 
 def state_of(

@@ -18,7 +18,7 @@ GHOST_BUGS: tuple[str, ...] = ("reversed", "inverted")
 
 def chain_to(robot: Any, frame: str, poses: Any) -> list[np.ndarray]:
     """The transforms ``T_base_l1, T_l1_l2, ..., T_ln_frame`` (each 4x4 [m]) along the
-    tree from the base frame to ``frame``, at ``poses`` (the robot's :class:`Poses`)."""
+    tree from the base frame to ``frame``, at ``poses`` (the robot's :class:`RobotState`)."""
     robot.layout.index(frame)  # FrameNotFoundError with suggestions
     sensors = robot.sensors
     parent_of = {j.child: j.parent for j in robot.urdf.joints}

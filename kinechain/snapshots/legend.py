@@ -42,7 +42,7 @@ class PageContent:
     meshes: str  # what was drawn: "visual" | "collision" | "shapes"
     values: np.ndarray  # (dof,) joint values used, robot.joint_names order [rad | m]
     frames: Sequence[str]
-    poses: Any  # the robot's Poses at ``values``
+    poses: Any  # the robot's RobotState at ``values``
     sensors: dict[str, Any]  # sensor -> its facts
     points: np.ndarray  # (N, 3)
     ghost: np.ndarray  # (M, 3)

@@ -40,7 +40,7 @@ _BACKGROUND = ((1.0, 1.0, 1.0), (0.80, 0.84, 0.89))  # top, bottom (RGB in [0, 1
 
 def add_shapes(robot: Any, poses: Any, rec: Recorder, radius: float) -> None:
     """A sphere per link origin and a cylinder per joint offset (parent to child link),
-    at ``poses`` (the robot's :class:`Poses`); ``radius`` [m] is the scene's."""
+    at ``poses`` (the robot's :class:`RobotState`); ``radius`` [m] is the scene's."""
     mg = meshcat_modules().mg
     material = mg.MeshLambertMaterial(color=_SHAPE_COLOR)
     r_link = float(np.clip(0.06 * radius, 0.008, 0.05))

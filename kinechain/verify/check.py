@@ -23,7 +23,7 @@ it needs ``name``, ``dof``, ``joint_names``, ``link_names``, ``base_frame``, ``u
 ``reference_poses(q)``, ``reference_jacobian(q, frame, expressed_in, include_base)``,
 ``index(frame)``), ``values(None)`` (the neutral values), ``q(joints, base_pose=,
 check_limits=)``, ``fk(joints, base_pose=, check_limits=)`` returning poses with public
-``names`` and ``matrices``, and for Jacobians ``jacobian(frame, joints, *, expressed_in=,
+``frame_names`` and ``matrices``, and for Jacobians ``jacobian(frame, joints, *, expressed_in=,
 include_base=, base_pose=, check_limits=)`` returning a value with ``.matrix``.
 """
 
@@ -182,7 +182,7 @@ def robot_chain(robot: Any) -> Chain:
         joints: Mapping[str, float], base_pose: np.ndarray | None
     ) -> Mapping[str, np.ndarray]:
         poses = robot.fk(joints, base_pose=_base_transform(robot, base_pose), check_limits=False)
-        index = {name: k for k, name in enumerate(poses.names)}
+        index = {name: k for k, name in enumerate(poses.frame_names)}
         return {n: poses.matrices[index[n]] for n in robot.link_names}
 
     return chain

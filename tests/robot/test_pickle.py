@@ -144,7 +144,7 @@ def test_poses_round_trip_read_only(copier):
     panda = load("panda")
     poses = panda.fk(panda.random_configuration(1, seed=np.random.default_rng(6))[0])
     c = copier(poses)
-    assert c.names == poses.names and c.base_frame == poses.base_frame
+    assert c.frame_names == poses.frame_names and c.base_frame == poses.base_frame
     assert np.array_equal(c.matrices, poses.matrices) and not c.matrices.flags.writeable
     assert np.array_equal(c["panda_hand"].matrix, poses["panda_hand"].matrix)
 

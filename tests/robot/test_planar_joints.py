@@ -1,6 +1,6 @@
 """Planar joints: a wall-climbing base whose plane's normal is x (not z), with an arm.
 
-Poses by hand (translation in the plane, rotation about the axis), the independent oracle,
+poses by hand (translation in the plane, rotation about the axis), the independent oracle,
 Pinocchio's own planar joint (on the same robot with the plane written out as an origin
 rotation), ``fk`` against ``fk_batch`` (both backends) and the one-call kernels,
 Jacobians against central differences, pickling, the value forms and their
@@ -261,12 +261,12 @@ def test_fk_batch_backends_and_the_compiled_engine_agree_with_the_oracle(crawler
             for v in Q.tolist()
         ]
     )
-    one = np.array([[p.matrix for p in crawler.fk(v).values()] for v in Q])
+    one = np.array([crawler.fk(v).matrices for v in Q])
     np.testing.assert_allclose(one, want, atol=ATOL)
     for backend in ("numba", "numpy"):
         np.testing.assert_allclose(crawler.fk_batch(Q, backend=backend), want, atol=ATOL)
     assert single.program_for(crawler.layout) is not None  # the one-call kernels serve it
-    served = np.array([[p.matrix for p in crawler.fk(v).values()] for v in Q])
+    served = np.array([crawler.fk(v).matrices for v in Q])
     np.testing.assert_allclose(served, want, atol=ATOL)
     np.testing.assert_allclose(crawler.fk_batch(Q[:3]), want[:3], atol=ATOL)
 

@@ -37,7 +37,7 @@ def test_poses_and_lookups_match_the_oracle(panda):
     # the sensor frame is a frame like any link, and lookups agree with robot.transform
     T_cam = state.transform("hand_camera", "panda_link2")
     assert T_cam.allclose(panda.transform("hand_camera", "panda_link2", v), 1e-12)
-    np.testing.assert_array_equal(state.poses().matrices, panda.fk(v).matrices)
+    np.testing.assert_array_equal(state.matrices, panda.fk(v).matrices)
     assert set(state) == set(panda.frame_names) and len(state) == len(panda.frame_names)
 
 
@@ -88,7 +88,7 @@ def test_errors_are_those_of_fk(panda):
     with pytest.raises(FrameNotFoundError, match='did you mean "panda_hand"'):
         state.transform("panda_link0", "panda_hnd")
     with pytest.raises(FrameNotFoundError, match="Frames:"):
-        state.poses()["gripper"]
+        state["gripper"]
 
 
 def test_pickles_by_value(panda):

@@ -143,7 +143,7 @@ def test_attach_sensor_while_other_threads_compute():
             if not np.array_equal(rel.matrix, expected_rel[j]):
                 errors.append(f"transform wrong at config {j}")
             # a sensor frame already present must sit on its parent
-            for s in poses.names[len(links) :]:
+            for s in poses.frame_names[len(links) :]:
                 m = mounts.get(s)
                 if m is None:  # a sensor the registry declares
                     continue
