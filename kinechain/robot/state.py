@@ -79,6 +79,13 @@ class RobotState(Mapping[str, Transform]):
         M = _owned_view(np.array(matrices, dtype=np.float64))  # our own copy, frozen
         _fill(self, robot, base_frame, frame_names, M, joint_names, values, None)
 
+    def __getattr__(self, key: str) -> Any:
+        """``None`` for a stamp slot a state not read from a buffer leaves unset (reached
+        only when the slot is unset)."""
+        if key in _STAMP_SLOTS:
+            return None
+        raise AttributeError(f"RobotState has no attribute {key!r}")
+
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError(f"RobotState is immutable; cannot set {key!r}")
 
@@ -148,6 +155,8 @@ class RobotState(Mapping[str, Transform]):
     __hash__ = None  # type: ignore[assignment]
 
 
+#: The slots a state read from a buffer carries (``None`` on any other state).
+_STAMP_SLOTS = frozenset({"stamp", "gap_before", "gap_after"})
 #: The slots a state carries beside its poses: its base pose and its stamp.
 _EXTRA = ("base_pose", "outer_frame", "stamp", "gap_before", "gap_after")
 
@@ -230,13 +239,23 @@ def state_of(
     copied): what ``Robot.at`` computed with its kernels. ``base``: the base pose given and
     its outer frame (None unless outer)."""
     matrices, inverses = poses
-    M = _owned_view(matrices)  # frozen first: the views are then read-only for good
-    inv = None if inverses is None else _owned_view(inverses)
+    matrices.setflags(write=False)  # frozen first: the views are then read-only for good
+    v = np.array(values, dtype=np.float64)  # a copy the caller cannot alias
+    v.setflags(write=False)
     state = RobotState.__new__(RobotState)
-    names = layout.frame_names
-    _fill(state, robot, layout.base_frame, names, M, layout.joint_names, values, inv)
-    object.__setattr__(state, "base_pose", base[0])
-    object.__setattr__(state, "outer_frame", base[1])
+    set_ = object.__setattr__  # the hot path of fk and at: _fill's slots, set directly
+    set_(state, "robot", robot)
+    set_(state, "base_frame", layout.base_frame)
+    set_(state, "frame_names", layout.frame_names)
+    set_(state, "matrices", matrices[...])
+    set_(state, "joint_names", layout.joint_names)
+    set_(state, "values", v[...])
+    set_(state, "base_pose", base[0])
+    set_(state, "outer_frame", base[1])
+    set_(state, "_index", layout.frame_table)
+    set_(state, "_lookup", None)
+    if inverses is not None:
+        _build_lookup(state, _owned_view(inverses))
     return state
 
 
