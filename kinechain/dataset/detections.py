@@ -61,7 +61,7 @@ def per_row_round_trip(
 def _outside_message(buffer: Any, stamp: float) -> tuple[str, float]:
     """Kinechain's own refusal for a stamp the buffer cannot answer, and its gap [s]."""
     try:
-        buffer.configuration_at(stamp)
+        buffer.at(stamp)
     except (ExtrapolationError, TimestampError) as exc:
         gap = abs(float(getattr(exc, "offset_ms", math.nan))) * 1e-3
         return str(exc), gap

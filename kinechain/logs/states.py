@@ -142,7 +142,7 @@ def read_joint_states(
     buf = StateBuffer(robot, window=window, check_limits=check_limits)
     for t, v in samples:
         try:
-            pose = base.configuration_at(t).base_pose if base is not None else None
+            pose = base.at(t).base_pose if base is not None else None
             buf.add(t, v, base_pose=pose)
         except KinechainError as exc:
             dropped.append(f"{topic} at {t:.9f} s: {exc}")

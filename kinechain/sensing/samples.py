@@ -1,24 +1,18 @@
 """The samples of a state buffer and their interpolation: the immutable snapshot
-(:class:`Samples`), the interpolated :class:`State` at one stamp, and the rules (linear;
+(:class:`Samples`) and the rules (linear;
 continuous joints along the shorter arc; base poses by SLERP and linear translation; a stamp
 on a sample returns that sample exactly)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from types import MappingProxyType
-from typing import Any
 
 import numpy as np
 
 from kinechain.camera.arrays import readonly
-from kinechain.transform import Transform
 
 __all__ = [
-    "State",
-    "make_state",
     "Samples",
     "empty_samples",
     "wrap",
@@ -26,50 +20,6 @@ __all__ = [
     "interpolate",
     "interpolate_poses",
 ]
-
-
-@dataclass(frozen=True, eq=False)
-class State:
-    """The robot's state at one stamp, interpolated from a :class:`StateBuffer`.
-
-    Attributes:
-        stamp: the requested stamp [s].
-        values: joint values in :attr:`Robot.joint_names` order [rad or m], read-only.
-        joints: the same by joint name.
-        base_pose: the interpolated base pose [m], or ``None`` if the buffer holds none.
-        gap_before: ``stamp - t_before`` [s], from the sample at or before the stamp.
-        gap_after: ``t_after - stamp`` [s], to the sample at or after the stamp.
-    """
-
-    stamp: float
-    values: np.ndarray
-    joints: Mapping[str, float]
-    base_pose: Transform | None
-    gap_before: float
-    gap_after: float
-
-    @property
-    def gap(self) -> float:
-        """Seconds to the nearest buffer sample."""
-        return min(self.gap_before, self.gap_after)
-
-    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
-        args = (self.stamp, np.array(self.values), dict(self.joints), self.base_pose)
-        return make_state, args + (self.gap_before, self.gap_after)
-
-
-def make_state(
-    stamp: float,
-    values: np.ndarray,
-    joints: dict[str, float],
-    base_pose: Transform | None,
-    gap_before: float,
-    gap_after: float,
-) -> State:
-    """A :class:`State` rebuilt by pickle: read-only values, a read-only joints mapping."""
-    v = np.array(values, dtype=float)
-    v.flags.writeable = False
-    return State(stamp, v, MappingProxyType(dict(joints)), base_pose, gap_before, gap_after)
 
 
 @dataclass(frozen=True, eq=False)

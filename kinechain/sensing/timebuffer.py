@@ -22,9 +22,8 @@ Interpolation between the samples bracketing a stamp, with ``alpha`` in [0, 1]:
 A stamp equal to a sample returns that sample exactly.
 
 Threads: one writer (or several, serialised by a lock) may :meth:`~StateBuffer.add`
-while any number of threads read (:meth:`~StateBuffer.at`,
-:meth:`~StateBuffer.configuration_at`). The samples live in an immutable snapshot (stamps, values, base
-poses: read-only arrays) that ``add`` replaces with one assignment; every read
+while any number of threads read (:meth:`~StateBuffer.at`). The samples live in an immutable
+snapshot (stamps, values, base poses: read-only arrays) that ``add`` replaces with one assignment; every read
 takes one reference to it, so it interpolates between samples that were in the
 buffer together, exactly as a single-threaded read would.
 """
@@ -34,7 +33,6 @@ from __future__ import annotations
 import math
 import threading
 from collections.abc import Mapping
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -48,16 +46,15 @@ from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,
     FrameMismatchError,
-    ShapeError,
     TimestampError,
 )
 from kinechain.robot.state import RobotState, classify_base_pose, stamped
 from kinechain.sensing.lookup import relative_batch, state_chain
-from kinechain.sensing.samples import Samples, State, empty_samples, interpolate
+from kinechain.sensing.samples import Samples, empty_samples, interpolate
 from kinechain.sensing.states import States
 from kinechain.transform import Transform
 
-__all__ = ["StateBuffer", "State", "DEFAULT_WINDOW_S", "MAX_STAMP_S"]
+__all__ = ["StateBuffer", "DEFAULT_WINDOW_S", "MAX_STAMP_S"]
 
 #: Default buffer length [s], as tf2's default cache time.
 DEFAULT_WINDOW_S = 10.0
@@ -339,57 +336,43 @@ class StateBuffer:
     def at(self, stamp: Any) -> RobotState | States:
         """The robot's state at ``stamp`` [s], interpolated: a
         :class:`~kinechain.robot.state.RobotState` for one stamp (its ``stamp``,
-        ``gap_before`` and ``gap_after`` set; its base pose the interpolated one), or, for
-        one stamp per detection (a sequence or array (N,)), the
+        ``gap_before`` and ``gap_after`` set; its joint values and base pose the interpolated
+        ones), or, for one stamp per detection (a sequence or array (N,)), the
         :class:`~kinechain.sensing.states.States` ``kinechain.resolve`` takes (checked
         against the buffer's range when resolved).
 
+        Safe while other threads :meth:`add`: a state is interpolated from the samples of
+        one snapshot.
+
         Raises:
-            TimestampError: a NaN, infinite, non-real stamp or one beyond
-                :data:`MAX_STAMP_S` (per-point: the rows named).
-            ExtrapolationError: one stamp outside the buffer (see :meth:`configuration_at`).
+            TimestampError: a NaN, infinite, non-real (bool, str, complex) stamp or one
+                beyond :data:`MAX_STAMP_S` (per-point: the rows named).
+            ExtrapolationError: one stamp before the oldest or after the latest sample
+                (message: past or future, and by how many milliseconds); attributes
+                ``direction`` ("past"/"future"), ``offset_ms``, ``stamp``.
         """
         if isinstance(stamp, (list, tuple)):  # strictly: ragged, bools, strings refused
             stamp = real_floats(
                 stamp, "stamps: real numbers of seconds, one per point;", TimestampError
             )
         if np.ndim(stamp) == 0:
-            st = self.configuration_at(stamp)
-            state = self.robot.at(st.values, base_pose=st.base_pose, check_limits=False)
-            return stamped(state, st.stamp, st.gap_before, st.gap_after)
+            return self._at_one(stamp_scalar(stamp))
         if not isinstance(stamp, np.ndarray):
             stamp = real_floats(stamp, "stamps: real numbers of seconds;", TimestampError)
         st = stamps_array(stamp).reshape(np.shape(stamp))
         return States(self.robot, buffer=self, stamps=readonly(st.copy()))
 
-    def configuration_at(self, stamp: Any) -> State:
-        """The interpolated state at ``stamp`` [s] (a scalar).
-
-        Safe while other threads :meth:`add`: the state is interpolated from the
-        samples of one snapshot.
-
-        Raises:
-            TimestampError: a NaN, infinite, non-real (bool, str, complex) stamp or one
-                beyond :data:`MAX_STAMP_S`.
-            ExtrapolationError: a stamp before the oldest or after the latest
-                sample (message: past or future, and by how many milliseconds);
-                attributes ``direction`` ("past"/"future"), ``offset_ms``, ``stamp``.
-        """
-        if np.ndim(stamp) != 0:
-            raise ShapeError(
-                "configuration_at takes one stamp; at(stamps) gives one state per point"
-            )
-        t = stamp_scalar(stamp)
+    def _at_one(self, t: float) -> RobotState:
+        """The state at one checked stamp ``t`` [s], from one snapshot."""
         snap = self._samples
         vals, poses, gb, ga = self._interpolate(np.array([t]), snap)
-        v = readonly(vals[0].copy())
         pose = None
         if poses is not None:
             lbl = snap.labels
             assert lbl is not None
             pose = Transform.from_rigid(np.array(poses[0]), lbl[0], lbl[1], "m")
-        joints = MappingProxyType(dict(zip(self.robot.joint_names, v.tolist())))
-        return State(t, v, joints, pose, float(gb[0]), float(ga[0]))
+        state = self.robot.at(readonly(vals[0].copy()), base_pose=pose, check_limits=False)
+        return stamped(state, t, float(gb[0]), float(ga[0]))
 
     # ----------------------------------------------------------------- chains
     def lookup_many(

@@ -178,7 +178,7 @@ def test_read_joint_states_fills_the_buffer_and_reports_names(robot, log_odom):
     assert buf.oldest == pytest.approx(T0, abs=1e-6)
     assert buf.latest - buf.oldest == pytest.approx(1.0, abs=1e-6)
     # a stamp between samples: the joint values and base pose of the closed-form trajectory
-    st = buf.configuration_at(T0 + 0.935)
+    st = buf.at(T0 + 0.935)
     np.testing.assert_allclose(st.values, Q0 + W * 0.935, atol=1e-6)
     xyz, quat = _base_xyz_quat(0.935)
     np.testing.assert_allclose(st.base_pose.translation, xyz, atol=1e-7)
@@ -199,7 +199,7 @@ def test_missing_joints_are_reported(robot, tmp_path):
         w.finish()
     log = read_joint_states(path, robot)
     assert set(log.missing_joints) == set(robot.joint_names) - {"elbow_joint"}
-    assert log.buffer.configuration_at(T0 + 0.2).joints["elbow_joint"] == pytest.approx(0.2)
+    assert log.buffer.at(T0 + 0.2).joints["elbow_joint"] == pytest.approx(0.2)
 
 
 @pytest.mark.parametrize("which", ["odom", "tf"])
@@ -312,7 +312,7 @@ def test_a_broken_base_pose_is_reported_not_fatal(robot, tmp_path):
     log = kc.logs.read_joint_states(path, robot, base_topic="/odom")
     lines = [d for d in log.dropped if d.startswith("base pose at ")]
     assert len(lines) == 1 and f"{T0 + 0.4:.9f} s" in lines[0] and "has no rotation" in lines[0]
-    state = log.buffer.configuration_at(T0 + 0.55)
+    state = log.buffer.at(T0 + 0.55)
     xyz, quat = _base_xyz_quat(0.55)
     want = kc.Transform.from_xyz_quat(xyz, quat, to_frame="odom", from_frame="world")
     assert state.base_pose.allclose(want, atol=1e-6)
@@ -338,7 +338,7 @@ def test_published_mimic_joints_are_known_and_derived(tmp_path):
         w.finish()
     log = kc.logs.read_joint_states(path, panda)
     assert log.extra_names == () and log.missing_joints == ()
-    state = log.buffer.configuration_at(T0 + 0.1)
+    state = log.buffer.at(T0 + 0.1)
     np.testing.assert_array_equal(state.values, values[:8])
     # the follower's pose comes from the leader (multiplier 1, offset 0), not the logged 0.035
     poses = panda.fk(dict(zip(panda.joint_names, values[:8])))
@@ -420,7 +420,7 @@ def test_a_message_naming_no_joint_is_not_stored(robot, tmp_path):
     assert len(log.buffer) == 2 and log.missing_joints == ()
     assert any(f"{T0 + 0.1:.9f} s: an empty name list (no joint set); skipped" in d
                for d in log.dropped)  # fmt: skip
-    np.testing.assert_allclose(log.buffer.configuration_at(T0 + 0.1).values, Q0, atol=1e-12)
+    np.testing.assert_allclose(log.buffer.at(T0 + 0.1).values, Q0, atol=1e-12)
     only = tmp_path / "neutral.mcap"
     _write_states(only, [(0.0, [], [], None)])
     with pytest.raises(kc.ConfigurationError, match="none of the 1 sensor_msgs/msg/JointState"):
@@ -453,7 +453,7 @@ def test_a_non_finite_position_is_skipped_and_not_carried_forward(robot, tmp_pat
     log = read_joint_states(path, robot)
     assert any('joint "elbow_joint" has position nan; positions must be finite' in d
                for d in log.dropped)  # fmt: skip
-    st = log.buffer.configuration_at(T0 + 0.2)
+    st = log.buffer.at(T0 + 0.2)
     assert st.joints["elbow_joint"] == pytest.approx(Q0[2]) and st.joints["wrist_3_joint"] == 0.7
 
 
@@ -464,7 +464,7 @@ def test_two_messages_at_one_stamp_that_disagree_are_reported(robot, tmp_path):
     _write_states(path, [(0.0, names, pos, None), clash, (0.1, names, pos, None)])
     log = read_joint_states(path, robot)
     assert any("in an earlier message at the same stamp" in d for d in log.dropped)
-    assert log.buffer.configuration_at(T0).joints["elbow_joint"] == pytest.approx(Q0[2])
+    assert log.buffer.at(T0).joints["elbow_joint"] == pytest.approx(Q0[2])
 
 
 def test_a_log_path_that_is_not_a_path_is_refused(robot):
@@ -482,7 +482,7 @@ def test_a_joint_first_named_after_the_first_state_is_reported(robot, tmp_path):
     _write_states(path, [(0.0, names[:5], pos[:5], None), (0.1, names, pos, None)])
     log = read_joint_states(path, robot)
     assert log.late_joints == ("wrist_3_joint",) and log.missing_joints == ()
-    assert log.buffer.configuration_at(T0).joints["wrist_3_joint"] == 0.0  # neutral, reported
+    assert log.buffer.at(T0).joints["wrist_3_joint"] == 0.0  # neutral, reported
 
 
 def test_writing_the_table_to_a_bad_path_is_an_output_path_error(robot, log_odom, tmp_path):

@@ -22,7 +22,8 @@ from kinechain.errors import (
     TimestampError,
 )
 from kinechain.loading import load
-from kinechain.sensing.timebuffer import DEFAULT_WINDOW_S, State, StateBuffer
+from kinechain.robot.state import RobotState
+from kinechain.sensing.timebuffer import DEFAULT_WINDOW_S, StateBuffer
 from kinechain.transform import Transform
 from kinechain.verify import oracle
 
@@ -136,14 +137,14 @@ def test_linear_interpolation_and_gaps(arm):
     buf = StateBuffer(arm)
     buf.add(10.0, {"wrist_joint": 0.0})
     buf.add(11.0, {"wrist_joint": 1.0})
-    st = buf.configuration_at(10.25)
-    assert isinstance(st, State)
+    st = buf.at(10.25)
+    assert isinstance(st, RobotState) and st.stamp == 10.25
     assert st.values[0] == pytest.approx(0.25, abs=1e-15)
     assert st.joints["wrist_joint"] == pytest.approx(0.25, abs=1e-15)
     assert (st.gap_before, st.gap_after) == pytest.approx((0.25, 0.75), abs=1e-12)
-    assert st.gap == pytest.approx(0.25, abs=1e-12) and st.base_pose is None
-    on = buf.configuration_at(11.0)  # a stamp on a sample returns it exactly
-    assert on.values[0] == 1.0 and on.gap == 0.0
+    assert st.base_pose is None
+    on = buf.at(11.0)  # a stamp on a sample returns it exactly
+    assert on.values[0] == 1.0 and on.gap_before == 0.0 == on.gap_after
     with pytest.raises(ValueError):
         on.values[0] = 2.0
 
@@ -156,13 +157,13 @@ def test_continuous_joint_takes_the_short_arc():
     # 3.0 -> -3.0 rad the short way passes through pi: the arc is 2 pi - 6 = 0.2832 rad
     arc = 2 * math.pi - 6.0
     for a in (0.25, 0.5, 0.75):
-        v = buf.configuration_at(a).joints
+        v = buf.at(a).joints
         expected = 3.0 + a * arc
         assert math.cos(v["spin"]) == pytest.approx(math.cos(expected), abs=1e-12)
         assert math.sin(v["spin"]) == pytest.approx(math.sin(expected), abs=1e-12)
         # a revolute joint is linear, not wrapped: 1.9 -> -1.9 passes through 0
         assert v["tilt"] == pytest.approx(1.9 - 3.8 * a, abs=1e-12)
-    half = buf.configuration_at(0.5).joints
+    half = buf.at(0.5).joints
     assert abs(half["spin"]) == pytest.approx(math.pi, abs=1e-12)
     # the resolved point at t = 0.5 is where spin = pi puts it (the long arc would give 0)
     tree = oracle.parse(TB_ARM)
@@ -176,7 +177,7 @@ def test_slerp_halfway_of_a_base_rotation(arm):
     buf = StateBuffer(arm)
     buf.add(0.0, base_pose=_pose(np.eye(3), [0, 0, 0]))
     buf.add(1.0, base_pose=_pose(_rz(math.pi / 2), [2.0, 0, 0]))
-    half = buf.configuration_at(0.5).base_pose
+    half = buf.at(0.5).base_pose
     assert half.name == "T_odom_base"
     c = math.sqrt(0.5)  # yaw 45 deg by hand
     np.testing.assert_allclose(half.rotation, [[c, -c, 0], [c, c, 0], [0, 0, 1]], atol=1e-12)
@@ -188,7 +189,7 @@ def test_slerp_halfway_of_a_base_rotation(arm):
     buf.add(0.0, base_pose=_pose(np.eye(3), [0, 0, 0]))
     buf.add(1.0, base_pose=_pose(_rz(1.5 * math.pi), [0, 0, 0]))
     np.testing.assert_allclose(
-        buf.configuration_at(0.5).base_pose.rotation, [[c, c, 0], [-c, c, 0], [0, 0, 1]], atol=1e-12
+        buf.at(0.5).base_pose.rotation, [[c, c, 0], [-c, c, 0], [0, 0, 1]], atol=1e-12
     )
 
     # an oblique axis and a large angle: 170 deg about (1, 2, 2) -> 42.5 deg at a quarter
@@ -197,7 +198,7 @@ def test_slerp_halfway_of_a_base_rotation(arm):
     buf = StateBuffer(arm)
     buf.add(0.0, base_pose=_pose(R0, [0, 0, 0]))
     buf.add(1.0, base_pose=_pose(R0 @ _axis_angle(axis, math.radians(170)), [0, 0, 0]))
-    q = buf.configuration_at(0.25).base_pose.rotation
+    q = buf.at(0.25).base_pose.rotation
     np.testing.assert_allclose(q, R0 @ _axis_angle(axis, math.radians(42.5)), atol=1e-12)
 
 
@@ -207,8 +208,8 @@ def test_out_of_order_inserts_are_sorted(arm):
     assert buf.add(2.0, {"wrist_joint": 2.0})
     assert buf.add(1.0, {"wrist_joint": 0.5})  # older than the latest: accepted, like tf2
     np.testing.assert_array_equal(buf.stamps, [0.0, 1.0, 2.0])
-    assert buf.configuration_at(1.5).values[0] == pytest.approx(1.25, abs=1e-15)
-    assert buf.configuration_at(0.5).values[0] == pytest.approx(0.25, abs=1e-15)
+    assert buf.at(1.5).values[0] == pytest.approx(1.25, abs=1e-15)
+    assert buf.at(0.5).values[0] == pytest.approx(0.25, abs=1e-15)
 
 
 def test_repeated_stamps(arm):
@@ -218,7 +219,7 @@ def test_repeated_stamps(arm):
     assert len(buf) == 1
     with pytest.raises(TimestampError, match="already in the buffer with a different state"):
         buf.add(1.0, {"wrist_joint": 0.2})
-    assert len(buf) == 1 and buf.configuration_at(1.0).values[0] == 0.1
+    assert len(buf) == 1 and buf.at(1.0).values[0] == 0.1
 
 
 def test_window_eviction_and_too_old(arm):
@@ -230,7 +231,7 @@ def test_window_eviction_and_too_old(arm):
     np.testing.assert_array_equal(buf.stamps, [1.0, 1.75])
     assert buf.oldest == 1.0 and buf.latest == 1.75
     with pytest.raises(ExtrapolationError, match=r"450\.000 ms into the past"):
-        buf.configuration_at(0.55)
+        buf.at(0.55)
     with pytest.raises(TimestampError, match="beyond the buffer window of 1 s"):
         buf.add(0.2, {"wrist_joint": 0.2})
     buf.add(0.75, {"wrist_joint": 0.75})  # exactly at the window edge: kept
@@ -243,14 +244,14 @@ def test_window_eviction_and_too_old(arm):
 def test_extrapolation_past_and_future_in_milliseconds(arm):
     buf = StateBuffer(arm)
     with pytest.raises(ExtrapolationError, match="empty"):
-        buf.configuration_at(0.0)
+        buf.at(0.0)
     buf.add(1.0, {"wrist_joint": 0.0})
     buf.add(2.0, {"wrist_joint": 1.0})
     with pytest.raises(ExtrapolationError, match=r"12\.000 ms into the past") as exc:
-        buf.configuration_at(0.988)
+        buf.at(0.988)
     assert exc.value.direction == "past" and exc.value.offset_ms == pytest.approx(12.0)
     with pytest.raises(ExtrapolationError, match=r"0\.500 ms into the future") as exc:
-        buf.configuration_at(2.0005)
+        buf.at(2.0005)
     assert exc.value.direction == "future" and exc.value.offset_ms == pytest.approx(0.5)
     with pytest.raises(ExtrapolationError, match=r"65\.000 ms into the future"):
         kinechain.resolve(buf.at(2.065), [0, 0, 0], sensor="wrist_camera")
@@ -267,15 +268,13 @@ def test_nan_and_bad_stamps(arm):
     buf.add(0.0)
     buf.add(1.0)
     with pytest.raises(TimestampError, match="not finite"):
-        buf.configuration_at(math.nan)
+        buf.at(math.nan)
     with pytest.raises(TimestampError, match="not finite"):
         kinechain.resolve(buf.at(math.nan), [0, 0, 0], sensor="wrist_camera")
     with pytest.raises(TimestampError, match=r"row\(s\) \[1\]"):
         kinechain.resolve(buf.at([0.1, math.nan, 0.2]), np.zeros((3, 3)), sensor="wrist_camera")
     with pytest.raises(ShapeError, match="one stamp per point"):
         kinechain.resolve(buf.at([0.1, 0.2]), np.zeros((3, 3)), sensor="wrist_camera")
-    with pytest.raises(ShapeError, match="one stamp"):
-        buf.configuration_at([0.1, 0.2])
 
 
 def test_a_state_from_the_buffer_is_one_object(arm):
@@ -288,7 +287,7 @@ def test_a_state_from_the_buffer_is_one_object(arm):
             kinechain.resolve(not_a_state, [0, 0, 0], sensor="wrist_camera")
     st = buf.at(0.5)
     assert st.robot is arm and st.stamp == 0.5 and st.gap_before == 0.5 == st.gap_after
-    np.testing.assert_array_equal(st.values, buf.configuration_at(0.5).values)
+    np.testing.assert_array_equal(st.values, arm.values())  # halfway between two neutral states
     with pytest.raises(FrameNotFoundError, match="outer frame"):
         kinechain.resolve(st, [0, 0, 0], sensor="wrist_camera", target="odom")
 
@@ -503,7 +502,7 @@ def test_one_writer_many_readers_are_exact():
             s = k / 4 + (0.125 if half else 0.0)
             want = 0.5 * V[k] + 0.5 * V[k + 1] if half else V[k]
             try:
-                st = buf.configuration_at(s)
+                st = buf.at(s)
             except ExtrapolationError as exc:
                 if not (exc.direction == "past" and s < (added[0] - 1) / 4 - window):
                     bad.append(f"{s}: {exc}")
@@ -543,8 +542,8 @@ def test_add_copies_the_callers_array(arm):
     buf.add(1.0, q)
     assert q.flags.writeable  # the caller's array and its flags are untouched
     q[:] = 0.0  # a later write by the caller does not reach the stored sample
-    np.testing.assert_array_equal(buf.configuration_at(1.0).values, kept)
-    assert not buf.configuration_at(1.0).values.flags.writeable
+    np.testing.assert_array_equal(buf.at(1.0).values, kept)
+    assert not buf.at(1.0).values.flags.writeable
 
 
 @pytest.mark.parametrize(
@@ -570,7 +569,7 @@ def test_stamp_validation(arm, stamp, fragment):
     buf.add(0.0)
     buf.add(1.0)
     with pytest.raises(TimestampError, match=fragment):
-        buf.configuration_at(stamp)
+        buf.at(stamp)
 
 
 def test_stamp_arrays_validated(arm):
@@ -584,7 +583,7 @@ def test_stamp_arrays_validated(arm):
             kinechain.resolve(buf.at(bad), np.zeros((2, 3)), sensor="wrist_camera")
     # real stamps of other types are accepted: numpy scalars, 0-d arrays, ints
     for ok in (np.float32(0.5), np.array(0.5), np.int64(1), 0):
-        assert buf.configuration_at(ok).stamp == float(ok)
+        assert buf.at(ok).stamp == float(ok)
 
 
 def test_joint_values_must_be_real(arm):
@@ -613,14 +612,14 @@ def test_state_buffer_pickles_and_deep_copies():
         pose = _pose(_rz(0.1 * k), [0.2 * k, 0.0, 0.0], frm=buf.robot.base_frame)
         buf.add(0.5 * k, buf.robot.random_configuration(1, seed=rng)[0], base_pose=pose)
     stamps = [0.0, 0.3, 1.75, 3.5]
-    want = [buf.configuration_at(s) for s in stamps]
+    want = [buf.at(s) for s in stamps]
     p = np.array([[0.1, 0.2, 0.3]] * len(stamps))
     res = kinechain.resolve(buf.at(stamps), p, sensor="cam", target="odom")
     for other in (pickle.loads(pickle.dumps(buf)), copy.deepcopy(buf)):
         assert len(other) == len(buf) and other.window == 5.0
         assert other.outer_frame == "odom" and other.base_pose_kind == buf.base_pose_kind
         for s, st in zip(stamps, want):
-            got = other.configuration_at(s)
+            got = other.at(s)
             np.testing.assert_array_equal(got.values, st.values)
             np.testing.assert_array_equal(got.base_pose.matrix, st.base_pose.matrix)
             assert not got.values.flags.writeable
