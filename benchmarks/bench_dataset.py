@@ -35,6 +35,7 @@ import numpy as np
 import kinechain as kc
 from kinechain.dataset import (
     StateSpec,
+    TableColumns,
     kernel_threads,
     pose_columns,
     poses_file,
@@ -128,7 +129,7 @@ def main() -> None:
     ap.add_argument("--files", type=int, default=20)
     a = ap.parse_args()
     robot = kc.load("so100")
-    spec = StateSpec.build(robot, state_column="observation.state")
+    spec = StateSpec.build(robot, TableColumns(state_column="observation.state"))
     tmp = Path(tempfile.mkdtemp(prefix="kc-bench-dataset-"))
     try:
         files = write_dataset(tmp / "in", robot, a.rows, a.files)

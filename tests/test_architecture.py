@@ -393,14 +393,10 @@ def test_every_package_folder_is_installed():
 #: counted; ``*args`` and ``**kwargs`` one each): a call with more wants an options object.
 MAX_PARAMETERS = 8
 #: Callables outside it still over the bound, each to be given an options object by the
-#: change that owns it: the records' resolve wrappers take resolve's options (the sensing
-#: branch), the snapshot's options and add_poses' columns, and the nine entries of a rotation
-#: matrix. A callable that comes within the bound must leave this set (checked below).
+#: change that owns it: the snapshot's options and the nine entries of a rotation matrix. A
+#: callable that comes within the bound must leave this set (checked below).
 PARAMETERS_PENDING = {
-    "kinechain.dataset.detections.resolve_table",
-    "kinechain.logs.detections.resolve_log",
     "kinechain.snapshots.page.snapshot",
-    "kinechain.dataset.poses.add_poses",
     "kinechain.rotation.quaternion_from_entries",
 }
 

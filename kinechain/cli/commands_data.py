@@ -132,15 +132,12 @@ def _client(args: argparse.Namespace) -> Any:
 
 
 def _spec(robot: Any, args: argparse.Namespace) -> Any:
-    from kinechain.dataset.states import StateSpec
+    from kinechain.dataset.states import StateSpec, TableColumns
 
     joint_columns = list(args.joint_columns) if args.joint_columns else None
-    return StateSpec.build(
-        robot,
-        state_column=None if joint_columns else args.state_column,
-        joint_columns=joint_columns,
-        degrees=args.degrees,
-    )
+    state_column = None if joint_columns else args.state_column
+    columns = TableColumns(state_column, joint_columns, degrees=args.degrees)
+    return StateSpec.build(robot, columns)
 
 
 def _run_files(client: Any, robot: Any, plan: Any, frames: tuple, args: Any) -> tuple:
@@ -247,6 +244,7 @@ def cmd_log_resolve(args: argparse.Namespace) -> int:
     from kinechain.dataset.deps import need
     from kinechain.errors import OutputPathError
     from kinechain.logs.detections import resolve_log
+    from kinechain.logs.states import LogTopics
     from kinechain.sensing.lookup import find_sensor
 
     for module in ("mcap.reader", "mcap_ros2.decoder", "pyarrow.parquet"):
@@ -261,10 +259,10 @@ def cmd_log_resolve(args: argparse.Namespace) -> int:
         raise ConfigurationError(f'MCAP log "{args.log}" does not exist or is not a file')
     print(f"reading {args.log} ...", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
+    topics = LogTopics(args.joint_topic, args.base_topic, args.odom_frame, args.base_child_frame)
     res = resolve_log(
-        args.log, robot, sensor=args.sensor, detections=args.detections,
-        joint_topic=args.joint_topic, base_topic=args.base_topic, odom_frame=args.odom_frame,
-        base_child_frame=args.base_child_frame, target=args.target,
+        args.log, robot, sensor=args.sensor, detections=args.detections, topics=topics,
+        target=args.target,
     )  # fmt: skip
     elapsed = time.perf_counter() - t0
     Progress(1, "log").update(len(res))

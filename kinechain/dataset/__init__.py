@@ -11,7 +11,8 @@ this package needs none of them.
 * :func:`resolve_table` (:mod:`~kinechain.dataset.detections`): detections resolved into
   the base frame at their own stamps, one StateBuffer per episode.
 * :func:`resolve_rows`: the per-row resolution :mod:`kinechain.logs` uses too.
-* :mod:`~kinechain.dataset.states`: where a row keeps its joint state (:class:`StateSpec`);
+* :mod:`~kinechain.dataset.states`: where a table keeps its joint states and detections
+  (:class:`TableColumns`) and that choice validated for a robot (:class:`StateSpec`);
   :mod:`~kinechain.dataset.files`: the Parquet files of ``kinechain dataset poses``.
 
 The robot travels to Dask workers by pickling. Each worker process compiles (or loads
@@ -36,12 +37,13 @@ from kinechain.dataset.poses import (
     pose_columns,
     warm_workers,
 )
-from kinechain.dataset.states import StateSpec, state_matrix
+from kinechain.dataset.states import StateSpec, TableColumns, state_matrix
 
 __all__ = [
     "POSE_FIELDS",
     "RESOLVED_FIELDS",
     "StateSpec",
+    "TableColumns",
     "add_poses",
     "check_frames",
     "fk_dask",

@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,7 +20,13 @@ from kinechain.checks import MAX_STAMP_S, name_list, real_floats
 from kinechain.constants import ROUND_TRIP_TOLERANCE_M, UNIT_SCALE_M
 from kinechain.dataset.columns import check_table, in_context, real_column, row_name
 from kinechain.dataset.deps import need
-from kinechain.dataset.states import StateSpec, check_columns, state_matrix
+from kinechain.dataset.states import (
+    StateSpec,
+    TableColumns,
+    check_columns,
+    state_matrix,
+    table_columns,
+)
 from kinechain.errors import (
     ConfigurationError,
     ExtrapolationError,
@@ -322,20 +327,14 @@ def resolve_table(
     *,
     sensor: str,
     state: Any,
-    point_columns: Sequence[str] = ("x", "y", "z"),
-    stamp_column: str = "timestamp",
-    state_stamp_column: str | None = None,
-    state_column: str | None = None,
-    joint_columns: Sequence[str] | Mapping[str, str] | None = None,
-    state_names: Sequence[str] | None = None,
-    degrees: bool = False,
-    episode_column: str | None = "episode_index",
+    columns: TableColumns,
     target: str | None = None,
     unit: str = "m",
     check_limits: bool = True,
 ) -> Any:
     """Detections resolved at their own stamps, with joint states from another table.
 
+    ``columns`` (a :class:`~kinechain.dataset.states.TableColumns`) names the columns.
     ``df``: detections, a pandas or dask DataFrame: ``point_columns`` in the sensor frame
     [``unit``], ``stamp_column`` [s] and ``episode_column``. ``state``: the joint states,
     a pandas or dask DataFrame with ``state_stamp_column`` (default: ``stamp_column``)
@@ -352,7 +351,8 @@ def resolve_table(
     Values are read strictly (no string parsed, no boolean read as 1). Per row (``error``,
     not raised): a NaN point or stamp, a stamp outside its episode's states, no episode.
 
-    Raises ConfigurationError (a missing column, an invalid state choice, a joint value
+    Raises ConfigurationError (``columns`` not a TableColumns, a missing column, an invalid
+    state choice, a joint value
     that is not a number, a state without an episode), ShapeError (a point column that is
     not numbers), TimestampError (a stamp column that is not numbers, a NaN state stamp,
     two states at one stamp of one episode), SensorError, FrameNotFoundError,
@@ -360,16 +360,13 @@ def resolve_table(
     """
     # SensorError, FrameNotFoundError, UnitMismatchError here, not when computed
     resolve(robot.at(), np.zeros(3), sensor=sensor, target=target, unit=unit)
-    pc = _point_columns(point_columns)
-    state_spec = StateSpec.build(
-        robot, state_column=state_column, joint_columns=joint_columns,
-        state_names=state_names, degrees=degrees,
-    )  # fmt: skip
+    c = table_columns(columns)
+    pc = _point_columns(c.point_columns)
     spec = ResolveSpec(
         sensor=sensor, target=target, unit=unit, point_columns=pc,
-        stamp_column=stamp_column, state_stamp_column=state_stamp_column or stamp_column,
-        episode_column=episode_column, state=state_spec, check_limits=bool(check_limits),
-        prefix=f"{target or robot.base_frame}.",
+        stamp_column=c.stamp_column, state_stamp_column=c.state_stamp_column or c.stamp_column,
+        episode_column=c.episode_column, state=StateSpec.build(robot, c),
+        check_limits=bool(check_limits), prefix=f"{target or robot.base_frame}.",
     )  # fmt: skip
     _check_tables(df, state, spec)
     if hasattr(df, "map_partitions"):

@@ -13,7 +13,7 @@ columns appended to a pandas or dask DataFrame of joint states.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -21,7 +21,7 @@ import numpy as np
 from kinechain.checks import name_list, real_floats
 from kinechain.dataset.columns import check_table
 from kinechain.dataset.deps import check_threads, kernel_threads, need
-from kinechain.dataset.states import StateSpec, check_columns, state_matrix
+from kinechain.dataset.states import StateSpec, TableColumns, check_columns, state_matrix
 from kinechain.errors import ConfigurationError, ShapeError
 
 __all__ = [
@@ -190,10 +190,7 @@ def add_poses(
     df: Any,
     *,
     frames: Sequence[str],
-    state_column: str | None = None,
-    joint_columns: Sequence[str] | Mapping[str, str] | None = None,
-    state_names: Sequence[str] | None = None,
-    degrees: bool = False,
+    columns: TableColumns,
     check_limits: bool = True,
     kernel_threads: int | None = 1,
 ) -> Any:
@@ -203,10 +200,11 @@ def add_poses(
         robot: the robot whose joint states the rows hold.
         df: a pandas or dask DataFrame (the caller's frame is not modified).
         frames: frames to add, e.g. ``["gripper"]``.
-        state_column: one list column per row (LeRobot's ``"observation.state"``).
-        joint_columns: or one column per joint (``joint_names`` order, or a mapping).
-        state_names: names of the list entries (default ``robot.joint_names``).
-        degrees: angles in the table are degrees (converted to rad).
+        columns: where each row keeps its joint state, a
+            :class:`~kinechain.dataset.states.TableColumns`: one list column
+            (``TableColumns(state_column="observation.state")``, its entries named by
+            ``state_names``) or one column per joint (``joint_columns``); ``degrees``:
+            angles in the table are degrees (converted to rad).
         check_limits: reject states outside the URDF limits (``JointLimitError``).
         kernel_threads: as :func:`fk_dask`.
 
@@ -215,21 +213,18 @@ def add_poses(
         ``{frame}.qx/.qy/.qz/.qw`` appended (same partitions for a dask frame).
 
     Raises:
-        ConfigurationError: both or neither state choice, a missing column, a row of the
-        wrong length, a pose column that already exists. FrameNotFoundError: unknown frame.
+        ConfigurationError: ``columns`` not a TableColumns, both or neither state choice,
+        a missing column, a row of the wrong length, a pose column that already exists. FrameNotFoundError: unknown frame.
         JointLimitError: a state outside the limits (raised when computed).
     """
     check_table(df, "df (the table of joint states)")
     fr = check_frames(robot, frames)
     check_threads(kernel_threads)
-    spec = StateSpec.build(
-        robot, state_column=state_column, joint_columns=joint_columns,
-        state_names=state_names, degrees=degrees,
-    )  # fmt: skip
-    columns = [str(c) for c in df.columns]
-    check_columns(columns, spec.columns, "state column")
+    spec = StateSpec.build(robot, columns)
+    have = [str(c) for c in df.columns]
+    check_columns(have, spec.columns, "state column")
     new = pose_names(fr)
-    clash = [c for c in new if c in columns]
+    clash = [c for c in new if c in have]
     if clash:
         raise ConfigurationError(
             f"the table already has pose column(s) {clash[:7]}; drop them first "

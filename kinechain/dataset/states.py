@@ -1,9 +1,10 @@
 """Joint states in tables: where a row keeps its joint values, and reading them as (N, dof).
 
 A row holds its joint state either in one list column (LeRobot's ``observation.state``)
-or in one column per joint. :class:`StateSpec` validates that choice against a robot;
-:func:`state_matrix` reads a pandas or Arrow table into joint values [rad or m] in
-``robot.joint_names`` order.
+or in one column per joint. :class:`TableColumns` names the columns a table keeps things in
+(the joint state, and for detections their points, stamps and episodes);
+:class:`StateSpec` is its joint-state choice validated against a robot; :func:`state_matrix`
+reads a pandas or Arrow table into joint values [rad or m] in ``robot.joint_names`` order.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from kinechain.dataset.columns import (
 from kinechain.dataset.deps import need
 from kinechain.errors import ConfigurationError
 
-__all__ = ["StateSpec", "check_columns", "column_names", "state_matrix"]
+__all__ = ["StateSpec", "TableColumns", "check_columns", "column_names", "state_matrix"]
 
 
 def check_columns(columns: Sequence[str], wanted: Sequence[str], what: str) -> None:
@@ -50,6 +51,49 @@ def column_names(table: Any) -> list[str]:
     if hasattr(table, "column_names"):
         return list(table.column_names)
     return [str(c) for c in table.columns]
+
+
+@dataclass(frozen=True)
+class TableColumns:
+    """Where a table keeps its joint states (and, for detections, points, stamps, episodes).
+
+    Checked where it is used (``add_poses``, ``resolve_table``), against the robot and the
+    table; ``add_poses`` reads the joint-state fields only.
+
+    Attributes:
+        state_column: the list column holding each row's joint state (LeRobot's
+            ``"observation.state"``), or ``None``; exactly one of it and ``joint_columns``.
+        joint_columns: or one column per joint: names in ``robot.joint_names`` order, or a
+            mapping ``joint -> column``.
+        state_names: the names of the list column's entries (default
+            ``robot.joint_names``, in order); every joint must be among them, extra entries
+            are ignored.
+        degrees: revolute and continuous joint values are in degrees (prismatic stay in m).
+        point_columns: the detection table's point columns (x, y, z) in the sensor frame.
+        stamp_column: the detection table's stamp column [s].
+        state_stamp_column: the state table's stamp column [s] (default ``stamp_column``).
+        episode_column: the column naming each row's episode in both tables, or ``None``
+            (the whole state table is one episode).
+    """
+
+    state_column: str | None = None
+    joint_columns: Sequence[str] | Mapping[str, str] | None = None
+    state_names: Sequence[str] | None = None
+    degrees: bool = False
+    point_columns: Sequence[str] = ("x", "y", "z")
+    stamp_column: str = "timestamp"
+    state_stamp_column: str | None = None
+    episode_column: str | None = "episode_index"
+
+
+def table_columns(columns: Any) -> TableColumns:
+    """``columns`` if it is a :class:`TableColumns`, else a ConfigurationError naming it."""
+    if not isinstance(columns, TableColumns):
+        raise ConfigurationError(
+            "columns must be a TableColumns, e.g. columns=TableColumns(state_column="
+            f"'observation.state'), got {type(columns).__name__}"
+        )
+    return columns
 
 
 @dataclass(frozen=True)
@@ -76,23 +120,13 @@ class StateSpec:
         return (self.column,) if self.column is not None else self.joint_columns
 
     @classmethod
-    def build(
-        cls,
-        robot: Any,
-        *,
-        state_column: str | None = None,
-        joint_columns: Sequence[str] | Mapping[str, str] | None = None,
-        state_names: Sequence[str] | None = None,
-        degrees: bool = False,
-    ) -> StateSpec:
-        """Validate the choice: exactly one of ``state_column`` and ``joint_columns``.
-
-        ``state_names`` names the entries of the list column (default: the robot's
-        ``joint_names``, in order); every joint must be among them, extra entries
-        are ignored. ``joint_columns`` is a sequence in ``joint_names`` order or a
-        mapping ``joint -> column``. ``degrees``: revolute and continuous joint values
-        are in degrees (prismatic stay in metres).
+    def build(cls, robot: Any, columns: TableColumns) -> StateSpec:
+        """Validate the joint-state choice of ``columns`` (a :class:`TableColumns`) for
+        ``robot``: exactly one of ``state_column`` and ``joint_columns``, every joint named.
         """
+        columns = table_columns(columns)
+        state_column, joint_columns = columns.state_column, columns.joint_columns
+        state_names, degrees = columns.state_names, columns.degrees
         if (state_column is None) == (joint_columns is None):
             raise ConfigurationError(
                 "give the joint state as state_column='observation.state' (one list column) "

@@ -11,13 +11,22 @@ imported inside the functions.
   ``nav_msgs/msg/Odometry``: the base pose ``T_<odom>_<base_frame>`` is interpolated
   (SLERP and linear) at each joint-state stamp.
 * :func:`resolve_log` (:mod:`~kinechain.logs.detections`) resolves every
-  ``geometry_msgs/msg/PointStamped`` of a detection topic at its own ``header.stamp``.
+  ``geometry_msgs/msg/PointStamped`` of a detection topic at its own ``header.stamp``;
+  :class:`~kinechain.logs.states.LogTopics` names the topics and frame ids it reads the
+  states from.
 * :mod:`~kinechain.logs.mcap_reading`: the messages, stamps and samples themselves.
 """
 
 from __future__ import annotations
 
 from kinechain.logs.detections import LOG_COLUMNS, LogResolution, resolve_log
-from kinechain.logs.states import JointStateLog, read_joint_states
+from kinechain.logs.states import JointStateLog, LogTopics, read_joint_states
 
-__all__ = ["LOG_COLUMNS", "JointStateLog", "LogResolution", "read_joint_states", "resolve_log"]
+__all__ = [
+    "LOG_COLUMNS",
+    "JointStateLog",
+    "LogResolution",
+    "LogTopics",
+    "read_joint_states",
+    "resolve_log",
+]

@@ -21,9 +21,9 @@ from kinechain.checks import path_text
 from kinechain.dataset.deps import need
 from kinechain.dataset.detections import resolve_rows
 from kinechain.dataset.writing import remove_stale, write_atomically
-from kinechain.errors import OutputPathError
+from kinechain.errors import ConfigurationError, OutputPathError
 from kinechain.logs.mcap_reading import detections as read_detections
-from kinechain.logs.states import JointStateLog, read_joint_states
+from kinechain.logs.states import JointStateLog, LogTopics, read_joint_states
 from kinechain.sensing.lookup import find_sensor
 
 __all__ = ["LOG_COLUMNS", "LogResolution", "resolve_log"]
@@ -127,10 +127,7 @@ def resolve_log(
     *,
     sensor: str,
     detections: str,
-    joint_topic: str = "/joint_states",
-    base_topic: str | None = None,
-    odom_frame: str = "odom",
-    base_child_frame: str | None = None,
+    topics: LogTopics | None = None,
     target: str | None = None,
     check_limits: bool = True,
 ) -> LogResolution:
@@ -138,9 +135,11 @@ def resolve_log(
 
     ``sensor``: the attached sensor whose frame the points are in (``header.frame_id``);
     ``detections``: the ``geometry_msgs/msg/PointStamped`` topic (points in metres);
-    ``joint_topic, base_topic, odom_frame, base_child_frame, check_limits``: as
-    :func:`~kinechain.logs.states.read_joint_states`; ``target``: the frame to resolve
-    into (default the base frame; with a base topic, ``odom_frame`` too).
+    ``topics``: where the log keeps the robot's states, a
+    :class:`~kinechain.logs.states.LogTopics` (joint topic, base topic, odom frame, base
+    child frame; ``None``: ``LogTopics()``, the joint states on ``/joint_states``); it and ``check_limits`` as :func:`~kinechain.logs.states.read_joint_states`;
+    ``target``: the frame to resolve into (default the base frame; with a base topic,
+    ``odom_frame`` too).
 
     Returns a :class:`LogResolution`, one row per detection in log order; rows not
     resolved carry NaN coordinates, ``trusted=False`` and their reason in ``error``
@@ -151,9 +150,16 @@ def resolve_log(
     log's topics, since a misspelt topic would otherwise read as no detections at all).
     """
     find_sensor(robot, sensor)  # SensorError with suggestions
+    topics = LogTopics() if topics is None else topics
+    if not isinstance(topics, LogTopics):
+        raise ConfigurationError(
+            "topics must be a LogTopics, e.g. topics=LogTopics(joint_topic='/joint_states', "
+            f"base_topic='/odom'), got {type(topics).__name__}"
+        )
     states = read_joint_states(
-        path, robot, joint_topic, base_topic=base_topic, odom_frame=odom_frame,
-        base_child_frame=base_child_frame, check_limits=check_limits,
+        path, robot, topics.joint_topic, base_topic=topics.base_topic,
+        odom_frame=topics.odom_frame, base_child_frame=topics.base_child_frame,
+        check_limits=check_limits,
     )  # fmt: skip
     stamps, points, frames, bad = read_detections(path, detections)
     errors = [b or (None if f == sensor else _other_frame(f, sensor)) for b, f in zip(bad, frames)]

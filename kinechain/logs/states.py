@@ -17,10 +17,29 @@ from kinechain.logs.mcap_reading import (
     topics,
 )
 
-__all__ = ["JointStateLog", "read_joint_states"]
+__all__ = ["JointStateLog", "LogTopics", "read_joint_states"]
 
 #: Extra time a log's buffer keeps beyond the log's span [s].
 WINDOW_MARGIN_S = 1.0
+
+
+@dataclass(frozen=True)
+class LogTopics:
+    """Where a log keeps the robot's states: its topics and frame ids (as
+    :func:`read_joint_states` takes them).
+
+    Attributes:
+        joint_topic: the ``sensor_msgs/msg/JointState`` topic.
+        base_topic: an optional ``/tf`` or ``nav_msgs/msg/Odometry`` topic placing the base
+            in ``odom_frame``; ``None``: the base does not move.
+        odom_frame: the base pose's ``header.frame_id``.
+        base_child_frame: its ``child_frame_id`` (default the robot's base frame).
+    """
+
+    joint_topic: str = "/joint_states"
+    base_topic: str | None = None
+    odom_frame: str = "odom"
+    base_child_frame: str | None = None
 
 
 @dataclass(frozen=True, eq=False)

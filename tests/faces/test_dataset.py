@@ -27,7 +27,7 @@ import pandas as pd  # noqa: E402
 
 import kinechain as kc  # noqa: E402
 from kinechain.cli import main  # noqa: E402
-from kinechain.dataset import add_poses, fk_dask, resolve_table  # noqa: E402
+from kinechain.dataset import TableColumns, add_poses, fk_dask, resolve_table  # noqa: E402
 
 FRAMES = ["gripper", "jaw"]
 
@@ -133,7 +133,9 @@ def test_add_poses_is_fk_batch(so100, run):
     pdf = _episodes_table(so100)
     with dask.config.set({"dataframe.convert-string": False}):  # keep the list column
         ddf = dd.from_pandas(pdf, npartitions=3)
-    out = add_poses(so100, ddf, state_column="observation.state", frames=FRAMES)
+    out = add_poses(
+        so100, ddf, frames=FRAMES, columns=TableColumns(state_column="observation.state")
+    )
     assert out.npartitions == 3
     assert list(out.columns[: len(pdf.columns)]) == list(pdf.columns)
     assert list(out.columns[len(pdf.columns) :])[:7] == [
@@ -148,7 +150,12 @@ def test_add_poses_is_fk_batch(so100, run):
 def test_add_poses_joint_columns_in_degrees(so100):
     Q = _states(so100, 500, seed=3)
     pdf = pd.DataFrame(np.degrees(Q), columns=[f"j{k}" for k in range(6)])
-    out = add_poses(so100, pdf, joint_columns=list(pdf.columns), frames=FRAMES, degrees=True)
+    out = add_poses(
+        so100,
+        pdf,
+        frames=FRAMES,
+        columns=TableColumns(joint_columns=list(pdf.columns), degrees=True),
+    )
     M = kc.fk_batch(so100, Q, frames=FRAMES)
     np.testing.assert_allclose(out["gripper.x"], M[:, 0, 0, 3], atol=1e-12)
     np.testing.assert_allclose(out["jaw.z"], M[:, 1, 2, 3], atol=1e-12)
@@ -158,20 +165,26 @@ def test_add_poses_joint_columns_in_degrees(so100):
 def test_add_poses_refuses_bad_tables(so100):
     pdf = _episodes_table(so100, per_episode=(5,))
     with pytest.raises(kc.ConfigurationError, match="'observation.stat' is not a column"):
-        add_poses(so100, pdf, state_column="observation.stat", frames=FRAMES)
+        add_poses(so100, pdf, frames=FRAMES, columns=TableColumns(state_column="observation.stat"))
     with pytest.raises(kc.ConfigurationError, match="not both and not neither"):
-        add_poses(so100, pdf, frames=FRAMES)
+        add_poses(so100, pdf, frames=FRAMES, columns=TableColumns())
     bad = pdf.copy()
     bad.at[3, "observation.state"] = np.zeros(5)
     with pytest.raises(kc.ConfigurationError, match="row 3 holds 5 values, expected 6"):
-        add_poses(so100, bad, state_column="observation.state", frames=FRAMES)
+        add_poses(so100, bad, frames=FRAMES, columns=TableColumns(state_column="observation.state"))
     with dask.config.set({"dataframe.convert-string": True}):
         as_text = dd.from_pandas(pdf, npartitions=1)
     with pytest.raises(kc.ConfigurationError, match="holds strings"):
-        add_poses(so100, as_text, state_column="observation.state", frames=FRAMES).compute()
-    done = add_poses(so100, pdf, state_column="observation.state", frames=["gripper"])
+        add_poses(
+            so100, as_text, frames=FRAMES, columns=TableColumns(state_column="observation.state")
+        ).compute()
+    done = add_poses(
+        so100, pdf, frames=["gripper"], columns=TableColumns(state_column="observation.state")
+    )
     with pytest.raises(kc.ConfigurationError, match="already has pose column"):
-        add_poses(so100, done, state_column="observation.state", frames=["gripper"])
+        add_poses(
+            so100, done, frames=["gripper"], columns=TableColumns(state_column="observation.state")
+        )
 
 
 def test_missing_dependency_names_the_extra(so100, monkeypatch):
@@ -229,9 +242,12 @@ def test_resolve_table_is_resolve_with_a_state_buffer(ur5, run):
     states, dets = _resolve_tables(ur5)
     cols = [f"j{k}" for k in range(ur5.dof)]
     out = resolve_table(
-        ur5, dd.from_pandas(dets, npartitions=2), sensor="wrist_camera",
-        state=dd.from_pandas(states, npartitions=3), joint_columns=cols,
-    )  # fmt: skip
+        ur5,
+        dd.from_pandas(dets, npartitions=2),
+        sensor="wrist_camera",
+        state=dd.from_pandas(states, npartitions=3),
+        columns=TableColumns(joint_columns=cols),
+    )
     got = run(out).sort_values("id").set_index("id")
     assert len(got) == len(dets)
     for e in range(2):
@@ -252,7 +268,11 @@ def test_resolve_table_is_resolve_with_a_state_buffer(ur5, run):
 def test_resolve_table_pandas_keeps_row_order(ur5):
     states, dets = _resolve_tables(ur5, seed=6)
     out = resolve_table(
-        ur5, dets, sensor="wrist_camera", state=states, joint_columns=[f"j{k}" for k in range(6)]
+        ur5,
+        dets,
+        sensor="wrist_camera",
+        state=states,
+        columns=TableColumns(joint_columns=[f"j{k}" for k in range(6)]),
     )
     assert out["id"].tolist() == dets["id"].tolist()
     ids, res = _reference(ur5, states, dets, 0)
@@ -265,10 +285,16 @@ def test_resolve_table_refuses_bad_input(ur5):
     states, dets = _resolve_tables(ur5)
     cols = [f"j{k}" for k in range(6)]
     with pytest.raises(kc.SensorError, match="wrist_camera"):
-        resolve_table(ur5, dets, sensor="wrist_cam", state=states, joint_columns=cols)
+        resolve_table(
+            ur5, dets, sensor="wrist_cam", state=states, columns=TableColumns(joint_columns=cols)
+        )
     with pytest.raises(kc.ConfigurationError, match="detection column 'stamp' is not a column"):
         resolve_table(
-            ur5, dets, sensor="wrist_camera", state=states, joint_columns=cols, stamp_column="stamp"
+            ur5,
+            dets,
+            sensor="wrist_camera",
+            state=states,
+            columns=TableColumns(joint_columns=cols, stamp_column="stamp"),
         )
 
 
@@ -419,7 +445,7 @@ def test_an_empty_data_or_output_path_is_refused(so100, tmp_path, capsys, monkey
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and "argument -o/--output: an empty path" in err[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]  # nothing written here
-    spec = StateSpec.build(so100, state_column="observation.state")
+    spec = StateSpec.build(so100, TableColumns(state_column="observation.state"))
     with pytest.raises(kc.ConfigurationError, match="^data is an empty path, which would mean"):
         plan_files("", "out", spec)
     with pytest.raises(kc.ConfigurationError, match="^out_dir is an empty path, which would"):

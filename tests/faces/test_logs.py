@@ -19,7 +19,7 @@ pytest.importorskip("pyarrow")
 
 import kinechain as kc  # noqa: E402
 from kinechain.cli import main  # noqa: E402
-from kinechain.logs import read_joint_states, resolve_log  # noqa: E402
+from kinechain.logs import LogTopics, read_joint_states, resolve_log  # noqa: E402
 
 SEP = "=" * 80 + "\n"
 TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
@@ -206,9 +206,13 @@ def test_missing_joints_are_reported(robot, tmp_path):
 def test_resolve_log_at_each_stamp_with_moving_base(robot, log_odom, log_tf, which):
     path, topic = (log_odom, "/odom") if which == "odom" else (log_tf, "/tf")
     res = resolve_log(
-        path, robot, sensor="wrist_camera", detections="/detections", base_topic=topic,
+        path,
+        robot,
+        sensor="wrist_camera",
+        detections="/detections",
         target="odom",
-    )  # fmt: skip
+        topics=LogTopics(base_topic=topic),
+    )
     c = res.columns
     assert len(res) == len(DETECTIONS + OUTSIDE + OTHER) and res.frame == "odom"
     for i, (t, p, _) in enumerate(DETECTIONS):
@@ -225,7 +229,11 @@ def test_resolve_log_at_each_stamp_with_moving_base(robot, log_odom, log_tf, whi
 
 def test_detections_outside_the_buffer_are_reported_per_message(robot, log_odom):
     res = resolve_log(
-        log_odom, robot, sensor="wrist_camera", detections="/detections", base_topic="/odom"
+        log_odom,
+        robot,
+        sensor="wrist_camera",
+        detections="/detections",
+        topics=LogTopics(base_topic="/odom"),
     )
     c = res.columns
     k = len(DETECTIONS)
@@ -375,6 +383,21 @@ def _write_states(path, states, points=()) -> None:
 
 def _full(robot, q) -> tuple[list[str], list[float]]:
     return list(robot.joint_names), [float(v) for v in q]
+
+
+def test_topics_are_one_value(robot, log_odom):
+    """resolve_log reads its topics and frame ids from one LogTopics; anything else is refused
+    naming the type, and the same topics given to read_joint_states fill the same buffer."""
+    with pytest.raises(kc.ConfigurationError, match="topics must be a LogTopics, e.g. "):
+        resolve_log(log_odom, robot, sensor="wrist_camera", detections="/detections",
+                    topics={"base_topic": "/odom"})  # fmt: skip
+    topics = LogTopics(base_topic="/odom")
+    assert topics == LogTopics("/joint_states", "/odom", "odom", None)
+    res = resolve_log(log_odom, robot, sensor="wrist_camera", detections="/detections",
+                      topics=topics)  # fmt: skip
+    log = read_joint_states(log_odom, robot, "/joint_states", base_topic="/odom")
+    np.testing.assert_array_equal(res.states.buffer.stamps, log.buffer.stamps)
+    assert res.states.base_samples == log.base_samples > 0
 
 
 def test_a_topic_not_in_the_log_is_refused_naming_the_topics(robot, log_odom, tmp_path, capsys):

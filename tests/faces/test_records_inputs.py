@@ -17,6 +17,7 @@ import kinechain as kc  # noqa: E402
 from kinechain.cli import main  # noqa: E402
 from kinechain.dataset import (  # noqa: E402
     StateSpec,
+    TableColumns,
     add_poses,
     fk_dask,
     resolve_rows,
@@ -52,7 +53,7 @@ def test_a_list_column_holds_real_numbers_only(ur5, row, fragment):
     df = pd.DataFrame({"s": [np.zeros(6), row]}).iloc[[1]]  # row label 1, position 0
     fragment = fragment.replace("row 0", "row 1")  # the label df.loc takes
     with pytest.raises(kc.ConfigurationError) as exc:
-        add_poses(ur5, df, frames=["tool0"], state_column="s")
+        add_poses(ur5, df, frames=["tool0"], columns=TableColumns(state_column="s"))
     assert f"state column 's': {fragment}" in str(exc.value)
 
 
@@ -69,14 +70,14 @@ def test_a_list_column_holds_real_numbers_only(ur5, row, fragment):
 def test_joint_columns_hold_real_numbers_only(ur5, value, fragment):
     df = pd.DataFrame({c: [0.0] for c in JOINTS}).assign(j0=[value])
     with pytest.raises(kc.ConfigurationError) as exc:
-        add_poses(ur5, df, frames=["tool0"], joint_columns=JOINTS)
+        add_poses(ur5, df, frames=["tool0"], columns=TableColumns(joint_columns=JOINTS))
     assert fragment in str(exc.value)
 
 
 def test_arrow_lists_of_booleans_or_strings_are_refused(so100):
     import pyarrow as pa
 
-    spec = StateSpec.build(so100, state_column="s")
+    spec = StateSpec.build(so100, TableColumns(state_column="s"))
     with pytest.raises(kc.ConfigurationError, match="got Arrow type list<item: bool>"):
         state_matrix(pa.table({"s": [[True] * 6]}), spec)
     with pytest.raises(kc.ConfigurationError, match="strings are never parsed"):
@@ -86,13 +87,15 @@ def test_arrow_lists_of_booleans_or_strings_are_refused(so100):
 
 def test_state_choices_are_checked(so100):
     with pytest.raises(kc.ConfigurationError, match="state_names names 'gripper' twice"):
-        StateSpec.build(so100, state_column="s", state_names=[*so100.joint_names, "gripper"])
+        StateSpec.build(
+            so100, TableColumns(state_column="s", state_names=[*so100.joint_names, "gripper"])
+        )
     with pytest.raises(kc.ConfigurationError, match="got the string 'abc'"):
-        StateSpec.build(so100, state_column="s", state_names="abc")
+        StateSpec.build(so100, TableColumns(state_column="s", state_names="abc"))
     with pytest.raises(kc.ConfigurationError, match="joint_columns must be a sequence of names"):
-        StateSpec.build(so100, joint_columns=5)
+        StateSpec.build(so100, TableColumns(joint_columns=5))
     with pytest.raises(kc.ConfigurationError, match="degrees must be True or False, got 'no'"):
-        StateSpec.build(so100, state_column="s", degrees="no")
+        StateSpec.build(so100, TableColumns(state_column="s", degrees="no"))
 
 
 def test_degrees_convert_revolute_joints_only():
@@ -108,14 +111,18 @@ def test_degrees_convert_revolute_joints_only():
     finger = 0.02  # [m]
     rad = [d * math.pi / 180.0 for d in deg]
     df = pd.DataFrame({"s": [np.array([*deg, finger])]})
-    spec = StateSpec.build(panda, state_column="s", degrees=True)
+    spec = StateSpec.build(panda, TableColumns(state_column="s", degrees=True))
     assert spec.scale == (math.pi / 180.0,) * 7 + (1.0,)
     np.testing.assert_array_equal(state_matrix(df, spec)[0], [*rad, finger])
     cols = pd.DataFrame({f"c{k}": [v] for k, v in enumerate([*deg, finger])})
-    by_joint = StateSpec.build(panda, joint_columns=list(cols.columns), degrees=True)
+    by_joint = StateSpec.build(panda, TableColumns(joint_columns=list(cols.columns), degrees=True))
     np.testing.assert_array_equal(state_matrix(cols, by_joint)[0], [*rad, finger])
-    out = add_poses(panda, df, state_column="s", frames=["panda_hand", "panda_leftfinger"],
-                    degrees=True)  # fmt: skip
+    out = add_poses(
+        panda,
+        df,
+        frames=["panda_hand", "panda_leftfinger"],
+        columns=TableColumns(state_column="s", degrees=True),
+    )
 
     def pose(frame: str) -> kc.Transform:
         xyz = [out[f"{frame}.{c}"][0] for c in "xyz"]
@@ -144,12 +151,18 @@ def test_missing_or_wrong_arguments_are_kinechain_errors(ur5):
     with pytest.raises(kc.ConfigurationError, match="kernel_threads must be a whole number"):
         fk_dask(ur5, np.zeros((2, 6)), kernel_threads="x")
     with pytest.raises(kc.ConfigurationError) as exc:
-        add_poses(ur5, None, frames=["tool0"], state_column="s")
+        add_poses(ur5, None, frames=["tool0"], columns=TableColumns(state_column="s"))
     assert "df (the table of joint states) must be a pandas or dask DataFrame, got NoneType" in str(
         exc.value
     )
     with pytest.raises(kc.ConfigurationError) as exc:
-        resolve_table(ur5, [1, 2], sensor="wrist_camera", state=None, joint_columns=JOINTS)
+        resolve_table(
+            ur5,
+            [1, 2],
+            sensor="wrist_camera",
+            state=None,
+            columns=TableColumns(joint_columns=JOINTS),
+        )
     assert "df (the detections) must be a pandas or dask DataFrame, got list" in str(exc.value)
 
 
@@ -164,8 +177,11 @@ def _dets(**columns) -> pd.DataFrame:
     return pd.DataFrame({**d, **columns})
 
 
-def _resolve(ur5, dets, states, **kw):
-    return resolve_table(ur5, dets, sensor="wrist_camera", state=states, joint_columns=JOINTS, **kw)
+def _resolve(ur5, dets, states, target=None, **columns):
+    columns = TableColumns(joint_columns=JOINTS, **columns)
+    return resolve_table(
+        ur5, dets, sensor="wrist_camera", state=states, columns=columns, target=target
+    )
 
 
 @pytest.mark.parametrize(
@@ -225,6 +241,24 @@ def test_resolve_table_checks_the_target_even_when_no_row_is_inside(ur5):
         _resolve(ur5, _dets(), _states(), point_columns="xyz")
 
 
+def test_columns_are_one_value(ur5):
+    """The tables' columns are one TableColumns; anything else is refused naming the type."""
+    df = pd.DataFrame({c: [0.0] for c in JOINTS})
+    for call in (
+        lambda c: add_poses(ur5, df, frames=["tool0"], columns=c),
+        lambda c: resolve_table(ur5, _dets(), sensor="wrist_camera", state=_states(), columns=c),
+    ):
+        with pytest.raises(kc.ConfigurationError) as exc:
+            call({"joint_columns": JOINTS})
+        assert str(exc.value) == (
+            "columns must be a TableColumns, e.g. columns=TableColumns(state_column="
+            "'observation.state'), got dict"
+        )
+    out = add_poses(ur5, df, frames=["tool0"], columns=TableColumns(joint_columns=JOINTS))
+    want = ur5.at(np.zeros(ur5.dof))["tool0"].translation  # joint columns hold 0.0
+    np.testing.assert_allclose([out[f"tool0.{c}"][0] for c in "xyz"], want, atol=1e-12)
+
+
 def test_resolve_rows_takes_points_and_stamps_strictly(ur5):
     buf = kc.StateBuffer(ur5)
     buf.add(0.0, np.zeros(6))
@@ -253,7 +287,7 @@ def test_an_unreadable_parquet_file_is_a_configuration_error(so100, tmp_path, ca
     assert rc == 2 and len(err) == 1 and 'broken.parquet" is not a readable Parquet file' in err[0]
     from kinechain.dataset import poses_file
 
-    spec = StateSpec.build(so100, state_column="observation.state")
+    spec = StateSpec.build(so100, TableColumns(state_column="observation.state"))
     with pytest.raises(kc.ConfigurationError, match="does not exist"):
         poses_file(str(tmp_path / "none.parquet"), str(tmp_path / "o.parquet"), so100,
                    ("gripper",), spec, True)  # fmt: skip
@@ -268,6 +302,6 @@ def test_pose_columns_and_threads_are_checked(so100):
     with pytest.raises(kc.ConfigurationError, match="kernel_threads must be a whole number"):
         with kernel_threads(2.5):
             pass
-    spec = StateSpec.build(so100, state_column="observation.state")
+    spec = StateSpec.build(so100, TableColumns(state_column="observation.state"))
     with pytest.raises(kc.ConfigurationError, match="must be a path, got NoneType"):
         plan_files(None, "out", spec)
