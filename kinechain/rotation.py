@@ -148,14 +148,18 @@ def quaternion_xyzw(R: np.ndarray) -> np.ndarray:
     m = np.asarray(R, dtype=np.float64)
     if np.abs(m @ m.T - _EYE3).max() > QUATERNION_ORTHOGONALITY_TOLERANCE:
         m = reproject_rotation(m)
-    return np.array(quaternion_from_entries(*m.reshape(9).tolist()))
+    r0, r1, r2 = m.tolist()
+    return np.array(quaternion_from_entries(tuple(r0), tuple(r1), tuple(r2)))
 
 
 def quaternion_from_entries(
-    m00: float, m01: float, m02: float, m10: float, m11: float, m12: float,
-    m20: float, m21: float, m22: float,
-) -> tuple[float, float, float, float]:  # fmt: skip
-    """``(x, y, z, w)``, ``w >= 0``, of the rotation with entries ``m_rc`` (row r, column c).
+    row0: tuple[float, float, float],
+    row1: tuple[float, float, float],
+    row2: tuple[float, float, float],
+) -> tuple[float, float, float, float]:
+    """``(x, y, z, w)``, ``w >= 0``, of the rotation whose rows are ``row0, row1, row2``.
+
+    Each row is three floats ``(m_r0, m_r1, m_r2)`` (row r, column c = ``m_rc``).
 
     Markley's method ("Unit quaternion from rotation matrix", J. Guidance, Control, and
     Dynamics 31(2), 2008; SciPy's ``from_matrix``): the branch is chosen by the first
@@ -163,6 +167,9 @@ def quaternion_from_entries(
     Scalar float arithmetic only: the batch kernels compile this same function with numba
     (:mod:`kinechain.batch.pose_rows`), so both give bit-identical quaternions.
     """
+    m00, m01, m02 = row0
+    m10, m11, m12 = row1
+    m20, m21, m22 = row2
     tr = m00 + m11 + m22
     c, best = 0, m00
     if m11 > best:

@@ -393,11 +393,10 @@ def test_every_package_folder_is_installed():
 #: counted; ``*args`` and ``**kwargs`` one each): a call with more wants an options object.
 MAX_PARAMETERS = 8
 #: Callables outside it still over the bound, each to be given an options object by the
-#: change that owns it: the snapshot's options and the nine entries of a rotation matrix. A
-#: callable that comes within the bound must leave this set (checked below).
+#: change that owns it: the snapshot's options. A callable that comes within the bound must
+#: leave this set (checked below).
 PARAMETERS_PENDING = {
     "kinechain.snapshots.page.snapshot",
-    "kinechain.rotation.quaternion_from_entries",
 }
 
 

@@ -43,10 +43,10 @@ def _pose_rows(M: Any, out: Any) -> None:  # pragma: no cover - compiled
             out[f, 1, n] = T[1, 3]
             out[f, 2, n] = T[2, 3]
             x, y, z, w = _quaternion(
-                float(T[0, 0]), float(T[0, 1]), float(T[0, 2]),
-                float(T[1, 0]), float(T[1, 1]), float(T[1, 2]),
-                float(T[2, 0]), float(T[2, 1]), float(T[2, 2]),
-            )  # fmt: skip
+                (float(T[0, 0]), float(T[0, 1]), float(T[0, 2])),
+                (float(T[1, 0]), float(T[1, 1]), float(T[1, 2])),
+                (float(T[2, 0]), float(T[2, 1]), float(T[2, 2])),
+            )
             out[f, 3, n] = x
             out[f, 4, n] = y
             out[f, 5, n] = z

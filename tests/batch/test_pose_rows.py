@@ -63,7 +63,7 @@ def test_branches_give_the_hand_computed_half_turns():
     # Rz(pi/2): (0, 0, sin(pi/4), cos(pi/4))
     h = math.sqrt(0.5)
     np.testing.assert_allclose(
-        quaternion_from_entries(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0),
+        quaternion_from_entries((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
         (0.0, 0.0, h, h), rtol=0, atol=2e-16,
     )  # fmt: skip
 
