@@ -53,7 +53,7 @@ def _camera_first_use_s() -> float:
 
 def _time(robot, joints, path: Path, mode: str) -> tuple[float, int]:
     t0 = time.perf_counter()
-    snap = snapshot(robot, joints, path, meshes=mode, frames=[robot.link_names[-1]])
+    snap = snapshot(robot.at(joints), path, frames=[robot.link_names[-1]], meshes=mode)
     return time.perf_counter() - t0, snap.size_bytes
 
 
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     with tempfile.TemporaryDirectory(prefix="kinechain-bench-snapshots-") as d:
         # imports (meshcat, Pinocchio's visualizer) and the viewer text, once, untimed
-        snapshot(load("worked_example_arm"), None, Path(d) / "warmup.html", meshes="shapes")
+        snapshot(load("worked_example_arm"), Path(d) / "warmup.html", meshes="shapes")
         print(f"camera model, first use in this process: {_camera_first_use_s():.3f} s")
         for name in args.robots:
             for mode in args.modes:

@@ -40,6 +40,8 @@ _EXPORTS: dict[str, str] = {
     "CheckReport": "verify.report",
     "snapshot": "snapshots.page",
     "Snapshot": "snapshots.page",
+    "Meshes": "snapshots.page",
+    "BasePoints": "snapshots.page",
     "wrong_order_ghost": "snapshots.ghost",
     "KinechainError": "errors",
     "FrameMismatchError": "errors",
@@ -110,7 +112,7 @@ if _TYPE_CHECKING:  # pragma: no cover
     from kinechain.sensing.states import States, states  # noqa: F401
     from kinechain.sensing.timebuffer import StateBuffer  # noqa: F401
     from kinechain.snapshots.ghost import wrong_order_ghost  # noqa: F401
-    from kinechain.snapshots.page import Snapshot, snapshot  # noqa: F401
+    from kinechain.snapshots.page import BasePoints, Meshes, Snapshot, snapshot  # noqa: F401
     from kinechain.transform import Transform  # noqa: F401
     from kinechain.verify.check import check  # noqa: F401
     from kinechain.verify.report import CheckReport  # noqa: F401

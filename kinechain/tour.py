@@ -217,18 +217,18 @@ def _step_snapshot(ctx: dict[str, Any]) -> None:
     from kinechain.snapshots.page import snapshot, wrong_order_ghost
 
     robot, joints = ctx["robot"], ctx["joints"]
+    state = robot.at(joints)
     path = Path(ctx["out_dir"]) / "kinechain-tour.html"
     kwargs: dict[str, Any] = {}
     if "detection" in ctx:
         res, sensor = ctx["detection"], ctx["detection_sensor"]
         kwargs = {
-            "points": res.points,
-            "covariance": res.covariance,
-            "ghost": wrong_order_ghost(robot, joints, sensor, np.array(TOUR_DETECTION_M)),
+            "points": res,
+            "ghost": wrong_order_ghost(state, sensor, np.array(TOUR_DETECTION_M)),
         }
     frames = [f for f in ("tool0", "camera_link") if f in robot.frame_names]
     # collision meshes: meshcat 0.3.2 drops parts of the UR5's visual .dae meshes
-    snap = snapshot(robot, joints, path, frames=frames, meshes="collision", **kwargs)
+    snap = snapshot(state, path, frames=frames, meshes="collision", **kwargs)
     print()
     print(
         f"5. Snapshot (open it in any browser, no server): {snap.path} "

@@ -393,11 +393,9 @@ def test_every_package_folder_is_installed():
 #: counted; ``*args`` and ``**kwargs`` one each): a call with more wants an options object.
 MAX_PARAMETERS = 8
 #: Callables outside it still over the bound, each to be given an options object by the
-#: change that owns it: the snapshot's options. A callable that comes within the bound must
-#: leave this set (checked below).
-PARAMETERS_PENDING = {
-    "kinechain.snapshots.page.snapshot",
-}
+#: change that owns it (none now). A callable that comes within the bound must leave this set
+#: (checked below).
+PARAMETERS_PENDING: set[str] = set()
 
 
 def _parameter_count(node: ast.FunctionDef, method: bool) -> int:

@@ -139,13 +139,13 @@ def test_complex_and_other_non_real_inputs_are_refused_not_truncated(tmp_path):
     solo = load("solo12", floating_base=True)
     with pytest.raises(ConfigurationError, match=r"base_poses must be real numbers .*complex"):
         solo.fk_batch(solo.values()[None], base_poses=np.eye(4)[None] * (1 + 0j))
-    from kinechain import snapshot
+    from kinechain import BasePoints, snapshot
 
     page = tmp_path / "page.html"
     with pytest.raises(ShapeError, match=r"snapshot: points .* must be real numbers"):
-        snapshot(PANDA, PANDA.values(), page, points=np.array([[1j, 0, 0]]))
+        snapshot(PANDA.at(PANDA.values()), page, points=np.array([[1j, 0, 0]]))
     with pytest.raises(ShapeError, match=r"snapshot: covariance .* must be real numbers"):
-        snapshot(PANDA, None, page, points=[[0, 0, 1.0]], covariance=np.eye(3) * 1j)
+        snapshot(PANDA, page, points=BasePoints([[0, 0, 1.0]], np.eye(3) * 1j))
     assert not page.exists()
 
 

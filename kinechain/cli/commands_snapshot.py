@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 from typing import Any
 
 import numpy as np
 
 from kinechain.cli.args import directory, names, output_html, utf8, vector
 from kinechain.cli.bounds import EXIT_OK
-from kinechain.cli.errors import cli_message, within_limits_only
+from kinechain.cli.errors import cli_message
 from kinechain.cli.help import add_command, add_flag, add_json
 from kinechain.cli.joints import add_joint_args, check_limits, joint_values, load_robot
 from kinechain.cli.output import print_json, say
@@ -19,9 +18,10 @@ from kinechain.errors import ConfigurationError
 __all__ = ["add_snapshot_command", "cmd_snapshot"]
 
 
-def _points(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> Any:
+def _points(state: Any, args: argparse.Namespace) -> Any:
     """The detections in the base frame [m] (``None`` without ``--point``) and the ghost;
     a resolution's warnings (a detection beyond the sensor's range) are printed here."""
+    robot = state.robot
     from kinechain.sensing.resolve import resolve
     from kinechain.snapshots.page import wrong_order_ghost
 
@@ -32,29 +32,17 @@ def _points(robot: Any, joints: dict[str, float], args: argparse.Namespace) -> A
         raise ConfigurationError("--sensor needs at least one --point X,Y,Z (in the sensor frame)")
     points = ghost = None
     if args.sensor and args.sensor in robot.sensors:
-        res = resolve(robot.at(joints), given, sensor=args.sensor)
+        res = resolve(state, given, sensor=args.sensor)
         for warning in res.warnings:
             say(f"warning: {cli_message(warning, 'snapshot')}")
         points = res.points
     elif args.sensor:
-        points = robot.transform(robot.base_frame, args.sensor, joints).apply(given)
+        points = state.transform(robot.base_frame, args.sensor).apply(given)
     elif len(given):
         points = given
     if args.ghost:
-        ghost = wrong_order_ghost(robot, joints, args.sensor, given)
+        ghost = wrong_order_ghost(state, args.sensor, given)
     return points, ghost
-
-
-def _limit_kwargs(snapshot: Any, args: argparse.Namespace) -> dict[str, Any]:
-    """``check_limits=`` for a snapshot() that takes it; else refuse --no-check-limits."""
-    args.limits_flag = "check_limits" in inspect.signature(snapshot).parameters
-    if args.limits_flag:
-        return {"check_limits": check_limits(args)}
-    if args.no_check_limits:
-        raise ConfigurationError(
-            "--no-check-limits:" + within_limits_only("snapshot").replace(" (", " ").rstrip(")")
-        )
-    return {}
 
 
 def _snapshot_json(snap: Any) -> dict[str, Any]:
@@ -70,27 +58,23 @@ def _snapshot_json(snap: Any) -> dict[str, Any]:
 
 def cmd_snapshot(args: argparse.Namespace) -> int:
     """``kinechain snapshot``: the page at ``-o FILE.html``; its warnings on stderr."""
-    from kinechain.snapshots.page import snapshot
+    from kinechain.snapshots.page import Meshes, snapshot
 
     robot = load_robot(args.robot, args)
-    limits = _limit_kwargs(snapshot, args)
     joints = joint_values(robot, args)
-    points, ghost = _points(robot, joints, args)
+    state = robot.at(joints, check_limits=check_limits(args))
+    points, ghost = _points(state, args)
     snap = snapshot(
-        robot,
-        joints,
+        state,
         args.output,
         frames=list(args.frames or ()),
         points=points,
         ghost=ghost,
         title=args.title,
-        meshes=args.meshes,
-        mesh_roots=list(args.mesh_root or ()),
-        strict=args.strict,
-        **limits,
+        meshes=Meshes(args.meshes, list(args.mesh_root or ()), args.strict),
     )
     for warning in snap.warnings:
-        say(f"warning: {cli_message(warning, 'snapshot', args.limits_flag)}")
+        say(f"warning: {cli_message(warning, 'snapshot')}")
     if args.json:
         print_json(_snapshot_json(snap))
     else:

@@ -11,7 +11,15 @@ output-path writer).
 """
 
 from kinechain.snapshots.ghost import GHOST_BUGS, wrong_order_ghost
-from kinechain.snapshots.page import Snapshot, snapshot
+from kinechain.snapshots.page import BasePoints, Meshes, Snapshot, snapshot
 from kinechain.snapshots.scene import MESH_MODES
 
-__all__ = ["Snapshot", "snapshot", "wrong_order_ghost", "MESH_MODES", "GHOST_BUGS"]
+__all__ = [
+    "Snapshot",
+    "snapshot",
+    "Meshes",
+    "BasePoints",
+    "wrong_order_ghost",
+    "MESH_MODES",
+    "GHOST_BUGS",
+]

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from kinechain.errors import KinechainError
-from kinechain.snapshots.inputs import as_points
+from kinechain.snapshots.inputs import as_points, as_state
 
 __all__ = ["GHOST_BUGS", "wrong_order_ghost", "chain_to"]
 
@@ -40,8 +40,7 @@ def chain_to(robot: Any, frame: str, poses: Any) -> list[np.ndarray]:
 
 
 def wrong_order_ghost(
-    robot: Any,
-    joints: Any,
+    state: Any,
     sensor: str,
     p_sensor: Any,
     *,
@@ -51,11 +50,12 @@ def wrong_order_ghost(
 
     The right answer is ``p_base = T_base_sensor p_sensor`` with
     ``T_base_sensor = T_base_l1 T_l1_l2 ... T_ln_sensor`` (each factor the pose
-    of a link, or of the sensor, in its parent at ``joints``).
+    of a link, or of the sensor, in its parent at ``state``).
 
     Args:
-        robot: the robot.
-        joints: joint values (as :meth:`Robot.values` takes them).
+        state: the configuration: a :class:`~kinechain.robot.state.RobotState`
+            (``robot.at(joints)``), or a Robot or a name/path for :func:`kinechain.load`,
+            at its neutral configuration.
         sensor: the frame the detections are in (a sensor or any frame).
         p_sensor: points in that frame [m], shape (3,) or (N, 3).
         bug: ``"reversed"`` (default; the source document's "wrong order"):
@@ -75,7 +75,8 @@ def wrong_order_ghost(
     p = np.array(p_sensor, dtype=float)
     single = p.shape == (3,)
     P = as_points(p, "p_sensor")
-    poses = robot.fk(joints)
+    poses = as_state(state)
+    robot = poses.robot
     if bug == "reversed":
         M = np.eye(4)
         for T in reversed(chain_to(robot, sensor, poses)):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,11 +20,15 @@ from kinechain.errors import (
     OutputPathError,
     ShapeError,
 )
+from kinechain.robot.state import RobotState
 from kinechain.snapshots.scene import MESH_MODES
 
 __all__ = [
     "COVARIANCE_TOLERANCE",
+    "BasePoints",
+    "Meshes",
     "as_points",
+    "as_state",
     "check_roots",
     "check_title",
     "covariances",
@@ -37,8 +42,48 @@ __all__ = [
 #: entry [dimensionless] (float64 rounding of a computed covariance, not a wrong one).
 COVARIANCE_TOLERANCE = 1e-9
 
-#: The suffix of a page file (a second positional argument with it is the path).
-PAGE_SUFFIX = ".html"
+
+@dataclass(frozen=True)
+class Meshes:
+    """What a snapshot draws for the robot, and the files it may read for it.
+
+    Attributes:
+        mode: ``"visual"``, ``"collision"`` or ``"shapes"`` (see :mod:`kinechain.snapshots.page`).
+        mesh_roots: directories besides the robot's own roots that mesh files, textures and
+            material libraries may be read from (see :mod:`kinechain.urdf.meshes`); one path
+            or several.
+        strict: raise instead of drawing a stand-in for a file that is not embedded or a
+            malformed element the URDF reader dropped.
+    """
+
+    mode: str = "visual"
+    mesh_roots: Any = ()
+    strict: bool = False
+
+
+@dataclass(frozen=True)
+class BasePoints:
+    """Detections in the base frame and, optionally, their covariance, as drawn on a page.
+
+    Attributes:
+        points: the detections in the base frame [m], shape (N, 3) or (3,).
+        covariance: each detection's covariance in the base frame [m^2], shape (3, 3) or
+            (N, 3, 3), drawn as its 3-sigma ellipsoid; ``None``: none drawn.
+    """
+
+    points: Any
+    covariance: Any = None
+
+
+def as_state(state: Any) -> Any:
+    """``state`` itself, or the neutral state of the robot (loaded by name or path)."""
+    if isinstance(state, RobotState):
+        return state
+    if not hasattr(state, "fk"):
+        from kinechain.loading import load
+
+        state = load(state)
+    return state.at()
 
 
 def as_points(points: Any, what: str) -> np.ndarray:
@@ -171,30 +216,27 @@ def mesh_mode(meshes: Any) -> str:
     return str(meshes)
 
 
-def page_path(joints: Any, path: Any) -> tuple[Any, Any]:
-    """``(joints, path)`` with the path required: ``snapshot(robot, "x.html")`` (a path
-    where the joints go, no ``path``) means the neutral configuration at ``"x.html"``.
+def page_path(path: Any) -> Any:
+    """``path`` checked to be a file path the file system can name.
 
     Raises:
-        OutputPathError: no path given.
+        OutputPathError: no path given, or not a path.
     """
-    if path is not None and not isinstance(path, (str, os.PathLike)):
-        raise OutputPathError(f"snapshot: path must be a file path, got {type(path).__name__}")
+    if path is None:
+        raise OutputPathError(
+            'snapshot: no output file; pass path="snapshot.html" (joints are optional: '
+            "the neutral configuration by default)"
+        )
+    if not isinstance(path, (str, os.PathLike)):
+        raise OutputPathError(
+            f"snapshot: path must be a file path, got {type(path).__name__} (joint values "
+            "go in the state: snapshot(robot.at(joints), path))"
+        )
     try:
-        os.fsencode(path if path is not None else "")
+        os.fsencode(path)
     except (UnicodeEncodeError, TypeError):
         raise OutputPathError(
             f"snapshot: path {path!r:.80} cannot be a file name here (a character the file "
             "system encoding cannot write); choose another name"
         ) from None
-    if path is None:
-        is_page = isinstance(joints, os.PathLike) or (
-            isinstance(joints, str) and joints.lower().endswith(PAGE_SUFFIX)
-        )
-        if not is_page:
-            raise OutputPathError(
-                'snapshot: no output file; pass path="snapshot.html" (joints are optional: '
-                "the neutral configuration by default)"
-            )
-        joints, path = None, joints
-    return joints, path
+    return path

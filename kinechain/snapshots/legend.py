@@ -52,7 +52,7 @@ class PageContent:
     problems: Sequence[Any]  # Refused | Dropped, each with legend() and facts()
     stand_in_paths: Sequence[str]
     title: str | None
-    check_limits: bool = True
+    within_limits: bool = True
 
 
 #: URDF robot names too generic to title a robot by (pybullet's r2d2.urdf is "physics").
@@ -130,7 +130,7 @@ def facts(c: PageContent) -> dict[str, Any]:
         "base_frame": robot.base_frame,
         "meshes": c.meshes,
         "joints": dict(zip(robot.joint_names, c.values.tolist())),
-        "check_limits": bool(c.check_limits),
+        "within_limits": bool(c.within_limits),
         "frames": {f: np.asarray(c.poses[f].matrix).tolist() for f in c.frames},
         "sensors": c.sensors,
         "points": c.points.tolist(),

@@ -1,21 +1,24 @@
 """Self-contained HTML snapshots of a robot at a configuration: :func:`snapshot`.
 
 :func:`snapshot` writes one HTML file that opens offline in any browser (no
-server, no network, no open port): the robot at the given joint values, a
+server, no network, no open port): the robot at the given state, a
 labelled triad per requested frame, each sensor's frame (and, for a camera with
 intrinsics, its viewing frustum drawn from its lens model), detection points and,
-optionally, a red "ghost" of the same detections composed the wrong way round::
+optionally, a red "ghost" of the same detections composed the wrong way round; the
+configuration is a state (``robot.at(joints)``), and the mesh choice one :class:`Meshes`
+value::
 
     import kinechain
     from kinechain import snapshot, wrong_order_ghost
 
     robot = kinechain.load("ur5_camera")
     joints = {"shoulder_lift_joint": -1.0, "elbow_joint": 1.2}
+    state = robot.at(joints)                                      # the configuration drawn
     p_cam = [0.02, -0.01, 0.30]                                   # in the camera frame [m]
-    p_base = robot.transform(robot.base_frame, "wrist_camera", joints).apply(p_cam)
-    ghost = wrong_order_ghost(robot, joints, "wrist_camera", p_cam)
-    snapshot(robot, joints, "mug.html", frames=["tool0"], points=p_base, ghost=ghost)
-    snapshot(robot, path="neutral.html")                          # the neutral configuration
+    mug = kinechain.resolve(state, p_cam, sensor="wrist_camera")  # into the base frame
+    ghost = wrong_order_ghost(state, "wrist_camera", p_cam)
+    snapshot(state, "mug.html", frames=["tool0"], points=mug, ghost=ghost)
+    snapshot(robot, "neutral.html")                               # the neutral configuration
 
 How the page is made: the scene is built in-process with meshcat's Python client against
 a recording "window" (:class:`~kinechain.snapshots.scene.Recorder`), the robot geometry by
@@ -31,11 +34,11 @@ URDF has no geometry of the requested kind is drawn as shapes
 (:attr:`Snapshot.meshes` says what was drawn).
 
 What a page may carry (docs/snapshots.md): only mesh files, textures and material
-libraries under the robot's own roots (plus ``mesh_roots``), checked to be STL, OBJ,
+libraries under the robot's own roots (plus ``Meshes.mesh_roots``), checked to be STL, OBJ,
 COLLADA, PNG or JPEG (:mod:`kinechain.urdf.meshes`). A mesh that is refused, missing or
 unreadable, and a ``<visual>`` the URDF reader dropped as malformed, is drawn as a
 labelled stand-in box (:mod:`kinechain.snapshots.stand_ins`), listed on the page's legend
-and in :attr:`Snapshot.warnings`; ``strict=True`` raises instead.
+and in :attr:`Snapshot.warnings`; ``Meshes(strict=True)`` raises instead.
 """
 
 from __future__ import annotations
@@ -50,12 +53,16 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.errors import warn
+from kinechain.errors import FrameMismatchError, JointLimitError, warn
+from kinechain.sensing.result import Resolution
 from kinechain.snapshots.geometry import add_robot
 from kinechain.snapshots.ghost import GHOST_BUGS, wrong_order_ghost
 from kinechain.snapshots.html_page import page_chunks
 from kinechain.snapshots.inputs import (
+    BasePoints,
+    Meshes,
     as_points,
+    as_state,
     check_roots,
     check_title,
     covariances,
@@ -98,6 +105,8 @@ from kinechain.urdf.meshes import MeshRoots, robot_roots
 __all__ = [
     "Snapshot",
     "snapshot",
+    "Meshes",
+    "BasePoints",
     "wrong_order_ghost",
     "MESH_MODES",
     "GHOST_BUGS",
@@ -154,6 +163,7 @@ class _Request:
     """The checked arguments of one :func:`snapshot` call."""
 
     robot: Any
+    state: Any  # RobotState: the configuration drawn
     out: Path
     frames: list[str]
     sensors: list[str]
@@ -176,28 +186,45 @@ class _Scale:
     dot: float
 
 
-def _as_robot(robot: Any) -> Any:
-    """``robot`` itself, or the robot loaded by name or path."""
-    if hasattr(robot, "fk"):
-        return robot
-    from kinechain.loading import load
+def _base_points(state: Any, points: Any) -> tuple[Any, Any]:
+    """``(points, covariance)`` from an array, a :class:`BasePoints` or a ``Resolution``."""
+    if isinstance(points, BasePoints):
+        return points.points, points.covariance
+    if isinstance(points, Resolution):
+        if points.frame != state.base_frame:
+            raise FrameMismatchError(
+                f'snapshot: points are drawn in the base frame "{state.base_frame}", the '
+                f'resolution is in "{points.frame}"; resolve with target="{state.base_frame}"'
+            )
+        return points.points, points.covariance
+    return points, None
 
-    return load(robot)
 
-
-def _request(robot: Any, path: Any, **kw: Any) -> _Request:
+def _request(state: Any, path: Any, **kw: Any) -> _Request:
     """Check everything before any drawing: a bad argument or output path costs nothing."""
-    meshes = mesh_mode(kw["meshes"])
-    robot = _as_robot(robot)
+    choice = kw["meshes"] if isinstance(kw["meshes"], Meshes) else Meshes(kw["meshes"])
+    meshes = mesh_mode(choice.mode)
+    state = as_state(state)
+    robot = state.robot
     frames = frame_names(robot, kw["frames"])
     sensors = sensor_names(robot, kw["sensors"])
-    P = as_points(kw["points"], "points") if kw["points"] is not None else np.empty((0, 3))
+    given, covariance = _base_points(state, kw["points"])
+    P = as_points(given, "points") if given is not None else np.empty((0, 3))
     G = as_points(kw["ghost"], "ghost") if kw["ghost"] is not None else np.empty((0, 3))
-    C = covariances(kw["covariance"], len(P))
+    C = covariances(covariance, len(P))
     out = Path(os.fspath(path)).absolute()
     output_target(out)  # a directory, device, FIFO or socket is refused before any work
-    roots = robot_roots(robot.urdf.source, robot.package_dirs, check_roots(kw["mesh_roots"]))
-    return _Request(robot, out, frames, sensors, P, G, C, meshes, roots, bool(kw["strict"]))
+    roots = robot_roots(robot.urdf.source, robot.package_dirs, check_roots(choice.mesh_roots))
+    return _Request(robot, state, out, frames, sensors, P, G, C, meshes, roots, bool(choice.strict))
+
+
+def _within_limits(robot: Any, values: np.ndarray) -> bool:
+    """Whether joint ``values`` lie within ``robot``'s limits (a page's facts say so)."""
+    try:
+        robot.values(values)
+    except JointLimitError:
+        return False
+    return True
 
 
 def _scale(req: _Request, poses: Any) -> _Scale:
@@ -269,8 +296,7 @@ def _draw_markers(req: _Request, poses: Any, rec: Recorder, s: _Scale) -> None:
 
 
 def snapshot(
-    robot: Any,
-    joints: Any = None,
+    state: Any,
     path: str | os.PathLike[str] | None = None,
     *,
     frames: Iterable[str] = (),
@@ -278,34 +304,29 @@ def snapshot(
     points: Any = None,
     ghost: Any = None,
     title: str | None = None,
-    meshes: str = "visual",
-    covariance: Any = None,
-    mesh_roots: Iterable[str | os.PathLike[str]] = (),
-    strict: bool = False,
-    check_limits: bool = True,
+    meshes: str | Meshes = "visual",
 ) -> Snapshot:
-    """Write a self-contained HTML page of ``robot`` at ``joints``; return its path and size.
+    """Write a self-contained HTML page of the robot at ``state``; return its path and size.
 
     Args:
-        robot: a :class:`~kinechain.robot.model.Robot`, or a name/path for :func:`kinechain.load`.
-        joints: joint values as :meth:`Robot.values` takes them (default: neutral);
-            ``snapshot(robot, "x.html")`` (no ``path``) means ``path="x.html"``.
+        state: the configuration drawn: a :class:`~kinechain.robot.state.RobotState`
+            (``robot.at(joints, base_pose=...)``, ``robot.fk(...)``, a buffer's state), or a
+            :class:`~kinechain.robot.model.Robot` or a name/path for :func:`kinechain.load`,
+            drawn at its neutral configuration.
         path: the HTML file to write (replaced atomically; its directory must exist).
         frames: frames to draw as labelled triads (x red, y green, z blue).
         sensors: ``True`` (every sensor), ``False``, or names: triads, and each camera's
             frustum (its distorted image border, back-projected by its lens model).
-        points: detections in the base frame [m], shape (N, 3) or (3,): cyan spheres.
+        points: detections in the base frame [m], drawn as cyan spheres: shape (N, 3) or
+            (3,); or a :class:`~kinechain.sensing.result.Resolution` into the base frame
+            (its points, and its covariance when it has one); or a :class:`BasePoints`
+            (points and their covariance [m^2], (3, 3) or (N, 3, 3)). Each covariance is
+            drawn as its 3-sigma ellipsoid.
         ghost: the same detections computed wrongly (:func:`wrong_order_ghost`), base
             frame [m]: red spheres, each joined to its detection when both have N points.
         title: the page title and caption (default: the robot's display name).
-        meshes: ``"visual"``, ``"collision"`` or ``"shapes"`` (see the module docstring).
-        covariance: covariance of each detection in the base frame [m^2], shape (3, 3)
-            or (N, 3, 3) (``Resolution.covariance``): each drawn as its 3-sigma ellipsoid.
-        mesh_roots: directories besides the robot's own roots that mesh files, textures
-            and material libraries may be read from (see :mod:`kinechain.urdf.meshes`).
-        strict: raise instead of drawing a stand-in for a file that is not embedded or
-            a malformed element the URDF reader dropped.
-        check_limits: for :meth:`Robot.values`/:meth:`Robot.fk` (``False``: any values).
+        meshes: ``"visual"``, ``"collision"`` or ``"shapes"`` (see the module docstring), or
+            a :class:`Meshes` that also names more mesh roots and ``strict``.
 
     Returns:
         The :class:`Snapshot`; its ``warnings`` name every shape that was not embedded (each
@@ -315,38 +336,37 @@ def snapshot(
         UnsafeMeshError, MeshNotFoundError, URDFError: with ``strict=True``, a refused,
             missing or unreadable mesh/texture, or a malformed element (each naming the
             URDF line, the link, the file and the option that allows it).
-        OutputPathError: no ``path``; ``path`` is a directory, device node, FIFO or socket, its
-            directory does not exist, or it cannot be written.
+        OutputPathError: no ``path``, or not a path; ``path`` is a directory, device node,
+            FIFO or socket, its directory does not exist, or it cannot be written.
         FrameNotFoundError: an unknown frame or sensor (with suggestions).
+        FrameMismatchError: a ``Resolution`` not in the base frame.
         ShapeError: points, ghost or covariance of the wrong shape or not finite.
         KinechainError: a bad ``meshes``, or geometry Pinocchio cannot load.
-        ConfigurationError, JointLimitError, JointNotFoundError: bad joint values.
     """
     t0 = time.perf_counter()
-    joints, path = page_path(joints, path)
     req = _request(
-        robot, path, frames=frames, sensors=sensors, points=points, ghost=ghost,
-        meshes=meshes, covariance=covariance, mesh_roots=mesh_roots, strict=strict,
+        state, page_path(path), frames=frames, sensors=sensors, points=points, ghost=ghost,
+        meshes=meshes,
     )  # fmt: skip
-    snap = _make(req, joints, check_title(title), check_limits, t0)
+    snap = _make(req, check_title(title), t0)
     warn(snap.warnings)  # 3 levels up: the caller of snapshot()
     return snap
 
 
-def _make(req: _Request, joints: Any, title: str | None, check_limits: bool, t0: float) -> Snapshot:
-    """Draw the scene of ``req`` at ``joints``, write the page, describe it."""
-    robot = req.robot
-    values = robot.values(joints, check_limits=check_limits)
-    poses = robot.fk(dict(zip(robot.joint_names, values.tolist())), check_limits=check_limits)
+def _make(req: _Request, title: str | None, t0: float) -> Snapshot:
+    """Draw the scene of ``req`` at its state, write the page, describe it."""
+    robot, poses = req.robot, req.state
+    values = np.asarray(poses.values)
     s = _scale(req, poses)
     rec = Recorder()
-    q = robot.q(values, check_limits=False)
+    q = robot.q(poses, check_limits=False)
     drawn, problems, stand_in_paths = _draw_robot(req, q, poses, rec, s)
     sensor_facts = _draw_sensors(req, poses, rec, s)
     _draw_markers(req, poses, rec, s)
     content = PageContent(
         robot, drawn, values, req.frames, poses, sensor_facts, req.points, req.ghost,
-        req.covariance, s.eye, s.target, problems, stand_in_paths, title, check_limits,
+        req.covariance, s.eye, s.target, problems, stand_in_paths, title,
+        _within_limits(robot, values),
     )  # fmt: skip
     chunks = page_chunks(
         rec.commands(), title=page_title(content), caption=caption(content), facts=facts(content)

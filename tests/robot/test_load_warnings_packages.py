@@ -11,7 +11,7 @@ import pytest
 
 import kinechain as kc
 from kinechain.errors import KinechainWarning
-from kinechain.snapshots import snapshot
+from kinechain.snapshots import Meshes, snapshot
 from kinechain.urdf.mesh_paths import resolve_mesh
 
 MESH = "package://meshpkg/meshes/part.stl"
@@ -49,7 +49,7 @@ def test_package_dirs_find_the_meshes_of_a_plain_urdf(tmp_path, form):
     found = resolve_mesh(MESH, urdf_dir=urdf.parent, package_dirs=robot.package_dirs)
     assert found == stl
     # the snapshot embeds the real file: strict=True refuses any stand-in
-    snap = snapshot(robot, None, tmp_path / "arm.html", strict=True)
+    snap = snapshot(robot, tmp_path / "arm.html", meshes=Meshes(strict=True))
     assert snap.warnings == ()
     # without package_dirs the mesh is not found, and only a stand-in could be drawn
     alone = kc.load(urdf)

@@ -29,11 +29,11 @@ import pytest
 import kinechain
 from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.cli import main
-from kinechain.errors import JointLimitError, OutputPathError, URDFError
+from kinechain.errors import FrameMismatchError, JointLimitError, OutputPathError, URDFError
 from kinechain.loading import load
 from kinechain.snapshots.legend import display_name
 from kinechain.snapshots.mesh_objects import without_elements
-from kinechain.snapshots.page import snapshot
+from kinechain.snapshots.page import Meshes, snapshot
 from kinechain.transform import Transform
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -150,14 +150,14 @@ def test_browser_meshes_are_placed_at_the_requested_configuration(tmp_path):
     joints = {"j1": 1.1, "j2": -0.8}
     expected = expected_mesh_poses(robot, joints, "visual")
     assert len(expected) == 4
-    page = snapshot(robot, joints, tmp_path / "tilted.html").path
+    page = snapshot(robot.at(joints), tmp_path / "tilted.html").path
     assert scene_meshes(page) == set(expected)
     result = browser.probe(page, paths=list(expected))
     browser.assert_robot_drawn(result, meshes=4)
     errors = placement_errors(result, expected)
     assert max(errors.values()) < PLACEMENT_TOL_M, errors
     # the control: meshes drawn at the neutral configuration fail the same comparison
-    neutral = snapshot(robot, None, tmp_path / "neutral.html").path
+    neutral = snapshot(robot, tmp_path / "neutral.html").path
     wrong = placement_errors(browser.probe(neutral, paths=list(expected)), expected)
     moved = [p for p in expected if "base_" not in p]  # the base link does not move
     assert min(wrong[p] for p in moved) > WRONG_PLACEMENT_M, wrong
@@ -166,12 +166,12 @@ def test_browser_meshes_are_placed_at_the_requested_configuration(tmp_path):
 @needs_chromium
 def test_browser_ur5_collision_meshes_at_the_requested_configuration(ur5, tmp_path):
     expected = expected_mesh_poses(ur5, UR5_JOINTS, "collision")
-    page = snapshot(ur5, UR5_JOINTS, tmp_path / "u.html", meshes="collision").path
+    page = snapshot(ur5.at(UR5_JOINTS), tmp_path / "u.html", meshes="collision").path
     assert scene_meshes(page) == set(expected)
     result = browser.probe(page, paths=list(expected))
     errors = placement_errors(result, expected)
     assert max(errors.values()) < PLACEMENT_TOL_M, errors
-    neutral = snapshot(ur5, None, tmp_path / "n.html", meshes="collision").path
+    neutral = snapshot(ur5, tmp_path / "n.html", meshes="collision").path
     wrong = placement_errors(browser.probe(neutral, paths=list(expected)), expected)
     assert sum(e > WRONG_PLACEMENT_M for e in wrong.values()) >= len(expected) - 2, wrong
 
@@ -211,7 +211,7 @@ def test_frustum_of_a_distorted_camera_is_its_distorted_border(tmp_path):
         distortion=(-0.28, 0.07, 8e-4, -5e-4, 0.0),
     )  # fmt: skip
     robot = with_camera(load("ur5_camera"), intr)
-    page = snapshot(robot, UR5_JOINTS, tmp_path / "d.html", meshes="shapes").path
+    page = snapshot(robot.at(UR5_JOINTS), tmp_path / "d.html", meshes="shapes").path
     xyz = frustum_vertices(page, "lens")
     assert np.isfinite(xyz).all()
     rays = xyz[0:8:2]
@@ -247,7 +247,7 @@ def test_frustum_drops_the_border_beyond_the_lens_field(tmp_path):
     missing = ~np.isfinite(border).all(axis=1)
     assert missing[[0, 16, 32, 48]].all() and 0 < missing.sum() < len(border)  # corners beyond
     robot = with_camera(load("ur5_camera"), intr)
-    page = snapshot(robot, UR5_JOINTS, tmp_path / "f.html", meshes="shapes").path
+    page = snapshot(robot.at(UR5_JOINTS), tmp_path / "f.html", meshes="shapes").path
     xyz = frustum_vertices(page, "lens")
     assert np.isfinite(xyz).all()
     ends = xyz[1::2][np.all(xyz[0::2] == 0, axis=1)]  # the rays' ends
@@ -290,7 +290,7 @@ def racecar(tmp_path):
 def test_malformed_visual_is_a_stand_in_a_warning_and_a_legend_entry(racecar, tmp_path):
     assert racecar.urdf.links[0].dropped_visuals == (4,)
     with pytest.warns(kinechain.KinechainWarning) as issued:
-        snap = snapshot(racecar, {"axle": 0.4}, tmp_path / "r.html")
+        snap = snapshot(racecar.at({"axle": 0.4}), tmp_path / "r.html")
     assert len(snap.warnings) == 1
     w = snap.warnings[0]
     # the page's warning is issued through Python's warnings too, at the caller's line
@@ -324,7 +324,7 @@ def test_malformed_visual_is_a_stand_in_a_warning_and_a_legend_entry(racecar, tm
 
 
 def test_malformed_visual_stand_in_sits_at_its_link(racecar, tmp_path):
-    snap = snapshot(racecar, {"axle": 0.4}, tmp_path / "r.html")
+    snap = snapshot(racecar.at({"axle": 0.4}), tmp_path / "r.html")
     tf = {
         c["path"]: np.array(c["matrix"]).reshape(4, 4).T
         for c in commands(snap.path)
@@ -337,7 +337,7 @@ def test_malformed_visual_stand_in_sits_at_its_link(racecar, tmp_path):
 
 def test_malformed_visual_strict_refuses_naming_the_line(racecar, tmp_path):
     with pytest.raises(URDFError) as info:
-        snapshot(racecar, None, tmp_path / "r.html", strict=True)
+        snapshot(racecar, tmp_path / "r.html", meshes=Meshes(strict=True))
     msg = str(info.value)
     assert (
         f"{racecar.urdf.source}:4" in msg and 'link "base"' in msg and "malformed <visual>" in msg
@@ -347,7 +347,7 @@ def test_malformed_visual_strict_refuses_naming_the_line(racecar, tmp_path):
 
 
 def test_malformed_visual_is_not_drawn_in_shapes_mode(racecar, tmp_path):
-    snap = snapshot(racecar, None, tmp_path / "r.html", meshes="shapes")
+    snap = snapshot(racecar, tmp_path / "r.html", meshes="shapes")
     assert snap.warnings == () and snap.meshes == "shapes"
 
 
@@ -375,26 +375,59 @@ def test_path_keyword_alone_draws_the_neutral_configuration(panda, tmp_path):
     assert snap.path.is_file() and facts(snap.path)["joints"] == pytest.approx(
         dict(panda.at().joints)
     )
-    snap = snapshot(panda, {"panda_joint1": 0.3}, tmp_path / "q.html", meshes="shapes")
-    assert facts(snap.path)["joints"]["panda_joint1"] == 0.3  # positional form still works
+    snap = snapshot(panda.at({"panda_joint1": 0.3}), tmp_path / "q.html", meshes="shapes")
+    assert facts(snap.path)["joints"]["panda_joint1"] == 0.3  # the state at joint values
 
 
 def test_missing_path_says_how_to_pass_it(panda, tmp_path):
     with pytest.raises(OutputPathError, match=r'no output file; pass path="snapshot.html"'):
-        snapshot(panda, {"panda_joint1": 0.3})
+        snapshot(panda.at({"panda_joint1": 0.3}))
     with pytest.raises(OutputPathError, match="no output file"):
         snapshot(panda)
+    # joint values where the path goes: the message says they belong in the state
+    with pytest.raises(OutputPathError, match=r"got dict \(joint values go in the state"):
+        snapshot(panda, {"panda_joint1": 0.3})
+
+
+def test_the_state_is_what_is_drawn(ur5, tmp_path):
+    state = ur5.fk(UR5_JOINTS)  # fk's state, as at's
+    f = facts(snapshot(state, tmp_path / "s.html", frames=["tool0"], meshes="shapes").path)
+    assert f["joints"] == pytest.approx(dict(state.joints))
+    assert all(f["joints"][n] == v for n, v in UR5_JOINTS.items())
+    assert f["within_limits"] is True
+    np.testing.assert_allclose(f["frames"]["tool0"], state["tool0"].matrix, atol=1e-12)
+    # a registry name is its robot's neutral configuration
+    f = facts(snapshot("worked_example_arm", tmp_path / "n.html", meshes="shapes").path)
+    assert f["joints"] == pytest.approx(dict(load("worked_example_arm").at().joints))
+
+
+def test_a_resolution_is_drawn_in_the_base_frame_only(ur5, tmp_path):
+    p_cam = [[0.02, -0.01, 0.30], [0.0, 0.05, 0.25]]
+    state = ur5.at(UR5_JOINTS)
+    res = kinechain.resolve(state, p_cam, sensor="wrist_camera")
+    f = facts(snapshot(state, tmp_path / "r.html", points=res, meshes="shapes").path)
+    expected = state.transform(ur5.base_frame, "wrist_camera").apply(np.array(p_cam))
+    np.testing.assert_allclose(f["points"], expected, atol=1e-12)
+    away = kinechain.resolve(state, p_cam, sensor="wrist_camera", target="tool0")
+    with pytest.raises(FrameMismatchError, match=f'resolve with target="{ur5.base_frame}"'):
+        snapshot(state, tmp_path / "t.html", points=away, meshes="shapes")
+    assert not (tmp_path / "t.html").exists()
+    # the mesh choice as a value draws what the word draws
+    assert snapshot(state, tmp_path / "m.html", meshes=Meshes("shapes")).meshes == "shapes"
 
 
 def test_check_limits_false_draws_outside_the_limits(ur5, tmp_path):
     joints = dict(UR5_JOINTS, elbow_joint=4.0)  # limits [-pi, pi]
     with pytest.raises(JointLimitError, match="elbow_joint"):
-        snapshot(ur5, joints, tmp_path / "x.html", meshes="shapes")
+        snapshot(ur5.at(joints), tmp_path / "x.html", meshes="shapes")
     snap = snapshot(
-        ur5, joints, tmp_path / "x.html", meshes="shapes", frames=["tool0"], check_limits=False
+        ur5.at(joints, check_limits=False),
+        tmp_path / "x.html",
+        frames=["tool0"],
+        meshes="shapes",
     )
     f = facts(snap.path)
-    assert f["joints"]["elbow_joint"] == 4.0 and f["check_limits"] is False
+    assert f["joints"]["elbow_joint"] == 4.0 and f["within_limits"] is False
     np.testing.assert_allclose(
         f["frames"]["tool0"], ur5.fk(joints, check_limits=False)["tool0"].matrix, atol=1e-12
     )
@@ -405,7 +438,7 @@ def test_title_uses_the_display_name_and_legend_names_the_base_frame(tmp_path):
     urdf.write_text(MALFORMED.replace('name="racecar"', 'name="physics"'))
     robot = load(str(urdf))
     assert robot.name == "physics" and display_name(robot) == "r2d2"
-    page = snapshot(robot, None, urdf.with_suffix(".html"), meshes="shapes").path.read_text()
+    page = snapshot(robot, urdf.with_suffix(".html"), meshes="shapes").path.read_text()
     assert "<title>r2d2 - kinechain snapshot</title>" in page
     head = page.split("var commands = [")[0]
     assert "<b>r2d2</b>" in head and html.escape('r2d2 (URDF robot "physics") (shapes)') in head
@@ -415,7 +448,10 @@ def test_title_uses_the_display_name_and_legend_names_the_base_frame(tmp_path):
 def test_legend_names_the_base_frame_not_a_link_called_base(ur5, tmp_path):
     assert ur5.base_frame == "world" and "base" in ur5.link_names
     page = snapshot(
-        ur5, UR5_JOINTS, tmp_path / "u.html", meshes="shapes", points=[0.1, 0.2, 0.3]
+        ur5.at(UR5_JOINTS),
+        tmp_path / "u.html",
+        points=[0.1, 0.2, 0.3],
+        meshes="shapes",
     ).path
     head = page.read_text().split("var commands = [")[0]
     assert head.count(html.escape('base frame "world"')) == 2  # the positions and the detections
@@ -423,7 +459,7 @@ def test_legend_names_the_base_frame_not_a_link_called_base(ur5, tmp_path):
 
 
 def test_generator_is_kinechains_version(panda, tmp_path):
-    page = snapshot(panda, None, tmp_path / "v.html", meshes="shapes").path.read_text()
+    page = snapshot(panda, tmp_path / "v.html", meshes="shapes").path.read_text()
     assert f'<meta name="generator" content="kinechain {kinechain.__version__}">' in page
 
 
@@ -441,10 +477,10 @@ def sensor_objects(page: Path) -> list[str]:
 
 
 def test_sensors_false_draws_no_sensor(ur5, tmp_path):
-    shown = snapshot(ur5, UR5_JOINTS, tmp_path / "s.html", meshes="shapes").path
+    shown = snapshot(ur5.at(UR5_JOINTS), tmp_path / "s.html", meshes="shapes").path
     assert "/meshcat/sensors/wrist_camera/frustum" in sensor_objects(shown)  # the control
     assert list(facts(shown)["sensors"]) == ["wrist_camera"]
-    page = snapshot(ur5, UR5_JOINTS, tmp_path / "n.html", meshes="shapes", sensors=False).path
+    page = snapshot(ur5.at(UR5_JOINTS), tmp_path / "n.html", sensors=False, meshes="shapes").path
     assert sensor_objects(page) == [] and facts(page)["sensors"] == {}
     assert facts(page)["paths"]["sensors"] == {}
 

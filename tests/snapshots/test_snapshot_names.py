@@ -47,7 +47,7 @@ def _hostile_robot():
 def test_facts_stay_json_when_names_hold_script_endings(tmp_path):
     robot = _hostile_robot()
     assert robot.name == ROBOT_NAME and FRAME in robot.frame_names
-    snap = snapshot(robot, None, tmp_path / "page.html", frames=[FRAME], title=TITLE)
+    snap = snapshot(robot, tmp_path / "page.html", frames=[FRAME], title=TITLE)
     text = snap.path.read_text(encoding="utf-8")
     raw = _FACTS.search(text).group(1)
     # nothing in the element that HTML's tokenizer could end it at or escape into
@@ -77,7 +77,7 @@ def test_json_for_script_reads_back_exactly(value):
 def test_chromium_parses_the_facts_and_runs_the_page(tmp_path):
     """The browser's own tokenizer: the facts element's text is JSON.parse-able and the
     replay script after it ran (a ``<!--<script>`` left raw would have swallowed it)."""
-    snap = snapshot(_hostile_robot(), None, tmp_path / "page.html", frames=[FRAME], title=TITLE)
+    snap = snapshot(_hostile_robot(), tmp_path / "page.html", frames=[FRAME], title=TITLE)
     read_facts = (
         "<script>(function () { var s = window.kinechainSnapshot || {};"
         ' var f = JSON.parse(document.getElementById("kinechain-snapshot").textContent);'
@@ -121,7 +121,7 @@ def test_a_page_name_that_fits_the_file_system_can_be_written(arm, tmp_path, nam
     stale = tmp_path / f"{tmp_prefix(page)}{_dead_pid()}-0"
     assert len(os.fsencode(tmp_prefix(page) + LONGEST_SERIAL)) <= 255
     stale.write_text("left by a killed run")
-    snap = snapshot(arm, None, page)
+    snap = snapshot(arm, page)
     assert snap.path == page and page.stat().st_size == snap.size_bytes > 100_000
     assert sorted(p.name for p in tmp_path.iterdir()) == [name]
     assert json.loads(_FACTS.search(page.read_text(encoding="utf-8")).group(1))["robot"]

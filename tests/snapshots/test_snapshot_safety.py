@@ -38,7 +38,7 @@ from kinechain.errors import (
 )
 from kinechain.loading import load
 from kinechain.robot.model import Robot
-from kinechain.snapshots.page import Snapshot, snapshot
+from kinechain.snapshots.page import Meshes, Snapshot, snapshot
 from kinechain.snapshots.scene import STAND_INS_PATH, Recorder
 from kinechain.urdf.meshes import BLANK_PNG_URI, robot_roots, urdf_root
 from kinechain.urdf.reader import read_urdf
@@ -312,7 +312,7 @@ def data_uris(page: Path) -> dict[str, str]:
 def test_each_hostile_reference_warns_and_leaks_nothing(hostile, tmp_path, case):
     ref = reference(case, hostile)
     robot = hostile.robot({case: ref})
-    snap = snapshot(robot, None, tmp_path / "page.html")
+    snap = snapshot(robot, tmp_path / "page.html")
     assert snap.meshes == "visual"
     assert canary_found(snap.path, hostile.token) == []
     assert len(snap.warnings) == 1, snap.warnings
@@ -345,7 +345,7 @@ def test_strict_refuses_each_hostile_reference(hostile, tmp_path, case):
     out = tmp_path / "out"
     out.mkdir()
     with pytest.raises(CASES[case][2]) as info:
-        snapshot(robot, None, out / "page.html", strict=True)
+        snapshot(robot, out / "page.html", meshes=Meshes(strict=True))
     msg = str(info.value)
     assert ref in msg and f'link "{case}"' in msg and CASES[case][1] in msg and "\n" not in msg
     assert "strict=False" in msg
@@ -356,7 +356,7 @@ def test_strict_refuses_each_hostile_reference(hostile, tmp_path, case):
 
 def test_all_hostile_references_in_one_page(hostile, tmp_path):
     robot = hostile.robot({case: reference(case, hostile) for case in CASES})
-    snap = snapshot(robot, None, tmp_path / "page.html")
+    snap = snapshot(robot, tmp_path / "page.html")
     assert canary_found(snap.path, hostile.token) == []
     assert len(snap.warnings) == len(CASES)
     for case, w in zip(CASES, snap.warnings):
@@ -371,7 +371,7 @@ def test_all_hostile_references_in_one_page(hostile, tmp_path):
 
 def test_character_references_in_the_urdf_are_resolved_before_the_check(hostile, tmp_path):
     robot = hostile.robot({"escaped": "&#46;&#46;/secret/file&#x2e;obj"})
-    snap = snapshot(robot, None, tmp_path / "page.html")
+    snap = snapshot(robot, tmp_path / "page.html")
     assert canary_found(snap.path, hostile.token) == []
     assert len(snap.warnings) == 1
     assert '"../secret/file.obj"' in snap.warnings[0] and "outside" in snap.warnings[0]
@@ -382,11 +382,11 @@ def test_widened_roots_embed_the_file_and_the_scanner_sees_it(hostile, tmp_path)
     embedded, and the canary search finds it (so the search above can fail)."""
     ref = reference("absolute", hostile)
     robot = hostile.robot({"absolute": ref})
-    snap = snapshot(robot, None, tmp_path / "page.html", mesh_roots=[hostile.secret])
+    snap = snapshot(robot, tmp_path / "page.html", meshes=Meshes(mesh_roots=[hostile.secret]))
     assert snap.warnings == ()
     assert "command /meshcat/robot/visuals/absolute_0" in canary_found(snap.path, hostile.token)
     robot = hostile.robot({"dae_abs_texture": reference("dae_abs_texture", hostile)})
-    snap = snapshot(robot, None, tmp_path / "tex.html", mesh_roots=[str(hostile.secret)])
+    snap = snapshot(robot, tmp_path / "tex.html", meshes=Meshes(mesh_roots=[str(hostile.secret)]))
     assert snap.warnings == ()
     uri = "data:image/png;base64," + base64.b64encode(png(hostile.token.encode())).decode()
     assert set(data_uris(snap.path).values()) == {uri}
@@ -415,13 +415,13 @@ def test_a_sibling_directory_sharing_the_package_prefix_is_outside(hostile, tmp_
         "mtl_sibling": "meshes/sib_mtl.obj",
     }
     robot = hostile.robot(visuals)
-    snap = snapshot(robot, None, tmp_path / "page.html")
+    snap = snapshot(robot, tmp_path / "page.html")
     assert canary_found(snap.path, t) == []
     assert len(snap.warnings) == len(visuals), snap.warnings
     for link in visuals:
         (w,) = [w for w in snap.warnings if f'link "{link}"' in w]
         assert "is outside the robot's roots" in w and str(sibling) in w
-    widened = snapshot(robot, None, tmp_path / "wide.html", mesh_roots=[sibling])
+    widened = snapshot(robot, tmp_path / "wide.html", meshes=Meshes(mesh_roots=[sibling]))
     assert widened.warnings == ()
     assert canary_found(widened.path, t) != []
 
@@ -448,7 +448,7 @@ def test_a_stand_in_sits_at_the_link_pose_times_the_visual_origin(tmp_path):
         f'<origin xyz="{" ".join(map(str, joint_xyz))}" rpy="{" ".join(map(str, joint_rpy))}"/>'
         '<axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>'
     )
-    snap = snapshot(load(tmp_path / "r.urdf"), {"j": q}, tmp_path / "p.html")
+    snap = snapshot(load(tmp_path / "r.urdf").at({"j": q}), tmp_path / "p.html")
     assert len(snap.warnings) == 1 and "drawn as a stand-in box" in snap.warnings[0]
     T_base_arm = T(joint_xyz, Rotation.from_euler("xyz", joint_rpy).as_matrix()) @ T(
         [0, 0, 0], Rotation.from_euler("z", q).as_matrix()
@@ -468,7 +468,7 @@ def test_character_device_behind_a_mesh_name_is_refused(hostile, tmp_path):
         pytest.skip("mknod needs root")
     os.mknod(hostile.pkg / "meshes" / "dev.stl", stat.S_IFCHR | 0o600, os.makedev(1, 3))
     robot = hostile.robot({"dev": "meshes/dev.stl"})
-    snap = snapshot(robot, None, tmp_path / "page.html")
+    snap = snapshot(robot, tmp_path / "page.html")
     assert len(snap.warnings) == 1 and "is not a regular file" in snap.warnings[0]
 
 
@@ -493,9 +493,9 @@ def test_urdf_text_has_no_root_for_plain_paths(tmp_path):
     mesh.write_text(ascii_stl("m"))
     text = urdf_text({}).replace("meshes/ok.stl", str(mesh))
     robot = load(text)
-    snap = snapshot(robot, None, tmp_path / "p.html")
+    snap = snapshot(robot, tmp_path / "p.html")
     assert len(snap.warnings) == 1 and "none: the URDF was given as text" in snap.warnings[0]
-    assert snapshot(robot, None, tmp_path / "q.html", mesh_roots=[tmp_path]).warnings == ()
+    assert snapshot(robot, tmp_path / "q.html", meshes=Meshes(mesh_roots=[tmp_path])).warnings == ()
 
 
 # --------------------------------------------------------------------------- #
@@ -541,7 +541,7 @@ def ros_package(tmp: Path) -> tuple[Path, bytes]:
 
 def test_ros_package_embeds_its_real_meshes(tmp_path):
     urdf, tex = ros_package(tmp_path)
-    snap = snapshot(load(str(urdf)), {"j1": 0.3}, tmp_path / "pkg.html")
+    snap = snapshot(load(str(urdf)).at({"j1": 0.3}), tmp_path / "pkg.html")
     assert snap.warnings == () and snap.meshes == "visual"
     formats = {}
     for c in page_commands(snap.path):
@@ -570,10 +570,10 @@ def test_ros_package_embeds_its_real_meshes(tmp_path):
 @needs_chromium
 def test_browser_draws_the_ros_package_and_the_panda(tmp_path):
     urdf, _ = ros_package(tmp_path)
-    page = snapshot(load(str(urdf)), {"j1": 0.3}, tmp_path / "pkg.html").path
+    page = snapshot(load(str(urdf)).at({"j1": 0.3}), tmp_path / "pkg.html").path
     result = browser.probe(page)
     browser.assert_robot_drawn(result, meshes=3)
-    panda = snapshot(load("panda"), None, tmp_path / "panda.html")
+    panda = snapshot(load("panda"), tmp_path / "panda.html")
     assert panda.warnings == () and panda.meshes == "visual"
     result = browser.probe(panda.path)
     browser.assert_robot_drawn(result, meshes=10, min_fraction=0.02)
@@ -603,7 +603,7 @@ def pybullet_layout(tmp: Path) -> Path:
 
 def test_pybullet_layout_embeds_its_meshes_without_a_package(tmp_path):
     urdf = pybullet_layout(tmp_path)
-    snap = snapshot(load(str(urdf)), {"leg_joint": 0.4}, tmp_path / "r2d2.html")
+    snap = snapshot(load(str(urdf)).at({"leg_joint": 0.4}), tmp_path / "r2d2.html")
     assert snap.warnings == () and snap.meshes == "visual"
     paths = {
         c["path"]
@@ -616,14 +616,14 @@ def test_pybullet_layout_embeds_its_meshes_without_a_package(tmp_path):
 @needs_chromium
 def test_browser_draws_the_pybullet_layout(tmp_path):
     urdf = pybullet_layout(tmp_path)
-    page = snapshot(load(str(urdf)), {"leg_joint": 0.4}, tmp_path / "r2d2.html").path
+    page = snapshot(load(str(urdf)).at({"leg_joint": 0.4}), tmp_path / "r2d2.html").path
     browser.assert_robot_drawn(browser.probe(page), meshes=2)
 
 
 @needs_chromium
 def test_browser_draws_the_stand_ins_of_the_hostile_page(hostile, tmp_path):
     robot = hostile.robot({case: reference(case, hostile) for case in CASES})
-    snap = snapshot(robot, None, tmp_path / "page.html")
+    snap = snapshot(robot, tmp_path / "page.html")
     n_boxes = len(CASES) - len(SUB_RESOURCE)
     result = browser.probe(snap.path, robot_path=STAND_INS_PATH)
     status = result.data["status"]
@@ -646,7 +646,7 @@ def test_character_device_output_is_refused_and_kept(arm, tmp_path):
     dev = tmp_path / "null"
     os.mknod(dev, stat.S_IFCHR | 0o600, os.makedev(1, 3))
     with pytest.raises(OutputPathError, match="is a character device") as info:
-        snapshot(arm, None, dev)
+        snapshot(arm, dev)
     assert "\n" not in str(info.value) and str(dev) in str(info.value)
     assert stat.S_ISCHR(os.lstat(dev).st_mode) and os.lstat(dev).st_rdev == os.makedev(1, 3)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["null"]
@@ -656,7 +656,7 @@ def test_fifo_output_is_refused(arm, tmp_path):
     fifo = tmp_path / "pipe.html"
     os.mkfifo(fifo)
     with pytest.raises(OutputPathError, match="is a FIFO"):
-        snapshot(arm, None, fifo)
+        snapshot(arm, fifo)
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe.html"]
 
@@ -667,7 +667,7 @@ def test_socket_output_is_refused(arm):
         with socket.socket(socket.AF_UNIX) as s:
             s.bind(str(path))
             with pytest.raises(OutputPathError, match="is a socket"):
-                snapshot(arm, None, path)
+                snapshot(arm, path)
             assert stat.S_ISSOCK(os.lstat(path).st_mode)
 
 
@@ -675,14 +675,14 @@ def test_directory_output_is_refused(arm, tmp_path):
     d = tmp_path / "pages"
     d.mkdir()
     with pytest.raises(OutputPathError, match="is a directory") as info:
-        snapshot(arm, None, d)
+        snapshot(arm, d)
     assert f'pass a file path such as "{d}/snapshot.html"' in str(info.value)
     assert list(d.iterdir()) == [] and sorted(p.name for p in tmp_path.iterdir()) == ["pages"]
 
 
 def test_missing_directory_and_unwritable_directory(arm, tmp_path):
     with pytest.raises(OutputPathError, match="does not exist"):
-        snapshot(arm, None, tmp_path / "nope" / "p.html")
+        snapshot(arm, tmp_path / "nope" / "p.html")
     if os.geteuid() == 0:
         target = Path("/sys/kinechain-snapshot-test.html")  # root cannot create files in sysfs
         if not Path("/sys").is_dir() or os.access("/sys", os.W_OK) and target.exists():
@@ -693,7 +693,7 @@ def test_missing_directory_and_unwritable_directory(arm, tmp_path):
         ro.chmod(0o500)
         target = ro / "p.html"
     with pytest.raises(OutputPathError, match="cannot write in") as info:
-        snapshot(arm, None, target)
+        snapshot(arm, target)
     assert isinstance(info.value, KinechainError) and "\n" not in str(info.value)
     assert not target.exists()
 
@@ -702,11 +702,11 @@ def test_private_file_keeps_its_permissions(arm, tmp_path):
     page = tmp_path / "private.html"
     page.write_text("old")
     page.chmod(0o600)
-    snapshot(arm, None, page)
+    snapshot(arm, page)
     assert stat.S_IMODE(page.stat().st_mode) == 0o600
     assert page.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
     page.chmod(0o640)
-    snapshot(arm, None, page)
+    snapshot(arm, page)
     assert stat.S_IMODE(page.stat().st_mode) == 0o640
 
 
@@ -715,12 +715,12 @@ def test_symlink_output_writes_its_target(arm, tmp_path):
     real.write_text("old")
     link = tmp_path / "link.html"
     link.symlink_to(real)
-    snapshot(arm, None, link)
+    snapshot(arm, link)
     assert link.is_symlink() and real.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
     os.mkfifo(tmp_path / "fifo")
     (tmp_path / "to_fifo.html").symlink_to(tmp_path / "fifo")
     with pytest.raises(OutputPathError, match="is a FIFO"):
-        snapshot(arm, None, tmp_path / "to_fifo.html")
+        snapshot(arm, tmp_path / "to_fifo.html")
 
 
 def test_keyboard_interrupt_removes_the_temporary(arm, tmp_path, monkeypatch):
@@ -733,7 +733,7 @@ def test_keyboard_interrupt_removes_the_temporary(arm, tmp_path, monkeypatch):
 
     monkeypatch.setattr(Recorder, "commands", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        snapshot(arm, None, page)
+        snapshot(arm, page)
     assert page.read_text() == "the previous page"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.html"]
 
@@ -747,7 +747,7 @@ def commands(self):
     os.kill(os.getpid(), signal.SIGKILL)
     yield ""
 Recorder.commands = commands
-snapshot("worked_example_arm", None, sys.argv[1])
+snapshot("worked_example_arm", sys.argv[1])
 """
 
 
@@ -766,7 +766,7 @@ def test_a_killed_run_leaves_a_named_temporary_that_the_next_run_removes(arm, tm
     # one of a process still running (pid 1) is not ours to remove
     alive = tmp_path / ".p.html.kinechain-tmp-1-0"
     alive.write_text("someone else's write in progress")
-    snap = snapshot(arm, None, page)
+    snap = snapshot(arm, page)
     assert sorted(p.name for p in tmp_path.iterdir()) == [alive.name, "p.html"]
     assert snap.size_bytes == page.stat().st_size
 
@@ -781,7 +781,7 @@ def test_snapshot_pickles_and_deepcopies(hostile, tmp_path):
     import pickle
 
     robot = hostile.robot({"missing": "meshes/gone.stl"})
-    snap = snapshot(robot, None, tmp_path / "p.html")
+    snap = snapshot(robot, tmp_path / "p.html")
     assert isinstance(snap, Snapshot) and len(snap.warnings) == 1
     for clone in (pickle.loads(pickle.dumps(snap)), copy.deepcopy(snap)):
         assert clone == snap and clone is not snap

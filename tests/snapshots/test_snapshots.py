@@ -38,6 +38,8 @@ from kinechain.snapshots.meshcat_api import main_js
 from kinechain.snapshots.page import (
     DETECTION_COLOR,
     GHOST_COLOR,
+    BasePoints,
+    Meshes,
     Snapshot,
     snapshot,
     wrong_order_ghost,
@@ -136,7 +138,7 @@ def write_arm(tmp_path: Path, mesh: str, *, with_file: bool) -> Path:
 
 def test_returns_path_and_size(panda, tmp_path):
     out = tmp_path / "p.html"
-    snap = snapshot(panda, None, out, meshes="shapes")
+    snap = snapshot(panda, out, meshes="shapes")
     assert isinstance(snap, Snapshot)
     assert snap.path == out.absolute() and out.is_file()
     assert snap.size_bytes == out.stat().st_size > 0
@@ -148,7 +150,7 @@ def test_returns_path_and_size(panda, tmp_path):
 
 @pytest.mark.parametrize("meshes", ["visual", "collision", "shapes"])
 def test_page_is_self_contained(panda, tmp_path, meshes):
-    page = snapshot(panda, None, tmp_path / "p.html", meshes=meshes, frames=["panda_hand"]).path
+    page = snapshot(panda, tmp_path / "p.html", frames=["panda_hand"], meshes=meshes).path
     text = page.read_text(encoding="utf-8")
     assert not re.search(r"<script[^>]*\bsrc\s*=", text, re.I), "an external script"
     assert not re.search(r"<link\b", text, re.I), "an external stylesheet"
@@ -184,7 +186,7 @@ def test_mesh_modes_sizes_panda_and_tour_robot(panda, ur5, tmp_path, record_prop
     sizes = {}
     for robot in (panda, ur5):
         for mode in ("visual", "collision", "shapes"):
-            snap = snapshot(robot, None, tmp_path / f"{robot.name}_{mode}.html", meshes=mode)
+            snap = snapshot(robot, tmp_path / f"{robot.name}_{mode}.html", meshes=mode)
             assert snap.meshes == mode
             sizes[f"{robot.name}/{mode}"] = snap.size_bytes
     record_property("snapshot_sizes_bytes", sizes)
@@ -201,15 +203,15 @@ def test_panda_cold_and_warm_pages(panda, tmp_path):
     """The cached geometry serves the next configuration (its timing, formerly asserted
     here under 1.5 s, is benchmarks/bench_snapshots.py's)."""
     geometry.clear_cache()  # cold: geometry built and encoded again
-    cold = snapshot(panda, None, tmp_path / "cold.html", frames=["panda_hand"])
-    warm = snapshot(panda, {"panda_joint2": 0.4}, tmp_path / "warm.html", frames=["panda_hand"])
+    cold = snapshot(panda, tmp_path / "cold.html", frames=["panda_hand"])
+    warm = snapshot(panda.at({"panda_joint2": 0.4}), tmp_path / "warm.html", frames=["panda_hand"])
     assert cold.meshes == warm.meshes == "visual"
     assert cold.objects == warm.objects and abs(cold.size_bytes - warm.size_bytes) < 1000
 
 
 def test_generation_prints_nothing(panda, tmp_path, capfd):
     geometry.clear_cache()
-    snapshot(panda, None, tmp_path / "p.html", meshes="collision")
+    snapshot(panda, tmp_path / "p.html", meshes="collision")
     out, err = capfd.readouterr()
     assert out == "" and err == ""
 
@@ -219,7 +221,7 @@ def test_missing_mesh_strict_is_an_error_naming_it_and_leaves_nothing(tmp_path):
     out_dir = tmp_path / "out"
     out_dir.mkdir()
     with pytest.raises(MeshNotFoundError) as info:
-        snapshot(robot, None, out_dir / "arm.html", strict=True)
+        snapshot(robot, out_dir / "arm.html", meshes=Meshes(strict=True))
     msg = str(info.value)
     assert "meshes/gone.stl" in msg and 'link "base"' in msg and "arm.urdf:4" in msg
     assert 'meshes="shapes"' in msg and "strict=False" in msg and "\n" not in msg
@@ -228,7 +230,7 @@ def test_missing_mesh_strict_is_an_error_naming_it_and_leaves_nothing(tmp_path):
 
 def test_missing_mesh_is_a_labelled_stand_in_and_a_warning(tmp_path):
     robot = load(str(write_arm(tmp_path, "meshes/gone.stl", with_file=False)))
-    snap = snapshot(robot, None, tmp_path / "arm.html")
+    snap = snapshot(robot, tmp_path / "arm.html")
     assert snap.meshes == "visual"
     assert len(snap.warnings) == 1
     w = snap.warnings[0]
@@ -262,7 +264,7 @@ def test_missing_mesh_is_a_labelled_stand_in_and_a_warning(tmp_path):
 
 def test_shapes_need_no_mesh_file(tmp_path):
     robot = load(str(write_arm(tmp_path, "meshes/gone.stl", with_file=False)))
-    snap = snapshot(robot, {"j": 0.5}, tmp_path / "arm.html", meshes="shapes")
+    snap = snapshot(robot.at({"j": 0.5}), tmp_path / "arm.html", meshes="shapes")
     assert snap.meshes == "shapes"
     paths = objects(commands(snap.path), "/meshcat/robot")
     assert "/meshcat/robot/links/base" in paths and "/meshcat/robot/joints/j" in paths
@@ -270,7 +272,7 @@ def test_shapes_need_no_mesh_file(tmp_path):
 
 def test_relative_mesh_of_a_urdf_file_is_embedded(tmp_path):
     robot = load(str(write_arm(tmp_path, "meshes/base.stl", with_file=True)))
-    snap = snapshot(robot, None, tmp_path / "arm.html")
+    snap = snapshot(robot, tmp_path / "arm.html")
     assert snap.meshes == "visual"
     robot_objects = [
         c
@@ -286,7 +288,7 @@ def test_relative_mesh_of_a_urdf_file_is_embedded(tmp_path):
 
 def test_robot_without_geometry_is_drawn_as_shapes(tmp_path):
     robot = load("worked_example_arm")
-    snap = snapshot(robot, None, tmp_path / "w.html", meshes="visual")
+    snap = snapshot(robot, tmp_path / "w.html", meshes="visual")
     assert snap.meshes == "shapes" and facts(snap.path)["meshes"] == "shapes"
 
 
@@ -300,7 +302,7 @@ def test_failure_midway_leaves_no_page_and_keeps_the_old_one(panda, tmp_path, mo
 
     monkeypatch.setattr(Recorder, "commands", broken)
     with pytest.raises(OSError, match="simulated"):
-        snapshot(panda, None, out, meshes="shapes")
+        snapshot(panda, out, meshes="shapes")
     assert out.read_text() == "the previous page"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.html"]
 
@@ -308,24 +310,24 @@ def test_failure_midway_leaves_no_page_and_keeps_the_old_one(panda, tmp_path, mo
 def test_replaces_an_existing_page_with_normal_permissions(panda, tmp_path):
     out = tmp_path / "p.html"
     out.write_text("old")
-    snapshot(panda, None, out, meshes="shapes")
+    snapshot(panda, out, meshes="shapes")
     assert out.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
     assert out.stat().st_mode & 0o044, "the page should be readable like any new file"
 
 
 def test_bad_arguments(panda, tmp_path):
     with pytest.raises(KinechainError, match="meshes must be one of"):
-        snapshot(panda, None, tmp_path / "p.html", meshes="fancy")
+        snapshot(panda, tmp_path / "p.html", meshes="fancy")
     with pytest.raises(FrameNotFoundError, match='did you mean "panda_hand"'):
-        snapshot(panda, None, tmp_path / "p.html", frames=["panda_hnd"])
+        snapshot(panda, tmp_path / "p.html", frames=["panda_hnd"])
     with pytest.raises(FrameNotFoundError, match="sensor"):
-        snapshot(panda, None, tmp_path / "p.html", sensors=["nope"])
+        snapshot(panda, tmp_path / "p.html", sensors=["nope"])
     with pytest.raises(ShapeError, match=r"\(N, 3\)"):
-        snapshot(panda, None, tmp_path / "p.html", points=[[1.0, 2.0]])
+        snapshot(panda, tmp_path / "p.html", points=[[1.0, 2.0]])
     with pytest.raises(ShapeError, match="finite"):
-        snapshot(panda, None, tmp_path / "p.html", ghost=[[np.nan, 0, 0]])
+        snapshot(panda, tmp_path / "p.html", ghost=[[np.nan, 0, 0]])
     with pytest.raises(KinechainError, match="does not exist"):
-        snapshot(panda, None, tmp_path / "missing_dir" / "p.html")
+        snapshot(panda, tmp_path / "missing_dir" / "p.html")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -333,7 +335,7 @@ def test_package_exports_the_function(tmp_path):
     import kinechain
 
     assert kinechain.snapshot is snapshot_module.snapshot
-    snap = kinechain.snapshot("worked_example_arm", None, tmp_path / "w.html")
+    snap = kinechain.snapshot("worked_example_arm", tmp_path / "w.html")
     assert snap.path.is_file() and snap.size_bytes == snap.path.stat().st_size
 
 
@@ -345,14 +347,13 @@ def test_package_exports_the_function(tmp_path):
 def test_scene_holds_frames_sensors_points_at_fk(ur5, tmp_path):
     T_base_cam = ur5.transform(ur5.base_frame, "wrist_camera", UR5_JOINTS)
     p_base = T_base_cam.apply(P_CAMERA)
-    ghost = wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camera", P_CAMERA)
+    ghost = wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camera", P_CAMERA)
     page = snapshot(
-        ur5,
-        UR5_JOINTS,
+        ur5.at(UR5_JOINTS),
         tmp_path / "u.html",
         frames=["tool0", "forearm_link"],
-        points=p_base,
         ghost=ghost,
+        points=p_base,
         meshes="collision",
     ).path
     cmds = commands(page)
@@ -389,7 +390,7 @@ EDGE_PX = 0.5
 
 
 def test_frustum_follows_the_intrinsics(ur5, tmp_path):
-    page = snapshot(ur5, UR5_JOINTS, tmp_path / "u.html", meshes="shapes").path
+    page = snapshot(ur5.at(UR5_JOINTS), tmp_path / "u.html", meshes="shapes").path
     intr = ur5.sensors["wrist_camera"].intrinsics
     assert intr.distortion_model == "plumb_bob" and not any(intr.distortion)  # a pinhole
     xyz = frustum_vertices(page, "wrist_camera")
@@ -415,31 +416,31 @@ def test_ghost_reversed_is_the_document_bug():
     right = robot.transform("base", "wrist_camera", {"wrist_joint": 0.0}).apply(p)
     np.testing.assert_allclose(right, [0.80, 0.10, 1.45], atol=1e-12)
     np.testing.assert_allclose(
-        wrong_order_ghost(robot, {"wrist_joint": 0.0}, "wrist_camera", p), right, atol=1e-12
+        wrong_order_ghost(robot.at({"wrist_joint": 0.0}), "wrist_camera", p), right, atol=1e-12
     )
     # a rotated wrist: T_WC T_BW instead of T_BW T_WC
     j = {"wrist_joint": 0.9}
     T_bw = np.asarray(robot.transform("base", "wrist", j).matrix)
     T_wc = np.asarray(robot.transform("wrist", "camera", j).matrix)
     want = (T_wc @ T_bw @ np.append(p, 1.0))[:3]
-    got = wrong_order_ghost(robot, j, "wrist_camera", p)
+    got = wrong_order_ghost(robot.at(j), "wrist_camera", p)
     np.testing.assert_allclose(got, want, atol=1e-12)
     assert np.linalg.norm(got - robot.transform("base", "wrist_camera", j).apply(p)) > 0.1
 
 
 def test_ghost_inverted_and_shapes(ur5):
     T = ur5.transform(ur5.base_frame, "wrist_camera", UR5_JOINTS)
-    got = wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camera", P_CAMERA, bug="inverted")
+    got = wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camera", P_CAMERA, bug="inverted")
     np.testing.assert_allclose(got, T.inverse().apply(P_CAMERA), atol=1e-12)
-    many = wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camera", np.tile(P_CAMERA, (4, 1)))
+    many = wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camera", np.tile(P_CAMERA, (4, 1)))
     assert many.shape == (4, 3)
     np.testing.assert_allclose(
-        many[2], wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camera", P_CAMERA)
+        many[2], wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camera", P_CAMERA)
     )
     with pytest.raises(KinechainError, match="bug must be one of"):
-        wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camera", P_CAMERA, bug="sideways")
+        wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camera", P_CAMERA, bug="sideways")
     with pytest.raises(FrameNotFoundError):
-        wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camra", P_CAMERA)
+        wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camra", P_CAMERA)
 
 
 # --------------------------------------------------------------------------- #
@@ -459,9 +460,26 @@ def test_cli_snapshot(ur5, tmp_path, capsys):
     T = ur5.transform(ur5.base_frame, "wrist_camera", UR5_JOINTS)
     np.testing.assert_allclose(f["points"], [T.apply(P_CAMERA)], atol=1e-12)
     np.testing.assert_allclose(
-        f["ghost"], [wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camera", P_CAMERA)], atol=1e-12
+        f["ghost"], [wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camera", P_CAMERA)], atol=1e-12
     )
     assert list(f["frames"]) == ["tool0"] and f["meshes"] == "shapes"
+
+
+def test_cli_snapshot_outside_the_limits_resolves_and_ghosts_at_the_drawn_state(ur5, tmp_path):
+    out = tmp_path / "wide.html"
+    joints = dict(UR5_JOINTS, elbow_joint=4.0)  # limits [-pi, pi]
+    argv = ["snapshot", "ur5_camera", "--point", "0.03,-0.02,0.35", "--sensor", "wrist_camera"]
+    argv += ["--ghost", "--meshes", "shapes", "--no-check-limits", "-o", str(out)]
+    argv += [f"--joint={n}={v}" for n, v in joints.items()]
+    assert main(argv) == 0
+    f = facts(out)
+    T = np.asarray(ur5.fk(joints, check_limits=False)["wrist_camera"].matrix)
+    np.testing.assert_allclose(f["points"], [T[:3, :3] @ P_CAMERA + T[:3, 3]], atol=1e-12)
+    state = ur5.at(joints, check_limits=False)
+    np.testing.assert_allclose(
+        f["ghost"], [wrong_order_ghost(state, "wrist_camera", P_CAMERA)], atol=1e-12
+    )
+    assert f["joints"]["elbow_joint"] == 4.0 and f["within_limits"] is False
 
 
 def test_cli_snapshot_errors(tmp_path, capsys):
@@ -485,7 +503,9 @@ def robot_objects(page: Path) -> int:
 @pytest.mark.parametrize("meshes", ["visual", "shapes"])
 def test_browser_draws_the_panda(panda, tmp_path, meshes):
     page = snapshot(
-        panda, {"panda_joint2": 0.5, "panda_joint4": -1.8}, tmp_path / "p.html", meshes=meshes
+        panda.at({"panda_joint2": 0.5, "panda_joint4": -1.8}),
+        tmp_path / "p.html",
+        meshes=meshes,
     ).path
     result = browser.probe(page)
     browser.assert_robot_drawn(result, meshes=robot_objects(page))
@@ -496,7 +516,7 @@ def test_browser_draws_the_panda(panda, tmp_path, meshes):
 @needs_chromium
 @pytest.mark.parametrize("control", ["robot hidden", "scene never loaded", "blank page"])
 def test_browser_negative_controls_report_not_drawn(panda, tmp_path, control):
-    page = snapshot(panda, None, tmp_path / "p.html", meshes="shapes").path
+    page = snapshot(panda, tmp_path / "p.html", meshes="shapes").path
     before = ""
     if control == "robot hidden":
         before = browser.hide_robot_script()
@@ -523,14 +543,13 @@ def test_browser_markers_where_fk_and_the_sensor_chain_put_them(ur5, tmp_path):
         np.testing.assert_allclose(p_base, T_base_cam.apply(P_CAMERA), atol=1e-12)
     else:  # pragma: no cover
         p_base = T_base_cam.apply(P_CAMERA)
-    ghost = wrong_order_ghost(ur5, UR5_JOINTS, "wrist_camera", P_CAMERA)
+    ghost = wrong_order_ghost(ur5.at(UR5_JOINTS), "wrist_camera", P_CAMERA)
     page = snapshot(
-        ur5,
-        UR5_JOINTS,
+        ur5.at(UR5_JOINTS),
         tmp_path / "u.html",
         frames=["tool0"],
-        points=p_base,
         ghost=ghost,
+        points=p_base,
         meshes="collision",
     ).path
     paths = [
@@ -573,7 +592,9 @@ def test_browser_screenshot_of_the_page_as_it_is(ur5, tmp_path):
     that of the same page with the robot hidden."""
     from PIL import Image, ImageChops
 
-    page = snapshot(ur5, UR5_JOINTS, tmp_path / "u.html", meshes="collision", frames=["tool0"]).path
+    page = snapshot(
+        ur5.at(UR5_JOINTS), tmp_path / "u.html", frames=["tool0"], meshes="collision"
+    ).path
     shown = np.asarray(Image.open(browser.screenshot(page, tmp_path / "shown.png")).convert("RGB"))
     hidden = np.asarray(
         Image.open(
@@ -604,7 +625,11 @@ def test_many_points_become_one_cloud(panda, tmp_path):
     rng = np.random.default_rng(1)
     P = rng.uniform(-0.5, 0.5, size=(300, 3)) + [0.0, 0.0, 0.5]
     page = snapshot(
-        panda, None, tmp_path / "p.html", points=P, ghost=P + 0.05, meshes="shapes"
+        panda,
+        tmp_path / "p.html",
+        ghost=P + 0.05,
+        points=P,
+        meshes="shapes",
     ).path
     cmds = commands(page)
     assert objects(cmds, "/meshcat/points/detections/") == ["/meshcat/points/detections/cloud"]
@@ -620,14 +645,7 @@ def test_covariance_draws_3_sigma_ellipsoids(ur5, tmp_path):
         sensor="wrist_camera",
         noise=kinechain.Noise(joint_sigma=0.003),
     )
-    page = snapshot(
-        ur5,
-        UR5_JOINTS,
-        tmp_path / "e.html",
-        points=res.points,
-        covariance=res.covariance,
-        meshes="shapes",
-    ).path
+    page = snapshot(ur5.at(UR5_JOINTS), tmp_path / "e.html", points=res, meshes="shapes").path
     tf = transforms(commands(page))
     for i in range(2):
         M = tf[f"/meshcat/points/ellipsoids/{i}"]
@@ -638,7 +656,9 @@ def test_covariance_draws_3_sigma_ellipsoids(ur5, tmp_path):
     np.testing.assert_allclose(facts(page)["covariance"], res.covariance, atol=1e-18)
     with pytest.raises(ShapeError, match="covariance"):
         snapshot(
-            ur5, UR5_JOINTS, tmp_path / "bad.html", points=res.points, covariance=res.covariance[:1]
+            ur5.at(UR5_JOINTS),
+            tmp_path / "bad.html",
+            points=BasePoints(res.points, res.covariance[:1]),
         )
 
 
