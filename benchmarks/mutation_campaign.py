@@ -282,7 +282,7 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/verify/test_drift.py",), "drift lab re-projects off the cadence"),
     # --------------------------------------------------------------- snapshots
     Mutant("P1", "snapshots/placement", "kinechain/snapshots/page.py",
-           "q = robot.q(values, check_limits=False)",
+           "q = robot.q(poses, check_limits=False)",
            "q = robot.q(0 * values, check_limits=False)",
            ("tests/snapshots/test_snapshot_features.py",),
            "meshes drawn at the neutral configuration"),
