@@ -11,7 +11,8 @@ from __future__ import annotations
 import dataclasses
 import os
 import stat
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,7 @@ from kinechain.urdf.xacro_files import (
     xacro_sign,
 )
 
-__all__ = ["load"]
+__all__ = ["FORMATS", "RobotFormat", "load"]
 
 #: The source name of a URDF read from text (kinechain.urdf.reader).
 _TEXT_SOURCE = "<string>"
@@ -58,7 +59,7 @@ def _path_kind(text: str) -> str | None:
 
 def _not_found(text: str) -> RobotNotFoundError:
     """Neither a registry name nor a file: name the nearest registry robots."""
-    if os.sep in text or text.endswith((".urdf", ".xml", ".xacro")):
+    if os.sep in text or text.endswith(tuple(x for f in FORMATS for x in f.suffixes)):
         return RobotNotFoundError(f'URDF file "{text}" does not exist')
     close = suggest(text, registry())
     hint = ("; did you mean " + " or ".join(f'"{c}"' for c in close) + "?") if close else ""
@@ -88,24 +89,51 @@ def _source(text: str) -> tuple[str | Path, RobotEntry | None]:
     raise _not_found(text)
 
 
-def _read(
+#: What a format's reader returns: the validated URDF tree, the reading's own warnings and
+#: the package directories it learnt (xacro's ``$(find ...)`` roots), searched for meshes.
+Reading = tuple[UrdfRobot, tuple[str, ...], tuple[Path, ...]]
+
+
+@dataclass(frozen=True)
+class RobotFormat:
+    """A robot file format :func:`load` reads: one reader plus its row in :data:`FORMATS`.
+
+    Attributes:
+        name: what messages call the format (``"xacro"``).
+        suffixes: the file name endings it claims (lower case, ``".xacro"``).
+        claims: ``claims(source, xacro_args) -> bool``: whether this format reads
+            ``source`` (a ``Path`` to a regular file, or XML text as a ``str``).
+        read: ``read(source, xacro_args, package_dirs) -> Reading``.
+    """
+
+    name: str
+    suffixes: tuple[str, ...]
+    claims: Callable[[str | Path, Mapping[str, Any] | None], bool]
+    read: Callable[[str | Path, Mapping[str, Any] | None, PackageDirs | None], Reading]
+
+
+def _read_urdf(
     source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
-) -> tuple[UrdfRobot, tuple[str, ...], tuple[Path, ...]]:
-    """``(urdf, xacro warnings, package dirs from xacro)``: read, expanding xacro first for a
-    ``.xacro`` path or when ``xacro_args`` are given. The expanded text keeps the source
-    ``"<string>"`` (it is text: the oracle checks that text); its errors and warnings name
-    the xacro file. Any other source that holds unexpanded xacro is refused: expanding runs
-    its code, which nobody asked for."""
-    if not (isinstance(source, Path) and is_xacro_path(source)) and xacro_args is None:
-        urdf = read_urdf(source)
-        sign = xacro_sign(urdf.text)
-        if sign is not None:
-            raise XacroError(
-                f"{urdf.source}:{sign[0]}: the file holds unexpanded xacro ({sign[1]}) but is "
-                "not named .xacro, and expanding xacro runs the file's code; if you trust it, "
-                "pass xacro_args={} (or its arguments) to expand it"
-            )
-        return urdf, (), ()
+) -> Reading:
+    """A plain URDF. One that holds unexpanded xacro is refused: expanding runs its code,
+    which nobody asked for."""
+    urdf = read_urdf(source)
+    sign = xacro_sign(urdf.text)
+    if sign is not None:
+        raise XacroError(
+            f"{urdf.source}:{sign[0]}: the file holds unexpanded xacro ({sign[1]}) but is "
+            "not named .xacro, and expanding xacro runs the file's code; if you trust it, "
+            "pass xacro_args={} (or its arguments) to expand it"
+        )
+    return urdf, (), ()
+
+
+def _read_xacro(
+    source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
+) -> Reading:
+    """A xacro file (or text given ``xacro_args``), expanded in its bounded child process.
+    The expanded text keeps the source ``"<string>"`` (it is text: the oracle checks that
+    text); its errors and warnings name the xacro file."""
     expansion = xacro_expansion(source, xacro_args, package_dirs)
     label = f"{expansion.source} (expanded)"
     try:
@@ -116,6 +144,31 @@ def _read(
     if warnings != urdf.warnings:
         urdf = dataclasses.replace(urdf, warnings=warnings)
     return urdf, expansion.warnings, expansion.package_dirs
+
+
+#: The formats :func:`load` reads, asked in order; the first that claims a source reads it
+#: (URDF, last, claims everything else). A new format is one reader module returning a
+#: validated :class:`~kinechain.urdf.reader.UrdfRobot` plus its row here.
+FORMATS: tuple[RobotFormat, ...] = (
+    RobotFormat(
+        "xacro",
+        (".xacro",),
+        lambda source, args: (
+            args is not None or (isinstance(source, Path) and is_xacro_path(source))
+        ),
+        _read_xacro,
+    ),
+    RobotFormat("URDF", (".urdf", ".xml"), lambda source, args: True, _read_urdf),
+)
+
+
+def _read(
+    source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
+) -> Reading:
+    """``(urdf, warnings, package dirs)`` from the first of :data:`FORMATS` that claims
+    ``source``."""
+    fmt = next(f for f in FORMATS if f.claims(source, xacro_args))
+    return fmt.read(source, xacro_args, package_dirs)
 
 
 def _name_or_path(name_or_path: Any) -> str:

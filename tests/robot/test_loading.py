@@ -228,3 +228,38 @@ def test_a_dangling_symlink_reaches_the_urdf_reader(tmp_path):
         load(link)
     with pytest.raises(RobotNotFoundError, match="does not exist"):
         load(tmp_path / "never.urdf")
+
+
+def test_a_robot_file_format_is_one_reader_plus_its_row_in_formats(tmp_path, monkeypatch):
+    """A new format is a reader returning a validated UrdfRobot and a row in FORMATS: a toy
+    format (a zlib-compressed URDF, ``.urdfz``) registered this way loads, and its robot
+    computes what the plain URDF's does; the two built-in rows route as documented."""
+    import zlib
+
+    import kinechain.loading as loading
+    from kinechain.urdf.reader import read_urdf
+
+    plain = get_entry("ur5_camera").urdf
+    packed = tmp_path / "arm.urdfz"
+    packed.write_bytes(zlib.compress(plain.read_bytes()))
+
+    def read_urdfz(source, xacro_args, package_dirs):
+        return read_urdf(zlib.decompress(Path(source).read_bytes()).decode("utf-8")), (), ()
+
+    toy = loading.RobotFormat(
+        "zlib URDF", (".urdfz",), lambda s, a: str(s).endswith(".urdfz"), read_urdfz
+    )
+    assert [f.name for f in loading.FORMATS] == ["xacro", "URDF"]
+    with pytest.raises(URDFError):  # not registered: read as URDF, and it is not XML
+        load(packed)
+    monkeypatch.setattr(loading, "FORMATS", (toy,) + loading.FORMATS)
+    robot, reference = load(packed), load(plain)
+    q = reference.random_configuration(seed=3)
+    for frame in reference.link_names:
+        assert np.allclose(robot.fk(q)[frame].matrix, reference.fk(q)[frame].matrix, atol=0)
+    with pytest.raises(RobotNotFoundError, match='URDF file "missing.urdfz" does not exist'):
+        load("missing.urdfz")  # the registered ending names a file, not a registry robot
+    # the built-in routing: a .xacro path or xacro_args -> xacro; anything else -> URDF
+    claims = {f.name: f.claims for f in loading.FORMATS}
+    assert claims["xacro"](DEMO, None) and claims["xacro"]("<robot/>", {})
+    assert not claims["xacro"](plain, None) and claims["URDF"](plain, None)
