@@ -13,7 +13,7 @@ import numpy as np
 
 from kinechain.cli.args import names
 from kinechain.cli.bounds import EXIT_OK
-from kinechain.cli.help import add_command, add_flag, add_json
+from kinechain.cli.help import ROBOT_METAVAR, add_command, add_flag, add_json, add_robot_command
 from kinechain.cli.joints import (
     add_joint_args,
     add_load_args,
@@ -28,7 +28,6 @@ from kinechain.errors import ConfigurationError, KinechainError
 
 __all__ = ["add_robot_commands", "cmd_fk", "cmd_jacobian", "cmd_lookup", "cmd_robots"]
 
-_ROBOT = "ROBOT|URDF_PATH"
 _ROBOT_HELP = (
     "a registry robot (`kinechain robots` lists them), or a .urdf / .xacro file "
     "(expanding a .xacro file runs its code, bounded but not sandboxed: docs/xacro.md)"
@@ -215,8 +214,9 @@ def jacobian_lines(J: Any) -> list[str]:
 
 
 def _add_fk(sub: Any, common: argparse.ArgumentParser) -> None:
-    p = add_command(sub, "fk", "poses T_<base frame>_<frame> of the robot's frames", common)
-    p.add_argument("robot", metavar=_ROBOT, help=_ROBOT_HELP)
+    p = add_robot_command(
+        sub, "fk", "poses T_<base frame>_<frame> of the robot's frames", common, _ROBOT_HELP
+    )
     add_joint_args(p)
     p.add_argument("--frames", type=names, help="comma-separated frames (default: every link)")
     add_json(p, "the poses, joint values and base frame")
@@ -224,8 +224,9 @@ def _add_fk(sub: Any, common: argparse.ArgumentParser) -> None:
 
 
 def _add_lookup(sub: Any, common: argparse.ArgumentParser) -> None:
-    p = add_command(sub, "lookup", "T_TARGET_SOURCE between two frames of the robot", common)
-    p.add_argument("robot", metavar=_ROBOT, help=_ROBOT_HELP)
+    p = add_robot_command(
+        sub, "lookup", "T_TARGET_SOURCE between two frames of the robot", common, _ROBOT_HELP
+    )
     p.add_argument("target", help="the frame the result maps into (TARGET)")
     p.add_argument("source", help="the frame the result maps from (SOURCE)")
     add_joint_args(p)
@@ -234,10 +235,8 @@ def _add_lookup(sub: Any, common: argparse.ArgumentParser) -> None:
 
 
 def _add_jacobian(sub: Any, common: argparse.ArgumentParser) -> None:
-    p = add_command(
-        sub, "jacobian", "the 6 x dof Jacobian of a frame (its origin's velocity)", common
-    )
-    p.add_argument("robot", metavar=_ROBOT, help=_ROBOT_HELP)
+    summary = "the 6 x dof Jacobian of a frame (its origin's velocity)"
+    p = add_robot_command(sub, "jacobian", summary, common, _ROBOT_HELP)
     p.add_argument("frame", help="the frame whose origin's velocity the Jacobian gives")
     add_joint_args(p)
     p.add_argument(
@@ -266,7 +265,7 @@ def add_robot_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument(
         "robot",
         nargs="?",
-        metavar=_ROBOT,
+        metavar=ROBOT_METAVAR,
         help="inspect this robot: joints (types, limits [rad] or [m], mimic), the order "
         "--joints takes, frames, sensors and intrinsics, named states, its files",
     )

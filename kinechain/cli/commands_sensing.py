@@ -18,7 +18,7 @@ import numpy as np
 from kinechain.cli.args import finite, sigma, unit, vector
 from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK
 from kinechain.cli.errors import cli_message, within_limits_only
-from kinechain.cli.help import add_command, add_flag, add_json
+from kinechain.cli.help import add_flag, add_json, add_robot_command
 from kinechain.cli.joints import (
     add_joint_args,
     check_limits,
@@ -209,27 +209,12 @@ def cmd_project(args: argparse.Namespace) -> int:
 
 
 def _add_detections(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--point",
-        action="append",
-        type=vector(3, "X,Y,Z"),
-        metavar="X,Y,Z",
-        help="a detection in the sensor frame, in --unit; repeatable",
-    )
-    p.add_argument(
-        "--pixel",
-        action="append",
-        type=vector(2, "U,V"),
-        metavar="U,V",
-        help="a pixel detection [px] of a camera sensor (needs --depth); repeatable",
-    )
-    p.add_argument(
-        "--depth",
-        action="append",
-        type=finite,
-        metavar="D",
-        help="depth along the optical axis, in --unit: one per --pixel, or one for all",
-    )
+    for flag, kind, metavar, text in (
+        ("--point", vector(3, "X,Y,Z"), "X,Y,Z", "a detection in the sensor frame, in --unit; repeatable"),
+        ("--pixel", vector(2, "U,V"), "U,V", "a pixel detection [px] of a camera sensor (needs --depth); repeatable"),
+        ("--depth", finite, "D", "depth along the optical axis, in --unit: one per --pixel, or one for all"),
+    ):  # fmt: skip
+        p.add_argument(flag, action="append", type=kind, metavar=metavar, help=text)
     p.add_argument("--unit", type=unit, default="m", help="unit of --point / --depth: m, cm or mm")
 
 
@@ -244,10 +229,9 @@ def _add_noise(p: argparse.ArgumentParser) -> None:
 
 
 def _add_resolve(sub: Any, common: argparse.ArgumentParser) -> None:
-    p = add_command(
+    p = add_robot_command(
         sub, "resolve", "sensor detections (points or pixels with depth) in a target frame", common
     )
-    p.add_argument("robot", metavar="ROBOT|URDF_PATH", help="a registry robot or a URDF file")
     add_sensor_args(p)
     _add_detections(p)
     p.add_argument(
@@ -263,10 +247,9 @@ def _add_resolve(sub: Any, common: argparse.ArgumentParser) -> None:
 
 
 def _add_project(sub: Any, common: argparse.ArgumentParser) -> None:
-    p = add_command(
+    p = add_robot_command(
         sub, "project", "where points appear in a camera sensor's image (pixels)", common
     )
-    p.add_argument("robot", metavar="ROBOT|URDF_PATH", help="a registry robot or a URDF file")
     add_sensor_args(p)
     p.add_argument(
         "--point",

@@ -7,7 +7,10 @@ from typing import Any
 
 from kinechain.cli.args import Parser
 
-__all__ = ["HelpFormatter", "add_command", "add_flag", "add_json"]
+__all__ = ["HelpFormatter", "add_command", "add_flag", "add_json", "add_robot_command"]
+
+ROBOT_METAVAR = "ROBOT|URDF_PATH"
+ROBOT_HELP = "a registry robot or a URDF file"
 
 
 class HelpFormatter(argparse.HelpFormatter):
@@ -31,6 +34,20 @@ def add_command(sub: Any, name: str, help_text: str, common: argparse.ArgumentPa
         description=help_text,
         formatter_class=HelpFormatter,
     )
+
+
+def add_robot_command(
+    sub: Any,
+    name: str,
+    help_text: str,
+    common: argparse.ArgumentParser,
+    robot_help: str = ROBOT_HELP,
+) -> Parser:
+    """:func:`add_command` whose first positional is ``robot``: a registry name or a URDF
+    file (``ROBOT|URDF_PATH``), explained by ``robot_help``."""
+    p = add_command(sub, name, help_text, common)
+    p.add_argument("robot", metavar=ROBOT_METAVAR, help=robot_help)
+    return p
 
 
 def add_flag(p: argparse.ArgumentParser, flag: str, help_text: str) -> None:
