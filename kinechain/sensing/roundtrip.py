@@ -54,6 +54,20 @@ def as_detections(points: Any) -> np.ndarray:
     return np.atleast_2d(p).astype(np.float64, copy=False)
 
 
+def _fold(
+    q: np.ndarray, s: int, best: float, best_row: int, nonfinite: bool
+) -> tuple[float, int, bool]:
+    """Fold a block's squared round-trip errors ``q`` [m^2] (its first row is row ``s``)
+    into the running ``(largest finite error, its row, any non-finite)``."""
+    i = int(q.argmax())
+    v = float(q[i])
+    if not math.isfinite(v):
+        return best, best_row, True
+    if v > best:
+        return v, s + i, nonfinite
+    return best, best_row, nonfinite
+
+
 def apply_one(M: np.ndarray, p: np.ndarray, scale: float) -> RoundTrip:
     """``out = (scale p) R^T + t`` and the round trip through the inverse transform.
 
@@ -98,12 +112,7 @@ def apply_one(M: np.ndarray, p: np.ndarray, scale: float) -> RoundTrip:
         bc -= pm
         np.multiply(bf, bf, out=bf)
         q = np.matmul(bc, ones, out=sq[:m])
-        i = int(q.argmax())
-        v = float(q[i])
-        if not math.isfinite(v):
-            nonfinite = True
-        elif v > best:
-            best, best_row = v, s + i
+        best, best_row, nonfinite = _fold(q, s, best, best_row, nonfinite)
     return RoundTrip(out, best, best_row, nonfinite)
 
 
@@ -131,12 +140,7 @@ def apply_many(Ms: np.ndarray, index: np.ndarray, p: np.ndarray, scale: float) -
         bc += np.take(tinv, k, axis=0)
         bc -= pm
         q = np.einsum("ni,ni->n", bc, bc)
-        i = int(q.argmax())
-        v = float(q[i])
-        if not math.isfinite(v):
-            nonfinite = True
-        elif v > best:
-            best, best_row = v, s + i
+        best, best_row, nonfinite = _fold(q, s, best, best_row, nonfinite)
     return RoundTrip(out, best, best_row, nonfinite)
 
 
