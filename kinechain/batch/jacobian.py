@@ -27,7 +27,7 @@ import numpy as np
 import kinechain.constants as constants
 from kinechain.batch.backend import choose
 from kinechain.batch.checks import check_base, check_out, check_q
-from kinechain.batch.numpy_backend import Scratch, chunk_size, program, slot_poses
+from kinechain.batch.numpy_backend import Scratch, chunk_poses
 from kinechain.batch.plan import BatchPlan, batch_plan, check_frame_name, frame_chain
 from kinechain.errors import ConfigurationError
 from kinechain.layout.joint_types import AXIS_OF_KIND, PRISMATIC_KINDS, REVOLUTE_KINDS
@@ -176,15 +176,8 @@ def _run_numba(
 def _jacobian_numpy(
     plan: BatchPlan, jp: JacobianProgram, Q: np.ndarray, base: Any, out: np.ndarray
 ) -> None:
-    N, dof = Q.shape
-    prog = program(plan)
-    chunk = chunk_size(plan, N, 6 * dof)
-    scratch: Scratch | None = None
-    for i0 in range(0, N, chunk):
-        i1 = min(N, i0 + chunk)
-        if scratch is None or scratch.n != i1 - i0:
-            scratch = Scratch(plan.num_joints, i1 - i0)
-        slot_poses(prog, Q[i0:i1], base, i0, scratch)
+    dof = Q.shape[1]
+    for i0, i1, scratch in chunk_poses(plan, Q, base, 6 * dof):
         out[i0:i1] = _chunk_jacobian(plan, jp, scratch, dof)
 
 

@@ -14,6 +14,7 @@ chunk sized to stay below the output.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -23,7 +24,15 @@ from kinechain.batch.plan import BatchPlan
 from kinechain.layout.joint_types import FREE, PU, PX, PY, PZ, REVOLUTE_KINDS, RU, RX, RY, RZ
 from kinechain.transform import reproject_rotation
 
-__all__ = ["NUMPY_CHUNK", "NUMPY_MIN_CHUNK", "NumpyProgram", "Scratch", "fk_numpy", "slot_poses"]
+__all__ = [
+    "NUMPY_CHUNK",
+    "NUMPY_MIN_CHUNK",
+    "NumpyProgram",
+    "Scratch",
+    "chunk_poses",
+    "fk_numpy",
+    "slot_poses",
+]
 
 #: Configurations per chunk of the numpy backend (at most): its scratch stays a few MB.
 NUMPY_CHUNK = 2048
@@ -117,18 +126,29 @@ def chunk_size(plan: BatchPlan, N: int, out_doubles_per_config: int) -> int:
 def fk_numpy(plan: BatchPlan, Q: np.ndarray, base: np.ndarray | None, out: np.ndarray) -> None:
     """Evaluate ``plan`` for every row of ``Q`` (N, dof) into ``out`` (N, F, 4, 4);
     ``base``: (N, 12) rows of 3x4 base poses or ``None`` (identity)."""
-    N = Q.shape[0]
     prog = program(plan)
     out[:, :, 3, :3] = 0.0
     out[:, :, 3, 3] = 1.0
-    chunk = chunk_size(plan, N, 16 * len(plan.frames))
+    for i0, i1, scratch in chunk_poses(plan, Q, base, 16 * len(plan.frames)):
+        _write_frames(prog, scratch, out[i0:i1])
+
+
+def chunk_poses(
+    plan: BatchPlan, Q: np.ndarray, base: np.ndarray | None, out_doubles_per_config: int
+) -> Iterator[tuple[int, int, Scratch]]:
+    """The rows of ``Q`` (N, dof) in chunks (:func:`chunk_size`): ``(i0, i1, scratch)``
+    per chunk, ``scratch.slots`` holding every slot's pose for rows ``i0:i1`` (``base`` as
+    :func:`fk_numpy`). The scratch is reused while the chunk size stays the same."""
+    N = Q.shape[0]
+    prog = program(plan)
+    chunk = chunk_size(plan, N, out_doubles_per_config)
     scratch: Scratch | None = None
     for i0 in range(0, N, chunk):
         i1 = min(N, i0 + chunk)
         if scratch is None or scratch.n != i1 - i0:
             scratch = Scratch(plan.num_joints, i1 - i0)
         slot_poses(prog, Q[i0:i1], base, i0, scratch)
-        _write_frames(prog, scratch, out[i0:i1])
+        yield i0, i1, scratch
 
 
 def slot_poses(
