@@ -203,9 +203,10 @@ def reference_chain(robot: Any) -> Chain:
     return chain
 
 
-def reference_jacobian(robot: Any) -> JacobianFunction:
-    """The Pinocchio reference Jacobian as a :data:`JacobianFunction` (the six base columns
-    included for a floating base)."""
+def _jacobian_path(robot: Any, reference: bool) -> JacobianFunction:
+    """One of the two Jacobian paths as a :data:`JacobianFunction`: the base pose labelled
+    ``T_base_root``, limits not checked, the six base columns included for a floating base;
+    ``reference``: Pinocchio's at the robot's ``q``, else the robot's own :meth:`jacobian`."""
 
     def jacobian(
         frame: str,
@@ -213,35 +214,36 @@ def reference_jacobian(robot: Any) -> JacobianFunction:
         base_pose: np.ndarray | None,
         expressed_in: str | None,
     ) -> np.ndarray:
+        base = _base_transform(robot, base_pose)
         layout = robot.layout
-        q = robot.q(joints, base_pose=_base_transform(robot, base_pose), check_limits=False)
-        out = robot.base_frame if expressed_in is None else expressed_in
-        return layout.reference_jacobian(q, frame, out, bool(layout.floating_base))
-
-    return jacobian
-
-
-def robot_jacobian(robot: Any) -> JacobianFunction:
-    """The robot's own :meth:`jacobian` as a :data:`JacobianFunction` (limits not checked;
-    the six base columns included for a floating base)."""
-
-    def jacobian(
-        frame: str,
-        joints: Mapping[str, float],
-        base_pose: np.ndarray | None,
-        expressed_in: str | None,
-    ) -> np.ndarray:
+        floating = bool(layout.floating_base)
+        if reference:
+            q = robot.q(joints, base_pose=base, check_limits=False)
+            out = robot.base_frame if expressed_in is None else expressed_in
+            return layout.reference_jacobian(q, frame, out, floating)
         J = robot.jacobian(
             frame,
             joints,
             expressed_in=expressed_in,
-            include_base=bool(robot.layout.floating_base),
-            base_pose=_base_transform(robot, base_pose),
+            include_base=floating,
+            base_pose=base,
             check_limits=False,
         )
         return np.asarray(J.matrix)
 
     return jacobian
+
+
+def reference_jacobian(robot: Any) -> JacobianFunction:
+    """The Pinocchio reference Jacobian as a :data:`JacobianFunction` (the six base columns
+    included for a floating base)."""
+    return _jacobian_path(robot, reference=True)
+
+
+def robot_jacobian(robot: Any) -> JacobianFunction:
+    """The robot's own :meth:`jacobian` as a :data:`JacobianFunction` (limits not checked;
+    the six base columns included for a floating base)."""
+    return _jacobian_path(robot, reference=False)
 
 
 class _JacobianCheck:
