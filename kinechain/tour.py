@@ -214,7 +214,8 @@ def _step_resolve(ctx: dict[str, Any]) -> None:
 
 
 def _step_snapshot(ctx: dict[str, Any]) -> None:
-    from kinechain.snapshots.page import snapshot, wrong_order_ghost
+    from kinechain.snapshots.ghost import wrong_order_ghost
+    from kinechain.snapshots.page import snapshot
 
     robot, joints = ctx["robot"], ctx["joints"]
     state = robot.at(joints)

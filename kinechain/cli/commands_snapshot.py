@@ -23,7 +23,7 @@ def _points(state: Any, args: argparse.Namespace) -> Any:
     a resolution's warnings (a detection beyond the sensor's range) are printed here."""
     robot = state.robot
     from kinechain.sensing.resolve import resolve
-    from kinechain.snapshots.page import wrong_order_ghost
+    from kinechain.snapshots.ghost import wrong_order_ghost
 
     given = np.array(args.point or (), dtype=float).reshape(-1, 3)
     if args.ghost and not args.sensor:

@@ -56,7 +56,6 @@ import numpy as np
 from kinechain.errors import FrameMismatchError, JointLimitError, warn
 from kinechain.sensing.result import Resolution
 from kinechain.snapshots.geometry import add_robot
-from kinechain.snapshots.ghost import GHOST_BUGS, wrong_order_ghost
 from kinechain.snapshots.html_page import page_chunks
 from kinechain.snapshots.inputs import (
     BasePoints,
@@ -89,7 +88,6 @@ from kinechain.snapshots.scene import (
     GHOST_COLOR,
     GHOST_LINKS_PATH,
     GHOST_PATH,
-    MESH_MODES,
     ROBOT_PATH,
     SENSORS_PATH,
     STAND_IN_COLOR,
@@ -107,9 +105,6 @@ __all__ = [
     "snapshot",
     "Meshes",
     "BasePoints",
-    "wrong_order_ghost",
-    "MESH_MODES",
-    "GHOST_BUGS",
     "ROBOT_PATH",
     "FRAMES_PATH",
     "SENSORS_PATH",

@@ -33,6 +33,7 @@ from kinechain.errors import (
 )
 from kinechain.loading import load
 from kinechain.snapshots import geometry, mesh_objects
+from kinechain.snapshots.ghost import wrong_order_ghost
 from kinechain.snapshots.markers import rotation_y_to
 from kinechain.snapshots.meshcat_api import main_js
 from kinechain.snapshots.page import (
@@ -42,7 +43,6 @@ from kinechain.snapshots.page import (
     Meshes,
     Snapshot,
     snapshot,
-    wrong_order_ghost,
 )
 from kinechain.snapshots.scene import Recorder
 
