@@ -84,6 +84,18 @@ def test_transform_between_mimic_driven_frames_matches_the_oracle(gripper, tree,
         np.testing.assert_allclose(T.matrix, expected, rtol=0, atol=ORACLE_TOL)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_pinocchio_at_robot_q_matches_the_oracle(gripper, tree, seed):
+    # the reference path kinechain check holds the kernels to: Pinocchio's own FK at the q
+    # that robot.q builds (mimic multipliers and offsets, a continuous follower's cos/sin)
+    joints = gripper.random_configuration(seed=200 + seed)
+    want = tree.forward_kinematics(joints)
+    M = gripper.layout.reference_poses(gripper.q(joints))
+    for link in gripper.link_names:
+        k = gripper.layout.index(link)
+        np.testing.assert_allclose(M[k], want[link], rtol=0, atol=ORACLE_TOL)
+
+
 def test_batch_fk_matches_the_oracle_too(gripper, tree):
     Q = gripper.random_configuration(16, seed=np.random.default_rng(7))
     out = gripper.fk_batch(Q)

@@ -208,6 +208,12 @@ def test_floating_base_talos_with_a_base_pose():
         expected = T_world_base.matrix @ at_origin[link].matrix
         np.testing.assert_allclose(moved[link].matrix, expected, rtol=0, atol=1e-12)
         np.testing.assert_allclose(moved[link].matrix, want[link], rtol=0, atol=ORACLE_TOL)
+    # transform with a base pose (the validated path): T_target_source from the oracle's poses
+    for target, source in [("arm_left_7_link", "leg_right_6_link"), ("base_link", "world")]:
+        T = robot.transform(target, source, base_pose=T_world_base)
+        T_w = {**want, "world": np.eye(4)}  # the oracle's poses are T_world_link
+        expected = np.linalg.inv(T_w[target]) @ T_w[source]
+        np.testing.assert_allclose(T.matrix, expected, rtol=0, atol=ORACLE_TOL)
     with pytest.raises(FrameMismatchError, match="must be T_world_base_link, got T_odom_odom"):
         robot.fk(base_pose=Transform.identity("odom"))
     with pytest.raises(ConfigurationError, match="fixed base"):
