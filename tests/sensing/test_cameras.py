@@ -488,6 +488,23 @@ def _message(**over):
     return msg
 
 
+def test_unequal_binning_divides_each_row_by_its_own_factor():
+    """binning_x = 4, binning_y = 1 (a horizontally binned sensor): u and the first row of
+    K shrink by 4, v and the second row stay, as REP-104 defines them."""
+    full = CameraIntrinsics.from_camera_info(_message())
+    cam = CameraIntrinsics.from_camera_info(_message(binning_x=4, binning_y=1))
+    assert (cam.fx, cam.cx, cam.fy, cam.cy) == (600.0 / 4, 380.0 / 4, 630.0, 250.0)
+    assert (cam.width, cam.height) == (752 // 4, 480)
+    np.testing.assert_allclose(cam.P[:2], [[590.0 / 4, 0, 378.0 / 4, 0], [0, 620.0, 248.0, 0]])
+    tall = CameraIntrinsics.from_camera_info(_message(binning_x=1, binning_y=3))
+    assert (tall.fx, tall.cx, tall.fy, tall.cy) == (600.0, 380.0, 630.0 / 3, 250.0 / 3)
+    assert (tall.width, tall.height) == (752, 480 // 3)
+    # a point seen at (u, v) in the full image appears at (u / 4, v) and at (u, v / 3)
+    P = np.array([[0.05, 0.02, 1.0], [-0.1, 0.05, 2.0], [0.2, -0.1, 1.5]])
+    np.testing.assert_allclose(cam.project(P), full.project(P) / [4.0, 1.0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tall.project(P), full.project(P) / [1.0, 3.0], rtol=0, atol=1e-12)
+
+
 def test_camera_info_message_binning_and_roi_by_hand():
     full = CameraIntrinsics.from_camera_info(_message())
     assert (full.fx, full.cx, full.width, full.height) == (600.0, 380.0, 752, 480)

@@ -1,9 +1,8 @@
-"""Sensing inputs no other test used: a skewed pinhole (no lens), unequal binning, and a
-camera on a ROS body frame rotated by something other than R_BODY_OPTICAL.
+"""Sensing inputs no other test used: a skewed pinhole (no lens) and a camera on a ROS body
+frame rotated by something other than R_BODY_OPTICAL (unequal binning: test_cameras.py).
 
 Each expected value is computed independently: the pinhole's ray is ``K^-1 (u, v, 1)`` by
-numpy's solver, binning follows REP-104 (row 0 of K divided by ``binning_x``, row 1 by
-``binning_y``, the image ``width // binning_x`` x ``height // binning_y``) written out.
+numpy's solver.
 """
 
 from __future__ import annotations
@@ -42,40 +41,6 @@ def test_a_skewed_pinhole_back_projects_through_the_inverse_of_k():
     # the skew matters here: ignoring it moves x by skew * y * z / fx
     y = (uv[:, 1] - CY) / FY
     assert np.abs(SKEW * y * depth / FX).max() > 1e-3
-
-
-def _message(**over: object) -> dict:
-    msg = {
-        "width": 752,
-        "height": 480,
-        "distortion_model": "plumb_bob",
-        "d": [-0.28, 0.07, 8e-4, -5e-4, 0.0],
-        "k": [600.0, 0.0, 380.0, 0.0, 630.0, 250.0, 0.0, 0.0, 1.0],
-        "r": [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
-        "p": [590.0, 0, 378.0, 0, 0, 620.0, 248.0, 0, 0, 0, 1.0, 0],
-        "binning_x": 0,
-        "binning_y": 0,
-        "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0, "do_rectify": False},
-    }
-    msg.update(over)
-    return msg
-
-
-def test_unequal_binning_divides_each_row_by_its_own_factor():
-    """binning_x = 4, binning_y = 1 (a horizontally binned sensor): u and the first row of
-    K shrink by 4, v and the second row stay, as REP-104 defines them."""
-    full = CameraIntrinsics.from_camera_info(_message())
-    cam = CameraIntrinsics.from_camera_info(_message(binning_x=4, binning_y=1))
-    assert (cam.fx, cam.cx, cam.fy, cam.cy) == (600.0 / 4, 380.0 / 4, 630.0, 250.0)
-    assert (cam.width, cam.height) == (752 // 4, 480)
-    np.testing.assert_allclose(cam.P[:2], [[590.0 / 4, 0, 378.0 / 4, 0], [0, 620.0, 248.0, 0]])
-    tall = CameraIntrinsics.from_camera_info(_message(binning_x=1, binning_y=3))
-    assert (tall.fx, tall.cx, tall.fy, tall.cy) == (600.0, 380.0, 630.0 / 3, 250.0 / 3)
-    assert (tall.width, tall.height) == (752, 480 // 3)
-    # a point seen at (u, v) in the full image appears at (u / 4, v) and at (u, v / 3)
-    P = np.array([[0.05, 0.02, 1.0], [-0.1, 0.05, 2.0], [0.2, -0.1, 1.5]])
-    np.testing.assert_allclose(cam.project(P), full.project(P) / [4.0, 1.0], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(tall.project(P), full.project(P) / [1.0, 3.0], rtol=0, atol=1e-12)
 
 
 def test_a_camera_turned_arbitrarily_from_a_body_frame_is_not_known_optical():
