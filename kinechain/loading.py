@@ -164,11 +164,11 @@ FORMATS: tuple[RobotFormat, ...] = (
 
 def _read(
     source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
-) -> Reading:
-    """``(urdf, warnings, package dirs)`` from the first of :data:`FORMATS` that claims
-    ``source``."""
+) -> tuple[str, Reading]:
+    """The name of the first of :data:`FORMATS` that claims ``source`` (lower case: the
+    robot's ``source.format``) and its reading ``(urdf, warnings, package dirs)``."""
     fmt = next(f for f in FORMATS if f.claims(source, xacro_args))
-    return fmt.read(source, xacro_args, package_dirs)
+    return fmt.name.lower(), fmt.read(source, xacro_args, package_dirs)
 
 
 def _name_or_path(name_or_path: Any) -> str:
@@ -223,6 +223,7 @@ def _robot(
     srdf: Srdf | None,
     dirs: tuple[Path, ...],
     warnings: tuple[str, ...],
+    fmt: str,
 ) -> Robot:
     """The Robot of a read URDF: a registry entry's (its floating base by default, its own
     package directories after ``dirs``, its declared sensors) or a file's or text's (``dirs``,
@@ -232,7 +233,7 @@ def _robot(
         robot = Robot(
             urdf, name=entry.name, floating_base=ff, entry=entry,
             package_dirs=tuple(dict.fromkeys(dirs + tuple(entry.package_dirs))),
-            srdf=srdf, warnings=warnings,
+            srdf=srdf, warnings=warnings, source_format=fmt,
         )  # fmt: skip
         if entry.sensors:
             attach_declared_sensors(robot, entry)
@@ -241,6 +242,7 @@ def _robot(
     return Robot(
         urdf, name=urdf.name, floating_base=bool(floating_base),
         package_dirs=tuple(dict.fromkeys(dirs + here)), srdf=srdf, warnings=warnings,
+        source_format=fmt,
     )  # fmt: skip
 
 
@@ -295,11 +297,11 @@ def load(
         RobotLoadError: Pinocchio cannot build a URDF that passed validation.
     """
     source, entry = _source(_name_or_path(name_or_path))
-    urdf, xacro_warnings, xacro_dirs = _read(source, xacro_args, package_dirs)
+    fmt, (urdf, xacro_warnings, xacro_dirs) = _read(source, xacro_args, package_dirs)
     found_srdf, srdf_warnings = _srdf(srdf, source, urdf)
     dirs = xacro_dirs + package_search_dirs(package_dirs)  # meshes too, xacro or not
     robot = _robot(
-        urdf, entry, source, floating_base, found_srdf, dirs, xacro_warnings + srdf_warnings
+        urdf, entry, source, floating_base, found_srdf, dirs, xacro_warnings + srdf_warnings, fmt
     )
     warn(robot.warnings, stacklevel=3)  # 3: the line that called load
     return robot

@@ -435,7 +435,7 @@ def test_no_public_callable_takes_more_than_eight_parameters():
 #: Robot's public members: the model (names, frames, layout, sensors as data), one map each
 #: way between joint values and q, and the kinematics.
 ROBOT_MEMBERS = {
-    "name", "urdf", "srdf", "entry", "package_dirs", "layout", "base_frame", "joint_names",
+    "name", "source", "layout", "base_frame", "joint_names",
     "link_names", "frame_names", "dof", "joints", "sensors", "named_configurations",
     "warnings", "values", "q", "at", "fk", "transform", "jacobian", "fk_batch",
     "jacobian_batch", "attach_sensor", "random_configuration",

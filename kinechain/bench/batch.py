@@ -174,7 +174,7 @@ def _bench_pytorch_kinematics(robot: Any, Q: np.ndarray, budget_s: float) -> flo
     except ImportError:
         return None
     try:
-        chain = pk.build_chain_from_urdf(robot.urdf.text).to(dtype=torch.float64)
+        chain = pk.build_chain_from_urdf(robot.source.urdf.text).to(dtype=torch.float64)
         names = chain.get_joint_parameter_names()
         cols = [robot.joint_names.index(j) if j in robot.joint_names else -1 for j in names]
         th = np.zeros((len(Q), len(names)))

@@ -42,12 +42,12 @@ def _files(robot: Any, given: str | None) -> dict[str, str | None]:
     the sensors file; ``None`` for what it has not."""
     from kinechain.robot.registry import kinechain_robots_dir
 
-    entry = robot.entry
-    srdf = getattr(robot.srdf, "source", None)
+    entry = robot.source.entry
+    srdf = getattr(robot.source.srdf, "source", None)
     sensors = None
     if entry is not None and entry.sensors:
         sensors = str(kinechain_robots_dir() / "sensors.json")
-    urdf = str(entry.urdf) if entry is not None else robot.urdf.source
+    urdf = str(entry.urdf) if entry is not None else robot.source.urdf.source
     if entry is None and urdf.startswith("<") and given is not None:
         urdf = given  # expanded xacro: the file it was expanded from
     return {"urdf": urdf, "srdf": None if srdf is None else str(srdf), "sensors": sensors}
@@ -55,7 +55,7 @@ def _files(robot: Any, given: str | None) -> dict[str, str | None]:
 
 def _joint_rows(robot: Any) -> list[dict[str, Any]]:
     """Every moving URDF joint: type, limits and unit, mimic relation, parent and child."""
-    links = {j.name: (j.parent, j.child) for j in robot.urdf.joints}
+    links = {j.name: (j.parent, j.child) for j in robot.source.urdf.joints}
     rows = []
     for name, info in robot.joints.items():
         mimic = None
@@ -105,7 +105,7 @@ def _intrinsics(intrinsics: Any) -> dict[str, Any]:
 def robot_json(robot: Any, given: str | None = None) -> dict[str, Any]:
     """The inspection of ``robot`` as plain JSON values (see the module docstring);
     ``given``: the robot as named on the command line."""
-    entry = robot.entry
+    entry = robot.source.entry
     frames = [{"name": f.name, "kind": f.kind} for f in robot.layout.frames]
     return {
         "name": robot.name,

@@ -67,7 +67,7 @@ def _robot_token(robot: Any) -> str:
         for s in robot.sensors.values()
     ]
     return tokenize(
-        robot.name, robot.urdf.text, robot.layout.floating_base, robot.frame_names, sensors
+        robot.name, robot.source.urdf.text, robot.layout.floating_base, robot.frame_names, sensors
     )
 
 

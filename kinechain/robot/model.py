@@ -41,6 +41,7 @@ from kinechain.layout.robot_layout import RobotLayout, build_layout
 from kinechain.layout.sampling import draw
 from kinechain.robot.jacobian import Jacobian, labelled_jacobian
 from kinechain.robot.registry import RobotEntry
+from kinechain.robot.source import RobotSource
 from kinechain.robot.state import RobotState, classify_base_pose, is_outer, state_of
 from kinechain.transform import Transform
 from kinechain.urdf.reader import UrdfRobot, read_urdf
@@ -58,7 +59,7 @@ __all__ = [
 ]
 
 #: Layout of a pickled Robot (see :meth:`Robot.__reduce__`).
-PICKLE_VERSION = 2
+PICKLE_VERSION = 3
 
 
 class Robot:
@@ -76,10 +77,9 @@ class Robot:
 
     Attributes:
         name: registry name, or the URDF robot name.
-        urdf: the validated URDF (:class:`kinechain.urdf.reader.UrdfRobot`).
-        entry: the registry entry, or ``None`` for a file or text.
-        package_dirs: directories ``package://`` URIs resolve against.
-        srdf: the SRDF read at load (:class:`kinechain.urdf.srdf.Srdf`), or ``None``.
+        source: where the robot came from (:class:`kinechain.robot.source.RobotSource`): the
+            validated description (``source.urdf``), the file format, the SRDF, the registry
+            entry and the ``package://`` directories.
         joints: :class:`JointInfo` of every moving joint by name (read-only): type, limits
             ``lower`` / ``upper`` [rad or m], mimic relation.
     """
@@ -94,12 +94,12 @@ class Robot:
         package_dirs: Sequence[Path] = (),
         srdf: Srdf | None = None,
         warnings: Sequence[str] = (),
+        source_format: str = "urdf",
     ) -> None:
-        self.urdf = urdf
         self.name = name
-        self.entry = entry
-        self.package_dirs = tuple(Path(p) for p in package_dirs)
-        self.srdf = srdf
+        self.source = RobotSource(
+            urdf, source_format, srdf, entry, tuple(Path(p) for p in package_dirs)
+        )
         self._extra_warnings = tuple(warnings)
         self._attach_lock = threading.Lock()  # serialises attach_sensor only
         floating = bool(floating_base)
@@ -335,7 +335,7 @@ class Robot:
         v = self._config.values(joints, check_limits=check_limits)
         J, poses = kernels.frame_jacobian(layout, v, frame, out, self._config.base_row(base_pose))
         if include_base:  # the base twist (v_b, w_b) in the root link's frame, then the joints
-            base = base_columns(poses, k, layout.index(self.urdf.root))
+            base = base_columns(poses, k, layout.index(self.source.urdf.root))
             if frame in layout.identity_frames:  # the base frame does not move with the base
                 base[:] = 0.0
             R = poses[ke, :3, :3].T  # R_out_base
@@ -505,16 +505,18 @@ class Robot:
         again. Sensor records pickle by value. The copy computes exactly what the
         original does.
         """
+        src = self.source
         state = {
             "version": PICKLE_VERSION,
-            "urdf": zlib.compress(self.urdf.text.encode("utf-8")),
-            "source": self.urdf.source,
-            "urdf_warnings": self.urdf.warnings,
+            "urdf": zlib.compress(src.urdf.text.encode("utf-8")),
+            "format": src.format,
+            "source": src.urdf.source,
+            "urdf_warnings": src.urdf.warnings,
             "name": self.name,
             "floating_base": self._layout.floating_base,
-            "package_dirs": tuple(str(p) for p in self.package_dirs),
-            "entry": self.entry,
-            "srdf": self.srdf,
+            "package_dirs": tuple(str(p) for p in src.package_dirs),
+            "entry": src.entry,
+            "srdf": src.srdf,
             "warnings": self._extra_warnings,
             "sensors": tuple(self._layout.sensors.values()),
             "class": type(self),  # by reference: Robot
@@ -548,6 +550,7 @@ def unpickle_robot(state: Mapping[str, Any]) -> Robot:
         package_dirs=[Path(p) for p in state["package_dirs"]],
         srdf=state["srdf"],
         warnings=state["warnings"],
+        source_format=state["format"],
     )
     for sensor in state["sensors"]:
         robot._publish(sensor)

@@ -298,7 +298,7 @@ def classify_base_pose(robot: Any, base_pose: Any) -> tuple[str, Transform]:
             f'to_frame="odom", from_frame="{robot.base_frame}"), got {type(base_pose).__name__}'
         )
     T = base_pose.to_unit("m")
-    root = robot.urdf.root
+    root = robot.source.urdf.root
     floating = robot.layout.floating_base
     if floating and T.to_frame == robot.base_frame and T.from_frame == root:
         return "floating", T

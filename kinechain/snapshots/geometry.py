@@ -66,7 +66,7 @@ def clear_cache() -> None:
 def _geometries(robot: Any, mode: str) -> list[tuple[str, Any]]:
     """``(link, UrdfGeometry)`` of every well-formed visual (or collision) of the URDF."""
     out = []
-    for link in robot.urdf.links:
+    for link in robot.source.urdf.links:
         for g in link.visuals if mode == "visual" else link.collisions:
             out.append((link.name, g))
     return out
@@ -87,13 +87,21 @@ def _key(robot: Any, mode: str, roots: mf.MeshRoots, located: dict[str, Any]) ->
         for ref, loc in sorted(located.items())
     )
     names = (robot.layout.model.nq, *robot.layout.model.names)
-    dirs = tuple(str(p) for p in robot.package_dirs)
-    return (robot.urdf.text, str(robot.urdf.source), dirs, roots.extra, names, mode, files)
+    dirs = tuple(str(p) for p in robot.source.package_dirs)
+    return (
+        robot.source.urdf.text,
+        str(robot.source.urdf.source),
+        dirs,
+        roots.extra,
+        names,
+        mode,
+        files,
+    )
 
 
 def _problems(robot: Any, mode: str, loaded: dict[str, Any]) -> tuple[Refused, ...]:
     """What each link's geometry does not embed, in URDF order."""
-    src = robot.urdf.source
+    src = robot.source.urdf.source
     out: list[Refused] = []
     for link, g in _geometries(robot, mode):
         m = loaded.get(g.filename) if g.kind == "mesh" else None
@@ -136,7 +144,7 @@ def load_geometry(robot: Any, mode: str, roots: mf.MeshRoots) -> RobotGeometry |
 
 def _pinocchio_geometry(robot: Any, mode: str, text: str) -> Any:
     gtype = pin.GeometryType.VISUAL if mode == "visual" else pin.GeometryType.COLLISION
-    dirs = [str(p) for p in robot.package_dirs]
+    dirs = [str(p) for p in robot.source.package_dirs]
     failure: Exception | None = None
     with captured_stderr() as err:
         try:
@@ -147,7 +155,7 @@ def _pinocchio_geometry(robot: Any, mode: str, text: str) -> Any:
     if failure is not None:
         detail = (err[0].strip() + " ") if err and err[0].strip() else ""
         raise RobotLoadError(
-            f"{robot.urdf.source}: Pinocchio cannot build the {mode} geometry: {detail}{failure}"
+            f"{robot.source.urdf.source}: Pinocchio cannot build the {mode} geometry: {detail}{failure}"
         ) from None
     return model
 
@@ -158,7 +166,7 @@ def _check_only_placeholders(robot: Any, model: Any, allowed: set[str]) -> None:
     for g in model.geometryObjects:
         if g.meshPath not in allowed and g.meshPath not in _PRIMITIVE_PATHS:
             raise KinechainError(
-                f'{robot.urdf.source}: geometry "{g.name}" names a mesh file kinechain did '
+                f'{robot.source.urdf.source}: geometry "{g.name}" names a mesh file kinechain did '
                 'not check; pass meshes="shapes" to draw the robot without mesh files'
             )
 
@@ -185,10 +193,10 @@ def _take_refused(robot: Any, model: Any, refused: dict[str, mf.Refusal]) -> lis
 def _pinocchio_text(robot: Any, stand_ins: dict[str, Any]) -> str:
     """The URDF text Pinocchio reads: placeholders for the meshes, dropped elements cut."""
     cut = {
-        "visual": frozenset(n for lk in robot.urdf.links for n in lk.dropped_visuals),
-        "collision": frozenset(n for lk in robot.urdf.links for n in lk.dropped_collisions),
+        "visual": frozenset(n for lk in robot.source.urdf.links for n in lk.dropped_visuals),
+        "collision": frozenset(n for lk in robot.source.urdf.links for n in lk.dropped_collisions),
     }
-    return urdf_with_placeholders(without_elements(robot.urdf.text, cut), stand_ins)
+    return urdf_with_placeholders(without_elements(robot.source.urdf.text, cut), stand_ins)
 
 
 def _record(robot: Any, mode: str, viz: Any, recorder: Recorder) -> None:
@@ -200,7 +208,7 @@ def _record(robot: Any, mode: str, viz: Any, recorder: Recorder) -> None:
             viz.loadViewerModel(rootNodeName=ROBOT_PATH.rsplit("/", 1)[1])
         except Exception as exc:  # Pinocchio's viewer raises anything (XML, I/O, Boost)
             raise KinechainError(
-                f"{robot.urdf.source}: cannot load the {mode} geometry for the snapshot: {exc}"
+                f"{robot.source.urdf.source}: cannot load the {mode} geometry for the snapshot: {exc}"
             ) from None
         finally:
             viz.checked = {}  # the bytes live on in the recorded commands only
@@ -208,7 +216,8 @@ def _record(robot: Any, mode: str, viz: Any, recorder: Recorder) -> None:
     problems = [p for p in problems if "geometry object" in p or "mesh" in p.lower()]
     if problems:
         raise KinechainError(
-            f"{robot.urdf.source}: the {mode} geometry cannot be drawn: " + "; ".join(problems)
+            f"{robot.source.urdf.source}: the {mode} geometry cannot be drawn: "
+            + "; ".join(problems)
         )
 
 

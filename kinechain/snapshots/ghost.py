@@ -21,7 +21,7 @@ def chain_to(robot: Any, frame: str, poses: Any) -> list[np.ndarray]:
     tree from the base frame to ``frame``, at ``poses`` (the robot's :class:`RobotState`)."""
     robot.layout.index(frame)  # FrameNotFoundError with suggestions
     sensors = robot.sensors
-    parent_of = {j.child: j.parent for j in robot.urdf.joints}
+    parent_of = {j.child: j.parent for j in robot.source.urdf.joints}
     names = [frame]
     node = sensors[frame].parent if frame in sensors else frame
     if frame in sensors:
@@ -29,7 +29,7 @@ def chain_to(robot: Any, frame: str, poses: Any) -> list[np.ndarray]:
     while node in parent_of:
         node = parent_of[node]
         names.append(node)
-    if robot.base_frame != robot.urdf.root and frame != robot.base_frame:
+    if robot.base_frame != robot.source.urdf.root and frame != robot.base_frame:
         names.append(robot.base_frame)
     names.reverse()  # base first
     chain = []

@@ -62,8 +62,8 @@ GENERIC_ROBOT_NAMES = frozenset({"", "physics", "plane", "robot", "model", "urdf
 def display_name(robot: Any) -> str:
     """The robot's name for people: ``robot.name``, or the URDF file's stem when the name is
     generic (``"physics"`` for pybullet's ``r2d2.urdf``) and differs from the stem."""
-    source = robot.urdf.source
-    if robot.entry is not None or source.startswith("<"):  # a registry name, or text
+    source = robot.source.urdf.source
+    if robot.source.entry is not None or source.startswith("<"):  # a registry name, or text
         return str(robot.name)
     stem = Path(source).name.split(".")[0]
     generic = robot.name.strip().lower() in GENERIC_ROBOT_NAMES

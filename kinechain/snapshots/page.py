@@ -209,7 +209,9 @@ def _request(state: Any, path: Any, **kw: Any) -> _Request:
     C = covariances(covariance, len(P))
     out = Path(os.fspath(path)).absolute()
     output_target(out)  # a directory, device, FIFO or socket is refused before any work
-    roots = robot_roots(robot.urdf.source, robot.package_dirs, check_roots(choice.mesh_roots))
+    roots = robot_roots(
+        robot.source.urdf.source, robot.source.package_dirs, check_roots(choice.mesh_roots)
+    )
     return _Request(robot, state, out, frames, sensors, P, G, C, meshes, roots, bool(choice.strict))
 
 
@@ -245,7 +247,7 @@ def _draw_robot(
     problems: list[Any] = list(geometry.problems) if geometry is not None else []
     boxes = list(geometry.stand_ins) if geometry is not None else []
     if req.meshes != "shapes":
-        dropped = dropped_elements(req.robot.urdf, req.meshes)
+        dropped = dropped_elements(req.robot.source.urdf, req.meshes)
         problems += dropped
         boxes += [d.box() for d in dropped]
     if req.strict and problems:

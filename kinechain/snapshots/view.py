@@ -52,7 +52,7 @@ def add_shapes(robot: Any, poses: Any, rec: Recorder, radius: float) -> None:
             sphere,
             translation(poses[link].translation),
         )
-    for j in robot.urdf.joints:
+    for j in robot.source.urdf.joints:
         a, b = poses[j.parent].translation, poses[j.child].translation
         n = float(np.linalg.norm(b - a))
         if n < _MIN_OFFSET_M:

@@ -332,7 +332,7 @@ def robot_named_configurations(
         robot.joint_names,
         {n: robot.joints[n].mimic for n in robot.layout.mimic_joint_names},
         limits=robot.layout.limits,
-        fixed_joints=[j.name for j in robot.urdf.joints if j.type == "fixed"],
+        fixed_joints=[j.name for j in robot.source.urdf.joints if j.type == "fixed"],
         robot_name=robot.name,
     )
 

@@ -18,7 +18,7 @@ largest entry of the difference per link, with the column and frame where it occ
 against :data:`~kinechain.verify.report.CHECK_JACOBIAN_TOLERANCE`.
 
 The robot is taken duck-typed (this module imports nothing of kinechain above the ground):
-it needs ``name``, ``dof``, ``joint_names``, ``link_names``, ``base_frame``, ``urdf``
+it needs ``name``, ``dof``, ``joint_names``, ``link_names``, ``base_frame``, ``source.urdf``
 (``.source``, ``.text``, ``.root``), ``layout`` (``floating_base``, ``sampling_bounds()``,
 ``reference_poses(q)``, ``reference_jacobian(q, frame, expressed_in, include_base)``,
 ``index(frame)``), ``values(None)`` (the neutral values), ``q(joints, base_pose=,
@@ -71,14 +71,14 @@ JacobianFunction = Callable[
 ]
 
 
-#: What :func:`check` reads of a robot (duck-typed), and of its ``urdf``.
+#: What :func:`check` reads of a robot (duck-typed), and of its ``source.urdf``.
 ROBOT_ATTRIBUTES = (
     "name",
     "dof",
     "joint_names",
     "link_names",
     "base_frame",
-    "urdf",
+    "source",
     "layout",
     "values",
     "q",
@@ -94,7 +94,8 @@ def check_robot(robot: Any, *needs: str) -> None:
     ConfigurationError naming what it lacks."""
     missing = [a for a in ROBOT_ATTRIBUTES + needs if not hasattr(robot, a)]
     if not missing:
-        missing = [f"urdf.{a}" for a in URDF_ATTRIBUTES if not hasattr(robot.urdf, a)]
+        urdf = getattr(robot.source, "urdf", None)
+        missing = [f"source.urdf.{a}" for a in URDF_ATTRIBUTES if not hasattr(urdf, a)]
     if missing:
         raise ConfigurationError(
             f'check(robot): robot must be a loaded robot, such as kinechain.load("panda"); '
@@ -141,8 +142,8 @@ def _checked_poses(got: Any, links: tuple[str, ...]) -> dict[str, np.ndarray]:
 def oracle_tree(robot: Any) -> oracle.OracleTree:
     """The oracle's own reading of the robot's URDF: the file itself where there is one
     (its own decoding of the declared encoding), else the robot's URDF text."""
-    source = robot.urdf.source
-    return oracle.parse(source if source != "<string>" else robot.urdf.text)
+    source = robot.source.urdf.source
+    return oracle.parse(source if source != "<string>" else robot.source.urdf.text)
 
 
 def configurations(robot: Any, samples: int, rng: np.random.Generator) -> list[np.ndarray]:
@@ -172,7 +173,9 @@ def _base_transform(robot: Any, base_pose: np.ndarray | None) -> Transform | Non
     """``T_base_root`` as the labelled transform a robot's ``base_pose=`` takes."""
     if base_pose is None:
         return None
-    return Transform.from_matrix(base_pose, to_frame=robot.base_frame, from_frame=robot.urdf.root)
+    return Transform.from_matrix(
+        base_pose, to_frame=robot.base_frame, from_frame=robot.source.urdf.root
+    )
 
 
 def robot_chain(robot: Any) -> Chain:

@@ -99,7 +99,7 @@ def test_every_robot_matches_fk_and_oracle(name: str) -> None:
     base = random_base(rng, N) if robot.layout.floating_base else None
     frames = list(robot.frame_names)
     results = {b: fk_batch(robot, Q, frames=frames, base_poses=base, backend=b) for b in BACKENDS}
-    tree = parse(robot.urdf.text)
+    tree = parse(robot.source.urdf.text)
     for i in range(N):
         T_base = None if base is None else as_matrix(base[i])
         expected = robot.fk(Q[i], base_pose=T_base).matrices
@@ -192,7 +192,7 @@ def test_floating_base_matrix_and_xyzquat(backend: str) -> None:
     Q = robot.random_configuration(5, seed=rng)
     b7 = random_base(rng, 5)
     b44 = np.array([as_matrix(b) for b in b7])
-    frames = [robot.base_frame, robot.urdf.root, robot.link_names[-1]]
+    frames = [robot.base_frame, robot.source.urdf.root, robot.link_names[-1]]
     Y7 = fk_batch(robot, Q, frames=frames, base_poses=b7, backend=backend)
     Y44 = fk_batch(robot, Q, frames=frames, base_poses=b44, backend=backend)
     assert pose_errors(Y7, Y44)[0] <= ATOL and pose_errors(Y7, Y44)[1] <= ATOL
@@ -204,7 +204,7 @@ def test_floating_base_matrix_and_xyzquat(backend: str) -> None:
     np.testing.assert_allclose(fk_batch(robot, Q, frames=frames, base_poses=b7s), Y7, atol=ATOL)
     # no base pose: identity
     np.testing.assert_allclose(
-        fk_batch(robot, Q, frames=[robot.urdf.root], backend=backend)[:, 0],
+        fk_batch(robot, Q, frames=[robot.source.urdf.root], backend=backend)[:, 0],
         np.broadcast_to(np.eye(4), (5, 4, 4)),
         atol=0,
     )
@@ -467,7 +467,7 @@ def test_long_chain_stays_orthogonal(backend: str) -> None:
     Q = robot.random_configuration(16, seed=rng)
     Y = fk_batch(robot, Q, backend=backend)
     assert drift(Y) <= constants.REPROJECT_THRESHOLD
-    tree = parse(robot.urdf.text)
+    tree = parse(robot.source.urdf.text)
     for i in (0, 15):
         assert max(pose_errors(Y[i], robot.fk(Q[i]).matrices)) <= ATOL
         oracle = tree.forward_kinematics(dict(zip(robot.joint_names, Q[i])))

@@ -88,7 +88,7 @@ def test_every_robot_matches_the_oracle(name: str) -> None:
     """Base frame, body frame and another link's frame, at a middle and the last link."""
     robot = robot_or_skip(name)
     Q, base = sample(robot, N, zlib.crc32(name.encode()))
-    tree = parse(robot.urdf.text)
+    tree = parse(robot.source.urdf.text)
     links = robot.link_names
     frame, other = links[-1], links[len(links) // 2]
     for expressed_in in (None, frame, other):
@@ -133,7 +133,7 @@ def test_mimic_columns_fold_multipliers() -> None:
     robot = robot_or_skip("parallel_gripper")
     Q, _ = sample(robot, 2, 7)
     J = jacobian_batch(robot, Q, "thumb")
-    text = robot.urdf.text
+    text = robot.source.urdf.text
     dropped = parse(text.replace('joint="knuckle_joint" multiplier="2"', 'joint="knuckle_joint"'))
     tree = parse(text)
     k = robot.joint_names.index("knuckle_joint")

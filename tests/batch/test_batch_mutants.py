@@ -25,5 +25,5 @@ def test_a_reflected_base_pose_is_refused(backend, row):
         fk_batch(robot, Q, base_poses=B, backend=backend)
     # a proper rotation of the same shape is accepted: the root link is at the base pose
     B[row, 1, 1] = -1.0  # diag(1, -1, -1): a half turn about x
-    out = fk_batch(robot, Q, frames=[robot.urdf.root], base_poses=B, backend=backend)
+    out = fk_batch(robot, Q, frames=[robot.source.urdf.root], base_poses=B, backend=backend)
     np.testing.assert_array_equal(out[row, 0], B[row])

@@ -89,7 +89,7 @@ def test_mimic_offsets_against_the_oracle(backend: str, n: int) -> None:
     (prismatic, unaligned revolute, continuous, unaligned prismatic). fk_batch matches the
     oracle; the oracle with the offsets dropped does not (the test sees an offset bug)."""
     robot = load("parallel_gripper")
-    text = robot.urdf.text
+    text = robot.source.urdf.text
     tree = parse(text)
     no_offsets = parse(text.replace('offset="', 'offset="0" dropped="'))
     Q = robot.random_configuration(n, seed=np.random.default_rng(23))

@@ -39,7 +39,7 @@ def test_robots_json_lists_the_registry(capsys):
     # the named states, against the SRDF text parsed here with ElementTree
     import xml.etree.ElementTree as ET
 
-    root = ET.parse(load("panda").srdf.source).getroot()
+    root = ET.parse(load("panda").source.srdf.source).getroot()
     expected = {
         gs.get("name"): {j.get("name"): float(j.get("value")) for j in gs.iter("joint")}
         for gs in root.iter("group_state")
@@ -85,7 +85,7 @@ def test_fk_continuous_joint_takes_plain_angles(capsys):
 
 def test_fk_frames_option_and_urdf_path(capsys):
     robot = load("three_link_arm")
-    out = run_json(capsys, ["fk", str(robot.entry.urdf), "--frames", "gripper", "--json"])
+    out = run_json(capsys, ["fk", str(robot.source.entry.urdf), "--frames", "gripper", "--json"])
     assert list(out["frames"]) == ["gripper"] and out["robot"] == "three_link_arm"
 
 

@@ -194,7 +194,7 @@ def test_project_with_camera_info_matches_opencv(capsys, tmp_path):
 def _srdf_states(robot_name: str) -> dict[str, dict[str, float]]:
     from kinechain.loading import load
 
-    root = ET.parse(load(robot_name).srdf.source).getroot()
+    root = ET.parse(load(robot_name).source.srdf.source).getroot()
     return {
         gs.get("name"): {j.get("name"): float(j.get("value")) for j in gs.iter("joint")}
         for gs in root.iter("group_state")

@@ -23,7 +23,7 @@ from kinechain.verify import oracle
 PANDA = load("panda")
 #: Panda's joint values in joint_names order [rad, rad, ..., m (the finger)].
 PANDA_Q = (0.3, -0.4, 0.2, -1.9, 0.1, 1.6, 0.5, 0.02)
-PANDA_SRDF = PANDA.srdf.source
+PANDA_SRDF = PANDA.source.srdf.source
 
 
 def _srdf_default() -> dict[str, float]:

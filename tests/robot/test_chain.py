@@ -72,7 +72,7 @@ def test_transform_and_fk_match_the_oracle():
     """Both Pinocchio paths (frame placements for ``transform``, every frame for ``fk``)
     against the independent oracle's 4x4 products, at a random configuration."""
     j = PANDA.random_configuration(seed=5)
-    tree = oracle.parse(PANDA.urdf.text)
+    tree = oracle.parse(PANDA.source.urdf.text)
     expected = tree.forward_kinematics(j)  # {link: T_link0_link}, the mimic finger derived
     poses = PANDA.fk(j)
     for link in PANDA.link_names:

@@ -209,7 +209,7 @@ def test_floating_base_columns_are_the_root_link_twist():
 @pytest.mark.parametrize("name", ["panda", "solo12"])
 def test_matches_the_oracle_at_random_configurations(name):
     robot = load(name)
-    tree = oracle.parse(robot.urdf.text)
+    tree = oracle.parse(robot.source.urdf.text)
     rng = np.random.default_rng(16)
     floating = robot.layout.floating_base
     worst = 0.0

@@ -45,17 +45,17 @@ def test_package_dirs_find_the_meshes_of_a_plain_urdf(tmp_path, form):
     share = tmp_path / "share"
     given = [share] if form == "sequence" else {"meshpkg": share / "meshpkg"}
     robot = kc.load(urdf, package_dirs=given)
-    assert robot.package_dirs == (share, urdf.parent)  # the caller's, then the URDF's folder
-    found = resolve_mesh(MESH, urdf_dir=urdf.parent, package_dirs=robot.package_dirs)
+    assert robot.source.package_dirs == (share, urdf.parent)  # the caller's, then the URDF's folder
+    found = resolve_mesh(MESH, urdf_dir=urdf.parent, package_dirs=robot.source.package_dirs)
     assert found == stl
     # the snapshot embeds the real file: strict=True refuses any stand-in
     snap = snapshot(robot, tmp_path / "arm.html", meshes=Meshes(strict=True))
     assert snap.warnings == ()
     # without package_dirs the mesh is not found, and only a stand-in could be drawn
     alone = kc.load(urdf)
-    assert alone.package_dirs == (urdf.parent,)
+    assert alone.source.package_dirs == (urdf.parent,)
     with pytest.raises(kc.MeshNotFoundError, match="package directories: "):
-        resolve_mesh(MESH, urdf_dir=urdf.parent, package_dirs=alone.package_dirs)
+        resolve_mesh(MESH, urdf_dir=urdf.parent, package_dirs=alone.source.package_dirs)
 
 
 SRDF = """<robot name="arm"><group_state name="home" group="all">

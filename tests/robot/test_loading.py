@@ -67,7 +67,7 @@ def test_talos_half_sitting_from_load_matches_the_srdf_text():
     }
     assert len(expected) == 30 and expected["leg_left_4_joint"] == 0.859395
     assert dict(robot.named_configurations["half_sitting"]) == expected
-    assert robot.srdf is not None and "half_sitting" in robot.srdf.state_names
+    assert robot.source.srdf is not None and "half_sitting" in robot.source.srdf.state_names
     want = robot.values(expected)
     np.testing.assert_array_equal(robot.values("half_sitting"), want)
     assert np.array_equal(robot.fk("half_sitting").matrices, robot.fk(expected).matrices)
@@ -102,12 +102,12 @@ def test_an_explicit_srdf_is_read_and_its_errors_raise(tmp_path):
 def test_an_srdf_found_beside_the_urdf_is_read_and_a_broken_one_is_a_warning(tmp_path):
     urdf = tmp_path / "two.urdf"
     urdf.write_text(TWO.format(name="two"))
-    assert load(urdf).named_configurations == {} and load(urdf).srdf is None
+    assert load(urdf).named_configurations == {} and load(urdf).source.srdf is None
     (tmp_path / "two.srdf").write_text(SRDF.format(name="two", state="ready"))
     assert list(load(urdf).named_configurations) == ["ready"]
     (tmp_path / "two.srdf").write_text("<robot name='two'><group_state name=")
     robot = load(urdf)
-    assert robot.named_configurations == {} and robot.srdf is None
+    assert robot.named_configurations == {} and robot.source.srdf is None
     (warning,) = robot.warnings
     assert warning.startswith(f"{tmp_path / 'two.srdf'}: SRDF not read (")
     assert warning.endswith("named configurations unavailable") and "\n" not in warning
@@ -149,7 +149,7 @@ def test_a_xacro_file_loads_with_args_and_package_dirs_and_passes_check():
     # defaults (no xacro_args): the suffix alone asks for expansion
     plain = kc.load(DEMO, package_dirs=PKGS)
     assert plain.link_names == ("base_link", "upper_arm", "forearm", "tool")
-    assert any(str(DEMO_PKG.parent) == str(p) for p in plain.package_dirs)
+    assert any(str(DEMO_PKG.parent) == str(p) for p in plain.source.package_dirs)
 
 
 def test_xacro_warnings_reach_robot_warnings():

@@ -198,7 +198,10 @@ def test_floating_base_talos_with_a_base_pose():
     robot = load("talos")
     assert robot.layout.floating_base and robot.base_frame == "world"
     T_world_base = Transform.from_xyz_rpy(
-        [1.0, -2.0, 0.9], [0.0, 0.0, math.pi / 2], to_frame="world", from_frame=robot.urdf.root
+        [1.0, -2.0, 0.9],
+        [0.0, 0.0, math.pi / 2],
+        to_frame="world",
+        from_frame=robot.source.urdf.root,
     )
     at_origin = robot.fk()
     moved = robot.fk(base_pose=T_world_base)

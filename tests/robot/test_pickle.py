@@ -61,8 +61,8 @@ def _same_robot(a: Robot, b: Robot, seed: int) -> None:
         a.base_frame,
     )
     assert b.joint_names == a.joint_names and b.frame_names == a.frame_names
-    assert b.entry == a.entry and b.package_dirs == a.package_dirs
-    assert b.urdf.source == a.urdf.source and b.urdf.text == a.urdf.text
+    assert b.source.entry == a.source.entry and b.source.package_dirs == a.source.package_dirs
+    assert b.source.urdf.source == a.source.urdf.source and b.source.urdf.text == a.source.urdf.text
     assert list(b.sensors) == list(a.sensors)
     for name, s in a.sensors.items():
         t = b.sensors[name]
@@ -110,17 +110,19 @@ def test_floating_base_and_file_robots_round_trip(tmp_path, copier):
     q = solo.random_configuration(np.random.default_rng(4))
     assert np.array_equal(twin.fk(q, base_pose=B).matrices, solo.fk(q, base_pose=B).matrices)
     path = tmp_path / "panda_copy.urdf"
-    path.write_text(load("panda").urdf.text)
+    path.write_text(load("panda").source.urdf.text)
     from_file = load(path)
     twin = copier(from_file)
     _same_robot(from_file, twin, seed=5)
-    assert twin.urdf.source == str(path) and twin.package_dirs == (tmp_path.resolve(),)
+    assert twin.source.urdf.source == str(path) and twin.source.package_dirs == (
+        tmp_path.resolve(),
+    )
 
 
 def test_a_pickled_panda_is_its_compressed_urdf_not_pinocchio():
     panda = load("panda")
     size = len(pickle.dumps(panda, protocol=pickle.HIGHEST_PROTOCOL))
-    text = len(panda.urdf.text.encode())
+    text = len(panda.source.urdf.text.encode())
     print(f"pickled Panda Robot: {size} bytes (URDF text {text} bytes)")
     assert size < PANDA_PICKLE_MAX_BYTES and size < text
 

@@ -24,7 +24,7 @@ def test_poses_and_lookups_match_the_oracle(panda):
     v = panda.random_configuration(1, seed=np.random.default_rng(19))[0]
     state = panda.at(v)
     assert isinstance(state, RobotState)
-    links = oracle.parse(panda.urdf.text).forward_kinematics(dict(zip(panda.joint_names, v)))
+    links = oracle.parse(panda.source.urdf.text).forward_kinematics(dict(zip(panda.joint_names, v)))
     for link in panda.link_names:
         T = state[link]
         assert (T.to_frame, T.from_frame, T.unit) == ("panda_link0", link, "m")
@@ -51,7 +51,7 @@ def test_floating_base_state():
     assert state.base_frame == "world"
     assert state["base_link"].allclose(B, 1e-12)
     assert state["world"].allclose(Transform.identity("world"), 0.0)
-    root = oracle.parse(solo.urdf.text).forward_kinematics(
+    root = oracle.parse(solo.source.urdf.text).forward_kinematics(
         dict(zip(solo.joint_names, v)), root_pose=B.matrix
     )
     np.testing.assert_allclose(state["FL_FOOT"].matrix, root["FL_FOOT"], atol=ORACLE_ATOL)

@@ -35,7 +35,7 @@ CALLS_PER_KIND = 1250  # x 8 kinds of call (4 robots x fk / transform / resolve)
 def _base_pose(robot: Robot, rng: np.random.Generator) -> Transform:
     R = Rotation.random(random_state=rng).as_matrix()
     return Transform(
-        R, rng.uniform(-2, 2, 3), to_frame=robot.base_frame, from_frame=robot.urdf.root
+        R, rng.uniform(-2, 2, 3), to_frame=robot.base_frame, from_frame=robot.source.urdf.root
     )
 
 

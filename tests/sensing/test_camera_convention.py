@@ -45,7 +45,9 @@ def point_in_optical_frame() -> np.ndarray:
 
 
 def T_world_camera_link(robot) -> np.ndarray:
-    return oracle.forward_kinematics(robot.entry.urdf, dict(robot.at().joints))["camera_link"]
+    return oracle.forward_kinematics(robot.source.entry.urdf, dict(robot.at().joints))[
+        "camera_link"
+    ]
 
 
 def expected_world(robot, R_link_camera: np.ndarray) -> np.ndarray:
@@ -235,7 +237,7 @@ def test_the_worked_example_camera_reads_camera_info_without_a_warning(arm, caps
     assert out.err == ""
     # by hand: the base -> wrist -> camera chain at the neutral pose is a pure translation
     # with identity rotations (tests/conftest.py), so the point is the optical point moved
-    T = oracle.forward_kinematics(arm.entry.urdf, dict(arm.at().joints))["camera"]
+    T = oracle.forward_kinematics(arm.source.entry.urdf, dict(arm.at().joints))["camera"]
     np.testing.assert_allclose(T[:3, :3], np.eye(3), atol=1e-15)
     want = point_in_optical_frame() + T[:3, 3]
     np.testing.assert_allclose(json.loads(out.out)["points"], [want], rtol=0, atol=1e-12)

@@ -35,7 +35,7 @@ def rel(C_mc: np.ndarray, C: np.ndarray) -> float:
 
 def oracle_samples(robot, joints, sensor, p, sigma, n, rng, root_pose=None, outer=None):
     """Points ``p`` (sensor frame) through the oracle's chain with N(0, sigma^2) on every joint."""
-    tree = oracle.parse(robot.entry.urdf)
+    tree = oracle.parse(robot.source.entry.urdf)
     s = robot.sensors[sensor]
     T_ps = np.array(s.T_parent_sensor.matrix)
     names = robot.joint_names
@@ -77,7 +77,7 @@ def test_floating_base_pose_and_a_target_beyond_the_base():
     p = np.array([0.05, -0.02, 0.6])
     # without a buffer: the point itself, against the oracle with that root pose
     res = kinechain.resolve(robot.at(PANDA_JOINTS, base_pose=T_w_root), p, sensor="hand_camera")
-    links = oracle.parse(robot.entry.urdf).forward_kinematics(
+    links = oracle.parse(robot.source.entry.urdf).forward_kinematics(
         PANDA_JOINTS, root_pose=np.array(T_w_root.matrix)
     )
     T = links["panda_hand"] @ np.array(robot.sensors["hand_camera"].T_parent_sensor.matrix)
@@ -87,7 +87,7 @@ def test_floating_base_pose_and_a_target_beyond_the_base():
     for target in ("world", "panda_link3"):
         r = kinechain.resolve(robot.at(PANDA_JOINTS, base_pose=T_w_root), p, sensor="hand_camera", target=target, noise=kinechain.Noise(joint_sigma=0.003))  # fmt: skip
         rng = np.random.default_rng(5)
-        tree = oracle.parse(robot.entry.urdf)
+        tree = oracle.parse(robot.source.entry.urdf)
         names = robot.joint_names
         base = np.array([PANDA_JOINTS[k] for k in names])
         T_ps = np.array(robot.sensors["hand_camera"].T_parent_sensor.matrix)
@@ -149,7 +149,7 @@ def test_resolve_batch_uses_its_base_poses():
     )
     p = rng.uniform(-0.3, 0.3, (n, 3)) + [0, 0, 0.5]
     res = kinechain.resolve(kinechain.states(robot, Q, base_poses=poses), p, sensor="hand_camera")
-    tree = oracle.parse(robot.entry.urdf)
+    tree = oracle.parse(robot.source.entry.urdf)
     T_ps = np.array(robot.sensors["hand_camera"].T_parent_sensor.matrix)
     for i in range(n):
         T = tree.forward_kinematics(dict(zip(names, Q[i])), root_pose=poses[i])["panda_hand"] @ T_ps
@@ -172,7 +172,7 @@ def test_pixel_noise_goes_through_the_undistortion_jacobian(panda):
     UV = uv + rng.normal(0.0, sp, (n, 2))
     Z = depth + rng.normal(0.0, sd, n)
     P = cam.back_project(UV, Z)  # the exact (nonlinear) map, checked against OpenCV elsewhere
-    T = oracle.forward_kinematics(panda.entry.urdf, PANDA_JOINTS)["panda_hand"] @ np.array(
+    T = oracle.forward_kinematics(panda.source.entry.urdf, PANDA_JOINTS)["panda_hand"] @ np.array(
         panda.sensors["hand_camera"].T_parent_sensor.matrix
     )
     C_mc = np.cov((P @ T[:3, :3].T).T)

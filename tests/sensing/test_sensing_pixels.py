@@ -57,7 +57,7 @@ def attach(robot, model: str) -> str:
 
 
 def oracle_T_base_cam(robot) -> np.ndarray:
-    return oracle.forward_kinematics(robot.entry.urdf, JOINTS)["panda_hand"] @ T_HAND_CAM
+    return oracle.forward_kinematics(robot.source.entry.urdf, JOINTS)["panda_hand"] @ T_HAND_CAM
 
 
 def cv2_pixels(cam: CameraIntrinsics, P: np.ndarray) -> np.ndarray:

@@ -36,7 +36,7 @@ R_BODY_OPTICAL_BY_HAND = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0
 
 def _oracle_T_world_optical(robot, joints):
     """T_world_wrist_camera from the oracle chain @ the hand-written optical mount."""
-    links = oracle.forward_kinematics(robot.entry.urdf, joints)
+    links = oracle.forward_kinematics(robot.source.entry.urdf, joints)
     T_link_optical = np.eye(4)
     T_link_optical[:3, :3] = R_BODY_OPTICAL_BY_HAND  # sensors.json: xyz 0, rpy 0, optical
     return links["camera_link"] @ T_link_optical
@@ -391,7 +391,7 @@ def test_optical_frame_convention(ur5):
         np.testing.assert_allclose(R_opt[:, 0], -R_body[:, 1], atol=1e-12)  # x right = -y
         np.testing.assert_allclose(R_opt[:, 1], -R_body[:, 2], atol=1e-12)  # y down = -z
         # and against the oracle's camera_link: the optical axis is its x axis
-        links = oracle.forward_kinematics(ur5.entry.urdf, joints)
+        links = oracle.forward_kinematics(ur5.source.entry.urdf, joints)
         np.testing.assert_allclose(R_opt[:, 2], links["camera_link"][:3, 0], atol=1e-12)
         # a point 1 m straight ahead of the camera lies 1 m along camera_link's x axis
         res = kinechain.resolve(ur5.at(joints), [0.0, 0.0, 1.0], sensor="wrist_camera")

@@ -93,7 +93,7 @@ def test_stale_lookup_65_ms(arm):
 
     # ground truth: the oracle's T_base_camera (wrist_camera sits on camera with
     # identity placement) and the base where it really was at t_det
-    T_base_cam = oracle.forward_kinematics(arm.entry.urdf, {"wrist_joint": 0.0})["camera"]
+    T_base_cam = oracle.forward_kinematics(arm.source.entry.urdf, {"wrist_joint": 0.0})["camera"]
     truth = _h(np.eye(3), [v * t_det, 0, 0]) @ T_base_cam @ np.array([*p_cam, 1.0])
     np.testing.assert_allclose(truth[:3], [0.80 + 0.3 * t_det, 0.10, 1.45], atol=1e-15)
 
@@ -119,7 +119,7 @@ def test_moving_joint_and_turning_base_match_ground_truth(arm):
     for k in range(31):  # 30 Hz
         t = k / 30
         buf.add(t, {"wrist_joint": 0.4 * t}, base_pose=_pose(_rz(0.2 * t), [0.3 * t, 0, 0]))
-    tree = oracle.parse(arm.entry.urdf)
+    tree = oracle.parse(arm.source.entry.urdf)
     for t_det in (0.0, 0.123, 0.5, 0.935, 1.0):
         T_b_c = tree.forward_kinematics({"wrist_joint": 0.4 * t_det})["camera"]
         truth = _h(_rz(0.2 * t_det), [0.3 * t_det, 0, 0]) @ T_b_c @ [0.3, 0.1, 0.2, 1.0]
@@ -338,7 +338,7 @@ def test_per_point_stamps_ur5_against_the_oracle(ur5):
     res = kinechain.resolve(buf.at(stamps), p, sensor="wrist_camera", target="odom")
     assert res.points.shape == (n, 3) and res.trusted and res.transform is None
     assert res.transforms.shape[0] == n - 50  # rows 0..50 share one stamp
-    tree = oracle.parse(ur5.entry.urdf)
+    tree = oracle.parse(ur5.source.entry.urdf)
     T_link_opt = np.eye(4)
     T_link_opt[:3, :3] = [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]  # optical mount, by hand
     for i in rng.choice(n, size=200, replace=False):

@@ -77,7 +77,7 @@ def numbers(text: str | None, default: str) -> list[float]:
 def expected_mesh_poses(robot, joints, tag: str) -> dict[str, np.ndarray]:
     """Scene path -> ``T_base_link T_link_shape diag(scale, 1)`` for every ``<tag>``
     (Pinocchio's geometry names: ``LINK_k``, k counting the link's ``<tag>`` elements)."""
-    root = ET.fromstring(Path(robot.urdf.source).read_text())
+    root = ET.fromstring(Path(robot.source.urdf.source).read_text())
     poses = robot.fk(joints)
     out = {}
     for link in root.findall("link"):
@@ -288,7 +288,7 @@ def racecar(tmp_path):
 
 
 def test_malformed_visual_is_a_stand_in_a_warning_and_a_legend_entry(racecar, tmp_path):
-    assert racecar.urdf.links[0].dropped_visuals == (4,)
+    assert racecar.source.urdf.links[0].dropped_visuals == (4,)
     with pytest.warns(kinechain.KinechainWarning) as issued:
         snap = snapshot(racecar.at({"axle": 0.4}), tmp_path / "r.html")
     assert len(snap.warnings) == 1
@@ -297,7 +297,7 @@ def test_malformed_visual_is_a_stand_in_a_warning_and_a_legend_entry(racecar, tm
     page_warnings = [x for x in issued if "malformed <visual>" in str(x.message)]
     assert [str(x.message) for x in page_warnings] == [w]
     assert page_warnings[0].filename == __file__
-    assert w.startswith(f'{racecar.urdf.source}:4: link "base": malformed <visual>')
+    assert w.startswith(f'{racecar.source.urdf.source}:4: link "base": malformed <visual>')
     assert 'scale="1 1 1 1"' in w and "stand-in box" in w and "\n" not in w
     cmds = commands(snap.path)
     boxes = [c["path"] for c in cmds if c["type"] == "set_object" and "/stand_ins/" in c["path"]]
@@ -340,7 +340,9 @@ def test_malformed_visual_strict_refuses_naming_the_line(racecar, tmp_path):
         snapshot(racecar, tmp_path / "r.html", meshes=Meshes(strict=True))
     msg = str(info.value)
     assert (
-        f"{racecar.urdf.source}:4" in msg and 'link "base"' in msg and "malformed <visual>" in msg
+        f"{racecar.source.urdf.source}:4" in msg
+        and 'link "base"' in msg
+        and "malformed <visual>" in msg
     )
     assert "strict=False" in msg and 'meshes="shapes"' in msg and "\n" not in msg
     assert not (tmp_path / "r.html").exists()

@@ -175,7 +175,7 @@ def test_page_is_self_contained(panda, tmp_path, meshes):
         if meshes == "shapes"
         else [
             g.kind
-            for lk in panda.urdf.links
+            for lk in panda.source.urdf.links
             for g in (lk.visuals if meshes == "visual" else lk.collisions)
         ]
     )
@@ -367,7 +367,7 @@ def test_scene_holds_frames_sensors_points_at_fk(ur5, tmp_path):
     np.testing.assert_allclose(tf["/meshcat/points/ghost/0"][:3, 3], ghost, atol=1e-12)
     # the robot's meshes are placed at the configuration: one per collision geometry
     robot_meshes = objects(cmds, "/meshcat/robot/")
-    assert len(robot_meshes) == sum(len(lk.collisions) for lk in ur5.urdf.links)
+    assert len(robot_meshes) == sum(len(lk.collisions) for lk in ur5.source.urdf.links)
     f = facts(page)
     assert f["joints"] == pytest.approx(UR5_JOINTS)
     np.testing.assert_allclose(f["frames"]["tool0"], poses["tool0"].matrix, atol=1e-12)

@@ -32,7 +32,7 @@ Known bugs outside ``kinechain/urdf.py`` are kept out of the inputs unless
 * ``load()`` of a non-XML string with a path component over 255 bytes raises
   ``OSError``: text mutations never touch the first character;
 * ``check()`` of a robot read from a Latin-1 or UTF-16 file fails (the oracle gets
-  ``robot.urdf.text`` and encodes it as UTF-8 despite its declaration):
+  ``robot.source.urdf.text`` and encodes it as UTF-8 despite its declaration):
   :func:`run_case` compares against the oracle on the file and skips ``check()``.
 
 Bugs fuzzing found in ``kinechain/urdf.py`` are fixed there and pinned below
@@ -1097,7 +1097,7 @@ def run_case(
 
     With ``encoding`` the text is written to a file in that encoding and loaded by path;
     the oracle then reads the same file. (Known bug: ``check()`` hands the oracle
-    ``robot.urdf.text``, whose declaration still names the file's encoding, and fails on
+    ``robot.source.urdf.text``, whose declaration still names the file's encoding, and fails on
     non-ASCII names of a Latin-1 file; it is not run there unless ``known_bugs``.)
     """
     data = encode_urdf(text, encoding) if encoding else None
@@ -1290,7 +1290,11 @@ def test_limits_themselves_still_load() -> None:
     assert len(read_urdf(_chain(MAX_DOF, "continuous")).joints) == MAX_DOF  # (1.1 GB to load)
     # a <limit> on a fixed joint is not checked before URDF 1.2 (nor by urdfdom)
     assert load(V12_FIXED_LIMIT.replace(' version="1.2"', "")).dof == 0
-    assert load(_two_links('<axis xyz="1e150 0 0"/>' + _LIM)).urdf.joints[0].axis == (1, 0, 0)
+    assert load(_two_links('<axis xyz="1e150 0 0"/>' + _LIM)).source.urdf.joints[0].axis == (
+        1,
+        0,
+        0,
+    )
     nested = "<robot name='r'><link name='a'/>" + "<g>" * 254 + "</g>" * 254 + "</robot>"
     assert load(nested).link_names == ("a",)
     ok = _two_links('<origin xyz=" 1  0 0 " rpy="&#9;0 0 0"/>' + _LIM, robot_attrs=' version="1.0"')
@@ -1352,7 +1356,7 @@ def test_generators_cover_both_outcomes_and_every_joint_type() -> None:
         key = "loaded" if out.loaded else str(out.error)
         outcomes[key] = outcomes.get(key, 0) + 1
         if out.loaded:
-            types |= {j.type for j in load(text).urdf.joints}
+            types |= {j.type for j in load(text).source.urdf.joints}
     assert outcomes.get("loaded", 0) >= 30, outcomes
     assert outcomes.get("URDFError", 0) >= 30, outcomes
     assert types >= {"fixed", "revolute", "continuous", "prismatic"}, types

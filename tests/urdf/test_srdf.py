@@ -115,7 +115,7 @@ def test_every_registry_state_validates_or_warns():
 
 def test_kinova_arm_up_is_outside_its_limits_a_warning_not_a_clamp():
     robot = kc.load("kinova")
-    srdf = read_srdf(find_srdf(robot.entry.urdf))
+    srdf = read_srdf(find_srdf(robot.source.entry.urdf))
     confs, warnings = named_configurations(srdf, robot.joint_names, limits=robot.layout.limits)
     assert confs["arm_up"]["j2s6s200_joint_3"] == -1.5707  # kept as written
     (w,) = warnings
@@ -163,7 +163,7 @@ def test_talos_half_sitting_matches_the_srdf_text():
     expected = {j: float(v) for j, v in pairs if j != "root_joint"}
     assert expected["leg_left_4_joint"] == 0.859395  # spot-check the regex itself
     robot = kc.load("talos")
-    srdf = read_srdf(find_srdf(robot.entry.urdf))
+    srdf = read_srdf(find_srdf(robot.source.entry.urdf))
     confs, warnings = robot_named_configurations(robot, srdf)
     assert warnings == ()
     assert confs["half_sitting"] == expected

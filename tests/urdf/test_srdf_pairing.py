@@ -115,14 +115,14 @@ def test_a_state_naming_mostly_unknown_joints_is_left_out():
 def test_romeo_laas_small_is_not_paired_with_romeos_srdf():
     romeo_srdf = erd_robots_dir() / "romeo_description" / "srdf" / "romeo.srdf"
     robot = kc.load("romeo_laas_small")
-    assert robot.srdf is None and dict(robot.named_configurations) == {}
+    assert robot.source.srdf is None and dict(robot.named_configurations) == {}
     assert (
         f"{romeo_srdf}: SRDF not used: none of its 1 states fits the joints of RomeoH37 "
         "(an SRDF for another robot, found by its file name); named configurations unavailable"
     ) in robot.warnings
     # the same SRDF asked for explicitly is read, and its one state is left out, saying why
     asked = kc.load(get_entry("romeo_laas_small").urdf, srdf=romeo_srdf)
-    assert asked.srdf is not None and dict(asked.named_configurations) == {}
+    assert asked.source.srdf is not None and dict(asked.named_configurations) == {}
     assert asked.warnings[-1].endswith(
         'state "half_sitting" names mostly joints that RomeoH37 does not have (60 of its 61) '
         "and sets only 1 of its 33 joints, so it is left out (is the SRDF for another robot?)"
@@ -142,7 +142,7 @@ def test_an_srdf_found_by_file_name_that_fits_no_joint_is_not_paired(tmp_path):
     srdf.parent.mkdir()
     srdf.write_text(_srdf({"s": {"x1": "0", "x2": "0"}, "t": {"y": "1"}}))
     robot = kc.load(urdf)
-    assert robot.srdf is None
+    assert robot.source.srdf is None
     assert robot.warnings == (
         f"{srdf}: SRDF not used: none of its 2 states fits the joints of four (an SRDF for "
         "another robot, found by its file name); named configurations unavailable",

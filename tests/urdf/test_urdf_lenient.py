@@ -57,7 +57,7 @@ def agree(text: str | pathlib.Path, joints: dict[str, float]) -> dict[str, np.nd
     robot = kc.load(text)
     poses = robot.fk(joints)
     by_oracle = oracle.parse(text).forward_kinematics(joints)
-    assert set(by_oracle) == set(robot.urdf.link_names)
+    assert set(by_oracle) == set(robot.source.urdf.link_names)
     for link, T in by_oracle.items():
         np.testing.assert_allclose(poses[link].matrix, T, atol=ATOL, err_msg=link)
     return by_oracle

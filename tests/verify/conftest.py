@@ -33,7 +33,7 @@ def pinocchio_jacobian(
     pin = pytest.importorskip("pinocchio")
     model = robot.layout.model
     data = model.createData()
-    tree = parse(robot.urdf.text)
+    tree = parse(robot.source.urdf.text)
     followers: dict[str, list[tuple[str, float]]] = {}
     for joint in tree.joints:
         if joint.mimic is not None:  # no mimic chains in the robots tested here
@@ -52,7 +52,7 @@ def pinocchio_jacobian(
         bp = None
         if base_pose is not None:
             bp = Transform.from_matrix(
-                base_pose, to_frame=robot.base_frame, from_frame=robot.urdf.root
+                base_pose, to_frame=robot.base_frame, from_frame=robot.source.urdf.root
             )
         q = robot.q(joints, base_pose=bp, check_limits=False)
         body = expressed_in is not None

@@ -59,14 +59,14 @@ def _R(axis, angle):
 
 def buggy_chain(robot, *, swap=(), mm_joint=None, rpy_xyz_order=False, ignore_mimic_offset=False):
     """A small hand-written FK from the URDF with one deliberate bug switched on."""
-    joints = {j.child: j for j in robot.urdf.joints}
+    joints = {j.child: j for j in robot.source.urdf.joints}
 
     def chain(values, base_pose):
         v = dict(values)
         if swap:
             a, b = swap
             v[a], v[b] = v[b], v[a]
-        out = {robot.urdf.root: np.eye(4) if base_pose is None else base_pose}
+        out = {robot.source.urdf.root: np.eye(4) if base_pose is None else base_pose}
         for link in robot.link_names[1:]:
             j = joints[link]
             roll, pitch, yaw = j.rpy

@@ -207,7 +207,7 @@ def test_robot_and_oracle_jacobians_match_central_differences(name):
         base[:3, :3] = Rotation.random(random_state=rng).as_matrix()
         base[:3, 3] = (0.3, -0.2, 0.5)
     bp = (
-        Transform.from_matrix(base, to_frame=robot.base_frame, from_frame=robot.urdf.root)
+        Transform.from_matrix(base, to_frame=robot.base_frame, from_frame=robot.source.urdf.root)
         if base is not None
         else None
     )
@@ -232,7 +232,7 @@ def test_an_oracle_with_other_joints_is_refused(monkeypatch):
     from kinechain.errors import ConfigurationError
     from kinechain.verify.oracle import parse
 
-    panda = parse(load("panda").urdf.text)
+    panda = parse(load("panda").source.urdf.text)
     monkeypatch.setattr(check_module, "oracle_tree", lambda robot: panda)
     with pytest.raises(ConfigurationError, match=r"ur5: the oracle's Jacobian columns \[.*"):
         check(load("ur5"), samples=0, jacobians=True)
