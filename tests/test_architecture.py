@@ -438,7 +438,7 @@ ROBOT_MEMBERS = {
     "name", "source", "layout", "base_frame", "joint_names",
     "link_names", "frame_names", "dof", "joints", "sensors", "named_configurations",
     "warnings", "values", "q", "at", "fk", "transform", "jacobian", "fk_batch",
-    "jacobian_batch", "attach_sensor", "random_configuration",
+    "jacobian_batch", "attach_sensor", "random_configuration", "warm_up",
 }  # fmt: skip
 
 

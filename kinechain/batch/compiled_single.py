@@ -24,6 +24,7 @@ import numpy as np
 import kinechain.batch.plan as plan_module
 from kinechain.batch.checks import bounds
 from kinechain.batch.fk import SMALL_N, fk_batch
+from kinechain.batch.jacobian import jacobian_batch
 from kinechain.batch.kernels_small import (
     SmallProgram,
     fk_small,
@@ -164,6 +165,11 @@ class CompiledSingle(SingleKernels):
         #: (layout, frames key, packed program, dof, frames, one row's output shape) of the
         #: last small batch served
         self._batch_last: tuple[Any, ...] = (_dead, None, None, -1, 0, (), -1)
+
+    def warm_up(self, layout: RobotLayout) -> float:
+        """Compile (or load from numba's cache) every kernel ``layout``'s queries use, now:
+        :func:`compile_kernels`; the seconds it took [s]."""
+        return compile_kernels(layout)
 
     def _program(self, layout: RobotLayout) -> SingleProgram | None:
         """``layout``'s program (the memo's when it is still the one to use)."""
@@ -378,10 +384,10 @@ def _items_entry(dof: int) -> None:
 
 def compile_kernels(layout: RobotLayout) -> float:
     """Compile (or load from numba's cache) every single-query kernel now, with the entry
-    for dicts of ``layout``'s dof, and ``fk_batch``'s kernels (the one-call kernel and the
-    chunked one) for ``layout``; the seconds it took [s]. Without this, each kernel is
-    compiled on its first use (``kinechain bench`` calls it so that no timing includes a
-    compile)."""
+    for dicts of ``layout``'s dof, and ``fk_batch``'s and ``jacobian_batch``'s kernels (the
+    one-call kernel and the chunked ones) for ``layout``; the seconds it took [s]. Without
+    this, each kernel is compiled on its first use (``Robot.warm_up`` and ``kinechain bench``
+    call it so that no later call, and no timing, includes a compile)."""
     t0 = time.perf_counter()
     for k, kernel in enumerate(_KERNELS):
         if isinstance(kernel, _FirstUse):
@@ -392,4 +398,5 @@ def compile_kernels(layout: RobotLayout) -> float:
         rows = np.repeat(layout.neutral[None, :], SMALL_N + 1, axis=0)
         fk_batch(layout, rows[:1])
         fk_batch(layout, rows)
+        jacobian_batch(layout, rows, layout.link_names[-1])
     return time.perf_counter() - t0

@@ -44,6 +44,11 @@ class SingleKernels:
 
     backend = "numpy"
 
+    def warm_up(self, layout: RobotLayout) -> float:
+        """Prepare every kernel ``layout``'s queries use, now; the seconds it took [s]
+        (numpy has nothing to compile: 0.0)."""
+        return 0.0
+
     # -------------------------------------------- the fast step: None where it does not apply
     def poses(self, layout: RobotLayout, joints: Any, check_limits: bool) -> np.ndarray | None:
         """``T_base_frame`` of every frame, (F, 4, 4) [m], or ``None``."""

@@ -167,16 +167,14 @@ def run(
         for an older checkout, ``"pinocchio"``).
     """
     robot = _robot(robot_name) if robot is None else robot
-    if hasattr(robot, "warm_up"):  # an older checkout: a process-wide engine or Pinocchio
+    if not hasattr(robot, "source"):  # an older checkout: a process-wide engine or Pinocchio
         return _run_older(robot, target, source, rounds, seed, compiled)
     import kinechain.batch.backend as backend
 
     if not backend.numba_available():
         return _run(robot, target, source, rounds, seed, "numpy")
     if compiled:
-        from kinechain.batch.compiled_single import compile_kernels
-
-        compile_kernels(robot.layout)
+        robot.warm_up()
     return _run(robot, target, source, rounds, seed, "compiled")
 
 

@@ -429,6 +429,13 @@ class Robot:
             backend=self._kernels.backend if backend == "auto" else backend,
         )  # fmt: skip
 
+    def warm_up(self) -> float:
+        """Compile (or load from numba's on-disk cache) every kernel this robot's queries use,
+        now, rather than on each kernel's first call; the seconds it took [s] (0.0 on the
+        numpy backend). Never needed for correct answers: a query compiles what it uses the
+        first time, and a process whose cache exists loads it."""
+        return self._kernels.warm_up(self._layout)
+
     # ---------------------------------------------------------------- sensors
     @property
     def sensors(self) -> Mapping[str, Any]:

@@ -462,3 +462,20 @@ def test_a_kept_product_cannot_be_made_writeable_again(panda):
         state.matrices.setflags(write=True)
     before = state.transform("panda_hand", "panda_link3").matrix.copy()
     assert np.array_equal(state.transform("panda_hand", "panda_link3").matrix, before)
+
+
+def test_warm_up_compiles_every_kernel_a_query_uses_now():
+    """``robot.warm_up()`` leaves no kernel to be compiled by a later call (every entry is the
+    typed one, the dict entry of the robot's dof is tried) and returns its seconds; the
+    numpy kernels have nothing to compile. The answers stay the kernels' own."""
+    robot = kc.load("ur5_camera")
+    took = robot.warm_up()
+    assert isinstance(took, float) and took >= 0.0
+    assert not any(isinstance(k, single._FirstUse) for k in single._KERNELS)
+    assert robot.dof in single._ITEMS_TRIED
+    from kinechain.batch.robot_kernels import kernels_for
+
+    assert kernels_for("numpy").warm_up(robot.layout) == 0.0
+    v = robot.random_configuration(seed=3)
+    q = np.array([v[n] for n in robot.joint_names])
+    np.testing.assert_allclose(robot.fk(q).matrices, _reference(robot, q), rtol=0, atol=AGREEMENT)
