@@ -14,10 +14,7 @@ from kinechain.robot.registry import RobotEntry
 from kinechain.urdf.reader import UrdfRobot
 from kinechain.urdf.srdf import Srdf
 
-__all__ = ["RobotSource", "SOURCE_FORMATS"]
-
-#: The file formats a robot can be read from (``RobotSource.format``).
-SOURCE_FORMATS = ("urdf", "xacro", "mjcf")
+__all__ = ["RobotSource"]
 
 
 @dataclass(frozen=True)
@@ -28,7 +25,8 @@ class RobotSource:
         urdf: the validated kinematic description the Pinocchio model and the kernels were
             built from (:class:`kinechain.urdf.reader.UrdfRobot`): the URDF as read, the
             expansion of a xacro file, or kinechain's own translation of an MJCF file.
-        format: the format of the file that was read, one of :data:`SOURCE_FORMATS`.
+        format: the format that read the file: the name of its row in
+            :data:`kinechain.loading.FORMATS`, lower case (``"urdf"``, ``"xacro"``).
         srdf: the SRDF read at load (:class:`kinechain.urdf.srdf.Srdf`), or ``None``.
         entry: the registry entry, or ``None`` for a file or text.
         package_dirs: directories ``package://`` URIs resolve against.
@@ -39,12 +37,6 @@ class RobotSource:
     srdf: Srdf | None = None
     entry: RobotEntry | None = None
     package_dirs: tuple[Path, ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.format not in SOURCE_FORMATS:  # a reader registered without its name here
-            raise ValueError(
-                f"RobotSource.format must be one of {SOURCE_FORMATS}, got {self.format!r}"
-            )
 
     @property
     def path(self) -> str:

@@ -254,6 +254,7 @@ def test_a_robot_file_format_is_one_reader_plus_its_row_in_formats(tmp_path, mon
         load(packed)
     monkeypatch.setattr(loading, "FORMATS", (toy,) + loading.FORMATS)
     robot, reference = load(packed), load(plain)
+    assert (robot.source.format, reference.source.format) == ("zlib urdf", "urdf")
     q = reference.random_configuration(seed=3)
     for frame in reference.link_names:
         assert np.allclose(robot.fk(q)[frame].matrix, reference.fk(q)[frame].matrix, atol=0)

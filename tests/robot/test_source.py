@@ -11,7 +11,6 @@ import pytest
 
 import kinechain as kc
 from kinechain.robot.registry import get_entry
-from kinechain.robot.source import SOURCE_FORMATS, RobotSource
 
 DATA = Path(__file__).resolve().parents[1] / "urdf" / "data" / "xacro"
 DEMO_PKG = DATA / "demo_description"
@@ -52,10 +51,3 @@ def test_the_source_travels_with_a_pickled_robot(clone):
     assert twin.source.format == "xacro" and twin.source.path == robot.source.path
     assert twin.source.urdf.text == robot.source.urdf.text
     assert twin.source.package_dirs == robot.source.package_dirs
-
-
-def test_an_unknown_format_is_refused():
-    urdf = kc.load(ARM).source.urdf
-    assert SOURCE_FORMATS == ("urdf", "xacro", "mjcf")
-    with pytest.raises(ValueError, match="format must be one of"):
-        RobotSource(urdf, "sdf")
