@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.camera.lens import DISTORTION_MODELS
+from kinechain.camera.lens_models import DISTORTION_MODELS
 from kinechain.camera.pixels import real_list, real_number
 from kinechain.checks import shown
 from kinechain.constants import MAX_MAGNITUDE, ORTHOGONALITY_TOLERANCE

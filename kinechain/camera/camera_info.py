@@ -20,7 +20,7 @@ from kinechain.camera.calibration import (
     known_model,
     numbers,
 )
-from kinechain.camera.lens import DISTORTION_MODELS
+from kinechain.camera.lens_models import DISTORTION_MODELS
 from kinechain.checks import shown
 from kinechain.errors import MissingDependencyError, SensorError, optional_import
 

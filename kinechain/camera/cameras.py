@@ -17,7 +17,7 @@ Conventions (OpenCV, ROS REP-103/104/118):
   image covers ``[-0.5, width - 0.5] x [-0.5, height - 0.5]``.
 - ``u = fx xd + skew yd + cx``, ``v = fy yd + cy`` with ``(xd, yd)`` the distorted
   normalised coordinates, i.e. ``K = [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]``.
-- Coefficients in OpenCV/ROS order (:data:`~kinechain.camera.lens.DISTORTION_MODELS`);
+- Coefficients in OpenCV/ROS order (:data:`~kinechain.camera.lens_models.DISTORTION_MODELS`);
   all zero: the ideal pinhole. Points beyond the lens's field project to NaN; pixels whose
   ray would lie beyond it do not converge (flagged).
 """
@@ -44,13 +44,10 @@ from kinechain.camera.camera_results import (
     rays_to_points,
     refuse_unconverged,
 )
-from kinechain.camera.lens import (
-    DISTORTION_MODELS,
-    LENS_MODELS,
-    BrownConrady,
-    Equidistant,
-    LensModel,
-)
+from kinechain.camera.lens import LensModel
+from kinechain.camera.lens_brown_conrady import BrownConrady
+from kinechain.camera.lens_equidistant import Equidistant
+from kinechain.camera.lens_models import DISTORTION_MODELS, LENS_MODELS
 from kinechain.camera.pixels import (
     PIXEL_MARGIN_PX,
     border_pixels,

@@ -3,8 +3,9 @@
 Damped Newton on ``project(x, y) = (u, v)``, per pixel, until the pixel residual is within
 :data:`UNDISTORT_TOLERANCE_PX`, for ``plumb_bob`` and ``rational_polynomial``; bracketed
 Newton in the angle off axis for ``equidistant`` (as ``cv2.fisheye``). A numba kernel (the
-lens formulas of :mod:`kinechain.camera.lens` compiled, cached on disk, GIL released)
-and a numpy fallback take the same steps (tests check both).
+lens formulas of :data:`COMPILED_MODELS` compiled, cached on disk, GIL released) and the
+numpy solver take the same steps (tests check both); the numpy solver serves any other
+:class:`~kinechain.camera.lens.LensModel` from its formula alone.
 
 Pixels ``(u, v)`` [px] map through ``lin = (fx, skew, fy, cx, cy)`` [px]:
 ``u = fx xd + skew yd + cx``, ``v = fy yd + cy``.
@@ -20,11 +21,14 @@ import numpy as np
 
 from kinechain.camera.arrays import frozen
 from kinechain.camera.camera_results import Undistortion
-from kinechain.camera.lens import LensModel, brown_conrady_map, equidistant_map
+from kinechain.camera.lens import LensModel
+from kinechain.camera.lens_brown_conrady import brown_conrady_map
+from kinechain.camera.lens_equidistant import equidistant_map
 from kinechain.camera.pixels import real_array
 from kinechain.errors import SensorError, ShapeError
 
 __all__ = [
+    "COMPILED_MODELS",
     "solve",
     "undistort_rows",
     "pixel_jacobian",
@@ -36,6 +40,10 @@ __all__ = [
 #: A pixel's undistortion has converged when its round trip (undistort, distort,
 #: back to pixels) is within this of the input [px].
 UNDISTORT_TOLERANCE_PX = 1e-9
+
+#: The lens models with a branch in the compiled kernel, by ``LensModel.kernel_id``; any
+#: other model is undistorted by the numpy solver (the same steps on its formula).
+COMPILED_MODELS = ("BrownConrady", "Equidistant")
 
 #: Newton steps after which a pixel that has not converged is flagged [count].
 UNDISTORT_MAX_ITERATIONS = 50
@@ -113,11 +121,11 @@ def solve(lens: LensModel, u: np.ndarray, v: np.ndarray, lin: np.ndarray):
     u, v = (np.array(real_array(a, "solve: u, v"), copy=True) for a in (u, v))
     if u.ndim != 1 or u.shape != v.shape or not (np.isfinite(u).all() and np.isfinite(v).all()):
         raise ShapeError(f"solve: u {u.shape} and v {v.shape} must be finite, of shape (N,)")
-    kernel = _numba_kernel()
+    kernel = _numba_kernel() if 0 <= lens.kernel_id < len(COMPILED_MODELS) else None
     n = len(u)
     theta_max = getattr(lens, "theta_max", 0.0)
     if kernel is None:
-        fallback = _theta_numpy if lens.kernel_id == 1 else _solve_numpy
+        fallback = _theta_numpy if lens.angle_solver else _solve_numpy
         x, y, its = fallback(lens, u, v, lin)
         E = _state_np(lens, x, y, u, v, lin)
         return x, y, its, np.hypot(E[_EU], E[_EV]), E[_RES] <= UNDISTORT_TOLERANCE_PX

@@ -13,7 +13,8 @@ from kinechain.camera import undistort
 from kinechain.camera.calibration import MAX_IMAGE_SIZE_PX, MAX_INTRINSIC_PX
 from kinechain.camera.camera_results import rays_to_points
 from kinechain.camera.cameras import CameraIntrinsics
-from kinechain.camera.lens import BrownConrady, Equidistant
+from kinechain.camera.lens_brown_conrady import BrownConrady
+from kinechain.camera.lens_equidistant import Equidistant
 from kinechain.camera.pixels import MAX_BORDER_POINTS
 from kinechain.camera.undistort import undistort_rows
 from kinechain.cli import main
