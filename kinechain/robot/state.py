@@ -111,7 +111,10 @@ class RobotState(Mapping[str, Transform]):
             index.position(target)
             index.position(source)
             raise  # pragma: no cover - position raised
-        poses, inverses, identity, products = self._lookup or _build_lookup(self, None)
+        lookup = self._lookup  # the lookup, or the inverses it is built from, or None
+        if type(lookup) is not tuple:
+            lookup = _build_lookup(self, lookup)
+        poses, inverses, identity, products = lookup
         if ks in identity:  # T_target_base = T_base_target^-1, stored (read-only)
             return Transform.from_rigid(inverses[kt], target, source, "m", True)
         if kt in identity:
@@ -193,13 +196,12 @@ def _fill(
     for key in _EXTRA:
         set_(state, key, None)
     set_(state, "_index", frame_index(getattr(robot, "name", robot), state.frame_names))
-    set_(state, "_lookup", None)
-    if inverses is not None:
-        _build_lookup(state, inverses)
+    set_(state, "_lookup", inverses)  # the lookup is built from them on the first transform
 
 
 def _build_lookup(state: RobotState, inverses: np.ndarray | None) -> tuple[Any, ...]:
-    """What :meth:`RobotState.transform` reads, derived once from the stored poses (a value
+    """What :meth:`RobotState.transform` reads, derived once from the stored poses and
+    ``inverses`` (read-only ``T_frame_base`` (F, 4, 4), or ``None``: computed here) (a value
     stored in one step: threads that race build equal ones): every pose and its inverse as a
     read-only (4, 4) in plain lists (a list item is cheaper to reach than an ndarray slice),
     the frames at the identity (a lookup from or to one is no product), and the products
@@ -253,9 +255,8 @@ def state_of(
     set_(state, "base_pose", base[0])
     set_(state, "outer_frame", base[1])
     set_(state, "_index", layout.frame_table)
-    set_(state, "_lookup", None)
-    if inverses is not None:
-        _build_lookup(state, _owned_view(inverses))
+    # the inverses the kernels computed, turned into the lookup on the first transform
+    set_(state, "_lookup", None if inverses is None else _owned_view(inverses))
     return state
 
 
