@@ -608,7 +608,8 @@ def run_tests(
 ) -> dict:
     """Run pytest on ``tests`` in ``tree`` (``deselect``: node ids left out):
     ``{rc, seconds, first_failure, failures, timed_out, tail}``."""
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *tests]
+    # -n 0: one process (a mutant's few files do not repay starting a worker per core)
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "0", *tests]
     for node in deselect:
         if node.split("::")[0] in tests:
             cmd += ["--deselect", node]
