@@ -64,6 +64,11 @@ _EXPORTS: dict[str, str] = {
     "OutputPathError": "errors",
     "UnsafeMeshError": "errors",
     "XacroError": "errors",
+    "IKError": "errors",
+    "NoSolutionError": "errors",
+    "IKOptions": "ik.options",
+    "IKSolution": "ik.results",
+    "IKBatch": "ik.results",
     "KinechainWarning": "errors",
 }
 
@@ -80,12 +85,14 @@ if _TYPE_CHECKING:  # pragma: no cover
         ExtrapolationError,
         FrameMismatchError,
         FrameNotFoundError,
+        IKError,
         JointLimitError,
         JointNotFoundError,
         KinechainError,
         KinechainWarning,
         MeshNotFoundError,
         MissingDependencyError,
+        NoSolutionError,
         NotRigidError,
         OutputPathError,
         RobotLoadError,
@@ -99,6 +106,8 @@ if _TYPE_CHECKING:  # pragma: no cover
         URDFError,
         XacroError,
     )
+    from kinechain.ik.options import IKOptions  # noqa: F401
+    from kinechain.ik.results import IKBatch, IKSolution  # noqa: F401
     from kinechain.layout.robot_layout import RobotLayout  # noqa: F401
     from kinechain.loading import load  # noqa: F401
     from kinechain.robot.jacobian import Jacobian, Twist  # noqa: F401

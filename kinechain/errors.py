@@ -38,6 +38,8 @@ __all__ = [
     "MissingDependencyError",
     "OutputPathError",
     "UnsafeMeshError",
+    "IKError",
+    "NoSolutionError",
     "KinechainWarning",
     "warn",
     "OPTIONAL_EXTRAS",
@@ -195,6 +197,18 @@ class OutputPathError(KinechainError, OSError):
 class UnsafeMeshError(MeshNotFoundError):
     """A mesh or texture a snapshot refuses to embed: outside the robot's roots, not a
     mesh/texture format, or not what its suffix claims (``strict=True``)."""
+
+
+class IKError(KinechainError, ArithmeticError):
+    """Inverse kinematics that found no answer to trust."""
+
+
+class NoSolutionError(IKError):
+    """No configuration within the tolerances was found within the budget. ``best`` is the
+    best one found (a :class:`kinechain.IKSolution` with ``converged=False``); the message
+    gives its residual and what to try."""
+
+    best: object = None
 
 
 class KinechainWarning(UserWarning):

@@ -24,6 +24,7 @@ LAYERS = (
     "camera",
     "layout",
     "kernels",
+    "solvers",
     "robot",
     "sensing",
     "loading",
@@ -37,6 +38,7 @@ LAYER_OF = {
     "camera": "camera",  # the camera model: depends on the ground only
     "layout": "layout",  # joints, frames, Pinocchio's model, joint values <-> q, limits
     "batch": "kernels",  # the compiled and numpy kernels and their plan, taking a layout
+    "ik": "solvers",  # inverse kinematics on the layout and the batch plan, below Robot
     "robot": "robot",
     "sensing": "sensing",
     "loading": "loading",  # kinechain.load: builds a Robot and attaches its declared sensors
@@ -438,7 +440,7 @@ ROBOT_MEMBERS = {
     "name", "source", "layout", "base_frame", "joint_names",
     "link_names", "frame_names", "dof", "joints", "sensors", "named_configurations",
     "warnings", "values", "q", "at", "fk", "transform", "jacobian", "fk_batch",
-    "jacobian_batch", "attach_sensor", "random_configuration", "warm_up",
+    "jacobian_batch", "attach_sensor", "random_configuration", "warm_up", "ik", "ik_batch",
 }  # fmt: skip
 
 

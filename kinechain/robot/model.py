@@ -29,10 +29,16 @@ import numpy as np
 
 from kinechain.batch.fk import fk_batch
 from kinechain.batch.jacobian import jacobian_batch
+from kinechain.batch.plan import check_frame_name
 from kinechain.batch.robot_kernels import kernels_for
 from kinechain.batch.single import base_columns
 from kinechain.camera.sensor import Sensor
-from kinechain.errors import ConfigurationError, RobotLoadError, SensorError
+from kinechain.checks import flag, real_floats
+from kinechain.errors import ConfigurationError, RobotLoadError, SensorError, ShapeError
+from kinechain.ik.options import options_value
+from kinechain.ik.problem import check_target, free_mask, rigid_rows
+from kinechain.ik.results import IKBatch, IKSolution
+from kinechain.ik.solver import Request, no_solution, solve_target, solve_targets
 from kinechain.layout.building import build_model, captured_stderr
 from kinechain.layout.configuration import ConfigurationMap, JointInfo
 from kinechain.layout.joint_types import SUPPORTED_JOINT_TYPES
@@ -435,6 +441,120 @@ class Robot:
         numpy backend). Never needed for correct answers: a query compiles what it uses the
         first time, and a process whose cache exists loads it."""
         return self._kernels.warm_up(self._layout)
+
+    # ---------------------------------------------------------- inverse kinematics
+    def ik(
+        self,
+        target: Transform,
+        frame: str,
+        start: Any = None,
+        *,
+        free: Any = None,
+        options: Any = None,
+        allow_approximate: bool = False,
+    ) -> IKSolution:
+        """Joint values that put ``frame`` at ``target``: inverse kinematics, every answer
+        confirmed by the independent oracle (:mod:`kinechain.ik`).
+
+        Args:
+            target: ``T_<ref>_<frame>`` [m], a labelled Transform; ``ref`` is the base frame
+                or any frame of the robot the free joints do not move.
+            frame: the frame to place (a link or a sensor).
+            start: the first guess, as :meth:`values` takes joint values (``None``: the
+                neutral values), an SRDF state name, or a :class:`RobotState` (a floating
+                base's pose comes with it; it is held). Random restarts follow.
+            free: names of the joints allowed to move (``None``: every joint); the others
+                keep their start values.
+            options: a :class:`kinechain.IKOptions` (tolerances [m] and [rad], budgets, mode,
+                restarts, seed).
+            allow_approximate: return the best found (``converged=False``) instead of
+                raising when no answer is within the tolerances.
+
+        Returns:
+            An :class:`~kinechain.ik.results.IKSolution`: joint values by name, the state,
+            errors [m] and [rad], iterations, restarts, converged, the oracle's error.
+
+        Raises:
+            NoSolutionError: no answer within the tolerances and the budget (``.best``).
+            FrameMismatchError: a target not labelled ``T_<frame of the robot>_<frame>``.
+            FrameNotFoundError, JointNotFoundError, ConfigurationError, JointLimitError:
+                bad ``frame``, ``free``, ``start`` or ``options``.
+        """
+        opts = options_value(options)
+        req = self._ik_request(frame, start, free)
+        target = check_target(req.layout, target, frame)
+        base = self._ik_base(start)
+        solution = solve_target(req, target, opts, lambda v: self.at(v, base_pose=base))
+        if not solution.converged and not flag(allow_approximate, "allow_approximate"):
+            raise no_solution(solution, opts)
+        return solution
+
+    def ik_batch(
+        self, targets: Any, frame: str, start: Any = None, *, free: Any = None, options: Any = None
+    ) -> IKBatch:
+        """Inverse kinematics of N targets in one compiled call, restarts per target: "which
+        of these N grasp candidates can the arm reach, and how".
+
+        Args:
+            targets: an (N, 4, 4) array of ``T_base_frame`` [m], or a sequence of labelled
+                ``T_<ref>_<frame>`` Transforms (as :meth:`ik`'s target).
+            frame, start, free, options: as :meth:`ik` (one start for every target, or an
+                (N, dof) array of starts).
+
+        Returns:
+            An :class:`~kinechain.ik.results.IKBatch`: values (N, dof), the converged mask,
+            errors, iterations, restarts, and the oracle's check of a sample of the
+            converged rows. Rows not converged hold the best found: never use them unread.
+        """
+        opts = options_value(options)
+        many = isinstance(start, np.ndarray) and start.ndim == 2
+        req = self._ik_request(frame, None if many else start, free)
+        given = self._ik_targets(targets, frame, req)
+        if many:
+            if start.shape != (len(given), self.dof):
+                raise ShapeError(
+                    f"start must be one configuration or an array of shape (N, dof) = "
+                    f"({len(given)}, {self.dof}), got {start.shape}"
+                )
+            starts = np.array([self._config.values(row) for row in start]).reshape(start.shape)
+        else:
+            starts = np.broadcast_to(req.start, (len(given), self.dof))
+        return solve_targets(req, given, opts, starts)
+
+    def _ik_request(self, frame: str, start: Any, free: Any) -> Request:
+        layout = self._layout
+        check_frame_name(layout, frame)
+        if isinstance(start, RobotState):
+            v = np.array(start.values, np.float64)
+        else:
+            v = self._config.values(start)
+        base = self._ik_base(start)
+        B = None
+        if layout.floating_base:
+            B = np.eye(4) if base is None else np.array(base.matrix, np.float64)
+        return Request(layout, self.source.urdf.text, frame, v, free_mask(layout, free), B)
+
+    def _ik_base(self, start: Any) -> Any:
+        """A floating base's ``T_base_root`` from a start state (held), else None."""
+        if isinstance(start, RobotState) and self._layout.floating_base:
+            return start.base_pose
+        return None
+
+    def _ik_targets(self, targets: Any, frame: str, req: Request) -> Any:
+        if isinstance(targets, Transform):
+            raise ShapeError("ik_batch takes N targets; pass [target] for one (or use ik)")
+        if isinstance(targets, np.ndarray) or (
+            isinstance(targets, Sequence) and targets and not isinstance(targets[0], Transform)
+        ):
+            M = real_floats(targets, "targets", ShapeError)
+            if M.ndim != 3 or M.shape[1:] != (4, 4):
+                raise ShapeError(
+                    f"targets must be an (N, 4, 4) array of T_{self.base_frame}_{frame} or a "
+                    f"sequence of labelled Transforms, got shape {M.shape}"
+                )
+            rigid_rows(M, f"targets (T_{self.base_frame}_{frame})")
+            return M
+        return [check_target(req.layout, t, frame) for t in targets]
 
     # ---------------------------------------------------------------- sensors
     @property

@@ -1,0 +1,164 @@
+"""The inverse-kinematics table: kinechain's rows on the issue's protocol.
+
+Per robot: ``--n`` reachable targets, each the FK of a random in-limit configuration of the
+free joints (held joints at neutral); the solver starts from another random in-limit
+configuration. Success: converged, every value inside its limits, and the independent
+oracle's error (FK from the URDF text) within 1e-6 m / 1e-6 rad of the target. Rows:
+
+* ``5 ms`` / ``50 ms``: ``robot.ik`` with ``IKOptions(time_budget=...)``;
+* ``median``: the 5 ms run's median per target, the solve (``IKSolution.solve_seconds``)
+  and the whole call (input checks, the solve, the state and the oracle's check);
+* ``batch``: ``robot.ik_batch`` of ``--batch`` targets (restarts per target), solves per
+  second and per core (numba's threads), and its success rate;
+* ``oracle worst``: the oracle's worst error over every returned single solution.
+
+Then ``--n`` targets 3 m beyond the Panda's reach (random orientations): each must be a
+``NoSolutionError``, none a converged answer.
+
+Run: python benchmarks/ik.py [--n 1000] [--batch 10000] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import kinechain as kc
+
+HERE = Path(__file__).resolve().parent
+#: (row name, robot, frame, free joints or None for every joint)
+ROBOTS = (
+    ("panda", "panda", "panda_hand", None),
+    ("ur5", "ur5", "tool0", None),
+    ("iiwa14", str(HERE / "robots" / "iiwa14.urdf"), "iiwa_link_ee", None),
+    ("mimic (parallel_gripper)", "parallel_gripper", "slider", None),
+    ("talos left arm, rest held", "talos", "gripper_left_base_link",
+     [f"arm_left_{k}_joint" for k in range(1, 8)]),
+    ("tiago torso + arm", "tiago_no_hand", "arm_tool_link",
+     ["torso_lift_joint"] + [f"arm_{k}_joint" for k in range(1, 8)]),
+)  # fmt: skip
+TOL = 1e-6
+
+
+def problems(robot: kc.Robot, free: list[str] | None, n: int, seed: int) -> tuple:
+    """(target configurations, starts), each (n, dof): free columns random, held neutral."""
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.layout.sampling_bounds()
+    mask = np.ones(robot.dof, bool) if free is None else np.isin(robot.joint_names, free)
+    neutral = robot.values(None)
+    Q = np.where(mask, rng.uniform(lo, hi, (n, robot.dof)), neutral)
+    S = np.where(mask, rng.uniform(lo, hi, (n, robot.dof)), neutral)
+    return Q, S
+
+
+def within_limits(robot: kc.Robot, v: np.ndarray) -> bool:
+    lo, hi = robot.layout.lower, robot.layout.upper
+    return bool(np.all(v >= lo) and np.all(v <= hi))
+
+
+def single_run(robot, frame, free, Q, S, budget):  # noqa: ANN001, ANN201
+    options = kc.IKOptions(time_budget=budget)
+    ok, solve, call, worst, violations = 0, [], [], [0.0, 0.0], 0
+    for q, s in zip(Q, S):
+        target = robot.at(q)[frame]
+        t = time.perf_counter()
+        sol = robot.ik(target, frame, s, free=free, options=options, allow_approximate=True)
+        call.append(time.perf_counter() - t)
+        solve.append(sol.solve_seconds)
+        inside = within_limits(robot, sol.values)
+        violations += not inside
+        if sol.converged:
+            worst = [max(worst[0], sol.oracle_error[0]), max(worst[1], sol.oracle_error[1])]
+        good = sol.oracle_error[0] <= TOL and sol.oracle_error[1] <= TOL
+        ok += bool(sol.converged and inside and good)
+    return ok / len(Q), float(np.median(solve)), float(np.median(call)), worst, violations
+
+
+def batch_run(robot, frame, free, n, seed):  # noqa: ANN001, ANN201
+    Q, S = problems(robot, free, n, seed)
+    T = robot.fk_batch(Q, [frame])[:, 0]
+    robot.ik_batch(T[:64], frame, S[:64], free=free)  # compiled (serial, parallel) first
+    robot.ik_batch(T[:4], frame, S[:4], free=free)
+    t = time.perf_counter()
+    out = robot.ik_batch(T, frame, S, free=free)
+    seconds = time.perf_counter() - t
+    inside = np.all((out.values >= robot.layout.lower) & (out.values <= robot.layout.upper), 1)
+    return n / seconds, float((out.converged & inside).mean()), out.oracle_error
+
+
+def unreachable(n: int, seed: int) -> tuple[int, int]:
+    """(typed errors, converged answers) for n Panda targets 3 m beyond its base."""
+    robot = kc.load("panda")
+    rng = np.random.default_rng(seed)
+    errors = converged = 0
+    options = kc.IKOptions(time_budget=0.005)
+    for _ in range(n):
+        d = rng.normal(size=3)
+        q = rng.normal(size=4)
+        R = kc.Transform.from_xyz_quat(
+            [0, 0, 0], q / np.linalg.norm(q), to_frame="a", from_frame="b"
+        ).rotation
+        T = kc.Transform(R, 3.0 * d / np.linalg.norm(d), to_frame="panda_link0",
+                         from_frame="panda_hand")  # fmt: skip
+        try:
+            sol = robot.ik(T, "panda_hand", options=options)
+            converged += sol.converged
+        except kc.NoSolutionError:
+            errors += 1
+    return errors, converged
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=1000)
+    ap.add_argument("--batch", type=int, default=10000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    import numba
+
+    threads = numba.get_num_threads()
+    rows = []
+    for name, source, frame, free in ROBOTS:
+        robot = kc.load(source)
+        Q, S = problems(robot, free, args.n, args.seed)
+        robot.ik(robot.at(Q[0])[frame], frame, S[0], free=free, allow_approximate=True)
+        r5 = single_run(robot, frame, free, Q, S, 0.005)
+        r50 = single_run(robot, frame, free, Q, S, 0.05)
+        rate, batch_ok, batch_oracle = batch_run(robot, frame, free, args.batch, args.seed + 1)
+        rows.append({
+            "robot": name, "dof": robot.dof, "frame": frame,
+            "success_5ms": r5[0], "success_50ms": r50[0],
+            "median_solve_ms": 1e3 * r5[1], "median_call_ms": 1e3 * r5[2],
+            "limit_violations": r5[4] + r50[4],
+            "oracle_worst_m": max(r5[3][0], r50[3][0]),
+            "oracle_worst_rad": max(r5[3][1], r50[3][1]),
+            "batch_solves_per_s": rate, "batch_solves_per_s_per_core": rate / threads,
+            "batch_success": batch_ok, "batch_oracle_sample": batch_oracle,
+        })  # fmt: skip
+        if not args.json:
+            r = rows[-1]
+            print(
+                f"| {name} | {r['success_5ms']:.1%} | {r['success_50ms']:.1%} | "
+                f"{r['median_solve_ms']:.3f} | {r['median_call_ms']:.3f} | "
+                f"{r['batch_solves_per_s_per_core']:,.0f} ({r['batch_success']:.2%}) | "
+                f"{r['oracle_worst_m']:.1e} m, {r['oracle_worst_rad']:.1e} rad | "
+                f"{r['limit_violations']} |",
+                flush=True,
+            )
+    errors, converged = unreachable(args.n, args.seed + 2)
+    summary = {"rows": rows, "threads": threads, "unreachable": args.n,
+               "unreachable_errors": errors, "unreachable_converged": converged}  # fmt: skip
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(f"unreachable: {errors}/{args.n} NoSolutionError, {converged} converged "
+              f"(numba threads: {threads})")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
