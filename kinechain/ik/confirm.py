@@ -1,10 +1,12 @@
 """The independent check of every answer: the oracle's pose error of a solution.
 
 The oracle (:mod:`kinechain.verify.oracle`) reads the URDF text itself and composes plain
-4x4 matrices; it shares no code with the solver's chain. Here it evaluates the target's
-frame and the solved frame at the answer (sensor frames: their parent's pose times their
-``T_parent_sensor``) and compares ``T_ref_frame`` with the target as given. Parsed trees
-are kept per thread (the oracle records its last drift on the tree).
+4x4 matrices; it shares no code with the solver's chain. Here its reading of the URDF (joints
+with their origins, axes and mimic relations), its joint values (mimic joints derived) and its
+joint motions compose the chains of the target's frame and of the solved frame at the answer,
+the joints between each and the root only (sensor frames: their parent's pose times their
+``T_parent_sensor``), and ``T_ref_frame`` is compared with the target as given. Readings are
+kept per thread, with each joint's origin matrix.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 import kinechain.verify.oracle as oracle
 from kinechain.layout.robot_layout import RobotLayout
+from kinechain.verify.oracle_values import joint_values
 
 __all__ = ["MAX_TREES", "oracle_error", "pose_difference"]
 
@@ -26,15 +29,41 @@ MAX_TREES = 8
 _LOCAL = threading.local()
 
 
-def _tree(text: str) -> oracle.OracleTree:
-    trees: dict[str, oracle.OracleTree] = getattr(_LOCAL, "trees", None) or {}
-    _LOCAL.trees = trees
-    tree = trees.get(text)
-    if tree is None:
-        if len(trees) >= MAX_TREES:
-            trees.clear()
-        tree = trees[text] = oracle.parse(text)
-    return tree
+class _Reading:
+    """The oracle's reading of one URDF text: its tree, joints by name and by child link,
+    and each joint's origin ``T_parent_joint`` (4, 4)."""
+
+    def __init__(self, text: str) -> None:
+        self.tree = oracle.parse(text)
+        self.by_name = {j.name: j for j in self.tree.joints}
+        self.by_child = {j.child: j for j in self.tree.joints}
+        self.origins = {j.name: oracle.origin_matrix(j.xyz, j.rpy) for j in self.tree.joints}
+
+    def link_pose(
+        self, values: Mapping[str, Any], link: str, base: np.ndarray | None
+    ) -> np.ndarray:
+        """``T_base_link`` (4, 4): the joints from the root to ``link``, composed."""
+        chain = []
+        while link in self.by_child:
+            joint = self.by_child[link]
+            chain.append(joint)
+            link = joint.parent
+        T = np.eye(4) if base is None else np.array(base, np.float64)
+        for joint in reversed(chain):
+            motion = oracle.motion_matrix(joint.type, joint.axis, values.get(joint.name))
+            T = T @ self.origins[joint.name] @ motion
+        return T
+
+
+def _reading(text: str) -> _Reading:
+    readings: dict[str, _Reading] = getattr(_LOCAL, "readings", None) or {}
+    _LOCAL.readings = readings
+    reading = readings.get(text)
+    if reading is None:
+        if len(readings) >= MAX_TREES:
+            readings.clear()
+        reading = readings[text] = _Reading(text)
+    return reading
 
 
 def _oracle_values(layout: RobotLayout, values: np.ndarray) -> dict[str, Any]:
@@ -54,14 +83,16 @@ def _oracle_values(layout: RobotLayout, values: np.ndarray) -> dict[str, Any]:
     return out
 
 
-def _pose(layout: RobotLayout, links: Mapping[str, np.ndarray], frame: str) -> np.ndarray:
-    """``T_base_frame`` of a link or a sensor (its parent chain to a link) from the
-    oracle's link poses; the floating base's frame is the identity."""
-    if frame in links:
-        return links[frame]
+def _pose(layout: RobotLayout, reading: _Reading, values: Mapping[str, Any], frame: str,
+          base: np.ndarray | None) -> np.ndarray:  # fmt: skip
+    """``T_base_frame`` of a link or a sensor (its parent chain to a link) by the oracle;
+    the floating base's frame is the identity."""
     if frame in layout.sensors:
         sensor = layout.sensors[frame]
-        return _pose(layout, links, sensor.parent) @ np.asarray(sensor.T_parent_sensor.matrix)
+        parent = _pose(layout, reading, values, sensor.parent, base)
+        return parent @ np.asarray(sensor.T_parent_sensor.matrix)
+    if frame in reading.by_child or frame == reading.tree.root:
+        return reading.link_pose(values, frame, base)
     return np.eye(4)  # the base frame of a floating base ("world")
 
 
@@ -85,8 +116,11 @@ def oracle_error(
     """The oracle's ``(position [m], rotation [rad])`` error of values (dof,) [rad or m]:
     its ``T_ref_frame`` (``frames = (ref, frame)``) against ``target`` (4, 4) [m].
     ``text``: the robot's URDF; ``base``: a floating base's ``T_base_root`` or None."""
-    links = _tree(text).forward_kinematics(_oracle_values(layout, values), root_pose=base)
+    reading = _reading(text)
+    tree = reading.tree
+    values_by_name = joint_values(tree.name, tree.joints, reading.by_name,
+                                  _oracle_values(layout, values))  # fmt: skip
     ref, frame = frames
-    T_base_ref = _pose(layout, links, ref)
-    T_base_frame = _pose(layout, links, frame)
+    T_base_ref = _pose(layout, reading, values_by_name, ref, base)
+    T_base_frame = _pose(layout, reading, values_by_name, frame, base)
     return pose_difference(target, np.linalg.solve(T_base_ref, T_base_frame))

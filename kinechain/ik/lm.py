@@ -52,6 +52,10 @@ __all__ = [
     "SLOT",
     "STATS",
     "W_N",
+    "CFG_SIZE",
+    "MU_DOWN",
+    "MU_START",
+    "MU_UP",
     "chain_pose",
     "solve_rows",
     "solve_rows_parallel",
@@ -81,7 +85,7 @@ SLOT = 20
 HEAD = 14
 #: Sugihara's bias of the damping, ``lambda = mu (E + W_N)`` [m^2]: keeps steps bounded
 #: where the Jacobian is singular and E is small.
-W_N = 1e-9
+W_N = 1e-4
 #: Iterations taken past the tolerances, each kept only if it lowers the error (near a
 #: solution Gauss-Newton squares the error: 1e-7 m becomes ~1e-14 m).
 POLISH_STEPS = 2
@@ -91,8 +95,8 @@ MU_MAX = 1e8
 MU_MIN = 1e-6
 #: An _attempt is stalled when its error did not fall below PROGRESS times its value
 #: PROGRESS_WINDOW iterations earlier [dimensionless, iterations].
-PROGRESS = 0.5
-PROGRESS_WINDOW = 12
+PROGRESS = 0.1
+PROGRESS_WINDOW = 6
 #: Indices of the settings array ``cfg``.
 CFG = {
     "tol_p": 0,  # position tolerance [m]
@@ -103,35 +107,54 @@ CFG = {
     "restarts": 5,  # restarts per call
     "skip_start": 6,  # 1: no _attempt from the given values (a continued search)
     "max_total": 7,  # iterations over all attempts of a target
+    "w_n": 8,  # W_N
+    "mu_up": 9,  # damping multiplier on a rejected step
+    "mu_down": 10,  # on an accepted step
+    "progress": 11,  # PROGRESS
+    "window": 12,  # PROGRESS_WINDOW
+    "mu0": 13,  # the damping multiplier an attempt starts with
 }
+#: Length of the settings array.
+CFG_SIZE = 14
+#: Damping multiplier at the start of an attempt, and its factors on a rejected and on an
+#: accepted step [dimensionless].
+MU_START = 1.0
+MU_UP = 8.0
+MU_DOWN = 0.25
 #: Columns of the per-target statistics: position error [m], rotation error [rad],
 #: iterations, restarts, converged (1/0), best E, generator state.
 STATS = 7
 
 
 @kernel
-def _compose(P, m, kind, x, ax, ay, az, C):  # fmt: skip
-    """C (12) = P (12) @ m (12) @ motion(kind, x about/along (ax, ay, az)), row by row."""
+def _compose(P, pb, m, mb, kind, x, ax, ay, az, C, cb):  # fmt: skip
+    """C[cb : cb + 12] = P[pb : pb + 12] @ m[mb : mb + 12] @ motion(kind, x about/along
+    (ax, ay, az)), row by row (offsets, not slices: no view per slot)."""
     c, s = math.cos(x), math.sin(x)
     u = 1.0 - c
     R00, R01, R02 = c + u * ax * ax, u * ax * ay - s * az, u * ax * az + s * ay
     R10, R11, R12 = u * ax * ay + s * az, c + u * ay * ay, u * ay * az - s * ax
     R20, R21, R22 = u * ax * az - s * ay, u * ay * az + s * ax, c + u * az * az
+    m0, m1, m2, m3 = m[mb], m[mb + 1], m[mb + 2], m[mb + 3]
+    m4, m5, m6, m7 = m[mb + 4], m[mb + 5], m[mb + 6], m[mb + 7]
+    m8, m9, m10, m11 = m[mb + 8], m[mb + 9], m[mb + 10], m[mb + 11]
     for r in range(3):
-        p0, p1, p2, p3 = P[4 * r], P[4 * r + 1], P[4 * r + 2], P[4 * r + 3]
-        a0 = p0 * m[0] + p1 * m[4] + p2 * m[8]
-        a1 = p0 * m[1] + p1 * m[5] + p2 * m[9]
-        a2 = p0 * m[2] + p1 * m[6] + p2 * m[10]
-        a3 = p0 * m[3] + p1 * m[7] + p2 * m[11] + p3
+        q = pb + 4 * r
+        p0, p1, p2, p3 = P[q], P[q + 1], P[q + 2], P[q + 3]
+        a0 = p0 * m0 + p1 * m4 + p2 * m8
+        a1 = p0 * m1 + p1 * m5 + p2 * m9
+        a2 = p0 * m2 + p1 * m6 + p2 * m10
+        a3 = p0 * m3 + p1 * m7 + p2 * m11 + p3
+        e = cb + 4 * r
         if kind <= 3:  # revolute about the unit axis: a_R @ Rodrigues(axis, x)
-            C[4 * r] = a0 * R00 + a1 * R10 + a2 * R20
-            C[4 * r + 1] = a0 * R01 + a1 * R11 + a2 * R21
-            C[4 * r + 2] = a0 * R02 + a1 * R12 + a2 * R22
-            C[4 * r + 3] = a3
+            C[e] = a0 * R00 + a1 * R10 + a2 * R20
+            C[e + 1] = a0 * R01 + a1 * R11 + a2 * R21
+            C[e + 2] = a0 * R02 + a1 * R12 + a2 * R22
+            C[e + 3] = a3
         else:  # prismatic along the axis; a held floating base (kind FREE): the identity
             d = x if kind <= 7 else 0.0
-            C[4 * r], C[4 * r + 1], C[4 * r + 2] = a0, a1, a2
-            C[4 * r + 3] = a3 + d * (a0 * ax + a1 * ay + a2 * az)
+            C[e], C[e + 1], C[e + 2] = a0, a1, a2
+            C[e + 3] = a3 + d * (a0 * ax + a1 * ay + a2 * az)
 
 
 @kernel
@@ -149,24 +172,22 @@ def _frame_pose(prog, v, T, F):  # fmt: skip
         if col >= 0:
             x = prog[b + 18] * v[col] + prog[b + 19]
         pb = 12 * (nj if p < 0 else p)
-        _compose(T[pb : pb + 12], prog[b + 3 : b + 15], kind, x,
-                 prog[b + 15], prog[b + 16], prog[b + 17], T[12 * j : 12 * j + 12])  # fmt: skip
+        _compose(T, pb, prog, b + 3, kind, x, prog[b + 15], prog[b + 16], prog[b + 17], T, 12 * j)
     fs = int(prog[1])
-    fb = 12 * (nj if fs < 0 else fs)
-    _compose(T[fb : fb + 12], prog[2:14], 8, 0.0, 0.0, 0.0, 1.0, F)
+    _compose(T, 12 * (nj if fs < 0 else fs), prog, 2, 8, 0.0, 0.0, 0.0, 1.0, F, 0)
 
 
 @kernel
-def _log_rotation(M, out):  # fmt: skip
-    """The rotation vector (axis x angle [rad], angle in [0, pi]) of the 3x3 M (9, row-major)
-    into out (3); returns the angle."""
+def _log_rotation(M):  # fmt: skip
+    """The rotation vector (axis x angle [rad], angle in [0, pi]) of the 3x3 ``M[:9]``
+    (row-major) into ``M[9:12]``; returns the angle."""
     sx, sy, sz = 0.5 * (M[7] - M[5]), 0.5 * (M[2] - M[6]), 0.5 * (M[3] - M[1])
     s = math.sqrt(sx * sx + sy * sy + sz * sz)
     c = 0.5 * (M[0] + M[4] + M[8] - 1.0)
     angle = math.atan2(s, c)
     if c > -0.9:  # axis from the skew part, well conditioned here
         k = 1.0 if s < 1e-300 else angle / s
-        out[0], out[1], out[2] = k * sx, k * sy, k * sz
+        M[9], M[10], M[11] = k * sx, k * sy, k * sz
         return angle
     # near a half turn: the axis from the symmetric part (M + M^T)/2 - c I = (1 - c) a a^T
     d = 1.0 - c
@@ -183,7 +204,7 @@ def _log_rotation(M, out):  # fmt: skip
     n = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
     sign = 1.0 if a[0] * sx + a[1] * sy + a[2] * sz >= 0.0 else -1.0
     for j in range(3):
-        out[j] = sign * a[j] / n * angle
+        M[9 + j] = sign * a[j] / n * angle
     return angle
 
 
@@ -200,10 +221,9 @@ def _pose_error(tgt, F, w, r, M):  # fmt: skip
                 + tgt[4 * i + 1] * F[4 * j + 1]
                 + tgt[4 * i + 2] * F[4 * j + 2]
             )
-    rot = M[9:12]
-    angle = _log_rotation(M, rot)
+    angle = _log_rotation(M)
     for k in range(3):
-        r[3 + k] = w * rot[k]
+        r[3 + k] = w * M[9 + k]
     pe = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     E = 0.0
     for k in range(6):
@@ -307,8 +327,9 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
     Returns (position error [m], rotation error [rad], E, iterations, converged)."""
     n, dof, nj = cols.shape[0], v.shape[0], int(prog[0])
     w = cfg[2]
-    T = S[: 12 * (nj + 1)]
-    o = 12 * (nj + 1)
+    L = 12 * (nj + 1)
+    TT = S[: 2 * L]  # the slot poses of v and of the trial, in turn
+    o = 2 * L
     F, r, J = S[o : o + 12], S[o + 12 : o + 18], S[o + 18 : o + 18 + 6 * n]
     o += 18 + 6 * n
     A, g, dq = S[o : o + n * n], S[o + n * n : o + n * n + n], S[o + n * n + n : o + n * n + 2 * n]
@@ -316,9 +337,10 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
     trial = S[o : o + dof]
     o += dof
     r2, F2, M = S[o : o + 6], S[o + 6 : o + 18], S[o + 18 : o + 30]
-    _frame_pose(prog, v, T, F)
+    cur = 0
+    _frame_pose(prog, v, TT[:L], F)
     pe, re, E = _pose_error(tgt, F, w, r, M)
-    mu = 1.0
+    mu = cfg[13]
     window = E
     it = polish = 0
     while it < cfg[4] and n > 0:
@@ -328,16 +350,30 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
                 break
             polish += 1
         it += 1
+        T = TT[cur * L : cur * L + L]
         _jacobian(prog, T, F, fidx, n, w, J)
-        _step(J, r, n, mu * (E + W_N), A, g, dq)
+        lam = mu * (E + cfg[8])
+        _step(J, r, n, lam, A, g, dq)
+        blocked = False  # a joint at a bound stepping beyond it: out of this step
+        for i in range(n):
+            c = cols[i]
+            x = v[c] + dq[i]
+            if (x < lo[c] and v[c] <= lo[c]) or (x > hi[c] and v[c] >= hi[c]):
+                blocked = True
+                for k in range(6):
+                    J[k * n + i] = 0.0
+        if blocked:
+            _step(J, r, n, lam, A, g, dq)
         for k in range(dof):
             trial[k] = v[k]
         for i in range(n):
             c = cols[i]
             trial[c] = _bounded(v[c] + dq[i], lo[c], hi[c])
-        _frame_pose(prog, trial, T, F2)
+        U = TT[(1 - cur) * L : (1 - cur) * L + L]
+        _frame_pose(prog, trial, U, F2)
         pe2, re2, E2 = _pose_error(tgt, F2, w, r2, M)
-        if E2 < E and (not done or _done(pe2, re2, cfg)):  # accept: T holds the new poses
+        if E2 < E and (not done or _done(pe2, re2, cfg)):  # accept: U holds its poses
+            cur = 1 - cur
             for k in range(dof):
                 v[k] = trial[k]
             for k in range(6):
@@ -345,14 +381,13 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
             for k in range(12):
                 F[k] = F2[k]
             pe, re, E = pe2, re2, E2
-            mu = max(mu * 0.25, MU_MIN)
+            mu = max(mu * cfg[10], MU_MIN)
         else:
-            mu *= 8.0
-            _frame_pose(prog, v, T, F)  # the slot poses of v again, for the next Jacobian
+            mu *= cfg[9]
             if mu > MU_MAX:
                 break
-        if it % PROGRESS_WINDOW == 0 and not done:
-            if E > PROGRESS * window:
+        if it % int(cfg[12]) == 0 and not done:
+            if E > cfg[11] * window:
                 break
             window = E
     return pe, re, E, it, _done(pe, re, cfg)
@@ -361,7 +396,7 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
 @kernel
 def _scratch_size(nj, n, dof):  # fmt: skip
     """Length of the float64 scratch :func:`_attempt` takes."""
-    return 12 * (nj + 1) + 48 + 6 * n + n * n + 2 * n + dof
+    return 24 * (nj + 1) + 48 + 6 * n + n * n + 2 * n + dof
 
 
 @kernel

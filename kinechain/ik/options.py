@@ -9,6 +9,7 @@ from kinechain.checks import bounded_float, whole_number
 from kinechain.errors import ConfigurationError
 
 __all__ = [
+    "DEFAULT_OPTIONS",
     "DEFAULT_TOLERANCE_M",
     "DEFAULT_TOLERANCE_RAD",
     "IKOptions",
@@ -107,10 +108,14 @@ class IKOptions:
             )
 
 
+#: The options of a call given none.
+DEFAULT_OPTIONS = IKOptions()
+
+
 def options_value(options: Any) -> IKOptions:
     """``options`` as IKOptions (``None``: the defaults), else a ConfigurationError."""
     if options is None:
-        return IKOptions()
+        return DEFAULT_OPTIONS
     if not isinstance(options, IKOptions):
         raise ConfigurationError(
             f"options must be a kinechain.IKOptions, got {type(options).__name__}; "

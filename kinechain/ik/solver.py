@@ -85,13 +85,15 @@ class Request:
 
 
 def _settings(options: IKOptions, restarts: int) -> np.ndarray:
-    cfg = np.zeros(8)
+    cfg = np.zeros(lm.CFG_SIZE)
     cfg[0], cfg[1] = options.position_tolerance, options.rotation_tolerance
     cfg[2] = 0.0 if options.mode == "position" else options.orientation_weight
     cfg[3] = 1.0 if options.mode == "pose" else 0.0
     cfg[4] = min(ATTEMPT_ITERATIONS, options.max_iterations or ATTEMPT_ITERATIONS)
     cfg[5] = restarts
     cfg[7] = float(options.max_iterations or 2**62)
+    cfg[8], cfg[9], cfg[10] = lm.W_N, lm.MU_UP, lm.MU_DOWN
+    cfg[11], cfg[12], cfg[13] = lm.PROGRESS, lm.PROGRESS_WINDOW, lm.MU_START
     return cfg
 
 
