@@ -22,12 +22,34 @@ from kinechain.errors import ConfigurationError, KinechainError, optional_import
 __all__ = ["add_verify_commands", "cmd_bench", "cmd_check", "cmd_drift", "cmd_tour"]
 
 
+#: Targets per robot of ``check --ik`` (at most; ``--samples`` when fewer).
+IK_SAMPLES = 5
+
+
 def _check_one(robot: Any, args: argparse.Namespace) -> Any:
     from kinechain.verify.check import check
 
+    if args.ik:
+        from kinechain.ik.check import check_ik
+
+        args.ik_reports.append(check_ik(robot, min(args.samples, IK_SAMPLES), args.seed))
     if not args.jacobians:
         return check(robot, samples=args.samples, seed=args.seed)
     return check(robot, samples=args.samples, seed=args.seed, jacobians=True)
+
+
+def _ik_lines(reports: list[Any]) -> list[str]:
+    lines = []
+    for r in reports:
+        if r.frame is None:
+            lines.append(f"{r.robot}: ik not checked (no joint moves any link)")
+            continue
+        lines.append(
+            f"{r.robot}: ik of {r.frame}: {r.solved}/{r.targets} reachable targets solved and "
+            f"confirmed by the oracle (worst {r.oracle_position_error:.1e} m, "
+            f"{r.oracle_rotation_error:.1e} rad) {'pass' if r.passed else 'FAIL'}"
+        )
+    return lines
 
 
 def _check_rows(args: argparse.Namespace) -> tuple[list[Any], list[dict[str, str]]]:
@@ -102,12 +124,18 @@ def _check_table(rows: list[Any], skipped: list[dict[str, str]], jacobians: bool
 
 def cmd_check(args: argparse.Namespace) -> int:
     """``kinechain check``: each robot against the independent oracle; exit 1 on a failure."""
+    args.ik_reports = []
     rows, skipped = _check_rows(args)
-    passed = all(r.passed for r in rows)
+    passed = all(r.passed for r in rows) and all(r.passed for r in args.ik_reports)
     if args.json:
-        print_json({"robots": [r.to_dict() for r in rows], "skipped": skipped, "passed": passed})
+        out = {"robots": [r.to_dict() for r in rows], "skipped": skipped, "passed": passed}
+        if args.ik:
+            out["ik"] = [r.to_dict() for r in args.ik_reports]
+        print_json(out)
         return EXIT_OK if passed else EXIT_FAILED
     _check_table(rows, skipped, args.jacobians)
+    for line in _ik_lines(args.ik_reports):
+        print(line)
     summary = f"{sum(r.passed for r in rows)}/{len(rows)} robots pass (tolerances 1e-9 m, 1e-9 rad)"
     errors = [e for e in (jacobian_error(r) for r in rows) if e is not None]
     if args.jacobians and errors:
@@ -203,6 +231,12 @@ def _add_check(sub: Any, common: argparse.ArgumentParser) -> None:
         p,
         "--jacobians",
         "also compare every link's Jacobian with the oracle's; prints the largest error",
+    )
+    add_flag(
+        p,
+        "--ik",
+        f"also solve {IK_SAMPLES} random reachable targets of each robot's deepest link (at "
+        "most --samples) with inverse kinematics, each answer confirmed by the oracle",
     )
     add_json(p, "every report")
     p.set_defaults(func=cmd_check)

@@ -64,6 +64,20 @@ _RULES: tuple[tuple[re.Pattern[str], str, frozenset[str] | None], ...] = (
         _ANY,
     ),
     (re.compile(r"allow_untrusted=True"), "--allow-untrusted", _ANY),
+    (re.compile(r"within time_budget=(\S+) s"), r"within --time-budget \1", _ANY),
+    (
+        re.compile(r"options=IKOptions\(time_budget=\.\.\.\) larger"),
+        "a larger --time-budget S",
+        _ANY,
+    ),
+    (
+        re.compile(r"allow_approximate=True for the best \(converged=False\)"),
+        "--allow-approximate to print the best (exit 1)",
+        _ANY,
+    ),
+    (re.compile(r"\(free=\[\.\.\. without them\]\)"), "(--free without them)", _ANY),
+    (re.compile(r"free=\[\.\.\., \"([^\"]+)\"\]"), r"--free ...,\1", _ANY),
+    (re.compile(r"free=\.\.\. must name"), "--free must name", _ANY),
     (re.compile(r"\b(joint|depth|pixel)_sigma\b"), r"--\1-sigma", _ANY),
     (
         re.compile(r"\(pass max_bytes=\.\.\. to read_urdf to raise it\)"),

@@ -7,6 +7,7 @@ import argparse
 import kinechain.version as version
 from kinechain.cli.args import Parser
 from kinechain.cli.commands_data import add_data_commands
+from kinechain.cli.commands_ik import add_ik_command
 from kinechain.cli.commands_robot import add_robot_commands
 from kinechain.cli.commands_sensing import add_sensing_commands
 from kinechain.cli.commands_snapshot import add_snapshot_command
@@ -55,6 +56,7 @@ def build_parser() -> Parser:
     common = common_options()
     add_verify_commands(sub, common)
     add_robot_commands(sub, common)
+    add_ik_command(sub, common)
     add_snapshot_command(sub, common)
     add_sensing_commands(sub, common)
     add_data_commands(sub, common)
