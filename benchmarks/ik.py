@@ -10,7 +10,10 @@ oracle's error (FK from the URDF text) within 1e-6 m / 1e-6 rad of the target. R
   and the whole call (input checks, the solve, the state and the oracle's check);
 * ``batch``: ``robot.ik_batch`` of ``--batch`` targets (restarts per target), solves per
   second and per core (numba's threads), and its success rate;
-* ``oracle worst``: the oracle's worst error over every returned single solution.
+* ``oracle worst``: the oracle's worst error over every returned single solution;
+* ``baseline``: the issue's hand-written damped least squares on Pinocchio, restarts to
+  50 ms, on the first ``--baseline`` targets, in the same run (robots whose ``q`` is their
+  joint values, every joint free): the ratio of the medians is the comparison.
 
 Then ``--n`` targets 3 m beyond the Panda's reach (random orientations): each must be a
 ``NoSolutionError``, none a converged answer.
@@ -78,6 +81,42 @@ def single_run(robot, frame, free, Q, S, budget):  # noqa: ANN001, ANN201
     return ok / len(Q), float(np.median(solve)), float(np.median(call)), worst, violations
 
 
+def pinocchio_dls(robot, frame, target, start, budget, rng):  # noqa: ANN001, ANN201
+    """The issue's baseline: damped least squares on Pinocchio (log6 error in the frame,
+    the LOCAL Jacobian, clamp to the limits), random restarts until ``budget`` [s].
+    Returns (converged, seconds); only for robots whose q is their joint values."""
+    import pinocchio as pin
+
+    model = robot.layout.model
+    data = model.createData()
+    fid = robot.layout.frame_ids[frame]
+    goal = pin.SE3(np.asarray(target.matrix))
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    t0 = time.perf_counter()
+    q = np.array(start, float)
+    while time.perf_counter() - t0 < budget:
+        for _ in range(100):
+            pin.framesForwardKinematics(model, data, q)
+            err = pin.log6(data.oMf[fid].actInv(goal)).vector
+            if np.linalg.norm(err[:3]) <= TOL and np.linalg.norm(err[3:]) <= TOL:
+                return True, time.perf_counter() - t0
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
+            dq = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err)
+            q = np.clip(pin.integrate(model, q, dq), lo, hi)
+        q = rng.uniform(*robot.layout.sampling_bounds())
+    return False, time.perf_counter() - t0
+
+
+def baseline_run(robot, frame, Q, S, budget):  # noqa: ANN001, ANN201
+    rng = np.random.default_rng(0)
+    ok, times = 0, []
+    for q, s in zip(Q, S):
+        good, seconds = pinocchio_dls(robot, frame, robot.at(q)[frame], s, budget, rng)
+        ok += good
+        times.append(seconds)
+    return ok / len(Q), float(np.median(times))
+
+
 def batch_run(robot, frame, free, n, seed):  # noqa: ANN001, ANN201
     Q, S = problems(robot, free, n, seed)
     T = robot.fk_batch(Q, [frame])[:, 0]
@@ -117,6 +156,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=1000)
     ap.add_argument("--batch", type=int, default=10000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--baseline", type=int, default=200, help="targets of the DLS baseline")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     import numba
@@ -130,6 +170,11 @@ def main() -> None:
         r5 = single_run(robot, frame, free, Q, S, 0.005)
         r50 = single_run(robot, frame, free, Q, S, 0.05)
         rate, batch_ok, batch_oracle = batch_run(robot, frame, free, args.batch, args.seed + 1)
+        base = (
+            baseline_run(robot, frame, Q[: args.baseline], S[: args.baseline], 0.05)
+            if (free is None and robot.layout.model.nq == robot.dof and args.baseline)
+            else (None, None)
+        )
         rows.append({
             "robot": name, "dof": robot.dof, "frame": frame,
             "success_5ms": r5[0], "success_50ms": r50[0],
@@ -139,6 +184,8 @@ def main() -> None:
             "oracle_worst_rad": max(r5[3][1], r50[3][1]),
             "batch_solves_per_s": rate, "batch_solves_per_s_per_core": rate / threads,
             "batch_success": batch_ok, "batch_oracle_sample": batch_oracle,
+            "baseline_dls_success_50ms": base[0], "baseline_dls_median_ms":
+            None if base[1] is None else 1e3 * base[1],
         })  # fmt: skip
         if not args.json:
             r = rows[-1]
@@ -150,6 +197,12 @@ def main() -> None:
                 f"{r['limit_violations']} |",
                 flush=True,
             )
+            if base[0] is not None:
+                print(
+                    f"|   baseline: damped least squares on Pinocchio, restarts to 50 ms | "
+                    f"| {base[0]:.1%} | | {1e3 * base[1]:.3f} | | | |",
+                    flush=True,
+                )
     errors, converged = unreachable(args.n, args.seed + 2)
     summary = {"rows": rows, "threads": threads, "unreachable": args.n,
                "unreachable_errors": errors, "unreachable_converged": converged}  # fmt: skip

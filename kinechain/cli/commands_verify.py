@@ -140,6 +140,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     errors = [e for e in (jacobian_error(r) for r in rows) if e is not None]
     if args.jacobians and errors:
         summary += f"; largest Jacobian error {max(errors):.2e}"
+    if args.ik:
+        solved = [r for r in args.ik_reports if r.frame is not None]
+        summary += f"; ik: {sum(r.passed for r in solved)}/{len(solved)} robots solve every target"
     print(summary)
     return EXIT_OK if passed else EXIT_FAILED
 

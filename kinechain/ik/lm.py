@@ -316,7 +316,15 @@ def _bounded(x, lo, hi):  # fmt: skip
 
 
 @kernel
-def _done(pe, re, cfg):  # fmt: skip
+def _done(pe, re, cfg, w):  # fmt: skip
+    """Whether an attempt may stop: the position within tol_p and the rotation within tol_r
+    (orientation weight w = 0: the position alone)."""
+    return pe <= cfg[0] and (re <= cfg[1] or w == 0.0)
+
+
+@kernel
+def _reached(pe, re, cfg):  # fmt: skip
+    """Whether a pose is an answer: within tol_p and, in pose mode, within tol_r."""
     return pe <= cfg[0] and (cfg[3] == 0.0 or re <= cfg[1])
 
 
@@ -341,10 +349,20 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
     _frame_pose(prog, v, TT[:L], F)
     pe, re, E = _pose_error(tgt, F, w, r, M)
     mu = cfg[13]
+    stalled = False
     window = E
     it = polish = 0
-    while it < cfg[4] and n > 0:
-        done = _done(pe, re, cfg)
+    limit = cfg[4]
+    while n > 0:
+        if it >= limit or mu > MU_MAX or stalled:
+            if w == 0.0 or cfg[3] != 0.0 or _reached(pe, re, cfg) or limit > cfg[4]:
+                break
+            # weighted: the orientation went as far as it goes; now the position alone,
+            # from here (damped steps change the orientation no more than they must)
+            w = 0.0
+            pe, re, E = _pose_error(tgt, F, w, r, M)
+            mu, window, polish, stalled, limit = cfg[13], E, 0, False, it + cfg[4]
+        done = _done(pe, re, cfg, w)
         if done:  # a Gauss-Newton step or two more: far inside the tolerances
             if polish >= POLISH_STEPS:
                 break
@@ -372,7 +390,7 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
         U = TT[(1 - cur) * L : (1 - cur) * L + L]
         _frame_pose(prog, trial, U, F2)
         pe2, re2, E2 = _pose_error(tgt, F2, w, r2, M)
-        if E2 < E and (not done or _done(pe2, re2, cfg)):  # accept: U holds its poses
+        if E2 < E and (not done or _done(pe2, re2, cfg, w)):  # accept: U holds its poses
             cur = 1 - cur
             for k in range(dof):
                 v[k] = trial[k]
@@ -384,13 +402,10 @@ def _attempt(prog, tgt, v, cols, fidx, lo, hi, cfg, S):  # fmt: skip
             mu = max(mu * cfg[10], MU_MIN)
         else:
             mu *= cfg[9]
-            if mu > MU_MAX:
-                break
         if it % int(cfg[12]) == 0 and not done:
-            if E > cfg[11] * window:
-                break
+            stalled = E > cfg[11] * window
             window = E
-    return pe, re, E, it, _done(pe, re, cfg)
+    return pe, re, E, it, _reached(pe, re, cfg)
 
 
 @kernel

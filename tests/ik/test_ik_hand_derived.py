@@ -137,3 +137,19 @@ def test_every_answer_lies_within_its_limits_and_the_oracle_confirms_it():
         assert np.all(sol.values >= robot.layout.lower) and np.all(sol.values <= robot.layout.upper)
         oracle = forward_kinematics(robot.source.urdf.text, sol.joints)["tip"]
         assert np.abs(oracle - robot.at(q)["tip"].matrix).max() <= 2e-6
+
+
+def test_weighted_orientation_reaches_the_position_and_gets_as_near_as_it_can(arm):
+    """The two-link arm's yaw is fixed by its position (shoulder + elbow): a target 0.3 rad
+    off that yaw is no pose answer, but the weighted mode places the tip and reports the
+    0.3 rad it could not turn."""
+    x, y = 1.1, 0.6
+    shoulder, elbow = closed_form(x, y)[1]
+    T = target(x, y, shoulder + elbow + 0.3)
+    start = {"shoulder": shoulder - 0.2, "elbow": elbow + 0.2}
+    with pytest.raises(kc.NoSolutionError):
+        arm.ik(T, "tip", start, options=kc.IKOptions(time_budget=0.005))
+    sol = arm.ik(T, "tip", start, options=kc.IKOptions(mode="weighted", orientation_weight=0.1))
+    assert sol.converged and sol.position_error <= 1e-6
+    assert sol.values == pytest.approx([shoulder, elbow], abs=1e-6)
+    assert sol.rotation_error == pytest.approx(0.3, abs=1e-6)
