@@ -70,6 +70,16 @@ _EXPORTS: dict[str, str] = {
     "IKSolution": "ik.results",
     "IKBatch": "ik.results",
     "KinechainWarning": "errors",
+    "CalibrationError": "errors",
+    "DegenerateMotionError": "errors",
+    "calibrate_hand_eye": "calibration.hand_eye",
+    "HandEyeSamples": "calibration.samples",
+    "CalibrationOptions": "calibration.samples",
+    "HandEyeCalibration": "calibration.result",
+    "check_calibration": "calibration.check",
+    "CalibrationCheck": "calibration.check",
+    "diagnose_detections": "calibration.diagnosis",
+    "DetectionDiagnosis": "calibration.diagnosis",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
@@ -77,11 +87,21 @@ __all__ = sorted(_EXPORTS) + ["__version__"]
 if _TYPE_CHECKING:  # pragma: no cover
     from kinechain.batch.fk import fk_batch  # noqa: F401
     from kinechain.batch.jacobian import jacobian_batch  # noqa: F401
+    from kinechain.calibration.check import CalibrationCheck, check_calibration  # noqa: F401
+    from kinechain.calibration.diagnosis import (  # noqa: F401
+        DetectionDiagnosis,
+        diagnose_detections,
+    )
+    from kinechain.calibration.hand_eye import calibrate_hand_eye  # noqa: F401
+    from kinechain.calibration.result import HandEyeCalibration  # noqa: F401
+    from kinechain.calibration.samples import CalibrationOptions, HandEyeSamples  # noqa: F401
     from kinechain.camera.cameras import CameraIntrinsics  # noqa: F401
     from kinechain.camera.sensor import R_BODY_OPTICAL, Sensor  # noqa: F401
     from kinechain.composition import compose  # noqa: F401
     from kinechain.errors import (  # noqa: F401
+        CalibrationError,
         ConfigurationError,
+        DegenerateMotionError,
         ExtrapolationError,
         FrameMismatchError,
         FrameNotFoundError,

@@ -40,6 +40,8 @@ __all__ = [
     "UnsafeMeshError",
     "IKError",
     "NoSolutionError",
+    "CalibrationError",
+    "DegenerateMotionError",
     "KinechainWarning",
     "warn",
     "OPTIONAL_EXTRAS",
@@ -209,6 +211,25 @@ class NoSolutionError(IKError):
     gives its residual and what to try."""
 
     best: object = None
+
+
+class CalibrationError(KinechainError, ValueError):
+    """Calibration inputs that cannot give an answer: samples of the wrong shape or labels,
+    too few usable samples, a refinement that does not converge."""
+
+
+class DegenerateMotionError(CalibrationError):
+    """Robot motions that cannot determine a hand-eye calibration: too few poses, rotations
+    too small, or all rotation axes (nearly) parallel. The message names the motion that
+    would fix it. ``axis_ratio`` carries the smallest over the largest singular value of the
+    stacked relative rotation vectors; ``max_rotation_deg`` the largest relative rotation."""
+
+    def __init__(
+        self, message: str, axis_ratio: float = float("nan"), max_rotation_deg: float = 0.0
+    ) -> None:
+        super().__init__(message)
+        self.axis_ratio = float(axis_ratio)
+        self.max_rotation_deg = float(max_rotation_deg)
 
 
 class KinechainWarning(UserWarning):

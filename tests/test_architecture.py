@@ -27,6 +27,7 @@ LAYERS = (
     "solvers",
     "robot",
     "sensing",
+    "calibration",
     "loading",
     "snapshots",
     "records",
@@ -41,6 +42,7 @@ LAYER_OF = {
     "ik": "solvers",  # inverse kinematics on the layout and the batch plan, below Robot
     "robot": "robot",
     "sensing": "sensing",
+    "calibration": "calibration",  # hand-eye calibration, its check, stale lookup or drift
     "loading": "loading",  # kinechain.load: builds a Robot and attaches its declared sensors
     "snapshots": "snapshots",
     "dataset": "records",

@@ -1,0 +1,208 @@
+"""``kinechain.calibrate_hand_eye``: the camera's mount from robot configurations and what the
+camera saw at each, with the covariance of the answer.
+
+The steps: the gripper poses by forward kinematics; the motions checked
+(:mod:`~kinechain.calibration.motion`: too few, too small, about one axis are refused);
+closed-form starts (:data:`~kinechain.calibration.closed_form.CLOSED_FORMS`, the one with the
+smaller measurement error taken); a robust refinement of the measurement error itself, jointly
+with the target's pose (:mod:`~kinechain.calibration.refine`); outliers flagged and left out;
+a final least-squares fit of the inliers whose Gauss-Newton covariance, with the measurement
+deviations estimated from the inlier residuals, is the answer's covariance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+import kinechain.calibration.closed_form as closed_form
+import kinechain.calibration.refine as refine
+from kinechain.calibration.lie import inverse
+from kinechain.calibration.motion import check_motion, motion_spread
+from kinechain.calibration.result import HandEyeCalibration
+from kinechain.calibration.samples import (
+    SETUPS,
+    CalibrationOptions,
+    HandEyeSamples,
+    gripper_poses,
+    pose_matrices,
+)
+from kinechain.camera.arrays import issue_warnings, readonly
+from kinechain.errors import CalibrationError
+from kinechain.transform import Transform
+
+__all__ = ["calibrate_hand_eye", "measurement_model", "ROBUST_ROUNDS"]
+
+#: Rounds of reweighting (robust weights, then the deviations re-estimated) before outliers
+#: are flagged, and rounds of the final fit (deviations re-estimated from its residuals).
+ROBUST_ROUNDS = 3
+
+
+def calibrate_hand_eye(
+    robot: Any,
+    samples: HandEyeSamples,
+    *,
+    link: str,
+    setup: str = "eye_in_hand",
+    options: CalibrationOptions | None = None,
+) -> HandEyeCalibration:
+    """The camera's mount from N samples.
+
+    Args:
+        robot: the :class:`~kinechain.robot.model.Robot` (gripper poses by its forward
+            kinematics at each sample's configuration).
+        samples: :class:`HandEyeSamples`: per sample a configuration and the camera's
+            measured ``T_<camera>_<target>`` or the target's detected pixels.
+        link: the link the camera is on (eye-in-hand) or that carries the target
+            (eye-to-hand).
+        setup: ``"eye_in_hand"`` (camera on ``link``, target fixed in the base frame) or
+            ``"eye_to_hand"`` (camera fixed in the base frame, target on ``link``).
+        options: :class:`CalibrationOptions`.
+
+    Returns:
+        :class:`HandEyeCalibration`: ``T_<link>_<camera>`` (or ``T_<base>_<camera>``), the
+        target's pose, the 6x6 covariance, per-sample residuals, outliers, epsilon.
+
+    Raises:
+        DegenerateMotionError: fewer than 3 samples, rotations below ``min_rotation_deg``,
+            or all rotations about (nearly) one axis; the message says what motion to add.
+        CalibrationError: bad samples or set-up, a refinement that cannot start.
+        FrameNotFoundError: an unknown ``link``.
+    """
+    options = CalibrationOptions() if options is None else options
+    if setup not in SETUPS:
+        raise CalibrationError(f"setup={setup!r}: choose one of {list(SETUPS)}")
+    if options.start != "auto" and options.start not in closed_form.CLOSED_FORMS:
+        raise CalibrationError(
+            f"CalibrationOptions(start={options.start!r}): choose 'auto' or one of "
+            f"{sorted(closed_form.CLOSED_FORMS)}"
+        )
+    if not isinstance(samples, HandEyeSamples):
+        raise CalibrationError(
+            "samples must be HandEyeSamples (HandEyeSamples.from_poses(...) or .from_pixels(...))"
+        )
+    G = gripper_poses(robot, samples, link, options.check_limits)
+    base = robot.base_frame if robot is not None else samples.configurations[0].base_frame
+    A = inverse(G) if setup == "eye_in_hand" else G
+    alpha = closed_form.relative_motions(A, A)[0]
+    spread = motion_spread(alpha)
+    warned = check_motion(
+        len(samples),
+        spread,
+        options.min_axis_ratio,
+        options.warn_axis_ratio,
+        options.min_rotation_deg,
+    )
+    model = measurement_model(samples, A)
+    M0 = _start_measurements(model, samples)
+    name, X, Z = _best_start(model, A, M0, options.start)
+    fit, outliers = _refine(model, X, Z, options)
+    result = _result(
+        samples, setup, (link, base), model, fit, outliers, (name, spread.axis_ratio, warned)
+    )
+    issue_warnings(warned)
+    return result
+
+
+def measurement_model(samples: HandEyeSamples, A: np.ndarray) -> refine.Model:
+    """The refinement's model of ``samples`` at the motions ``A`` (N, 4, 4)."""
+    if samples.T_camera_target is not None:
+        return refine.Model(A, M=pose_matrices(samples.T_camera_target))
+    return refine.Model(A, pixels=samples.pixels, board=samples.board, camera=samples.intrinsics)
+
+
+def _start_measurements(model: refine.Model, samples: HandEyeSamples) -> np.ndarray:
+    """Per-sample ``T_camera_target`` for the closed forms: the measured poses, or each
+    sample's pose from its pixels (a homography-free perspective fit: OpenCV's PnP)."""
+    if model.M is not None:
+        return model.M
+    from kinechain.calibration.pnp import board_poses
+
+    return board_poses(samples)
+
+
+def _best_start(
+    model: refine.Model, A: np.ndarray, M: np.ndarray, start: str
+) -> tuple[str, np.ndarray, np.ndarray]:
+    """The closed-form start with the smallest median sample score (unit deviations
+    normalised by the better method's), or the one asked for."""
+    names = sorted(closed_form.CLOSED_FORMS) if start == "auto" else [start]
+    found = []
+    for name in names:
+        X, Z = closed_form.solve(name, A, M)
+        if np.isfinite(X).all() and np.isfinite(Z).all():
+            res, _, groups = model.residuals(X, Z, False)
+            found.append((name, X, Z, res, groups))
+    if not found:
+        raise CalibrationError("no closed-form start is finite; check the samples")
+    weights = np.ones(len(A))
+    med = []
+    for _, _, _, res, groups in found:
+        sig = refine.robust_sigmas(model, res, groups, weights)
+        med.append(sig)
+    best = np.min(med, axis=0)
+    score = [float(np.sum(m / best)) for m in med]
+    k = int(np.argmin(score))
+    return found[k][0], found[k][1], found[k][2]
+
+
+def _refine(
+    model: refine.Model, X: np.ndarray, Z: np.ndarray, options: CalibrationOptions
+) -> tuple[refine.Fit, np.ndarray]:
+    """Robust rounds, outliers flagged, then the inliers' final fit."""
+    n = len(model.A)
+    weights = np.ones(n)
+    res, _, groups = model.residuals(X, Z, False)
+    sigmas = refine.robust_sigmas(model, res, groups, weights)
+    fit = None
+    for _ in range(ROBUST_ROUNDS if options.robust else 1):
+        fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
+        X, Z = fit.X, fit.Z
+        sigmas = refine.robust_sigmas(model, fit.residuals, fit.groups, np.ones(n))
+        scores = refine.sample_scores(fit.residuals, fit.groups, sigmas)
+        if options.robust:
+            weights = np.minimum(1.0, refine.HUBER_THRESHOLD / np.maximum(scores, 1e-300))
+    assert fit is not None
+    scores = refine.sample_scores(fit.residuals, fit.groups, sigmas)
+    limit = options.outlier_ratio * max(float(np.median(scores)), 1.0)
+    outliers = scores > limit
+    if n - outliers.sum() < 3:
+        outliers[:] = False
+    weights = (~outliers).astype(float)
+    for _ in range(ROBUST_ROUNDS):
+        fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
+        X, Z = fit.X, fit.Z
+        sigmas = refine.unbiased_sigmas(model, fit.residuals, fit.groups, weights, 12)
+    fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
+    widen = refine.widening(refine.group_dof(fit.residuals, fit.groups, weights, 12))
+    return replace(fit, covariance=fit.covariance * widen), outliers
+
+
+def _result(
+    samples: HandEyeSamples, setup: str, frames: tuple[str, str], model: refine.Model,
+    fit: refine.Fit, outliers: np.ndarray, how: tuple[str, float, tuple[str, ...]],
+) -> HandEyeCalibration:  # fmt: skip
+    link, base = frames
+    mount_parent, target_parent = (link, base) if setup == "eye_in_hand" else (base, link)
+    X = Transform.from_matrix(fit.X, to_frame=mount_parent, from_frame=samples.camera)
+    Z = Transform.from_matrix(fit.Z, to_frame=target_parent, from_frame=samples.target)
+    cov = readonly(np.array(fit.covariance))
+    rows = []
+    for r in fit.residuals:
+        if samples.kind == "pose":
+            rows.append([float(np.linalg.norm(r[:3])), float(np.linalg.norm(r[3:]))])
+        else:
+            e = np.linalg.norm(r.reshape(-1, 2), axis=1)
+            rows.append([float(np.sqrt(np.mean(e**2))), float(e.max())])
+    pts = samples.board if samples.board is not None else np.eye(3)
+    eps = 0.0
+    for P in inverse(fit.X) @ model.A @ fit.Z:
+        T = Transform.from_rigid(P, samples.camera, samples.target, "m")
+        eps = max(eps, T.round_trip_error(pts))
+    name, ratio, warned = how
+    return HandEyeCalibration(
+        setup, X, Z, readonly(np.array(cov[:6, :6])), cov, readonly(np.array(rows)), samples.kind,
+        readonly(outliers.copy()), tuple(float(s) for s in fit.sigmas), eps, name, ratio, warned,
+    )  # fmt: skip

@@ -1,0 +1,253 @@
+"""The nonlinear refinement: the mount ``X`` and the target's pose ``Z`` fitted jointly to the
+measurements themselves, by Levenberg-Marquardt on the right perturbations
+(:mod:`kinechain.calibration.lie`), with per-sample robust weights.
+
+Sample ``i`` predicts ``P_i = X^-1 A_i Z`` (``T_camera_target``). Its residual is
+
+- pose samples: ``(Log(R_Mi^T R_Pi), t_Pi - t_Mi)`` [rad, m] against the measured ``M_i``;
+- pixel samples: the reprojection error ``project(P_i b_k) - uv_ik`` [px] of every board
+  point ``b_k`` found (the camera's projection and its Jacobian,
+  :meth:`~kinechain.camera.cameras.CameraIntrinsics.project_jacobian`).
+
+Residuals are weighed by one standard deviation per group (rotation [rad] and translation
+[m] for poses, pixels [px]), estimated from the residuals themselves; the covariance of the
+12 parameters ``(delta_X, delta_Z)`` is ``(J^T W J)^-1`` at the optimum with those
+deviations, the Gauss-Newton covariance of the measurement error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+from scipy.stats import f as f_dist
+
+from kinechain.calibration.lie import hat, inverse, log_so3, perturb, right_jacobian_inverse
+from kinechain.errors import CalibrationError
+
+__all__ = [
+    "SIGMA_FLOOR",
+    "HUBER_THRESHOLD",
+    "Model",
+    "Fit",
+    "fit",
+    "robust_sigmas",
+    "unbiased_sigmas",
+    "group_dof",
+    "widening",
+    "sample_scores",
+]
+
+#: Smallest standard deviation a residual group is weighed with, per group unit (rad, m, px):
+#: exact data fits to rounding, and its residuals are not noise to be divided by.
+SIGMA_FLOOR = {"rotation": 1e-9, "translation": 1e-9, "pixels": 1e-6}
+
+#: Samples whose RMS normalised residual exceeds this [standard deviations] are
+#: down-weighted as Huber's loss does (weight ``HUBER_THRESHOLD / score``).
+HUBER_THRESHOLD = 2.0
+
+#: The confidence level the covariance's widening is exact at [dimensionless].
+CONFIDENCE_LEVEL = 0.95
+
+#: Relative cost decrease below which Levenberg-Marquardt stops [dimensionless].
+COST_TOLERANCE = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """The measurements: ``A`` (N, 4, 4) and either ``M`` (N, 4, 4) or ``pixels``
+    (N, K, 2) with ``board`` (K, 3) and ``camera`` (a ``CameraIntrinsics``)."""
+
+    A: np.ndarray
+    M: np.ndarray | None = None
+    pixels: np.ndarray | None = None
+    board: np.ndarray | None = None
+    camera: object = None
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        return ("rotation", "translation") if self.M is not None else ("pixels",)
+
+    def residuals(self, X: np.ndarray, Z: np.ndarray, jacobian: bool) -> tuple[list, list, list]:
+        """Per sample: residual vectors, their Jacobians (r_i, 12) or None, and each
+        residual's group index."""
+        P = inverse(X) @ self.A @ Z
+        if self.M is not None:
+            return self._pose(P, jacobian)
+        return self._pixels(P, jacobian)
+
+    def _pose(self, P: np.ndarray, jacobian: bool) -> tuple[list, list, list]:
+        M = self.M
+        assert M is not None
+        rot = log_so3(np.swapaxes(M[:, :3, :3], 1, 2) @ P[:, :3, :3])
+        tr = P[:, :3, 3] - M[:, :3, 3]
+        res = [np.concatenate([r, t]) for r, t in zip(rot, tr)]
+        groups = [np.array([0, 0, 0, 1, 1, 1])] * len(P)
+        if not jacobian:
+            return res, [None] * len(P), groups
+        Jri = right_jacobian_inverse(rot)
+        jac = []
+        for k in range(len(P)):
+            J = np.zeros((6, 12))
+            R, t = P[k, :3, :3], P[k, :3, 3]
+            J[:3, 0:3] = -Jri[k] @ R.T
+            J[3:, 0:3] = hat(t)
+            J[3:, 3:6] = -np.eye(3)
+            J[:3, 6:9] = Jri[k]
+            J[3:, 9:12] = R
+            jac.append(J)
+        return res, jac, groups
+
+    def _pixels(self, P: np.ndarray, jacobian: bool) -> tuple[list, list, list]:
+        uv, B, cam = self.pixels, self.board, self.camera
+        assert uv is not None and B is not None
+        res, jac, groups = [], [], []
+        for k in range(len(P)):
+            seen = np.isfinite(uv[k]).all(axis=1)
+            R, t = P[k, :3, :3], P[k, :3, 3]
+            pc = B[seen] @ R.T + t
+            pred = cam.project(pc)  # type: ignore[attr-defined]
+            res.append((pred - uv[k][seen]).reshape(-1))
+            groups.append(np.zeros(2 * int(seen.sum()), int))
+            if not jacobian:
+                jac.append(None)
+                continue
+            Jp = cam.project_jacobian(pc)  # type: ignore[attr-defined]  # (K, 2, 3)
+            D = np.zeros((len(pc), 3, 12))
+            D[:, :, 0:3] = hat(pc)
+            D[:, :, 3:6] = -np.eye(3)
+            D[:, :, 6:9] = -R @ hat(B[seen])
+            D[:, :, 9:12] = R
+            jac.append((Jp @ D).reshape(-1, 12))
+        return res, jac, groups
+
+
+@dataclass(frozen=True, eq=False)
+class Fit:
+    """A refinement's result: ``X``, ``Z`` (4, 4), the per-sample residuals, the 12x12
+    covariance of ``(delta_X, delta_Z)`` (the mount's block only when the target was
+    held), the group deviations used and the iterations."""
+
+    X: np.ndarray
+    Z: np.ndarray
+    residuals: list
+    groups: list
+    covariance: np.ndarray
+    sigmas: np.ndarray
+    iterations: int
+
+
+def _normal_equations(model, X, Z, sigmas, weights, free):
+    res, jac, groups = model.residuals(X, Z, True)
+    H, g, cost = np.zeros((free, free)), np.zeros(free), 0.0
+    for r, J, gr, w in zip(res, jac, groups, weights):
+        if w == 0.0:
+            continue
+        iv = w / sigmas[gr] ** 2
+        Jf = J[:, :free]
+        H += Jf.T @ (iv[:, None] * Jf)
+        g += Jf.T @ (iv * r)
+        cost += float(iv @ (r * r))
+    return H, g, cost, res, groups
+
+
+def _cost(model, X, Z, sigmas, weights) -> float:
+    res, _, groups = model.residuals(X, Z, False)
+    c = sum(float((w / sigmas[gr] ** 2) @ (r * r)) for r, gr, w in zip(res, groups, weights) if w)
+    return c if np.isfinite(c) else np.inf
+
+
+def fit(model, X, Z, sigmas, weights, iterations: int, hold_target: bool = False) -> Fit:
+    """Levenberg-Marquardt from ``(X, Z)`` with group deviations ``sigmas`` and per-sample
+    ``weights`` (0 leaves a sample out); ``hold_target`` fits ``X`` alone."""
+    free = 6 if hold_target else 12
+    lam, taken = 1e-6, 0
+    H, g, cost, _, _ = _normal_equations(model, X, Z, sigmas, weights, free)
+    if not np.isfinite(cost):
+        raise CalibrationError(
+            "the start puts the target behind the camera or off the lens for some samples; "
+            "check the samples' labels (T_camera_target, not T_target_camera) and set-up"
+        )
+    for _ in range(iterations):
+        step = None
+        while lam < 1e12:
+            A = H + lam * np.diag(np.maximum(np.diag(H), 1e-300))
+            try:
+                d = -np.linalg.solve(A, g)
+            except np.linalg.LinAlgError:
+                lam *= 10.0
+                continue
+            Xn = perturb(X, d[:6])
+            Zn = Z if hold_target else perturb(Z, d[6:])
+            cn = _cost(model, Xn, Zn, sigmas, weights)
+            if cn <= cost:
+                step = (Xn, Zn, cn)
+                lam = max(lam / 10.0, 1e-12)
+                break
+            lam *= 10.0
+        if step is None:
+            break
+        X, Z, new = step
+        taken += 1
+        done = cost - new <= COST_TOLERANCE * max(cost, 1e-300)
+        H, g, cost, _, _ = _normal_equations(model, X, Z, sigmas, weights, free)
+        if done:
+            break
+    H, g, cost, res, groups = _normal_equations(model, X, Z, sigmas, weights, free)
+    try:
+        cov = np.linalg.inv(H)
+    except np.linalg.LinAlgError:
+        cov = np.full((free, free), np.inf)
+    return Fit(X, Z, res, groups, cov, np.array(sigmas, float), taken)
+
+
+def robust_sigmas(model: Model, res: list, groups: list, weights) -> np.ndarray:
+    """Each group's deviation from the median absolute residual of the used samples."""
+    out = []
+    for k, name in enumerate(model.groups):
+        vals = [np.abs(r[gr == k]) for r, gr, w in zip(res, groups, weights) if w]
+        v = np.concatenate(vals) if vals else np.zeros(1)
+        out.append(max(1.4826 * float(np.median(v)) if len(v) else 0.0, SIGMA_FLOOR[name]))
+    return np.array(out)
+
+
+def group_dof(res: list, groups: list, weights, parameters: int) -> float:
+    """The fewest residual degrees of freedom of a group, ``m_g - p m_g / m``, over the used
+    samples: how many residuals each estimated deviation rests on."""
+    used = [gr for gr, w in zip(groups, weights) if w]
+    counts = np.bincount(np.concatenate(used)) if used else np.zeros(1)
+    m = counts.sum()
+    return float(np.min(counts - parameters * counts / max(m, 1)))
+
+
+def widening(dof: float, dimension: int = 6, level: float = CONFIDENCE_LEVEL) -> float:
+    """The factor the covariance is widened by for deviations estimated from ``dof``
+    residuals: ``d F(d, dof) / chi2(d)`` at ``level``, so that the ``chi2(d)`` region of the
+    widened covariance is the region the estimated deviations call for (1 as ``dof`` grows)."""
+    if not dof > 0:
+        return float("inf")
+    return float(dimension * f_dist.ppf(level, dimension, dof) / chi2.ppf(level, dimension))
+
+
+def unbiased_sigmas(model: Model, res: list, groups: list, weights, parameters: int) -> np.ndarray:
+    """Each group's deviation ``sqrt(sum r^2 / (m_g - p m_g / m))`` over the used samples."""
+    used = [(r, gr) for r, gr, w in zip(res, groups, weights) if w]
+    m = sum(len(r) for r, _ in used)
+    out = []
+    for k, name in enumerate(model.groups):
+        v = np.concatenate([r[gr == k] for r, gr in used])
+        dof = len(v) - parameters * len(v) / max(m, 1)
+        s = float(np.sqrt((v @ v) / dof)) if dof > 0 else 0.0
+        out.append(max(s, SIGMA_FLOOR[name]))
+    return np.array(out)
+
+
+def sample_scores(res: list, groups: list, sigmas: np.ndarray) -> np.ndarray:
+    """Per sample: the RMS of its residuals in group deviations [dimensionless]."""
+    return np.array(
+        [
+            np.sqrt(np.mean((r / sigmas[gr]) ** 2)) if len(r) else np.inf
+            for r, gr in zip(res, groups)
+        ]
+    )
