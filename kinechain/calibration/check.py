@@ -100,7 +100,7 @@ def check_calibration(
     C = np.asarray(calibration.joint_covariance)
     shares, dof = [], 0
     for r, J, gr in zip(res, jac, groups):
-        S = J @ C @ J.T + np.diag(sig[gr] ** 2)
+        S = J @ C @ J.T + refine.noise_covariance(model, J, gr, sig)
         shares.append(float(r @ np.linalg.solve(S, r)))
         dof += len(r)
     stat = float(sum(shares))

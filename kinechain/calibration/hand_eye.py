@@ -126,26 +126,24 @@ def _start_measurements(model: refine.Model, samples: HandEyeSamples) -> np.ndar
 def _best_start(
     model: refine.Model, A: np.ndarray, M: np.ndarray, start: str
 ) -> tuple[str, np.ndarray, np.ndarray]:
-    """The closed-form start with the smallest median sample score (unit deviations
-    normalised by the better method's), or the one asked for."""
+    """The closed-form start whose robust deviations, each over the best of the starts,
+    sum smallest; or the one asked for."""
     names = sorted(closed_form.CLOSED_FORMS) if start == "auto" else [start]
     found = []
     for name in names:
         X, Z = closed_form.solve(name, A, M)
         if np.isfinite(X).all() and np.isfinite(Z).all():
-            res, _, groups = model.residuals(X, Z, False)
-            found.append((name, X, Z, res, groups))
+            sig = refine.robust_sigmas(model, model.residuals(X, Z, True), np.ones(len(A)))
+            found.append((name, X, Z, sig))
     if not found:
         raise CalibrationError("no closed-form start is finite; check the samples")
-    weights = np.ones(len(A))
-    med = []
-    for _, _, _, res, groups in found:
-        sig = refine.robust_sigmas(model, res, groups, weights)
-        med.append(sig)
-    best = np.min(med, axis=0)
-    score = [float(np.sum(m / best)) for m in med]
-    k = int(np.argmin(score))
+    best = np.min([f[3] for f in found], axis=0)
+    k = int(np.argmin([float(np.sum(f[3] / best)) for f in found]))
     return found[k][0], found[k][1], found[k][2]
+
+
+def _fitted(fit: refine.Fit) -> tuple[list, list, list]:
+    return fit.residuals, fit.jacobians, fit.groups
 
 
 def _refine(
@@ -154,18 +152,17 @@ def _refine(
     """Robust rounds, outliers flagged, then the inliers' final fit."""
     n = len(model.A)
     weights = np.ones(n)
-    res, _, groups = model.residuals(X, Z, False)
-    sigmas = refine.robust_sigmas(model, res, groups, weights)
+    sigmas = refine.robust_sigmas(model, model.residuals(X, Z, True), weights)
     fit = None
     for _ in range(ROBUST_ROUNDS if options.robust else 1):
         fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
         X, Z = fit.X, fit.Z
-        sigmas = refine.robust_sigmas(model, fit.residuals, fit.groups, np.ones(n))
-        scores = refine.sample_scores(fit.residuals, fit.groups, sigmas)
+        sigmas = refine.robust_sigmas(model, _fitted(fit), np.ones(n))
+        scores = refine.sample_scores(model, _fitted(fit), sigmas)
         if options.robust:
             weights = np.minimum(1.0, refine.HUBER_THRESHOLD / np.maximum(scores, 1e-300))
     assert fit is not None
-    scores = refine.sample_scores(fit.residuals, fit.groups, sigmas)
+    scores = refine.sample_scores(model, _fitted(fit), sigmas)
     limit = options.outlier_ratio * max(float(np.median(scores)), 1.0)
     outliers = scores > limit
     if n - outliers.sum() < 3:
@@ -174,9 +171,9 @@ def _refine(
     for _ in range(ROBUST_ROUNDS):
         fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
         X, Z = fit.X, fit.Z
-        sigmas = refine.unbiased_sigmas(model, fit.residuals, fit.groups, weights, 12)
+        sigmas = refine.unbiased_sigmas(model, _fitted(fit), weights, 12)
     fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
-    widen = refine.widening(refine.group_dof(fit.residuals, fit.groups, weights, 12))
+    widen = refine.widening(refine.residual_dof(model, _fitted(fit), weights, 12))
     return replace(fit, covariance=fit.covariance * widen), outliers
 
 

@@ -9,10 +9,14 @@ Sample ``i`` predicts ``P_i = X^-1 A_i Z`` (``T_camera_target``). Its residual i
   point ``b_k`` found (the camera's projection and its Jacobian,
   :meth:`~kinechain.camera.cameras.CameraIntrinsics.project_jacobian`).
 
-Residuals are weighed by one standard deviation per group (rotation [rad] and translation
-[m] for poses, pixels [px]), estimated from the residuals themselves; the covariance of the
-12 parameters ``(delta_X, delta_Z)`` is ``(J^T W J)^-1`` at the optimum with those
-deviations, the Gauss-Newton covariance of the measurement error.
+Residuals are weighed by their noise covariance, estimated from the residuals themselves:
+one standard deviation per group for poses (rotation [rad], translation [m]); for pixels a
+deviation per pixel [px] and a per-sample camera-pose jitter (each sample's pixels move
+together when its gripper pose is off: the joint readings' noise), a variance per axis of
+the camera's right perturbation [rad, m], so that a sample's covariance is
+``sigma_px^2 I + J_c diag(jitter^2) J_c^T``. The covariance of the 12 parameters
+``(delta_X, delta_Z)`` is ``(sum J_i^T S_i^-1 J_i)^-1`` at the optimum, the Gauss-Newton
+covariance of the measurement error.
 """
 
 from __future__ import annotations
@@ -34,14 +38,15 @@ __all__ = [
     "fit",
     "robust_sigmas",
     "unbiased_sigmas",
-    "group_dof",
+    "residual_dof",
     "widening",
+    "noise_covariance",
     "sample_scores",
 ]
 
 #: Smallest standard deviation a residual group is weighed with, per group unit (rad, m, px):
 #: exact data fits to rounding, and its residuals are not noise to be divided by.
-SIGMA_FLOOR = {"rotation": 1e-9, "translation": 1e-9, "pixels": 1e-6}
+SIGMA_FLOOR = {"rotation": 1e-9, "translation": 1e-9, "pixels": 1e-6, "jitter": 1e-9}
 
 #: Samples whose RMS normalised residual exceeds this [standard deviations] are
 #: down-weighted as Huber's loss does (weight ``HUBER_THRESHOLD / score``).
@@ -125,45 +130,77 @@ class Model:
 
 @dataclass(frozen=True, eq=False)
 class Fit:
-    """A refinement's result: ``X``, ``Z`` (4, 4), the per-sample residuals, the 12x12
-    covariance of ``(delta_X, delta_Z)`` (the mount's block only when the target was
-    held), the group deviations used and the iterations."""
+    """A refinement's result: ``X``, ``Z`` (4, 4), the per-sample residuals and Jacobians,
+    the covariance of ``(delta_X, delta_Z)`` (12, 12; the mount's (6, 6) when the target was
+    held), the deviations used and the iterations taken."""
 
     X: np.ndarray
     Z: np.ndarray
     residuals: list
+    jacobians: list
     groups: list
     covariance: np.ndarray
     sigmas: np.ndarray
     iterations: int
 
 
+def noise_covariance(model: Model, J: np.ndarray, gr: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
+    """One sample's measurement covariance: ``diag(sigma_g^2)`` for poses; for pixels
+    ``sigma_px^2 I + J_c diag(jitter^2) J_c^T``, ``J_c`` the sample's Jacobian in its camera
+    pose (the mount's columns)."""
+    if model.M is not None:
+        return np.diag(sigmas[gr] ** 2)
+    Jc = J[:, :6]
+    return sigmas[0] ** 2 * np.eye(len(J)) + (Jc * sigmas[1:7] ** 2) @ Jc.T
+
+
+def _terms(model: Model, r: np.ndarray, J: np.ndarray, gr: np.ndarray, sigmas: np.ndarray):
+    """``(J^T S^-1 J, J^T S^-1 r, r^T S^-1 r)`` of one sample, ``S`` its noise covariance
+    (pixels: by the Woodbury identity, never the (2K, 2K) inverse)."""
+    if model.M is not None:
+        iv = 1.0 / sigmas[gr] ** 2
+        return J.T @ (iv[:, None] * J), J.T @ (iv * r), float(iv @ (r * r))
+    s2, jit = sigmas[0] ** 2, np.diag(sigmas[1:7] ** 2)
+    Jc = J[:, :6]
+    B = jit @ np.linalg.inv(s2 * np.eye(6) + Jc.T @ Jc @ jit)
+    JJc, rJc = J.T @ Jc, r @ Jc
+    H = (J.T @ J - JJc @ B @ JJc.T) / s2
+    g = (J.T @ r - JJc @ B @ rJc) / s2
+    return H, g, float(r @ r - rJc @ B @ rJc) / s2
+
+
 def _normal_equations(model, X, Z, sigmas, weights, free):
     res, jac, groups = model.residuals(X, Z, True)
-    H, g, cost = np.zeros((free, free)), np.zeros(free), 0.0
+    H, g, cost = np.zeros((12, 12)), np.zeros(12), 0.0
     for r, J, gr, w in zip(res, jac, groups, weights):
         if w == 0.0:
             continue
-        iv = w / sigmas[gr] ** 2
-        Jf = J[:, :free]
-        H += Jf.T @ (iv[:, None] * Jf)
-        g += Jf.T @ (iv * r)
-        cost += float(iv @ (r * r))
-    return H, g, cost, res, groups
+        h, gi, c = _terms(model, r, J, gr, sigmas)
+        H, g, cost = H + w * h, g + w * gi, cost + w * c
+    return H[:free, :free], g[:free], cost, (res, jac, groups)
 
 
 def _cost(model, X, Z, sigmas, weights) -> float:
-    res, _, groups = model.residuals(X, Z, False)
-    c = sum(float((w / sigmas[gr] ** 2) @ (r * r)) for r, gr, w in zip(res, groups, weights) if w)
+    res, jac, groups = model.residuals(X, Z, model.M is None)
+    if model.M is not None:
+        c = sum(
+            float((w / sigmas[gr] ** 2) @ (r * r)) for r, gr, w in zip(res, groups, weights) if w
+        )
+    else:
+        c = sum(
+            w * _terms(model, r, J, gr, sigmas)[2]
+            for r, J, gr, w in zip(res, jac, groups, weights)
+            if w
+        )
     return c if np.isfinite(c) else np.inf
 
 
 def fit(model, X, Z, sigmas, weights, iterations: int, hold_target: bool = False) -> Fit:
-    """Levenberg-Marquardt from ``(X, Z)`` with group deviations ``sigmas`` and per-sample
+    """Levenberg-Marquardt from ``(X, Z)`` with deviations ``sigmas`` and per-sample
     ``weights`` (0 leaves a sample out); ``hold_target`` fits ``X`` alone."""
     free = 6 if hold_target else 12
     lam, taken = 1e-6, 0
-    H, g, cost, _, _ = _normal_equations(model, X, Z, sigmas, weights, free)
+    H, g, cost, _ = _normal_equations(model, X, Z, sigmas, weights, free)
     if not np.isfinite(cost):
         raise CalibrationError(
             "the start puts the target behind the camera or off the lens for some samples; "
@@ -191,19 +228,51 @@ def fit(model, X, Z, sigmas, weights, iterations: int, hold_target: bool = False
         X, Z, new = step
         taken += 1
         done = cost - new <= COST_TOLERANCE * max(cost, 1e-300)
-        H, g, cost, _, _ = _normal_equations(model, X, Z, sigmas, weights, free)
+        H, g, cost, _ = _normal_equations(model, X, Z, sigmas, weights, free)
         if done:
             break
-    H, g, cost, res, groups = _normal_equations(model, X, Z, sigmas, weights, free)
+    H, g, cost, (res, jac, groups) = _normal_equations(model, X, Z, sigmas, weights, free)
     try:
         cov = np.linalg.inv(H)
     except np.linalg.LinAlgError:
         cov = np.full((free, free), np.inf)
-    return Fit(X, Z, res, groups, cov, np.array(sigmas, float), taken)
+    return Fit(X, Z, res, jac, groups, cov, np.array(sigmas, float), taken)
 
 
-def robust_sigmas(model: Model, res: list, groups: list, weights) -> np.ndarray:
-    """Each group's deviation from the median absolute residual of the used samples."""
+def _jitter(res: list, jac: list, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Per used pixel sample: its camera-pose offset ``delta_i`` (6,) that explains its
+    residual best, the residual left, the offsets' own variance from the pixels
+    (``diag (J_c^T J_c)^-1`` per unit pixel variance) and the residuals left's dof."""
+    deltas, left, own, dof = [], [], [], 0
+    for r, J, w in zip(res, jac, weights):
+        if not w or len(r) < 12:
+            continue
+        Jc = J[:, :6]
+        d, *_ = np.linalg.lstsq(Jc, r, rcond=None)
+        deltas.append(d)
+        left.append(r - Jc @ d)
+        own.append(np.diag(np.linalg.pinv(Jc.T @ Jc)))
+        dof += len(r) - 6
+    return (
+        np.array(deltas).reshape(-1, 6),
+        np.concatenate(left or [np.zeros(1)]),
+        np.array(own).reshape(-1, 6),
+        dof,
+    )
+
+
+def robust_sigmas(model: Model, fitted: tuple[list, list, list], weights) -> np.ndarray:
+    """Each group's deviation from the median absolute residual of the used samples; for
+    pixels also each axis of the per-sample camera-pose jitter, from the median absolute
+    per-sample offset (a bad sample moves neither)."""
+    res, jac, groups = fitted
+    if model.M is None:
+        deltas, left, own, _ = _jitter(res, jac, weights)
+        px = max(1.4826 * float(np.median(np.abs(left))), SIGMA_FLOOR["pixels"])
+        if len(deltas) < 3:
+            return np.concatenate([[px], np.full(6, SIGMA_FLOOR["jitter"])])
+        var = (1.4826 * np.median(np.abs(deltas), axis=0)) ** 2 - px**2 * np.median(own, axis=0)
+        return np.concatenate([[px], np.sqrt(np.maximum(var, SIGMA_FLOOR["jitter"] ** 2))])
     out = []
     for k, name in enumerate(model.groups):
         vals = [np.abs(r[gr == k]) for r, gr, w in zip(res, groups, weights) if w]
@@ -212,10 +281,40 @@ def robust_sigmas(model: Model, res: list, groups: list, weights) -> np.ndarray:
     return np.array(out)
 
 
-def group_dof(res: list, groups: list, weights, parameters: int) -> float:
-    """The fewest residual degrees of freedom of a group, ``m_g - p m_g / m``, over the used
-    samples: how many residuals each estimated deviation rests on."""
+def unbiased_sigmas(
+    model: Model, fitted: tuple[list, list, list], weights, parameters: int
+) -> np.ndarray:
+    """Each group's deviation ``sqrt(sum r^2 / (m_g - p m_g / m))`` over the used samples;
+    for pixels the within-sample deviation and each jitter axis's
+    ``sum (delta^2 - sigma^2 own) / (n - p / 6)``."""
+    res, jac, groups = fitted
+    if model.M is None:
+        deltas, left, own, dof = _jitter(res, jac, weights)
+        px = max(float(np.sqrt(left @ left / max(dof, 1))), SIGMA_FLOOR["pixels"])
+        n = len(deltas) - parameters / 6.0
+        if n <= 0:
+            return np.concatenate([[px], np.full(6, SIGMA_FLOOR["jitter"])])
+        var = (deltas**2 - px**2 * own).sum(axis=0) / n
+        return np.concatenate([[px], np.sqrt(np.maximum(var, SIGMA_FLOOR["jitter"] ** 2))])
+    used = [(r, gr) for r, gr, w in zip(res, groups, weights) if w]
+    m = sum(len(r) for r, _ in used)
+    out = []
+    for k, name in enumerate(model.groups):
+        v = np.concatenate([r[gr == k] for r, gr in used])
+        dof = len(v) - parameters * len(v) / max(m, 1)
+        s = float(np.sqrt((v @ v) / dof)) if dof > 0 else 0.0
+        out.append(max(s, SIGMA_FLOOR[name]))
+    return np.array(out)
+
+
+def residual_dof(model: Model, fitted: tuple[list, list, list], weights, parameters: int) -> float:
+    """The fewest degrees of freedom an estimated deviation rests on: per pose group
+    ``m_g - p m_g / m``; for pixels the jitter's ``6 n - p`` (the samples' own count, not their
+    pixels', when the jitter is what the mount's uncertainty rests on)."""
+    res, _, groups = fitted
     used = [gr for gr, w in zip(groups, weights) if w]
+    if model.M is None:
+        return float(6 * len(used) - parameters)
     counts = np.bincount(np.concatenate(used)) if used else np.zeros(1)
     m = counts.sum()
     return float(np.min(counts - parameters * counts / max(m, 1)))
@@ -230,24 +329,16 @@ def widening(dof: float, dimension: int = 6, level: float = CONFIDENCE_LEVEL) ->
     return float(dimension * f_dist.ppf(level, dimension, dof) / chi2.ppf(level, dimension))
 
 
-def unbiased_sigmas(model: Model, res: list, groups: list, weights, parameters: int) -> np.ndarray:
-    """Each group's deviation ``sqrt(sum r^2 / (m_g - p m_g / m))`` over the used samples."""
-    used = [(r, gr) for r, gr, w in zip(res, groups, weights) if w]
-    m = sum(len(r) for r, _ in used)
+def sample_scores(model: Model, fitted: tuple[list, list, list], sigmas: np.ndarray) -> np.ndarray:
+    """Per sample: ``sqrt(r^T S^-1 r / len(r))``, its residual in its own noise [dimensionless]."""
+    res, jac, groups = fitted
     out = []
-    for k, name in enumerate(model.groups):
-        v = np.concatenate([r[gr == k] for r, gr in used])
-        dof = len(v) - parameters * len(v) / max(m, 1)
-        s = float(np.sqrt((v @ v) / dof)) if dof > 0 else 0.0
-        out.append(max(s, SIGMA_FLOOR[name]))
+    for r, J, gr in zip(res, jac, groups):
+        if not len(r):
+            out.append(np.inf)
+            continue
+        if model.M is not None:
+            out.append(float(np.sqrt(np.mean((r / sigmas[gr]) ** 2))))
+        else:
+            out.append(float(np.sqrt(_terms(model, r, J, gr, sigmas)[2] / len(r))))
     return np.array(out)
-
-
-def sample_scores(res: list, groups: list, sigmas: np.ndarray) -> np.ndarray:
-    """Per sample: the RMS of its residuals in group deviations [dimensionless]."""
-    return np.array(
-        [
-            np.sqrt(np.mean((r / sigmas[gr]) ** 2)) if len(r) else np.inf
-            for r, gr in zip(res, groups)
-        ]
-    )

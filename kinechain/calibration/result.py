@@ -47,7 +47,9 @@ class HandEyeCalibration:
         residual_kind: ``"pose"`` or ``"pixels"``.
         outliers: (N,) True for a sample flagged and left out of the final fit.
         sigmas: the measurement deviations estimated from the inliers: ``(rotation rad,
-            translation m)`` or ``(pixels px,)``.
+            translation m)`` for poses; for pixels ``(pixel px, jitter x, y, z rad, x, y, z
+            m)``, the per-pixel deviation and the per-sample camera-pose jitter (the gripper
+            pose's error seen by the camera: each sample's pixels move together).
         round_trip_error: epsilon [m]: the worst ``|T^-1 (T p) - p|`` of the calibrated
             chain over the target's points at every sample.
         start: the closed-form start taken; axis_ratio: the motions' spread (see

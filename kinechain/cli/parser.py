@@ -6,6 +6,7 @@ import argparse
 
 import kinechain.version as version
 from kinechain.cli.args import Parser
+from kinechain.cli.commands_calibration import add_calibration_commands
 from kinechain.cli.commands_data import add_data_commands
 from kinechain.cli.commands_ik import add_ik_command
 from kinechain.cli.commands_robot import add_robot_commands
@@ -60,4 +61,5 @@ def build_parser() -> Parser:
     add_snapshot_command(sub, common)
     add_sensing_commands(sub, common)
     add_data_commands(sub, common)
+    add_calibration_commands(sub, common)
     return parser

@@ -35,7 +35,7 @@ def test_noisy_pixels_land_within_the_covariance(setup):
     X_true = sim.X_EYE_IN_HAND if setup == "eye_in_hand" else sim.X_EYE_TO_HAND
     d = sim.mount_error(result, X_true)
     assert d @ np.linalg.solve(result.covariance, d) < chi2.ppf(0.999, 6)
-    np.testing.assert_allclose(result.sigmas, [0.5], rtol=0.1)  # the pixel noise, estimated
+    assert result.sigmas[0] == pytest.approx(0.5, rel=0.1)  # the pixel noise, estimated
     assert result.residuals[:, 0].max() < 1.0  # RMS px per sample
 
 

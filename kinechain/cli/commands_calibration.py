@@ -1,0 +1,146 @@
+"""``kinechain calibrate``: a hand-eye calibration from a samples file.
+
+The samples file is JSON or CSV. JSON: ``{"camera": "camera", "target": "board",
+"samples": [{"joints": {NAME: VALUE, ...} or [values in joint order], "T_camera_target":
+4x4 rows [m]}, ...]}``; for pixels, ``"board": [[x, y, z], ...]`` [m], ``"intrinsics":
+{fx, fy, cx, cy, width, height, distortion_model, distortion}`` and per sample ``"pixels":
+[[u, v] or null, ...]`` [px]. CSV: one row per sample, a column per joint (the robot's joint
+names) and ``x, y, z, qx, qy, qz, qw`` of ``T_camera_target`` [m].
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinechain.cli.bounds import EXIT_OK
+from kinechain.cli.help import add_flag, add_json, add_robot_command
+from kinechain.cli.joints import load_robot
+from kinechain.cli.output import print_json, say
+from kinechain.errors import CalibrationError
+
+__all__ = ["add_calibration_commands", "cmd_calibrate", "read_samples", "POSE_COLUMNS"]
+
+#: The CSV columns of ``T_camera_target``: translation [m] and quaternion (x, y, z, w).
+POSE_COLUMNS = ("x", "y", "z", "qx", "qy", "qz", "qw")
+
+
+def read_samples(path: str, robot: Any) -> Any:
+    """:class:`~kinechain.calibration.samples.HandEyeSamples` of a ``.json`` or ``.csv`` file."""
+    p = Path(path)
+    if not p.is_file():
+        raise CalibrationError(f'samples file "{path}" does not exist or is not a file')
+    text = p.read_text(encoding="utf-8")
+    if p.suffix.lower() == ".csv":
+        return _csv_samples(text, robot, path)
+    if p.suffix.lower() != ".json":
+        raise CalibrationError(f'samples file "{path}": give a .json or .csv file')
+    try:
+        doc = json.loads(text)
+        return _json_samples(doc, robot)
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, CalibrationError):
+            raise
+        raise CalibrationError(f'samples file "{path}": {type(exc).__name__}: {exc}') from None
+
+
+def _json_samples(doc: dict[str, Any], robot: Any) -> Any:
+    from kinechain.calibration.samples import HandEyeSamples
+    from kinechain.camera.cameras import CameraIntrinsics
+    from kinechain.transform import Transform
+
+    rows = doc["samples"]
+    Q = np.array([robot.values(r["joints"], strict=True) for r in rows])
+    camera, target = doc.get("camera", "camera"), doc.get("target", "target")
+    if "board" in doc:
+        cam = CameraIntrinsics(**doc["intrinsics"])
+        uv = [[(math.nan, math.nan) if p is None else p for p in r["pixels"]] for r in rows]
+        return HandEyeSamples.from_pixels(Q, uv, doc["board"], cam, (camera, target))
+    poses = [
+        Transform.from_matrix(r["T_camera_target"], to_frame=camera, from_frame=target)
+        for r in rows
+    ]
+    return HandEyeSamples.from_poses(Q, poses)
+
+
+def _csv_samples(text: str, robot: Any, path: str) -> Any:
+    from kinechain.calibration.samples import HandEyeSamples
+    from kinechain.transform import Transform
+
+    reader = csv.DictReader(text.splitlines())
+    missing = [c for c in (*robot.joint_names, *POSE_COLUMNS) if c not in (reader.fieldnames or [])]
+    if missing:
+        raise CalibrationError(
+            f'samples file "{path}" lacks the columns {missing}; a CSV needs one column per '
+            f"joint ({', '.join(robot.joint_names)}) and {', '.join(POSE_COLUMNS)}"
+        )
+    Q, poses = [], []
+    for k, row in enumerate(reader, 2):
+        try:
+            Q.append([float(row[n]) for n in robot.joint_names])
+            v = [float(row[c]) for c in POSE_COLUMNS]
+        except ValueError as exc:
+            raise CalibrationError(f'samples file "{path}", line {k}: {exc}') from None
+        poses.append(Transform.from_xyz_quat(v[:3], v[3:], to_frame="camera", from_frame="target"))
+    return HandEyeSamples.from_poses(np.array(Q), poses)
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """``kinechain calibrate``: the mount, its 1-sigma, the residuals and the URDF joint."""
+    from kinechain.calibration.hand_eye import calibrate_hand_eye
+
+    robot = load_robot(args.robot, args)
+    samples = read_samples(args.samples, robot)
+    setup = "eye_to_hand" if args.eye_to_hand else "eye_in_hand"
+    result = calibrate_hand_eye(robot, samples, link=args.sensor_link, setup=setup)
+    for line in result.warnings:
+        say(f"warning: {line}")
+    if args.json:
+        doc = json.loads(result.to_json())
+        doc["urdf_joint"] = result.to_urdf_joint()
+        print_json(doc)
+        return EXIT_OK
+    T, s = result.transform, result.sigma
+    print(f"{T.name}: xyz [m] {_row(T.translation, 6)}  rpy [rad] {_row(T.rpy(), 6)}")
+    print(f"target {result.target.name}: xyz [m] {_row(result.target.translation, 6)}")
+    print(
+        f"1-sigma: rotation [deg] {_row(np.degrees(s[:3]), 4)}  translation [mm] "
+        f"{_row(1e3 * s[3:], 3)} (camera frame)"
+    )
+    unit = ("deg", "mm") if result.residual_kind == "pose" else ("px RMS", "px max")
+    scale = (math.degrees(1.0), 1e3) if result.residual_kind == "pose" else (1.0, 1.0)
+    print(f"{len(result.outliers)} samples, {int(result.outliers.sum())} outliers; start {result.start}, "
+          f"axis ratio {result.axis_ratio:.3f}, round trip {result.round_trip_error:.1e} m")  # fmt: skip
+    for i, (a, b) in enumerate(result.residuals):
+        flag = "  outlier" if result.outliers[i] else ""
+        print(f"  sample {i}: {a * scale[0]:.4f} {unit[0]}, {b * scale[1]:.4f} {unit[1]}{flag}")
+    print(result.to_urdf_joint())
+    return EXIT_OK
+
+
+def _row(v: Any, digits: int) -> str:
+    return "(" + ", ".join(f"{float(x):.{digits}f}" for x in v) + ")"
+
+
+def add_calibration_commands(subparsers: Any, common: argparse.ArgumentParser) -> None:
+    """Register ``calibrate``."""
+    p = add_robot_command(
+        subparsers, "calibrate", "hand-eye calibration: the camera's mount with its 1-sigma", common
+    )
+    p.add_argument(
+        "--samples", required=True, metavar="FILE.json|FILE.csv",
+        help="one configuration and one T_camera_target (or the board's pixels) per sample",
+    )  # fmt: skip
+    p.add_argument(
+        "--sensor-link", required=True, metavar="LINK",
+        help="the link the camera is on (with --eye-to-hand: the link carrying the target)",
+    )  # fmt: skip
+    add_flag(p, "--eye-to-hand", "the camera is fixed in the base frame, the target on the link")
+    add_json(p, "the calibration (covariance, residuals, outliers, the URDF joint)")
+    p.set_defaults(func=cmd_calibrate)

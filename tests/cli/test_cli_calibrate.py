@@ -1,0 +1,85 @@
+"""``kinechain calibrate``: a samples file (JSON or CSV) of oracle-made exact data gives back
+the hand-made mount; bad files are one line and exit 2."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+import kinechain as kc
+from kinechain.cli import main
+from kinechain.verify import oracle
+
+ROBOT = kc.load("ur5")
+Q0 = np.array([0.0, -1.2, 1.5, -1.8, -1.57, 0.0])
+
+
+def pose(rotvec, xyz):
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(rotvec).as_matrix()
+    T[:3, 3] = xyz
+    return T
+
+
+X = pose([0.0, 0.0, np.pi / 2], [0.05, -0.02, 0.08])  # T_tool0_camera, by hand
+
+
+def exact_data(n=8, seed=0):
+    tree = oracle.parse(str(kc.registry()["ur5"].urdf))
+    Q = Q0 + np.random.default_rng(seed).normal(size=(n, 6)) * 0.35
+    G = np.array([tree.forward_kinematics(dict(zip(ROBOT.joint_names, q)))["tool0"] for q in Q])
+    Z = G[0] @ X @ pose([0.1, -0.1, 0.0], [0.0, 0.0, 0.5])
+    return Q, np.linalg.inv(X) @ np.linalg.inv(G) @ Z
+
+
+def test_calibrate_a_json_file(tmp_path, capsys):
+    Q, M = exact_data()
+    doc = {
+        "camera": "cam",
+        "target": "board",
+        "samples": [
+            {"joints": dict(zip(ROBOT.joint_names, q.tolist())), "T_camera_target": m.tolist()}
+            for q, m in zip(Q, M)
+        ],
+    }
+    f = tmp_path / "samples.json"
+    f.write_text(json.dumps(doc))
+    assert main(["calibrate", "ur5", "--samples", str(f), "--sensor-link", "tool0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["transform"]["to_frame"] == "tool0" and out["transform"]["from_frame"] == "cam"
+    np.testing.assert_allclose(out["transform"]["matrix"], X, atol=1e-9)
+    assert '<child link="cam"/>' in out["urdf_joint"] and out["outliers"] == [False] * 8
+    assert main(["calibrate", "ur5", "--samples", str(f), "--sensor-link", "tool0"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("T_tool0_cam: xyz [m] (0.050000, -0.020000, 0.080000)")
+    assert "8 samples, 0 outliers" in text
+
+
+def test_calibrate_a_csv_file(tmp_path, capsys):
+    Q, M = exact_data(seed=1)
+    lines = [",".join([*ROBOT.joint_names, "x", "y", "z", "qx", "qy", "qz", "qw"])]
+    for q, m in zip(Q, M):
+        quat = Rotation.from_matrix(m[:3, :3]).as_quat()
+        lines.append(",".join(f"{v:.17g}" for v in [*q, *m[:3, 3], *quat]))
+    f = tmp_path / "samples.csv"
+    f.write_text("\n".join(lines) + "\n")
+    assert main(["calibrate", "ur5", "--samples", str(f), "--sensor-link", "tool0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(out["transform"]["matrix"], X, atol=1e-9)
+
+
+def test_bad_samples_files_are_one_line_and_exit_2(tmp_path, capsys):
+    f = tmp_path / "samples.csv"
+    f.write_text("x,y,z\n1,2,3\n")
+    assert main(["calibrate", "ur5", "--samples", str(f), "--sensor-link", "tool0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("kinechain calibrate: error: samples file") and "lacks the columns" in err
+    assert len(err.splitlines()) == 1
+    Q, M = exact_data(n=2)
+    doc = {"samples": [{"joints": q.tolist(), "T_camera_target": m.tolist()} for q, m in zip(Q, M)]}
+    g = tmp_path / "two.json"
+    g.write_text(json.dumps(doc))
+    assert main(["calibrate", "ur5", "--samples", str(g), "--sensor-link", "tool0"]) == 2
+    assert "needs at least 3 samples" in capsys.readouterr().err
