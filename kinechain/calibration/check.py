@@ -95,7 +95,7 @@ def check_calibration(
     G = gripper_poses(robot, samples, link, check_limits)
     model = measurement_model(samples, inverse(G) if eye_in_hand else G)
     X, Z = np.asarray(calibration.transform), np.asarray(calibration.target)
-    sig = np.array(calibration.sigmas)
+    sig = calibration.noise()
     res, jac, groups = model.residuals(X, Z, True)
     C = np.asarray(calibration.joint_covariance)
     shares, dof = [], 0

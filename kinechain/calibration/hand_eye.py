@@ -134,7 +134,7 @@ def _best_start(
         X, Z = closed_form.solve(name, A, M)
         if np.isfinite(X).all() and np.isfinite(Z).all():
             sig = refine.robust_sigmas(model, model.residuals(X, Z, True), np.ones(len(A)))
-            found.append((name, X, Z, sig))
+            found.append((name, X, Z, refine.deviations(model, sig)))
     if not found:
         raise CalibrationError("no closed-form start is finite; check the samples")
     best = np.min([f[3] for f in found], axis=0)
@@ -201,5 +201,7 @@ def _result(
     name, ratio, warned = how
     return HandEyeCalibration(
         setup, X, Z, readonly(np.array(cov[:6, :6])), cov, readonly(np.array(rows)), samples.kind,
-        readonly(outliers.copy()), tuple(float(s) for s in fit.sigmas), eps, name, ratio, warned,
+        readonly(outliers.copy()), tuple(float(s) for s in refine.deviations(model, fit.sigmas)),
+        None if model.M is not None else readonly(refine.jitter_covariance(fit.sigmas).copy()),
+        eps, name, ratio, warned,
     )  # fmt: skip

@@ -41,7 +41,7 @@ def board_poses(samples) -> np.ndarray:
         xy = np.array(cam.undistort(rows[seen]).xy)
         T = linear_pose(B[seen], xy)
         model = refine.Model(np.eye(4)[None], pixels=rows[None], board=B, camera=cam)
-        sig = np.array([1.0, 0, 0, 0, 0, 0, 0])  # one pixel deviation, no jitter
+        sig = np.concatenate([[1.0], np.zeros(36)])  # one pixel deviation, no jitter
         try:
             fit = refine.fit(model, inverse(T), np.eye(4), sig, np.ones(1), PNP_ITERATIONS, True)
             T = inverse(fit.X)

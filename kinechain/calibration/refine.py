@@ -41,6 +41,8 @@ __all__ = [
     "residual_dof",
     "widening",
     "noise_covariance",
+    "jitter_covariance",
+    "deviations",
     "sample_scores",
 ]
 
@@ -151,7 +153,13 @@ def noise_covariance(model: Model, J: np.ndarray, gr: np.ndarray, sigmas: np.nda
     if model.M is not None:
         return np.diag(sigmas[gr] ** 2)
     Jc = J[:, :6]
-    return sigmas[0] ** 2 * np.eye(len(J)) + (Jc * sigmas[1:7] ** 2) @ Jc.T
+    return sigmas[0] ** 2 * np.eye(len(J)) + Jc @ jitter_covariance(sigmas) @ Jc.T
+
+
+def jitter_covariance(sigmas: np.ndarray) -> np.ndarray:
+    """The pixel model's per-sample camera-pose jitter covariance (6, 6) [rad, m] from its
+    deviations vector ``(sigma_px, the 36 entries of the covariance, row-major)``."""
+    return np.asarray(sigmas[1:37]).reshape(6, 6)
 
 
 def _terms(model: Model, r: np.ndarray, J: np.ndarray, gr: np.ndarray, sigmas: np.ndarray):
@@ -160,7 +168,7 @@ def _terms(model: Model, r: np.ndarray, J: np.ndarray, gr: np.ndarray, sigmas: n
     if model.M is not None:
         iv = 1.0 / sigmas[gr] ** 2
         return J.T @ (iv[:, None] * J), J.T @ (iv * r), float(iv @ (r * r))
-    s2, jit = sigmas[0] ** 2, np.diag(sigmas[1:7] ** 2)
+    s2, jit = sigmas[0] ** 2, jitter_covariance(sigmas)
     Jc = J[:, :6]
     B = jit @ np.linalg.inv(s2 * np.eye(6) + Jc.T @ Jc @ jit)
     JJc, rJc = J.T @ Jc, r @ Jc
@@ -251,12 +259,12 @@ def _jitter(res: list, jac: list, weights) -> tuple[np.ndarray, np.ndarray, np.n
         d, *_ = np.linalg.lstsq(Jc, r, rcond=None)
         deltas.append(d)
         left.append(r - Jc @ d)
-        own.append(np.diag(np.linalg.pinv(Jc.T @ Jc)))
+        own.append(np.linalg.pinv(Jc.T @ Jc))
         dof += len(r) - 6
     return (
         np.array(deltas).reshape(-1, 6),
         np.concatenate(left or [np.zeros(1)]),
-        np.array(own).reshape(-1, 6),
+        np.array(own).reshape(-1, 6, 6),
         dof,
     )
 
@@ -270,9 +278,10 @@ def robust_sigmas(model: Model, fitted: tuple[list, list, list], weights) -> np.
         deltas, left, own, _ = _jitter(res, jac, weights)
         px = max(1.4826 * float(np.median(np.abs(left))), SIGMA_FLOOR["pixels"])
         if len(deltas) < 3:
-            return np.concatenate([[px], np.full(6, SIGMA_FLOOR["jitter"])])
-        var = (1.4826 * np.median(np.abs(deltas), axis=0)) ** 2 - px**2 * np.median(own, axis=0)
-        return np.concatenate([[px], np.sqrt(np.maximum(var, SIGMA_FLOOR["jitter"] ** 2))])
+            return _pixel_sigmas(px, np.diag(np.full(6, SIGMA_FLOOR["jitter"] ** 2)))
+        own_var = np.median(np.diagonal(own, axis1=1, axis2=2), axis=0)
+        var = (1.4826 * np.median(np.abs(deltas), axis=0)) ** 2 - px**2 * own_var
+        return _pixel_sigmas(px, np.diag(np.maximum(var, SIGMA_FLOOR["jitter"] ** 2)))
     out = []
     for k, name in enumerate(model.groups):
         vals = [np.abs(r[gr == k]) for r, gr, w in zip(res, groups, weights) if w]
@@ -293,9 +302,11 @@ def unbiased_sigmas(
         px = max(float(np.sqrt(left @ left / max(dof, 1))), SIGMA_FLOOR["pixels"])
         n = len(deltas) - parameters / 6.0
         if n <= 0:
-            return np.concatenate([[px], np.full(6, SIGMA_FLOOR["jitter"])])
-        var = (deltas**2 - px**2 * own).sum(axis=0) / n
-        return np.concatenate([[px], np.sqrt(np.maximum(var, SIGMA_FLOOR["jitter"] ** 2))])
+            return _pixel_sigmas(px, np.diag(np.full(6, SIGMA_FLOOR["jitter"] ** 2)))
+        C = (deltas.T @ deltas - px**2 * own.sum(axis=0)) / n
+        w, V = np.linalg.eigh((C + C.T) / 2)
+        C = (V * np.maximum(w, SIGMA_FLOOR["jitter"] ** 2)) @ V.T  # positive definite
+        return _pixel_sigmas(px, C)
     used = [(r, gr) for r, gr, w in zip(res, groups, weights) if w]
     m = sum(len(r) for r, _ in used)
     out = []
@@ -305,6 +316,18 @@ def unbiased_sigmas(
         s = float(np.sqrt((v @ v) / dof)) if dof > 0 else 0.0
         out.append(max(s, SIGMA_FLOOR[name]))
     return np.array(out)
+
+
+def deviations(model: Model, sigmas: np.ndarray) -> np.ndarray:
+    """The deviations as standard deviations: poses ``(rotation rad, translation m)``;
+    pixels ``(pixel px, jitter x, y, z rad, x, y, z m)`` (the jitter covariance's diagonal)."""
+    if model.M is not None:
+        return np.asarray(sigmas, float)
+    return np.concatenate([[sigmas[0]], np.sqrt(np.diag(jitter_covariance(sigmas)))])
+
+
+def _pixel_sigmas(px: float, jitter: np.ndarray) -> np.ndarray:
+    return np.concatenate([[px], jitter.reshape(-1)])
 
 
 def residual_dof(model: Model, fitted: tuple[list, list, list], weights, parameters: int) -> float:

@@ -50,6 +50,8 @@ class HandEyeCalibration:
             translation m)`` for poses; for pixels ``(pixel px, jitter x, y, z rad, x, y, z
             m)``, the per-pixel deviation and the per-sample camera-pose jitter (the gripper
             pose's error seen by the camera: each sample's pixels move together).
+        jitter_covariance: pixels: that jitter's (6, 6) covariance [rad, m], right
+            perturbation of the camera; poses: None.
         round_trip_error: epsilon [m]: the worst ``|T^-1 (T p) - p|`` of the calibrated
             chain over the target's points at every sample.
         start: the closed-form start taken; axis_ratio: the motions' spread (see
@@ -65,6 +67,7 @@ class HandEyeCalibration:
     residual_kind: str
     outliers: np.ndarray
     sigmas: tuple[float, ...]
+    jitter_covariance: np.ndarray | None
     round_trip_error: float
     start: str
     axis_ratio: float
@@ -84,6 +87,13 @@ class HandEyeCalibration:
     def sigma(self) -> np.ndarray:
         """1-sigma of the mount's perturbation (6,): [rad, rad, rad, m, m, m]."""
         return readonly(np.sqrt(np.diag(self.covariance)).copy())
+
+    def noise(self) -> np.ndarray:
+        """The refinement's deviations vector: ``(rotation rad, translation m)``, or
+        ``(pixel px, the jitter covariance's 36 entries)``."""
+        if self.jitter_covariance is None:
+            return np.array(self.sigmas)
+        return np.concatenate([[self.sigmas[0]], self.jitter_covariance.reshape(-1)])
 
     def sensor(
         self, name: str | None = None, *, intrinsics: Any = None, max_range: float | None = None
@@ -123,6 +133,9 @@ class HandEyeCalibration:
             "residual_kind": self.residual_kind,
             "outliers": self.outliers.tolist(),
             "sigmas": list(self.sigmas),
+            "jitter_covariance": None
+            if self.jitter_covariance is None
+            else self.jitter_covariance.tolist(),
             "round_trip_error": self.round_trip_error,
             "start": self.start,
             "axis_ratio": self.axis_ratio,
@@ -145,6 +158,7 @@ class HandEyeCalibration:
                 _matrix(doc["covariance"], (6, 6)), _matrix(doc["joint_covariance"], (12, 12)),
                 _matrix(doc["residuals"], (-1, 2)), doc["residual_kind"],
                 readonly(np.array(doc["outliers"], bool)), tuple(map(float, doc["sigmas"])),
+                None if doc["jitter_covariance"] is None else _matrix(doc["jitter_covariance"], (6, 6)),
                 float(doc["round_trip_error"]), str(doc["start"]), float(doc["axis_ratio"]),
                 tuple(map(str, doc["warnings"])),
             )  # fmt: skip

@@ -114,7 +114,7 @@ def test_the_result_pickles_and_round_trips_through_json():
         assert other.transform == result.transform and other.target == result.target
         np.testing.assert_array_equal(other.covariance, result.covariance)
         np.testing.assert_array_equal(other.outliers, result.outliers)
-        assert other.sigmas == result.sigmas
+        assert other.sigmas == result.sigmas and other.jitter_covariance is None
     assert not result.covariance.flags.writeable
     assert len(pickle.dumps(result)) < 10_000
     with pytest.raises(kc.CalibrationError, match="not a kinechain hand-eye calibration"):
