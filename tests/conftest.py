@@ -6,7 +6,14 @@ them, so no test sees another's. Loading from the registry takes a few milliseco
 
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# The suite tests the compiled kernels themselves: on a machine with an empty numba cache
+# they compile in the test process (announced), as KINECHAIN_COMPILE=inline does; the
+# background policy is tested in fresh processes (tests/batch/test_cold_start.py).
+os.environ.setdefault("KINECHAIN_COMPILE", "inline")
 
 from kinechain import Robot, load
 

@@ -59,6 +59,7 @@ GROUND = (
     "rotation",
     "transform",
     "composition",
+    "compiling",  # the compile policy: numba's cache read, the background build, the notices
 )
 #: The modules of kinechain/ outside kinechain.bench that may import it.
 BENCH_IMPORTERS = {"kinechain.cli.commands_verify"}
@@ -78,6 +79,10 @@ STDLIB_UNDERSCORE_API = {"_replace", "_asdict", "_fields", "_make", "_exit", "_g
 THIRD_PARTY_UNDERSCORE = {
     "_meta": "dask collections: the empty frame describing a collection's columns",
     "_eval_dict": "xacro: the substitution table its $(find) hook must extend",
+    "_cache": "numba: a dispatcher's on-disk cache, read to tell a cached kernel without compiling",
+    "_index_key": "numba: the cache's key of a signature, the lookup numba makes before compiling",
+    "_cache_file": "numba: the cache's index and data files",
+    "_load_index": "numba: the cache index (signature -> data file), read without compiling",
 }
 
 

@@ -252,10 +252,13 @@ def test_snapshot_figures():
 
 
 # ---------------------------------------------------------------------- compiling
-def test_the_compile_notice_is_quoted_verbatim():
+def test_the_compile_notices_are_quoted_verbatim():
     from kinechain.batch.notice import MESSAGE
+    from kinechain.compiling import BACKGROUND_MESSAGE, NEVER_MESSAGE
 
-    assert f"```\n{MESSAGE}\n```" in (ROOT / "docs" / "threads.md").read_text()
+    text = (ROOT / "docs" / "threads.md").read_text()
+    for line in (MESSAGE, BACKGROUND_MESSAGE, NEVER_MESSAGE):
+        assert f"```\n{line}\n```" in text, line
 
 
 # ------------------------------------------------------------------------ drift.md

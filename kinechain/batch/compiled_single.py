@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 import kinechain.batch.plan as plan_module
+import kinechain.compiling as compiling
 from kinechain.batch.checks import bounds
 from kinechain.batch.fk import SMALL_N, fk_batch
 from kinechain.batch.jacobian import jacobian_batch
@@ -42,7 +43,14 @@ from kinechain.layout.joint_types import PRISMATIC_KINDS, REVOLUTE_KINDS
 from kinechain.layout.joint_values import common_values
 from kinechain.layout.robot_layout import RobotLayout
 
-__all__ = ["CompiledSingle", "SingleProgram", "compile_kernels", "joint_vector", "program_for"]
+__all__ = [
+    "CompiledSingle",
+    "SingleProgram",
+    "compile_dict_entry",
+    "compile_kernels",
+    "joint_vector",
+    "program_for",
+]
 
 
 @dataclass(frozen=True)
@@ -75,6 +83,8 @@ class SingleProgram:
 
 
 _F64 = np.dtype(np.float64)
+#: The module whose family the one-call kernels' notices name.
+_MODULE = poses_small.py_func.__module__
 
 
 def _dead() -> None:
@@ -157,6 +167,8 @@ class CompiledSingle(SingleKernels):
     one-call kernels (one per robot: its memos are the last layout it served)."""
 
     backend = "numba"
+    #: The batch path of one takes ``"auto"``: compiled once its kernels are cached.
+    batch_backend = "auto"
 
     def __init__(self) -> None:
         #: (a weak reference to the last layout served, its program, the DRIFT_CHECK_DEPTH
@@ -303,16 +315,32 @@ _DISPATCHERS = (poses_small, relative_small, fk_small, jacobian_small, poses_inv
 
 
 class _FirstUse:
-    """Stands in :data:`_KERNELS` for kernel ``k`` until its first call, which compiles (or
-    loads from numba's cache) the kernel's typed entry, puts it in its place and runs it."""
+    """Stands in :data:`_KERNELS` for kernel ``k`` until its first call that may run it
+    compiled (:func:`_ready`), which loads the kernel's typed entry from numba's cache (or
+    compiles it, by the compile policy), puts it in its place and runs it. Until then each
+    call answers "not served" (0, as a bad value would), so the caller takes the validated
+    step, served by the numpy path while the compiled kernels are built."""
 
     def __init__(self, k: int) -> None:
         self.k = k
 
     def __call__(self, *args: Any) -> int:
+        if not _ready(self.k, int(np.shape(args[0])[-1])):
+            return 0
         entry = _typed_entry(self.k)
         _KERNELS[self.k] = entry  # one list store: other threads see the stub or the entry
         return entry(*args)
+
+
+def _ready(k: int, dof: int) -> bool:
+    """Whether kernel ``k``'s typed entry may be loaded (or compiled) now; a build started
+    from here includes the dict entry for ``dof`` joints."""
+    kernel = _DISPATCHERS[k]
+    try:
+        argtypes = _argtypes(k)
+    except Exception:  # noqa: BLE001 - another numba: today's behaviour
+        return True
+    return compiling.ready(_MODULE, (kernel,), lambda: [argtypes], (dof,), exact=True)
 
 
 #: The kernels' compiled entries (each one a :class:`_FirstUse` until first called).
@@ -365,10 +393,10 @@ def _typed_entry(k: int) -> Any:
         return kernel
 
 
-def _items_entry(dof: int) -> None:
+def _items_entry(dof: int, now: bool = False) -> None:
     """Compile ``relative_items`` for tuples of ``dof`` floats, once per dof (left out if
-    numba lacks the entry API: the array kernel then serves dicts)."""
-    _ITEMS_TRIED.add(dof)
+    numba lacks the entry API: the array kernel then serves dicts); unless ``now``, only
+    when the compile policy lets it load or compile now (else a later call tries again)."""
     from numba import types
 
     f64 = types.float64
@@ -376,10 +404,22 @@ def _items_entry(dof: int) -> None:
         types.UniTuple(f64, dof), types.Array(f64, 1, "C", readonly=True), types.int64,
         types.int64, types.Array(f64, 2, "C"),
     )  # fmt: skip
+    if not now and not compiling.ready(
+        _MODULE, (relative_items,), lambda: [argtypes], (dof,), exact=True
+    ):
+        return
+    _ITEMS_TRIED.add(dof)
     try:
         _ITEMS[dof] = _entry(relative_items, argtypes)
     except (AttributeError, KeyError, TypeError):  # pragma: no cover - another numba
         return
+
+
+def compile_dict_entry(dof: int) -> None:
+    """Compile (or load from numba's cache) the entry ``transform`` takes for a dict of
+    ``dof`` joints, now (without it, the array kernel serves dicts)."""
+    if dof not in _ITEMS:
+        _items_entry(dof, now=True)
 
 
 def compile_kernels(layout: RobotLayout) -> float:
@@ -393,10 +433,10 @@ def compile_kernels(layout: RobotLayout) -> float:
         if isinstance(kernel, _FirstUse):
             _KERNELS[k] = _typed_entry(k)
     if layout.dof not in _ITEMS_TRIED:
-        _items_entry(layout.dof)
+        _items_entry(layout.dof, now=True)
     if program_for(layout) is not None:
         rows = np.repeat(layout.neutral[None, :], SMALL_N + 1, axis=0)
-        fk_batch(layout, rows[:1])
-        fk_batch(layout, rows)
-        jacobian_batch(layout, rows, layout.link_names[-1])
+        fk_batch(layout, rows[:1], backend="numba")
+        fk_batch(layout, rows, backend="numba")
+        jacobian_batch(layout, rows, layout.link_names[-1], backend="numba")
     return time.perf_counter() - t0

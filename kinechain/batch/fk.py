@@ -197,6 +197,8 @@ def _general(
             f"{', '.join(plan.unsupported)}; use robot.fk with a dict of joint values"
         )
     which = choose(backend)
+    if which == "numba" and backend == "auto":
+        which = _auto(layout, plan, Q, dt, base_poses is None)
     A = check_q(layout, Q, check_limits, compiled=which == "numba")
     n = A.shape[0]
     base = check_base(layout, base_poses, n)
@@ -211,6 +213,22 @@ def _general(
     else:
         fk_numpy(plan, A, base, result)
     return result
+
+
+def _auto(layout: Any, plan: BatchPlan, Q: Any, dt: np.dtype, no_base: bool) -> str:
+    """``"numba"`` when the compiled kernels of this call can run now (loaded, cached, or
+    compiled now by the compile policy, :mod:`kinechain.compiling`), else ``"numpy"``."""
+    from kinechain.batch.kernels import ready
+
+    try:
+        n = len(Q)
+    except TypeError:  # not a sequence: check_q refuses it
+        n = 0
+    small = (
+        n <= SMALL_N and no_base and dt == _F64
+        and not plan.check.any() and not plan.frame_check.any()
+    )  # fmt: skip
+    return "numba" if ready(plan, n, dt, bounds(layout, True), small) else "numpy"
 
 
 def _run_numba(

@@ -26,7 +26,7 @@ import numpy as np
 
 import kinechain.constants as constants
 from kinechain.batch.backend import choose
-from kinechain.batch.checks import check_base, check_out, check_q
+from kinechain.batch.checks import bounds, check_base, check_out, check_q
 from kinechain.batch.numpy_backend import Scratch, chunk_poses
 from kinechain.batch.plan import BatchPlan, batch_plan, check_frame_name, frame_chain
 from kinechain.errors import ConfigurationError
@@ -125,6 +125,9 @@ def jacobian_batch(
     layout = robot if isinstance(robot, RobotLayout) else robot.layout
     plan, rotate = _plan(layout, frame, expressed_in)
     which = choose(backend, "jacobian_batch")
+    jp = plan.derived(f"jacobian{int(rotate)}", lambda: _program(plan, rotate))
+    if which == "numba" and backend == "auto" and not _ready(layout, plan, jp, Q):
+        which = "numpy"  # the compiled kernels are being built: the numpy path serves
     A = check_q(layout, Q, check_limits, compiled=which == "numba")
     n, dof = A.shape
     base = check_base(layout, base_poses, n)
@@ -134,7 +137,6 @@ def jacobian_batch(
         return result
     if out is not None and np.may_share_memory(A, result):
         A = A.copy()
-    jp = plan.derived(f"jacobian{int(rotate)}", lambda: _program(plan, rotate))
     if which == "numba":
         _run_numba(plan, jp, A, base, result)
     else:
@@ -157,20 +159,42 @@ def _plan(layout: Any, frame: Any, expressed_in: Any) -> tuple[BatchPlan, bool]:
     return plan, rotate
 
 
-def _run_numba(
+def _ready(layout: Any, plan: BatchPlan, jp: JacobianProgram, Q: Any) -> bool:
+    """Whether the compiled kernels of this call can run now (loaded, cached, or compiled now
+    by the compile policy, :mod:`kinechain.compiling`); else the numpy path serves."""
+    from kinechain.batch.jacobian_kernels import ready
+
+    try:
+        n = len(Q)
+    except TypeError:  # not a sequence: check_q refuses it
+        n = 0
+    A = np.zeros((1, layout.dof))
+    lo, hi = bounds(layout, True)
+    return ready(n, (A, lo, hi), _numba_args(plan, jp, A, None, np.empty((1, 6, layout.dof))))
+
+
+def _numba_args(
     plan: BatchPlan, jp: JacobianProgram, A: np.ndarray, base: Any, out: np.ndarray
-) -> None:
-    from kinechain.batch.jacobian_kernels import jacobian_numba
-    from kinechain.batch.kernels import PARALLEL_MIN, plan_args
+) -> tuple:
+    """The Jacobian kernels' arguments for rows ``A`` (N, dof) into ``out`` (N, 6, dof)."""
+    from kinechain.batch.kernels import plan_args
 
     pa = plan_args(plan, A, base, constants.REPROJECT_THRESHOLD)
     # plan_args: (dof, b, has_base, kind, parent, M, axis, col, mul, off, check,
     #             fslot, fM, fident, fcheck, thr, slow_trig); the chunk kernel gets no frames
-    args = (
+    return (
         len(A), A.reshape(-1), *pa[:11], pa[15], pa[16],
         jp.jslot, jp.jrev, jp.jcol, jp.jmul, jp.jaxis, jp.fslot, jp.fM, jp.eslot, jp.eM, out.reshape(-1),
     )  # fmt: skip
-    jacobian_numba(args, len(A), PARALLEL_MIN)
+
+
+def _run_numba(
+    plan: BatchPlan, jp: JacobianProgram, A: np.ndarray, base: Any, out: np.ndarray
+) -> None:
+    from kinechain.batch.jacobian_kernels import jacobian_numba
+    from kinechain.batch.kernels import PARALLEL_MIN
+
+    jacobian_numba(_numba_args(plan, jp, A, base, out), len(A), PARALLEL_MIN)
 
 
 def _jacobian_numpy(

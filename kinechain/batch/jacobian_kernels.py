@@ -24,13 +24,15 @@ import numpy as np
 from numba import njit, prange
 
 import kinechain.batch.notice as notice
+import kinechain.compiling as compiling
 from kinechain.batch.kernel_math import CHUNK, FLAGS
-from kinechain.batch.kernels import chunk_poses, scratch
+from kinechain.batch.kernels import PARALLEL_MIN, chunk_poses, first_bad_value, scratch
 from kinechain.batch.threads import parallel_region
 
-__all__ = ["jacobian_numba"]
+__all__ = ["jacobian_numba", "ready"]
 
 notice.install()
+compiling.register(__name__, "jacobian_batch", "10-15")
 
 
 @njit(inline="always", **FLAGS)
@@ -181,3 +183,17 @@ def jacobian_numba(args: tuple, N: int, parallel_min: int) -> None:
                 _jac_parallel(*args)
                 return
     _jac_serial(*args)
+
+
+def ready(n: int, scan_args: tuple, args: tuple) -> bool:
+    """Whether :func:`jacobian_numba` of ``n`` rows (and the value scan
+    :func:`~kinechain.batch.kernels.first_bad_value` on ``scan_args``) runs compiled now; its
+    arguments are typed from ``args`` (those of a call, one row). See
+    :func:`kinechain.compiling.ready`; else the numpy path serves."""
+    kernels = (first_bad_value, _jac_serial, _jac_parallel)[: 3 if n >= PARALLEL_MIN else 2]
+
+    def types() -> list[tuple]:
+        chunked = tuple(_jac_serial.typeof_pyval(a) for a in args)
+        return [tuple(first_bad_value.typeof_pyval(a) for a in scan_args), chunked, chunked]
+
+    return compiling.ready(__name__, kernels, types)

@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit, prange
 
 import kinechain.batch.notice as notice
+import kinechain.compiling as compiling
 from kinechain.batch.kernel_math import (
     CHUNK,
     FLAGS,
@@ -54,12 +55,21 @@ from kinechain.batch.threads import parallel_region
 if TYPE_CHECKING:  # pragma: no cover
     from kinechain.batch.plan import BatchPlan
 
-__all__ = ["PARALLEL_MIN", "chunk_poses", "first_bad_value", "fk_numba", "plan_args", "scratch"]
+__all__ = [
+    "PARALLEL_MIN",
+    "chunk_poses",
+    "first_bad_value",
+    "fk_numba",
+    "plan_args",
+    "ready",
+    "scratch",
+]
 
 #: Batches at least this large run on all threads; smaller ones on the calling thread.
 PARALLEL_MIN = 2048
 
 notice.install()
+compiling.register(__name__, "fk_batch", "4-11")
 
 
 @njit(**FLAGS)
@@ -336,6 +346,35 @@ def fk_numba(
                 _parallel(*args)
                 return
     _serial(*args)
+
+
+def ready(plan: BatchPlan, n: int, dtype: np.dtype, bounds: tuple, small: bool) -> bool:
+    """Whether ``fk_batch`` of ``n`` rows into ``dtype`` runs compiled now (the value scan
+    :func:`first_bad_value` against ``bounds`` ``(lo, hi)``, then the one-call kernel when
+    ``small``, else the chunk kernels): its kernels are loaded, cached, or compiled now by the
+    compile policy (:func:`kinechain.compiling.ready`); else the numpy path serves."""
+    if small:
+        from kinechain.batch.kernels_small import fk_small
+
+        kernels = (first_bad_value, fk_small)
+    else:
+        kernels = (first_bad_value, _serial, _parallel)[: 3 if n >= PARALLEL_MIN else 2]
+    return compiling.ready(__name__, kernels, lambda: _types(plan, dtype, bounds, small))
+
+
+def _types(plan: BatchPlan, dtype: np.dtype, bounds: tuple, small: bool) -> list[tuple]:
+    """The numba argument types of the kernels :func:`ready` names, from arguments of the
+    same types as a call's (one row)."""
+    A = np.zeros((1, plan.dof))
+    scan = tuple(first_bad_value.typeof_pyval(a) for a in (A, *bounds))
+    if small:
+        prog = np.zeros(1)
+        prog.flags.writeable = False  # the packed program is read-only
+        out = np.empty((1, 1, 4, 4))
+        return [scan, tuple(_serial.typeof_pyval(a) for a in (A, prog, out))]
+    args = (1, A.reshape(-1), *plan_args(plan, A, None, 0.0), np.empty(1, dtype))
+    chunked = tuple(_serial.typeof_pyval(a) for a in args)
+    return [scan, chunked, chunked]
 
 
 #: The chunk kernel, for other kernels that need every slot's pose over a chunk (pass no

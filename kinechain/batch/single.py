@@ -43,6 +43,8 @@ class SingleKernels:
     """
 
     backend = "numpy"
+    #: What the validated step's batch path of one is given as ``backend=``.
+    batch_backend = "numpy"
 
     def warm_up(self, layout: RobotLayout) -> float:
         """Prepare every kernel ``layout``'s queries use, now; the seconds it took [s]
@@ -90,7 +92,9 @@ class SingleKernels:
                 return M
         bases = None if base is None else base[None, :]
         frames = layout.frame_names
-        return fk_batch(layout, v[None, :], frames, None, np.float64, bases, False, self.backend)[0]
+        return fk_batch(
+            layout, v[None, :], frames, None, np.float64, bases, False, self.batch_backend
+        )[0]
 
     def frame_jacobian(
         self, layout: RobotLayout, v: np.ndarray, frame: str, expressed_in: str,
@@ -105,7 +109,7 @@ class SingleKernels:
         bases = None if base is None else base[None, :]
         J = jacobian_batch(
             layout, v[None, :], frame, expressed_in=expressed_in, check_limits=False,
-            base_poses=bases, backend=self.backend,
+            base_poses=bases, backend=self.batch_backend,
         )[0]  # fmt: skip
         return J, self.all_poses(layout, v, base)
 

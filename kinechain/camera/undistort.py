@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+import kinechain.compiling as compiling
 from kinechain.camera.arrays import frozen
 from kinechain.camera.camera_results import Undistortion
 from kinechain.camera.lens import LensModel
@@ -125,15 +126,29 @@ def solve(lens: LensModel, u: np.ndarray, v: np.ndarray, lin: np.ndarray):
     n = len(u)
     theta_max = getattr(lens, "theta_max", 0.0)
     if kernel is None:
-        fallback = _theta_numpy if lens.angle_solver else _solve_numpy
-        x, y, its = fallback(lens, u, v, lin)
-        E = _state_np(lens, x, y, u, v, lin)
-        return x, y, its, np.hypot(E[_EU], E[_EV]), E[_RES] <= UNDISTORT_TOLERANCE_PX
+        return _solve_without_kernel(lens, u, v, lin)
     x, y, res = np.empty(n), np.empty(n), np.empty(n)
     its, conv = np.empty(n, np.int64), np.empty(n, np.bool_)
     r2max = lens.field_radius**2
-    kernel(lens.kernel_id, lens.c, r2max, theta_max, u, v, lin, _SOLVER, x, y, its, res, conv)
+    args = (lens.kernel_id, lens.c, r2max, theta_max, u, v, lin, _SOLVER, x, y, its, res, conv)
+    if not _kernel_ready(kernel, args):  # being built in the background: numpy serves
+        return _solve_without_kernel(lens, u, v, lin)
+    kernel(*args)
     return x, y, its, res, conv
+
+
+def _solve_without_kernel(lens: LensModel, u: np.ndarray, v: np.ndarray, lin: np.ndarray):
+    """:func:`solve` on the numpy solver: the same steps as the kernel."""
+    fallback = _theta_numpy if lens.angle_solver else _solve_numpy
+    x, y, its = fallback(lens, u, v, lin)
+    E = _state_np(lens, x, y, u, v, lin)
+    return x, y, its, np.hypot(E[_EU], E[_EV]), E[_RES] <= UNDISTORT_TOLERANCE_PX
+
+
+def _kernel_ready(kernel: Any, args: tuple) -> bool:
+    """Whether the compiled solver may run now (loaded, cached, or compiled now by the
+    compile policy, :func:`kinechain.compiling.ready`)."""
+    return compiling.ready(__name__, (kernel,), lambda: [tuple(map(kernel.typeof_pyval, args))])
 
 
 #: (tolerance [px], max steps, max halvings) as the kernel takes them.
@@ -174,6 +189,8 @@ def _numba_kernel() -> Any:
             _newton_nb = jit(_newton_pixel)
             _theta_nb = jit(_theta_pixel)
             _NUMBA["kernel"] = jit(_solve_kernel)
+            compiling.register(__name__, "camera undistortion (undistort, back_project)", "3-7")
+            compiling.install()
     return _NUMBA["kernel"]
 
 

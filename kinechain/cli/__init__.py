@@ -43,6 +43,7 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
+import kinechain.compiling as compiling
 from kinechain.cli.args import UsageError
 from kinechain.cli.bounds import EXIT_BROKEN_PIPE, EXIT_USAGE
 from kinechain.cli.errors import kinechain_message, os_message
@@ -140,7 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings():
             # the CLI prints the library's warnings from the results' .warnings, once each
             warnings.simplefilter("ignore", KinechainWarning)
-            code = _run(argv, state)
+            with compiling.never_wait():  # a command never waits for numba's compiler
+                code = _run(argv, state)
         if sys.stdout is not None:
             sys.stdout.flush()
         return code

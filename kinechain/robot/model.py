@@ -411,7 +411,7 @@ class Robot:
                 if M is not None:
                     return M
         if backend == "auto":
-            backend = self._kernels.backend
+            backend = self._kernels.batch_backend
         return fk_batch(layout, Q, frames, out, dtype, base_poses, check_limits, backend)
 
     def jacobian_batch(
@@ -432,7 +432,7 @@ class Robot:
         return jacobian_batch(
             self._layout, Q, frame, expressed_in=expressed_in, out=out,
             check_limits=check_limits, base_poses=base_poses,
-            backend=self._kernels.backend if backend == "auto" else backend,
+            backend=self._kernels.batch_backend if backend == "auto" else backend,
         )  # fmt: skip
 
     def warm_up(self) -> float:

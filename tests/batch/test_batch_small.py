@@ -132,11 +132,15 @@ NOTICE_SCRIPT = textwrap.dedent(
 
 @needs_numba
 def test_compile_notice_once_and_only_when_compiling(tmp_path: Path) -> None:
-    """A fresh numba cache: one stderr line before compiling; the same cache again: none
+    """A fresh numba cache, compiling inline: one stderr line per kernel family before it
+    compiles (the value scan's, then the one-call kernel's); the same cache again: none
     (the kernels load from the cache), and the same poses."""
     from kinechain.batch.notice import MESSAGE
+    from kinechain.compiling import families
 
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba_cache")}
+    cache = str(tmp_path / "numba_cache")
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache, "KINECHAIN_COMPILE": "inline"}
+    named = [families()[f"kinechain.batch.{m}"] for m in ("kernels", "kernels_small")]
     runs = [
         subprocess.run(
             [sys.executable, "-c", NOTICE_SCRIPT],
@@ -149,6 +153,7 @@ def test_compile_notice_once_and_only_when_compiling(tmp_path: Path) -> None:
     ]
     for r in runs:
         assert r.returncode == 0, r.stderr
-    assert runs[0].stderr.count(MESSAGE) == 1, runs[0].stderr
-    assert MESSAGE not in runs[1].stderr, runs[1].stderr
+    lines = [MESSAGE.format(label=f.label, estimate=f.estimate) for f in named]
+    assert runs[0].stderr.splitlines() == lines, runs[0].stderr
+    assert runs[1].stderr == "", runs[1].stderr
     assert runs[0].stdout == runs[1].stdout and runs[0].stdout.startswith("ok ")
