@@ -1,7 +1,7 @@
 """First-call times with an empty numba cache and with a warm one, each in a fresh process.
 
     python benchmarks/cold_start.py [--calls fk_batch,jacobian_batch,camera,transform]
-                                    [--no-inline] [--json]
+                                    [--no-inline] [--json FILE] [--table FILE]
 
 The calls, on Panda: ``fk_batch`` of N = 100,000 configurations (every link),
 ``jacobian_batch`` of the same (``panda_hand``), a distorted camera's back-projection
@@ -18,7 +18,8 @@ configuration. Each is timed around the call alone (after ``import kinechain`` a
    ``steady`` is the same call again in that process.
 
 Ratios are against ``warm`` of the same run. Timings depend on the machine's load: the
-script prints the load average before and after.
+script prints the load average before and after. ``--json FILE`` also writes the run's
+numbers to FILE; ``--table FILE`` prints the table of a run written so, without running.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ Q = robot.random_configuration(100_000, seed=0)
 q = Q[1].copy()
 camera = CameraIntrinsics.from_camera_info(sys.argv[2])
 rng = np.random.default_rng(0)
-uv = rng.uniform((0, 0), (camera.width, camera.height), (1000, 2))
+uv = rng.uniform((0, 0), (camera.width - 1, camera.height - 1), (1000, 2))
 depth = np.full(1000, 0.5)
 calls = {
     "fk_batch": lambda: robot.fk_batch(Q),
@@ -97,10 +98,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--calls", default=",".join(CALLS))
     parser.add_argument("--no-inline", action="store_true", help="skip the inline compiles")
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--json", metavar="FILE", help="also write the numbers to FILE")
+    parser.add_argument("--table", metavar="FILE", help="print the table of a saved run")
     args = parser.parse_args()
+    if args.table:
+        _print(json.loads(Path(args.table).read_text()))
+        return
     calls = args.calls.split(",")
-    result: dict = {"load_before": os.getloadavg(), "inline": {}, "notices": {}}
+    result: dict = {"calls": calls, "load_before": os.getloadavg(), "inline": {}, "notices": {}}
     with tempfile.TemporaryDirectory(prefix="kc-cold-") as tmp:
         if not args.no_inline:
             for name in calls:
@@ -114,15 +119,20 @@ def main() -> None:
     result["cold"], result["warm"] = cold, warm
     result["load_after"] = os.getloadavg()
     if args.json:
-        print(json.dumps(result, indent=1))
-        return
+        Path(args.json).write_text(json.dumps(result, indent=1))
+    _print(result)
+
+
+def _print(result: dict) -> None:
+    """The table of one run."""
+    cold, warm = result["cold"], result["warm"]
     print(
         f"load average before {result['load_before'][0]:.1f}, after {result['load_after'][0]:.1f}"
     )
     print(
         "first call [s]   | inline compile | cold: numpy serves | warm: cache load | warm steady | cold / warm"
     )
-    for name in calls:
+    for name in result["calls"]:
         inline = result["inline"].get(name)
         c, w, s = cold[f"{name}.first"], warm[f"{name}.first"], warm[f"{name}.steady"]
         shown = f"{inline:14.3f}" if inline is not None else f"{'-':>14}"

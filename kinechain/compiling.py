@@ -88,7 +88,7 @@ LOCK_NAME = "kinechain-prebuild.lock"
 #: The background build's output, beside its lock file.
 LOG_NAME = "kinechain-prebuild.log"
 #: What the background build costs with an empty cache on a 2-core machine [s].
-BUILD_ESTIMATE_S = "60-120"
+BUILD_ESTIMATE_S = "120-150"
 
 #: Printed before the first compile of a family's kernels in a process.
 COMPILE_MESSAGE = (
@@ -135,8 +135,9 @@ _DEPTH = threading.local()
 
 
 def register(module: str, label: str, estimate: str) -> Family:
-    """Name the kernels of ``module`` (its ``__name__``) for the notices: ``label`` and the
-    ``estimate`` of their first compile [s, as text such as ``"3-6"``]."""
+    """Name the kernels of ``module`` (its ``__name__``, or ``module.function`` for one
+    kernel) for the notices: ``label`` and the ``estimate`` of their first compile [s, as
+    text such as ``"3-6"``]."""
     family = Family(label, estimate)
     _FAMILIES[module] = family
     return family
@@ -452,8 +453,11 @@ def install() -> None:
                 return
             func = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
             module = str(getattr(func, "__module__", ""))
-            if module in _FAMILIES:
-                _announce(module, COMPILE_MESSAGE)
+            name = f"{module}.{getattr(func, '__qualname__', '')}"
+            for key in (name, module):
+                if key in _FAMILIES:
+                    _announce(key, COMPILE_MESSAGE)
+                    return
 
         def on_end(self, ev: Any) -> None:
             _DEPTH.n = max(0, getattr(_DEPTH, "n", 1) - 1)

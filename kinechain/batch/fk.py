@@ -218,8 +218,6 @@ def _general(
 def _auto(layout: Any, plan: BatchPlan, Q: Any, dt: np.dtype, no_base: bool) -> str:
     """``"numba"`` when the compiled kernels of this call can run now (loaded, cached, or
     compiled now by the compile policy, :mod:`kinechain.compiling`), else ``"numpy"``."""
-    from kinechain.batch.kernels import ready
-
     try:
         n = len(Q)
     except TypeError:  # not a sequence: check_q refuses it
@@ -228,7 +226,9 @@ def _auto(layout: Any, plan: BatchPlan, Q: Any, dt: np.dtype, no_base: bool) -> 
         n <= SMALL_N and no_base and dt == _F64
         and not plan.check.any() and not plan.frame_check.any()
     )  # fmt: skip
-    return "numba" if ready(plan, n, dt, bounds(layout, True), small) else "numpy"
+    from kinechain.batch.kernels import ready
+
+    return "numba" if ready(plan, n, dt, lambda: bounds(layout, True), small) else "numpy"
 
 
 def _run_numba(

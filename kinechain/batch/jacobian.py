@@ -168,9 +168,13 @@ def _ready(layout: Any, plan: BatchPlan, jp: JacobianProgram, Q: Any) -> bool:
         n = len(Q)
     except TypeError:  # not a sequence: check_q refuses it
         n = 0
-    A = np.zeros((1, layout.dof))
-    lo, hi = bounds(layout, True)
-    return ready(n, (A, lo, hi), _numba_args(plan, jp, A, None, np.empty((1, 6, layout.dof))))
+
+    def args() -> tuple[tuple, tuple]:  # one row's arguments, to type them
+        A = np.zeros((1, layout.dof))
+        out = np.empty((1, 6, layout.dof))
+        return (A, *bounds(layout, True)), _numba_args(plan, jp, A, None, out)
+
+    return ready(n, args)
 
 
 def _numba_args(

@@ -20,6 +20,8 @@ configuration's 6 x dof block is copied, contiguous, into ``out``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numba import njit, prange
 
@@ -31,8 +33,10 @@ from kinechain.batch.threads import parallel_region
 
 __all__ = ["jacobian_numba", "ready"]
 
+#: Whether the parallel kernel was asked for, for the calls :func:`ready` found ready.
+_READY: set[bool] = set()
+
 notice.install()
-compiling.register(__name__, "jacobian_batch", "10-15")
 
 
 @njit(inline="always", **FLAGS)
@@ -185,15 +189,22 @@ def jacobian_numba(args: tuple, N: int, parallel_min: int) -> None:
     _jac_serial(*args)
 
 
-def ready(n: int, scan_args: tuple, args: tuple) -> bool:
+def ready(n: int, args: Callable[[], tuple[tuple, tuple]]) -> bool:
     """Whether :func:`jacobian_numba` of ``n`` rows (and the value scan
-    :func:`~kinechain.batch.kernels.first_bad_value` on ``scan_args``) runs compiled now; its
-    arguments are typed from ``args`` (those of a call, one row). See
-    :func:`kinechain.compiling.ready`; else the numpy path serves."""
-    kernels = (first_bad_value, _jac_serial, _jac_parallel)[: 3 if n >= PARALLEL_MIN else 2]
+    :func:`~kinechain.batch.kernels.first_bad_value`) runs compiled now; ``args()`` gives
+    arguments of the types of a call's (the scan's, the kernel's), read only while a kernel
+    is not loaded. See :func:`kinechain.compiling.ready`; else the numpy path serves."""
+    parallel = n >= PARALLEL_MIN
+    if parallel in _READY:
+        return True
+    kernels = (first_bad_value, _jac_serial, _jac_parallel)[: 3 if parallel else 2]
 
     def types() -> list[tuple]:
-        chunked = tuple(_jac_serial.typeof_pyval(a) for a in args)
+        scan_args, kernel_args = args()
+        chunked = tuple(_jac_serial.typeof_pyval(a) for a in kernel_args)
         return [tuple(first_bad_value.typeof_pyval(a) for a in scan_args), chunked, chunked]
 
-    return compiling.ready(__name__, kernels, types)
+    if not compiling.ready(__name__, kernels, types):
+        return False
+    _READY.add(parallel)  # loaded, or compiled by this call: later calls need not look
+    return True

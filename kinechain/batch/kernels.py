@@ -31,6 +31,7 @@ uses the numpy backend.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -67,9 +68,10 @@ __all__ = [
 
 #: Batches at least this large run on all threads; smaller ones on the calling thread.
 PARALLEL_MIN = 2048
+#: (one-call kernel?, parallel?) of the calls whose kernels :func:`ready` found ready.
+_READY: set[tuple[bool, bool]] = set()
 
 notice.install()
-compiling.register(__name__, "fk_batch", "4-11")
 
 
 @njit(**FLAGS)
@@ -348,25 +350,33 @@ def fk_numba(
     _serial(*args)
 
 
-def ready(plan: BatchPlan, n: int, dtype: np.dtype, bounds: tuple, small: bool) -> bool:
+def ready(
+    plan: BatchPlan, n: int, dtype: np.dtype, bounds: Callable[[], tuple], small: bool
+) -> bool:
     """Whether ``fk_batch`` of ``n`` rows into ``dtype`` runs compiled now (the value scan
-    :func:`first_bad_value` against ``bounds`` ``(lo, hi)``, then the one-call kernel when
+    :func:`first_bad_value` against ``bounds()`` ``(lo, hi)``, then the one-call kernel when
     ``small``, else the chunk kernels): its kernels are loaded, cached, or compiled now by the
     compile policy (:func:`kinechain.compiling.ready`); else the numpy path serves."""
+    key = (small, n >= PARALLEL_MIN)
+    if key in _READY:
+        return True
     if small:
         from kinechain.batch.kernels_small import fk_small
 
         kernels = (first_bad_value, fk_small)
     else:
-        kernels = (first_bad_value, _serial, _parallel)[: 3 if n >= PARALLEL_MIN else 2]
-    return compiling.ready(__name__, kernels, lambda: _types(plan, dtype, bounds, small))
+        kernels = (first_bad_value, _serial, _parallel)[: 3 if key[1] else 2]
+    if not compiling.ready(__name__, kernels, lambda: _types(plan, dtype, bounds, small)):
+        return False
+    _READY.add(key)  # loaded, or compiled by this call: later calls need not look
+    return True
 
 
-def _types(plan: BatchPlan, dtype: np.dtype, bounds: tuple, small: bool) -> list[tuple]:
+def _types(plan: BatchPlan, dtype: np.dtype, bounds: Callable, small: bool) -> list[tuple]:
     """The numba argument types of the kernels :func:`ready` names, from arguments of the
     same types as a call's (one row)."""
     A = np.zeros((1, plan.dof))
-    scan = tuple(first_bad_value.typeof_pyval(a) for a in (A, *bounds))
+    scan = tuple(first_bad_value.typeof_pyval(a) for a in (A, *bounds()))
     if small:
         prog = np.zeros(1)
         prog.flags.writeable = False  # the packed program is read-only

@@ -19,7 +19,6 @@ import numpy as np
 from numba import njit
 
 import kinechain.batch.notice as notice
-import kinechain.compiling as compiling
 from kinechain.batch.kernel_math import FLAGS, SINCOS_FAST_LIMIT, mul34, put44, row12, sincos1
 from kinechain.batch.plan import BatchPlan
 
@@ -41,9 +40,6 @@ _SLOT = 20
 _FRAME = 14
 
 notice.install()
-compiling.register(
-    __name__, "single queries (fk, transform, at, jacobian, fk_batch of up to 8 rows)", "3-6"
-)
 
 
 @dataclass(frozen=True)

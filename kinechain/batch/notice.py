@@ -22,6 +22,19 @@ __all__ = ["MESSAGE", "install", "notice_printed"]
 #: family's ``label`` and ``estimate`` [s] filled in.
 MESSAGE = compiling.COMPILE_MESSAGE
 
+#: The batch layer's kernel families: (module, or module.function, label, the measured cost of
+#: a first compile [s] with an empty cache on this project's 2-core machine, docs/threads.md).
+#: Kept here, not beside the kernels: editing a kernel module discards numba's cache of it.
+FAMILIES = (
+    ("kinechain.batch.kernels", "fk_batch", "10-40"),
+    ("kinechain.batch.kernels.first_bad_value", "the joint-value scan of fk_batch and jacobian_batch", "1-3"),
+    ("kinechain.batch.jacobian_kernels", "jacobian_batch", "30-70"),
+    ("kinechain.batch.kernels_small", "single queries (fk, transform, at, jacobian, fk_batch of up to 8 rows)", "4-10"),
+    ("kinechain.batch.pose_rows", "pose rows (pose_rows, dataset poses)", "1-3"),
+)  # fmt: skip
+for _module, _label, _estimate in FAMILIES:
+    compiling.register(_module, _label, _estimate)
+
 
 def install() -> None:
     """Register the listener (once per process)."""

@@ -20,7 +20,6 @@ import numpy as np
 from numba import njit
 
 import kinechain.batch.notice as notice
-import kinechain.compiling as compiling
 from kinechain.batch.kernel_math import FLAGS
 from kinechain.errors import ShapeError
 from kinechain.rotation import quaternion_from_entries
@@ -31,7 +30,6 @@ __all__ = ["POSE_ROW_FIELDS", "pose_rows"]
 POSE_ROW_FIELDS = ("x", "y", "z", "qx", "qy", "qz", "qw")
 
 notice.install()
-compiling.register(__name__, "pose rows (pose_rows, dataset poses)", "2-4")
 
 _quaternion = njit(inline="always", **FLAGS)(quaternion_from_entries)
 

@@ -93,6 +93,9 @@ def bench(robot: Any, n: int = 10_000, *, budget_s: float | None = None) -> dict
         "numba": have_numba,
         "threads": _numba_threads() if have_numba else 1,
     }
+    warm_up = getattr(robot, "warm_up", None)
+    if have_numba and warm_up is not None:
+        warm_up()  # no timing includes a compile, nor the numpy path serving meanwhile
     us = _time_kinechain(robot, Q, base, budget, have_numba)
     us.update(_time_pinocchio(robot, Q, base, budget))
     us["pytorch-kinematics"] = _bench_pytorch_kinematics(robot, Q, budget)

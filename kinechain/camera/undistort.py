@@ -148,7 +148,11 @@ def _solve_without_kernel(lens: LensModel, u: np.ndarray, v: np.ndarray, lin: np
 def _kernel_ready(kernel: Any, args: tuple) -> bool:
     """Whether the compiled solver may run now (loaded, cached, or compiled now by the
     compile policy, :func:`kinechain.compiling.ready`)."""
-    return compiling.ready(__name__, (kernel,), lambda: [tuple(map(kernel.typeof_pyval, args))])
+    if _NUMBA.get("ready"):
+        return True
+    ready = compiling.ready(__name__, (kernel,), lambda: [tuple(map(kernel.typeof_pyval, args))])
+    _NUMBA["ready"] = ready  # once True (loaded, or compiled by this call), never asked again
+    return ready
 
 
 #: (tolerance [px], max steps, max halvings) as the kernel takes them.
@@ -189,7 +193,7 @@ def _numba_kernel() -> Any:
             _newton_nb = jit(_newton_pixel)
             _theta_nb = jit(_theta_pixel)
             _NUMBA["kernel"] = jit(_solve_kernel)
-            compiling.register(__name__, "camera undistortion (undistort, back_project)", "3-7")
+            compiling.register(__name__, "camera undistortion (undistort, back_project)", "4-8")
             compiling.install()
     return _NUMBA["kernel"]
 

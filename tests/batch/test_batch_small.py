@@ -133,14 +133,17 @@ NOTICE_SCRIPT = textwrap.dedent(
 @needs_numba
 def test_compile_notice_once_and_only_when_compiling(tmp_path: Path) -> None:
     """A fresh numba cache, compiling inline: one stderr line per kernel family before it
-    compiles (the value scan's, then the one-call kernel's); the same cache again: none
+    compiles (the joint-value scan's, then the one-call kernel's); the same cache again: none
     (the kernels load from the cache), and the same poses."""
     from kinechain.batch.notice import MESSAGE
     from kinechain.compiling import families
 
     cache = str(tmp_path / "numba_cache")
     env = {**os.environ, "NUMBA_CACHE_DIR": cache, "KINECHAIN_COMPILE": "inline"}
-    named = [families()[f"kinechain.batch.{m}"] for m in ("kernels", "kernels_small")]
+    named = [
+        families()[m]
+        for m in ("kinechain.batch.kernels.first_bad_value", "kinechain.batch.kernels_small")
+    ]
     runs = [
         subprocess.run(
             [sys.executable, "-c", NOTICE_SCRIPT],
