@@ -313,14 +313,15 @@ def _start_build(directory: str, dofs: tuple[int, ...]) -> str:
     root = os.path.dirname(_PACKAGE_DIR)
     env = dict(os.environ)
     env[ENVIRONMENT_VARIABLE] = "inline"
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+    if root not in {os.path.abspath(p) for p in sys.path if p}:  # found through the cwd
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
     command = [sys.executable, "-m", "kinechain.prebuild", "--lock", lock]
     command += [f"--dof={d}" for d in dofs]
     try:
         with open(os.path.join(directory, LOG_NAME), "ab") as log:
             child = subprocess.Popen(
                 command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                env=env, cwd=root, start_new_session=True, close_fds=True,
+                env=env, start_new_session=True, close_fds=True,
             )  # fmt: skip
     except OSError:
         release_lock(lock, os.getpid())

@@ -4,8 +4,9 @@ Each case runs scripts in fresh interpreters with their own empty ``NUMBA_CACHE_
 With the default policy (``KINECHAIN_COMPILE`` unset: background) the first ``fk_batch``
 is served by the numpy path, says so on stderr, and starts one background build; a command
 line query made while it runs is served the same way; once the build has ended (the first
-script waits on its child process, with a timeout), a new process loads the compiled
-kernels from the cache: numba reports cache hits and no compile, and nothing is printed.
+script waits on its child process, with a timeout), that process and a new one load the
+compiled kernels from the cache: numba reports cache hits and no compile, and the new one
+prints nothing.
 The answers are Pinocchio's throughout.
 """
 
@@ -53,7 +54,12 @@ FIRST = textwrap.dedent(
     print(json.dumps({"err": err, "compiled": compiled, "pid": child.pid if child else None,
                       "poses": P[[0, 4999]].tolist()}), flush=True)
     sys.stdin.readline()  # the test runs the command line now, then lets this script go on
-    print(child.wait(float(sys.argv[1])), flush=True)
+    code = child.wait(float(sys.argv[1]))
+    again = robot.fk_batch(Q)  # the same process, once the kernels are cached
+    misses = sum(sum(k.stats.cache_misses.values()) for k in (kernels._serial, kernels._parallel))
+    hits = sum(sum(k.stats.cache_hits.values()) for k in (kernels._serial, kernels._parallel))
+    err = float(np.abs(again - P).max())
+    print(json.dumps({"exit": code, "hits": hits, "misses": misses, "err": err}), flush=True)
     """
 )
 
@@ -119,7 +125,11 @@ def test_an_empty_cache_serves_numpy_while_the_kernels_build_then_loads_them(tmp
     )
     assert err.splitlines()[0] == notice, err
     assert "compiling the" not in err, err
-    assert out.strip() == "0", (out, log.read_text())
+    switched = json.loads(out)
+    assert switched["exit"] == 0, (out, log.read_text())
+    # the same process runs the compiled kernels once they are cached: loaded, not compiled
+    assert switched["hits"] >= 1 and switched["misses"] == 0, switched
+    assert switched["err"] < POSE_TOLERANCE_M, switched
     assert not (cache / compiling.LOCK_NAME).exists()  # the build removed its lock
     assert "every kernel cached" in log.read_text()
     assert during.stderr.startswith("kinechain: the numpy path serves single queries")
