@@ -18,6 +18,12 @@ oracle's error (FK from the URDF text) within 1e-6 m / 1e-6 rad of the target. R
 Then ``--n`` targets 3 m beyond the Panda's reach (random orientations): each must be a
 ``NoSolutionError``, none a converged answer.
 
+The peers run in their own environment on the same problem set:
+``python benchmarks/ik.py --write-problems P.npz``, then
+``/work/benchenv-ik/bin/python benchmarks/ik_peers.py P.npz A.npz``, then
+``python benchmarks/ik.py --peers P.npz A.npz`` judges their answers as kinechain's
+(limits, the oracle's error within 1e-6 m / 1e-6 rad).
+
 Run: python benchmarks/ik.py [--n 1000] [--batch 10000] [--json]
 """
 
@@ -26,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -151,6 +158,91 @@ def unreachable(n: int, seed: int) -> tuple[int, int]:
     return errors, converged
 
 
+#: The robots of the issue's table, the peers' rows.
+PEER_ROWS = ("panda", "ur5", "iiwa14")
+
+
+def chain_urdf(robot: kc.Robot, frame: str) -> tuple[str, list[str]]:
+    """The URDF of the joints between the root and ``frame`` only (no geometry), and its
+    moving joints in order: what every peer loads."""
+    root = ET.fromstring(robot.source.urdf.text)
+    by_child = {j.find("child").get("link"): j for j in root.findall("joint")}
+    path, link = [], frame
+    while link in by_child:
+        path.append(by_child[link])
+        link = by_child[link].find("parent").get("link")
+    out = ET.Element("robot", name=robot.name)
+    links = [link] + [j.find("child").get("link") for j in reversed(path)]
+    for name in links:
+        ET.SubElement(out, "link", name=name)
+    for joint in reversed(path):
+        for tag in ("calibration", "dynamics", "safety_controller"):
+            for e in joint.findall(tag):
+                joint.remove(e)
+        out.append(joint)
+    moving = [j.get("name") for j in reversed(path) if j.get("type") != "fixed"]
+    return ET.tostring(out, encoding="unicode"), moving
+
+
+def write_problems(path: str, n: int, seed: int) -> None:
+    """The problem set of the peers' rows (``benchmarks/ik_peers.py`` reads it)."""
+    meta, arrays = [], {}
+    for k, (name, source, frame, free) in enumerate(r for r in ROBOTS if r[0] in PEER_ROWS):
+        robot = kc.load(source)
+        Q, S = problems(robot, free, n, seed)
+        text, moving = chain_urdf(robot, frame)
+        cols = [robot.joint_names.index(j) for j in moving]
+        arrays[f"targets_{k}"] = robot.fk_batch(Q, [frame])[:, 0]
+        arrays[f"starts_{k}"] = S[:, cols]
+        arrays[f"lower_{k}"], arrays[f"upper_{k}"] = (
+            b[cols] for b in robot.layout.sampling_bounds()
+        )
+        meta.append({"name": name, "source": source, "frame": frame, "urdf": text,
+                     "joints": moving})  # fmt: skip
+    np.savez(path, meta=json.dumps(meta), **arrays)
+
+
+def peer_rows(problems_path: str, answers_path: str) -> list[str]:
+    """The peers' answers judged as kinechain's: limits, and the oracle's pose error."""
+    from kinechain.verify.oracle import forward_kinematics
+
+    data = np.load(problems_path)
+    meta = json.loads(str(data["meta"]))
+    answers = np.load(answers_path)
+    lines = [f"peers: {json.loads(str(answers['notes']))}"]
+    for k, row in enumerate(meta):
+        robot = kc.load(row["source"])
+        cols = [robot.joint_names.index(j) for j in row["joints"]]
+        lo, hi = robot.layout.lower[cols], robot.layout.upper[cols]
+        for peer in ("rtb", "ikpy"):
+            if f"{peer}_q_{k}" not in answers:
+                continue
+            Q, seconds = answers[f"{peer}_q_{k}"], answers[f"{peer}_s_{k}"]
+            T = data[f"targets_{k}"][: len(Q)]
+            ok = violations = 0
+            for q, M in zip(Q, T):
+                inside = (
+                    bool(np.all(q >= lo) and np.all(q <= hi)) if np.isfinite(q).all() else False
+                )
+                violations += not inside
+                if not inside:
+                    continue
+                P = forward_kinematics(robot.source.urdf.text, dict(zip(row["joints"], q.tolist())))
+                dp, dr = pose_error(P[row["frame"]], M)
+                ok += dp <= TOL and dr <= TOL
+            lines.append(
+                f"| {row['name']}: {peer} | {ok / len(Q):.1%} | | {1e3 * np.median(seconds):.3f} | "
+                f"| | | {violations} outside the limits |"
+            )
+    return lines
+
+
+def pose_error(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    dp = float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
+    c = np.clip((np.trace(A[:3, :3].T @ B[:3, :3]) - 1) / 2, -1, 1)
+    return dp, float(np.arccos(c))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1000)
@@ -158,7 +250,20 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--baseline", type=int, default=200, help="targets of the DLS baseline")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--write-problems", metavar="FILE.npz", help="write the peers' problem set")
+    ap.add_argument(
+        "--peers",
+        nargs=2,
+        metavar=("PROBLEMS.npz", "ANSWERS.npz"),
+        help="judge the peers' answers (benchmarks/ik_peers.py) and print their rows",
+    )
     args = ap.parse_args()
+    if args.write_problems:
+        write_problems(args.write_problems, args.n, args.seed)
+        return
+    if args.peers:
+        print("\n".join(peer_rows(*args.peers)))
+        return
     import numba
 
     threads = numba.get_num_threads()

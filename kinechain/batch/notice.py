@@ -31,6 +31,7 @@ FAMILIES = (
     ("kinechain.batch.jacobian_kernels", "jacobian_batch", "30-70"),
     ("kinechain.batch.kernels_small", "single queries (fk, transform, at, jacobian, fk_batch of up to 8 rows)", "4-10"),
     ("kinechain.batch.pose_rows", "pose rows (pose_rows, dataset poses)", "1-3"),
+    ("kinechain.ik.lm", "inverse kinematics (ik, ik_batch)", "15-40"),
 )  # fmt: skip
 for _module, _label, _estimate in FAMILIES:
     compiling.register(_module, _label, _estimate)

@@ -67,7 +67,10 @@ COMPILED = numba_available()
 if COMPILED:
     from numba import njit
 
+    import kinechain.batch.notice as notice
     from kinechain.batch.kernel_math import FLAGS
+
+    notice.install()
 
     def kernel(f):  # noqa: ANN001, ANN202
         """``f`` compiled with the batch kernels' flags."""

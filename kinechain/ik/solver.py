@@ -25,7 +25,7 @@ import kinechain.ik.lm as lm
 from kinechain.errors import NoSolutionError
 from kinechain.ik.confirm import oracle_error
 from kinechain.ik.options import IKOptions
-from kinechain.ik.problem import Problem, prepare, root_from_reference, target_rows
+from kinechain.ik.problem import Problem, chain_of, prepare, root_from_reference, target_rows
 from kinechain.ik.results import IKBatch, IKSolution, read_only
 from kinechain.layout.robot_layout import RobotLayout
 from kinechain.transform import Transform
@@ -42,6 +42,7 @@ __all__ = [
     "no_solution",
     "solve_target",
     "solve_targets",
+    "warm_up_ik",
 ]
 
 #: Iterations one attempt may take before it restarts.
@@ -232,3 +233,22 @@ def _run(args: tuple, n: int) -> None:
                 kernel.solve_rows_parallel(*args)
                 return
     kernel.solve_rows(*args)
+
+
+def warm_up_ik(layout: RobotLayout) -> float:
+    """Compile (or load from numba's cache) the solver's kernels, serial and parallel, on
+    a chain of ``layout``; the seconds it took [s] (0.0 uncompiled or with nothing to move)."""
+    kernel = SOLVERS[SOLVER]
+    moving = [f for f in layout.link_names if len(chain_of(layout, f).columns)]
+    if not kernel.COMPILED or not moving:
+        return 0.0
+    t0 = time.perf_counter()
+    problem = prepare(layout, moving[-1], np.ones(layout.dof, bool), None)
+    cfg = _settings(IKOptions(), 0)
+    cfg[4] = 0.0  # no iteration: the compile (or the cache's load) only
+    for run in (kernel.solve_rows, kernel.solve_rows_parallel):
+        tgt = np.zeros((1, 12))
+        tgt[0, [0, 5, 10]] = 1.0
+        run(problem.chain.prog, problem.idx, problem.bounds, cfg, tgt,
+            layout.neutral.reshape(1, -1).copy(), np.zeros((1, lm.STATS)))  # fmt: skip
+    return time.perf_counter() - t0

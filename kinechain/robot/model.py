@@ -38,7 +38,7 @@ from kinechain.errors import ConfigurationError, RobotLoadError, SensorError, Sh
 from kinechain.ik.options import options_value
 from kinechain.ik.problem import check_target, free_mask, rigid_rows
 from kinechain.ik.results import IKBatch, IKSolution
-from kinechain.ik.solver import Request, no_solution, solve_target, solve_targets
+from kinechain.ik.solver import Request, no_solution, solve_target, solve_targets, warm_up_ik
 from kinechain.layout.building import build_model, captured_stderr
 from kinechain.layout.configuration import ConfigurationMap, JointInfo
 from kinechain.layout.joint_types import SUPPORTED_JOINT_TYPES
@@ -439,8 +439,9 @@ class Robot:
         """Compile (or load from numba's on-disk cache) every kernel this robot's queries use,
         now, rather than on each kernel's first call; the seconds it took [s] (0.0 on the
         numpy backend). Never needed for correct answers: a query compiles what it uses the
-        first time, and a process whose cache exists loads it."""
-        return self._kernels.warm_up(self._layout)
+        first time, and a process whose cache exists loads it. The inverse-kinematics kernels
+        (``ik``, ``ik_batch``) are among them."""
+        return self._kernels.warm_up(self._layout) + warm_up_ik(self._layout)
 
     # ---------------------------------------------------------- inverse kinematics
     def ik(

@@ -209,3 +209,13 @@ def test_the_interpreted_solver_without_numba_gives_the_answer():
                          timeout=300, check=True).stdout.split()  # fmt: skip
     assert out[:2] == ["True", "True"]
     assert [float(x) for x in out[2:]] == pytest.approx([0.4, -0.7], abs=1e-6)
+
+
+def test_warm_up_prepares_the_solver_too():
+    from kinechain.ik.solver import warm_up_ik
+
+    assert warm_up_ik(kc.load("hector").layout) == 0.0  # no joint: nothing to compile
+    robot = kc.load("three_link_arm")
+    assert robot.warm_up() >= 0.0
+    sol = robot.ik(robot.at([0.3, 0.2])["gripper"], "gripper", [1.0, -1.0])
+    assert sol.converged and sol.values == pytest.approx([0.3, 0.2], abs=1e-6)
