@@ -9,7 +9,7 @@ oracle's error (FK from the URDF text) within 1e-6 m / 1e-6 rad of the target. R
 * ``median``: the 5 ms run's median per target, the solve (``IKSolution.solve_seconds``)
   and the whole call (input checks, the solve, the state and the oracle's check);
 * ``batch``: ``robot.ik_batch`` of ``--batch`` targets (restarts per target), solves per
-  second and per core (numba's threads), and its success rate;
+  second on one numba thread (one core) and on all of them, and its success rate;
 * ``oracle worst``: the oracle's worst error over every returned single solution;
 * ``baseline``: the issue's hand-written damped least squares on Pinocchio, restarts to
   50 ms, on the first ``--baseline`` targets, in the same run (robots whose ``q`` is their
@@ -129,11 +129,19 @@ def batch_run(robot, frame, free, n, seed):  # noqa: ANN001, ANN201
     T = robot.fk_batch(Q, [frame])[:, 0]
     robot.ik_batch(T[:64], frame, S[:64], free=free)  # compiled (serial, parallel) first
     robot.ik_batch(T[:4], frame, S[:4], free=free)
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    t = time.perf_counter()
+    robot.ik_batch(T, frame, S, free=free)
+    one = time.perf_counter() - t
+    numba.set_num_threads(threads)
     t = time.perf_counter()
     out = robot.ik_batch(T, frame, S, free=free)
     seconds = time.perf_counter() - t
     inside = np.all((out.values >= robot.layout.lower) & (out.values <= robot.layout.upper), 1)
-    return n / seconds, float((out.converged & inside).mean()), out.oracle_error
+    return n / seconds, float((out.converged & inside).mean()), out.oracle_error, n / one
 
 
 def unreachable(n: int, seed: int) -> tuple[int, int]:
@@ -274,7 +282,7 @@ def main() -> None:
         robot.ik(robot.at(Q[0])[frame], frame, S[0], free=free, allow_approximate=True)
         r5 = single_run(robot, frame, free, Q, S, 0.005)
         r50 = single_run(robot, frame, free, Q, S, 0.05)
-        rate, batch_ok, batch_oracle = batch_run(robot, frame, free, args.batch, args.seed + 1)
+        rate, batch_ok, batch_oracle, one = batch_run(robot, frame, free, args.batch, args.seed + 1)
         base = (
             baseline_run(robot, frame, Q[: args.baseline], S[: args.baseline], 0.05)
             if (free is None and robot.layout.model.nq == robot.dof and args.baseline)
@@ -288,6 +296,7 @@ def main() -> None:
             "oracle_worst_m": max(r5[3][0], r50[3][0]),
             "oracle_worst_rad": max(r5[3][1], r50[3][1]),
             "batch_solves_per_s": rate, "batch_solves_per_s_per_core": rate / threads,
+            "batch_solves_per_s_one_thread": one,
             "batch_success": batch_ok, "batch_oracle_sample": batch_oracle,
             "baseline_dls_success_50ms": base[0], "baseline_dls_median_ms":
             None if base[1] is None else 1e3 * base[1],
@@ -297,7 +306,8 @@ def main() -> None:
             print(
                 f"| {name} | {r['success_5ms']:.1%} | {r['success_50ms']:.1%} | "
                 f"{r['median_solve_ms']:.3f} | {r['median_call_ms']:.3f} | "
-                f"{r['batch_solves_per_s_per_core']:,.0f} ({r['batch_success']:.2%}) | "
+                f"{r['batch_solves_per_s_one_thread']:,.0f} on 1 thread, "
+                f"{r['batch_solves_per_s']:,.0f} on {threads} ({r['batch_success']:.2%}) | "
                 f"{r['oracle_worst_m']:.1e} m, {r['oracle_worst_rad']:.1e} rad | "
                 f"{r['limit_violations']} |",
                 flush=True,

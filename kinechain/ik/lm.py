@@ -13,7 +13,7 @@ slot, parents before children: kind (``RX``..``PU`` of :mod:`kinechain.layout.jo
 of the value vector (-1: none), ``T_parent_joint`` (rows of its 3x4), the unit axis in the
 joint frame, multiplier and offset (joint value = multiplier x value[column] + offset).
 
-One _attempt (:func:`_attempt`) from a start ``v`` (dof,) [rad or m]:
+One attempt (:func:`_attempt`) from a start ``v`` (dof,) [rad or m]:
 
 * residual ``r = (p_t - p, w (log(R_t R^T)))`` in the base frame's axes ([m], [rad] scaled
   by the orientation weight ``w``; ``w = 0``: position only), ``E = |r|^2 / 2``;
@@ -25,10 +25,16 @@ One _attempt (:func:`_attempt`) from a start ``v`` (dof,) [rad or m]:
   quadratic convergence near a solution, bounded steps near singularities), ``mu`` divided
   on an accepted step and multiplied on a rejected one;
 * every trial value is clamped into ``[lower, upper]``; a joint without limits (a continuous
-  joint, a planar yaw) is wrapped into ``[-pi, pi)``;
-* the _attempt ends converged, after ``max_iterations``, or stalled (``mu`` past
-  :data:`MU_MAX`, or less than :data:`PROGRESS` of the error gone over
-  :data:`PROGRESS_WINDOW` iterations); the caller then restarts from a random value.
+  joint, a planar yaw) is wrapped into ``[-pi, pi)``; a joint at a bound whose step points
+  beyond it is left out of that step (its column zeroed, the step solved again), so the
+  others move along the bound instead of the whole step shrinking against it;
+* past the tolerances, :data:`POLISH_STEPS` more steps (kept only when they lower the
+  error): the answers lie far inside the tolerances;
+* the attempt ends converged, after ``cfg[iters]`` iterations, or stalled (``mu`` past
+  :data:`MU_MAX`, or the error still above :data:`PROGRESS` times its value
+  :data:`PROGRESS_WINDOW` iterations earlier); the caller then restarts from a random
+  value. The weighted mode, stalled with the orientation out of reach, goes on with the
+  position alone from there.
 
 Random restarts draw from the sampling bounds with a Park-Miller generator held in a float64
 (exact in float64 arithmetic, identical compiled and interpreted, one state per target).
@@ -92,11 +98,11 @@ W_N = 1e-4
 #: Iterations taken past the tolerances, each kept only if it lowers the error (near a
 #: solution Gauss-Newton squares the error: 1e-7 m becomes ~1e-14 m).
 POLISH_STEPS = 2
-#: Damping multiplier past which an _attempt is stalled [dimensionless].
+#: Damping multiplier past which an attempt is stalled [dimensionless].
 MU_MAX = 1e8
 #: Smallest damping multiplier [dimensionless].
 MU_MIN = 1e-6
-#: An _attempt is stalled when its error did not fall below PROGRESS times its value
+#: An attempt is stalled when its error did not fall below PROGRESS times its value
 #: PROGRESS_WINDOW iterations earlier [dimensionless, iterations].
 PROGRESS = 0.1
 PROGRESS_WINDOW = 6
@@ -106,9 +112,9 @@ CFG = {
     "tol_r": 1,  # rotation tolerance [rad]
     "w": 2,  # orientation weight [m/rad]; 0: position only
     "need_r": 3,  # 1: rotation must be within tol_r; 0: not (position only, weighted)
-    "iters": 4,  # iterations per _attempt
+    "iters": 4,  # iterations per attempt
     "restarts": 5,  # restarts per call
-    "skip_start": 6,  # 1: no _attempt from the given values (a continued search)
+    "skip_start": 6,  # 1: no attempt from the given values (a continued search)
     "max_total": 7,  # iterations over all attempts of a target
     "w_n": 8,  # W_N
     "mu_up": 9,  # damping multiplier on a rejected step
@@ -426,7 +432,7 @@ def _uniform(state):  # fmt: skip
 
 @kernel
 def _solve_row(prog, tgt, v, cols, fidx, lo, hi, slo, shi, cfg, st, S, best):  # fmt: skip
-    """Solve one target: an _attempt from v (dof,) unless ``cfg[skip_start]``, then random
+    """Solve one target: an attempt from v (dof,) unless ``cfg[skip_start]``, then random
     restarts (free columns drawn in [slo, shi], held ones kept) until converged, the
     restarts of ``cfg`` are spent or ``cfg[max_total]`` iterations are spent. v ends at the
     best value found (lowest E); st (STATS) carries the best and the generator state

@@ -49,7 +49,7 @@ class IKOptions:
         max_iterations: Levenberg-Marquardt iterations one target may take over all its
             restarts (``None``: bounded by time, or by the restarts).
         restarts: random restarts one target may take after the start (``None``: 1000
-            for ``ik`` within its time budget, 50 per target for ``ik_batch``).
+            for ``ik`` within its time budget, 200 per target for ``ik_batch``).
         mode: ``"pose"`` (position and orientation), ``"position"`` (the origin only) or
             ``"weighted"`` (the origin; the orientation as near as it goes, weighted by
             ``orientation_weight``; converged with the position alone).

@@ -50,7 +50,7 @@ ATTEMPT_ITERATIONS = 60
 #: Restarts one target may take when ``IKOptions.restarts`` is None: ``ik`` (within its
 #: time budget) and each target of ``ik_batch``.
 SINGLE_RESTARTS = 1000
-BATCH_RESTARTS = 50
+BATCH_RESTARTS = 200
 #: Restarts per compiled call of ``ik`` between two readings of the clock.
 RESTARTS_PER_CALL = 2
 #: Converged rows of a batch the oracle confirms (evenly spread).
