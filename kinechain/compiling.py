@@ -88,7 +88,7 @@ LOCK_NAME = "kinechain-prebuild.lock"
 #: The background build's output, beside its lock file.
 LOG_NAME = "kinechain-prebuild.log"
 #: What the background build costs with an empty cache on a 2-core machine [s].
-BUILD_ESTIMATE_S = "120-150"
+BUILD_ESTIMATE_S = "120-180"
 
 #: Printed before the first compile of a family's kernels in a process.
 COMPILE_MESSAGE = (

@@ -5,7 +5,8 @@
 cache (``KINECHAIN_COMPILE=background``, the default). It compiles, inline, the kernels of
 ``fk_batch`` (one-call, chunked and parallel, float64 and float32 output), ``jacobian_batch``
 (chunked and parallel), the single-query kernels with their dict entry for each ``--dof``,
-the pose rows of tables and the camera undistortion, prints each step's seconds, and removes
+the pose rows of tables, the camera undistortion and inverse kinematics (``ik``, ``ik_batch``
+in parallel), prints each step's seconds, and removes
 the lock file ``PATH`` (which holds its pid) when it ends. The kernels take the robot as
 arrays, so one robot's calls compile them for every robot. Running it by hand fills the
 cache the same way.
@@ -26,8 +27,10 @@ import kinechain.compiling as compiling
 
 __all__ = ["build", "main"]
 
-#: The robot whose calls compile the kernels (kinechain's own: always installed).
+#: The robot whose calls compile the kernels (kinechain's own: always installed), and its
+#: frame at the end of the arm.
 ROBOT = "ur5_camera"
+FRAME = "tool0"
 
 
 def _steps(dofs: Sequence[int]) -> list[tuple[str, Callable[[], object]]]:
@@ -37,12 +40,13 @@ def _steps(dofs: Sequence[int]) -> list[tuple[str, Callable[[], object]]]:
     from kinechain.batch.kernels import PARALLEL_MIN
     from kinechain.batch.pose_rows import pose_rows
     from kinechain.camera.cameras import CameraIntrinsics
+    from kinechain.ik.solver import warm_up_ik
     from kinechain.loading import load
 
     layout = load(ROBOT).layout
     few = np.repeat(layout.neutral[None, :], SMALL_N + 1, axis=0)
     many = np.repeat(layout.neutral[None, :], PARALLEL_MIN, axis=0)
-    frame = layout.link_names[-1]
+    frame = FRAME
     camera = CameraIntrinsics(
         500.0, 500.0, 320.0, 240.0, 640, 480, "plumb_bob", (-0.28, 0.07, 0.0, 0.0, 0.0)
     )
@@ -63,6 +67,7 @@ def _steps(dofs: Sequence[int]) -> list[tuple[str, Callable[[], object]]]:
             lambda: pose_rows(fk_batch(layout, few, dtype=np.float32, backend="numba")),
         ),
         ("camera undistortion", lambda: camera.back_project(pixels, np.ones(2))),
+        ("ik and ik_batch", lambda: warm_up_ik(layout)),
     ]
     steps += [(f"dict entry, {d} joints", lambda d=d: compile_dict_entry(d)) for d in dofs]
     return steps

@@ -22,7 +22,7 @@ __all__ = ["MESSAGE", "install", "notice_printed"]
 #: family's ``label`` and ``estimate`` [s] filled in.
 MESSAGE = compiling.COMPILE_MESSAGE
 
-#: The batch layer's kernel families: (module, or module.function, label, the measured cost of
+#: The kernel families (the batch layer's, and the solvers' above it, named as data): (module, or module.function, label, the measured cost of
 #: a first compile [s] with an empty cache on this project's 2-core machine, docs/threads.md).
 #: Kept here, not beside the kernels: editing a kernel module discards numba's cache of it.
 FAMILIES = (
@@ -32,6 +32,7 @@ FAMILIES = (
     ("kinechain.batch.kernels_small", "single queries (fk, transform, at, jacobian, fk_batch of up to 8 rows)", "4-10"),
     ("kinechain.batch.pose_rows", "pose rows (pose_rows, dataset poses)", "1-3"),
     ("kinechain.ik.lm", "inverse kinematics (ik, ik_batch)", "15-40"),
+    ("kinechain.ik.lm.solve_rows_parallel", "ik_batch's parallel loop (64 targets or more)", "5-15"),
 )  # fmt: skip
 for _module, _label, _estimate in FAMILIES:
     compiling.register(_module, _label, _estimate)
