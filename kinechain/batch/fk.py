@@ -60,6 +60,8 @@ __all__ = ["SMALL_N", "fk_batch", "numba_available", "sensor_poses_batch"]
 SMALL_N = 8
 
 _F64 = np.dtype(np.float64)
+#: :func:`kinechain.batch.kernels.ready`, once the compiled backend was first asked for.
+_READY: list[Any] = []
 
 
 def fk_batch(
@@ -226,9 +228,11 @@ def _auto(layout: Any, plan: BatchPlan, Q: Any, dt: np.dtype, no_base: bool) -> 
         n <= SMALL_N and no_base and dt == _F64
         and not plan.check.any() and not plan.frame_check.any()
     )  # fmt: skip
-    from kinechain.batch.kernels import ready
+    if not _READY:  # bound once: importing the kernels needs numba
+        from kinechain.batch.kernels import ready
 
-    return "numba" if ready(plan, n, dt, lambda: bounds(layout, True), small) else "numpy"
+        _READY.append(ready)
+    return "numba" if _READY[0](plan, n, dt, lambda: bounds(layout, True), small) else "numpy"
 
 
 def _run_numba(

@@ -36,6 +36,8 @@ from kinechain.layout.robot_layout import RobotLayout
 __all__ = ["JacobianProgram", "jacobian_batch"]
 
 _F64 = np.dtype(np.float64)
+#: :func:`kinechain.batch.jacobian_kernels.ready`, once the compiled backend was first asked for.
+_READY: list[Any] = []
 
 
 @dataclass(frozen=True)
@@ -162,8 +164,10 @@ def _plan(layout: Any, frame: Any, expressed_in: Any) -> tuple[BatchPlan, bool]:
 def _ready(layout: Any, plan: BatchPlan, jp: JacobianProgram, Q: Any) -> bool:
     """Whether the compiled kernels of this call can run now (loaded, cached, or compiled now
     by the compile policy, :mod:`kinechain.compiling`); else the numpy path serves."""
-    from kinechain.batch.jacobian_kernels import ready
+    if not _READY:  # bound once: importing the kernels needs numba
+        from kinechain.batch.jacobian_kernels import ready
 
+        _READY.append(ready)
     try:
         n = len(Q)
     except TypeError:  # not a sequence: check_q refuses it
@@ -174,7 +178,7 @@ def _ready(layout: Any, plan: BatchPlan, jp: JacobianProgram, Q: Any) -> bool:
         out = np.empty((1, 6, layout.dof))
         return (A, *bounds(layout, True)), _numba_args(plan, jp, A, None, out)
 
-    return ready(n, args)
+    return _READY[0](n, args)
 
 
 def _numba_args(
