@@ -39,6 +39,9 @@ __all__ = ["calibrate_hand_eye", "measurement_model", "ROBUST_ROUNDS"]
 #: are flagged, and rounds of the final fit (deviations re-estimated from its residuals).
 ROBUST_ROUNDS = 3
 
+#: Beyond this many degrees of freedom the jitter's estimate is taken as known.
+JITTER_DOF_CAP = 1e6
+
 
 def calibrate_hand_eye(
     robot: Any,
@@ -174,6 +177,10 @@ def _refine(
         sigmas = refine.unbiased_sigmas(model, _fitted(fit), weights, 12)
     fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
     widen = refine.widening(refine.residual_dof(model, _fitted(fit), weights, 12))
+    share = refine.jitter_share(model, fit, weights)
+    if share > 0.0:  # the jitter's covariance rests on one offset per sample (Satterthwaite)
+        nu = (weights.sum() - 2.0) / share**2
+        widen = max(widen, refine.hotelling_widening(min(nu, JITTER_DOF_CAP)))
     return replace(fit, covariance=fit.covariance * widen), outliers
 
 

@@ -40,6 +40,8 @@ __all__ = [
     "unbiased_sigmas",
     "residual_dof",
     "widening",
+    "hotelling_widening",
+    "jitter_share",
     "noise_covariance",
     "jitter_covariance",
     "deviations",
@@ -350,6 +352,32 @@ def widening(dof: float, dimension: int = 6, level: float = CONFIDENCE_LEVEL) ->
     if not dof > 0:
         return float("inf")
     return float(dimension * f_dist.ppf(level, dimension, dof) / chi2.ppf(level, dimension))
+
+
+def hotelling_widening(nu: float, dimension: int = 6, level: float = CONFIDENCE_LEVEL) -> float:
+    """The widening for a covariance estimated from ``nu`` degrees of freedom as a whole
+    (Hotelling's ``T^2 = nu d / (nu - d + 1) F(d, nu - d + 1)`` over ``chi2(d)`` at
+    ``level``): the jitter's covariance rests on one offset per sample."""
+    if not nu > dimension - 1:
+        return float("inf")
+    t2 = nu * dimension / (nu - dimension + 1) * f_dist.ppf(level, dimension, nu - dimension + 1)
+    return float(t2 / chi2.ppf(level, dimension))
+
+
+def jitter_share(model: Model, fit: Fit, weights) -> float:
+    """How much of the mount's covariance the jitter makes: ``1 - tr(C^-1 C_px) / 6`` with
+    ``C_px`` the covariance the pixel noise alone would give [dimensionless, 0 to 1]."""
+    if model.M is not None:
+        return 0.0
+    alone = np.concatenate([[fit.sigmas[0]], np.zeros(36)])
+    H = sum(
+        w * _terms(model, r, J, gr, alone)[0]
+        for r, J, gr, w in zip(fit.residuals, fit.jacobians, fit.groups, weights)
+        if w
+    )
+    C_px = np.linalg.inv(H)[:6, :6]
+    share = 1.0 - float(np.trace(np.linalg.solve(fit.covariance[:6, :6], C_px))) / 6.0
+    return min(max(share, 0.0), 1.0)
 
 
 def sample_scores(model: Model, fitted: tuple[list, list, list], sigmas: np.ndarray) -> np.ndarray:
