@@ -19,13 +19,21 @@ from typing import Any
 
 import numpy as np
 
+from kinechain.cli.args import finite, vector
 from kinechain.cli.bounds import EXIT_OK
-from kinechain.cli.help import add_flag, add_json, add_robot_command
+from kinechain.cli.help import add_command, add_flag, add_json, add_robot_command
 from kinechain.cli.joints import load_robot
 from kinechain.cli.output import print_json, say
 from kinechain.errors import CalibrationError
 
-__all__ = ["add_calibration_commands", "cmd_calibrate", "read_samples", "POSE_COLUMNS"]
+__all__ = [
+    "add_calibration_commands",
+    "add_log_diagnose",
+    "cmd_calibrate",
+    "cmd_log_diagnose",
+    "read_samples",
+    "POSE_COLUMNS",
+]
 
 #: The CSV columns of ``T_camera_target``: translation [m] and quaternion (x, y, z, w).
 POSE_COLUMNS = ("x", "y", "z", "qx", "qy", "qz", "qw")
@@ -144,3 +152,74 @@ def add_calibration_commands(subparsers: Any, common: argparse.ArgumentParser) -
     add_flag(p, "--eye-to-hand", "the camera is fixed in the base frame, the target on the link")
     add_json(p, "the calibration (covariance, residuals, outliers, the URDF joint)")
     p.set_defaults(func=cmd_calibrate)
+
+
+def cmd_log_diagnose(args: argparse.Namespace) -> int:
+    """``kinechain log diagnose``: a stale lookup or a drifted calibration, with the evidence."""
+    from kinechain.logs.diagnosis import diagnose_log
+    from kinechain.logs.states import LogTopics
+    from kinechain.sensing.lookup import find_sensor
+
+    robot = load_robot(args.robot, args)
+    if args.sensor not in robot.sensors:
+        find_sensor(robot, args.sensor)  # SensorError with suggestions
+    topics = LogTopics(args.joint_topic, args.base_topic, args.odom_frame, args.base_child_frame)
+    found = diagnose_log(
+        args.log, robot, sensor=args.sensor, detections=args.detections, topics=topics,
+        lookup_delay=args.lookup_delay, target=args.target, reference=args.reference,
+    )  # fmt: skip
+    fits = {
+        name: {"values": dict(f.values), "rms_m": f.rms_m, "bic": f.bic, "parameters": f.parameters}
+        for name, f in found.fits.items()
+    }
+    if args.json:
+        print_json({"verdict": found.verdict, "explanation": found.explanation, "fits": fits,
+                    "detections": len(found.gaps), "gap_s": [float(np.min(found.gaps)),
+                                                              float(np.max(found.gaps))]})  # fmt: skip
+        return EXIT_OK
+    print(f"{found.verdict}: {found.explanation}")
+    print(
+        f"{len(found.gaps)} detections, lookup gap {1e3 * found.gaps.min():.1f} to {1e3 * found.gaps.max():.1f} ms"
+    )
+    for name, f in found.fits.items():
+        print(
+            f"  {name:20s} RMS {1e3 * f.rms_m:8.3f} mm  BIC {f.bic:10.1f}  ({f.parameters} parameters)"
+        )
+    return EXIT_OK
+
+
+def add_log_diagnose(log_subparsers: Any, common: argparse.ArgumentParser) -> None:
+    """Register ``log diagnose`` under ``log``."""
+    d = add_command(
+        log_subparsers, "diagnose",
+        "a static object's detections: stale lookup (motion x gap) or drifted calibration?", common,
+    )  # fmt: skip
+    d.add_argument("log", metavar="LOG.mcap", help="the MCAP log")
+    d.add_argument("--robot", required=True, help="registry robot or URDF path")
+    d.add_argument("--sensor", required=True, help="the sensor the detections come from")
+    d.add_argument(
+        "--detections",
+        required=True,
+        metavar="TOPIC",
+        help="PointStamped topic of the static object",
+    )
+    d.add_argument("--joint-topic", default="/joint_states", help="JointState topic")
+    d.add_argument("--base-topic", help="/tf or an Odometry topic for a moving base")
+    d.add_argument("--odom-frame", default="odom", help="outer frame of the base pose")
+    d.add_argument("--base-child-frame", help="child_frame_id of the base (default: base frame)")
+    d.add_argument(
+        "--target",
+        help="the frame the object is static in (default: odom with a base topic, else the base frame)",
+    )
+    d.add_argument(
+        "--lookup-delay", type=finite, metavar="SECONDS",
+        help="the lookups lag each header.stamp by this (default: each message's log time is its lookup's stamp)",
+    )  # fmt: skip
+    d.add_argument(
+        "--reference",
+        type=vector(3, "X,Y,Z"),
+        metavar="X,Y,Z",
+        help="the object's known position in --target [m]",
+    )
+    add_json(d, "the verdict and every model's fit")
+    d.set_defaults(func=cmd_log_diagnose)

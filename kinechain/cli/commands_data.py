@@ -17,6 +17,7 @@ from typing import Any
 
 from kinechain.cli.args import UsageError, int_in, names
 from kinechain.cli.bounds import EXIT_FAILED, EXIT_OK, MAX_WORKERS
+from kinechain.cli.commands_calibration import add_log_diagnose
 from kinechain.cli.help import add_command, add_flag
 from kinechain.cli.joints import load_robot
 from kinechain.cli.text import quote
@@ -342,6 +343,7 @@ def _add_log(subparsers: Any, common: argparse.ArgumentParser) -> None:
         help="output table",
     )
     r.set_defaults(func=cmd_log_resolve)
+    add_log_diagnose(sp, common)
 
 
 def add_data_commands(subparsers: Any, common: argparse.ArgumentParser) -> None:
