@@ -21,6 +21,7 @@ import kinechain.calibration.closed_form as closed_form
 import kinechain.calibration.refine as refine
 from kinechain.calibration.lie import inverse
 from kinechain.calibration.motion import check_motion, motion_spread
+from kinechain.calibration.pnp import board_poses
 from kinechain.calibration.result import HandEyeCalibration
 from kinechain.calibration.samples import (
     SETUPS,
@@ -121,8 +122,6 @@ def _start_measurements(model: refine.Model, samples: HandEyeSamples) -> np.ndar
     sample's pose from its pixels (a homography-free perspective fit: OpenCV's PnP)."""
     if model.M is not None:
         return model.M
-    from kinechain.calibration.pnp import board_poses
-
     return board_poses(samples)
 
 

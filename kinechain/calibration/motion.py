@@ -39,8 +39,7 @@ class MotionSpread:
 def motion_spread(alpha: np.ndarray) -> MotionSpread:
     """The spread of relative motions ``alpha`` (P, 4, 4)."""
     w = log_so3(alpha[:, :3, :3])
-    s = np.linalg.svd(w, compute_uv=False) if len(w) else np.zeros(3)
-    _, _, Vt = np.linalg.svd(w) if len(w) else (None, None, np.eye(3))
+    _, s, Vt = np.linalg.svd(w, full_matrices=False) if len(w) else (None, np.zeros(3), np.eye(3))
     ratio = float(s[-1] / s[0]) if len(s) == 3 and s[0] > 0 else 0.0
     largest = float(np.degrees(np.linalg.norm(w, axis=1).max())) if len(w) else 0.0
     return MotionSpread(ratio, largest, tuple(float(v) for v in Vt[0]))

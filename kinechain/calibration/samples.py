@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -119,24 +119,6 @@ class HandEyeSamples:
     def kind(self) -> str:
         """``"pose"`` (measured target poses) or ``"pixels"``."""
         return "pose" if self.T_camera_target is not None else "pixels"
-
-    def subset(self, rows: Any) -> HandEyeSamples:
-        """The samples at ``rows`` (indices or a mask), as a new value."""
-        idx = np.arange(len(self))[rows]
-        conf = self.configurations
-        conf = (
-            readonly(conf[idx].copy())
-            if isinstance(conf, np.ndarray)
-            else tuple(conf[i] for i in idx)
-        )
-        if self.T_camera_target is not None:
-            return replace(
-                self,
-                configurations=conf,
-                T_camera_target=tuple(self.T_camera_target[i] for i in idx),
-            )
-        assert self.pixels is not None
-        return replace(self, configurations=conf, pixels=readonly(self.pixels[idx].copy()))
 
 
 def _check_in_image(P: np.ndarray, camera: CameraIntrinsics) -> None:

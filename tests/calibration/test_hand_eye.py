@@ -150,6 +150,10 @@ def test_the_inputs_are_checked():
         kc.HandEyeSamples.from_poses(data.Q, mixed)
     with pytest.raises(kc.FrameNotFoundError):
         kc.calibrate_hand_eye(ROBOT, data.samples(), link="tool9")
+    with pytest.raises(kc.CalibrationError, match=r"start='tsai'\): choose 'auto' or one of"):
+        calibrate(data, options=kc.CalibrationOptions(start="tsai"))
+    with pytest.raises(kc.CalibrationError, match="must be a finite number >= 0"):
+        kc.CalibrationOptions(outlier_ratio=-1.0)
 
 
 def test_states_give_the_same_answer_as_joint_values():

@@ -26,9 +26,9 @@ def pose(rotvec, xyz):
 X = pose([0.0, 0.0, np.pi / 2], [0.05, -0.02, 0.08])  # T_tool0_camera, by hand
 
 
-def exact_data(n=8, seed=0):
+def exact_data(n=8, seed=0, spread=0.35):
     tree = oracle.parse(str(kc.registry()["ur5"].urdf))
-    Q = Q0 + np.random.default_rng(seed).normal(size=(n, 6)) * 0.35
+    Q = Q0 + np.random.default_rng(seed).normal(size=(n, 6)) * spread
     G = np.array([tree.forward_kinematics(dict(zip(ROBOT.joint_names, q)))["tool0"] for q in Q])
     Z = G[0] @ X @ pose([0.1, -0.1, 0.0], [0.0, 0.0, 0.5])
     return Q, np.linalg.inv(X) @ np.linalg.inv(G) @ Z
@@ -83,3 +83,34 @@ def test_bad_samples_files_are_one_line_and_exit_2(tmp_path, capsys):
     g.write_text(json.dumps(doc))
     assert main(["calibrate", "ur5", "--samples", str(g), "--sensor-link", "tool0"]) == 2
     assert "needs at least 3 samples" in capsys.readouterr().err
+
+
+def test_calibrate_a_json_file_of_pixels(tmp_path, capsys):
+    import cv2
+
+    Q, M = exact_data(n=16, seed=2, spread=0.1)
+    u, v = np.meshgrid(np.arange(8) * 0.03, np.arange(6) * 0.03)
+    board = np.stack([u.ravel() - 0.105, v.ravel() - 0.075, np.zeros(48)], axis=1)
+    K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
+    D = np.array([-0.1, 0.02, 0.0, 0.0, 0.0])
+    rows = []
+    for q, m in zip(Q, M):
+        uv, _ = cv2.projectPoints(
+            board, Rotation.from_matrix(m[:3, :3]).as_rotvec(), m[:3, 3], K, D
+        )
+        seen = [
+            p.tolist() if 0 <= p[0] < 639 and 0 <= p[1] < 479 else None for p in uv.reshape(-1, 2)
+        ]
+        if sum(p is not None for p in seen) >= 24:  # poses seeing the board
+            rows.append({"joints": q.tolist(), "pixels": seen})  # None: not found (outside)
+    assert len(rows) >= 6
+    rows[0]["pixels"][5] = None  # a corner not found
+    intrinsics = {"fx": 600.0, "fy": 600.0, "cx": 320.0, "cy": 240.0, "width": 640,
+                  "height": 480, "distortion": D.tolist()}  # fmt: skip
+    doc = {"board": board.tolist(), "intrinsics": intrinsics, "samples": rows}
+    f = tmp_path / "pixels.json"
+    f.write_text(json.dumps(doc))
+    assert main(["calibrate", "ur5", "--samples", str(f), "--sensor-link", "tool0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(out["transform"]["matrix"], X, atol=1e-9)
+    assert out["residual_kind"] == "pixels"
