@@ -67,6 +67,7 @@ def test_a_target_out_of_reach_is_refused_with_its_residual(arm):
     approx = arm.ik(far, "tip", options=kc.IKOptions(mode="position", time_budget=0.01),
                     allow_approximate=True)  # fmt: skip
     assert not approx.converged and approx.position_error == pytest.approx(0.3, abs=1e-6)
+    assert approx.oracle_error[0] == pytest.approx(0.3, abs=1e-6)
     assert approx.values[1] == pytest.approx(0.0, abs=1e-3)  # stretched out
 
 
@@ -153,3 +154,5 @@ def test_weighted_orientation_reaches_the_position_and_gets_as_near_as_it_can(ar
     assert sol.converged and sol.position_error <= 1e-6
     assert sol.values == pytest.approx([shoulder, elbow], abs=1e-6)
     assert sol.rotation_error == pytest.approx(0.3, abs=1e-6)
+    # the oracle, from the URDF on its own, sees the same tip: on the target, 0.3 rad off it
+    assert sol.oracle_error == pytest.approx((0.0, 0.3), abs=1e-6)
