@@ -92,15 +92,26 @@ def skew(v: Sequence[float]) -> np.ndarray:
 def rotation_axis_angle(axis: Sequence[float], angle: float) -> np.ndarray:
     """Rotation by ``angle`` [rad] about ``axis`` (normalised here), shape (3, 3).
 
-    Rodrigues: ``R = cos(a) I + sin(a) [k]x + (1 - cos(a)) k k^T`` for the unit axis k.
+    Rodrigues: ``R = cos(a) I + sin(a) [k]x + (1 - cos(a)) k k^T`` for the unit axis k,
+    written out entry by entry (one array built, not five).
     """
-    k = np.asarray(axis, dtype=float).reshape(3)
-    norm = float(np.linalg.norm(k))
+    return np.array(_axis_angle_rows(axis, angle))
+
+
+def _axis_angle_rows(axis: Sequence[float], angle: float) -> list[list[float]]:
+    """The rows of :func:`rotation_axis_angle` as plain floats."""
+    x, y, z = three_floats(axis, "rotation axis")
+    norm = math.sqrt(x * x + y * y + z * z)
     if not norm > ZERO_AXIS_NORM:
-        raise ShapeError(f"rotation axis {tuple(k)} has no direction")
-    k = k / norm
+        raise ShapeError(f"rotation axis {(x, y, z)} has no direction")
+    x, y, z = x / norm, y / norm, z / norm
     c, s = math.cos(angle), math.sin(angle)
-    return c * np.eye(3) + s * skew(k) + (1.0 - c) * np.outer(k, k)
+    t = 1.0 - c
+    return [
+        [c + t * x * x, t * x * y - s * z, t * x * z + s * y],
+        [t * y * x + s * z, c + t * y * y, t * y * z - s * x],
+        [t * z * x - s * y, t * z * y + s * x, c + t * z * z],
+    ]
 
 
 def homogeneous(R: np.ndarray, p: Sequence[float]) -> np.ndarray:
@@ -148,7 +159,8 @@ def motion_matrix(
         return np.eye(4)
     if joint_type in ("revolute", "continuous"):
         angle = 0.0 if value is None else float(value)
-        return homogeneous(rotation_axis_angle(axis, angle), (0.0, 0.0, 0.0))
+        r0, r1, r2 = _axis_angle_rows(axis, angle)
+        return np.array([r0 + [0.0], r1 + [0.0], r2 + [0.0], [0.0, 0.0, 0.0, 1.0]])
     if joint_type == "prismatic":
         distance = 0.0 if value is None else float(value)
         return homogeneous(np.eye(3), distance * np.asarray(axis, dtype=float))
