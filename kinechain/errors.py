@@ -125,6 +125,18 @@ class XacroError(URDFError):
     xacro in a file kinechain was not asked to expand."""
 
 
+class MJCFError(URDFError):
+    """An MJCF (MuJoCo XML) file that cannot be read: malformed XML, a bad number, an
+    ``<include>`` outside the model's folder, a reference to a class or joint that does not
+    exist. Messages name the file, the line and the element."""
+
+
+class MJCFUnsupportedError(MJCFError):
+    """A valid MJCF model whose kinematics kinechain cannot represent faithfully (a ball
+    joint, a free joint below the top level or beside other bodies, a nonlinear joint
+    coupling, ``<replicate>``): refused with the element and line, never approximated."""
+
+
 class _NotFound(KinechainError, KeyError):
     """A failed name lookup: a ``KeyError`` (so ``Mapping.get`` and ``in`` work) whose
     message prints without ``KeyError``'s quotes."""

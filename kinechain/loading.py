@@ -14,12 +14,14 @@ import stat
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from kinechain.camera.cameras import CameraIntrinsics
 from kinechain.checks import file_kind, path_text
 from kinechain.errors import RobotNotFoundError, URDFError, XacroError, suggest, warn
 from kinechain.layout.joint_types import value_names
+from kinechain.mjcf.reader import read_mjcf
+from kinechain.mjcf.xml_tree import looks_like_mjcf
 from kinechain.robot.model import Robot
 from kinechain.robot.registry import RobotEntry, get_entry, registry
 from kinechain.transform import Transform
@@ -34,7 +36,7 @@ from kinechain.urdf.xacro_files import (
     xacro_sign,
 )
 
-__all__ = ["FORMATS", "RobotFormat", "load"]
+__all__ = ["FORMATS", "Reading", "RobotFormat", "attach_sensor_declarations", "load"]
 
 #: The source name of a URDF read from text (kinechain.urdf.reader).
 _TEXT_SOURCE = "<string>"
@@ -89,9 +91,19 @@ def _source(text: str) -> tuple[str | Path, RobotEntry | None]:
     raise _not_found(text)
 
 
-#: What a format's reader returns: the validated URDF tree, the reading's own warnings and
-#: the package directories it learnt (xacro's ``$(find ...)`` roots), searched for meshes.
-Reading = tuple[UrdfRobot, tuple[str, ...], tuple[Path, ...]]
+class Reading(NamedTuple):
+    """What a format's reader returns: the validated URDF tree, the reading's own warnings,
+    the package directories it learnt (xacro's ``$(find ...)`` roots), searched for meshes;
+    and, for a format that says so, whether the robot has a floating base (``None``: the
+    caller's choice, default False) and the sensors it declares (``robots/sensors.json``'s
+    form: :func:`attach_sensor_declarations`). A reader may return the first three as a
+    plain tuple."""
+
+    urdf: UrdfRobot
+    warnings: tuple[str, ...] = ()
+    package_dirs: tuple[Path, ...] = ()
+    floating_base: bool | None = None
+    sensors: tuple[Mapping[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -146,6 +158,38 @@ def _read_xacro(
     return urdf, expansion.warnings, expansion.package_dirs
 
 
+def _claims_mjcf(source: str | Path, xacro_args: Mapping[str, Any] | None) -> bool:
+    """MJCF: text, or a file, whose first element is ``<mujoco>`` (never with xacro_args)."""
+    if xacro_args is not None:
+        return False
+    if isinstance(source, Path):
+        try:
+            with open(source, "rb") as f:
+                head = f.read(_MJCF_SNIFF_BYTES)
+        except OSError:
+            return False  # the URDF reader says what is wrong with the file
+        return looks_like_mjcf(head)
+    return looks_like_mjcf(source)
+
+
+#: How much of a file is read to tell MJCF (``<mujoco>``) from URDF [bytes].
+_MJCF_SNIFF_BYTES = 4096
+
+
+def _read_mjcf(
+    source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
+) -> Reading:
+    """An MJCF model (:func:`kinechain.mjcf.reader.read_mjcf`): its free root body, if any,
+    is the floating base; its cameras are declared sensors."""
+    reading = read_mjcf(source)
+    return Reading(
+        reading.urdf,
+        reading.warnings,
+        floating_base=reading.floating_base,
+        sensors=reading.sensors,
+    )
+
+
 #: The formats :func:`load` reads, asked in order; the first that claims a source reads it
 #: (URDF, last, claims everything else). A new format is one reader module returning a
 #: validated :class:`~kinechain.urdf.reader.UrdfRobot` plus its row here.
@@ -158,6 +202,7 @@ FORMATS: tuple[RobotFormat, ...] = (
         ),
         _read_xacro,
     ),
+    RobotFormat("MJCF", (".xml", ".mjcf"), _claims_mjcf, _read_mjcf),
     RobotFormat("URDF", (".urdf", ".xml"), lambda source, args: True, _read_urdf),
 )
 
@@ -168,7 +213,7 @@ def _read(
     """The name of the first of :data:`FORMATS` that claims ``source`` (lower case: the
     robot's ``source.format``) and its reading ``(urdf, warnings, package dirs)``."""
     fmt = next(f for f in FORMATS if f.claims(source, xacro_args))
-    return fmt.name.lower(), fmt.read(source, xacro_args, package_dirs)
+    return fmt.name.lower(), Reading(*fmt.read(source, xacro_args, package_dirs))
 
 
 def _name_or_path(name_or_path: Any) -> str:
@@ -297,28 +342,38 @@ def load(
         RobotLoadError: Pinocchio cannot build a URDF that passed validation.
     """
     source, entry = _source(_name_or_path(name_or_path))
-    fmt, (urdf, xacro_warnings, xacro_dirs) = _read(source, xacro_args, package_dirs)
+    fmt, reading = _read(source, xacro_args, package_dirs)
+    urdf = reading.urdf
     found_srdf, srdf_warnings = _srdf(srdf, source, urdf)
-    dirs = xacro_dirs + package_search_dirs(package_dirs)  # meshes too, xacro or not
+    dirs = reading.package_dirs + package_search_dirs(package_dirs)  # meshes too, xacro or not
+    if floating_base is None and entry is None:
+        floating_base = reading.floating_base
     robot = _robot(
-        urdf, entry, source, floating_base, found_srdf, dirs, xacro_warnings + srdf_warnings, fmt
+        urdf, entry, source, floating_base, found_srdf, dirs, reading.warnings + srdf_warnings, fmt
     )
+    attach_sensor_declarations(robot, reading.sensors)
     warn(robot.warnings, stacklevel=3)  # 3: the line that called load
     return robot
 
 
 def attach_declared_sensors(robot: Any, entry: Any) -> None:
     """Attach the sensors ``robots/sensors.json`` declares for registry ``entry`` (its
-    ``sensors``: dicts with ``name``, ``parent``, ``xyz`` [m], ``rpy`` [rad],
-    ``optical_from_body``, ``intrinsics`` (``CameraIntrinsics`` keywords, distortion
-    included) and ``max_range`` [m]).
+    ``sensors``): :func:`attach_sensor_declarations`."""
+    attach_sensor_declarations(robot, entry.sensors)
 
-    The file declares its cameras' frames optical: a camera's ``xyz`` / ``rpy`` place its
+
+def attach_sensor_declarations(robot: Any, declarations: Any) -> None:
+    """Attach declared sensors: dicts with ``name``, ``parent``, ``xyz`` [m], ``rpy`` [rad],
+    ``optical_from_body``, ``intrinsics`` (``CameraIntrinsics`` keywords, distortion
+    included) and ``max_range`` [m], as ``robots/sensors.json`` and an MJCF model's cameras
+    give them.
+
+    The declarations place their cameras' frames optical: a camera's ``xyz`` / ``rpy`` place its
     optical frame (``convention="optical"``), or with ``optical_from_body`` its body frame
     (``convention="body"``: R_BODY_OPTICAL appended); a sensor declared without intrinsics
     is optical where it says ``"convention": "optical"`` (a camera whose intrinsics come
     later, as the worked example's ``wrist_camera`` with ``--camera-info``)."""
-    for decl in entry.sensors:
+    for decl in declarations:
         d: dict[str, Any] = dict(decl)
         T = Transform.from_xyz_rpy(
             d.get("xyz", (0, 0, 0)),

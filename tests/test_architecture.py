@@ -36,6 +36,7 @@ LAYERS = (
 #: The packages (or flat modules) of each layer above the ground.
 LAYER_OF = {
     "urdf": "urdf",
+    "mjcf": "urdf",  # MJCF read into the URDF layer's validated description
     "camera": "camera",  # the camera model: depends on the ground only
     "layout": "layout",  # joints, frames, Pinocchio's model, joint values <-> q, limits
     "batch": "kernels",  # the compiled and numpy kernels and their plan, taking a layout

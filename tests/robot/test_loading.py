@@ -249,7 +249,7 @@ def test_a_robot_file_format_is_one_reader_plus_its_row_in_formats(tmp_path, mon
     toy = loading.RobotFormat(
         "zlib URDF", (".urdfz",), lambda s, a: str(s).endswith(".urdfz"), read_urdfz
     )
-    assert [f.name for f in loading.FORMATS] == ["xacro", "URDF"]
+    assert [f.name for f in loading.FORMATS] == ["xacro", "MJCF", "URDF"]
     with pytest.raises(URDFError):  # not registered: read as URDF, and it is not XML
         load(packed)
     monkeypatch.setattr(loading, "FORMATS", (toy,) + loading.FORMATS)
