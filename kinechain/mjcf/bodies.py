@@ -150,6 +150,8 @@ def walk_worldbody(
     if free:
         pieces.floating = True
         dropped = [i.element for i in items if i.element.tag in ("site", "camera")]
+        for element in dropped:  # their MuJoCo ids are taken all the same
+            walk.ids[element.tag] += 1
         if dropped:
             pieces.warnings.append(
                 f"{dropped[0].where()}: {len(dropped)} site(s)/camera(s) fixed in the world "

@@ -107,11 +107,12 @@ def read_mjcf(source: str | os.PathLike[str]) -> MjcfReading:
 
 def _validated(doc: Document, text: str) -> UrdfRobot:
     """The URDF reader's validation of the translation (its messages name the MJCF file);
-    its warning for unlimited slide joints, which MJCF means, left out."""
+    its warning for unlimited slide joints, which MJCF means, left out; its ``source`` the
+    MJCF file (or ``"<string>"``), the file the robot was read from."""
     label = f"{doc.source} (as URDF)"
     try:
         urdf = read_urdf(text, name=label)
     except URDFError as exc:
         raise MJCFError(str(exc)) from None
     kept = tuple(w for w in urdf.warnings if _UNLIMITED not in w)
-    return dataclasses.replace(urdf, warnings=kept) if kept != urdf.warnings else urdf
+    return dataclasses.replace(urdf, source=doc.source, warnings=kept)

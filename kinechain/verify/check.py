@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 import kinechain.verify.oracle as oracle
+import kinechain.verify.oracle_mjcf as oracle_mjcf
 from kinechain.checks import flag, real_floats, whole_number
 from kinechain.errors import ConfigurationError
 from kinechain.transform import Transform
@@ -139,10 +140,14 @@ def _checked_poses(got: Any, links: tuple[str, ...]) -> dict[str, np.ndarray]:
     return poses
 
 
-def oracle_tree(robot: Any) -> oracle.OracleTree:
-    """The oracle's own reading of the robot's URDF: the file itself where there is one
-    (its own decoding of the declared encoding), else the robot's URDF text."""
+def oracle_tree(robot: Any) -> oracle.OracleTree | oracle_mjcf.MjcfOracle:
+    """The oracle's own reading of the robot's file: an MJCF file (``source.format`` "mjcf")
+    read by the MJCF oracle (:mod:`kinechain.verify.oracle_mjcf`, MuJoCo's kinematics:
+    bodies, sites, cameras), a URDF file by the URDF oracle (its own decoding of the
+    declared encoding), else the robot's URDF text (for MJCF text: its translation)."""
     source = robot.source.urdf.source
+    if source != "<string>" and getattr(robot.source, "format", "urdf") == "mjcf":
+        return oracle_mjcf.parse_mjcf(source)
     return oracle.parse(source if source != "<string>" else robot.source.urdf.text)
 
 
@@ -178,22 +183,25 @@ def _base_transform(robot: Any, base_pose: np.ndarray | None) -> Transform | Non
     )
 
 
-def robot_chain(robot: Any) -> Chain:
-    """The robot's own :meth:`fk` as a :data:`Chain` (limits not checked)."""
+def robot_chain(robot: Any, frames: tuple[str, ...] | None = None) -> Chain:
+    """The robot's own :meth:`fk` as a :data:`Chain` (limits not checked), for ``frames``
+    (default: every link)."""
+    names = tuple(robot.link_names) if frames is None else frames
 
     def chain(
         joints: Mapping[str, float], base_pose: np.ndarray | None
     ) -> Mapping[str, np.ndarray]:
         poses = robot.fk(joints, base_pose=_base_transform(robot, base_pose), check_limits=False)
         index = {name: k for k, name in enumerate(poses.frame_names)}
-        return {n: poses.matrices[index[n]] for n in robot.link_names}
+        return {n: poses.matrices[index[n]] for n in names}
 
     return chain
 
 
-def reference_chain(robot: Any) -> Chain:
+def reference_chain(robot: Any, frames: tuple[str, ...] | None = None) -> Chain:
     """The Pinocchio reference path as a :data:`Chain` (``robot.layout.reference_poses`` at
-    the robot's ``q``; limits not checked)."""
+    the robot's ``q``; limits not checked), for ``frames`` (default: every link)."""
+    names = tuple(robot.link_names) if frames is None else frames
 
     def chain(
         joints: Mapping[str, float], base_pose: np.ndarray | None
@@ -201,7 +209,7 @@ def reference_chain(robot: Any) -> Chain:
         base = _base_transform(robot, base_pose)
         layout = robot.layout
         P = layout.reference_poses(robot.q(joints, base_pose=base, check_limits=False))
-        return {n: P[layout.index(n)] for n in robot.link_names}
+        return {n: P[layout.index(n)] for n in names}
 
     return chain
 
@@ -331,15 +339,16 @@ def check(
     needs = ("fk",) if chain is None else ()
     check_robot(robot, *needs, *(("jacobian",) if jacobians and jacobian is None else ()))
     tree = oracle_tree(robot)
+    mjcf = isinstance(tree, oracle_mjcf.MjcfOracle)
+    links = tuple(tree.links) if mjcf else tuple(robot.link_names)
     configs = configurations(robot, samples, rng)
     floating = robot.layout.floating_base
     bases = [_random_base_pose(rng) if floating else None for _ in configs]
     chains = (
         {"chain": chain}
         if chain
-        else dict(zip(PATHS, (robot_chain(robot), reference_chain(robot))))
+        else dict(zip(PATHS, (robot_chain(robot, links), reference_chain(robot, links))))
     )
-    links = tuple(robot.link_names)
     poses = PoseTally(links)  # every path
     per_path = {p: PoseTally(links) for p in chains}
     jacobian_check = None
@@ -347,7 +356,9 @@ def check(
         functions = {"jacobian": jacobian} if jacobian else dict(
             zip(PATHS, (robot_jacobian(robot), reference_jacobian(robot)))
         )  # fmt: skip
-        jacobian_check = _JacobianCheck(robot, tree, functions)
+        # an MJCF robot's Jacobians: the URDF oracle's, on the translation its poses passed
+        geometric = oracle.parse(robot.source.urdf.text) if mjcf else tree
+        jacobian_check = _JacobianCheck(robot, geometric, functions)
     for v, base in zip(configs, bases):
         joints = dict(zip(robot.joint_names, v.tolist()))
         want = tree.forward_kinematics(joints, root_pose=base)
@@ -361,7 +372,7 @@ def check(
     return CheckReport(
         robot=robot.name,
         dof=robot.dof,
-        links=len(robot.link_names),
+        links=len(links),
         samples=len(configs),
         **poses.fields(),
         **extra,

@@ -128,15 +128,16 @@ def test_the_path_taken_is_kinechains_reading_and_the_model_is_warning_free():
         warnings.simplefilter("error")
         robot = kc.load(MODELS / "hinge_ref.xml")
     assert robot.warnings == ()
-    assert robot.urdf.text.startswith('<?xml version="1.0"?>\n<robot name="hinge_ref">')
-    assert robot.urdf.display_name == f"{MODELS / 'hinge_ref.xml'} (as URDF)"
+    assert robot.source.format == "mjcf" and robot.source.path == str(MODELS / "hinge_ref.xml")
+    assert robot.source.urdf.text.startswith('<?xml version="1.0"?>\n<robot name="hinge_ref">')
+    assert robot.source.urdf.display_name == f"{MODELS / 'hinge_ref.xml'} (as URDF)"
     assert set(robot.link_names) >= {"world", "upper", "lower", "hand"}
 
 
 def test_a_free_root_body_is_the_floating_base_and_can_be_fixed():
     robot = kc.load(MODELS / "free_root.xml")
     assert robot.layout.floating_base and robot.base_frame == "world"
-    assert robot.urdf.root == "torso" and robot.joint_names == ("hip",)
+    assert robot.source.urdf.root == "torso" and robot.joint_names == ("hip",)
     fixed = kc.load(MODELS / "free_root.xml", floating_base=False)
     assert not fixed.layout.floating_base and fixed.base_frame == "torso"
 
