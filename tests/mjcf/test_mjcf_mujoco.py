@@ -171,3 +171,46 @@ def test_the_mujoco_wheels_full_test_model_is_refused_for_its_ball_joint(tmp_pat
     shutil.copy(source, tmp_path / "model.xml")
     with pytest.raises(kc.MJCFUnsupportedError, match=r"model.xml:\d+: <"):
         kc.load(tmp_path / "model.xml")
+
+
+def test_camera_intrinsics_are_mujocos_frustum():
+    """Each camera's intrinsics against the frustum MuJoCo's own scene update gives it
+    (``mjv_updateScene``: near plane, half height top and bottom, horizontal centre and half
+    width; float32): ``fy = H near / (top - bottom)``, the principal row where the optical
+    axis crosses the image, ``cy = H top / (top - bottom) - 1/2`` (pixel centres at whole
+    numbers); with a sensor, ``fx`` and ``cx`` from the width and centre the same way;
+    without one, square pixels at the image centre."""
+    path = MODELS / "cameras.xml"
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", kc.KinechainWarning)
+        robot = kc.load(path)
+    scene = mujoco.MjvScene(model, maxgeom=16)
+    checked = 0
+    for c in range(model.ncam):
+        sensor = robot.sensors.get(model.cam(c).name)
+        if sensor is None or sensor.intrinsics is None:
+            continue
+        camera = mujoco.MjvCamera()
+        camera.type, camera.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, c
+        mujoco.mjv_updateScene(
+            model, data, mujoco.MjvOption(), mujoco.MjvPerturb(), camera,
+            mujoco.mjtCatBit.mjCAT_ALL, scene,
+        )  # fmt: skip
+        g = scene.camera[0]
+        W, H = model.cam_resolution[c]
+        near, top, bottom = g.frustum_near, g.frustum_top, g.frustum_bottom
+        fy = H * near / (top - bottom)
+        cy = H * top / (top - bottom) - 0.5
+        if g.frustum_width > 0:
+            fx = W * near / (2 * g.frustum_width)
+            cx = W * (g.frustum_width - g.frustum_center) / (2 * g.frustum_width) - 0.5
+        else:
+            fx, cx = fy, (W - 1) / 2
+        k = sensor.intrinsics
+        got = (k.fx, k.fy, k.cx, k.cy, k.width, k.height)
+        assert got == pytest.approx((fx, fy, cx, cy, W, H), rel=1e-6), model.cam(c).name
+        checked += 1
+    assert checked == 3

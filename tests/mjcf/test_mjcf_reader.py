@@ -154,7 +154,7 @@ def test_cameras_are_optical_sensors_with_their_intrinsics():
     """fovy over the resolution's height (square pixels), focal lengths on a sensor, the
     principal point at the image centre in pixel-centre coordinates; a tracking camera is
     left out with a warning, a camera without resolution is a frame only."""
-    with pytest.warns(kc.KinechainWarning, match=r'cameras.xml:11: <camera name="chase">'):
+    with pytest.warns(kc.KinechainWarning, match=r'cameras.xml:14: <camera name="chase">'):
         robot = kc.load(MODELS / "cameras.xml")
     eye = robot.sensors["eye"]
     f = 240.0 / math.tan(math.radians(29.0))

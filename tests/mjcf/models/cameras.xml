@@ -1,4 +1,5 @@
-<!-- Cameras as sensors: fovy with a resolution, focal length on a sensor, a tracking
+<!-- Cameras as sensors: fovy with a resolution, focal length on a sensor, focal length and
+     principal point offset in pixels, a tracking
      camera (left out), a camera without resolution (a frame only). -->
 <mujoco model="cameras">
   <worldbody>
@@ -8,6 +9,8 @@
       <camera name="eye" pos="0.05 0 0" xyaxes="0 -1 0 0 0 1" fovy="58" resolution="640 480"/>
       <camera name="pinhole" pos="0.05 0.02 0" euler="90 0 -90" resolution="1280 720"
               sensorsize="0.00512 0.00288" focal="0.0035 0.0036"/>
+      <camera name="offset" pos="0.05 -0.02 0" xyaxes="0 -1 0 0 0 1" resolution="640 480"
+              sensorsize="0.004 0.003" focalpixel="500 510" principalpixel="12 -7"/>
       <camera name="chase" mode="trackcom" pos="0 -1 0.5" xyaxes="1 0 0 0 0.5 1"/>
       <camera name="plain" pos="0 0 0.1"/>
     </body>
