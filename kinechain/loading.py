@@ -180,8 +180,9 @@ def _read_mjcf(
     source: str | Path, xacro_args: Mapping[str, Any] | None, package_dirs: PackageDirs | None
 ) -> Reading:
     """An MJCF model (:func:`kinechain.mjcf.reader.read_mjcf`): its free root body, if any,
-    is the floating base; its cameras are declared sensors."""
-    reading = read_mjcf(source)
+    is the floating base; its cameras are declared sensors; its includes may also read
+    inside ``package_dirs``."""
+    reading = read_mjcf(source, package_search_dirs(package_dirs))
     return Reading(
         reading.urdf,
         reading.warnings,
@@ -322,7 +323,8 @@ def load(
             xacro, and where it may read: ``{"pkg": "/path/to/pkg"}`` or directories holding
             package folders;
             also searched for meshes (:attr:`Robot.package_dirs`), for a plain URDF too,
-            before a registry robot's own directories.
+            before a registry robot's own directories; and where an MJCF model's
+            ``<include>`` s may read besides the model's own folder.
 
     Each line of the returned robot's :attr:`Robot.warnings` is also issued through
     Python's :mod:`warnings` as a :class:`~kinechain.errors.KinechainWarning` attributed

@@ -79,8 +79,9 @@ def _worldbody(root: Element) -> Element:
     return merged
 
 
-def read_mjcf(source: str | os.PathLike[str]) -> MjcfReading:
-    """Read the MJCF model at ``source`` (a path, or XML text starting with ``<``).
+def read_mjcf(source: str | os.PathLike[str], roots: tuple[Path, ...] = ()) -> MjcfReading:
+    """Read the MJCF model at ``source`` (a path, or XML text starting with ``<``);
+    ``<include>`` s may read inside its folder and inside ``roots``.
 
     Raises:
         MJCFError: malformed XML or numbers, a missing default class or joint, an include
@@ -88,7 +89,7 @@ def read_mjcf(source: str | os.PathLike[str]) -> MjcfReading:
         MJCFUnsupportedError: a valid model kinechain cannot represent (see the module
             docstring); an :class:`MJCFError`.
     """
-    doc = read_document(source)
+    doc = read_document(source, roots)
     compiler = compiler_of(doc.root)
     defaults = Defaults(doc.root)
     assets = assets_of(doc.root, compiler, defaults, doc.folder)

@@ -3,9 +3,11 @@
 :func:`read_document` reads a ``<mujoco>`` file (or its XML text) with the URDF layer's
 strict XML reading (:func:`kinechain.urdf.xml_nodes.parse_xml`: line numbers, no DTD,
 bounded depth), then replaces every ``<include file="...">`` by the children of the included
-file's ``<mujoco>`` root, recursively, as MuJoCo does. An include's path is relative to the
+file's root element (``<mujoco>``, or any other tag such as ``<mujocoinclude>``),
+recursively, as MuJoCo does. An include's path is relative to the
 *main* model file's folder (MuJoCo's rule, for nested includes too) and must stay inside
-that folder's tree after symlinks are followed; at most :data:`MAX_INCLUDE_DEPTH` includes
+that folder's tree, or one of the directories the caller allows (``roots``: ``kc.load``'s
+``package_dirs``), after symlinks are followed; at most :data:`MAX_INCLUDE_DEPTH` includes
 deep and :data:`MAX_MJCF_FILES` files in all. Nothing is fetched from a network.
 """
 
@@ -98,34 +100,39 @@ def _parse(source: str | os.PathLike[str]) -> tuple[str, Element]:
     return path, _converted(root, path)
 
 
-def read_document(source: str | os.PathLike[str]) -> Document:
+def read_document(source: str | os.PathLike[str], roots: tuple[Path, ...] = ()) -> Document:
     """The MJCF document at ``source`` (a path, or XML text starting with ``<``), includes
     spliced in; :class:`MJCFError` for malformed XML, a root other than ``<mujoco>``, or an
-    include that is missing, outside the model's folder, too deep, or not MJCF."""
+    include that is missing, outside the model's folder and ``roots``, or too deep."""
     path, root = _parse(source)
     if root.tag != "mujoco":
         raise MJCFError(f"{root.where()}: the root element of an MJCF file is <mujoco>")
     folder = None if path == STRING_SOURCE else Path(path).resolve().parent
     files = [path]
-    _splice(root, folder, files, 0)
+    allowed = (folder, *(Path(r).resolve() for r in roots)) if folder is not None else ()
+    _splice(root, folder, allowed, files, 0)
     return Document(root, path, folder, tuple(files))
 
 
-def _splice(element: Element, folder: Path | None, files: list[str], depth: int) -> None:
+def _splice(
+    element: Element, folder: Path | None, allowed: tuple[Path, ...], files: list[str], depth: int
+) -> None:
     """Replace each ``<include>`` below ``element`` by its file's top-level children."""
     children: list[Element] = []
     for child in element.children:
         if child.tag != "include":
-            _splice(child, folder, files, depth)
+            _splice(child, folder, allowed, files, depth)
             children.append(child)
             continue
-        included = _included(child, folder, files, depth)
-        _splice(included, folder, files, depth + 1)
+        included = _included(child, folder, allowed, files, depth)
+        _splice(included, folder, allowed, files, depth + 1)
         children.extend(included.children)
     element.children = children
 
 
-def _included(include: Element, folder: Path | None, files: list[str], depth: int) -> Element:
+def _included(
+    include: Element, folder: Path | None, allowed: tuple[Path, ...], files: list[str], depth: int
+) -> Element:
     """The ``<mujoco>`` root of the file an ``<include>`` names, checked and parsed."""
     name = include.attrib.get("file")
     if not name:
@@ -143,10 +150,11 @@ def _included(include: Element, folder: Path | None, files: list[str], depth: in
     if len(files) >= MAX_MJCF_FILES:
         raise MJCFError(f"{include.where()}: the model reads more than {MAX_MJCF_FILES} files")
     target = (folder / name).resolve()
-    if not target.is_relative_to(folder):
+    if not any(target.is_relative_to(root) for root in allowed):
         raise MJCFError(
             f'{include.where()}: <include file="{name}"> resolves to {target}, outside the '
-            f"model's folder {folder}; kinechain reads includes only inside it"
+            f"model's folder {folder}; kinechain reads includes only inside it, or inside "
+            "the directories given as package_dirs=[...]"
         )
     if not target.is_file():
         raise MJCFError(
@@ -155,6 +163,4 @@ def _included(include: Element, folder: Path | None, files: list[str], depth: in
         )
     path, root = _parse(target)
     files.append(path)
-    if root.tag != "mujoco":
-        raise MJCFError(f"{root.where()}: an included file's root element must be <mujoco>")
-    return root
+    return root  # whatever its tag (<mujoco>, <mujocoinclude>): MuJoCo keeps its children

@@ -147,7 +147,7 @@ def oracle_tree(robot: Any) -> oracle.OracleTree | oracle_mjcf.MjcfOracle:
     declared encoding), else the robot's URDF text (for MJCF text: its translation)."""
     source = robot.source.urdf.source
     if source != "<string>" and getattr(robot.source, "format", "urdf") == "mjcf":
-        return oracle_mjcf.parse_mjcf(source)
+        return oracle_mjcf.parse_mjcf(source, tuple(robot.source.package_dirs))
     return oracle.parse(source if source != "<string>" else robot.source.urdf.text)
 
 

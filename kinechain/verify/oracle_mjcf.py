@@ -118,25 +118,24 @@ def _read(source: str | os.PathLike[str]) -> tuple[ET.Element, str, Path | None]
         raise MJCFError(f"{where}: not well-formed XML: {exc}") from None
 
 
-def _spliced(element: ET.Element, folder: Path | None, count: list[int]) -> None:
+def _spliced(
+    element: ET.Element, folder: Path | None, roots: tuple[Path, ...], count: list[int]
+) -> None:
     """Replace each ``<include file=...>`` by its file's top-level children (paths from the
-    main file's folder, never outside it)."""
+    main file's folder, never outside it and ``roots``)."""
     out: list[ET.Element] = []
     for child in list(element):
         if child.tag != "include":
-            _spliced(child, folder, count)
+            _spliced(child, folder, roots, count)
             out.append(child)
             continue
         count[0] += 1
         target = (folder or Path("/nonexistent")) / child.attrib.get("file", "")
-        if (
-            folder is None
-            or count[0] > _MAX_INCLUDES
-            or not target.resolve().is_relative_to(folder)
-        ):
+        inside = any(target.resolve().is_relative_to(r) for r in (folder, *roots) if r)
+        if folder is None or count[0] > _MAX_INCLUDES or not inside:
             raise MJCFError(f"include {child.attrib.get('file')!r}: not read by the oracle")
         included = _read(target)[0]
-        _spliced(included, folder, count)
+        _spliced(included, folder, roots, count)
         out.extend(list(included))
     for child in list(element):
         element.remove(child)
@@ -411,12 +410,13 @@ def _homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     return T
 
 
-def parse_mjcf(source: str | os.PathLike[str]) -> MjcfOracle:
-    """Read an MJCF file (or text) for the oracle."""
+def parse_mjcf(source: str | os.PathLike[str], roots: tuple[Path, ...] = ()) -> MjcfOracle:
+    """Read an MJCF file (or text) for the oracle; includes may read inside its folder
+    and ``roots``."""
     root, where, folder = _read(source)
     if root.tag != "mujoco":
         raise MJCFError(f"{where}: not MJCF (the root is <{root.tag}>)")
-    _spliced(root, folder, [0])
+    _spliced(root, folder, tuple(Path(r).resolve() for r in roots), [0])
     settings = _Settings()
     for compiler in root.iter("compiler"):
         settings.radians = (

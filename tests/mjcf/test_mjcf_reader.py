@@ -98,12 +98,18 @@ def test_a_malformed_model_is_an_mjcf_error_naming_file_line_and_element(case):
 
 
 def test_an_include_is_read_only_inside_the_models_folder(tmp_path):
+    """Inside the model's folder tree, or a directory given as ``package_dirs``; an
+    included file's root may be any tag (``<mujocoinclude>``), as in MuJoCo."""
     (tmp_path / "outside.xml").write_text("<mujoco><worldbody/></mujoco>")
     inner = tmp_path / "model"
     inner.mkdir()
     (inner / "robot.xml").write_text(_model('<include file="../outside.xml"/>'))
     with pytest.raises(MJCFError, match=r"robot.xml:1: <include>: .*outside the model's folder"):
         kc.load(inner / "robot.xml")
+    assert kc.load(inner / "robot.xml", package_dirs=[tmp_path]).link_names == ("world",)
+    (inner / "part.xml").write_text('<mujocoinclude><body name="b"/></mujocoinclude>')
+    (inner / "robot.xml").write_text(_model('<include file="part.xml"/>'))
+    assert kc.load(inner / "robot.xml").link_names == ("world", "b")
     (inner / "robot.xml").write_text(_model('<include file="gone.xml"/>'))
     with pytest.raises(MJCFError, match=r'<include file="gone.xml">: no such file'):
         kc.load(inner / "robot.xml")
