@@ -252,8 +252,10 @@ class _OBody:
 
 
 class _Builder:
-    def __init__(self, settings: _Settings, taken: set[str]) -> None:
-        self.settings, self.taken = settings, taken
+    def __init__(
+        self, settings: _Settings, taken: set[str], owner: dict[str, str], joints: set[str]
+    ) -> None:
+        self.settings, self.taken, self.owner, self.joint_names = settings, taken, owner, joints
         self.bodies: list[_OBody] = [_OBody("world", -1, np.zeros(3), np.array([1.0, 0, 0, 0]))]
         self.counts = {"joint": 0, "site": 0, "camera": 0}
 
@@ -432,8 +434,7 @@ def parse_mjcf(source: str | os.PathLike[str], roots: tuple[Path, ...] = ()) -> 
     for w in root.findall("worldbody"):
         worldbody.extend(list(w))
     taken, owner, joint_names = _reserve(worldbody)
-    builder = _Builder(settings, taken)
-    builder.owner, builder.joint_names = owner, joint_names
+    builder = _Builder(settings, taken, owner, joint_names)
     builder.body(worldbody, -1, np.zeros(3), np.array([1.0, 0, 0, 0]), None)
     if any(j.kind == "free" for b in builder.bodies for j in b.joints):
         builder.bodies[0].frames.clear()  # frames fixed in the world: not the robot's
