@@ -212,3 +212,17 @@ def test_a_follower_of_a_follower_is_composed_onto_the_first_leader():
     assert mimic.offset == pytest.approx(0.8 * 0.1 - 0.05, rel=1e-15)
     right = joints["right"].mimic  # right - 0.01 = 0.002 + 1.5 left
     assert (right.joint, right.multiplier, right.offset) == ("left", 1.5, pytest.approx(0.012))
+
+
+def test_the_command_line_reads_mjcf_and_refuses_in_one_line(tmp_path, capsys):
+    from kinechain.cli import main
+
+    assert main(["fk", str(MODELS / "hinge_ref.xml"), "--joint", "shoulder=0.5", "--json"]) == 0
+    out = capsys.readouterr().out
+    assert '"hand"' in out and '"shoulder"' in out
+    (tmp_path / "ball.xml").write_text(
+        _model(ARM.format('<body name="b"><joint name="k" type="ball"/></body>'))
+    )
+    assert main(["fk", str(tmp_path / "ball.xml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'ball.xml:1: <joint name="k">: a ball joint' in err[0]
