@@ -14,7 +14,6 @@ deep and :data:`MAX_MJCF_FILES` files in all. Nothing is fetched from a network.
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,8 +36,6 @@ __all__ = [
 MAX_INCLUDE_DEPTH = 16
 #: The most files one model may read, the main file and its includes [files].
 MAX_MJCF_FILES = 256
-#: What may precede a ``<mujoco>`` root: whitespace, the declaration, comments.
-_MJCF_START = re.compile(r"\A(?:\s+|<\?.*?\?>|<!--.*?-->)*<mujoco[\s>/]", re.S)
 
 
 @dataclass
@@ -74,9 +71,24 @@ class Document:
 
 def looks_like_mjcf(data: bytes | str) -> bool:
     """Whether the first element of ``data`` (a file's first bytes, or text) is ``<mujoco>``;
-    whitespace, the XML declaration and comments may come before it."""
+    whitespace, the XML declaration and comments may come before it. One pass, linear in
+    the length of ``data``."""
     text = data.decode("utf-8", "replace") if isinstance(data, bytes) else data
-    return _MJCF_START.match(text.lstrip("\ufeff")) is not None
+    text = text.lstrip("\ufeff")
+    i, n = 0, len(text)
+    while True:
+        while i < n and text[i].isspace():
+            i += 1
+        if text.startswith("<?", i):
+            end, step = text.find("?>", i), 2
+        elif text.startswith("<!--", i):
+            end, step = text.find("-->", i), 3
+        else:
+            break
+        if end < 0:
+            return False
+        i = end + step
+    return text.startswith("<mujoco", i) and (i + 7 == n or text[i + 7] in " \t\r\n>/")
 
 
 def _converted(node: Node, src: str) -> Element:

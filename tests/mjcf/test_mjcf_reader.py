@@ -226,3 +226,18 @@ def test_the_command_line_reads_mjcf_and_refuses_in_one_line(tmp_path, capsys):
     assert main(["fk", str(tmp_path / "ball.xml")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and 'ball.xml:1: <joint name="k">: a ball joint' in err[0]
+
+
+def test_telling_mjcf_from_urdf_reads_the_prologue_once():
+    """Whitespace, the declaration and comments may come before <mujoco>; a URDF, or a long
+    run of whitespace or an unclosed comment, is not MJCF (read in one pass: a pattern with
+    nested repetition took minutes on a URDF's first 4 kB)."""
+    from kinechain.mjcf.xml_tree import looks_like_mjcf
+
+    assert looks_like_mjcf(b'\xef\xbb\xbf <?xml version="1.0"?>\n<!-- a -->\n<mujoco model="m">')
+    assert looks_like_mjcf("<mujoco/>") and looks_like_mjcf("<mujoco")
+    assert not looks_like_mjcf("<mujocox/>") and not looks_like_mjcf("<robot name='r'/>")
+    assert not looks_like_mjcf(" \n" * 50_000 + "<robot/>")
+    assert not looks_like_mjcf("<!-- " + "- " * 50_000)
+    head = (MODELS.parents[2] / "robots" / "ur5_camera.urdf").read_bytes()[:4096]
+    assert not looks_like_mjcf(head)
