@@ -11,7 +11,9 @@ modules, so that a bug in the main engine cannot hide in the check. Clarity beat
   rotation re-projection and its own joint-type table;
 * :mod:`kinechain.verify.oracle_xml`: reading and checking the URDF (parsing decisions);
 * :mod:`kinechain.verify.oracle_values`: checked joint values, mimic joints derived;
-* :mod:`kinechain.verify.oracle_jacobian`: the geometric Jacobian's columns.
+* :mod:`kinechain.verify.oracle_jacobian`: the geometric Jacobian's columns;
+* :mod:`kinechain.verify.oracle_mjcf`: MJCF read on its own, MuJoCo's kinematics by hand
+  (:func:`parse_mjcf`).
 
 Conventions
 -----------
@@ -69,11 +71,13 @@ from kinechain.verify.oracle_geometry import (
     rotation_rpy,
 )
 from kinechain.verify.oracle_jacobian import column_labels, column_slices, geometric_jacobian
+from kinechain.verify.oracle_mjcf import MjcfOracle, parse_mjcf
 from kinechain.verify.oracle_values import as_pose, joint_values
 from kinechain.verify.oracle_xml import OracleJoint, OracleMimic, read_urdf
 
 __all__ = [
     "JOINT_TYPES",
+    "MjcfOracle",
     "OracleJoint",
     "OracleMimic",
     "OracleTree",
@@ -81,6 +85,7 @@ __all__ = [
     "motion_matrix",
     "origin_matrix",
     "parse",
+    "parse_mjcf",
     "planar_basis",
     "reproject_rotation",
     "rotation_axis_angle",

@@ -29,7 +29,6 @@ import os
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -101,15 +100,15 @@ def is_mjcf(source: str | os.PathLike[str]) -> bool:
     return root.tag == "mujoco"
 
 
-def _read(source: str | os.PathLike[str]) -> tuple[ET.Element, str, Path | None]:
+def _read(source: str | os.PathLike[str]) -> tuple[ET.Element, str, str | None]:
     """``(root, where, folder)`` of a file or text; no DTD."""
     if isinstance(source, str) and source.lstrip().startswith("<"):
         data, where, folder = source.encode("utf-8"), "MJCF text", None
     else:
-        path = Path(os.fspath(source))
+        path = os.fsdecode(os.fspath(source))
         with open(path, "rb") as f:
             data = f.read(MAX_URDF_BYTES + 1)
-        where, folder = str(path), path.resolve().parent
+        where, folder = path, os.path.dirname(os.path.realpath(path))
     if len(data) > MAX_URDF_BYTES or b"<!DOCTYPE" in data or b"<!ENTITY" in data:
         raise MJCFError(f"{where}: too large, or declares a DTD; the oracle refuses it")
     try:
@@ -119,7 +118,7 @@ def _read(source: str | os.PathLike[str]) -> tuple[ET.Element, str, Path | None]
 
 
 def _spliced(
-    element: ET.Element, folder: Path | None, roots: tuple[Path, ...], count: list[int]
+    element: ET.Element, folder: str | None, roots: tuple[str, ...], count: list[int]
 ) -> None:
     """Replace each ``<include file=...>`` by its file's top-level children (paths from the
     main file's folder, never outside it and ``roots``)."""
@@ -130,8 +129,10 @@ def _spliced(
             out.append(child)
             continue
         count[0] += 1
-        target = (folder or Path("/nonexistent")) / child.attrib.get("file", "")
-        inside = any(target.resolve().is_relative_to(r) for r in (folder, *roots) if r)
+        target = os.path.realpath(
+            os.path.join(folder or "/nonexistent", child.attrib.get("file", ""))
+        )
+        inside = any(os.path.commonpath([target, r]) == r for r in (folder, *roots) if r)
         if folder is None or count[0] > _MAX_INCLUDES or not inside:
             raise MJCFError(f"include {child.attrib.get('file')!r}: not read by the oracle")
         included = _read(target)[0]
@@ -412,13 +413,15 @@ def _homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     return T
 
 
-def parse_mjcf(source: str | os.PathLike[str], roots: tuple[Path, ...] = ()) -> MjcfOracle:
+def parse_mjcf(
+    source: str | os.PathLike[str], roots: tuple[str | os.PathLike[str], ...] = ()
+) -> MjcfOracle:
     """Read an MJCF file (or text) for the oracle; includes may read inside its folder
     and ``roots``."""
     root, where, folder = _read(source)
     if root.tag != "mujoco":
         raise MJCFError(f"{where}: not MJCF (the root is <{root.tag}>)")
-    _spliced(root, folder, tuple(Path(r).resolve() for r in roots), [0])
+    _spliced(root, folder, tuple(os.path.realpath(r) for r in roots), [0])
     settings = _Settings()
     for compiler in root.iter("compiler"):
         settings.radians = (
@@ -447,5 +450,6 @@ def parse_mjcf(source: str | os.PathLike[str], roots: tuple[Path, ...] = ()) -> 
             c = _floats(e.attrib, "polycoef", (0.0, 1.0, 0.0, 0.0, 0.0))
             j1, j2 = by_name[e.attrib["joint1"]], by_name[e.attrib["joint2"]]
             followers[j1.name] = (j2.name, float(c[0]), float(c[1]), j1.ref, j2.ref)
-    name = root.attrib.get("model") or (Path(where).stem if folder else "mjcf")
+    stem = os.path.splitext(os.path.basename(where))[0]
+    name = root.attrib.get("model") or (stem if folder else "mjcf")
     return MjcfOracle(name, tuple(builder.bodies), followers)
