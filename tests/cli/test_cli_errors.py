@@ -371,7 +371,20 @@ def test_closed_pipe_is_quiet():
     proc.stdout.close()
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == EXIT_BROKEN_PIPE == 141
-    assert head == b'{\n  "robot' and err == ""
+    # nothing on stderr but, on a machine whose numba cache is cold, the one-line notice of
+    # the wait (compiling, or the numpy path serving meanwhile): no traceback, no
+    # "Exception ignored" of a broken pipe
+    assert (
+        head == b'{\n  "robot'
+        and [line for line in err.splitlines() if not _is_compile_notice(line)] == []
+    )
+
+
+def _is_compile_notice(line: str) -> bool:
+    """Whether ``line`` is one of kinechain's first-use notices (kinechain.compiling)."""
+    return line.startswith(
+        ("kinechain: compiling the kernels of ", "kinechain: the numpy path serves ")
+    )
 
 
 def test_closed_pipe_through_the_shell(tmp_path):
@@ -380,7 +393,8 @@ def test_closed_pipe_through_the_shell(tmp_path):
     done = subprocess.run(
         ["bash", "-c", cmd + "; echo ${PIPESTATUS[0]}"], capture_output=True, text=True, timeout=120
     )
-    assert done.stdout.strip() == "141" and err.read_text() == ""
+    lines = [line for line in err.read_text().splitlines() if not _is_compile_notice(line)]
+    assert done.stdout.strip() == "141" and lines == []
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
