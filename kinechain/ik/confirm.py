@@ -6,11 +6,12 @@ with their origins, axes and mimic relations), its joint values (mimic joints de
 joint motions compose the chains of the target's frame and of the solved frame at the answer,
 the joints between each and the root only (sensor frames: their parent's pose times their
 ``T_parent_sensor``), and ``T_ref_frame`` is compared with the target as given. Readings are
-kept per thread, with each joint's origin matrix.
+kept per thread, with each link's chain of origin matrices.
 """
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Mapping
 from typing import Any
@@ -19,6 +20,7 @@ import numpy as np
 
 import kinechain.verify.oracle as oracle
 from kinechain.layout.robot_layout import RobotLayout
+from kinechain.verify.oracle_geometry import rotation_motion, unit_axis
 from kinechain.verify.oracle_values import joint_values
 
 __all__ = ["MAX_TREES", "oracle_error", "pose_difference"]
@@ -31,28 +33,49 @@ _LOCAL = threading.local()
 
 class _Reading:
     """The oracle's reading of one URDF text: its tree, joints by name and by child link,
-    and each joint's origin ``T_parent_joint`` (4, 4)."""
+    and each link's chain from the root, read once: the moving joints in order, each with
+    the product of the origins ``T_parent_joint`` since the previous moving joint (fixed
+    joints folded in) and its unit axis, and the fixed origins after the last one."""
 
     def __init__(self, text: str) -> None:
         self.tree = oracle.parse(text)
         self.by_name = {j.name: j for j in self.tree.joints}
         self.by_child = {j.child: j for j in self.tree.joints}
-        self.origins = {j.name: oracle.origin_matrix(j.xyz, j.rpy) for j in self.tree.joints}
+        self.chains: dict[str, tuple[list[tuple[Any, ...]], np.ndarray]] = {}
+
+    def _chain(self, link: str) -> tuple[list[tuple[Any, ...]], np.ndarray]:
+        chain = self.chains.get(link)
+        if chain is None:
+            joints, up = [], link
+            while up in self.by_child:
+                joints.append(self.by_child[up])
+                up = joints[-1].parent
+            steps: list[tuple[Any, ...]] = []
+            pending = np.eye(4)
+            for joint in reversed(joints):
+                pending = pending @ oracle.origin_matrix(joint.xyz, joint.rpy)
+                if joint.type == "fixed":
+                    continue
+                axis = unit_axis(joint.axis) if joint.type in ("revolute", "continuous") else None
+                steps.append((joint, pending, axis))
+                pending = np.eye(4)
+            chain = self.chains[link] = (steps, pending)
+        return chain
 
     def link_pose(
         self, values: Mapping[str, Any], link: str, base: np.ndarray | None
     ) -> np.ndarray:
         """``T_base_link`` (4, 4): the joints from the root to ``link``, composed."""
-        chain = []
-        while link in self.by_child:
-            joint = self.by_child[link]
-            chain.append(joint)
-            link = joint.parent
+        steps, tail = self._chain(link)
         T = np.eye(4) if base is None else np.array(base, np.float64)
-        for joint in reversed(chain):
-            motion = oracle.motion_matrix(joint.type, joint.axis, values.get(joint.name))
-            T = T @ self.origins[joint.name] @ motion
-        return T
+        for joint, origin, axis in steps:
+            value = values.get(joint.name)
+            if axis is not None:
+                motion = rotation_motion(axis, 0.0 if value is None else float(value))
+            else:
+                motion = oracle.motion_matrix(joint.type, joint.axis, value)
+            T = T @ origin @ motion
+        return T @ tail
 
 
 def _reading(text: str) -> _Reading:
@@ -98,11 +121,11 @@ def _pose(layout: RobotLayout, reading: _Reading, values: Mapping[str, Any], fra
 
 def pose_difference(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     """``(|t_A - t_B| [m], angle of R_A^T R_B [rad])`` of two 4x4 poses."""
-    dp = float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
-    c = (np.trace(A[:3, :3].T @ B[:3, :3]) - 1.0) / 2.0
-    R = A[:3, :3].T @ B[:3, :3]
-    s = 0.5 * np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    return dp, float(np.arctan2(s, c))
+    dx, dy, dz = (A[:3, 3] - B[:3, 3]).tolist()
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = (A[:3, :3].T @ B[:3, :3]).tolist()
+    c = (r00 + r11 + r22 - 1.0) / 2.0
+    s = 0.5 * math.sqrt((r21 - r12) ** 2 + (r02 - r20) ** 2 + (r10 - r01) ** 2)
+    return math.sqrt(dx * dx + dy * dy + dz * dz), math.atan2(s, c)
 
 
 def oracle_error(
@@ -121,6 +144,8 @@ def oracle_error(
     values_by_name = joint_values(tree.name, tree.joints, reading.by_name,
                                   _oracle_values(layout, values))  # fmt: skip
     ref, frame = frames
-    T_base_ref = _pose(layout, reading, values_by_name, ref, base)
     T_base_frame = _pose(layout, reading, values_by_name, frame, base)
-    return pose_difference(target, np.linalg.solve(T_base_ref, T_base_frame))
+    if ref != tree.root or base is not None:  # else T_base_ref is the identity
+        T_base_frame = np.linalg.solve(_pose(layout, reading, values_by_name, ref, base),
+                                       T_base_frame)  # fmt: skip
+    return pose_difference(target, T_base_frame)

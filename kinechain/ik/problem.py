@@ -157,17 +157,25 @@ def prepare(layout: RobotLayout, frame: str, mask: np.ndarray, base: np.ndarray 
     """The :class:`Problem` of ``frame`` with the free ``mask`` (dof,) and a floating base's
     ``T_base_root`` ``base`` (4, 4) or None. ConfigurationError when no free joint moves it."""
     chain = chain_of(layout, frame)
+    plan = batch_plan(layout, (frame,))
+    idx = plan.derived("ik_idx:" + mask.tobytes().hex(), lambda: _free_index(layout, chain, mask))
+    return Problem(chain, idx, chain.bounds, base)
+
+
+def _free_index(layout: RobotLayout, chain: Chain, mask: np.ndarray) -> np.ndarray:
+    """``[n, the n free columns on the chain, each column's free index or -1]`` (shared: never
+    written)."""
     cols = np.array([c for c in chain.columns if mask[c]], np.int64)
     if not len(cols):
         moving = [layout.joint_names[c] for c in chain.columns]
         raise ConfigurationError(
-            f'{layout.robot}: no free joint moves frame "{frame}"'
+            f'{layout.robot}: no free joint moves frame "{chain.frame}"'
             + (f"; free=... must name one of {moving}" if moving else " (it is fixed to the base)")
         )
     fidx = np.full(layout.dof, -1, np.int64)
     fidx[cols] = np.arange(len(cols))
-    idx = np.concatenate(([len(cols)], cols, fidx)).astype(np.int64)
-    return Problem(chain, idx, chain.bounds, base)
+    # left writeable: the compiled solver's cached signatures take a writeable index
+    return np.concatenate(([len(cols)], cols, fidx)).astype(np.int64)
 
 
 def root_from_reference(

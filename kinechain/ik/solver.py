@@ -62,6 +62,9 @@ PARALLEL_TARGETS = 64
 SOLVERS = {"lm": lm}
 #: The solver every call uses.
 SOLVER = "lm"
+#: Solver modules whose kernel this process has compiled or loaded (reading a numba
+#: dispatcher's signatures costs microseconds a call).
+_READY: set[Any] = set()
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,10 +124,12 @@ def _search(problem: Problem, tgt: np.ndarray, v: np.ndarray, options: IKOptions
     stats = np.zeros((1, lm.STATS))
     stats[:, 6] = _seeds(options, 1)
     kernel = SOLVERS[SOLVER]
-    if kernel.COMPILED and not kernel.solve_rows.signatures:  # compile: not on the budget
+    if kernel.COMPILED and kernel not in _READY and not kernel.solve_rows.signatures:
+        # compile first: a compile is not on the budget
         cfg[4] = 0.0
         kernel.solve_rows(chain.prog, problem.idx, problem.bounds, cfg, tgt, v.copy(), stats.copy())
         cfg[4] = min(ATTEMPT_ITERATIONS, options.max_iterations or ATTEMPT_ITERATIONS)
+    _READY.add(kernel)
     deadline = None if options.time_budget is None else time.perf_counter() + options.time_budget
     kernel.solve_rows(chain.prog, problem.idx, problem.bounds, cfg, tgt, v, stats)
     cfg[6] = 1.0

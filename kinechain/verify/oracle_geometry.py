@@ -33,9 +33,11 @@ __all__ = [
     "reproject_rotation",
     "rotation_axis_angle",
     "rotation_drift",
+    "rotation_motion",
     "rotation_rpy",
     "skew",
     "three_floats",
+    "unit_axis",
 ]
 
 #: Every URDF joint type the oracle knows.
@@ -100,11 +102,20 @@ def rotation_axis_angle(axis: Sequence[float], angle: float) -> np.ndarray:
 
 def _axis_angle_rows(axis: Sequence[float], angle: float) -> list[list[float]]:
     """The rows of :func:`rotation_axis_angle` as plain floats."""
+    x, y, z = unit_axis(axis)
+    return _unit_axis_rows(x, y, z, angle)
+
+
+def unit_axis(axis: Sequence[float]) -> Vector3:
+    """``axis`` normalised to length 1; a ShapeError for no direction or not three reals."""
     x, y, z = three_floats(axis, "rotation axis")
     norm = math.sqrt(x * x + y * y + z * z)
     if not norm > ZERO_AXIS_NORM:
         raise ShapeError(f"rotation axis {(x, y, z)} has no direction")
-    x, y, z = x / norm, y / norm, z / norm
+    return (x / norm, y / norm, z / norm)
+
+
+def _unit_axis_rows(x: float, y: float, z: float, angle: float) -> list[list[float]]:
     c, s = math.cos(angle), math.sin(angle)
     t = 1.0 - c
     return [
@@ -112,6 +123,13 @@ def _axis_angle_rows(axis: Sequence[float], angle: float) -> list[list[float]]:
         [t * y * x + s * z, c + t * y * y, t * y * z - s * x],
         [t * z * x - s * y, t * z * y + s * x, c + t * z * z],
     ]
+
+
+def rotation_motion(k: Vector3, angle: float) -> np.ndarray:
+    """The 4x4 rotation by ``angle`` [rad] about the unit axis ``k`` (as :func:`unit_axis`
+    returns it: not checked again), shape (4, 4); Rodrigues, as :func:`rotation_axis_angle`."""
+    r0, r1, r2 = _unit_axis_rows(k[0], k[1], k[2], angle)
+    return np.array([r0 + [0.0], r1 + [0.0], r2 + [0.0], [0.0, 0.0, 0.0, 1.0]])
 
 
 def homogeneous(R: np.ndarray, p: Sequence[float]) -> np.ndarray:
@@ -158,9 +176,7 @@ def motion_matrix(
     if joint_type == "fixed":
         return np.eye(4)
     if joint_type in ("revolute", "continuous"):
-        angle = 0.0 if value is None else float(value)
-        r0, r1, r2 = _axis_angle_rows(axis, angle)
-        return np.array([r0 + [0.0], r1 + [0.0], r2 + [0.0], [0.0, 0.0, 0.0, 1.0]])
+        return rotation_motion(unit_axis(axis), 0.0 if value is None else float(value))
     if joint_type == "prismatic":
         distance = 0.0 if value is None else float(value)
         return homogeneous(np.eye(3), distance * np.asarray(axis, dtype=float))
