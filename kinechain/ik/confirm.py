@@ -42,6 +42,7 @@ class _Reading:
         self.by_name = {j.name: j for j in self.tree.joints}
         self.by_child = {j.child: j for j in self.tree.joints}
         self.chains: dict[str, tuple[list[tuple[Any, ...]], np.ndarray]] = {}
+        self.needs: dict[tuple[str, ...], frozenset[str]] = {}
 
     def _chain(self, link: str) -> tuple[list[tuple[Any, ...]], np.ndarray]:
         chain = self.chains.get(link)
@@ -61,6 +62,22 @@ class _Reading:
                 pending = np.eye(4)
             chain = self.chains[link] = (steps, pending)
         return chain
+
+    def needed(self, frames: tuple[str, ...]) -> frozenset[str]:
+        """The joints whose values move ``frames`` (links): their chains' moving joints and
+        the leaders those mimic, transitively."""
+        names = self.needs.get(frames)
+        if names is None:
+            todo = [j.name for f in frames for j, _, _ in self._chain(f)[0]]
+            found: set[str] = set()
+            while todo:
+                name = todo.pop()
+                if name not in found:
+                    found.add(name)
+                    mimic = self.by_name[name].mimic
+                    todo += [] if mimic is None else [mimic.leader]
+            names = self.needs[frames] = frozenset(found)
+        return names
 
     def link_pose(
         self, values: Mapping[str, Any], link: str, base: np.ndarray | None
@@ -106,17 +123,28 @@ def _oracle_values(layout: RobotLayout, values: np.ndarray) -> dict[str, Any]:
     return out
 
 
+def _link_of(layout: RobotLayout, reading: _Reading, frame: str) -> str | None:
+    """The link whose chain places ``frame`` (a sensor's parent link), or None for the
+    floating base's frame ("world")."""
+    while frame in layout.sensors:
+        frame = layout.sensors[frame].parent
+    return frame if frame in reading.by_child or frame == reading.tree.root else None
+
+
 def _pose(layout: RobotLayout, reading: _Reading, values: Mapping[str, Any], frame: str,
-          base: np.ndarray | None) -> np.ndarray:  # fmt: skip
+          base: np.ndarray | None) -> np.ndarray | None:  # fmt: skip
     """``T_base_frame`` of a link or a sensor (its parent chain to a link) by the oracle;
-    the floating base's frame is the identity."""
+    None for the identity: the floating base's frame, or the root without a base pose."""
     if frame in layout.sensors:
         sensor = layout.sensors[frame]
         parent = _pose(layout, reading, values, sensor.parent, base)
-        return parent @ np.asarray(sensor.T_parent_sensor.matrix)
+        T = np.asarray(sensor.T_parent_sensor.matrix)
+        return np.array(T, np.float64) if parent is None else parent @ T
+    if frame == reading.tree.root and base is None:
+        return None
     if frame in reading.by_child or frame == reading.tree.root:
         return reading.link_pose(values, frame, base)
-    return np.eye(4)  # the base frame of a floating base ("world")
+    return None  # the base frame of a floating base ("world")
 
 
 def pose_difference(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
@@ -141,11 +169,14 @@ def oracle_error(
     ``text``: the robot's URDF; ``base``: a floating base's ``T_base_root`` or None."""
     reading = _reading(text)
     tree = reading.tree
-    values_by_name = joint_values(tree.name, tree.joints, reading.by_name,
-                                  _oracle_values(layout, values))  # fmt: skip
     ref, frame = frames
+    links = tuple(x for x in (_link_of(layout, reading, f) for f in frames) if x is not None)
+    needed = reading.needed(links)
+    given = {k: v for k, v in _oracle_values(layout, values).items() if k in needed}
+    values_by_name = joint_values(tree.name, tree.joints, reading.by_name, given)
     T_base_frame = _pose(layout, reading, values_by_name, frame, base)
-    if ref != tree.root or base is not None:  # else T_base_ref is the identity
-        T_base_frame = np.linalg.solve(_pose(layout, reading, values_by_name, ref, base),
-                                       T_base_frame)  # fmt: skip
-    return pose_difference(target, T_base_frame)
+    T_base_ref = _pose(layout, reading, values_by_name, ref, base)
+    T_ref_frame = np.eye(4) if T_base_frame is None else T_base_frame
+    if T_base_ref is not None:
+        T_ref_frame = np.linalg.solve(T_base_ref, T_ref_frame)
+    return pose_difference(target, T_ref_frame)

@@ -185,7 +185,11 @@ def root_from_reference(
     base. ConfigurationError when a free joint moves ``ref`` (a target must be given in a
     frame the solve does not move)."""
     if layout.floating_base and ref == layout.base_frame:
-        return np.linalg.inv(problem.base)
+        assert problem.base is not None
+        R, p = problem.base[:3, :3], problem.base[:3, 3]
+        T_root_base = np.eye(4)  # the rigid inverse
+        T_root_base[:3, :3], T_root_base[:3, 3] = R.T, -(R.T @ p)
+        return T_root_base
     chain = chain_of(layout, ref)
     fidx = problem.idx[1 + problem.free_count :]
     moving = [layout.joint_names[c] for c in chain.columns if fidx[c] >= 0]
