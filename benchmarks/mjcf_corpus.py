@@ -64,8 +64,37 @@ def _name(model, kind: str, i: int) -> str:
     return name if name else f"{'camera' if kind == 'cam' else kind}{i}"
 
 
-def _configuration(model, rng):
-    """``(qpos, joint values, base pose 4x4 or None)``: random, followers set from eq_data."""
+def robot_roots(model) -> tuple[set[int], int | None]:
+    """MuJoCo's view of which top-level bodies are the robot's, by the rule kinechain
+    documents (a lone free body is the robot; loose objects, free bodies without other
+    joints, are not; beside a free body with joints, jointless bodies are scenery):
+    ``(the robot's top-level body ids, its free root body id or None)``."""
+    free = int(mujoco.mjtJoint.mjJNT_FREE)
+    tops = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
+    joints = {t: 0 for t in tops}
+    for b in range(1, model.nbody):
+        joints[int(model.body_rootid[b])] += int(model.body_jntnum[b])
+    is_free = {
+        t: model.body_jntnum[t] > 0 and int(model.jnt_type[model.body_jntadr[t]]) == free
+        for t in tops
+    }
+    frees = [t for t in tops if is_free[t]]
+    if not frees:
+        return set(tops), None
+    if len(tops) == 1:
+        return set(tops), tops[0]
+    moving = [t for t in frees if joints[t] > 1]
+    fixed = [t for t in tops if not is_free[t]]
+    if not moving and fixed:
+        return set(fixed), None
+    if len(moving) == 1 and not any(joints[t] for t in fixed):
+        return {moving[0]}, moving[0]
+    return set(), None  # kinechain refuses it
+
+
+def _configuration(model, rng, root: int | None = None):
+    """``(qpos, joint values, base pose 4x4 or None)``: random, followers set from eq_data;
+    the base pose is the free joint of body ``root`` (loose objects move at random too)."""
     qpos = model.qpos0.copy()
     values, base = {}, None
     free, scalar = (
@@ -79,6 +108,8 @@ def _configuration(model, rng):
             quat = rng.normal(size=4)
             quat /= np.linalg.norm(quat)
             qpos[a : a + 3], qpos[a + 3 : a + 7] = rng.uniform(-1, 1, 3), quat
+            if root is not None and model.jnt_bodyid[j] != root:
+                continue
             R = np.zeros(9)
             mujoco.mju_quat2Mat(R, quat)
             base = np.eye(4)
@@ -128,33 +159,43 @@ def frame_names(model) -> dict[tuple[str, int], str]:
     return out
 
 
-def _frames(model, data, world_frames: bool):
+def _frames(model, data, world_frames: bool, kept: set[int]):
+    """MuJoCo's pose of every frame of the robot: bodies under the top-level bodies
+    ``kept``, their sites and fixed cameras, and the world's when ``world_frames``."""
+
+    def ours(b: int) -> bool:
+        return (b == 0 and world_frames) or int(model.body_rootid[b]) in kept
+
     names = frame_names(model)
     out = {}
     for b in range(1, model.nbody):
-        out[names[("body", b)]] = (data.xpos[b], data.xmat[b].reshape(3, 3))
+        if ours(b):
+            out[names[("body", b)]] = (data.xpos[b], data.xmat[b].reshape(3, 3))
     for s in range(model.nsite):
-        if world_frames or model.site_bodyid[s] != 0:
+        if ours(int(model.site_bodyid[s])):
             out[names[("site", s)]] = (data.site_xpos[s], data.site_xmat[s].reshape(3, 3))
     for c in range(model.ncam):
-        if int(model.cam_mode[c]) == 0 and (world_frames or model.cam_bodyid[c] != 0):
+        if int(model.cam_mode[c]) == 0 and ours(int(model.cam_bodyid[c])):
             out[names[("cam", c)]] = (data.cam_xpos[c], data.cam_xmat[c].reshape(3, 3) @ FLIP)
     return out
 
 
-def compare(path: Path, model, samples: int, rng, root: Path) -> tuple[float, float, int]:
-    """Worst error of kinechain and of the oracle over every frame; frames compared.
-    Includes may read inside ``root``, the package the file came with."""
+def compare(path: Path, model, samples: int, rng, root: Path) -> tuple[float, float, int, int]:
+    """Worst error of kinechain and of the oracle over every frame of the robot; frames
+    compared; top-level bodies left out. Includes may read inside ``root``, the package the
+    file came with. A frame of the robot that kinechain or the oracle lacks is a KeyError."""
     data = mujoco.MjData(model)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         robot = kc.load(path, package_dirs=[root])
     tree = parse_mjcf(path, (root,))
     floating = robot.layout.floating_base
+    kept, free_root = robot_roots(model)
+    tops = sum(1 for b in range(1, model.nbody) if model.body_parentid[b] == 0)
     worst_robot = worst_oracle = 0.0
     count = 0
     for _ in range(samples):
-        qpos, values, base = _configuration(model, rng)
+        qpos, values, base = _configuration(model, rng, free_root)
         data.qpos[:] = qpos
         mujoco.mj_kinematics(model, data)
         mujoco.mj_camlight(model, data)
@@ -165,8 +206,12 @@ def compare(path: Path, model, samples: int, rng, root: Path) -> tuple[float, fl
             )
         state = robot.at(values, base_pose=pose, check_limits=False)
         oracle = tree.forward_kinematics(values, root_pose=base)
-        frames = _frames(model, data, world_frames=base is None)
+        frames = _frames(model, data, base is None, kept)
         count = len(frames)
+        everything = _frames(model, data, True, set(range(model.nbody)))
+        extra = (set(everything) - set(frames) - {"world"}) & set(robot.frame_names)
+        if extra:  # a body left out in MuJoCo's view, kept by kinechain
+            raise KeyError(f"frames not of MuJoCo's robot: {sorted(extra)[:4]}")
         for name, (p, R) in frames.items():
             T = np.asarray(state[name].matrix)
             worst_robot = max(worst_robot, np.abs(T[:3, 3] - p).max(), np.abs(T[:3, :3] - R).max())
@@ -174,7 +219,7 @@ def compare(path: Path, model, samples: int, rng, root: Path) -> tuple[float, fl
             worst_oracle = max(
                 worst_oracle, np.abs(U[:3, 3] - p).max(), np.abs(U[:3, :3] - R).max()
             )
-    return float(worst_robot), float(worst_oracle), count
+    return float(worst_robot), float(worst_oracle), count, tops - len(kept)
 
 
 def reason(exc: Exception) -> str:
@@ -207,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
             row = {"file": rel, "mujoco": True}
             try:
                 package = Path(scratch) / Path(rel).parts[0]
-                row["robot"], row["oracle"], row["frames"] = compare(
+                row["robot"], row["oracle"], row["frames"], row["left_out"] = compare(
                     path, model, args.samples, rng, package
                 )
             except MJCFUnsupportedError as exc:
@@ -232,6 +277,11 @@ def report(rows: list[dict]) -> None:
         f"files {len(rows)}; MuJoCo loads {len(loaded)}; kinechain loads {len(ok)}; "
         f"agreeing {len(agree)} (oracle {len(oracle)}); refused {sum(refused.values())}; "
         f"other errors {sum(errors.values())}"
+    )
+    scenes = [r for r in ok if r.get("left_out")]
+    print(
+        f"of those loaded, {len(scenes)} scenes with {sum(r['left_out'] for r in scenes)} "
+        "top-level bodies left out (loose objects, scenery beside a free robot)"
     )
     if ok:
         worst = max(ok, key=lambda r: r["robot"])

@@ -137,17 +137,19 @@ def walk_worldbody(
     names = walk.frames
     items = _items(worldbody, None, compiler)
     walk.ids["body"] = 1  # the world is body 0
-    bodies = [i for i in items if i.element.tag == "body"]
-    free = [b for b in bodies if _free_joint(b.element) is not None]
-    if free and len(bodies) > 1:
-        other = next(b for b in bodies if b is not free[0])
-        raise MJCFUnsupportedError(
-            f"{free[0].element.where()}: a free body beside other bodies under <worldbody> "
-            f"(line {other.element.line}); kinechain's robot has one floating base at its root: "
-            "load a file holding only the robot"
-        )
     pieces = walk.pieces
-    if free:
+    bodies = [i for i in items if i.element.tag == "body"]
+    root, left_out = _robot_bodies(bodies)
+    skipped = {id(b) for b in left_out}
+    if left_out:
+        shown = ", ".join(f'"{_label(b.element)}" (line {b.element.line})' for b in left_out[:4])
+        more = f" and {len(left_out) - 4} more" if len(left_out) > 4 else ""
+        pieces.warnings.append(
+            f"{left_out[0].element.where()}: {len(left_out)} top-level bod(ies) left out, not "
+            f"part of the robot: {shown}{more} (loose objects on a free joint, or fixed "
+            "scenery beside a free robot); their poses are simulation state, not kinematics"
+        )
+    if root is not None:
         pieces.floating = True
         dropped = [i.element for i in items if i.element.tag in ("site", "camera")]
         for element in dropped:  # their MuJoCo ids are taken all the same
@@ -157,14 +159,72 @@ def walk_worldbody(
                 f"{dropped[0].where()}: {len(dropped)} site(s)/camera(s) fixed in the world "
                 "left out: with a free root body the robot's frames move with it"
             )
-        _body(walk, free[0], None)
+        for b in bodies:  # MuJoCo numbers bodies in document order: skipped ones too
+            if b is root:
+                _body(walk, b, None)
+            else:
+                _skip(walk, b)
         return pieces, walk.joints
     names.reserve("world")
     pieces.add_link(pieces.root)
     _attach(walk, pieces.root, [i for i in items if i.element.tag != "body"])
     for b in bodies:
-        _body(walk, b, pieces.root)
+        if id(b) in skipped:
+            _skip(walk, b)
+        else:
+            _body(walk, b, pieces.root)
     return pieces, walk.joints
+
+
+def _robot_bodies(bodies: list[_Item]) -> tuple[_Item | None, list[_Item]]:
+    """``(the free root body or None for a robot fixed to the world, the top-level bodies
+    left out)``. A lone free body is the floating robot. Beside other bodies, free bodies
+    with no joint inside are loose objects, left out: the robot is then the bodies fixed to
+    the world, or, when those hold no joint either (scenery), the one free body with joints
+    inside. Anything else cannot say which bodies are the robot: MJCFUnsupportedError."""
+    free = [b for b in bodies if _free_joint(b.element) is not None]
+    if not free:
+        return None, []
+    if len(bodies) == 1:
+        return free[0], []
+    moving = [b for b in free if _joints_inside(b.element) > 1]
+    loose = [b for b in free if _joints_inside(b.element) == 1]
+    fixed = [b for b in bodies if _free_joint(b.element) is None]
+    if not moving and fixed:
+        return None, loose
+    if len(moving) == 1 and not any(_joints_inside(b.element) for b in fixed):
+        return moving[0], [b for b in bodies if b is not moving[0]]
+    candidates = moving or loose
+    raise MJCFUnsupportedError(
+        f"{candidates[0].element.where()}: free bodies under <worldbody> "
+        f"({', '.join(repr(_label(b.element)) for b in free[:4])}) beside other bodies, and "
+        "kinechain cannot tell which is the robot (its one floating base is a free body with "
+        "joints inside, beside loose objects and jointless scenery): load a file holding "
+        "only the robot"
+    )
+
+
+def _label(body: Element) -> str:
+    return body.attrib.get("name") or f"<body> of line {body.line}"
+
+
+def _joints_inside(element: Element) -> int:
+    """Joints (free ones included) in the element's subtree."""
+    return sum((c.tag in ("joint", "freejoint")) + _joints_inside(c) for c in element.children)
+
+
+def _skip(walk: _Walk, item: _Item) -> None:
+    """A body left out: it and its subtree take their MuJoCo ids (bodies depth first;
+    joints, sites and cameras body by body), so later unnamed elements keep their names."""
+    walk.ids["body"] += 1
+    items = _items(item.element, None, walk.compiler)
+    for child in items:
+        tag = "joint" if child.element.tag == "freejoint" else child.element.tag
+        if tag in ("joint", "site", "camera"):
+            walk.ids[tag] += 1
+    for child in items:
+        if child.element.tag == "body":
+            _skip(walk, child)
 
 
 def _free_joint(body: Element) -> Element | None:

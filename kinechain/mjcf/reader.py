@@ -12,14 +12,17 @@ The robot's frames are MuJoCo's: every body (a link of its name), every site (a 
 fixed joint), and every camera (a sensor, optical frame); joint values are MuJoCo's
 ``qpos`` of each hinge [rad] and slide [m]. A body directly under ``<worldbody>`` with a free
 joint, alone there, is the floating base's root link (its pose is ``base_pose``, MuJoCo's
-``qpos[0:7]``); otherwise the root link is ``world``. ``T_world_body`` of
+``qpos[0:7]``); otherwise the root link is ``world``. A scene is read as its robot: loose
+objects (top-level free bodies with no other joint) are left out, and beside the one free
+body with joints inside (then the floating base) so is jointless scenery, each named in a
+warning (:func:`kinechain.mjcf.bodies.walk_worldbody`). ``T_world_body`` of
 :meth:`Robot.fk` is then MuJoCo's ``xpos``/``xmat`` after ``mj_kinematics``.
 
 Left out with no error: geoms, meshes, lights, actuators, sensors, tendons, contact,
 keyframes (geoms become the links' visual and collision shapes where URDF can draw them).
 Refused with the element and line (:class:`~kinechain.errors.MJCFUnsupportedError`): ball
-joints, free joints other than a lone root body's, nonlinear joint couplings,
-``<replicate>``, ``<attach>``, ``<composite>``, ``<flexcomp>``.
+joints, free joints inside the tree, a scene whose robot cannot be told, nonlinear joint
+couplings, ``<replicate>``, ``<attach>``, ``<composite>``, ``<flexcomp>``.
 """
 
 from __future__ import annotations

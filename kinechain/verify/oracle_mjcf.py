@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kinechain.constants import MAX_URDF_BYTES
-from kinechain.errors import MJCFError
+from kinechain.errors import MJCFError, MJCFUnsupportedError
 
 __all__ = ["MjcfOracle", "is_mjcf", "parse_mjcf"]
 
@@ -348,19 +348,17 @@ class MjcfOracle:
     bodies: tuple[_OBody, ...]
     #: follower -> (leader, c0, c1, follower ref, leader ref)
     followers: dict[str, tuple[str, float, float, float, float]]
+    #: the free root body, or ``"world"``
+    root: str = "world"
+    #: bodies that are not the robot's (loose objects, scenery beside a free robot)
+    left_out: frozenset[str] = frozenset()
 
     @property
     def links(self) -> tuple[str, ...]:
-        """Every frame the oracle poses: bodies (the world first), sites, cameras."""
-        out = [b.name for b in self.bodies]
-        out += [f[0] for b in self.bodies for f in b.frames]
-        return tuple(out)
-
-    @property
-    def root(self) -> str:
-        """The free root body, or ``"world"``."""
-        free = [b for b in self.bodies if any(j.kind == "free" for j in b.joints)]
-        return free[0].name if free else "world"
+        """Every frame of the robot the oracle poses: bodies (the world first), sites,
+        cameras; not those of the bodies left out."""
+        kept = [b for b in self.bodies if b.name not in self.left_out]
+        return tuple([b.name for b in kept] + [f[0] for b in kept for f in b.frames])
 
     def forward_kinematics(
         self, joints: Mapping[str, float] | None = None, *, root_pose: np.ndarray | None = None
@@ -377,9 +375,10 @@ class MjcfOracle:
                 p = xpos[body.parent] + _qrot(xquat[body.parent], body.pos)
                 q = _qmul(xquat[body.parent], body.quat)
             for j in body.joints:
-                if j.kind == "free":
-                    T = np.eye(4) if root_pose is None else np.asarray(root_pose, dtype=float)
-                    p, q = T[:3, 3].copy(), _matq(T[:3, :3])
+                if j.kind == "free":  # a loose object stays where the file puts it
+                    if body.name == self.root:
+                        T = np.eye(4) if root_pose is None else np.asarray(root_pose, float)
+                        p, q = T[:3, 3].copy(), _matq(T[:3, :3])
                     continue
                 anchor = p + _qrot(q, j.pos)
                 v = values.get(j.name, 0.0) - j.ref
@@ -439,7 +438,8 @@ def parse_mjcf(
     taken, owner, joint_names = _reserve(worldbody)
     builder = _Builder(settings, taken, owner, joint_names)
     builder.body(worldbody, -1, np.zeros(3), np.array([1.0, 0, 0, 0]), None)
-    if any(j.kind == "free" for b in builder.bodies for j in b.joints):
+    robot_root, left_out = _robot(builder.bodies)
+    if robot_root != "world":
         builder.bodies[0].frames.clear()  # frames fixed in the world: not the robot's
     by_name = {j.name: j for b in builder.bodies for j in b.joints}
     followers = {}
@@ -452,4 +452,38 @@ def parse_mjcf(
             followers[j1.name] = (j2.name, float(c[0]), float(c[1]), j1.ref, j2.ref)
     stem = os.path.splitext(os.path.basename(where))[0]
     name = root.attrib.get("model") or (stem if folder else "mjcf")
-    return MjcfOracle(name, tuple(builder.bodies), followers)
+    return MjcfOracle(name, tuple(builder.bodies), followers, robot_root, left_out)
+
+
+def _robot(bodies: list[_OBody]) -> tuple[str, frozenset[str]]:
+    """``(the robot's root: its free body or "world", the bodies not of the robot)``.
+
+    Per top-level body (a child of the world) with its subtree: a lone free one is the
+    robot; beside others, a free one without other joints is a loose object, not the robot;
+    then the robot is the world's other bodies, or, when none of those has a joint, the one
+    free body with more joints; else the file is refused."""
+    top_of: list[int] = []  # each body's top-level ancestor (itself at the top)
+    for k, b in enumerate(bodies):
+        top_of.append(-1 if b.parent < 0 else k if b.parent == 0 else top_of[b.parent])
+    tops = [i for i, b in enumerate(bodies) if b.parent == 0]
+    count = {
+        i: sum(len(bodies[k].joints) for k in range(len(bodies)) if top_of[k] == i) for i in tops
+    }
+    free = [i for i in tops if any(j.kind == "free" for j in bodies[i].joints)]
+    if not free:
+        return "world", frozenset()
+    if len(tops) == 1:
+        return bodies[free[0]].name, frozenset()
+    loose = [i for i in free if count[i] == 1]
+    other = [i for i in tops if i not in free]
+    articulated = [i for i in free if count[i] > 1]
+    if not articulated and other:
+        out, root = loose, "world"
+    elif len(articulated) == 1 and all(count[i] == 0 for i in other):
+        out, root = loose + other, bodies[articulated[0]].name
+    else:
+        raise MJCFUnsupportedError(
+            "free bodies beside other bodies under <worldbody>: the oracle cannot tell "
+            "which is the robot"
+        )
+    return root, frozenset(bodies[k].name for k in range(len(bodies)) if top_of[k] in out)

@@ -31,9 +31,11 @@ REFUSED = {
         "a free joint inside the tree",
     ),
     "free-beside": (
-        '<body name="a"><freejoint/></body><body name="b"/>',
+        '<body name="a"><freejoint/><body name="a1"><joint name="ja"/></body></body>'
+        '<body name="b"><joint name="jb"/></body>',
         "",
-        "a free body beside other bodies under <worldbody>",
+        "free bodies under <worldbody> ('a') beside other bodies, and kinechain cannot tell "
+        "which is the robot",
     ),
     "nonlinear": (
         ARM.format('<body name="b"><joint name="k"/></body>'),
