@@ -168,6 +168,14 @@ def unreachable(n: int, seed: int) -> tuple[int, int]:
 
 #: The robots of the issue's table, the peers' rows.
 PEER_ROWS = ("panda", "ur5", "iiwa14")
+#: The peers ``benchmarks/ik_peers.py`` runs, by the key of their answers: their rows' names.
+PEERS = {
+    "rtb": "roboticstoolbox `ik_LM` (C++), its own restarts",
+    "ikpy": "ikpy, restarts to 50 ms",
+    "pk": "pytorch-kinematics `PseudoInverseIK`, one batch on the CPU (float64, 1 thread), "
+    "20 retries: amortised",
+    "pink": "pink (differential IK on Pinocchio, daqp), restarts to 50 ms",
+}
 
 
 def chain_urdf(robot: kc.Robot, frame: str) -> tuple[str, list[str]]:
@@ -222,7 +230,7 @@ def peer_rows(problems_path: str, answers_path: str) -> list[str]:
         robot = kc.load(row["source"])
         cols = [robot.joint_names.index(j) for j in row["joints"]]
         lo, hi = robot.layout.lower[cols], robot.layout.upper[cols]
-        for peer in ("rtb", "ikpy"):
+        for peer in PEERS:
             if f"{peer}_q_{k}" not in answers:
                 continue
             Q, seconds = answers[f"{peer}_q_{k}"], answers[f"{peer}_s_{k}"]
@@ -238,9 +246,10 @@ def peer_rows(problems_path: str, answers_path: str) -> list[str]:
                 P = forward_kinematics(robot.source.urdf.text, dict(zip(row["joints"], q.tolist())))
                 dp, dr = pose_error(P[row["frame"]], M)
                 ok += dp <= TOL and dr <= TOL
+            first = "" if len(Q) == len(data[f"targets_{k}"]) else f" (first {len(Q)} targets)"
             lines.append(
-                f"| {row['name']}: {peer} | {ok / len(Q):.1%} | | {1e3 * np.median(seconds):.3f} | "
-                f"| | | {violations} outside the limits |"
+                f"| {PEERS[peer]}{first} | {row['name']} | | {ok / len(Q):.1%} | "
+                f"{1e3 * np.median(seconds):.3g} | | | {violations} |"
             )
     return lines
 
