@@ -236,6 +236,7 @@ def peer_rows(problems_path: str, answers_path: str) -> list[str]:
             Q, seconds = answers[f"{peer}_q_{k}"], answers[f"{peer}_s_{k}"]
             T = data[f"targets_{k}"][: len(Q)]
             ok = violations = 0
+            excess = np.max(np.maximum(Q - hi, lo - Q), initial=0.0)  # nan where no answer
             for q, M in zip(Q, T):
                 inside = (
                     bool(np.all(q >= lo) and np.all(q <= hi)) if np.isfinite(q).all() else False
@@ -249,7 +250,8 @@ def peer_rows(problems_path: str, answers_path: str) -> list[str]:
             first = "" if len(Q) == len(data[f"targets_{k}"]) else f" (first {len(Q)} targets)"
             lines.append(
                 f"| {PEERS[peer]}{first} | {row['name']} | | {ok / len(Q):.1%} | "
-                f"{1e3 * np.median(seconds):.3g} | | | {violations} |"
+                f"{1e3 * np.median(seconds):.3g} | | | {violations}"
+                f"{f' (at most {excess:.1e} past)' if violations and excess > 0 else ''} |"
             )
     return lines
 
