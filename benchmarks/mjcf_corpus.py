@@ -92,9 +92,10 @@ def robot_roots(model) -> tuple[set[int], int | None]:
     return set(), None  # kinechain refuses it
 
 
-def _configuration(model, rng, root: int | None = None):
+def _configuration(model, rng, root: int | None):
     """``(qpos, joint values, base pose 4x4 or None)``: random, followers set from eq_data;
-    the base pose is the free joint of body ``root`` (loose objects move at random too)."""
+    the base pose is the free joint of body ``root`` (None: no free root; loose objects move
+    at random too)."""
     qpos = model.qpos0.copy()
     values, base = {}, None
     free, scalar = (
@@ -108,7 +109,7 @@ def _configuration(model, rng, root: int | None = None):
             quat = rng.normal(size=4)
             quat /= np.linalg.norm(quat)
             qpos[a : a + 3], qpos[a + 3 : a + 7] = rng.uniform(-1, 1, 3), quat
-            if root is not None and model.jnt_bodyid[j] != root:
+            if model.jnt_bodyid[j] != root:  # a loose object's
                 continue
             R = np.zeros(9)
             mujoco.mju_quat2Mat(R, quat)
