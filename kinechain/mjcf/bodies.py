@@ -9,9 +9,11 @@ value at which the body sits where the file puts it). A URDF joint rotates about
 origin and has no reference value, so each MJCF joint becomes a URDF joint whose origin is
 the previous frame times ``Trans(p) Rot(a, -ref)`` (a slide: ``Trans(-ref a)``), with a
 link of its own named ``<body>__<joint>`` when more follows, and a fixed joint
-``Trans(-p)`` on to the body's link. A body without joints hangs from its parent on a fixed
-joint. Sites become links on fixed joints; cameras become sensor declarations; geoms become
-the link's shapes (:mod:`kinechain.mjcf.geoms`).
+``Trans(-p)`` on to the body's link. A ball joint turns the body by its quaternion in the
+body's own frame about the anchor ``p``: it becomes three continuous joints about the
+body's x, y and z axes through ``p`` (:func:`_ball`). A body without joints hangs from its
+parent on a fixed joint. Sites become links on fixed joints; cameras become sensor
+declarations; geoms become the link's shapes (:mod:`kinechain.mjcf.geoms`).
 
 Names: an element without a name is called ``<kind><id>`` by its MuJoCo id (``body3``,
 ``joint0``, ``site2``, ``camera0``; bodies number from the world, 0, depth first; joints,
@@ -271,17 +273,22 @@ def _joint_chain(
     for k, item in enumerate(joints):
         attrs = walk.defaults.attributes(item.element, item.childclass)
         kind = "free" if item.element.tag == "freejoint" else attrs.get("type", "hinge")
-        if kind in ("free", "ball"):
+        if kind == "free":
             raise MJCFUnsupportedError(
-                f"{item.element.where()}: a {kind} joint "
-                + (
-                    "inside the tree: kinechain's only free joint is the floating base of "
-                    "a lone top-level body"
-                    if kind == "free"
-                    else "(3 rotational degrees of freedom in one quaternion): kinechain "
-                    "represents revolute, prismatic and continuous joints only"
-                )
+                f"{item.element.where()}: a free joint inside the tree: kinechain's only free "
+                "joint is the floating base of a top-level body"
             )
+        if kind == "ball":
+            p = (
+                item.T[:3, :3] @ _vector(item.element, attrs, "pos", (0.0, 0.0, 0.0))
+                + item.T[:3, 3]
+            )
+            last = k == len(joints) - 1
+            previous = _ball(
+                walk, item, attrs, (body, previous), T @ translation(p), last and not np.any(p)
+            )
+            T = translation(-p)
+            continue
         if kind not in ("hinge", "slide"):
             raise MJCFError(f'{item.element.where()}: type="{kind}" is not an MJCF joint type')
         joint = _joint(walk, item, attrs, kind)
@@ -302,6 +309,40 @@ def _joint_chain(
         pieces.joints.append(
             Joint(walk.joint_names.fresh(f"{body}_fixed"), "fixed", previous, body, T)
         )
+
+
+#: A ball joint's rotation ``R = Rx(x) Ry(y) Rz(z)`` about the body's own axes: the
+#: suffixes of its three continuous joints, in chain order.
+BALL_AXES = (("x", (1.0, 0.0, 0.0)), ("y", (0.0, 1.0, 0.0)), ("z", (0.0, 0.0, 1.0)))
+
+
+def _ball(walk: _Walk, item: _Item, attrs: dict[str, str], links: tuple[str, str],
+          T_parent_anchor: np.ndarray, ends_at_body: bool) -> str:  # fmt: skip
+    """A ball joint as three continuous joints ``<name>__x``, ``__y``, ``__z`` through its
+    anchor, about the body's axes (MuJoCo turns the body by the joint's quaternion in the
+    body's own frame; the three angles are its intrinsic x-y-z Euler angles). A range (a
+    cone on the whole rotation) has no per-axis form: refused. Returns the last link."""
+    element = item.element
+    limited = attrs.get("limited", "auto")
+    if limited == "true" or (limited == "auto" and walk.compiler.autolimits and "range" in attrs):
+        raise MJCFUnsupportedError(
+            f"{element.where()}: a ball joint with a range (a cone on its whole rotation): "
+            'kinechain\'s limits are per joint value; remove the range or set limited="false"'
+        )
+    name = walk.name(element, "joint")
+    body, previous = links
+    T = T_parent_anchor
+    for k, (suffix, axis) in enumerate(BALL_AXES):
+        joint = Joint(walk.joint_names.fresh(f"{name}__{suffix}"), "continuous", previous, "",
+                      T, axis, where=element.where())  # fmt: skip
+        joint.child = (
+            body if k == 2 and ends_at_body else walk.frames.fresh(f"{body}__{joint.name}")
+        )
+        if joint.child != body:
+            walk.pieces.add_link(joint.child)
+        walk.pieces.joints.append(joint)
+        previous, T = joint.child, np.eye(4)
+    return previous
 
 
 def _vector(element: Element, attrs: dict[str, str], name: str, default: tuple) -> np.ndarray:

@@ -20,8 +20,10 @@ warning (:func:`kinechain.mjcf.bodies.walk_worldbody`). ``T_world_body`` of
 
 Left out with no error: geoms, meshes, lights, actuators, sensors, tendons, contact,
 keyframes (geoms become the links' visual and collision shapes where URDF can draw them).
-Refused with the element and line (:class:`~kinechain.errors.MJCFUnsupportedError`): ball
-joints, free joints inside the tree, a scene whose robot cannot be told, nonlinear joint
+A ball joint is three continuous joints ``<name>__x``, ``__y``, ``__z`` (intrinsic x-y-z
+angles in the body frame). Refused with the element and line
+(:class:`~kinechain.errors.MJCFUnsupportedError`): a ball joint's range (a cone), free joints
+inside the tree, a scene whose robot cannot be told, nonlinear joint
 couplings, ``<replicate>``, ``<attach>``, ``<composite>``, ``<flexcomp>``.
 """
 

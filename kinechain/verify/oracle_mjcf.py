@@ -235,7 +235,7 @@ def _pose(attrs: Mapping[str, str], settings: _Settings) -> tuple[np.ndarray, np
 @dataclass
 class _OJoint:
     name: str
-    kind: str  # "hinge", "slide", "free"
+    kind: str  # "hinge", "slide", "ball" (name: its three angles' labels, by commas), "free"
     pos: np.ndarray
     axis: np.ndarray
     ref: float
@@ -261,10 +261,12 @@ class _Builder:
         self.counts = {"joint": 0, "site": 0, "camera": 0}
 
     def name(self, element: ET.Element, kind: str, i: int, namespace: set[str]) -> str:
+        """An element's own name, or ``<kind><id>`` (``i`` < 0: ``kind`` itself), ``_``
+        appended while ``namespace`` holds it."""
         own = element.attrib.get("name")
         if own and (kind == "joint" or self.owner.get(own) == kind):
             return own
-        base = own or f"{kind}{i}"
+        base = own or (kind if i < 0 else f"{kind}{i}")
         while base in namespace:
             base += "_"
         namespace.add(base)
@@ -315,11 +317,16 @@ class _Builder:
             return _OJoint(element.attrib.get("name", f"joint{i}"), "free", fpos, fpos, 0.0)
         attrs = _attrs(element, cls, self.settings)
         kind = attrs.get("type", "hinge")
-        if kind not in ("hinge", "slide", "free"):
-            raise MJCFError(f"<joint type={kind!r}>: the oracle reads hinge, slide and free joints")
+        if kind not in ("hinge", "slide", "free", "ball"):
+            raise MJCFError(
+                f"<joint type={kind!r}>: the oracle reads hinge, slide, ball and free joints"
+            )
         ref = float(attrs.get("ref", "0"))
         ref = self.settings.angle(ref) if kind == "hinge" else ref
         name = self.name(element, "joint", i, self.joint_names)
+        if kind == "ball":  # its value: three angles, labelled as the loader documents
+            name = ",".join(self.name(ET.Element("joint"), f"{name}__{c}", -1, self.joint_names)
+                            for c in "xyz")  # fmt: skip
         pos = fpos + _qrot(fquat, _floats(attrs, "pos", (0.0, 0.0, 0.0)))
         axis = _qrot(fquat, _floats(attrs, "axis", (0.0, 0.0, 1.0)))
         return _OJoint(name, kind, pos, axis / np.linalg.norm(axis), ref)
@@ -381,6 +388,13 @@ class MjcfOracle:
                         p, q = T[:3, 3].copy(), _matq(T[:3, :3])
                     continue
                 anchor = p + _qrot(q, j.pos)
+                if j.kind == "ball":  # R = Rx(x) Ry(y) Rz(z) in the body frame
+                    turn = np.array([1.0, 0, 0, 0])
+                    for label, axis in zip(j.name.split(","), np.eye(3)):
+                        turn = _qmul(turn, _qaxis(axis, values.get(label, 0.0)))
+                    q = _qmul(q, turn)
+                    p = anchor - _qrot(q, j.pos)
+                    continue
                 v = values.get(j.name, 0.0) - j.ref
                 if j.kind == "slide":
                     p = p + _qrot(q, j.axis) * v

@@ -24,7 +24,11 @@ def _model(body: str, extra: str = "", compiler: str = "") -> str:
 ARM = '<body name="a"><joint name="j1"/><geom size="0.1"/>{}</body>'
 
 REFUSED = {
-    "ball": (ARM.format('<body name="b"><joint name="k" type="ball"/></body>'), "", "a ball joint"),
+    "ball": (
+        ARM.format('<body name="b"><joint name="k" type="ball" range="0 60"/></body>'),
+        "",
+        "a ball joint with a range (a cone on its whole rotation)",
+    ),
     "free-inside": (
         ARM.format('<body name="b"><freejoint name="f"/></body>'),
         "",
@@ -223,11 +227,11 @@ def test_the_command_line_reads_mjcf_and_refuses_in_one_line(tmp_path, capsys):
     out = capsys.readouterr().out
     assert '"hand"' in out and '"shoulder"' in out
     (tmp_path / "ball.xml").write_text(
-        _model(ARM.format('<body name="b"><joint name="k" type="ball"/></body>'))
+        _model(ARM.format('<body name="b"><joint name="k" type="ball" range="0 60"/></body>'))
     )
     assert main(["fk", str(tmp_path / "ball.xml")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and 'ball.xml:1: <joint name="k">: a ball joint' in err[0]
+    assert len(err) == 1 and 'ball.xml:1: <joint name="k">: a ball joint with a range' in err[0]
 
 
 def test_telling_mjcf_from_urdf_reads_the_prologue_once():
