@@ -168,13 +168,19 @@ def unreachable(n: int, seed: int) -> tuple[int, int]:
 
 #: The robots of the issue's table, the peers' rows.
 PEER_ROWS = ("panda", "ur5", "iiwa14")
-#: The peers ``benchmarks/ik_peers.py`` runs, by the key of their answers: their rows' names.
+#: The peers ``benchmarks/ik_peers.py`` runs, by the key of their answers: their rows' names
+#: and the budget column [ms] their success goes in.
 PEERS = {
-    "rtb": "roboticstoolbox `ik_LM` (C++), its own restarts",
-    "ikpy": "ikpy, restarts to 50 ms",
-    "pk": "pytorch-kinematics `PseudoInverseIK`, one batch on the CPU (float64, 1 thread), "
-    "20 retries: amortised",
-    "pink": "pink (differential IK on Pinocchio, daqp), restarts to 50 ms",
+    "rtb": ("roboticstoolbox `ik_LM` (C++), its own restarts", 50),
+    "trac_ik": ("TRAC-IK (C++, pytracik), 5 ms budget", 5),
+    "optik": ("OptIK (Rust, optik-py), 5 ms budget, 1 thread", 5),
+    "pk": (
+        "pytorch-kinematics `PseudoInverseIK`, one batch on the CPU (float64, 1 thread), "
+        "20 retries: amortised",
+        50,
+    ),
+    "pink": ("pink (differential IK on Pinocchio, daqp), restarts to 50 ms", 50),
+    "ikpy": ("ikpy, restarts to 50 ms", 50),
 }
 
 
@@ -219,7 +225,8 @@ def write_problems(path: str, n: int, seed: int) -> None:
 
 
 def peer_rows(problems_path: str, answers_path: str) -> list[str]:
-    """The peers' answers judged as kinechain's: limits, and the oracle's pose error."""
+    """The peers' answers judged as kinechain's: limits, and the oracle's pose error. A row
+    of NaN is a target the peer gave no answer for (a failure, not a limit violation)."""
     from kinechain.verify.oracle import forward_kinematics
 
     data = np.load(problems_path)
@@ -230,28 +237,27 @@ def peer_rows(problems_path: str, answers_path: str) -> list[str]:
         robot = kc.load(row["source"])
         cols = [robot.joint_names.index(j) for j in row["joints"]]
         lo, hi = robot.layout.lower[cols], robot.layout.upper[cols]
-        for peer in PEERS:
+        for peer, (label, budget) in PEERS.items():
             if f"{peer}_q_{k}" not in answers:
                 continue
             Q, seconds = answers[f"{peer}_q_{k}"], answers[f"{peer}_s_{k}"]
             T = data[f"targets_{k}"][: len(Q)]
-            ok = violations = 0
-            excess = np.max(np.maximum(Q - hi, lo - Q), initial=0.0)  # nan where no answer
-            for q, M in zip(Q, T):
-                inside = (
-                    bool(np.all(q >= lo) and np.all(q <= hi)) if np.isfinite(q).all() else False
-                )
-                violations += not inside
-                if not inside:
-                    continue
+            given = np.isfinite(Q).all(1)
+            past = np.maximum(Q[given] - hi, lo - Q[given]).max(1, initial=0.0)
+            ok = 0
+            for q, M in zip(Q[given][past <= 0], T[given][past <= 0]):
                 P = forward_kinematics(robot.source.urdf.text, dict(zip(row["joints"], q.tolist())))
                 dp, dr = pose_error(P[row["frame"]], M)
                 ok += dp <= TOL and dr <= TOL
             first = "" if len(Q) == len(data[f"targets_{k}"]) else f" (first {len(Q)} targets)"
+            cell = f"{ok / len(Q):.1%}" + (
+                f" ({(~given).sum()} no answer)" if not given.all() else ""
+            )
+            violations = int((past > 0).sum())
             lines.append(
-                f"| {PEERS[peer]}{first} | {row['name']} | | {ok / len(Q):.1%} | "
-                f"{1e3 * np.median(seconds):.3g} | | | {violations}"
-                f"{f' (at most {excess:.1e} past)' if violations and excess > 0 else ''} |"
+                f"| {label}{first} | {row['name']} | {cell if budget == 5 else ''} | "
+                f"{cell if budget == 50 else ''} | {1e3 * np.median(seconds):.3g} | | | {violations}"
+                f"{f' (at most {past.max():.1e} past)' if violations else ''} |"
             )
     return lines
 

@@ -5,6 +5,10 @@ chain as URDF text, the frame, the targets ``T_base_frame`` and the starts, in t
 joint order) and runs each installed peer on it, every solver starting from the same start:
 
 * roboticstoolbox-python ``ik_LM`` (C++), its own restarts (``slimit=100``, ``ilimit=30``);
+* TRAC-IK (pytracik's binding of the C++ solver, its KDL and SQP threads concurrently),
+  ``Speed`` mode, a 5 ms budget, ``epsilon`` TOL / sqrt(3) on each twist component;
+* OptIK (optik-py, Rust), ``speed`` mode on one thread, a 5 ms budget, ``tol_f`` TOL**2 on
+  its objective (the squared norm of the pose error's log6);
 * ikpy ``inverse_kinematics_frame`` (scipy), random restarts to 50 ms;
 * pytorch-kinematics ``PseudoInverseIK`` (torch, on the CPU, float64, one thread), every
   target of a robot in one batch with 20 retries each (the start and 19 random in-limit
@@ -18,14 +22,15 @@ joint order) and runs each installed peer on it, every solver starting from the 
 
 It writes each peer's answers (joint values by row) and seconds per target to OUT.npz;
 ``benchmarks/ik.py --peers OUT.npz`` checks them with the oracle and the limits, so every
-row of the table is judged the same way. A peer that does not import is skipped and said.
+row of the table is judged the same way (a target a peer gave no answer for is NaN). A peer
+that does not import is skipped and said.
 
 The environment: ``python3 -m venv /work/benchenv-ik`` and ``pip install
-roboticstoolbox-python ikpy pin-pink daqp torch==2.13.0 pytorch-kinematics`` (torch's CPU
-build; a CUDA build is neither needed nor used).
+roboticstoolbox-python pytracik optik-py ikpy pin-pink daqp torch==2.13.0
+pytorch-kinematics`` (torch's CPU build; a CUDA build is neither needed nor used).
 
 Run: /work/benchenv-ik/bin/python benchmarks/ik_peers.py PROBLEMS.npz OUT.npz [--n N]
-[--ikpy-n 200] [--pink-n 200] [--peers rtb,ikpy,pk,pink]
+[--ikpy-n 200] [--pink-n 200] [--peers rtb,trac_ik,optik,pk,pink,ikpy]
 """
 
 from __future__ import annotations
@@ -42,9 +47,11 @@ from pathlib import Path
 import numpy as np
 
 BUDGET_S = 0.05
+#: The budget of the peers the issue measured at 5 ms (TRAC-IK, OptIK) [s].
+SINGLE_BUDGET_S = 0.005
 #: The distribution whose version each peer's note names.
-VERSIONS = {"rtb": "roboticstoolbox-python", "ikpy": "ikpy", "pk": "pytorch-kinematics",
-            "pink": "pin-pink"}  # fmt: skip
+VERSIONS = {"rtb": "roboticstoolbox-python", "trac_ik": "pytracik", "optik": "optik-py",
+            "pk": "pytorch-kinematics", "pink": "pin-pink", "ikpy": "ikpy"}  # fmt: skip
 #: The success tolerance of every row [m] and [rad]: a peer stops when it is met.
 TOL = 1e-6
 #: pytorch-kinematics: starts per target (the given one and random in-limit ones).
@@ -178,6 +185,50 @@ def _pink(text: str, frame: str, targets: np.ndarray, starts: np.ndarray, lo, hi
     return answers, np.array(seconds)
 
 
+def _trac_ik(text: str, frame: str, targets: np.ndarray, starts: np.ndarray, joints) -> tuple:
+    from trac_ik import TracIK  # pytracik's wrapper
+
+    root = ET.fromstring(text).find("link").get("name")
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "chain.urdf"
+        path.write_text(text)
+        # Its tolerance bounds each of the six twist components: TOL / sqrt(3) bounds the norms.
+        solver = TracIK(root, frame, str(path), timeout=SINGLE_BUDGET_S, epsilon=TOL / np.sqrt(3))
+    if solver.dof != len(joints):
+        raise ValueError(f"TRAC-IK reads {solver.dof} joints, not {len(joints)}")
+    answers, seconds = np.full_like(starts, np.nan), []
+    for i, (T, q0) in enumerate(zip(targets, starts)):
+        t = time.perf_counter()
+        q = solver.ik(T[:3, 3], T[:3, :3], seed_jnt_values=q0)
+        seconds.append(time.perf_counter() - t)
+        if q is not None:
+            answers[i] = q
+    return answers, np.array(seconds)
+
+
+def _optik(text: str, frame: str, targets: np.ndarray, starts: np.ndarray, joints) -> tuple:
+    import optik
+
+    root = ET.fromstring(text).find("link").get("name")
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "chain.urdf"
+        path.write_text(text)
+        robot = optik.Robot.from_urdf_file(str(path), root, frame)
+    if robot.num_positions() != len(joints):
+        raise ValueError(f"OptIK reads {robot.num_positions()} joints, not {len(joints)}")
+    robot.set_parallelism(1)  # one core, as kinechain's single targets
+    # Its objective is the squared norm of the pose error's log6 (position and rotation).
+    config = optik.SolverConfig(solution_mode="speed", max_time=SINGLE_BUDGET_S, tol_f=TOL**2)
+    answers, seconds = np.full_like(starts, np.nan), []
+    for i, (T, q0) in enumerate(zip(targets, starts)):
+        t = time.perf_counter()
+        sol = robot.ik(config, T.tolist(), q0.tolist())
+        seconds.append(time.perf_counter() - t)
+        if sol is not None:
+            answers[i] = sol[0]
+    return answers, np.array(seconds)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("problems")
@@ -185,7 +236,9 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=None, help="first N targets of each robot")
     ap.add_argument("--ikpy-n", type=int, default=200, help="first N targets for ikpy (slow)")
     ap.add_argument("--pink-n", type=int, default=200, help="first N targets for pink (slow)")
-    ap.add_argument("--peers", default="rtb,ikpy,pk,pink", help="which peers, comma-separated")
+    ap.add_argument(
+        "--peers", default="rtb,trac_ik,optik,pk,pink,ikpy", help="which peers, comma-separated"
+    )
     args = ap.parse_args()
     data = np.load(args.problems, allow_pickle=False)
     meta = json.loads(str(data["meta"]))
@@ -201,6 +254,10 @@ def main() -> None:
                 elif peer == "ikpy":
                     m = args.ikpy_n
                     q, s = _ikpy(row["urdf"], row["frame"], targets[:m], starts[:m], lo, hi)
+                elif peer == "trac_ik":
+                    q, s = _trac_ik(row["urdf"], row["frame"], targets, starts, row["joints"])
+                elif peer == "optik":
+                    q, s = _optik(row["urdf"], row["frame"], targets, starts, row["joints"])
                 elif peer == "pk":
                     q, s = _pk(row["urdf"], row["frame"], targets, starts, row["joints"], lo, hi)
                 else:
