@@ -103,14 +103,20 @@ def erd_robots_dir() -> Path:
 
 
 def kinechain_robots_dir() -> Path:
-    """The ``robots/`` data of kinechain: installed as ``kinechain._robots``, or the checkout's."""
+    """The ``robots/`` data of kinechain: the checkout's when the package is imported from a
+    checkout (``robots/`` beside the ``kinechain/`` folder; an editable install maps
+    ``kinechain._robots`` to the checkout it was made from, which need not be this one),
+    else the installed ``kinechain._robots``."""
+    beside = Path(__file__).resolve().parents[2] / "robots"
+    if (beside / "sensors.json").is_file():
+        return beside
     try:
         path = Path(str(importlib.resources.files("kinechain._robots")))
         if (path / "sensors.json").is_file():
             return path
     except ModuleNotFoundError:  # pragma: no cover - a checkout without installation
         pass
-    return Path(__file__).resolve().parents[2] / "robots"
+    return beside
 
 
 def _rule_name(rel: Path) -> str:

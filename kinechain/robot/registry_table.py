@@ -200,6 +200,10 @@ KINECHAIN_ROBOTS: tuple[RobotDescription, ...] = (
     RobotDescription(name="parallel_gripper", floating_base=False, path="parallel_gripper.urdf",
                      description="Gripper whose mimic joints have nonzero multipliers and "
                      "offsets (prismatic, revolute, continuous)"),
+    RobotDescription(name="mj_arm7", floating_base=False, path="mj_arm7.xml",
+                     description="kinechain's MJCF arm: 7 revolute joints on a mobile base "
+                     "sliding along x, a parallel gripper, a wrist RGB-D camera (the MuJoCo "
+                     "pick example)"),
 )
 # fmt: on
 

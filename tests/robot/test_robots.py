@@ -52,7 +52,7 @@ def test_rule_names_are_predictable():
 
 
 def test_own_robots_ship_with_the_package():
-    for name in ("worked_example_arm", "three_link_arm", DEFAULT_ROBOT):
+    for name in ("worked_example_arm", "three_link_arm", DEFAULT_ROBOT, "mj_arm7"):
         entry = get_entry(name)
         assert entry.source == "kinechain" and entry.urdf.is_file()
 
