@@ -14,6 +14,9 @@ import pytest
 # they compile in the test process (announced), as KINECHAIN_COMPILE=inline does; the
 # background policy is tested in fresh processes (tests/batch/test_cold_start.py).
 os.environ.setdefault("KINECHAIN_COMPILE", "inline")
+# MuJoCo picks its OpenGL platform when it is first imported, by whichever test file: headless
+# EGL (tests/examples/test_pick_in_mujoco.py renders; .ci/run installs Mesa's EGL).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 from kinechain import Robot, load
 
