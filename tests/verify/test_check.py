@@ -27,7 +27,12 @@ def test_every_registry_robot_passes_the_cross_check(name):
     assert report.max_translation_error <= CHECK_TRANSLATION_TOLERANCE_M
     assert report.max_rotation_error <= CHECK_ROTATION_TOLERANCE_RAD
     assert report.samples == 6 + 5  # random + neutral + 4 limit corners
-    assert set(report.per_link) == set(load(name).link_names)
+    robot = load(name)
+    # an MJCF robot is checked on every body, site and camera (its cameras are its sensors)
+    frames = set(robot.link_names) | (
+        set(robot.sensors) if robot.source.format == "mjcf" else set()
+    )
+    assert set(report.per_link) == frames
 
 
 def test_unloadable_entries_are_really_broken():
