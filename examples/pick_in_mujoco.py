@@ -237,11 +237,12 @@ class Episode:
 
     def __init__(
         self, scene: PickScene, block_xy: np.ndarray, yaw: float, base_x0: float,
-        roll: tuple[float, float] = (0.0, 0.0),
+        roll: tuple[float, float] = (0.0, 0.0), speed: float = SPEED,
     ) -> None:  # fmt: skip
-        """``roll``: the wrist (joint7) commanded at ``rate`` [rad/s] through its observing
-        value at time ``mid`` [s], ``(rate, mid)``; ``(0, 0)`` holds it."""
-        self.scene, self.x0, self.roll = scene, base_x0, roll
+        """The base starts at ``base_x0`` [m] moving at ``speed`` [m/s]; ``roll``: the wrist
+        (joint7) commanded at ``rate`` [rad/s] through its observing value at time ``mid``
+        [s], ``(rate, mid)``; ``(0, 0)`` holds it."""
+        self.scene, self.x0, self.roll, self.speed = scene, base_x0, roll, speed
         self.stop: float | None = None
         scene.reset(block_xy, yaw, base_x0)
         if roll[0]:
@@ -261,10 +262,10 @@ class Episode:
         for _ in range(round((until - self.time) / s.dt)):
             t = self.time + s.dt
             moving = self.stop is None or t <= self.stop
-            x = self.x0 + SPEED * (t if moving else self.stop)
+            x = self.x0 + self.speed * (t if moving else self.stop)
             if self.roll[0]:
                 s.data.ctrl[len(ARM) - 1] = self.wrist(t)
-            s.step(x, SPEED if moving else 0.0)
+            s.step(x, self.speed if moving else 0.0)
             if record:
                 self.buffer.add(round(self.time, 9), s.values())
 
@@ -288,11 +289,13 @@ def resolve(buffer: kc.StateBuffer, mode: str, stamp: float, det: Detection) -> 
     return np.asarray(kc.resolve(state, pixels, sensor=sensor, target="world").points)
 
 
-def grasp(scene: PickScene, mode: str, rng: np.random.Generator) -> Grasp:
-    """One grasp of ``mode`` at a random spot (see the module docstring)."""
+def grasp(scene: PickScene, mode: str, rng: np.random.Generator, speed: float = SPEED) -> Grasp:
+    """One grasp of ``mode`` at a random spot, the base at ``speed`` [m/s] (see the module
+    docstring)."""
     block_xy = np.array([rng.uniform(*BLOCK_X), rng.uniform(*BLOCK_Y)])
     base_x = block_xy[0] + rng.uniform(-VIEW_OFFSET, VIEW_OFFSET) - scene.camera_x
-    ep = Episode(scene, block_xy, rng.uniform(-np.pi, np.pi), base_x - SPEED * T_IMAGE)
+    ep = Episode(scene, block_xy, rng.uniform(-np.pi, np.pi), base_x - speed * T_IMAGE,
+                 speed=speed)  # fmt: skip
     ep.advance(T_IMAGE)
     stamp, det, render_s = ep.image()
     top, true_depth = scene.true_top()
@@ -332,17 +335,17 @@ def move_arm(ep: Episode, goal: np.ndarray) -> float:
     return ep.time - t0 - MOVE_S
 
 
-def survey(scene: PickScene, mode: str, rng: np.random.Generator):
+def survey(scene: PickScene, mode: str, rng: np.random.Generator, speed: float = SPEED):
     """One drive past a block with ``SURVEY_IMAGES`` images, the wrist rolling (so that the
     camera turns: a mount offset then moves in the world, a stale lookup follows the
     motion): ``kc.diagnose_detections`` on the detections as ``mode`` looked them up (the
     block's true top face the reference)."""
     block_xy = np.array([rng.uniform(*BLOCK_X), rng.uniform(*BLOCK_Y)])
-    span = SPEED * SURVEY_PERIOD * (SURVEY_IMAGES - 1)
+    span = speed * SURVEY_PERIOD * (SURVEY_IMAGES - 1)
     base_x = block_xy[0] - span / 2 - scene.camera_x
     mid = T_IMAGE + SURVEY_PERIOD * (SURVEY_IMAGES - 1) / 2
-    ep = Episode(scene, block_xy, rng.uniform(-np.pi, np.pi), base_x - SPEED * T_IMAGE,
-                 roll=(SURVEY_ROLL_RATE, mid))  # fmt: skip
+    ep = Episode(scene, block_xy, rng.uniform(-np.pi, np.pi), base_x - speed * T_IMAGE,
+                 roll=(SURVEY_ROLL_RATE, mid), speed=speed)  # fmt: skip
     stamps, points = [], []
     sensor = scene.robot.sensors[CAMERA].intrinsics
     for k in range(SURVEY_IMAGES):
@@ -361,16 +364,20 @@ def survey(scene: PickScene, mode: str, rng: np.random.Generator):
     )  # fmt: skip
 
 
-def run(grasps: int = 20, seed: int = 0, modes=MODES, diagnose: bool = True, scene=None):
-    """``grasps`` grasps of each mode (the same seeded spots in every mode), and each
-    mode's diagnosis: ``(scene, {mode: [Grasp]}, {mode: DetectionDiagnosis})``."""
+def run(
+    grasps: int = 20, seed: int = 0, modes=MODES, diagnose: bool = True, scene=None,
+    speed: float = SPEED,
+):  # fmt: skip
+    """``grasps`` grasps of each mode (the same seeded spots in every mode), the base at
+    ``speed`` [m/s], and each mode's diagnosis: ``(scene, {mode: [Grasp]}, {mode:
+    DetectionDiagnosis})``."""
     scene = PickScene() if scene is None else scene
     results, diagnoses = {}, {}
     for mode in modes:
         rng = np.random.default_rng(seed)
-        results[mode] = [grasp(scene, mode, rng) for _ in range(grasps)]
+        results[mode] = [grasp(scene, mode, rng, speed) for _ in range(grasps)]
         if diagnose:
-            diagnoses[mode] = survey(scene, mode, rng)
+            diagnoses[mode] = survey(scene, mode, rng, speed)
     return scene, results, diagnoses
 
 
@@ -404,7 +411,8 @@ def table(results, diagnoses, seconds: float, size: tuple[int, int], renderer: s
         f"top-face centre (kinechain's projection) from the detected centroid {px:.2f} px, "
         f"worst depth error {1e3 * dz:.2f} mm (MuJoCo's camera pose).",
         f"Per grasp (median): render {1e3 * np.median([g.render_s for g in every]):.1f} ms, "
-        f"IK {1e3 * np.median([g.ik_s for g in every]):.1f} ms; whole run {seconds:.1f} s.",
+        f"IK {1e3 * np.median([g.ik_s for g in every]):.1f} ms; whole run {seconds:.1f} s "
+        f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores).",
     ]
     for mode, d in diagnoses.items():
         lines.append(f"- `{mode}` diagnosis: {d.explanation}")

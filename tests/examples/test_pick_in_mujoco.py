@@ -107,6 +107,19 @@ def test_a_shifted_mount_misses_by_the_shift_turned_into_the_world(ran):
         np.testing.assert_allclose(o, expected, atol=OFFSET_TOLERANCE)
 
 
+def test_at_half_the_speed_now_misses_half_as_far_and_the_mount_as_far(ran):
+    """The seed's dilemma: a stale lookup's miss scales with the speed, a mount error does
+    not (the same spots, the base at 0.15 m/s)."""
+    pick = sys.modules["pick_in_mujoco"]
+    scene = ran[0]
+    _, slow, _ = pick.run(3, SEED, ("now", "shifted_mount"), diagnose=False, scene=scene,
+                          speed=pick.SPEED / 2)  # fmt: skip
+    miss = np.median([g.reached - g.block for g in slow["now"]], axis=0)
+    np.testing.assert_allclose(miss, [pick.SPEED / 2 * pick.LATENCY, 0, 0], atol=OFFSET_TOLERANCE)
+    for g in slow["shifted_mount"]:
+        np.testing.assert_allclose(g.reached - g.block, [0, -0.008, 0], atol=OFFSET_TOLERANCE)
+
+
 def test_the_diagnosis_names_the_stale_lookup_and_the_drifted_mount(ran):
     pick = sys.modules["pick_in_mujoco"]
     d = ran[2]
