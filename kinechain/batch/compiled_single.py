@@ -228,6 +228,10 @@ class CompiledSingle(SingleKernels):
             p = self._program(layout)
         if p is None:
             return None
+        try:  # before any kernel is touched: a bad name starts no compile
+            ft, fs = p.index[target], p.index[source]
+        except (KeyError, TypeError):
+            return None  # Pinocchio's path names the frame
         if type(joints) is np.ndarray and joints.dtype is _F64 and joints.shape == p.shape:
             v = joints
         else:
@@ -236,10 +240,6 @@ class CompiledSingle(SingleKernels):
             v = joint_vector(p, joints, True)
         if v is None:
             return None
-        try:
-            ft, fs = p.index[target], p.index[source]
-        except (KeyError, TypeError):
-            return None  # Pinocchio's path names the frame
         prog = p.program
         out = np.empty((4, 4))
         bounds_ = prog.limited if check_limits else prog.finite

@@ -503,3 +503,23 @@ def test_data_commands_are_wired_with_the_same_promise(capsys, tmp_path):
     log = ["log", "resolve", str(tmp_path / "no.mcap"), "--robot", "ur5_camera"]
     log += ["--sensor", "wrist_camera", "--detections", "/d", "-o", str(tmp_path / "x.parquet")]
     one_error_line(capsys, log, "does not exist")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["lookup", "panda", "panda_link0", "panda_hnd"],
+        ["fk", "panda", "--joint", "panda_finger_joint2=0.01"],
+    ],
+)
+def test_a_user_error_on_an_empty_cache_is_one_line_and_starts_no_build(tmp_path, argv):
+    """A typo on a machine whose numba cache is empty: the error alone on stderr, and no
+    background compile started for a query that never ran (no lock, no build log)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), KINECHAIN_COMPILE="background")
+    done = subprocess.run(
+        [sys.executable, "-m", "kinechain", *argv], capture_output=True, text=True, env=env,
+        timeout=120, check=False,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert done.stdout == "" and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert not list(tmp_path.glob("kinechain-prebuild*"))
