@@ -459,8 +459,8 @@ MUTANTS: tuple[Mutant, ...] = (
            "hand-eye calibration flags no outlier"),
     # ----------------------------------------------------- loading and camera models
     Mutant("LD1", "loading/formats", "kinechain/loading.py",
-           "    return fmt.name.lower(), fmt.read(source, xacro_args, package_dirs)",
-           '    return "urdf", fmt.read(source, xacro_args, package_dirs)',
+           "    return fmt.name.lower(), Reading(*fmt.read(source, xacro_args, package_dirs))",
+           '    return "urdf", Reading(*fmt.read(source, xacro_args, package_dirs))',
            ("tests/robot/test_source.py",),
            "robot.source.format says urdf for a xacro file"),
     Mutant("S9", "camera/lens", "kinechain/camera/lens.py",
