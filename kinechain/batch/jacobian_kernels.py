@@ -15,19 +15,21 @@ of its (ultimate) leader, in a struct-of-arrays Jacobian scratch ``JS`` (entry e
 Rows are ``(vx, vy, vz, wx, wy, wz)``: the velocity of the frame's origin and the angular
 velocity, in the base frame (Pinocchio's ``LOCAL_WORLD_ALIGNED``); with an expression frame
 E both halves are rotated by ``R_E^T`` (E = the frame itself: ``LOCAL``). Finally each
-configuration's 6 x dof block is copied, contiguous, into ``out``.
+configuration's 6 x dof block is copied, contiguous, into ``out`` (without a rotation, in
+4x4 blocks transposed in vector registers: :func:`~kinechain.batch.kernel_math.store4x4`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
+import numba
 import numpy as np
 from numba import njit, prange
 
 import kinechain.batch.notice as notice
 import kinechain.compiling as compiling
-from kinechain.batch.kernel_math import CHUNK, FLAGS
+from kinechain.batch.kernel_math import CHUNK, CS_LEN, FLAGS, store4x4
 from kinechain.batch.kernels import PARALLEL_MIN, chunk_poses, first_bad_value, scratch
 from kinechain.batch.threads import parallel_region
 
@@ -110,8 +112,17 @@ def _rotate_and_store(i0, n, S, nj, dof, eslot, eM, JS, out):  # fmt: skip
     """out[i0 + i] = blockdiag(R_E^T, R_E^T) @ J_i (R_E = I when eslot < -1)."""
     B = 12 * CHUNK
     w = 6 * dof
-    if eslot < -1:
-        for i in range(n):
+    if eslot < -1:  # four configurations by four entries, transposed in vector registers
+        n4 = n - n % 4
+        w4 = w - w % 4
+        for i in range(0, n4, 4):
+            o = (i0 + i) * w
+            for e in range(0, w4, 4):
+                store4x4(JS, e * CHUNK + i, CHUNK, out, o + e, w)
+            for k in range(4):
+                for e in range(w4, w):
+                    out[o + k * w + e] = JS[e * CHUNK + i + k]
+        for i in range(n4, n):
             for e in range(w):
                 out[(i0 + i) * w + e] = JS[e * CHUNK + i]
         return
@@ -150,7 +161,7 @@ def _jac_chunk(i0, n, Q, dof, base, has_base, kind, parent, M, axis, col, mul, o
 def _jac_serial(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
                 thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM, eslot, eM, out):  # fmt: skip
     S = scratch(kind.shape[0])
-    CS = np.empty(2 * CHUNK)
+    CS = np.empty(CS_LEN)
     X = np.empty(12)
     JS = np.empty(6 * dof * CHUNK)
     PF = np.empty(3 * CHUNK)
@@ -163,19 +174,24 @@ def _jac_serial(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off,
 
 @njit(parallel=True, **FLAGS)
 def _jac_parallel(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
-                  thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM, eslot, eM, out):  # fmt: skip
+                  thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM, eslot, eM, out,
+                  threads):  # fmt: skip
+    """:func:`_jac_serial`'s work on ``threads`` threads (read by the caller, as in
+    :func:`kinechain.batch.kernels.fk_numba`)."""
     nchunks = (N + CHUNK - 1) // CHUNK
-    for b in prange(nchunks):
+    parts = max(1, min(threads, nchunks))
+    for p in prange(parts):  # one scratch per thread, reused over its run of chunks
         S = scratch(kind.shape[0])
-        CS = np.empty(2 * CHUNK)
+        CS = np.empty(CS_LEN)
         X = np.empty(12)
         JS = np.empty(6 * dof * CHUNK)
         PF = np.empty(3 * CHUNK)
         AX = np.empty(3 * CHUNK)
-        i0 = b * CHUNK
-        _jac_chunk(i0, min(CHUNK, N - i0), Q, dof, base, has_base, kind, parent, M, axis, col,
-                   mul, off, check, thr, slow_trig, jslot, jrev, jcol, jmul, jaxis, fslot, fM,
-                   eslot, eM, out, S, CS, X, JS, PF, AX)  # fmt: skip
+        for b in range(p * nchunks // parts, (p + 1) * nchunks // parts):
+            i0 = b * CHUNK
+            _jac_chunk(i0, min(CHUNK, N - i0), Q, dof, base, has_base, kind, parent, M, axis,
+                       col, mul, off, check, thr, slow_trig, jslot, jrev, jcol, jmul, jaxis,
+                       fslot, fM, eslot, eM, out, S, CS, X, JS, PF, AX)  # fmt: skip
 
 
 def jacobian_numba(args: tuple, N: int, parallel_min: int) -> None:
@@ -184,7 +200,7 @@ def jacobian_numba(args: tuple, N: int, parallel_min: int) -> None:
     if N >= parallel_min:
         with parallel_region() as parallel:
             if parallel:
-                _jac_parallel(*args)
+                _jac_parallel(*args, numba.get_num_threads())
                 return
     _jac_serial(*args)
 
@@ -202,7 +218,8 @@ def ready(n: int, args: Callable[[], tuple[tuple, tuple]]) -> bool:
     def types() -> list[tuple]:
         scan_args, kernel_args = args()
         chunked = tuple(_jac_serial.typeof_pyval(a) for a in kernel_args)
-        return [tuple(first_bad_value.typeof_pyval(a) for a in scan_args), chunked, chunked]
+        scan = tuple(first_bad_value.typeof_pyval(a) for a in scan_args)
+        return [scan, chunked, (*chunked, _jac_serial.typeof_pyval(1))]
 
     if not compiling.ready(__name__, kernels, types):
         return False

@@ -17,25 +17,33 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 __all__ = [
     "CHUNK",
+    "CS_LEN",
     "FLAGS",
     "SINCOS_FAST_LIMIT",
     "guard",
     "guarded",
     "load12",
     "mul34",
+    "put4",
     "put44",
     "row12",
     "sincos",
     "sincos1",
     "store12",
+    "store4x4",
 ]
 
 #: Configurations per parallel chunk.
 CHUNK = 128
+#: Length of a chunk's per-joint scratch ``CS``: (cos, sin) or the displacement (2 CHUNK),
+#: the joint's angles (CHUNK), and one 4-configuration block of 3x4 poses (48).
+CS_LEN = 3 * CHUNK + 48
 #: |x| below which the fast (cos, sin) is used [rad]; k * PIO2_1 stays exact to 2^20.
 SINCOS_FAST_LIMIT = 1.0e5
 
@@ -63,7 +71,9 @@ FLAGS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 @njit(inline="always", **FLAGS)
 def sincos1(x: float) -> tuple[float, float]:
-    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    # every step in floating point (k, the quadrant, the signs) so the loop that calls it
+    # vectorizes: AVX2 has no vector int64 <-> double conversion
+    k = np.floor(x * _TWO_OVER_PI + 0.5)
     r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
     z = r * r
     s = r + (r * z) * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
@@ -71,13 +81,13 @@ def sincos1(x: float) -> tuple[float, float]:
     w = 1.0 - hz
     cp = z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
     c = w + (((1.0 - w) - hz) + z * cp)
-    # quadrant q = k mod 4: (sin, cos) = (s, c), (c, -s), (-s, -c), (-c, s); branch-free
-    q = int(k) & 3
-    swap = q & 1
-    ss = c if swap else s
-    cc = s if swap else c
-    sign_s = 1.0 - (q & 2)
-    sign_c = 1.0 - ((q + 1) & 2)
+    # quadrant q = k mod 4 (exact): (sin, cos) = (s, c), (c, -s), (-s, -c), (-c, s)
+    q = k - 4.0 * np.floor(0.25 * k)
+    odd = q == 1.0 or q == 3.0
+    ss = c if odd else s
+    cc = s if odd else c
+    sign_s = -1.0 if q >= 2.0 else 1.0
+    sign_c = -1.0 if q == 1.0 or q == 2.0 else 1.0
     return sign_s * ss, sign_c * cc
 
 
@@ -195,3 +205,76 @@ def guarded(a, X, thr):  # fmt: skip
         X[e] = a[e]
     guard(X, thr)
     return row12(X, 0)
+
+
+def _index(context, builder, value, ty):  # fmt: skip
+    return context.cast(builder, value, ty, types.intp)
+
+
+def _vector_pointer(context, builder, arr_ty, arr, index):  # fmt: skip
+    """A pointer to 4 consecutive elements of a contiguous 1-D array from ``index``."""
+    data = context.make_array(arr_ty)(context, builder, arr).data
+    elem = context.get_value_type(arr_ty.dtype)
+    return builder.bitcast(builder.gep(data, [index]), ir.VectorType(elem, 4).as_pointer()), elem
+
+
+def _store4(builder, vec, ptr, elem):  # fmt: skip
+    """Store a <4 x double> at ``ptr``, rounded once when the output is float32."""
+    if elem != ir.DoubleType():
+        vec = builder.fptrunc(vec, ir.VectorType(elem, 4))
+    builder.store(vec, ptr, align=4 if elem == ir.FloatType() else 8)
+
+
+@intrinsic
+def store4x4(typingctx, src, s_off, s_stride, out, o_off, o_stride):  # fmt: skip
+    """A 4x4 transpose from struct-of-arrays to rows: for k, m in 0..3,
+    ``out[o_off + m * o_stride + k] = src[s_off + k * s_stride + m]`` (``src`` float64,
+    ``out`` float64 or float32, both contiguous 1-D; the caller keeps every index in
+    bounds). Four vector loads, eight shuffles, four vector stores: LLVM does not find
+    this itself in the scalar loop (the arrays may alias)."""
+    sig = types.void(src, s_off, s_stride, out, o_off, o_stride)
+
+    def codegen(context, builder, signature, args):  # fmt: skip
+        st, _, _, ot, _, _ = signature.args
+        so, ss, oo, os_ = (_index(context, builder, args[k], signature.args[k])
+                           for k in (1, 2, 4, 5))  # fmt: skip
+        rows = []
+        for k in range(4):
+            at = builder.add(so, builder.mul(ss, ir.Constant(ss.type, k)))
+            ptr, _ = _vector_pointer(context, builder, st, args[0], at)
+            rows.append(builder.load(ptr, align=8))
+        mask = ir.VectorType(ir.IntType(32), 4)
+
+        def shuffle(a, b, m):  # fmt: skip
+            return builder.shuffle_vector(a, b, ir.Constant(mask, m))
+
+        t0, t1 = shuffle(rows[0], rows[1], [0, 4, 1, 5]), shuffle(rows[0], rows[1], [2, 6, 3, 7])
+        t2, t3 = shuffle(rows[2], rows[3], [0, 4, 1, 5]), shuffle(rows[2], rows[3], [2, 6, 3, 7])
+        cols = (shuffle(t0, t2, [0, 1, 4, 5]), shuffle(t0, t2, [2, 3, 6, 7]),
+                shuffle(t1, t3, [0, 1, 4, 5]), shuffle(t1, t3, [2, 3, 6, 7]))  # fmt: skip
+        for m, col in enumerate(cols):
+            at = builder.add(oo, builder.mul(os_, ir.Constant(os_.type, m)))
+            ptr, elem = _vector_pointer(context, builder, ot, args[3], at)
+            _store4(builder, col, ptr, elem)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def put4(typingctx, out, o, a, b, c, d):  # fmt: skip
+    """``out[o : o + 4] = (a, b, c, d)`` (float64 values; ``out`` float64 or float32,
+    contiguous 1-D) in one vector store."""
+    sig = types.void(out, o, a, b, c, d)
+
+    def codegen(context, builder, signature, args):  # fmt: skip
+        at = _index(context, builder, args[1], signature.args[1])
+        vec = ir.Constant(ir.VectorType(ir.DoubleType(), 4), ir.Undefined)
+        for k in range(4):
+            x = context.cast(builder, args[2 + k], signature.args[2 + k], types.float64)
+            vec = builder.insert_element(vec, x, ir.Constant(ir.IntType(32), k))
+        ptr, elem = _vector_pointer(context, builder, signature.args[0], args[0], at)
+        _store4(builder, vec, ptr, elem)
+        return context.get_dummy_value()
+
+    return sig, codegen

@@ -1,12 +1,13 @@
 """The compiled backend of :func:`kinechain.batch.fk.fk_batch` (numba).
 
 A batch runs in chunks of :data:`~kinechain.batch.kernel_math.CHUNK` configurations (in
-parallel over chunks, ``numba.prange``, once the batch is large enough to pay for the
-threads). Within a chunk the poses are struct-of-arrays: slot j's entry e (of its 3x4
+parallel, ``numba.prange`` over one run of consecutive chunks per thread, each thread with
+one scratch, once the batch is large enough to pay for the threads). Within a chunk the poses are struct-of-arrays: slot j's entry e (of its 3x4
 ``[R | t]``, row major) for configuration i lives at ``S[(12 j + e) * CHUNK + i]``. For each
 joint of the :class:`~kinechain.batch.plan.BatchPlan`, parents first:
 
-1. one loop computes the joint's (cos, sin) (or its displacement) for the chunk;
+1. one loop gathers the joint's angles (or its displacement) for the chunk, the next
+   computes their (cos, sin), vectorized;
 2. three loops, one per row r, compute ``row_r(child) = row_r(parent) @ placement @
    motion`` expanded into scalar arithmetic: axis-aligned joints mix two columns with
    (cos, sin) (no Rodrigues), unaligned revolute joints use Rodrigues, prismatic
@@ -14,7 +15,10 @@ joint of the :class:`~kinechain.batch.plan.BatchPlan`, parents first:
    the loop within LLVM's runtime alias-check budget, so it is vectorized (AVX).
 
 Then each requested frame's 4x4 (the slot pose, times the frame's placement unless
-that is the identity) is written straight into ``out`` (float64 or float32).
+that is the identity) is written straight into ``out`` (float64 or float32),
+configuration after configuration (:func:`_frames_out`): the 3x4 rows of four
+configurations are transposed in vector registers and stored four values at a time
+(:func:`~kinechain.batch.kernel_math.store4x4`), the bottom rows as one vector each.
 
 The motion kinds are those of the one joint-type table
 (:mod:`kinechain.layout.joint_types`: ``RX, RY, RZ, RU, PX, PY, PZ, PU, FREE`` = 0..8);
@@ -34,6 +38,7 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -41,14 +46,17 @@ import kinechain.batch.notice as notice
 import kinechain.compiling as compiling
 from kinechain.batch.kernel_math import (
     CHUNK,
+    CS_LEN,
     FLAGS,
     SINCOS_FAST_LIMIT,
     guarded,
     load12,
     mul34,
+    put4,
     put44,
     row12,
     sincos1,
+    store4x4,
     store12,
 )
 from kinechain.batch.threads import parallel_region
@@ -81,8 +89,8 @@ def _chunk(
 ):  # fmt: skip
     """Configurations i0 .. i0+n-1 (n <= CHUNK). Flat arrays: Q (N dof), M (nj 12),
     base (N 12), fM (F 12), out (N F 16). S ((nj + 1) 12 CHUNK): slot poses over the
-    chunk; slot nj holds the identity (the universe). CS (2 CHUNK): the joint's
-    (cos, sin), or its displacement. X (12,) scratch.
+    chunk; slot nj holds the identity (the universe). CS (CS_LEN): the joint's
+    (cos, sin), or its displacement, its angles, and the frames' block. X (12,) scratch.
 
     A child's row r is the parent's row r times ``placement @ motion``, so each joint
     runs one loop per row over the chunk: four loads and four stores per
@@ -95,10 +103,10 @@ def _chunk(
     motion kinds: a new kind is a new branch here.
     """
     nj = kind.shape[0]
-    nf = fslot.shape[0]
     B = 12 * CHUNK
     cos = CS[:CHUNK]
-    sin = CS[CHUNK:]
+    sin = CS[CHUNK : 2 * CHUNK]
+    angle = CS[2 * CHUNK : 3 * CHUNK]
     for j in range(nj):
         p = parent[j]
         Pj = S[B * (nj if p < 0 else p) : B * (nj if p < 0 else p) + B]
@@ -107,16 +115,18 @@ def _chunk(
         Qj = Q[i0 * dof + col[j] :] if col[j] >= 0 else Q
         mj = mul[j]
         oj = off[j]
-        if k <= 3 and slow_trig:
-            for i in range(n):
-                v = Qj[i * dof] * mj + oj
-                cos[i] = math.cos(v)
-                sin[i] = math.sin(v)
-        elif k <= 3:
-            for i in range(n):
-                s, c = sincos1(Qj[i * dof] * mj + oj)
-                cos[i] = c
-                sin[i] = s
+        if k <= 3:
+            for i in range(n):  # strided loads: one loop apart, so the next vectorizes
+                angle[i] = Qj[i * dof] * mj + oj
+            if slow_trig:
+                for i in range(n):
+                    cos[i] = math.cos(angle[i])
+                    sin[i] = math.sin(angle[i])
+            else:
+                for i in range(n):
+                    s, c = sincos1(angle[i])
+                    cos[i] = c
+                    sin[i] = s
         elif k <= 7:
             for i in range(n):
                 cos[i] = Qj[i * dof] * mj + oj
@@ -245,22 +255,56 @@ def _chunk(
         if check[j]:
             for i in range(n):
                 store12(S, B * j, i, guarded(load12(S, B * j, i), X, thr))
+    _frames_out(i0, n, S, nj, fslot, fM, fident, fcheck, thr, out, CS[3 * CHUNK :], X)
+
+
+@njit(**FLAGS)
+def _frames_out(i0, n, S, nj, fslot, fM, fident, fcheck, thr, out, W, X):  # fmt: skip
+    """Each requested frame's 4x4 for configurations i0 .. i0+n-1 into ``out`` (N F 16),
+    configuration by configuration (one sequential stream of stores). Four configurations
+    at a time: their 3x4 rows are transposed from the struct-of-arrays scratch (the slot's,
+    or W (48,) holding the four ``slot @ placement`` products) in vector registers and
+    stored four values at once; the bottom rows are one vector store each. The last
+    ``n % 4``, and frames with a drift check, are written value by value."""
+    nf = fslot.shape[0]
+    B = 12 * CHUNK
     step = nf * 16
-    for f in range(nf):
-        j = fslot[f]
-        b = B * (nj if j < 0 else j)
-        o = (i0 * nf + f) * 16
-        if fcheck[f]:
-            m = row12(fM, 12 * f)
-            for i in range(n):
-                put44(out, o + i * step, guarded(mul34(load12(S, b, i), m), X, thr))
-        elif fident[f]:
-            for i in range(n):
-                put44(out, o + i * step, load12(S, b, i))
-        else:
-            m = row12(fM, 12 * f)
-            for i in range(n):
-                put44(out, o + i * step, mul34(load12(S, b, i), m))
+    n4 = n - n % 4
+    for i in range(0, n4, 4):
+        ob = (i0 + i) * step
+        for f in range(nf):
+            j = fslot[f]
+            b = B * (nj if j < 0 else j)
+            o = ob + 16 * f
+            if fcheck[f]:
+                m = row12(fM, 12 * f)
+                for k in range(4):
+                    put44(out, o + k * step, guarded(mul34(load12(S, b, i + k), m), X, thr))
+                continue
+            if fident[f]:
+                for r in range(3):
+                    store4x4(S, b + 4 * r * CHUNK + i, CHUNK, out, o + 4 * r, step)
+            else:
+                m = row12(fM, 12 * f)
+                for k in range(4):
+                    t = mul34(load12(S, b, i + k), m)
+                    for e in range(12):
+                        W[4 * e + k] = t[e]
+                for r in range(3):
+                    store4x4(W, 16 * r, 4, out, o + 4 * r, step)
+            for k in range(4):
+                put4(out, o + k * step + 12, 0.0, 0.0, 0.0, 1.0)
+    for i in range(n4, n):
+        o = (i0 + i) * step
+        for f in range(nf):
+            j = fslot[f]
+            b = B * (nj if j < 0 else j)
+            if fcheck[f]:
+                put44(out, o + 16 * f, guarded(mul34(load12(S, b, i), row12(fM, 12 * f)), X, thr))
+            elif fident[f]:
+                put44(out, o + 16 * f, load12(S, b, i))
+            else:
+                put44(out, o + 16 * f, mul34(load12(S, b, i), row12(fM, 12 * f)))
 
 
 @njit(**FLAGS)
@@ -277,7 +321,7 @@ def scratch(nj):  # fmt: skip
 def _serial(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
             fslot, fM, fident, fcheck, thr, slow_trig, out):  # fmt: skip
     S = scratch(kind.shape[0])
-    CS = np.empty(2 * CHUNK)
+    CS = np.empty(CS_LEN)
     X = np.empty(12)
     for i0 in range(0, N, CHUNK):
         _chunk(i0, min(CHUNK, N - i0), Q, dof, base, has_base, kind, parent, M, axis, col,
@@ -286,15 +330,20 @@ def _serial(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, che
 
 @njit(parallel=True, **FLAGS)
 def _parallel(N, Q, dof, base, has_base, kind, parent, M, axis, col, mul, off, check,
-              fslot, fM, fident, fcheck, thr, slow_trig, out):  # fmt: skip
+              fslot, fM, fident, fcheck, thr, slow_trig, out, threads):  # fmt: skip
+    """:func:`_serial`'s work on ``threads`` threads (numba's thread count, read by the
+    caller: reading it in here would keep the kernel out of numba's cache)."""
     nchunks = (N + CHUNK - 1) // CHUNK
-    for b in prange(nchunks):
+    parts = max(1, min(threads, nchunks))
+    for p in prange(parts):  # one scratch per thread, reused over its run of chunks
         S = scratch(kind.shape[0])
-        CS = np.empty(2 * CHUNK)
+        CS = np.empty(CS_LEN)
         X = np.empty(12)
-        i0 = b * CHUNK
-        _chunk(i0, min(CHUNK, N - i0), Q, dof, base, has_base, kind, parent, M, axis, col,
-               mul, off, check, fslot, fM, fident, fcheck, thr, slow_trig, out, S, CS, X)  # fmt: skip
+        for b in range(p * nchunks // parts, (p + 1) * nchunks // parts):
+            i0 = b * CHUNK
+            _chunk(i0, min(CHUNK, N - i0), Q, dof, base, has_base, kind, parent, M, axis,
+                   col, mul, off, check, fslot, fM, fident, fcheck, thr, slow_trig, out, S,
+                   CS, X)  # fmt: skip
 
 
 @njit(**FLAGS)
@@ -345,7 +394,7 @@ def fk_numba(
     if N >= PARALLEL_MIN:
         with parallel_region() as parallel:
             if parallel:
-                _parallel(*args)
+                _parallel(*args, numba.get_num_threads())
                 return
     _serial(*args)
 
@@ -384,7 +433,7 @@ def _types(plan: BatchPlan, dtype: np.dtype, bounds: Callable, small: bool) -> l
         return [scan, tuple(_serial.typeof_pyval(a) for a in (A, prog, out))]
     args = (1, A.reshape(-1), *plan_args(plan, A, None, 0.0), np.empty(1, dtype))
     chunked = tuple(_serial.typeof_pyval(a) for a in args)
-    return [scan, chunked, chunked]
+    return [scan, chunked, (*chunked, _serial.typeof_pyval(1))]
 
 
 #: The chunk kernel, for other kernels that need every slot's pose over a chunk (pass no
