@@ -98,16 +98,16 @@ def io_only(files: list[Path], out: Path, frames: tuple[str, ...]) -> None:
 
 
 def run_cluster(n: int, robot, files, out: Path, spec) -> tuple[float, dict[str, float], float]:
-    from distributed import Client, LocalCluster, wait
+    from distributed import Client, wait
+
+    from kinechain.dataset.deps import local_cluster
 
     t0 = time.perf_counter()
-    with LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-        silence_logs=logging.ERROR,
-    ) as cluster, Client(cluster) as client:  # fmt: skip
+    # the cluster `kinechain dataset poses --workers n` starts, warmed as it warms it
+    with local_cluster(n, True, logging.ERROR) as cluster, Client(cluster) as client:
         start = time.perf_counter() - t0
-        warm = warm_workers(client, robot, FRAMES)
         rf = client.scatter(robot, broadcast=True, hash=False)
+        warm = warm_workers(client, robot, FRAMES, scattered=rf)
 
         def once() -> None:
             shutil.rmtree(out, ignore_errors=True)

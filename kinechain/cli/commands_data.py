@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
-import os
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -114,7 +113,7 @@ def _connect(distributed: Any, address: str) -> Any:
 
 
 def _client(args: argparse.Namespace) -> Any:
-    from kinechain.dataset.deps import need
+    from kinechain.dataset.deps import local_cluster, need
 
     distributed = need("distributed")
     if args.scheduler:
@@ -122,14 +121,8 @@ def _client(args: argparse.Namespace) -> Any:
             raise ConfigurationError("give --workers (a local cluster) or --scheduler, not both")
         return _connect(distributed, args.scheduler)
     n, processes = (args.workers, True) if args.workers else (1, False)
-    cluster = distributed.LocalCluster(
-        n_workers=n,
-        threads_per_worker=1 if processes else os.cpu_count() or 1,
-        processes=processes,
-        dashboard_address=":0",
-        silence_logs=logging.CRITICAL,  # worker processes: the client reports their errors
-    )
-    return distributed.Client(cluster)
+    # worker processes log nothing: the client reports their errors
+    return distributed.Client(local_cluster(n, processes, logging.CRITICAL))
 
 
 def _spec(robot: Any, args: argparse.Namespace) -> Any:
@@ -147,19 +140,19 @@ def _run_files(client: Any, robot: Any, plan: Any, frames: tuple, args: Any) -> 
     from kinechain.dataset.files import poses_file
     from kinechain.dataset.poses import warm_workers
 
-    warm = warm_workers(client, robot, frames)
-    if not warm:
+    if not client.scheduler_info()["workers"]:
         raise ConfigurationError(
             "the Dask scheduler has no workers; start some (dask worker ADDRESS) or drop "
             "--scheduler to run on a local cluster"
         )
+    robot_f = client.scatter(robot, broadcast=True, hash=False)
+    warm = warm_workers(client, robot, frames, scattered=robot_f)
     print(
         f"FK kernels ready on {len(warm)} worker(s): first call "
         + ", ".join(f"{s:.2f} s" for s in warm.values())
         + " (numba compiles once per worker process, or loads its on-disk cache)",
         file=sys.stderr,
     )
-    robot_f = client.scatter(robot, broadcast=True, hash=False)
     t0 = time.perf_counter()
     futures = client.map(
         poses_file, [str(f) for f in plan.files], [str(d) for d in plan.outputs],

@@ -10,10 +10,41 @@ import numpy as np
 
 from kinechain.errors import ConfigurationError, optional_import
 
-__all__ = ["INSTALL", "check_threads", "kernel_threads", "need"]
+__all__ = [
+    "INSTALL",
+    "LOCAL_CLUSTER_CONFIG",
+    "check_threads",
+    "kernel_threads",
+    "local_cluster",
+    "need",
+]
 
 #: The pip command of each optional extra.
 INSTALL = {"dataset": 'pip install "kinechain[dataset]"', "logs": 'pip install "kinechain[logs]"'}
+
+
+#: Dask settings of the local clusters kinechain starts (``kinechain dataset poses
+#: --workers``): no statistical profiler in the workers (a thread that samples every
+#: thread's stack, holding the GIL, for the dashboard's profile page, which nobody reads
+#: on a cluster started for one command).
+LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
+def local_cluster(n_workers: int, processes: bool, silence_logs: int) -> Any:
+    """A ``distributed.LocalCluster`` of ``n_workers`` worker processes of one thread each
+    (``processes``), or one in-process worker with a thread per core, started under
+    :data:`LOCAL_CLUSTER_CONFIG` (the workers take the settings when they start)."""
+    import os
+
+    distributed = need("distributed")
+    with need("dask").config.set(LOCAL_CLUSTER_CONFIG):
+        return distributed.LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1 if processes else os.cpu_count() or 1,
+            processes=processes,
+            dashboard_address=":0",
+            silence_logs=silence_logs,
+        )
 
 
 def need(module: str, extra: str = "dataset") -> Any:

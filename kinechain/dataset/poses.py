@@ -239,22 +239,43 @@ def add_poses(
     return df.map_partitions(_poses_partition, *args, meta=meta)
 
 
+#: Rows of the warm-up call: enough for the chunked kernels a file's call runs (their
+#: parallel variant is loaded from ``PARALLEL_MIN`` = 2048 rows on), not only the
+#: few-row kernel.
+WARM_ROWS = 4096
+
+
 def _first_call(robot: Any, frames: tuple[str, ...], threads: int | None) -> float:
-    """Seconds of this process's first FK call (kernel compile or cache load) [s]."""
+    """Seconds of this process's first FK call (kernel compile or cache load) [s]: the
+    kernels a task's call of many rows runs, and the pose-columns kernel."""
     t0 = time.perf_counter()
+    Q = np.repeat(np.asarray(robot.values())[None, :], WARM_ROWS, axis=0)
     with kernel_threads(threads):
-        robot.fk_batch(np.asarray(robot.values())[None, :], frames=frames)
+        robot.fk_batch(Q[:1], frames=frames)
+        pose_columns(robot.fk_batch(Q, frames=frames), frames)
     return time.perf_counter() - t0
 
 
 def warm_workers(
-    client: Any, robot: Any, frames: Sequence[str] | None = None, kernel_threads: int | None = 1
+    client: Any,
+    robot: Any,
+    frames: Sequence[str] | None = None,
+    kernel_threads: int | None = 1,
+    *,
+    scattered: Any = None,
 ) -> dict[str, float]:
     """Run one FK call on every worker of a ``distributed.Client``; seconds per worker.
 
     The first call in a process compiles numba's kernels or loads them from numba's
-    on-disk cache (``cache=True``); later calls in that process pay nothing. This is the
-    first-compile cost a caller should report.
+    on-disk cache (``cache=True``); later calls in that process pay nothing. The call is
+    one of :data:`WARM_ROWS` rows with its pose columns, so every kernel a file's task
+    runs is loaded here, none in the first task. This is the first-compile cost a caller
+    should report.
+
+    ``scattered``: the robot already on every worker (``client.scatter(robot,
+    broadcast=True)``), which the tasks will use: the call runs on that object on each
+    worker (its plans are built here too, not in the first task); ``robot`` still names
+    the frames. Without it ``robot`` is sent to each worker for the call.
     """
     if not callable(getattr(client, "run", None)):
         raise ConfigurationError(
@@ -262,4 +283,12 @@ def warm_workers(
         )
     fr = check_frames(robot, frames)
     check_threads(kernel_threads)
-    return {str(k): float(v) for k, v in client.run(_first_call, robot, fr, kernel_threads).items()}
+    if scattered is None:
+        ran = client.run(_first_call, robot, fr, kernel_threads)
+        return {str(k): float(v) for k, v in ran.items()}
+    futures = {
+        str(w): client.submit(_first_call, scattered, fr, kernel_threads, workers=[w],
+                              allow_other_workers=False, pure=False)
+        for w in client.scheduler_info()["workers"]
+    }  # fmt: skip
+    return {w: float(f.result()) for w, f in futures.items()}
