@@ -100,14 +100,24 @@ def io_only(files: list[Path], out: Path, frames: tuple[str, ...]) -> None:
 def run_cluster(n: int, robot, files, out: Path, spec) -> tuple[float, dict[str, float], float]:
     from distributed import Client, wait
 
-    from kinechain.dataset.deps import local_cluster
+    try:
+        from kinechain.dataset.deps import local_cluster
+    except ImportError:  # an older checkout timed against this one: its plain cluster
+        from distributed import LocalCluster
+
+        def local_cluster(n, processes, silence_logs):  # noqa: ANN001, ANN202
+            return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                                dashboard_address=":0", silence_logs=silence_logs)  # fmt: skip
 
     t0 = time.perf_counter()
     # the cluster `kinechain dataset poses --workers n` starts, warmed as it warms it
     with local_cluster(n, True, logging.ERROR) as cluster, Client(cluster) as client:
         start = time.perf_counter() - t0
         rf = client.scatter(robot, broadcast=True, hash=False)
-        warm = warm_workers(client, robot, FRAMES, scattered=rf)
+        try:
+            warm = warm_workers(client, robot, FRAMES, scattered=rf)
+        except TypeError:  # an older checkout: the robot sent to each worker again
+            warm = warm_workers(client, robot, FRAMES)
 
         def once() -> None:
             shutil.rmtree(out, ignore_errors=True)
