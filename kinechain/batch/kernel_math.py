@@ -42,8 +42,8 @@ __all__ = [
 #: Configurations per parallel chunk.
 CHUNK = 128
 #: Length of a chunk's per-joint scratch ``CS``: (cos, sin) or the displacement (2 CHUNK),
-#: the joint's angles (CHUNK), and one 4-configuration block of 3x4 poses (48).
-CS_LEN = 3 * CHUNK + 48
+#: the joint's angles (CHUNK), and one frame's 3x4 poses over the chunk (12 CHUNK).
+CS_LEN = 15 * CHUNK
 #: |x| below which the fast (cos, sin) is used [rad]; k * PIO2_1 stays exact to 2^20.
 SINCOS_FAST_LIMIT = 1.0e5
 

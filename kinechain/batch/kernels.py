@@ -16,9 +16,10 @@ joint of the :class:`~kinechain.batch.plan.BatchPlan`, parents first:
 
 Then each requested frame's 4x4 (the slot pose, times the frame's placement unless
 that is the identity) is written straight into ``out`` (float64 or float32),
-configuration after configuration (:func:`_frames_out`): the 3x4 rows of four
-configurations are transposed in vector registers and stored four values at a time
-(:func:`~kinechain.batch.kernel_math.store4x4`), the bottom rows as one vector each.
+in 4x4 blocks (:func:`_frames_out`): the 3x4 rows of four configurations are transposed
+in vector registers and stored four values at a time
+(:func:`~kinechain.batch.kernel_math.store4x4`), the bottom rows as one vector each; a
+frame with a placement has its products computed over the chunk first, vectorized.
 
 The motion kinds are those of the one joint-type table
 (:mod:`kinechain.layout.joint_types`: ``RX, RY, RZ, RU, PX, PY, PZ, PU, FREE`` = 0..8);
@@ -260,19 +261,52 @@ def _chunk(
 
 @njit(**FLAGS)
 def _frames_out(i0, n, S, nj, fslot, fM, fident, fcheck, thr, out, W, X):  # fmt: skip
-    """Each requested frame's 4x4 for configurations i0 .. i0+n-1 into ``out`` (N F 16),
-    configuration by configuration (one sequential stream of stores). Four configurations
-    at a time: their 3x4 rows are transposed from the struct-of-arrays scratch (the slot's,
-    or W (48,) holding the four ``slot @ placement`` products) in vector registers and
-    stored four values at once; the bottom rows are one vector store each. The last
-    ``n % 4``, and frames with a drift check, are written value by value."""
+    """Each requested frame's 4x4 for configurations i0 .. i0+n-1 into ``out`` (N F 16).
+
+    A frame with a placement first, frame by frame: ``slot @ placement`` over the chunk in
+    one vectorized loop per row into W (12 CHUNK, struct-of-arrays as S). Then, four
+    configurations at a time, every frame's 3x4 rows are transposed from S (or W) in
+    vector registers and stored four values at once, the bottom rows one vector each; the
+    other frames configuration by configuration (one sequential stream of stores). The
+    last ``n % 4`` configurations, and frames with a drift check, are written value by
+    value."""
     nf = fslot.shape[0]
     B = 12 * CHUNK
     step = nf * 16
     n4 = n - n % 4
+    for f in range(nf):
+        if fident[f] or fcheck[f]:
+            continue
+        j = fslot[f]
+        b = B * (nj if j < 0 else j)
+        g = 12 * f
+        m0, m1, m2, m3 = fM[g], fM[g + 1], fM[g + 2], fM[g + 3]
+        m4, m5, m6, m7 = fM[g + 4], fM[g + 5], fM[g + 6], fM[g + 7]
+        m8, m9, m10, m11 = fM[g + 8], fM[g + 9], fM[g + 10], fM[g + 11]
+        for r in range(3):  # mul34's sums, in its order
+            P = S[b + 4 * r * CHUNK : b + (4 * r + 4) * CHUNK]
+            C = W[4 * r * CHUNK : (4 * r + 4) * CHUNK]
+            for i in range(n):
+                t0 = P[i]
+                t1 = P[CHUNK + i]
+                t2 = P[2 * CHUNK + i]
+                C[i] = t0 * m0 + t1 * m4 + t2 * m8
+                C[CHUNK + i] = t0 * m1 + t1 * m5 + t2 * m9
+                C[2 * CHUNK + i] = t0 * m2 + t1 * m6 + t2 * m10
+                C[3 * CHUNK + i] = t0 * m3 + t1 * m7 + t2 * m11 + P[3 * CHUNK + i]
+        for i in range(0, n4, 4):
+            o = (i0 + i) * step + 16 * f
+            for r in range(3):
+                store4x4(W, 4 * r * CHUNK + i, CHUNK, out, o + 4 * r, step)
+            for k in range(4):
+                put4(out, o + k * step + 12, 0.0, 0.0, 0.0, 1.0)
+        for i in range(n4, n):
+            put44(out, (i0 + i) * step + 16 * f, load12(W, 0, i))
     for i in range(0, n4, 4):
         ob = (i0 + i) * step
         for f in range(nf):
+            if not (fident[f] or fcheck[f]):
+                continue  # written above
             j = fslot[f]
             b = B * (nj if j < 0 else j)
             o = ob + 16 * f
@@ -281,17 +315,8 @@ def _frames_out(i0, n, S, nj, fslot, fM, fident, fcheck, thr, out, W, X):  # fmt
                 for k in range(4):
                     put44(out, o + k * step, guarded(mul34(load12(S, b, i + k), m), X, thr))
                 continue
-            if fident[f]:
-                for r in range(3):
-                    store4x4(S, b + 4 * r * CHUNK + i, CHUNK, out, o + 4 * r, step)
-            else:
-                m = row12(fM, 12 * f)
-                for k in range(4):
-                    t = mul34(load12(S, b, i + k), m)
-                    for e in range(12):
-                        W[4 * e + k] = t[e]
-                for r in range(3):
-                    store4x4(W, 16 * r, 4, out, o + 4 * r, step)
+            for r in range(3):
+                store4x4(S, b + 4 * r * CHUNK + i, CHUNK, out, o + 4 * r, step)
             for k in range(4):
                 put4(out, o + k * step + 12, 0.0, 0.0, 0.0, 1.0)
     for i in range(n4, n):
@@ -303,8 +328,6 @@ def _frames_out(i0, n, S, nj, fslot, fM, fident, fcheck, thr, out, W, X):  # fmt
                 put44(out, o + 16 * f, guarded(mul34(load12(S, b, i), row12(fM, 12 * f)), X, thr))
             elif fident[f]:
                 put44(out, o + 16 * f, load12(S, b, i))
-            else:
-                put44(out, o + 16 * f, mul34(load12(S, b, i), row12(fM, 12 * f)))
 
 
 @njit(**FLAGS)
