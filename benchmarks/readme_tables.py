@@ -54,7 +54,8 @@ def rows(res: dict) -> list[tuple[str, str, str, str, str]]:
         d = res["dataset"]
         out.append((f"dataset poses, {d['robot']}, {d['rows']:,} rows in {d['files']} Parquet "
                     "files, one Dask worker, per row", _us(d["dask 1 worker us/row"]),
-                    f"floor (Parquet read + write alone {_us(d['parquet read + write alone us/row'])}"
+                    f"floor (Parquet read + write alone, pyarrow on one thread as in a worker, "
+                    f"{_us(d['parquet read + write alone us/row'])}"
                     f" + `fk_batch` on one thread {_us(d['fk_batch 1 thread us/row'])}): "
                     f"{_us(d['floor us/row'])}", f"{d['dask 1 worker / floor']:.2f}x",
                     "<= 1.25x"))  # fmt: skip
