@@ -3,8 +3,9 @@ samples?
 
 The fresh samples' residuals at the stored mount and target pose are compared with what the
 calibration predicts for them: each sample's residual ``r_i`` has the covariance
-``S_i = J_i C J_i^T + diag(sigma^2)`` (``C`` the calibration's 12x12 covariance of the mount
-and the target's pose, ``sigma`` its measurement deviations), and the statistic is
+``S_i = J_i C J_i^T + N_i`` (``C`` the calibration's 12x12 covariance of the mount and the
+target's pose, ``N_i`` the sample's noise covariance with the calibration's measurement
+deviations; for pixels its joint noise through the fresh sample's joint Jacobian), and the statistic is
 ``sum_i r_i^T S_i^-1 r_i``, chi-square with ``sum_i len(r_i)`` degrees of freedom when the
 calibration holds. The offset the samples imply is the mount refitted to them with the
 target held where the calibration put it (one sample suffices).
@@ -20,6 +21,7 @@ from scipy.stats import chi2
 
 import kinechain.calibration.refine as refine
 from kinechain.calibration.hand_eye import measurement_model
+from kinechain.calibration.joints import jitter_basis
 from kinechain.calibration.lie import inverse, pose_difference
 from kinechain.calibration.result import HandEyeCalibration
 from kinechain.calibration.samples import HandEyeSamples, gripper_poses
@@ -93,18 +95,21 @@ def check_calibration(
     eye_in_hand = calibration.setup == "eye_in_hand"
     link = calibration.link if eye_in_hand else calibration.target.to_frame
     G = gripper_poses(robot, samples, link, check_limits)
-    model = measurement_model(samples, inverse(G) if eye_in_hand else G)
+    jitter = None
+    if samples.kind == "pixels" and calibration.joint_sigmas is not None:
+        jitter = jitter_basis(robot, samples, link, calibration.setup, G,
+                              calibration.joint_sigmas, check_limits)  # fmt: skip
+    model = measurement_model(samples, inverse(G) if eye_in_hand else G, jitter)
     X, Z = np.asarray(calibration.transform), np.asarray(calibration.target)
     sig = calibration.noise()
-    res, jac, groups = model.residuals(X, Z, True)
+    fitted = model.residuals(X, Z, True)
     C = np.asarray(calibration.joint_covariance)
-    shares, dof = [], 0
-    for r, J, gr in zip(res, jac, groups):
-        S = J @ C @ J.T + refine.noise_covariance(model, J, gr, sig)
+    shares = []
+    for i, (r, J) in enumerate(zip(fitted[0], fitted[1])):
+        S = J @ C @ J.T + refine.noise_covariance(model, fitted, i, sig)
         shares.append(float(r @ np.linalg.solve(S, r)))
-        dof += len(r)
-    stat = float(sum(shares))
-    fit = refine.fit(model, X, Z, sig, np.ones(len(res)), OFFSET_ITERATIONS, hold_target=True)
+    stat, dof = float(sum(shares)), int(refine.sizes(model, fitted).sum())
+    fit = refine.fit(model, X, Z, sig, np.ones(len(shares)), OFFSET_ITERATIONS, hold_target=True)
     d = pose_difference(X, fit.X)
     off = Transform.from_matrix(
         inverse(X) @ fit.X, to_frame=calibration.camera, from_frame=calibration.camera + "'"

@@ -52,7 +52,7 @@ def quaternion_rotation(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     rows = []
     for p, q in zip(qa, qb):
         rows.append(_left(p) - _right(q))
-    _, _, Vt = np.linalg.svd(np.concatenate(rows))
+    _, _, Vt = np.linalg.svd(np.concatenate(rows), full_matrices=False)
     return project_so3(Rotation.from_quat(Vt[-1]).as_matrix())
 
 

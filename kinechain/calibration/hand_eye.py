@@ -7,7 +7,9 @@ closed-form starts (:data:`~kinechain.calibration.closed_form.CLOSED_FORMS`, the
 smaller measurement error taken); a robust refinement of the measurement error itself, jointly
 with the target's pose (:mod:`~kinechain.calibration.refine`); outliers flagged and left out;
 a final least-squares fit of the inliers whose Gauss-Newton covariance, with the measurement
-deviations estimated from the inlier residuals, is the answer's covariance.
+deviations estimated from the inlier residuals, is the answer's covariance. With pixels, the
+joint readings' noise is carried through each sample's joint Jacobian
+(:mod:`~kinechain.calibration.joints`) into that sample's pixel covariance.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 
 import kinechain.calibration.closed_form as closed_form
 import kinechain.calibration.refine as refine
+from kinechain.calibration.joints import jitter_basis
 from kinechain.calibration.lie import inverse
 from kinechain.calibration.motion import check_motion, motion_spread
 from kinechain.calibration.pnp import board_poses
@@ -39,9 +42,6 @@ __all__ = ["calibrate_hand_eye", "measurement_model", "ROBUST_ROUNDS"]
 #: Rounds of reweighting (robust weights, then the deviations re-estimated) before outliers
 #: are flagged, and rounds of the final fit (deviations re-estimated from its residuals).
 ROBUST_ROUNDS = 3
-
-#: Beyond this many degrees of freedom the jitter's estimate is taken as known.
-JITTER_DOF_CAP = 1e6
 
 
 def calibrate_hand_eye(
@@ -99,22 +99,35 @@ def calibrate_hand_eye(
         options.warn_axis_ratio,
         options.min_rotation_deg,
     )
-    model = measurement_model(samples, A)
+    jitter = None
+    if samples.kind == "pixels":
+        jitter = jitter_basis(robot, samples, link, setup, G, options.joint_noise,
+                              options.check_limits)  # fmt: skip
+    model = measurement_model(samples, A, jitter, options.joint_noise is not None)
     M0 = _start_measurements(model, samples)
     name, X, Z = _best_start(model, A, M0, options.start)
     fit, outliers = _refine(model, X, Z, options)
+    joints = None if jitter is None else jitter[1] * (1.0 if model.jitter_given else fit.sigmas[1])
     result = _result(
-        samples, setup, (link, base), model, fit, outliers, (name, spread.axis_ratio, warned)
-    )
+        samples, setup, (link, base), model, fit, outliers,
+        (name, spread.axis_ratio, warned, joints),
+    )  # fmt: skip
     issue_warnings(warned)
     return result
 
 
-def measurement_model(samples: HandEyeSamples, A: np.ndarray) -> refine.Model:
-    """The refinement's model of ``samples`` at the motions ``A`` (N, 4, 4)."""
+def measurement_model(
+    samples: HandEyeSamples, A: np.ndarray, jitter: tuple | None = None, given: bool = True
+) -> refine.Model:
+    """The refinement's model of ``samples`` at the motions ``A`` (N, 4, 4); ``jitter``: the
+    pixel samples' joint-noise basis and deviations (:func:`~kinechain.calibration.joints.
+    jitter_basis`), ``given``: its deviations are known (else its scale is estimated)."""
     if samples.T_camera_target is not None:
         return refine.Model(A, M=pose_matrices(samples.T_camera_target))
-    return refine.Model(A, pixels=samples.pixels, board=samples.board, camera=samples.intrinsics)
+    return refine.Model(
+        A, pixels=samples.pixels, board=samples.board, camera=samples.intrinsics,
+        jitter=None if jitter is None else jitter[0], jitter_given=given,
+    )  # fmt: skip
 
 
 def _start_measurements(model: refine.Model, samples: HandEyeSamples) -> np.ndarray:
@@ -140,12 +153,9 @@ def _best_start(
     if not found:
         raise CalibrationError("no closed-form start is finite; check the samples")
     best = np.min([f[3] for f in found], axis=0)
+    best = np.where(best > 0, best, 1.0)  # a deviation estimated 0 (no jitter) by every start
     k = int(np.argmin([float(np.sum(f[3] / best)) for f in found]))
     return found[k][0], found[k][1], found[k][2]
-
-
-def _fitted(fit: refine.Fit) -> tuple[list, list, list]:
-    return fit.residuals, fit.jacobians, fit.groups
 
 
 def _refine(
@@ -159,12 +169,12 @@ def _refine(
     for _ in range(ROBUST_ROUNDS if options.robust else 1):
         fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
         X, Z = fit.X, fit.Z
-        sigmas = refine.robust_sigmas(model, _fitted(fit), np.ones(n))
-        scores = refine.sample_scores(model, _fitted(fit), sigmas)
+        sigmas = refine.robust_sigmas(model, fit.fitted, np.ones(n))
+        scores = refine.sample_scores(model, fit.fitted, sigmas)
         if options.robust:
             weights = np.minimum(1.0, refine.HUBER_THRESHOLD / np.maximum(scores, 1e-300))
     assert fit is not None
-    scores = refine.sample_scores(model, _fitted(fit), sigmas)
+    scores = refine.sample_scores(model, fit.fitted, sigmas)
     limit = options.outlier_ratio * max(float(np.median(scores)), 1.0)
     outliers = scores > limit
     if n - outliers.sum() < 3:
@@ -173,14 +183,15 @@ def _refine(
     for _ in range(ROBUST_ROUNDS):
         fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
         X, Z = fit.X, fit.Z
-        sigmas = refine.unbiased_sigmas(model, _fitted(fit), weights, 12)
+        sigmas = refine.unbiased_sigmas(model, fit.fitted, weights, 12)
     fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
-    widen = refine.widening(refine.residual_dof(model, _fitted(fit), weights, 12))
-    share = refine.jitter_share(model, fit, weights)
-    if share > 0.0:  # the jitter's covariance rests on one offset per sample (Satterthwaite)
-        nu = (weights.sum() - 2.0) / share**2
-        widen = max(widen, refine.hotelling_widening(min(nu, JITTER_DOF_CAP)))
-    return replace(fit, covariance=fit.covariance * widen), outliers
+    if model.M is not None:
+        dof = refine.pose_dof(model, fit.fitted, weights, 12)
+    else:  # the joint-noise scale rests on 6 offsets per sample, less the 12 parameters
+        nu_q = np.inf if model.jitter_given else 6.0 * weights.sum() - 12.0
+        share = refine.jitter_share(model, fit, weights)
+        dof = refine.satterthwaite_dof(share, nu_q, refine.pixel_dof(model, fit.fitted, weights))
+    return replace(fit, covariance=fit.covariance * refine.widening(dof)), outliers
 
 
 def _result(
@@ -193,21 +204,24 @@ def _result(
     Z = Transform.from_matrix(fit.Z, to_frame=target_parent, from_frame=samples.target)
     cov = readonly(np.array(fit.covariance))
     rows = []
-    for r in fit.residuals:
+    for r, gr in zip(fit.residuals, fit.groups):
         if samples.kind == "pose":
             rows.append([float(np.linalg.norm(r[:3])), float(np.linalg.norm(r[3:]))])
         else:
-            e = np.linalg.norm(r.reshape(-1, 2), axis=1)
+            e = np.linalg.norm(r.reshape(-1, 2), axis=1)[gr[::2] >= 0]
             rows.append([float(np.sqrt(np.mean(e**2))), float(e.max())])
     pts = samples.board if samples.board is not None else np.eye(3)
     eps = 0.0
     for P in inverse(fit.X) @ model.A @ fit.Z:
         T = Transform.from_rigid(P, samples.camera, samples.target, "m")
         eps = max(eps, T.round_trip_error(pts))
-    name, ratio, warned = how
+    name, ratio, warned, joints = how
+    sig = [float(s) for s in refine.deviations(model, fit.sigmas)]
+    if model.M is None:  # the joints' deviation, their RMS when given one per joint
+        sig[1] = 0.0 if joints is None else float(np.sqrt(np.mean(np.square(joints))))
     return HandEyeCalibration(
         setup, X, Z, readonly(np.array(cov[:6, :6])), cov, readonly(np.array(rows)), samples.kind,
-        readonly(outliers.copy()), tuple(float(s) for s in refine.deviations(model, fit.sigmas)),
-        None if model.M is not None else readonly(refine.jitter_covariance(fit.sigmas).copy()),
-        eps, name, ratio, warned,
+        readonly(outliers.copy()), tuple(sig),
+        None if joints is None else readonly(np.array(joints, float)),
+        model.M is None and not model.jitter_given, eps, name, ratio, warned,
     )  # fmt: skip

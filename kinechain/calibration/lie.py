@@ -19,6 +19,7 @@ __all__ = [
     "perturb",
     "pose_difference",
     "inverse",
+    "adjoint",
     "project_so3",
 ]
 
@@ -81,6 +82,18 @@ def inverse(T: np.ndarray) -> np.ndarray:
     out[..., :3, :3] = R
     out[..., :3, 3] = -(R @ T[..., :3, 3, None])[..., 0]
     out[..., 3, 3] = 1.0
+    return out
+
+
+def adjoint(T: np.ndarray) -> np.ndarray:
+    """``Ad_T`` (..., 6, 6) of rigid transforms (..., 4, 4) on ``(omega, v)``: a small motion
+    ``delta`` on the right of ``T S`` is ``Ad_T delta`` on the left of ``T``'s
+    ``(R, t)``-image: ``[[R, 0], [hat(t) R, R]]``."""
+    R, t = T[..., :3, :3], T[..., :3, 3]
+    out = np.zeros(T.shape[:-2] + (6, 6))
+    out[..., :3, :3] = R
+    out[..., 3:, 3:] = R
+    out[..., 3:, :3] = hat(t) @ R
     return out
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 import kinechain.calibration.refine as refine
-from kinechain.calibration.lie import inverse, project_so3
+from kinechain.calibration.lie import exp_so3, inverse, project_so3
 from kinechain.errors import CalibrationError
 
 __all__ = ["PLANARITY_TOLERANCE_M", "MIN_POINTS", "board_poses", "linear_pose"]
@@ -38,23 +38,51 @@ def board_poses(samples) -> np.ndarray:
                 f"sample {i}: {int(seen.sum())} board points found; a pixel sample needs at "
                 f"least {MIN_POINTS} (drop the sample or detect more of the board)"
             )
-        xy = np.array(cam.undistort(rows[seen]).xy)
-        T = linear_pose(B[seen], xy)
-        model = refine.Model(np.eye(4)[None], pixels=rows[None], board=B, camera=cam)
-        sig = np.concatenate([[1.0], np.zeros(36)])  # one pixel deviation, no jitter
-        try:
-            fit = refine.fit(model, inverse(T), np.eye(4), sig, np.ones(1), PNP_ITERATIONS, True)
-            T = inverse(fit.X)
-        except CalibrationError:
-            pass  # the linear pose stands: the joint refinement starts from it
-        out[i] = T
-    return out
+        out[i] = linear_pose(B[seen], np.array(cam.undistort(rows[seen]).xy))
+    return _refined(out, uv, B, cam)
+
+
+def _refined(T: np.ndarray, uv: np.ndarray, B: np.ndarray, cam) -> np.ndarray:
+    """Each sample's pose refined on its own reprojection error, all samples at once
+    (Levenberg-Marquardt per sample, a step kept only where it lowers that sample's error;
+    a sample that cannot start keeps its linear pose)."""
+    ones = np.eye(4)
+    model = refine.Model(T, pixels=uv, board=B, camera=cam)
+    sig = np.array([1.0, 0.0])  # one pixel deviation, no jitter
+    lam = np.full(len(T), 1e-6)
+
+    def terms(model):
+        with np.errstate(invalid="ignore"):
+            H, g, c = refine.sample_terms(model, model.residuals(ones, ones, True), sig)
+        ok = np.isfinite(c) & np.isfinite(H).all(axis=(1, 2)) & np.isfinite(g).all(axis=1)
+        H = np.where(ok[:, None, None], H[:, 6:, 6:], np.eye(6))
+        return H, np.where(ok[:, None], g[:, 6:], 0.0), np.where(ok, c, np.inf)
+
+    H, g, cost = terms(model)
+    for _ in range(PNP_ITERATIONS):
+        D = lam[:, None, None] * (np.eye(6) * np.maximum(np.diagonal(H, 0, 1, 2), 1e-12)[:, None])
+        d = -np.linalg.solve(H + D, g[..., None])[..., 0]
+        if (-np.einsum("ni,ni->n", g, d) < refine.DECREASE_TOLERANCE).all():
+            break
+        moved = T.copy()
+        moved[:, :3, :3] = T[:, :3, :3] @ exp_so3(d[:, :3])
+        moved[:, :3, 3] += np.einsum("nij,nj->ni", T[:, :3, :3], d[:, 3:])
+        trial = refine.Model(moved, pixels=uv, board=B, camera=cam)
+        Hn, gn, cn = terms(trial)
+        better = cn <= cost
+        T = np.where(better[:, None, None], moved, T)
+        H = np.where(better[:, None, None], Hn, H)
+        g = np.where(better[:, None], gn, g)
+        cost = np.where(better, cn, cost)
+        lam = np.clip(np.where(better, lam / 10.0, lam * 10.0), 1e-12, 1e12)
+    T[:, :3, :3] = [project_so3(R) for R in T[:, :3, :3]]
+    return T
 
 
 def linear_pose(B: np.ndarray, xy: np.ndarray) -> np.ndarray:
     """``T_camera_target`` (4, 4) of points ``B`` (K, 3) seen at normalised ``xy`` (K, 2)."""
     c = B.mean(axis=0)
-    _, s, Vt = np.linalg.svd(B - c)
+    _, s, Vt = np.linalg.svd(B - c, full_matrices=False)
     if s[-1] <= PLANARITY_TOLERANCE_M * max(1.0, np.sqrt(len(B))):
         return _planar(B, xy, c, Vt)
     if len(B) < 6:
@@ -64,7 +92,7 @@ def linear_pose(B: np.ndarray, xy: np.ndarray) -> np.ndarray:
         p = [X, Y, Z, 1.0]
         rows.append([*p, 0, 0, 0, 0, *(-x * np.array(p))])
         rows.append([0, 0, 0, 0, *p, *(-y * np.array(p))])
-    P = np.linalg.svd(np.array(rows))[2][-1].reshape(3, 4)
+    P = _null_vector(np.array(rows)).reshape(3, 4)
     scale = np.cbrt(np.linalg.det(P[:, :3]))
     P = P / scale
     T = np.eye(4)
@@ -83,7 +111,7 @@ def _planar(B: np.ndarray, xy: np.ndarray, c: np.ndarray, Vt: np.ndarray) -> np.
     for (u, v), (x, y) in zip(uv, xy):
         rows.append([u, v, 1, 0, 0, 0, -x * u, -x * v, -x])
         rows.append([0, 0, 0, u, v, 1, -y * u, -y * v, -y])
-    H = np.linalg.svd(np.array(rows))[2][-1].reshape(3, 3)
+    H = _null_vector(np.array(rows)).reshape(3, 3)
     H /= np.linalg.norm(H[:, 0])
     if H[2, 2] < 0:  # the plane's origin in front of the camera
         H = -H
@@ -95,3 +123,11 @@ def _planar(B: np.ndarray, xy: np.ndarray, c: np.ndarray, Vt: np.ndarray) -> np.
     T_tp = np.eye(4)
     T_tp[:3, :3], T_tp[:3, 3] = R_tp, c
     return T_cp @ inverse(T_tp)
+
+
+def _null_vector(rows: np.ndarray) -> np.ndarray:
+    """The right singular vector of the smallest singular value (zero rows added to a wide
+    system, which leave its null space as it is)."""
+    pad = max(rows.shape[1] - rows.shape[0], 0)
+    M = np.vstack([rows, np.zeros((pad, rows.shape[1]))]) if pad else rows
+    return np.linalg.svd(M, full_matrices=False)[2][-1]

@@ -7,16 +7,22 @@ Sample ``i`` predicts ``P_i = X^-1 A_i Z`` (``T_camera_target``). Its residual i
 - pose samples: ``(Log(R_Mi^T R_Pi), t_Pi - t_Mi)`` [rad, m] against the measured ``M_i``;
 - pixel samples: the reprojection error ``project(P_i b_k) - uv_ik`` [px] of every board
   point ``b_k`` found (the camera's projection and its Jacobian,
-  :meth:`~kinechain.camera.cameras.CameraIntrinsics.project_jacobian`).
+  :meth:`~kinechain.camera.cameras.CameraIntrinsics.project_jacobian`), zero rows for the
+  points not found.
 
-Residuals are weighed by their noise covariance, estimated from the residuals themselves:
-one standard deviation per group for poses (rotation [rad], translation [m]); for pixels a
-deviation per pixel [px] and a per-sample camera-pose jitter (each sample's pixels move
-together when its gripper pose is off: the joint readings' noise), a variance per axis of
-the camera's right perturbation [rad, m], so that a sample's covariance is
-``sigma_px^2 I + J_c diag(jitter^2) J_c^T``. The covariance of the 12 parameters
-``(delta_X, delta_Z)`` is ``(sum J_i^T S_i^-1 J_i)^-1`` at the optimum, the Gauss-Newton
-covariance of the measurement error.
+Residuals are weighed by their noise covariance. Poses: one standard deviation per group
+(rotation [rad], translation [m]), estimated from the residuals. Pixels: a deviation per
+pixel ``sigma_px`` [px], and the noise of the joint readings: sample ``i``'s motion ``A_i``
+comes from forward kinematics at noisy joint values, so the true motion is ``A_i Exp(e_i)``
+with ``e_i = L_i n``, ``L_i`` (6, dof) its joint Jacobian times the joints' deviations
+(:attr:`Model.jitter`) and ``n`` standard normal times a scale ``s_q``; all of a sample's
+pixels move together by it. Sample ``i``'s covariance is
+``sigma_px^2 I + s_q^2 U_i U_i^T``, ``U_i = J_Z,i Ad(Z^-1) L_i`` (``J_Z`` its residual's
+Jacobian in the target's perturbation, which is the camera pose's right perturbation).
+``s_q`` is 1 when the joints' deviations are given, else estimated from the residuals (a
+variance component). The covariance of the 12 parameters ``(delta_X, delta_Z)`` is
+``(sum J_i^T S_i^-1 J_i)^-1`` at the optimum, the Gauss-Newton covariance of the
+measurement error.
 """
 
 from __future__ import annotations
@@ -27,7 +33,14 @@ import numpy as np
 from scipy.stats import chi2
 from scipy.stats import f as f_dist
 
-from kinechain.calibration.lie import hat, inverse, log_so3, perturb, right_jacobian_inverse
+from kinechain.calibration.lie import (
+    adjoint,
+    hat,
+    inverse,
+    log_so3,
+    perturb,
+    right_jacobian_inverse,
+)
 from kinechain.errors import CalibrationError
 
 __all__ = [
@@ -38,19 +51,19 @@ __all__ = [
     "fit",
     "robust_sigmas",
     "unbiased_sigmas",
-    "residual_dof",
+    "pixel_dof",
     "widening",
-    "hotelling_widening",
+    "satterthwaite_dof",
     "jitter_share",
     "noise_covariance",
-    "jitter_covariance",
     "deviations",
     "sample_scores",
+    "sample_terms",
 ]
 
 #: Smallest standard deviation a residual group is weighed with, per group unit (rad, m, px):
 #: exact data fits to rounding, and its residuals are not noise to be divided by.
-SIGMA_FLOOR = {"rotation": 1e-9, "translation": 1e-9, "pixels": 1e-6, "jitter": 1e-9}
+SIGMA_FLOOR = {"rotation": 1e-9, "translation": 1e-9, "pixels": 1e-6}
 
 #: Samples whose RMS normalised residual exceeds this [standard deviations] are
 #: down-weighted as Huber's loss does (weight ``HUBER_THRESHOLD / score``).
@@ -62,31 +75,47 @@ CONFIDENCE_LEVEL = 0.95
 #: Relative cost decrease below which Levenberg-Marquardt stops [dimensionless].
 COST_TOLERANCE = 1e-12
 
+#: A step whose predicted decrease of the whitened cost is below this is not taken: the
+#: fit has converged to far below its own standard deviations [dimensionless].
+DECREASE_TOLERANCE = 1e-10
+
+#: The bracket the joint-noise scale is searched in, squared [the joints' unit^2 or,
+#: with given deviations, dimensionless], and the bisection's steps (in its logarithm).
+JITTER_BRACKET = (1e-30, 1e4)
+JITTER_STEPS = 80
+
 
 @dataclass(frozen=True, eq=False)
 class Model:
     """The measurements: ``A`` (N, 4, 4) and either ``M`` (N, 4, 4) or ``pixels``
-    (N, K, 2) with ``board`` (K, 3) and ``camera`` (a ``CameraIntrinsics``)."""
+    (N, K, 2) with ``board`` (K, 3) and ``camera`` (a ``CameraIntrinsics``). ``jitter``:
+    pixels only, (N, 6, dof) per sample the right perturbation of ``A_i`` per unit joint
+    noise (its joint Jacobian times the joints' deviations, or times 1 when the deviation is
+    estimated), or None; ``jitter_given``: the deviations are given (scale held at 1)."""
 
     A: np.ndarray
     M: np.ndarray | None = None
     pixels: np.ndarray | None = None
     board: np.ndarray | None = None
     camera: object = None
+    jitter: np.ndarray | None = None
+    jitter_given: bool = False
 
     @property
     def groups(self) -> tuple[str, ...]:
         return ("rotation", "translation") if self.M is not None else ("pixels",)
 
-    def residuals(self, X: np.ndarray, Z: np.ndarray, jacobian: bool) -> tuple[list, list, list]:
-        """Per sample: residual vectors, their Jacobians (r_i, 12) or None, and each
-        residual's group index."""
+    def residuals(self, X: np.ndarray, Z: np.ndarray, jacobian: bool) -> tuple:
+        """``(residuals, jacobians, groups, jitters)``: poses: lists per sample of (6,)
+        vectors, (6, 12) Jacobians (or None) and group indices; pixels: arrays (N, 2K),
+        (N, 2K, 12), (N, 2K) (0 for a point found, -1 for a zero row) and (N, 6, dof) the
+        jitter in the target's perturbation (or None)."""
         P = inverse(X) @ self.A @ Z
         if self.M is not None:
             return self._pose(P, jacobian)
-        return self._pixels(P, jacobian)
+        return self._pixels(P, Z)
 
-    def _pose(self, P: np.ndarray, jacobian: bool) -> tuple[list, list, list]:
+    def _pose(self, P: np.ndarray, jacobian: bool) -> tuple:
         M = self.M
         assert M is not None
         rot = log_so3(np.swapaxes(M[:, :3, :3], 1, 2) @ P[:, :3, :3])
@@ -94,7 +123,7 @@ class Model:
         res = [np.concatenate([r, t]) for r, t in zip(rot, tr)]
         groups = [np.array([0, 0, 0, 1, 1, 1])] * len(P)
         if not jacobian:
-            return res, [None] * len(P), groups
+            return res, [None] * len(P), groups, None
         Jri = right_jacobian_inverse(rot)
         jac = []
         for k in range(len(P)):
@@ -106,102 +135,121 @@ class Model:
             J[:3, 6:9] = Jri[k]
             J[3:, 9:12] = R
             jac.append(J)
-        return res, jac, groups
+        return res, jac, groups, None
 
-    def _pixels(self, P: np.ndarray, jacobian: bool) -> tuple[list, list, list]:
+    def _pixels(self, P: np.ndarray, Z: np.ndarray) -> tuple:
         uv, B, cam = self.pixels, self.board, self.camera
         assert uv is not None and B is not None
-        res, jac, groups = [], [], []
-        for k in range(len(P)):
-            seen = np.isfinite(uv[k]).all(axis=1)
-            R, t = P[k, :3, :3], P[k, :3, 3]
-            pc = B[seen] @ R.T + t
-            pred = cam.project(pc)  # type: ignore[attr-defined]
-            res.append((pred - uv[k][seen]).reshape(-1))
-            groups.append(np.zeros(2 * int(seen.sum()), int))
-            if not jacobian:
-                jac.append(None)
-                continue
-            Jp = cam.project_jacobian(pc)  # type: ignore[attr-defined]  # (K, 2, 3)
-            D = np.zeros((len(pc), 3, 12))
-            D[:, :, 0:3] = hat(pc)
-            D[:, :, 3:6] = -np.eye(3)
-            D[:, :, 6:9] = -R @ hat(B[seen])
-            D[:, :, 9:12] = R
-            jac.append((Jp @ D).reshape(-1, 12))
-        return res, jac, groups
+        n, k = uv.shape[:2]
+        seen = np.isfinite(uv).all(axis=2)
+        R, t = P[:, :3, :3], P[:, :3, 3]
+        pc = np.einsum("nij,kj->nki", R, B) + t[:, None, :]
+        pts = pc[seen]
+        res = np.zeros((n, k, 2))
+        res[seen] = cam.project(pts) - uv[seen]  # type: ignore[attr-defined]
+        Jp = cam.project_jacobian(pts)  # type: ignore[attr-defined]  # (M, 2, 3)
+        Rs = np.broadcast_to(R[:, None], (n, k, 3, 3))[seen]
+        Bs = np.broadcast_to(B[None], (n, k, 3))[seen]
+        D = np.zeros((len(pts), 3, 12))
+        D[:, :, 0:3] = hat(pts)
+        D[:, :, 3:6] = -np.eye(3)
+        D[:, :, 6:9] = -Rs @ hat(Bs)
+        D[:, :, 9:12] = Rs
+        jac = np.zeros((n, k, 2, 12))
+        jac[seen] = Jp @ D
+        groups = np.where(np.repeat(seen, 2, axis=1), 0, -1)
+        jit = None if self.jitter is None else adjoint(inverse(Z)) @ self.jitter
+        return res.reshape(n, 2 * k), jac.reshape(n, 2 * k, 12), groups, jit
 
 
 @dataclass(frozen=True, eq=False)
 class Fit:
-    """A refinement's result: ``X``, ``Z`` (4, 4), the per-sample residuals and Jacobians,
-    the covariance of ``(delta_X, delta_Z)`` (12, 12; the mount's (6, 6) when the target was
-    held), the deviations used and the iterations taken."""
+    """A refinement's result: ``X``, ``Z`` (4, 4), the per-sample residuals, Jacobians,
+    groups and jitters (:meth:`Model.residuals`), the covariance of ``(delta_X, delta_Z)``
+    (12, 12; the mount's (6, 6) when the target was held), the deviations used and the
+    iterations taken."""
 
     X: np.ndarray
     Z: np.ndarray
-    residuals: list
-    jacobians: list
-    groups: list
+    residuals: object
+    jacobians: object
+    groups: object
+    jitters: object
     covariance: np.ndarray
     sigmas: np.ndarray
     iterations: int
 
+    @property
+    def fitted(self) -> tuple:
+        return self.residuals, self.jacobians, self.groups, self.jitters
 
-def noise_covariance(model: Model, J: np.ndarray, gr: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
-    """One sample's measurement covariance: ``diag(sigma_g^2)`` for poses; for pixels
-    ``sigma_px^2 I + J_c diag(jitter^2) J_c^T``, ``J_c`` the sample's Jacobian in its camera
-    pose (the mount's columns)."""
+
+def sizes(model: Model, fitted: tuple) -> np.ndarray:
+    """(N,) each sample's number of residual rows that are measurements."""
     if model.M is not None:
-        return np.diag(sigmas[gr] ** 2)
-    Jc = J[:, :6]
-    return sigmas[0] ** 2 * np.eye(len(J)) + Jc @ jitter_covariance(sigmas) @ Jc.T
+        return np.array([len(r) for r in fitted[0]])
+    return (np.asarray(fitted[2]) >= 0).sum(axis=1)
 
 
-def jitter_covariance(sigmas: np.ndarray) -> np.ndarray:
-    """The pixel model's per-sample camera-pose jitter covariance (6, 6) [rad, m] from its
-    deviations vector ``(sigma_px, the 36 entries of the covariance, row-major)``."""
-    return np.asarray(sigmas[1:37]).reshape(6, 6)
-
-
-def _terms(model: Model, r: np.ndarray, J: np.ndarray, gr: np.ndarray, sigmas: np.ndarray):
-    """``(J^T S^-1 J, J^T S^-1 r, r^T S^-1 r)`` of one sample, ``S`` its noise covariance
-    (pixels: by the Woodbury identity, never the (2K, 2K) inverse)."""
+def sample_terms(model: Model, fitted: tuple, sigmas: np.ndarray) -> tuple:
+    """Per sample ``(J^T S^-1 J, J^T S^-1 r, r^T S^-1 r)``, shapes (N, 12, 12), (N, 12),
+    (N,), ``S`` its noise covariance (pixels: by the Woodbury identity in the jitter's
+    dof dimensions, never the (2K, 2K) inverse)."""
+    res, jac, groups, jit = fitted
     if model.M is not None:
-        iv = 1.0 / sigmas[gr] ** 2
-        return J.T @ (iv[:, None] * J), J.T @ (iv * r), float(iv @ (r * r))
-    s2, jit = sigmas[0] ** 2, jitter_covariance(sigmas)
-    Jc = J[:, :6]
-    B = jit @ np.linalg.inv(s2 * np.eye(6) + Jc.T @ Jc @ jit)
-    JJc, rJc = J.T @ Jc, r @ Jc
-    H = (J.T @ J - JJc @ B @ JJc.T) / s2
-    g = (J.T @ r - JJc @ B @ rJc) / s2
-    return H, g, float(r @ r - rJc @ B @ rJc) / s2
+        iv = [1.0 / sigmas[gr] ** 2 for gr in groups]
+        H = np.array([J.T @ (w[:, None] * J) for J, w in zip(jac, iv)])
+        g = np.array([J.T @ (w * r) for r, J, w in zip(res, jac, iv)])
+        return H, g, np.array([float(w @ (r * r)) for r, w in zip(res, iv)])
+    s2, q2 = sigmas[0] ** 2, sigmas[1] ** 2
+    H = np.einsum("nki,nkj->nij", jac, jac)
+    g = np.einsum("nki,nk->ni", jac, res)
+    c = np.einsum("nk,nk->n", res, res)
+    if jit is not None and q2 > 0.0:
+        U = jac[:, :, 6:] @ jit
+        UU = np.einsum("nki,nkj->nij", U, U)
+        B = q2 * np.linalg.inv(s2 * np.eye(UU.shape[1]) + q2 * UU)
+        JU = np.einsum("nki,nkj->nij", jac, U)
+        rU = np.einsum("nk,nkj->nj", res, U)
+        H = H - JU @ B @ np.swapaxes(JU, 1, 2)
+        g = g - np.einsum("nij,njk,nk->ni", JU, B, rU)
+        c = c - np.einsum("ni,nij,nj->n", rU, B, rU)
+    return H / s2, g / s2, c / s2
+
+
+def noise_covariance(model: Model, fitted: tuple, i: int, sigmas: np.ndarray) -> np.ndarray:
+    """Sample ``i``'s measurement covariance: ``diag(sigma_g^2)`` for poses; for pixels
+    ``sigma_px^2 I + s_q^2 U_i U_i^T`` (rows of points not found: ``sigma_px^2``, their
+    residual is zero)."""
+    res, jac, groups, jit = fitted
+    if model.M is not None:
+        return np.diag(sigmas[groups[i]] ** 2)
+    S = sigmas[0] ** 2 * np.eye(len(res[i]))
+    if jit is not None:
+        U = jac[i][:, 6:] @ jit[i]
+        S = S + sigmas[1] ** 2 * (U @ U.T)
+    return S
 
 
 def _normal_equations(model, X, Z, sigmas, weights, free):
-    res, jac, groups = model.residuals(X, Z, True)
-    H, g, cost = np.zeros((12, 12)), np.zeros(12), 0.0
-    for r, J, gr, w in zip(res, jac, groups, weights):
-        if w == 0.0:
-            continue
-        h, gi, c = _terms(model, r, J, gr, sigmas)
-        H, g, cost = H + w * h, g + w * gi, cost + w * c
-    return H[:free, :free], g[:free], cost, (res, jac, groups)
+    fitted = model.residuals(X, Z, True)
+    H, g, c = sample_terms(model, fitted, sigmas)
+    w = np.asarray(weights, float)
+    cost = float(w @ c)
+    H = np.einsum("n,nij->ij", w, H)
+    g = w @ g
+    return H[:free, :free], g[:free], cost, fitted
 
 
 def _cost(model, X, Z, sigmas, weights) -> float:
-    res, jac, groups = model.residuals(X, Z, model.M is None)
+    fitted = model.residuals(X, Z, model.M is None)
     if model.M is not None:
+        res, _, groups, _ = fitted
         c = sum(
             float((w / sigmas[gr] ** 2) @ (r * r)) for r, gr, w in zip(res, groups, weights) if w
         )
     else:
-        c = sum(
-            w * _terms(model, r, J, gr, sigmas)[2]
-            for r, J, gr, w in zip(res, jac, groups, weights)
-            if w
-        )
+        c = float(np.asarray(weights, float) @ sample_terms(model, fitted, sigmas)[2])
     return c if np.isfinite(c) else np.inf
 
 
@@ -225,6 +273,8 @@ def fit(model, X, Z, sigmas, weights, iterations: int, hold_target: bool = False
             except np.linalg.LinAlgError:
                 lam *= 10.0
                 continue
+            if -float(g @ d) < DECREASE_TOLERANCE:
+                break
             Xn = perturb(X, d[:6])
             Zn = Z if hold_target else perturb(Z, d[6:])
             cn = _cost(model, Xn, Zn, sigmas, weights)
@@ -241,49 +291,77 @@ def fit(model, X, Z, sigmas, weights, iterations: int, hold_target: bool = False
         H, g, cost, _ = _normal_equations(model, X, Z, sigmas, weights, free)
         if done:
             break
-    H, g, cost, (res, jac, groups) = _normal_equations(model, X, Z, sigmas, weights, free)
+    H, g, cost, fitted = _normal_equations(model, X, Z, sigmas, weights, free)
     try:
         cov = np.linalg.inv(H)
     except np.linalg.LinAlgError:
         cov = np.full((free, free), np.inf)
-    return Fit(X, Z, res, jac, groups, cov, np.array(sigmas, float), taken)
+    return Fit(X, Z, *fitted, cov, np.array(sigmas, float), taken)
 
 
-def _jitter(res: list, jac: list, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Per used pixel sample: its camera-pose offset ``delta_i`` (6,) that explains its
-    residual best, the residual left, the offsets' own variance from the pixels
-    (``diag (J_c^T J_c)^-1`` per unit pixel variance) and the residuals left's dof."""
-    deltas, left, own, dof = [], [], [], 0
-    for r, J, w in zip(res, jac, weights):
-        if not w or len(r) < 12:
-            continue
-        Jc = J[:, :6]
-        d, *_ = np.linalg.lstsq(Jc, r, rcond=None)
-        deltas.append(d)
-        left.append(r - Jc @ d)
-        own.append(np.linalg.pinv(Jc.T @ Jc))
-        dof += len(r) - 6
-    return (
-        np.array(deltas).reshape(-1, 6),
-        np.concatenate(left or [np.zeros(1)]),
-        np.array(own).reshape(-1, 6, 6),
-        dof,
-    )
+def _split(fitted: tuple) -> tuple:
+    """Per pixel sample: the residual left after the camera-pose offset that explains it
+    best (N, 2K), and ``|P r|^2`` (N,), ``P`` the projection on the columns of ``J_Z``."""
+    res, jac, _, _ = fitted
+    Jz = jac[:, :, 6:]
+    b = np.einsum("nki,nk->ni", Jz, res)
+    coef = np.einsum("nij,nj->ni", np.linalg.pinv(np.einsum("nki,nkj->nij", Jz, Jz)), b)
+    left = res - np.einsum("nki,ni->nk", Jz, coef)
+    return left, np.einsum("ni,ni->n", b, coef)
 
 
-def robust_sigmas(model: Model, fitted: tuple[list, list, list], weights) -> np.ndarray:
+def _jitter_statistic(fitted: tuple, proj: np.ndarray, s2: float):
+    """``t_i(q2)``: sample ``i``'s whitened offset ``(P r)^T S_i^-1 (P r)`` at jitter
+    variance ``q2`` (chi-square with 6 dof, less the fitted parameters' share)."""
+    res, jac, _, jit = fitted
+    U = jac[:, :, 6:] @ jit
+    lam, V = np.linalg.eigh(np.einsum("nki,nkj->nij", U, U))
+    a2 = np.einsum("nji,nj->ni", V, np.einsum("nk,nkj->nj", res, U)) ** 2
+    lam = np.maximum(lam, 0.0)
+    return lambda q2: proj / s2 - (q2 * a2 / (s2 * (s2 + q2 * lam))).sum(axis=1)
+
+
+def _jitter_scale(model: Model, fitted: tuple, used: np.ndarray, s2: float, robust: bool,
+                  parameters: int) -> float:  # fmt: skip
+    """The joint-noise scale ``s_q`` whose samples' whitened offsets match their expected
+    chi-square: their sum ``6 n - p`` (unbiased) or their median (robust); 0 where even no
+    jitter leaves them below it, 1 when the deviations are given."""
+    if model.jitter_given:
+        return 1.0
+    if fitted[3] is None or used.sum() < 2:
+        return 0.0
+    _, proj = _split(fitted)
+    t = _jitter_statistic(fitted, proj, s2)
+    n = float(used.sum())
+    if robust:
+        target = chi2.ppf(0.5, 6) * max(1.0 - parameters / (6.0 * n), 0.1)
+        stat = lambda q2: float(np.median(t(q2)[used]))  # noqa: E731
+    else:
+        target = max(6.0 * n - parameters, 1.0)
+        stat = lambda q2: float(t(q2)[used].sum())  # noqa: E731
+    lo, hi = np.log(JITTER_BRACKET[0]), np.log(JITTER_BRACKET[1])
+    if stat(0.0) <= target:
+        return 0.0
+    if stat(np.exp(hi)) > target:
+        return float(np.exp(hi / 2))
+    for _ in range(JITTER_STEPS):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if stat(np.exp(mid)) > target else (lo, mid)
+    return float(np.exp((lo + hi) / 4))
+
+
+def robust_sigmas(model: Model, fitted: tuple, weights) -> np.ndarray:
     """Each group's deviation from the median absolute residual of the used samples; for
-    pixels also each axis of the per-sample camera-pose jitter, from the median absolute
-    per-sample offset (a bad sample moves neither)."""
-    res, jac, groups = fitted
+    pixels the pixel deviation from what each sample's offset leaves, and the joint-noise
+    scale from the median whitened offset (a bad sample moves neither)."""
+    res, jac, groups, _ = fitted
+    used = np.asarray(weights) > 0
     if model.M is None:
-        deltas, left, own, _ = _jitter(res, jac, weights)
-        px = max(1.4826 * float(np.median(np.abs(left))), SIGMA_FLOOR["pixels"])
-        if len(deltas) < 3:
-            return _pixel_sigmas(px, np.diag(np.full(6, SIGMA_FLOOR["jitter"] ** 2)))
-        own_var = np.median(np.diagonal(own, axis1=1, axis2=2), axis=0)
-        var = (1.4826 * np.median(np.abs(deltas), axis=0)) ** 2 - px**2 * own_var
-        return _pixel_sigmas(px, np.diag(np.maximum(var, SIGMA_FLOOR["jitter"] ** 2)))
+        left, _ = _split(fitted)
+        rows = (np.asarray(groups) >= 0) & used[:, None]
+        v = np.abs(left[rows]) if rows.any() else np.zeros(1)
+        px = max(1.4826 * float(np.median(v)), SIGMA_FLOOR["pixels"])
+        return np.array([px, _jitter_scale(model, fitted, used, px**2, True, 12)])
     out = []
     for k, name in enumerate(model.groups):
         vals = [np.abs(r[gr == k]) for r, gr, w in zip(res, groups, weights) if w]
@@ -292,57 +370,47 @@ def robust_sigmas(model: Model, fitted: tuple[list, list, list], weights) -> np.
     return np.array(out)
 
 
-def unbiased_sigmas(
-    model: Model, fitted: tuple[list, list, list], weights, parameters: int
-) -> np.ndarray:
+def unbiased_sigmas(model: Model, fitted: tuple, weights, parameters: int) -> np.ndarray:
     """Each group's deviation ``sqrt(sum r^2 / (m_g - p m_g / m))`` over the used samples;
-    for pixels the within-sample deviation and each jitter axis's
-    ``sum (delta^2 - sigma^2 own) / (n - p / 6)``."""
-    res, jac, groups = fitted
+    for pixels the deviation of what each sample's offset leaves (``2 K_i - 6`` dof each)
+    and the joint-noise scale whose whitened offsets sum to ``6 n - p``."""
+    res, jac, groups, _ = fitted
+    used = np.asarray(weights) > 0
     if model.M is None:
-        deltas, left, own, dof = _jitter(res, jac, weights)
-        px = max(float(np.sqrt(left @ left / max(dof, 1))), SIGMA_FLOOR["pixels"])
-        n = len(deltas) - parameters / 6.0
-        if n <= 0:
-            return _pixel_sigmas(px, np.diag(np.full(6, SIGMA_FLOOR["jitter"] ** 2)))
-        C = (deltas.T @ deltas - px**2 * own.sum(axis=0)) / n
-        w, V = np.linalg.eigh((C + C.T) / 2)
-        C = (V * np.maximum(w, SIGMA_FLOOR["jitter"] ** 2)) @ V.T  # positive definite
-        return _pixel_sigmas(px, C)
-    used = [(r, gr) for r, gr, w in zip(res, groups, weights) if w]
-    m = sum(len(r) for r, _ in used)
+        left, _ = _split(fitted)
+        dof = pixel_dof(model, fitted, weights)
+        px = max(float(np.sqrt((left[used] ** 2).sum() / max(dof, 1))), SIGMA_FLOOR["pixels"])
+        return np.array([px, _jitter_scale(model, fitted, used, px**2, False, parameters)])
+    pairs = [(r, gr) for r, gr, w in zip(res, groups, weights) if w]
+    m = sum(len(r) for r, _ in pairs)
     out = []
     for k, name in enumerate(model.groups):
-        v = np.concatenate([r[gr == k] for r, gr in used])
+        v = np.concatenate([r[gr == k] for r, gr in pairs])
         dof = len(v) - parameters * len(v) / max(m, 1)
         s = float(np.sqrt((v @ v) / dof)) if dof > 0 else 0.0
         out.append(max(s, SIGMA_FLOOR[name]))
     return np.array(out)
 
 
-def deviations(model: Model, sigmas: np.ndarray) -> np.ndarray:
-    """The deviations as standard deviations: poses ``(rotation rad, translation m)``;
-    pixels ``(pixel px, jitter x, y, z rad, x, y, z m)`` (the jitter covariance's diagonal)."""
-    if model.M is not None:
-        return np.asarray(sigmas, float)
-    return np.concatenate([[sigmas[0]], np.sqrt(np.diag(jitter_covariance(sigmas)))])
+def pixel_dof(model: Model, fitted: tuple, weights) -> float:
+    """The pixel deviation's degrees of freedom: ``sum (2 K_i - 6)`` over the used samples."""
+    used = np.asarray(weights) > 0
+    return float(np.maximum(sizes(model, fitted)[used] - 6, 0).sum())
 
 
-def _pixel_sigmas(px: float, jitter: np.ndarray) -> np.ndarray:
-    return np.concatenate([[px], jitter.reshape(-1)])
-
-
-def residual_dof(model: Model, fitted: tuple[list, list, list], weights, parameters: int) -> float:
-    """The fewest degrees of freedom an estimated deviation rests on: per pose group
-    ``m_g - p m_g / m``; for pixels the jitter's ``6 n - p`` (the samples' own count, not their
-    pixels', when the jitter is what the mount's uncertainty rests on)."""
-    res, _, groups = fitted
-    used = [gr for gr, w in zip(groups, weights) if w]
-    if model.M is None:
-        return float(6 * len(used) - parameters)
+def pose_dof(model: Model, fitted: tuple, weights, parameters: int) -> float:
+    """The fewest degrees of freedom a pose group's deviation rests on: ``m_g - p m_g / m``."""
+    used = [gr for gr, w in zip(fitted[2], weights) if w]
     counts = np.bincount(np.concatenate(used)) if used else np.zeros(1)
-    m = counts.sum()
-    return float(np.min(counts - parameters * counts / max(m, 1)))
+    return float(np.min(counts - parameters * counts / max(counts.sum(), 1)))
+
+
+def satterthwaite_dof(share: float, dof_jitter: float, dof_pixels: float) -> float:
+    """The degrees of freedom of a covariance made of two estimated parts, the jitter's
+    share ``share`` of it (Satterthwaite: ``1 / (share^2 / nu_q + (1 - share)^2 / nu_px)``)."""
+    inv = share**2 / dof_jitter if share > 0.0 else 0.0
+    inv += (1.0 - share) ** 2 / dof_pixels if share < 1.0 else 0.0
+    return 1.0 / inv if inv > 0.0 else np.inf
 
 
 def widening(dof: float, dimension: int = 6, level: float = CONFIDENCE_LEVEL) -> float:
@@ -351,45 +419,44 @@ def widening(dof: float, dimension: int = 6, level: float = CONFIDENCE_LEVEL) ->
     widened covariance is the region the estimated deviations call for (1 as ``dof`` grows)."""
     if not dof > 0:
         return float("inf")
+    if not np.isfinite(dof):
+        return 1.0
     return float(dimension * f_dist.ppf(level, dimension, dof) / chi2.ppf(level, dimension))
-
-
-def hotelling_widening(nu: float, dimension: int = 6, level: float = CONFIDENCE_LEVEL) -> float:
-    """The widening for a covariance estimated from ``nu`` degrees of freedom as a whole
-    (Hotelling's ``T^2 = nu d / (nu - d + 1) F(d, nu - d + 1)`` over ``chi2(d)`` at
-    ``level``): the jitter's covariance rests on one offset per sample."""
-    if not nu > dimension - 1:
-        return float("inf")
-    t2 = nu * dimension / (nu - dimension + 1) * f_dist.ppf(level, dimension, nu - dimension + 1)
-    return float(t2 / chi2.ppf(level, dimension))
 
 
 def jitter_share(model: Model, fit: Fit, weights) -> float:
     """How much of the mount's covariance the jitter makes: ``1 - tr(C^-1 C_px) / 6`` with
     ``C_px`` the covariance the pixel noise alone would give [dimensionless, 0 to 1]."""
-    if model.M is not None:
+    if model.M is not None or fit.jitters is None:
         return 0.0
-    alone = np.concatenate([[fit.sigmas[0]], np.zeros(36)])
-    H = sum(
-        w * _terms(model, r, J, gr, alone)[0]
-        for r, J, gr, w in zip(fit.residuals, fit.jacobians, fit.groups, weights)
-        if w
+    alone = np.array([fit.sigmas[0], 0.0])
+    H = np.einsum(
+        "n,nij->ij", np.asarray(weights, float), sample_terms(model, fit.fitted, alone)[0]
     )
     C_px = np.linalg.inv(H)[:6, :6]
     share = 1.0 - float(np.trace(np.linalg.solve(fit.covariance[:6, :6], C_px))) / 6.0
     return min(max(share, 0.0), 1.0)
 
 
-def sample_scores(model: Model, fitted: tuple[list, list, list], sigmas: np.ndarray) -> np.ndarray:
-    """Per sample: ``sqrt(r^T S^-1 r / len(r))``, its residual in its own noise [dimensionless]."""
-    res, jac, groups = fitted
-    out = []
-    for r, J, gr in zip(res, jac, groups):
-        if not len(r):
-            out.append(np.inf)
-            continue
-        if model.M is not None:
-            out.append(float(np.sqrt(np.mean((r / sigmas[gr]) ** 2))))
-        else:
-            out.append(float(np.sqrt(_terms(model, r, J, gr, sigmas)[2] / len(r))))
-    return np.array(out)
+def deviations(model: Model, sigmas: np.ndarray) -> np.ndarray:
+    """The deviations as standard deviations: poses ``(rotation rad, translation m)``;
+    pixels ``(pixel px, joint-noise scale)``."""
+    return np.asarray(sigmas, float)
+
+
+def sample_scores(model: Model, fitted: tuple, sigmas: np.ndarray) -> np.ndarray:
+    """Per sample, its residual in its own noise [dimensionless]: poses
+    ``sqrt(r^T S^-1 r / len(r))``; pixels the larger of its camera-pose offset's
+    ``sqrt(t_i / 6)`` (the whitened offset, so a sample whose pixels all moved stands out
+    however many it has) and the RMS of what the offset leaves, over ``sigma_px``."""
+    size = sizes(model, fitted)
+    if model.M is not None:
+        c = sample_terms(model, fitted, sigmas)[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(size > 0, np.sqrt(np.maximum(c, 0.0) / np.maximum(size, 1)), np.inf)
+    s2, q2 = sigmas[0] ** 2, sigmas[1] ** 2
+    left, proj = _split(fitted)
+    t = proj / s2 if fitted[3] is None else _jitter_statistic(fitted, proj, s2)(q2)
+    rest = (left**2).sum(axis=1) / (s2 * np.maximum(size - 6, 1))
+    score = np.sqrt(np.maximum(np.maximum(t / 6.0, rest), 0.0))
+    return np.where(size > 0, score, np.inf)

@@ -46,12 +46,15 @@ class HandEyeCalibration:
             largest px]`` of the reprojection error (``residual_kind`` says which).
         residual_kind: ``"pose"`` or ``"pixels"``.
         outliers: (N,) True for a sample flagged and left out of the final fit.
-        sigmas: the measurement deviations estimated from the inliers: ``(rotation rad,
-            translation m)`` for poses; for pixels ``(pixel px, jitter x, y, z rad, x, y, z
-            m)``, the per-pixel deviation and the per-sample camera-pose jitter (the gripper
-            pose's error seen by the camera: each sample's pixels move together).
-        jitter_covariance: pixels: that jitter's (6, 6) covariance [rad, m], right
-            perturbation of the camera; poses: None.
+        sigmas: the measurement deviations: ``(rotation rad, translation m)`` for poses,
+            estimated from the inliers; for pixels ``(pixel px, joint)``, the per-pixel
+            deviation (estimated) and the joint readings' deviation [rad or m] (estimated
+            or given, see ``joint_noise_estimated``; the RMS of ``joint_sigmas``): each
+            sample's pixels move together by its joint Jacobian times that noise.
+        joint_sigmas: pixels: (dof,) each joint reading's deviation [rad or m] the
+            covariance was computed with, ``robot.joint_names`` order; poses: None.
+        joint_noise_estimated: True when ``joint_sigmas`` were estimated from the samples
+            (``CalibrationOptions(joint_noise=None)``), False when given (or for poses).
         round_trip_error: epsilon [m]: the worst ``|T^-1 (T p) - p|`` of the calibrated
             chain over the target's points at every sample.
         start: the closed-form start taken; axis_ratio: the motions' spread (see
@@ -67,7 +70,8 @@ class HandEyeCalibration:
     residual_kind: str
     outliers: np.ndarray
     sigmas: tuple[float, ...]
-    jitter_covariance: np.ndarray | None
+    joint_sigmas: np.ndarray | None
+    joint_noise_estimated: bool
     round_trip_error: float
     start: str
     axis_ratio: float
@@ -90,10 +94,10 @@ class HandEyeCalibration:
 
     def noise(self) -> np.ndarray:
         """The refinement's deviations vector: ``(rotation rad, translation m)``, or
-        ``(pixel px, the jitter covariance's 36 entries)``."""
-        if self.jitter_covariance is None:
+        ``(pixel px, 1)`` (the joint noise's scale on ``joint_sigmas``)."""
+        if self.joint_sigmas is None:
             return np.array(self.sigmas)
-        return np.concatenate([[self.sigmas[0]], self.jitter_covariance.reshape(-1)])
+        return np.array([self.sigmas[0], 1.0])
 
     def sensor(
         self, name: str | None = None, *, intrinsics: Any = None, max_range: float | None = None
@@ -133,9 +137,8 @@ class HandEyeCalibration:
             "residual_kind": self.residual_kind,
             "outliers": self.outliers.tolist(),
             "sigmas": list(self.sigmas),
-            "jitter_covariance": None
-            if self.jitter_covariance is None
-            else self.jitter_covariance.tolist(),
+            "joint_sigmas": None if self.joint_sigmas is None else self.joint_sigmas.tolist(),
+            "joint_noise_estimated": self.joint_noise_estimated,
             "round_trip_error": self.round_trip_error,
             "start": self.start,
             "axis_ratio": self.axis_ratio,
@@ -158,7 +161,8 @@ class HandEyeCalibration:
                 _matrix(doc["covariance"], (6, 6)), _matrix(doc["joint_covariance"], (12, 12)),
                 _matrix(doc["residuals"], (-1, 2)), doc["residual_kind"],
                 readonly(np.array(doc["outliers"], bool)), tuple(map(float, doc["sigmas"])),
-                None if doc["jitter_covariance"] is None else _matrix(doc["jitter_covariance"], (6, 6)),
+                None if doc["joint_sigmas"] is None else readonly(np.array(doc["joint_sigmas"], float)),
+                bool(doc["joint_noise_estimated"]),
                 float(doc["round_trip_error"]), str(doc["start"]), float(doc["axis_ratio"]),
                 tuple(map(str, doc["warnings"])),
             )  # fmt: skip

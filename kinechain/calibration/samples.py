@@ -201,6 +201,15 @@ class CalibrationOptions:
             smallest/largest singular value ratio below this [dimensionless].
         warn_axis_ratio: warn below this ratio [dimensionless].
         min_rotation_deg: refuse motions whose largest relative rotation is below this [deg].
+        joint_noise: pixel samples: the standard deviation of each joint reading [rad for
+            revolute joints, m for prismatic ones]: one number for every joint, or one per
+            joint in ``robot.joint_names`` order. A sample's gripper pose comes from forward
+            kinematics at its readings, so all its pixels move together: that noise is
+            carried through the sample's joint Jacobian into its pixel covariance. None
+            (the default): one deviation, the same for every joint, estimated from the
+            samples (a variance component beside the pixel noise; the result says so in
+            ``joint_noise_estimated``); 0: the readings taken as exact. Pose samples'
+            deviations absorb it (unused there).
     """
 
     start: str = "auto"
@@ -211,8 +220,11 @@ class CalibrationOptions:
     min_axis_ratio: float = 0.02
     warn_axis_ratio: float = 0.1
     min_rotation_deg: float = 5.0
+    joint_noise: float | tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
+        if self.joint_noise is not None:
+            _check_joint_noise(self.joint_noise)
         for name in ("outlier_ratio", "min_axis_ratio", "warn_axis_ratio", "min_rotation_deg"):
             v = getattr(self, name)
             if (
@@ -229,3 +241,17 @@ class CalibrationOptions:
                 f"CalibrationOptions(max_iterations={self.max_iterations!r}) must be an int "
                 "from 1 to 10000"
             )
+
+
+def _check_joint_noise(value: Any) -> None:
+    """``joint_noise``: a finite number >= 0, or a non-empty sequence of them."""
+    items = list(value) if isinstance(value, (list, tuple)) else [value]
+    good = bool(items) and all(
+        not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
+        for v in items
+    )
+    if not good:
+        raise CalibrationError(
+            f"CalibrationOptions(joint_noise={value!r}) must be None (estimated), a finite "
+            "number >= 0 [rad or m], or a tuple of them, one per joint"
+        )

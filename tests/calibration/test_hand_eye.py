@@ -114,7 +114,8 @@ def test_the_result_pickles_and_round_trips_through_json():
         assert other.transform == result.transform and other.target == result.target
         np.testing.assert_array_equal(other.covariance, result.covariance)
         np.testing.assert_array_equal(other.outliers, result.outliers)
-        assert other.sigmas == result.sigmas and other.jitter_covariance is None
+        assert other.sigmas == result.sigmas and other.joint_sigmas is None
+        assert other.joint_noise_estimated is False
     assert not result.covariance.flags.writeable
     assert len(pickle.dumps(result)) < 10_000
     with pytest.raises(kc.CalibrationError, match="not a kinechain hand-eye calibration"):

@@ -38,8 +38,9 @@ def test_noisy_pixels_land_within_the_covariance(setup):
     assert result.sigmas[0] == pytest.approx(0.5, rel=0.1)  # the pixel noise, estimated
     assert result.residuals[:, 0].max() < 1.0  # RMS px per sample
     again = kc.HandEyeCalibration.from_json(result.to_json())
-    np.testing.assert_array_equal(again.jitter_covariance, result.jitter_covariance)
-    assert result.jitter_covariance.shape == (6, 6) and len(result.sigmas) == 7
+    np.testing.assert_array_equal(again.joint_sigmas, result.joint_sigmas)
+    assert again.joint_noise_estimated and result.joint_noise_estimated
+    assert result.joint_sigmas.shape == (6,) and len(result.sigmas) == 2
 
 
 def test_missing_corners_and_a_bad_detection():
