@@ -1,5 +1,5 @@
-"""Hand-eye calibration against OpenCV's ``calibrateHandEye`` (its five methods) on the same
-simulated eye-in-hand data.
+"""Hand-eye calibration against OpenCV's ``calibrateHandEye`` (its five methods) and
+``calibrateRobotWorldHandEye`` (its two) on the same simulated eye-in-hand data.
 
 Each trial draws a random true mount ``T_tool0_camera`` (a uniformly random rotation, a
 translation of 5 cm per axis), places a 6 x 8 board 0.5 m along the camera's axis at a
@@ -17,23 +17,33 @@ how far off, and what kinechain does.
 
 Usage::
 
-    python benchmarks/hand_eye.py [--trials 200] [--poses 5 10 20 50] [--seed 0] [--json PATH]
+    python benchmarks/hand_eye.py [--trials 200] [--poses 5 10 20 50] [--seed 0]
+        [--workers 2] [--chunk 25] [--cells NAME ...] [--json PATH]
 
-``--trials 20`` is the quick run (a few minutes on two cores); 200 per cell takes about an hour.
+Trials run in chunks of ``--chunk`` per cell (each chunk its own seed, drawn from ``--seed``,
+the cell and the chunk, so the numbers do not depend on ``--workers``), all cells' first
+chunks before any cell's second; ``--json`` is rewritten after every chunk with the trials
+done so far. Each process uses one BLAS thread.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
-import time
-import warnings
-from pathlib import Path
+import os
 
-import numpy as np
-from scipy.spatial.transform import Rotation
-from scipy.stats import chi2
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one BLAS thread per process: small matrices
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import multiprocessing  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
+from scipy.stats import chi2  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -51,6 +61,11 @@ METHODS = {
     "Andreff": cv2.CALIB_HAND_EYE_ANDREFF,
     "Daniilidis": cv2.CALIB_HAND_EYE_DANIILIDIS,
 }
+#: ``calibrateRobotWorldHandEye``'s methods (the mount and the board's pose together).
+RWHE_METHODS = {
+    "RWHE-Shah": cv2.CALIB_ROBOT_WORLD_HAND_EYE_SHAH,
+    "RWHE-Li": cv2.CALIB_ROBOT_WORLD_HAND_EYE_LI,
+}
 CAMERA = kc.CameraIntrinsics(
     fx=600.0, fy=605.0, cx=322.0, cy=238.0, width=640, height=480,
     distortion=(-0.12, 0.05, 0.001, -0.0008, 0.0),
@@ -66,6 +81,7 @@ CELLS = (
     ("pixels 0.3px", "pixels", 2e-4, 0.3, 0.0, 0.0),
     ("pixels 1px", "pixels", 1e-3, 1.0, 0.0, 0.0),
     ("pixels 0.3px +10% outliers", "pixels", 2e-4, 0.3, 0.0, 0.1),
+    ("pixels 1px +10% outliers", "pixels", 1e-3, 1.0, 0.0, 0.1),
 )
 REGION = chi2.ppf(0.95, 6)
 
@@ -144,7 +160,9 @@ def opencv_poses(uv):
 
 
 def opencv(G, M):
-    """Each method's T_tool0_camera (4, 4), NaN where it failed."""
+    """Each method's T_tool0_camera (4, 4), NaN where it failed. ``calibrateHandEye`` takes
+    T_base_gripper and T_camera_target; ``calibrateRobotWorldHandEye`` takes T_camera_world
+    (the board is its world) and T_gripper_base, and returns T_camera_gripper."""
     out = {}
     for name, flag in METHODS.items():
         try:
@@ -152,6 +170,19 @@ def opencv(G, M):
                 G[:, :3, :3], G[:, :3, 3], M[:, :3, :3], M[:, :3, 3], method=flag
             )
             out[name] = pose(R, t.ravel())
+        except cv2.error:
+            out[name] = np.full((4, 4), np.nan)
+    Gi = np.linalg.inv(G)
+    for name, flag in RWHE_METHODS.items():
+        try:
+            _, _, R, t = cv2.calibrateRobotWorldHandEye(
+                list(M[:, :3, :3]),
+                list(M[:, :3, 3:]),
+                list(Gi[:, :3, :3]),
+                list(Gi[:, :3, 3:]),
+                method=flag,
+            )
+            out[name] = np.linalg.inv(pose(R, t.ravel()))
         except cv2.error:
             out[name] = np.full((4, 4), np.nan)
     return out
@@ -169,39 +200,82 @@ def ours(Qm, obs, kind):
         return kc.calibrate_hand_eye(ROBOT, samples, link=LINK, options=opts)
 
 
-def run_cell(cell, n, trials, rng):
+def run_trials(cell, n, trials, rng):
+    """Raw rows: per method (rotation deg, translation mm) per trial, NaN where it failed;
+    kinechain's 95 % region's verdict per trial (False where it failed)."""
     kind = cell[1]
-    rows = {m: [] for m in ["kinechain", *METHODS]}
-    covered = 0
+    rows = {m: [] for m in ["kinechain", *METHODS, *RWHE_METHODS]}
+    covered = []
     for _ in range(trials):
         X, Qm, obs = draw(rng, n, cell, 0.3 if kind == "pose" else 0.12)
         G = ROBOT.fk_batch(Qm, frames=[LINK], check_limits=False)[:, 0]
         M = obs if kind == "pose" else opencv_poses(obs)
         for name, T in opencv(G, M).items():
-            rows[name].append(errors(T, X)[:2] if np.isfinite(T).all() else (np.nan, np.nan))
+            ok = np.isfinite(T).all() and np.linalg.det(T[:3, :3]) > 0
+            rows[name].append(errors(T, X)[:2] if ok else (np.nan, np.nan))
         try:
             res = ours(Qm, obs, kind)
         except kc.KinechainError:
             rows["kinechain"].append((np.nan, np.nan))
+            covered.append(False)
             continue
         r, t, d = errors(np.asarray(res.transform), X)
-        rows["kinechain"].append((r, t))
-        covered += d @ np.linalg.solve(res.covariance, d) < REGION
+        rows["kinechain"].append((float(r), float(t)))
+        covered.append(bool(d @ np.linalg.solve(res.covariance, d) < REGION))
+    return {"rows": {k: [list(map(float, v)) for v in vs] for k, vs in rows.items()},
+            "covered": covered}  # fmt: skip
+
+
+def summarise(raw):
+    """Per method: median and 95th percentile of both errors, failures; kinechain's coverage."""
     summary = {}
-    for name, v in rows.items():
-        a = np.array(v, float)
+    for name, v in raw["rows"].items():
+        a = np.array(v, float).reshape(-1, 2)
         summary[name] = {
             "rot_median_deg": float(np.nanmedian(a[:, 0])), "rot_p95_deg": float(np.nanpercentile(a[:, 0], 95)),
             "trans_median_mm": float(np.nanmedian(a[:, 1])), "trans_p95_mm": float(np.nanpercentile(a[:, 1], 95)),
             "failed": int(np.isnan(a[:, 0]).sum()),
         }  # fmt: skip
-    summary["kinechain"]["coverage_95"] = covered / trials
+    summary["kinechain"]["coverage_95"] = float(np.mean(raw["covered"]))
+    summary["kinechain"]["trials"] = len(raw["covered"])
     return summary
+
+
+def run_cell(cell, n, trials, rng):
+    """One cell's summary (:func:`summarise` of :func:`run_trials`)."""
+    return summarise(run_trials(cell, n, trials, rng))
+
+
+def _chunk(task):
+    """A worker's chunk: (cell index, poses, chunk index, trials, seed) -> raw rows."""
+    ci, n, k, trials, seed = task
+    rng = np.random.default_rng([seed, ci, n, k])
+    return ci, n, run_trials(CELLS[ci], n, trials, rng)
+
+
+def _merge(into, raw):
+    for name, v in raw["rows"].items():
+        into["rows"].setdefault(name, []).extend(v)
+    into["covered"].extend(raw["covered"])
+
+
+def _line(cell, n, s):
+    others = {m: v for m, v in s.items() if m != "kinechain"}
+    best_r = min(others.values(), key=lambda v: v["rot_median_deg"])["rot_median_deg"]
+    best_t = min(others.values(), key=lambda v: v["trans_median_mm"])["trans_median_mm"]
+    k = s["kinechain"]
+    return (
+        f"{cell:32s} N={n:2d} ({k['trials']} trials): kinechain rot {k['rot_median_deg']:.3f} "
+        f"(p95 {k['rot_p95_deg']:.3f}) deg [{k['rot_median_deg'] / best_r:.2f}x best OpenCV], "
+        f"trans {k['trans_median_mm']:.2f} (p95 {k['trans_p95_mm']:.2f}) mm "
+        f"[{k['trans_median_mm'] / best_t:.2f}x], coverage {k['coverage_95']:.3f}; "
+        + ", ".join(f"{m} {v['rot_median_deg']:.3f}/{v['trans_median_mm']:.1f}" for m, v in others.items())
+    )  # fmt: skip
 
 
 def degenerate(trials, rng):
     """Every rotation about the last wrist joint (N = 10, pose noise 0.1 deg / 1 mm)."""
-    rows = {m: [] for m in METHODS}
+    rows = {m: [] for m in [*METHODS, *RWHE_METHODS]}
     refused, messages = 0, set()
     for _ in range(trials):
         X = pose(Rotation.random(random_state=rng).as_matrix(), rng.normal(size=3) * 0.05)
@@ -236,32 +310,43 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--poses", type=int, nargs="+", default=[5, 10, 20, 50])
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--chunk", type=int, default=25)
+    ap.add_argument("--cells", nargs="+", help="only these cells (names as in CELLS)")
+    ap.add_argument("--no-degenerate", action="store_true")
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args()
-    rng = np.random.default_rng(args.seed)
-    results = {"trials": args.trials, "cells": []}
+    chosen = [i for i, c in enumerate(CELLS) if not args.cells or c[0] in args.cells]
+    chunks = -(-args.trials // args.chunk)
+    tasks = [
+        (ci, n, k, min(args.chunk, args.trials - k * args.chunk), args.seed)
+        for k in range(chunks) for ci in chosen for n in args.poses
+    ]  # fmt: skip
+    raw = {(ci, n): {"rows": {}, "covered": []} for ci in chosen for n in args.poses}
     t0 = time.time()
-    for cell in CELLS:
-        for n in args.poses:
-            s = run_cell(cell, n, args.trials, rng)
-            results["cells"].append({"cell": cell[0], "poses": n, "methods": s})
-            best_r = min(v["rot_median_deg"] for k, v in s.items() if k != "kinechain")
-            best_t = min(v["trans_median_mm"] for k, v in s.items() if k != "kinechain")
-            k = s["kinechain"]
-            print(
-                f"{cell[0]:32s} N={n:2d}: kinechain rot {k['rot_median_deg']:.3f} (p95 {k['rot_p95_deg']:.3f}) deg "
-                f"[{k['rot_median_deg'] / best_r:.2f}x best OpenCV], trans {k['trans_median_mm']:.2f} "
-                f"(p95 {k['trans_p95_mm']:.2f}) mm [{k['trans_median_mm'] / best_t:.2f}x], coverage "
-                f"{k['coverage_95']:.3f}; " + ", ".join(
-                    f"{m} {v['rot_median_deg']:.3f}/{v['trans_median_mm']:.1f}" for m, v in s.items() if m != "kinechain"
-                ),
-                flush=True,
-            )  # fmt: skip
-    results["degenerate"] = degenerate(max(args.trials, 10), rng)
-    print("degenerate (all rotations about one axis):", json.dumps(results["degenerate"], indent=1))
+
+    def write():
+        cells = [
+            {"cell": CELLS[ci][0], "poses": n, "methods": summarise(r)}
+            for (ci, n), r in raw.items() if r["covered"]
+        ]  # fmt: skip
+        results = {"trials": args.trials, "seed": args.seed, "cells": cells,
+                   "degenerate": degenerate_set, "seconds": time.time() - t0}  # fmt: skip
+        if args.json:
+            Path(args.json).write_text(json.dumps(results, indent=1))
+        return results
+
+    degenerate_set = {}
+    if not args.no_degenerate:  # first: it is quick, and a run stopped early keeps it
+        degenerate_set = degenerate(max(args.trials, 10), np.random.default_rng(args.seed))
+        print("degenerate (all rotations about one axis):", json.dumps(degenerate_set, indent=1))
+    with multiprocessing.get_context("fork").Pool(args.workers) as pool:
+        for ci, n, r in pool.imap_unordered(_chunk, tasks):
+            _merge(raw[(ci, n)], r)
+            print(_line(CELLS[ci][0], n, summarise(raw[(ci, n)])), flush=True)
+            write()
+    write()
     print(f"{time.time() - t0:.0f} s")
-    if args.json:
-        Path(args.json).write_text(json.dumps(results, indent=1))
 
 
 if __name__ == "__main__":
