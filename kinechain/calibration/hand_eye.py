@@ -3,8 +3,9 @@ camera saw at each, with the covariance of the answer.
 
 The steps: the gripper poses by forward kinematics; the motions checked
 (:mod:`~kinechain.calibration.motion`: too few, too small, about one axis are refused);
-closed-form starts (:data:`~kinechain.calibration.closed_form.CLOSED_FORMS`, the one with the
-smaller measurement error taken); a robust refinement of the measurement error itself, jointly
+closed-form starts (:data:`~kinechain.calibration.closed_form.CLOSED_FORMS` on all samples,
+and the consensus of small subsets, :mod:`~kinechain.calibration.consensus`; the one with the
+smaller robust measurement error taken); a robust refinement of the measurement error itself, jointly
 with the target's pose (:mod:`~kinechain.calibration.refine`); outliers flagged and left out;
 a final least-squares fit of the inliers whose Gauss-Newton covariance, with the measurement
 deviations estimated from the inlier residuals, is the answer's covariance. With pixels, the
@@ -21,6 +22,7 @@ import numpy as np
 
 import kinechain.calibration.closed_form as closed_form
 import kinechain.calibration.refine as refine
+from kinechain.calibration.consensus import consensus_start
 from kinechain.calibration.joints import jitter_basis
 from kinechain.calibration.lie import inverse
 from kinechain.calibration.motion import check_motion, motion_spread
@@ -105,8 +107,8 @@ def calibrate_hand_eye(
                               options.check_limits)  # fmt: skip
     model = measurement_model(samples, A, jitter, options.joint_noise is not None)
     M0 = _start_measurements(model, samples)
-    name, X, Z = _best_start(model, A, M0, options.start)
-    fit, outliers = _refine(model, X, Z, options)
+    name, X, Z, first = _best_start(model, A, M0, options.start)
+    fit, outliers = _refine(model, (X, Z, first), options)
     joints = None if jitter is None else jitter[1] * (1.0 if model.jitter_given else fit.sigmas[1])
     result = _result(
         samples, setup, (link, base), model, fit, outliers,
@@ -140,13 +142,22 @@ def _start_measurements(model: refine.Model, samples: HandEyeSamples) -> np.ndar
 
 def _best_start(
     model: refine.Model, A: np.ndarray, M: np.ndarray, start: str
-) -> tuple[str, np.ndarray, np.ndarray]:
-    """The closed-form start whose robust deviations, each over the best of the starts,
-    sum smallest; or the one asked for."""
+) -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
+    """``(name, X, Z, weights)``: the start whose robust deviations, each over the best of
+    the starts, sum smallest: every closed form on all samples and the consensus of subsets
+    (:mod:`~kinechain.calibration.consensus`); or the closed form asked for. ``weights``
+    (N,): 0 for the samples the consensus does not explain (the first fit leaves them out;
+    the robust rounds weigh every sample again)."""
     names = sorted(closed_form.CLOSED_FORMS) if start == "auto" else [start]
+    starts = [(name, *closed_form.solve(name, A, M)) for name in names]
+    agreed = consensus_start(A, M) if start == "auto" else None
+    first = np.ones(len(A))
+    if agreed is not None:
+        starts.append(("consensus", agreed[0], agreed[1]))
+        if agreed[2].sum() >= max(3, len(A) / 2):  # the samples the consensus explains
+            first = agreed[2].astype(float)
     found = []
-    for name in names:
-        X, Z = closed_form.solve(name, A, M)
+    for name, X, Z in starts:
         if np.isfinite(X).all() and np.isfinite(Z).all():
             sig = refine.robust_sigmas(model, model.residuals(X, Z, True), np.ones(len(A)))
             found.append((name, X, Z, refine.deviations(model, sig)))
@@ -155,21 +166,30 @@ def _best_start(
     best = np.min([f[3] for f in found], axis=0)
     best = np.where(best > 0, best, 1.0)  # a deviation estimated 0 (no jitter) by every start
     k = int(np.argmin([float(np.sum(f[3] / best)) for f in found]))
-    return found[k][0], found[k][1], found[k][2]
+    return found[k][0], found[k][1], found[k][2], first
 
 
 def _refine(
-    model: refine.Model, X: np.ndarray, Z: np.ndarray, options: CalibrationOptions
+    model: refine.Model, start: tuple, options: CalibrationOptions
 ) -> tuple[refine.Fit, np.ndarray]:
-    """Robust rounds, outliers flagged, then the inliers' final fit."""
+    """Robust rounds from ``start`` = ``(X, Z, first weights)``, outliers flagged, then the
+    inliers' final fit."""
+    X, Z, first = start
     n = len(model.A)
-    weights = np.ones(n)
-    sigmas = refine.robust_sigmas(model, model.residuals(X, Z, True), weights)
+    weights = first if options.robust else np.ones(n)
+    at_start = model.residuals(X, Z, True)
+    sigmas = refine.robust_sigmas(model, at_start, weights)
+    if options.robust:  # the start's own verdict: a bad sample does not pull the first fit
+        scores = refine.sample_scores(model, at_start, sigmas)
+        weights = weights * np.minimum(1.0, refine.HUBER_THRESHOLD / np.maximum(scores, 1e-300))
     fit = None
     for _ in range(ROBUST_ROUNDS if options.robust else 1):
         fit = refine.fit(model, X, Z, sigmas, weights, options.max_iterations)
         X, Z = fit.X, fit.Z
-        sigmas = refine.robust_sigmas(model, fit.fitted, np.ones(n))
+        # the deviations from the samples not down-weighted past half (a bad sample of
+        # three in ten would move the median)
+        kept = weights >= 0.5
+        sigmas = refine.robust_sigmas(model, fit.fitted, kept if kept.sum() >= 3 else np.ones(n))
         scores = refine.sample_scores(model, fit.fitted, sigmas)
         if options.robust:
             weights = np.minimum(1.0, refine.HUBER_THRESHOLD / np.maximum(scores, 1e-300))

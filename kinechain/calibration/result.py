@@ -57,7 +57,8 @@ class HandEyeCalibration:
             (``CalibrationOptions(joint_noise=None)``), False when given (or for poses).
         round_trip_error: epsilon [m]: the worst ``|T^-1 (T p) - p|`` of the calibrated
             chain over the target's points at every sample.
-        start: the closed-form start taken; axis_ratio: the motions' spread (see
+        start: the start taken: a closed form's name (on all samples) or ``"consensus"``
+            (the closed form of the subset of samples that explains most of them); axis_ratio: the motions' spread (see
             :mod:`kinechain.calibration.motion`); warnings: what was warned.
     """
 
