@@ -193,8 +193,8 @@ def sizes(model: Model, fitted: tuple) -> np.ndarray:
 
 def sample_terms(model: Model, fitted: tuple, sigmas: np.ndarray) -> tuple:
     """Per sample ``(J^T S^-1 J, J^T S^-1 r, r^T S^-1 r)``, shapes (N, 12, 12), (N, 12),
-    (N,), ``S`` its noise covariance (pixels: by the Woodbury identity in the jitter's
-    dof dimensions, never the (2K, 2K) inverse)."""
+    (N,), ``S`` its noise covariance (pixels: by the Woodbury identity on an orthonormal
+    basis of the jitter's columns, never the (2K, 2K) inverse)."""
     res, jac, groups, jit = fitted
     if model.M is not None:
         iv = [1.0 / sigmas[gr] ** 2 for gr in groups]
@@ -205,16 +205,20 @@ def sample_terms(model: Model, fitted: tuple, sigmas: np.ndarray) -> tuple:
     H = np.einsum("nki,nkj->nij", jac, jac)
     g = np.einsum("nki,nk->ni", jac, res)
     c = np.einsum("nk,nk->n", res, res)
-    if jit is not None and q2 > 0.0:
-        U = jac[:, :, 6:] @ jit
-        UU = np.einsum("nki,nkj->nij", U, U)
-        B = q2 * np.linalg.inv(s2 * np.eye(UU.shape[1]) + q2 * UU)
-        JU = np.einsum("nki,nkj->nij", jac, U)
-        rU = np.einsum("nk,nkj->nj", res, U)
-        H = H - JU @ B @ np.swapaxes(JU, 1, 2)
-        g = g - np.einsum("nij,njk,nk->ni", JU, B, rU)
-        c = c - np.einsum("ni,nij,nj->n", rU, B, rU)
-    return H / s2, g / s2, c / s2
+    if jit is None or q2 == 0.0:
+        return H / s2, g / s2, c / s2
+    # S^-1 = (I - Q Q^T) / s2 + Q (s2 I + q2 R R^T)^-1 Q^T with U = Q R: the part off the
+    # jitter's span is formed from the projected rows, never as a difference of large terms
+    Q, R = np.linalg.qr(jac[:, :, 6:] @ jit)
+    W = np.linalg.inv(s2 * np.eye(Q.shape[-1]) + q2 * R @ np.swapaxes(R, 1, 2))
+    QJ = np.einsum("nki,nkj->nij", Q, jac)
+    Qr = np.einsum("nki,nk->ni", Q, res)
+    Jp = jac - Q @ QJ
+    rp = res - np.einsum("nki,ni->nk", Q, Qr)
+    H = np.einsum("nki,nkj->nij", Jp, Jp) / s2 + np.swapaxes(QJ, 1, 2) @ W @ QJ
+    g = np.einsum("nki,nk->ni", Jp, rp) / s2 + np.einsum("nji,njk,nk->ni", QJ, W, Qr)
+    c = np.einsum("nk,nk->n", rp, rp) / s2 + np.einsum("ni,nij,nj->n", Qr, W, Qr)
+    return H, g, c
 
 
 def noise_covariance(model: Model, fitted: tuple, i: int, sigmas: np.ndarray) -> np.ndarray:

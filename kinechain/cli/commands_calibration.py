@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from kinechain.cli.args import finite, vector
+from kinechain.cli.args import finite, sigma, vector
 from kinechain.cli.bounds import EXIT_OK
 from kinechain.cli.help import add_command, add_flag, add_json, add_robot_command
 from kinechain.cli.joints import load_robot
@@ -102,11 +102,13 @@ def _csv_samples(text: str, robot: Any, path: str) -> Any:
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """``kinechain calibrate``: the mount, its 1-sigma, the residuals and the URDF joint."""
     from kinechain.calibration.hand_eye import calibrate_hand_eye
+    from kinechain.calibration.samples import CalibrationOptions
 
     robot = load_robot(args.robot, args)
     samples = read_samples(args.samples, robot)
     setup = "eye_to_hand" if args.eye_to_hand else "eye_in_hand"
-    result = calibrate_hand_eye(robot, samples, link=args.sensor_link, setup=setup)
+    options = CalibrationOptions(joint_noise=args.joint_noise)
+    result = calibrate_hand_eye(robot, samples, link=args.sensor_link, setup=setup, options=options)
     for line in result.warnings:
         say(f"warning: {line}")
     if args.json:
@@ -125,6 +127,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     scale = (math.degrees(1.0), 1e3) if result.residual_kind == "pose" else (1.0, 1.0)
     print(f"{len(result.outliers)} samples, {int(result.outliers.sum())} outliers; start {result.start}, "
           f"axis ratio {result.axis_ratio:.3f}, round trip {result.round_trip_error:.1e} m")  # fmt: skip
+    if result.joint_sigmas is not None:
+        how = "estimated" if result.joint_noise_estimated else "given"
+        print(f"joint noise [rad or m]: {result.sigmas[1]:.3g} ({how}); pixel noise "
+              f"{result.sigmas[0]:.3g} px")  # fmt: skip
     for i, (a, b) in enumerate(result.residuals):
         flag = "  outlier" if result.outliers[i] else ""
         print(f"  sample {i}: {a * scale[0]:.4f} {unit[0]}, {b * scale[1]:.4f} {unit[1]}{flag}")
@@ -150,6 +156,11 @@ def add_calibration_commands(subparsers: Any, common: argparse.ArgumentParser) -
         help="the link the camera is on (with --eye-to-hand: the link carrying the target)",
     )  # fmt: skip
     add_flag(p, "--eye-to-hand", "the camera is fixed in the base frame, the target on the link")
+    p.add_argument(
+        "--joint-noise", type=sigma, metavar="S",
+        help="pixel samples: the joint readings' noise, one sigma [rad or m] (default: "
+        "estimated from the samples; 0: exact readings)",
+    )  # fmt: skip
     add_json(p, "the calibration (covariance, residuals, outliers, the URDF joint)")
     p.set_defaults(func=cmd_calibrate)
 

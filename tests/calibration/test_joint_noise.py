@@ -84,7 +84,13 @@ def test_given_joint_noise_is_used_as_given():
     data = sim.simulate(12, spread=0.12, seed=15)
     per_joint = (1e-3, 1e-3, 1e-3, 2e-3, 2e-3, 2e-3)
     options = kc.CalibrationOptions(joint_noise=per_joint)
-    result = kc.calibrate_hand_eye(ROBOT, noisy_samples(data, 4), link=sim.LINK, options=options)
+    samples = noisy_samples(data, 4)
+    result = kc.calibrate_hand_eye(ROBOT, samples, link=sim.LINK, options=options)
+    # the same readings as states: their robot gives the Jacobians
+    states = [ROBOT.at(q) for q in samples.configurations]
+    as_states = kc.HandEyeSamples.from_pixels(states, samples.pixels, BOARD, sim.CAMERA)
+    same = kc.calibrate_hand_eye(None, as_states, link=sim.LINK, options=options)
+    np.testing.assert_allclose(same.covariance, result.covariance, rtol=1e-9)
     assert not result.joint_noise_estimated
     np.testing.assert_array_equal(result.joint_sigmas, per_joint)
     assert result.sigmas[1] == pytest.approx(np.sqrt(np.mean(np.square(per_joint))))

@@ -113,4 +113,13 @@ def test_calibrate_a_json_file_of_pixels(tmp_path, capsys):
     assert main(["calibrate", "ur5", "--samples", str(f), "--sensor-link", "tool0", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose(out["transform"]["matrix"], X, atol=1e-9)
-    assert out["residual_kind"] == "pixels"
+    assert out["residual_kind"] == "pixels" and out["joint_noise_estimated"] is True
+    given = ["calibrate", "ur5", "--samples", str(f), "--sensor-link", "tool0"]
+    assert main([*given, "--joint-noise", "1e-4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["joint_noise_estimated"] is False and out["joint_sigmas"] == [1e-4] * 6
+    np.testing.assert_allclose(out["transform"]["matrix"], X, atol=1e-9)
+    assert main([*given, "--joint-noise", "1e-4"]) == 0
+    assert "joint noise [rad or m]: 0.0001 (given)" in capsys.readouterr().out
+    assert main([*given, "--joint-noise", "-1"]) == 2
+    assert "--joint-noise" in capsys.readouterr().err
