@@ -191,8 +191,10 @@ def _refine(
         kept = weights >= 0.5
         sigmas = refine.robust_sigmas(model, fit.fitted, kept if kept.sum() >= 3 else np.ones(n))
         scores = refine.sample_scores(model, fit.fitted, sigmas)
-        if options.robust:
+        if options.robust:  # Huber's weights, and none beyond the outlier limit (a bounded
+            # pull of three bad samples in ten still drags the fit their way)
             weights = np.minimum(1.0, refine.HUBER_THRESHOLD / np.maximum(scores, 1e-300))
+            weights[scores > options.outlier_ratio * max(float(np.median(scores)), 1.0)] = 0.0
     assert fit is not None
     scores = refine.sample_scores(model, fit.fitted, sigmas)
     limit = options.outlier_ratio * max(float(np.median(scores)), 1.0)
