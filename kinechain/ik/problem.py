@@ -97,8 +97,13 @@ def _bounds(layout: RobotLayout) -> np.ndarray:
 
 def chain_of(layout: RobotLayout, frame: str) -> Chain:
     """The (cached) packed chain of ``frame`` (FrameNotFoundError for an unknown one)."""
+    return _plan_chain(layout, frame)[1]
+
+
+def _plan_chain(layout: RobotLayout, frame: str) -> tuple[Any, Chain]:
+    """``(the batch plan of frame, its packed chain)``, both cached."""
     plan = batch_plan(layout, (frame,))
-    return plan.derived("ik_chain", lambda: _pack(layout, frame))
+    return plan, plan.derived("ik_chain", lambda: _pack(layout, frame))
 
 
 def free_mask(layout: RobotLayout, free: Any) -> np.ndarray:
@@ -156,8 +161,7 @@ class Problem:
 def prepare(layout: RobotLayout, frame: str, mask: np.ndarray, base: np.ndarray | None) -> Problem:
     """The :class:`Problem` of ``frame`` with the free ``mask`` (dof,) and a floating base's
     ``T_base_root`` ``base`` (4, 4) or None. ConfigurationError when no free joint moves it."""
-    chain = chain_of(layout, frame)
-    plan = batch_plan(layout, (frame,))
+    plan, chain = _plan_chain(layout, frame)
     idx = plan.derived("ik_idx:" + mask.tobytes().hex(), lambda: _free_index(layout, chain, mask))
     return Problem(chain, idx, chain.bounds, base)
 

@@ -189,12 +189,13 @@ def _robot_bodies(bodies: list[_Item]) -> tuple[_Item | None, list[_Item]]:
         return None, []
     if len(bodies) == 1:
         return free[0], []
-    moving = [b for b in free if _joints_inside(b.element) > 1]
-    loose = [b for b in free if _joints_inside(b.element) == 1]
+    inside = {id(b): _joints_inside(b.element) for b in bodies}
+    moving = [b for b in free if inside[id(b)] > 1]
+    loose = [b for b in free if inside[id(b)] == 1]
     fixed = [b for b in bodies if _free_joint(b.element) is None]
     if not moving and fixed:
         return None, loose
-    if len(moving) == 1 and not any(_joints_inside(b.element) for b in fixed):
+    if len(moving) == 1 and not any(inside[id(b)] for b in fixed):
         return moving[0], [b for b in bodies if b is not moving[0]]
     candidates = moving or loose
     raise MJCFUnsupportedError(
